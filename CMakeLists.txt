@@ -1,0 +1,147 @@
+cmake_minimum_required(VERSION 3.22)
+project(gombf VERSION 0.1.0 LANGUAGES CXX)
+
+# Release at -O3 with OpenMP is the product's speed contract; other builds are for debugging.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+option(GOMBF_NATIVE "Tune for this CPU (-march=native)" OFF)
+option(GOMBF_BUILD_TESTS "Build tests" ON)
+option(GOMBF_BUILD_BENCHMARKS "Build Google Benchmark targets" ON)
+option(GOMBF_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+
+include(GNUInstallDirs)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio highgui objdetect calib3d)
+find_package(dlib REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+pkg_check_modules(LZMA REQUIRED IMPORTED_TARGET liblzma)
+
+set(GOMBF_WARNINGS -Wall -Wextra -Wno-sign-compare -Wno-unused-parameter)
+
+# One library, one folder per layer (see ARCHITECTURE.md). Each layer is a static component that links
+# only the layers below it, so the build enforces that dependencies point one way; gombf::gombf is the
+# single public target over all of them. Sources are picked up by glob (adding a file needs no edit
+# here); *_test.cc and *_bench.cc are excluded.
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+set(GOMBF_LAYERS core io model geometry render fitting synthesis regression tracking evaluation)
+set(GOMBF_LAYERS_BELOW)
+set(GOMBF_COMPONENTS)
+foreach(layer ${GOMBF_LAYERS})
+  file(GLOB layer_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/gombf/${layer}/*.cc
+                                            ${CMAKE_CURRENT_SOURCE_DIR}/src/gombf/${layer}/detail/*.cc)
+  list(FILTER layer_sources EXCLUDE REGEX "_(test|bench)\\.cc$")
+  if(NOT layer_sources)
+    continue()
+  endif()
+  add_library(gombf_${layer} STATIC ${layer_sources})
+  target_include_directories(gombf_${layer} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_options(gombf_${layer} PRIVATE ${GOMBF_WARNINGS})
+  if(GOMBF_NATIVE)
+    target_compile_options(gombf_${layer} PUBLIC -march=native)
+  endif()
+  target_compile_definitions(gombf_${layer} PUBLIC GOMBF_VERSION="${PROJECT_VERSION}")
+  target_link_libraries(gombf_${layer}
+    PUBLIC ${GOMBF_LAYERS_BELOW} Eigen3::Eigen ${OpenCV_LIBS} OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json
+           spdlog::spdlog fmt::fmt
+    PRIVATE dlib::dlib PkgConfig::MATIO PkgConfig::LZMA ZLIB::ZLIB)
+  set_target_properties(gombf_${layer} PROPERTIES EXPORT_NAME ${layer})
+  list(APPEND GOMBF_LAYERS_BELOW gombf_${layer})
+  list(APPEND GOMBF_COMPONENTS gombf_${layer})
+endforeach()
+
+add_library(gombf INTERFACE)
+add_library(gombf::gombf ALIAS gombf)
+target_link_libraries(gombf INTERFACE ${GOMBF_COMPONENTS})
+
+# The CLI: every src/cli/*.cc registers its subcommands itself (see src/cli/command_registry.h).
+file(GLOB GOMBF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cc)
+list(FILTER GOMBF_CLI_SOURCES EXCLUDE REGEX "_test\\.cc$")
+add_executable(gombf_cli ${GOMBF_CLI_SOURCES})
+set_target_properties(gombf_cli PROPERTIES OUTPUT_NAME gombf)
+target_compile_options(gombf_cli PRIVATE ${GOMBF_WARNINGS})
+target_link_libraries(gombf_cli PRIVATE gombf CLI11::CLI11)
+
+if(GOMBF_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  # One test binary per layer, from the co-located *_test.cc files.
+  foreach(layer ${GOMBF_LAYERS})
+    file(GLOB layer_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/gombf/${layer}/*_test.cc)
+    if(layer_tests)
+      add_executable(gombf_${layer}_test ${layer_tests} ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_support.cc)
+      target_include_directories(gombf_${layer}_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+      target_link_libraries(gombf_${layer}_test PRIVATE gombf_${layer} GTest::gtest GTest::gtest_main)
+      target_compile_definitions(gombf_${layer}_test PRIVATE
+        GOMBF_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}" GOMBF_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+      gtest_discover_tests(gombf_${layer}_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
+    endif()
+  endforeach()
+  file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*_test.cc)
+  if(cli_tests)
+    add_executable(gombf_cli_test ${cli_tests} ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_support.cc)
+    target_include_directories(gombf_cli_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+    target_link_libraries(gombf_cli_test PRIVATE gombf GTest::gtest GTest::gtest_main)
+    target_compile_definitions(gombf_cli_test PRIVATE
+      GOMBF_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}" GOMBF_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}"
+      GOMBF_CLI="$<TARGET_FILE:gombf_cli>")
+    add_dependencies(gombf_cli_test gombf_cli)
+    gtest_discover_tests(gombf_cli_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
+  endif()
+  # Installed-package consumer test: install into the build tree and build a program with find_package(gombf).
+  add_test(NAME install_find_package
+    COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_CURRENT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/install_consumer/run.cmake)
+  set_tests_properties(install_find_package PROPERTIES LABELS install TIMEOUT 600)
+endif()
+
+if(GOMBF_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/gombf/*/*_bench.cc)
+  if(bench_sources)
+    add_executable(gombf_bench ${bench_sources})
+    target_include_directories(gombf_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+    target_link_libraries(gombf_bench PRIVATE gombf benchmark::benchmark benchmark::benchmark_main)
+  endif()
+endif()
+
+if(GOMBF_BUILD_FUZZERS)
+  file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzz.cc)
+  foreach(src ${fuzz_sources})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address)
+    target_link_libraries(${name} PRIVATE gombf)
+  endforeach()
+endif()
+
+install(TARGETS gombf ${GOMBF_COMPONENTS} gombf_cli EXPORT gombfTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY src/gombf DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+install(EXPORT gombfTargets NAMESPACE gombf:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gombf)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/gombfConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/gombfConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gombf)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/gombfConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/gombfConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/gombfConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gombf)

@@ -1,0 +1,68 @@
+// gombf: the command-line front end. Errors from any layer end here as one message and exit code 1.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <exception>
+
+#include "cli/command_registry.h"
+#include "gombf/core/error.h"
+#include "gombf/core/progress.h"
+
+namespace gombf::cli {
+
+namespace {
+std::vector<std::pair<int, CommandSetup>>& Registry() {
+  static std::vector<std::pair<int, CommandSetup>> registry;
+  return registry;
+}
+}  // namespace
+
+CommandRegistration::CommandRegistration(int order, CommandSetup setup) {
+  Registry().emplace_back(order, std::move(setup));
+}
+
+void SetUpAllCommands(CLI::App& app) {
+  auto& registry = Registry();
+  std::stable_sort(registry.begin(), registry.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (auto& [order, setup] : registry) setup(app);
+}
+
+CLI::App* GroupCommand(CLI::App& app, const std::string& name, const std::string& description) {
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
+    if (sub->get_name() == name) return sub;
+  CLI::App* group = app.add_subcommand(name, description);
+  group->require_subcommand(1);
+  return group;
+}
+
+}  // namespace gombf::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"gombf: real-time 3D facial tracking with a cascade of globally-optimised modular boosted ferns"};
+  app.set_version_flag("--version", GOMBF_VERSION);
+  app.require_subcommand(1);
+  bool verbose = false;
+  app.add_flag("-v,--verbose", verbose, "Debug logging");
+  app.parse_complete_callback([&verbose] {
+    if (verbose) spdlog::set_level(spdlog::level::debug);
+  });
+  gombf::cli::SetUpAllCommands(app);
+  gombf::InstallInterruptHandler();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const gombf::Error& e) {
+    std::fprintf(stderr, "gombf: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gombf: error: %s\n", e.what());
+    return 1;
+  }
+  if (gombf::InterruptRequested()) {
+    std::fprintf(stderr, "gombf: interrupted; finished stages were kept\n");
+    return 130;
+  }
+  return 0;
+}

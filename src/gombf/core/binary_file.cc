@@ -1,0 +1,157 @@
+#include "gombf/core/binary_file.h"
+
+#include <zlib.h>
+
+#include <fstream>
+
+namespace gombf {
+
+void ByteWriter::PutString(std::string_view text) {
+  Put<uint64_t>(text.size());
+  buffer_.insert(buffer_.end(), text.begin(), text.end());
+}
+
+std::string ByteReader::GetString() {
+  const uint64_t size = Get<uint64_t>();
+  Need(size, "string");
+  std::string text(reinterpret_cast<const char*>(bytes_.data() + offset_), size);
+  offset_ += size;
+  return text;
+}
+
+void ByteReader::Need(size_t count, std::string_view what) const {
+  GOMBF_CHECK(count <= Remaining(), "{}: truncated: a {} needs {} bytes at offset {} but only {} are left", context_,
+              what, count, offset_, Remaining());
+}
+
+void ByteReader::ExpectEnd() const {
+  GOMBF_CHECK(AtEnd(), "{}: {} unexpected trailing bytes", context_, Remaining());
+}
+
+bool Container::HasSection(std::string_view tag) const {
+  for (const auto& section : sections)
+    if (section.tag == tag) return true;
+  return false;
+}
+
+const ContainerSection& Container::Section(std::string_view tag, std::string_view file_for_errors) const {
+  for (const auto& section : sections)
+    if (section.tag == tag) return section;
+  Fail("{}: required section '{}' is missing", file_for_errors, tag);
+}
+
+uint32_t Crc32(std::span<const uint8_t> bytes) {
+  uLong crc = crc32(0L, Z_NULL, 0);
+  // zlib takes uInt lengths: feed large buffers in pieces.
+  size_t offset = 0;
+  while (offset < bytes.size()) {
+    const size_t chunk = std::min<size_t>(bytes.size() - offset, 1u << 30);
+    crc = crc32(crc, bytes.data() + offset, static_cast<uInt>(chunk));
+    offset += chunk;
+  }
+  return static_cast<uint32_t>(crc);
+}
+
+uint64_t Fingerprint64(std::span<const uint8_t> bytes, uint64_t seed) {
+  uint64_t hash = seed;
+  for (uint8_t byte : bytes) {
+    hash ^= byte;
+    hash *= 0x100000001b3ull;
+  }
+  return hash;
+}
+
+std::vector<uint8_t> EncodeContainer(const Container& container) {
+  GOMBF_CHECK(container.magic.size() == 8, "container magic '{}' must be 8 characters", container.magic);
+  ByteWriter writer;
+  for (char c : container.magic) writer.Put<char>(c);
+  writer.Put<uint32_t>(container.version);
+  writer.Put<uint32_t>(static_cast<uint32_t>(container.sections.size()));
+  for (const auto& section : container.sections) {
+    GOMBF_CHECK(section.tag.size() == 4, "section tag '{}' must be 4 characters", section.tag);
+    for (char c : section.tag) writer.Put<char>(c);
+    writer.Put<uint64_t>(section.bytes.size());
+    writer.bytes().insert(writer.bytes().end(), section.bytes.begin(), section.bytes.end());
+  }
+  writer.Put<uint32_t>(Crc32(writer.bytes()));
+  return std::move(writer.bytes());
+}
+
+Container DecodeContainer(std::span<const uint8_t> bytes, std::string_view expected_magic, uint32_t min_version,
+                          uint32_t max_version, const std::string& name) {
+  constexpr size_t kHeader = 8 + 4 + 4;
+  GOMBF_CHECK(bytes.size() >= kHeader + 4, "{}: not a gombf file: only {} bytes", name, bytes.size());
+  const std::string magic(reinterpret_cast<const char*>(bytes.data()), 8);
+  GOMBF_CHECK(magic == expected_magic, "{}: wrong file type: magic is '{}', expected '{}'", name, magic,
+              expected_magic);
+  uint32_t stored_crc;
+  std::memcpy(&stored_crc, bytes.data() + bytes.size() - 4, 4);
+  const uint32_t actual_crc = Crc32(bytes.first(bytes.size() - 4));
+  ByteReader reader(bytes.first(bytes.size() - 4), name);
+  for (int i = 0; i < 8; ++i) reader.Get<char>();
+  Container container;
+  container.magic = magic;
+  container.version = reader.Get<uint32_t>();
+  // Checksum first: a flipped bit in the version field is corruption, not a newer format.
+  GOMBF_CHECK(stored_crc == actual_crc, "{}: corrupt: checksum mismatch (stored {:08x}, computed {:08x})", name,
+              stored_crc, actual_crc);
+  GOMBF_CHECK(container.version >= min_version && container.version <= max_version,
+              "{}: format version {} is not supported (this build reads versions {} to {})", name, container.version,
+              min_version, max_version);
+  const uint32_t section_count = reader.Get<uint32_t>();
+  GOMBF_CHECK(section_count < 4096, "{}: corrupt: {} sections", name, section_count);
+  for (uint32_t i = 0; i < section_count; ++i) {
+    ContainerSection section;
+    for (int c = 0; c < 4; ++c) section.tag.push_back(reader.Get<char>());
+    const uint64_t size = reader.Get<uint64_t>();
+    GOMBF_CHECK(size <= reader.Remaining(), "{}: truncated: section '{}' claims {} bytes, {} left", name,
+                section.tag, size, reader.Remaining());
+    section.bytes.resize(size);
+    for (uint64_t b = 0; b < size; ++b) section.bytes[b] = reader.Get<uint8_t>();
+    container.sections.push_back(std::move(section));
+  }
+  reader.ExpectEnd();
+  return container;
+}
+
+std::vector<uint8_t> ReadFileBytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  GOMBF_CHECK(in.good(), "{}: cannot open file for reading", path.string());
+  in.seekg(0, std::ios::end);
+  const auto size = static_cast<size_t>(in.tellg());
+  in.seekg(0);
+  std::vector<uint8_t> bytes(size);
+  in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
+  GOMBF_CHECK(in.good() || size == 0, "{}: read error", path.string());
+  return bytes;
+}
+
+void WriteFileAtomically(const std::filesystem::path& path, std::span<const uint8_t> bytes) {
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+  const std::filesystem::path temp = path.string() + ".partial";
+  {
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    GOMBF_CHECK(out.good(), "{}: cannot open file for writing", temp.string());
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    GOMBF_CHECK(out.good(), "{}: write failed (disk full?)", temp.string());
+  }
+  std::filesystem::rename(temp, path);
+}
+
+void WriteTextFileAtomically(const std::filesystem::path& path, std::string_view text) {
+  WriteFileAtomically(path, std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(text.data()), text.size()));
+}
+
+void WriteContainer(const std::filesystem::path& path, const Container& container) {
+  WriteFileAtomically(path, EncodeContainer(container));
+}
+
+Container ReadContainer(const std::filesystem::path& path, std::string_view expected_magic, uint32_t min_version,
+                        uint32_t max_version) {
+  GOMBF_CHECK(std::filesystem::exists(path), "{}: file does not exist", path.string());
+  const auto bytes = ReadFileBytes(path);
+  return DecodeContainer(bytes, expected_magic, min_version, max_version, path.string());
+}
+
+}  // namespace gombf

@@ -83,11 +83,20 @@ if(GOMBF_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  # One test binary per layer, from the co-located *_test.cc files.
+  # One test binary per layer, from the co-located *_test.cc files. Layers from `model` up also get
+  # tests/model_fixture.cc (the shared ICT model, imported once).
+  set(with_model_fixture OFF)
   foreach(layer ${GOMBF_LAYERS})
+    if(layer STREQUAL "model")
+      set(with_model_fixture ON)
+    endif()
     file(GLOB layer_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/gombf/${layer}/*_test.cc)
     if(layer_tests)
-      add_executable(gombf_${layer}_test ${layer_tests} ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_support.cc)
+      set(support ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_support.cc)
+      if(with_model_fixture)
+        list(APPEND support ${CMAKE_CURRENT_SOURCE_DIR}/tests/model_fixture.cc)
+      endif()
+      add_executable(gombf_${layer}_test ${layer_tests} ${support})
       target_include_directories(gombf_${layer}_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
       target_link_libraries(gombf_${layer}_test PRIVATE gombf_${layer} GTest::gtest GTest::gtest_main)
       target_compile_definitions(gombf_${layer}_test PRIVATE
@@ -97,7 +106,8 @@ if(GOMBF_BUILD_TESTS)
   endforeach()
   file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*_test.cc)
   if(cli_tests)
-    add_executable(gombf_cli_test ${cli_tests} ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_support.cc)
+    add_executable(gombf_cli_test ${cli_tests} ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_support.cc
+                                  ${CMAKE_CURRENT_SOURCE_DIR}/tests/model_fixture.cc)
     target_include_directories(gombf_cli_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
     target_link_libraries(gombf_cli_test PRIVATE gombf GTest::gtest GTest::gtest_main)
     target_compile_definitions(gombf_cli_test PRIVATE

@@ -2,6 +2,8 @@
 
 #include <zlib.h>
 
+#include <unistd.h>
+
 #include <fstream>
 
 namespace gombf {
@@ -128,7 +130,8 @@ std::vector<uint8_t> ReadFileBytes(const std::filesystem::path& path) {
 
 void WriteFileAtomically(const std::filesystem::path& path, std::span<const uint8_t> bytes) {
   if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
-  const std::filesystem::path temp = path.string() + ".partial";
+  // Unique per process: two processes may write the same file (parallel tests); the rename decides.
+  const std::filesystem::path temp = path.string() + ".partial." + std::to_string(getpid());
   {
     std::ofstream out(temp, std::ios::binary | std::ios::trunc);
     GOMBF_CHECK(out.good(), "{}: cannot open file for writing", temp.string());

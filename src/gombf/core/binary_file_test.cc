@@ -78,7 +78,7 @@ TEST(BinaryFile, AtomicWriteLeavesNoPartialFile) {
   const auto dir = testing::ScratchDir("binary_file");
   WriteContainer(dir / "a.tst", MakeContainer());
   EXPECT_TRUE(std::filesystem::exists(dir / "a.tst"));
-  EXPECT_FALSE(std::filesystem::exists(dir / "a.tst.partial." + std::to_string(getpid())));
+  EXPECT_FALSE(std::filesystem::exists(dir / ("a.tst.partial." + std::to_string(getpid()))));
   EXPECT_EQ(ReadContainer(dir / "a.tst", "GOMBFTST", 3, 3).sections.size(), 2u);
   EXPECT_THROW(ReadContainer(dir / "missing.tst", "GOMBFTST", 3, 3), Error);
 }

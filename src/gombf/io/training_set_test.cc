@@ -1,0 +1,188 @@
+#include "gombf/io/training_set.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "gombf/core/binary_file.h"
+#include "gombf/core/random.h"
+#include "gombf/io/detail/training_set_codec.h"
+#include "test_support.h"
+
+namespace gombf {
+namespace {
+
+TrainingSet MakeSet(const std::filesystem::path& folder, int count = 3, uint64_t seed = 1) {
+  Rng rng(seed);
+  TrainingSet set;
+  set.model_fingerprint = 0x0123456789abcdefull;
+  set.expression_names = {"jawOpen", "eyeBlink_L", "mouthSmile_R"};
+  for (int i = 0; i < count; ++i) {
+    TrainingSample s;
+    // One below the folder (stored relative), one outside it (absolute), one without an image.
+    if (i % 3 == 0) s.image = folder / "images" / ("face" + std::to_string(i) + ".jpg");
+    if (i % 3 == 1) s.image = "/elsewhere/photo.png";
+    s.focal_length_px = 1000 + UniformDouble(rng);
+    s.cx = 320.25;
+    s.cy = 239.75;
+    s.width = 640;
+    s.height = 480;
+    s.identity = Eigen::VectorXd::NullaryExpr(5, [&] { return StandardNormal(rng); });
+    s.expression = Eigen::VectorXd::NullaryExpr(3, [&] { return UniformDouble(rng); });
+    s.rotation = Eigen::Vector3d(0.1, -0.2, 1.0 / 3.0);
+    s.translation_cm = Eigen::Vector3d(1.5, -2.25, 60.0 + i);
+    s.displacement_px = Landmarks2D::NullaryExpr([&] { return StandardNormal(rng); });
+    s.landmarks_px = Landmarks2D::NullaryExpr([&] { return UniformDouble(rng, 0, 640); });
+    s.fit_residual = 0.0125 * i;
+    s.source = i % 2 ? "synth-phong" : "helen-train";
+    set.samples.push_back(s);
+  }
+  return set;
+}
+
+void ExpectSameSets(const TrainingSet& a, const TrainingSet& b) {
+  EXPECT_EQ(a.model_fingerprint, b.model_fingerprint);
+  EXPECT_EQ(a.expression_names, b.expression_names);
+  ASSERT_EQ(a.samples.size(), b.samples.size());
+  for (size_t i = 0; i < a.samples.size(); ++i) {
+    const auto &x = a.samples[i], &y = b.samples[i];
+    EXPECT_EQ(x.image, y.image) << i;
+    EXPECT_EQ(x.focal_length_px, y.focal_length_px);
+    EXPECT_EQ(x.cx, y.cx);
+    EXPECT_EQ(x.cy, y.cy);
+    EXPECT_EQ(x.width, y.width);
+    EXPECT_EQ(x.height, y.height);
+    EXPECT_EQ(x.identity, y.identity);
+    EXPECT_EQ(x.expression, y.expression);
+    EXPECT_EQ(x.rotation, y.rotation);
+    EXPECT_EQ(x.translation_cm, y.translation_cm);
+    EXPECT_EQ(x.displacement_px, y.displacement_px);
+    EXPECT_EQ(x.landmarks_px, y.landmarks_px);
+    EXPECT_EQ(x.fit_residual, y.fit_residual);
+    EXPECT_EQ(x.source, y.source);
+  }
+}
+
+std::string MessageOf(const std::function<void()>& action) {
+  try {
+    action();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(TrainingSet, RoundTripIsExact) {
+  const auto dir = testing::ScratchDir("training_set_round_trip");
+  const TrainingSet set = MakeSet(dir, 7);
+  const auto path = dir / "set.gds";
+  WriteTrainingSet(path, set);
+  ExpectSameSets(set, ReadTrainingSet(path));
+}
+
+TEST(TrainingSet, ImagePathsBelowTheFolderAreStoredRelative) {
+  const auto dir = testing::ScratchDir("training_set_relative");
+  WriteTrainingSet(dir / "set.gds", MakeSet(dir, 2));
+  // Moving the folder keeps the images found: the stored path is relative to the .gds.
+  const auto moved = dir.parent_path() / "training_set_relative_moved";
+  std::filesystem::remove_all(moved);
+  std::filesystem::rename(dir, moved);
+  const TrainingSet back = ReadTrainingSet(moved / "set.gds");
+  EXPECT_EQ(back.samples[0].image, moved / "images" / "face0.jpg");
+  EXPECT_EQ(back.samples[1].image, std::filesystem::path("/elsewhere/photo.png"));
+  std::filesystem::remove_all(moved);
+}
+
+TEST(TrainingSet, EmptySetRoundTrips) {
+  const auto dir = testing::ScratchDir("training_set_empty");
+  TrainingSet set;
+  set.model_fingerprint = 42;
+  WriteTrainingSet(dir / "empty.gds", set);
+  ExpectSameSets(set, ReadTrainingSet(dir / "empty.gds"));
+}
+
+TEST(TrainingSet, RejectsTruncationAndBitFlipsNamingTheFile) {
+  const auto dir = testing::ScratchDir("training_set_corrupt");
+  const auto bytes = detail::EncodeTrainingSet(MakeSet(dir, 2), dir);
+  for (size_t size : {size_t{0}, size_t{10}, bytes.size() / 2, bytes.size() - 1}) {
+    const auto path = dir / "cut.gds";
+    WriteFileAtomically(path, std::span(bytes).first(size));
+    EXPECT_NE(MessageOf([&] { ReadTrainingSet(path); }).find("cut.gds"), std::string::npos) << size;
+  }
+  for (size_t at : {size_t{20}, bytes.size() / 3, bytes.size() - 10}) {
+    auto flipped = bytes;
+    flipped[at] ^= 0x04;
+    const auto path = dir / "flipped.gds";
+    WriteFileAtomically(path, flipped);
+    const std::string message = MessageOf([&] { ReadTrainingSet(path); });
+    EXPECT_NE(message.find("flipped.gds"), std::string::npos) << message;
+    EXPECT_NE(message.find("checksum"), std::string::npos) << message;
+  }
+  EXPECT_NE(MessageOf([&] { ReadTrainingSet(dir / "absent.gds"); }).find("does not exist"), std::string::npos);
+}
+
+TEST(TrainingSet, RejectsNaNNamingSampleAndField) {
+  const auto dir = testing::ScratchDir("training_set_nan");
+  TrainingSet set = MakeSet(dir, 3);
+  set.samples[2].translation_cm[1] = std::numeric_limits<double>::quiet_NaN();
+  // The writer refuses it…
+  const std::string on_write = MessageOf([&] { WriteTrainingSet(dir / "nan.gds", set); });
+  EXPECT_NE(on_write.find("sample 2: translation_cm[1]"), std::string::npos) << on_write;
+  EXPECT_FALSE(std::filesystem::exists(dir / "nan.gds"));
+  // …and so does the reader, for a file written by something else.
+  WriteFileAtomically(dir / "nan.gds", detail::EncodeTrainingSet(set, dir));
+  const std::string on_read = MessageOf([&] { ReadTrainingSet(dir / "nan.gds"); });
+  EXPECT_NE(on_read.find("nan.gds"), std::string::npos) << on_read;
+  EXPECT_NE(on_read.find("sample 2: translation_cm[1] is not finite"), std::string::npos) << on_read;
+
+  set = MakeSet(dir, 3);
+  set.samples[1].landmarks_px(0, 5) = std::numeric_limits<double>::infinity();
+  WriteFileAtomically(dir / "inf.gds", detail::EncodeTrainingSet(set, dir));
+  EXPECT_NE(MessageOf([&] { ReadTrainingSet(dir / "inf.gds"); }).find("sample 1: landmarks_px[10]"),
+            std::string::npos);
+}
+
+TEST(TrainingSet, RejectsInconsistentSizes) {
+  const auto dir = testing::ScratchDir("training_set_sizes");
+  TrainingSet set = MakeSet(dir, 3);
+  set.samples[1].identity.resize(4);
+  WriteFileAtomically(dir / "identity.gds", detail::EncodeTrainingSet(set, dir));
+  const std::string identity = MessageOf([&] { ReadTrainingSet(dir / "identity.gds"); });
+  EXPECT_NE(identity.find("sample 1: identity has 4 coefficients but sample 0 has 5"), std::string::npos)
+      << identity;
+
+  set = MakeSet(dir, 3);
+  set.samples[2].expression.resize(2);
+  const std::string expression = MessageOf([&] { WriteTrainingSet(dir / "expression.gds", set); });
+  EXPECT_NE(expression.find("sample 2: expression has 2 coefficients but the set names 3 expressions"),
+            std::string::npos)
+      << expression;
+}
+
+TEST(TrainingSet, ReadTrainingSetsConcatenatesAndNamesTheMismatchingFile) {
+  const auto dir = testing::ScratchDir("training_set_concat");
+  const TrainingSet a = MakeSet(dir, 2, 1), b = MakeSet(dir, 3, 2);
+  WriteTrainingSet(dir / "a.gds", a);
+  WriteTrainingSet(dir / "b.gds", b);
+  const TrainingSet both = ReadTrainingSets({dir / "a.gds", dir / "b.gds"});
+  ASSERT_EQ(both.samples.size(), 5u);
+  EXPECT_EQ(both.samples[2].landmarks_px, b.samples[0].landmarks_px);
+  EXPECT_EQ(both.samples[1].identity, a.samples[1].identity);
+
+  TrainingSet other_model = b;
+  other_model.model_fingerprint ^= 1;
+  WriteTrainingSet(dir / "other_model.gds", other_model);
+  const std::string model = MessageOf([&] { ReadTrainingSets({dir / "a.gds", dir / "other_model.gds"}); });
+  EXPECT_NE(model.find("other_model.gds: made with a different face model"), std::string::npos) << model;
+
+  TrainingSet other_names = b;
+  other_names.expression_names[1] = "browDown_L";
+  WriteTrainingSet(dir / "other_names.gds", other_names);
+  const std::string names = MessageOf([&] { ReadTrainingSets({dir / "a.gds", dir / "other_names.gds"}); });
+  EXPECT_NE(names.find("other_names.gds: expression names differ"), std::string::npos) << names;
+  EXPECT_NE(names.find("'browDown_L' vs 'eyeBlink_L'"), std::string::npos) << names;
+}
+
+}  // namespace
+}  // namespace gombf

@@ -8,6 +8,7 @@
 #include "gombf/core/binary_file.h"
 #include "gombf/core/random.h"
 #include "gombf/io/detail/training_set_codec.h"
+#include "error_message.h"
 #include "test_support.h"
 
 namespace gombf {
@@ -64,15 +65,6 @@ void ExpectSameSets(const TrainingSet& a, const TrainingSet& b) {
   }
 }
 
-std::string MessageOf(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 TEST(TrainingSet, RoundTripIsExact) {
   const auto dir = testing::ScratchDir("training_set_round_trip");
   const TrainingSet set = MakeSet(dir, 7);
@@ -108,18 +100,18 @@ TEST(TrainingSet, RejectsTruncationAndBitFlipsNamingTheFile) {
   for (size_t size : {size_t{0}, size_t{10}, bytes.size() / 2, bytes.size() - 1}) {
     const auto path = dir / "cut.gds";
     WriteFileAtomically(path, std::span(bytes).first(size));
-    EXPECT_NE(MessageOf([&] { ReadTrainingSet(path); }).find("cut.gds"), std::string::npos) << size;
+    EXPECT_NE(testing::ErrorMessageOf([&] { ReadTrainingSet(path); }).find("cut.gds"), std::string::npos) << size;
   }
   for (size_t at : {size_t{20}, bytes.size() / 3, bytes.size() - 10}) {
     auto flipped = bytes;
     flipped[at] ^= 0x04;
     const auto path = dir / "flipped.gds";
     WriteFileAtomically(path, flipped);
-    const std::string message = MessageOf([&] { ReadTrainingSet(path); });
+    const std::string message = testing::ErrorMessageOf([&] { ReadTrainingSet(path); });
     EXPECT_NE(message.find("flipped.gds"), std::string::npos) << message;
     EXPECT_NE(message.find("checksum"), std::string::npos) << message;
   }
-  EXPECT_NE(MessageOf([&] { ReadTrainingSet(dir / "absent.gds"); }).find("does not exist"), std::string::npos);
+  EXPECT_NE(testing::ErrorMessageOf([&] { ReadTrainingSet(dir / "absent.gds"); }).find("does not exist"), std::string::npos);
 }
 
 TEST(TrainingSet, RejectsNaNNamingSampleAndField) {
@@ -127,19 +119,19 @@ TEST(TrainingSet, RejectsNaNNamingSampleAndField) {
   TrainingSet set = MakeSet(dir, 3);
   set.samples[2].translation_cm[1] = std::numeric_limits<double>::quiet_NaN();
   // The writer refuses it…
-  const std::string on_write = MessageOf([&] { WriteTrainingSet(dir / "nan.gds", set); });
+  const std::string on_write = testing::ErrorMessageOf([&] { WriteTrainingSet(dir / "nan.gds", set); });
   EXPECT_NE(on_write.find("sample 2: translation_cm[1]"), std::string::npos) << on_write;
   EXPECT_FALSE(std::filesystem::exists(dir / "nan.gds"));
   // …and so does the reader, for a file written by something else.
   WriteFileAtomically(dir / "nan.gds", detail::EncodeTrainingSet(set, dir));
-  const std::string on_read = MessageOf([&] { ReadTrainingSet(dir / "nan.gds"); });
+  const std::string on_read = testing::ErrorMessageOf([&] { ReadTrainingSet(dir / "nan.gds"); });
   EXPECT_NE(on_read.find("nan.gds"), std::string::npos) << on_read;
   EXPECT_NE(on_read.find("sample 2: translation_cm[1] is not finite"), std::string::npos) << on_read;
 
   set = MakeSet(dir, 3);
   set.samples[1].landmarks_px(0, 5) = std::numeric_limits<double>::infinity();
   WriteFileAtomically(dir / "inf.gds", detail::EncodeTrainingSet(set, dir));
-  EXPECT_NE(MessageOf([&] { ReadTrainingSet(dir / "inf.gds"); }).find("sample 1: landmarks_px[10]"),
+  EXPECT_NE(testing::ErrorMessageOf([&] { ReadTrainingSet(dir / "inf.gds"); }).find("sample 1: landmarks_px[10]"),
             std::string::npos);
 }
 
@@ -148,13 +140,13 @@ TEST(TrainingSet, RejectsInconsistentSizes) {
   TrainingSet set = MakeSet(dir, 3);
   set.samples[1].identity.resize(4);
   WriteFileAtomically(dir / "identity.gds", detail::EncodeTrainingSet(set, dir));
-  const std::string identity = MessageOf([&] { ReadTrainingSet(dir / "identity.gds"); });
+  const std::string identity = testing::ErrorMessageOf([&] { ReadTrainingSet(dir / "identity.gds"); });
   EXPECT_NE(identity.find("sample 1: identity has 4 coefficients but sample 0 has 5"), std::string::npos)
       << identity;
 
   set = MakeSet(dir, 3);
   set.samples[2].expression.resize(2);
-  const std::string expression = MessageOf([&] { WriteTrainingSet(dir / "expression.gds", set); });
+  const std::string expression = testing::ErrorMessageOf([&] { WriteTrainingSet(dir / "expression.gds", set); });
   EXPECT_NE(expression.find("sample 2: expression has 2 coefficients but the set names 3 expressions"),
             std::string::npos)
       << expression;
@@ -173,13 +165,13 @@ TEST(TrainingSet, ReadTrainingSetsConcatenatesAndNamesTheMismatchingFile) {
   TrainingSet other_model = b;
   other_model.model_fingerprint ^= 1;
   WriteTrainingSet(dir / "other_model.gds", other_model);
-  const std::string model = MessageOf([&] { ReadTrainingSets({dir / "a.gds", dir / "other_model.gds"}); });
+  const std::string model = testing::ErrorMessageOf([&] { ReadTrainingSets({dir / "a.gds", dir / "other_model.gds"}); });
   EXPECT_NE(model.find("other_model.gds: made with a different face model"), std::string::npos) << model;
 
   TrainingSet other_names = b;
   other_names.expression_names[1] = "browDown_L";
   WriteTrainingSet(dir / "other_names.gds", other_names);
-  const std::string names = MessageOf([&] { ReadTrainingSets({dir / "a.gds", dir / "other_names.gds"}); });
+  const std::string names = testing::ErrorMessageOf([&] { ReadTrainingSets({dir / "a.gds", dir / "other_names.gds"}); });
   EXPECT_NE(names.find("other_names.gds: expression names differ"), std::string::npos) << names;
   EXPECT_NE(names.find("'browDown_L' vs 'eyeBlink_L'"), std::string::npos) << names;
 }

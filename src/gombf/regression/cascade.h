@@ -1,0 +1,118 @@
+// GoMBF-Cascade (paper Eq. 9, IV.C): T stages, each a StageRegressor fed with shape-indexed pixels
+// extracted at the current landmarks (projected model + D). This header is the contract between the
+// regression layer and the tracker.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "gombf/core/binary_file.h"
+#include "gombf/geometry/camera.h"
+#include "gombf/geometry/face_projection.h"
+#include "gombf/geometry/motion_vector.h"
+#include "gombf/model/landmark_basis.h"
+#include "gombf/regression/shape_indexed_features.h"
+#include "gombf/regression/stage_regressor.h"
+
+namespace gombf {
+
+struct CascadeOptions {
+  StageOptions stage;
+  int stages = 10;           // T
+  int num_features = 600;    // M shape-indexed feature points per stage
+  // Feature points are sampled in a disc of this radius around a landmark of the mean shape, in
+  // outer-eye distances (see shape_indexed_features.h).
+  double feature_radius = 0.25;
+  // Training pairs per image (IV.C.1): random expression / rotation / translation starts, D = 0.
+  int random_expression_starts = 30;
+  int random_rotation_starts = 8;
+  int random_translation_starts = 8;
+  double rotation_sigma_deg = 5.0;     // σ of each Euler angle perturbation
+  // σ of the x and y translation perturbation in cm (a face is ~9 cm between the outer eye corners, so
+  // this is a fixed fraction of the face size at any distance); z is perturbed by
+  // N(0, translation_depth_sigma_fraction · t_z), i.e. a relative change of the face's image scale.
+  double translation_sigma_cm = 1.0;
+  double translation_depth_sigma_fraction = 0.05;
+  uint64_t seed = 1;
+  int threads = 0;           // 0: all cores; results do not depend on it
+  void Validate() const;     // fails naming the bad option
+
+  int starts_per_image() const {
+    return random_expression_starts + random_rotation_starts + random_translation_starts;
+  }
+  void Serialize(ByteWriter& writer) const;
+  static CascadeOptions Deserialize(ByteReader& reader);
+};
+
+// The trained cascade plus everything prediction needs.
+class CascadeRegressor {
+ public:
+  struct Stage {
+    ShapeIndexedFeatures features;  // M points, re-sampled per stage
+    StageRegressor regressor;
+  };
+
+  // Reusable buffers for the per-frame path: after the first call with a given model size, Predict and
+  // PredictMany allocate nothing. One per thread.
+  struct Workspace {
+    ProjectionWorkspace projection;
+    Eigen::VectorXd expression;     // m_exp
+    Eigen::Matrix3Xd points_in_cam; // 3×S
+    std::vector<uint8_t> pixels;    // M
+    std::vector<float> delta;       // P
+    Eigen::VectorXd current;        // P
+    Eigen::VectorXd sum;            // P, for PredictMany
+  };
+
+  CascadeRegressor() = default;
+  CascadeRegressor(CascadeOptions options, FeatureReference reference, int num_expressions)
+      : options_(std::move(options)), reference_(std::move(reference)), num_expressions_(num_expressions) {}
+
+  const CascadeOptions& options() const { return options_; }
+  const FeatureReference& reference() const { return reference_; }
+  int num_stages() const { return static_cast<int>(stages_.size()); }
+  int num_expressions() const { return num_expressions_; }
+  MotionLayout layout() const { return {num_expressions_}; }
+  const std::vector<Stage>& stages() const { return stages_; }
+  void AddStage(Stage stage);
+
+  // Runs all stages from `start` on a grey 8-bit image and returns the result: per stage, the landmarks
+  // of the current P (projected model landmarks, contour re-selected for the current pose, plus D), the
+  // stage's pixels at them, P += the stage's ΔP. `selection` (may be null) receives the contour choice,
+  // re-selected for the returned P. `max_stages` < 0 runs every stage.
+  MotionVector Predict(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
+                       const PinholeCamera& camera, const MotionVector& start, LandmarkSelection* selection,
+                       Workspace* workspace = nullptr, int max_stages = -1) const;
+
+  // The mean of Predict over several starts (the tracker's L starts, paper IV.C.2). Euler angles are
+  // averaged component-wise (the results of one frame differ by a few degrees at most). `selection`
+  // receives the contour choice for the mean.
+  MotionVector PredictMany(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
+                           const PinholeCamera& camera, std::span<const MotionVector> starts,
+                           LandmarkSelection* selection, Workspace* workspace = nullptr) const;
+
+  // Applies stage `stage` once in place: the building block of Predict, also used by the trainer.
+  void ApplyStage(int stage, const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
+                  const PinholeCamera& camera, Eigen::VectorXd& motion_flat, Workspace& workspace) const;
+
+  // The 68 landmarks (with D) for a flat motion vector, contour re-selected; no allocation.
+  Landmarks2D CurrentLandmarks(const PersonalizedLandmarkBasis& basis, const PinholeCamera& camera,
+                               const Eigen::VectorXd& motion_flat, Workspace& workspace,
+                               LandmarkSelection* selection = nullptr) const;
+
+  // Stored by tracker_file.h (.gmbf), one section per part.
+ private:
+  CascadeOptions options_;
+  FeatureReference reference_;
+  int num_expressions_ = 0;
+  std::vector<Stage> stages_;
+};
+
+}  // namespace gombf

@@ -1,0 +1,75 @@
+// Shape-indexed pixel features (paper IV.C.3, after Cao et al. [2]): M feature points sampled around
+// the landmarks of a reference shape, each stored as a Delaunay triangle of the 68 landmarks plus
+// barycentric coordinates. At run time a point is re-placed on the current landmarks by the same
+// barycentric weights, so the features follow any similarity (indeed any affine) motion of the face.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "gombf/core/binary_file.h"
+#include "gombf/core/landmarks.h"
+
+namespace gombf {
+
+// The mean training shape in a normalised frame (similarity-aligned: centroid at the origin, outer eye
+// corners 1 unit apart, eyes horizontal) and its Delaunay triangulation.
+struct FeatureReference {
+  Landmarks2D mean_landmarks = Landmarks2D::Zero();   // normalised frame (unit outer-eye distance)
+  std::vector<std::array<uint8_t, 3>> triangles;      // landmark indices, from cv::Subdiv2D
+
+  // Generalised Procrustes mean of the given shapes (each in pixels), then Delaunay.
+  static FeatureReference FromShapes(const std::vector<Landmarks2D>& shapes_px);
+  // Delaunay triangulation of given normalised landmarks.
+  static FeatureReference FromMeanShape(const Landmarks2D& mean_normalised);
+
+  void Serialize(ByteWriter& writer) const;
+  static FeatureReference Deserialize(ByteReader& reader);
+};
+
+// One feature point: pixel = Σ weight[k] · landmark[corner[k]]. Weights sum to 1; a point outside the
+// landmarks' hull uses its closest triangle, so some weights may be (slightly) negative.
+struct ShapeIndexedPoint {
+  std::array<uint8_t, 3> corner{};
+  std::array<float, 3> weight{};
+};
+
+class ShapeIndexedFeatures {
+ public:
+  ShapeIndexedFeatures() = default;
+  explicit ShapeIndexedFeatures(std::vector<ShapeIndexedPoint> points) : points_(std::move(points)) {}
+
+  // M points: each around a uniformly chosen landmark of the reference mean shape, offset uniformly in a
+  // disc of `radius` (in outer-eye distances), indexed by its closest Delaunay triangle. Seeded.
+  static ShapeIndexedFeatures Sample(const FeatureReference& reference, int count, double radius, uint64_t seed);
+
+  int size() const { return static_cast<int>(points_.size()); }
+  const std::vector<ShapeIndexedPoint>& points() const { return points_; }
+
+  // Where the points fall for given landmarks (2×M, pixels).
+  Eigen::Matrix2Xd Positions(const Landmarks2D& landmarks_px) const;
+  // Grey values (bilinear, rounded to 8 bits) at the points for the given landmarks; `grey` is CV_8UC1.
+  // Points outside the image read the nearest border pixel. Writes size() bytes; no allocation.
+  void Extract(const cv::Mat& grey, const Landmarks2D& landmarks_px, uint8_t* pixels) const;
+
+  void Serialize(ByteWriter& writer) const;
+  static ShapeIndexedFeatures Deserialize(ByteReader& reader);
+
+ private:
+  std::vector<ShapeIndexedPoint> points_;
+};
+
+// The similarity (scale·rotation, translation) that maps `from` onto `to` best in least squares.
+struct Similarity2D {
+  Eigen::Matrix2d scaled_rotation = Eigen::Matrix2d::Identity();
+  Eigen::Vector2d translation = Eigen::Vector2d::Zero();
+  Eigen::Vector2d Apply(const Eigen::Vector2d& p) const { return scaled_rotation * p + translation; }
+};
+Similarity2D FitSimilarity(const Landmarks2D& from, const Landmarks2D& to);
+
+}  // namespace gombf

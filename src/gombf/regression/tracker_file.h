@@ -1,0 +1,63 @@
+// The .gmbf tracker file: a trained cascade plus what the tracker needs at run time, in a gombf
+// container (core/binary_file.h), magic "GOMBFTRK", version 1. A file written after every training
+// stage is also the checkpoint that `gombf train --resume` continues from.
+//
+// Sections (in this order; every section must be present):
+//   HEAD  u64 face-model fingerprint; u32 count + strings: expression names (model order)
+//   OPTS  CascadeOptions (see CascadeOptions::Serialize)
+//   FREF  FeatureReference: mean normalised landmarks (2×68 f64 matrix), Delaunay triangles
+//   FEAT  u32 stage count; per stage the M feature points (ShapeIndexedFeatures::Serialize)
+//   STGS  u32 stage count; per stage StageRegressor::Serialize
+//   TEXP  the training expression set: m_exp × N f64 matrix, one column per training image (IV.C.2)
+//   TRST  training state: stages planned, stages trained, training-data fingerprint, data paths
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "gombf/model/face_model.h"
+#include "gombf/regression/cascade.h"
+
+namespace gombf {
+
+inline constexpr char kTrackerMagic[] = "GOMBFTRK";
+inline constexpr uint32_t kTrackerVersion = 1;
+
+// What `--resume` needs beyond the stages: the pairs are re-generated from the options' seed and the
+// earlier stages re-applied, so nothing per pair is stored.
+struct TrackerTrainingState {
+  int stages_planned = 0;             // T asked for
+  uint64_t training_data_fingerprint = 0;  // of the labels and image paths used (see cascade_trainer.h)
+  int training_images = 0;
+  std::vector<std::string> data_files;  // the .gds files, as given
+};
+
+struct Tracker {
+  uint64_t model_fingerprint = 0;             // FaceModel::Fingerprint() of the training labels' model
+  std::vector<std::string> expression_names;  // the model's, in δ order
+  CascadeRegressor cascade;
+  Eigen::MatrixXd training_expressions;       // m_exp × N_images: every training δ (L-nearest init)
+  TrackerTrainingState training;
+
+  // False for a checkpoint that stopped before its planned stages.
+  bool complete() const { return cascade.num_stages() >= training.stages_planned; }
+};
+
+void WriteTrackerFile(const std::filesystem::path& path, const Tracker& tracker);  // atomic
+// Reads and validates (container checksum, section sizes, consistency of stages and options).
+Tracker ReadTrackerFile(const std::filesystem::path& path);
+// Same, and fails naming both fingerprints when the tracker was trained with another face model
+// (or the expression names differ).
+Tracker ReadTrackerFile(const std::filesystem::path& path, const FaceModel& model);
+void CheckTrackerMatchesModel(const Tracker& tracker, const FaceModel& model, const std::string& name_for_errors);
+
+// In-memory forms, for tests and fuzzing.
+std::vector<uint8_t> EncodeTrackerFile(const Tracker& tracker);
+Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& name_for_errors);
+
+}  // namespace gombf

@@ -21,6 +21,13 @@ std::string ByteReader::GetString() {
   return text;
 }
 
+std::span<const uint8_t> ByteReader::GetBytes(size_t count) {
+  Need(count, "byte block");
+  const auto block = bytes_.subspan(offset_, count);
+  offset_ += count;
+  return block;
+}
+
 void ByteReader::Need(size_t count, std::string_view what) const {
   GOMBF_CHECK(count <= Remaining(), "{}: truncated: a {} needs {} bytes at offset {} but only {} are left", context_,
               what, count, offset_, Remaining());
@@ -37,6 +44,18 @@ bool Container::HasSection(std::string_view tag) const {
 }
 
 const ContainerSection& Container::Section(std::string_view tag, std::string_view file_for_errors) const {
+  for (const auto& section : sections)
+    if (section.tag == tag) return section;
+  Fail("{}: required section '{}' is missing", file_for_errors, tag);
+}
+
+bool ContainerView::HasSection(std::string_view tag) const {
+  for (const auto& section : sections)
+    if (section.tag == tag) return true;
+  return false;
+}
+
+const ContainerSectionView& ContainerView::Section(std::string_view tag, std::string_view file_for_errors) const {
   for (const auto& section : sections)
     if (section.tag == tag) return section;
   Fail("{}: required section '{}' is missing", file_for_errors, tag);
@@ -79,8 +98,8 @@ std::vector<uint8_t> EncodeContainer(const Container& container) {
   return std::move(writer.bytes());
 }
 
-Container DecodeContainer(std::span<const uint8_t> bytes, std::string_view expected_magic, uint32_t min_version,
-                          uint32_t max_version, const std::string& name) {
+ContainerView DecodeContainerView(std::span<const uint8_t> bytes, std::string_view expected_magic,
+                                  uint32_t min_version, uint32_t max_version, const std::string& name) {
   constexpr size_t kHeader = 8 + 4 + 4;
   GOMBF_CHECK(bytes.size() >= kHeader + 4, "{}: not a gombf file: only {} bytes", name, bytes.size());
   const std::string magic(reinterpret_cast<const char*>(bytes.data()), 8);
@@ -91,7 +110,7 @@ Container DecodeContainer(std::span<const uint8_t> bytes, std::string_view expec
   const uint32_t actual_crc = Crc32(bytes.first(bytes.size() - 4));
   ByteReader reader(bytes.first(bytes.size() - 4), name);
   for (int i = 0; i < 8; ++i) reader.Get<char>();
-  Container container;
+  ContainerView container;
   container.magic = magic;
   container.version = reader.Get<uint32_t>();
   // Checksum first: a flipped bit in the version field is corruption, not a newer format.
@@ -103,16 +122,26 @@ Container DecodeContainer(std::span<const uint8_t> bytes, std::string_view expec
   const uint32_t section_count = reader.Get<uint32_t>();
   GOMBF_CHECK(section_count < 4096, "{}: corrupt: {} sections", name, section_count);
   for (uint32_t i = 0; i < section_count; ++i) {
-    ContainerSection section;
+    ContainerSectionView section;
     for (int c = 0; c < 4; ++c) section.tag.push_back(reader.Get<char>());
     const uint64_t size = reader.Get<uint64_t>();
     GOMBF_CHECK(size <= reader.Remaining(), "{}: truncated: section '{}' claims {} bytes, {} left", name,
                 section.tag, size, reader.Remaining());
-    section.bytes.resize(size);
-    for (uint64_t b = 0; b < size; ++b) section.bytes[b] = reader.Get<uint8_t>();
+    section.bytes = reader.GetBytes(size);
     container.sections.push_back(std::move(section));
   }
   reader.ExpectEnd();
+  return container;
+}
+
+Container DecodeContainer(std::span<const uint8_t> bytes, std::string_view expected_magic, uint32_t min_version,
+                          uint32_t max_version, const std::string& name) {
+  const ContainerView view = DecodeContainerView(bytes, expected_magic, min_version, max_version, name);
+  Container container;
+  container.magic = view.magic;
+  container.version = view.version;
+  for (const auto& section : view.sections)
+    container.sections.push_back({section.tag, std::vector<uint8_t>(section.bytes.begin(), section.bytes.end())});
   return container;
 }
 

@@ -78,6 +78,8 @@ class ByteReader {
     return value;
   }
   std::string GetString();
+  // The next `count` raw bytes (a view into the buffer), bounds-checked.
+  std::span<const uint8_t> GetBytes(size_t count);
   template <typename T>
     requires std::is_trivially_copyable_v<T>
   std::vector<T> GetVector() {
@@ -137,6 +139,21 @@ struct Container {
   bool HasSection(std::string_view tag) const;
 };
 
+// A validated container whose section payloads are views into the caller's buffer (no copy): for
+// large files (the 40 MB face model) that are decoded once right after reading.
+struct ContainerSectionView {
+  std::string tag;
+  std::span<const uint8_t> bytes;
+};
+struct ContainerView {
+  std::string magic;
+  uint32_t version = 0;
+  std::vector<ContainerSectionView> sections;
+
+  const ContainerSectionView& Section(std::string_view tag, std::string_view file_for_errors) const;
+  bool HasSection(std::string_view tag) const;
+};
+
 // Serialises, with checksum. Writes to a temporary file beside `path` and renames it into place, so a
 // crash or interrupt never leaves a half-written file under the final name.
 void WriteContainer(const std::filesystem::path& path, const Container& container);
@@ -148,6 +165,10 @@ Container ReadContainer(const std::filesystem::path& path, std::string_view expe
                         uint32_t min_version, uint32_t max_version);
 Container DecodeContainer(std::span<const uint8_t> bytes, std::string_view expected_magic, uint32_t min_version,
                           uint32_t max_version, const std::string& name_for_errors);
+
+// Same checks as DecodeContainer; the views stay valid as long as `bytes` does.
+ContainerView DecodeContainerView(std::span<const uint8_t> bytes, std::string_view expected_magic,
+                                  uint32_t min_version, uint32_t max_version, const std::string& name_for_errors);
 
 uint32_t Crc32(std::span<const uint8_t> bytes);
 // 64-bit FNV-1a fingerprint, used to tie trackers and training sets to the face model they were made with.

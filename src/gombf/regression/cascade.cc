@@ -1,0 +1,171 @@
+#include "gombf/regression/cascade.h"
+
+#include <cmath>
+
+#include "gombf/core/error.h"
+#include "gombf/geometry/contour.h"
+#include "gombf/geometry/rotation.h"
+
+namespace gombf {
+
+void CascadeOptions::Validate() const {
+  stage.Validate();
+  GOMBF_CHECK(stages >= 1 && stages <= 1000, "cascade options: stages = {} (expected 1..1000)", stages);
+  GOMBF_CHECK(num_features >= 2 && num_features <= 65535, "cascade options: features = {} (expected 2..65535)",
+              num_features);
+  GOMBF_CHECK(std::isfinite(feature_radius) && feature_radius >= 0 && feature_radius <= 10,
+              "cascade options: feature radius {} (expected 0..10 outer-eye distances)", feature_radius);
+  GOMBF_CHECK(random_expression_starts >= 0 && random_rotation_starts >= 0 && random_translation_starts >= 0 &&
+                  starts_per_image() >= 1 && starts_per_image() <= 10000,
+              "cascade options: starts per image {}+{}+{} (each >= 0, total 1..10000)", random_expression_starts,
+              random_rotation_starts, random_translation_starts);
+  GOMBF_CHECK(std::isfinite(rotation_sigma_deg) && rotation_sigma_deg >= 0 && rotation_sigma_deg <= 90,
+              "cascade options: rotation sigma {} deg (expected 0..90)", rotation_sigma_deg);
+  GOMBF_CHECK(std::isfinite(translation_sigma_cm) && translation_sigma_cm >= 0 && translation_sigma_cm <= 100,
+              "cascade options: translation sigma {} cm (expected 0..100)", translation_sigma_cm);
+  GOMBF_CHECK(std::isfinite(translation_depth_sigma_fraction) && translation_depth_sigma_fraction >= 0 &&
+                  translation_depth_sigma_fraction < 1,
+              "cascade options: depth sigma fraction {} (expected 0..1)", translation_depth_sigma_fraction);
+  GOMBF_CHECK(threads >= 0, "cascade options: threads = {} (0 means all cores)", threads);
+}
+
+// Every option that changes what training produces; `threads` does not, so it is not stored (a file
+// is the same whatever the thread count).
+void CascadeOptions::Serialize(ByteWriter& writer) const {
+  writer.Put<uint8_t>(static_cast<uint8_t>(stage.kind));
+  writer.Put<int32_t>(stage.ferns_per_modality);
+  writer.Put<int32_t>(stage.ferns);
+  writer.Put<int32_t>(stage.depth);
+  writer.Put<double>(stage.shrinkage);
+  writer.Put<double>(stage.ridge_lambda);
+  writer.Put<uint8_t>(static_cast<uint8_t>(stage.leaf_precision));
+  writer.Put<int32_t>(stages);
+  writer.Put<int32_t>(num_features);
+  writer.Put<double>(feature_radius);
+  writer.Put<int32_t>(random_expression_starts);
+  writer.Put<int32_t>(random_rotation_starts);
+  writer.Put<int32_t>(random_translation_starts);
+  writer.Put<double>(rotation_sigma_deg);
+  writer.Put<double>(translation_sigma_cm);
+  writer.Put<double>(translation_depth_sigma_fraction);
+  writer.Put<uint64_t>(seed);
+}
+
+CascadeOptions CascadeOptions::Deserialize(ByteReader& reader) {
+  CascadeOptions options;
+  const uint8_t kind = reader.Get<uint8_t>();
+  GOMBF_CHECK(kind <= static_cast<uint8_t>(RegressorKind::kEsr), "{}: unknown regressor kind {}", reader.context(), kind);
+  options.stage.kind = static_cast<RegressorKind>(kind);
+  options.stage.ferns_per_modality = reader.Get<int32_t>();
+  options.stage.ferns = reader.Get<int32_t>();
+  options.stage.depth = reader.Get<int32_t>();
+  options.stage.shrinkage = reader.Get<double>();
+  options.stage.ridge_lambda = reader.Get<double>();
+  const uint8_t precision = reader.Get<uint8_t>();
+  GOMBF_CHECK(precision <= static_cast<uint8_t>(LeafPrecision::kInt8), "{}: unknown leaf precision {}",
+              reader.context(), precision);
+  options.stage.leaf_precision = static_cast<LeafPrecision>(precision);
+  options.stages = reader.Get<int32_t>();
+  options.num_features = reader.Get<int32_t>();
+  options.feature_radius = reader.Get<double>();
+  options.random_expression_starts = reader.Get<int32_t>();
+  options.random_rotation_starts = reader.Get<int32_t>();
+  options.random_translation_starts = reader.Get<int32_t>();
+  options.rotation_sigma_deg = reader.Get<double>();
+  options.translation_sigma_cm = reader.Get<double>();
+  options.translation_depth_sigma_fraction = reader.Get<double>();
+  options.seed = reader.Get<uint64_t>();
+  try {
+    options.Validate();
+  } catch (const Error& e) {
+    Fail("{}: {}", reader.context(), e.what());
+  }
+  return options;
+}
+
+void CascadeRegressor::AddStage(Stage stage) {
+  GOMBF_CHECK(stage.regressor.output_size() == layout().size(),
+              "cascade: stage {} predicts {} values, the motion vector has {}", stages_.size() + 1,
+              stage.regressor.output_size(), layout().size());
+  GOMBF_CHECK(stage.features.size() == options_.num_features, "cascade: stage {} has {} feature points, expected {}",
+              stages_.size() + 1, stage.features.size(), options_.num_features);
+  stages_.push_back(std::move(stage));
+}
+
+// The same composition as ProjectLandmarks (geometry/face_projection.h), written against the
+// workspace so the per-stage path allocates nothing.
+Landmarks2D CascadeRegressor::CurrentLandmarks(const PersonalizedLandmarkBasis& basis, const PinholeCamera& camera,
+                                               const Eigen::VectorXd& motion_flat, Workspace& workspace,
+                                               LandmarkSelection* selection) const {
+  const MotionLayout motion_layout = layout();
+  GOMBF_CHECK(motion_flat.size() == motion_layout.size(), "cascade: motion vector has {} values, expected {}",
+              motion_flat.size(), motion_layout.size());
+  workspace.expression = motion_flat.head(num_expressions_);
+  basis.Points(workspace.expression, workspace.projection.points_in_model);
+  const int rot = motion_layout.offset(Modality::kRotation);
+  const int trans = motion_layout.offset(Modality::kTranslation);
+  const int disp = motion_layout.offset(Modality::kDisplacement);
+  const Eigen::Matrix3d R =
+      CameraFromModelRotation(EulerAngles{motion_flat[rot], motion_flat[rot + 1], motion_flat[rot + 2]});
+  const Eigen::Vector3d t(motion_flat[trans], motion_flat[trans + 1], motion_flat[trans + 2]);
+  workspace.projection.points_in_cam.noalias() = R * workspace.projection.points_in_model;
+  workspace.projection.points_in_cam.colwise() += t;
+  const LandmarkSelection chosen = SelectLandmarkPoints(basis.basis(), workspace.projection.points_in_cam, R, camera);
+  if (selection) *selection = chosen;
+  Landmarks2D landmarks;
+  for (int i = 0; i < kNumLandmarks; ++i) {
+    landmarks.col(i) = camera.Project(Eigen::Vector3d(workspace.projection.points_in_cam.col(chosen[i])));
+    landmarks(0, i) += motion_flat[disp + 2 * i];
+    landmarks(1, i) += motion_flat[disp + 2 * i + 1];
+  }
+  return landmarks;
+}
+
+void CascadeRegressor::ApplyStage(int stage, const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
+                                  const PinholeCamera& camera, Eigen::VectorXd& motion_flat,
+                                  Workspace& workspace) const {
+  GOMBF_CHECK(stage >= 0 && stage < num_stages(), "cascade: stage {} of {}", stage, num_stages());
+  const Stage& s = stages_[stage];
+  const Landmarks2D landmarks = CurrentLandmarks(basis, camera, motion_flat, workspace);
+  workspace.pixels.resize(s.features.size());
+  s.features.Extract(grey_image, landmarks, workspace.pixels.data());
+  workspace.delta.assign(motion_flat.size(), 0.f);
+  s.regressor.PredictAdd(workspace.pixels.data(), workspace.delta.data());
+  for (Eigen::Index k = 0; k < motion_flat.size(); ++k) motion_flat[k] += workspace.delta[k];
+}
+
+MotionVector CascadeRegressor::Predict(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
+                                       const PinholeCamera& camera, const MotionVector& start,
+                                       LandmarkSelection* selection, Workspace* workspace, int max_stages) const {
+  GOMBF_CHECK(start.num_expressions() == num_expressions_, "cascade: the start has {} expressions, the tracker {}",
+              start.num_expressions(), num_expressions_);
+  GOMBF_CHECK(grey_image.type() == CV_8UC1 && !grey_image.empty(), "cascade: the image must be 8-bit grey");
+  Workspace local;
+  Workspace& work = workspace ? *workspace : local;
+  work.current = start.flat();
+  const int count = max_stages < 0 ? num_stages() : std::min(max_stages, num_stages());
+  for (int s = 0; s < count; ++s) ApplyStage(s, grey_image, basis, camera, work.current, work);
+  if (selection) CurrentLandmarks(basis, camera, work.current, work, selection);
+  return MotionVector(num_expressions_, work.current);
+}
+
+MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
+                                           const PinholeCamera& camera, std::span<const MotionVector> starts,
+                                           LandmarkSelection* selection, Workspace* workspace) const {
+  GOMBF_CHECK(!starts.empty(), "cascade: PredictMany needs at least one start");
+  Workspace local;
+  Workspace& work = workspace ? *workspace : local;
+  work.sum.setZero(layout().size());
+  for (const MotionVector& start : starts) {
+    GOMBF_CHECK(start.num_expressions() == num_expressions_, "cascade: a start has {} expressions, the tracker {}",
+                start.num_expressions(), num_expressions_);
+    work.current = start.flat();
+    for (int s = 0; s < num_stages(); ++s) ApplyStage(s, grey_image, basis, camera, work.current, work);
+    work.sum += work.current;
+  }
+  work.current = work.sum / static_cast<double>(starts.size());
+  if (selection) CurrentLandmarks(basis, camera, work.current, work, selection);
+  return MotionVector(num_expressions_, work.current);
+}
+
+}  // namespace gombf

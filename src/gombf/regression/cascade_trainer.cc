@@ -1,0 +1,307 @@
+#include "gombf/regression/cascade_trainer.h"
+
+#include <omp.h>
+#include <spdlog/spdlog.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "gombf/core/binary_file.h"
+#include "gombf/core/error.h"
+#include "gombf/core/landmarks.h"
+#include "gombf/core/progress.h"
+#include "gombf/core/random.h"
+#include "gombf/model/landmark_basis.h"
+#include "gombf/regression/training_pairs.h"
+
+namespace gombf {
+
+namespace {
+
+// Random streams of one training run (SeedForItem(seed, stream, item)).
+constexpr uint64_t kStreamTrainingStarts = 0x7101;
+constexpr uint64_t kStreamValidationStarts = 0x7102;
+constexpr uint64_t kStreamStageFeatures = 0x7103;
+constexpr uint64_t kStreamStageRegressor = 0x7104;
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+int ThreadCount(int requested) { return requested > 0 ? requested : omp_get_max_threads(); }
+
+// The pairs of one labelled set and the per-image data prediction needs.
+struct PairSet {
+  const LabelledImages* images = nullptr;
+  std::vector<PersonalizedLandmarkBasis> bases;
+  std::vector<PinholeCamera> cameras;
+  Eigen::MatrixXd truth;  // P × images
+  TrainingStarts starts;  // motion: the current P of every pair
+};
+
+PairSet MakePairSet(const LabelledImages& images, const LandmarkBasis& basis, const Eigen::MatrixXd& pool,
+                    bool pool_is_set, const CascadeOptions& options, uint64_t stream, const char* what) {
+  const TrainingSet& set = *images.set;
+  PairSet pairs;
+  pairs.images = &images;
+  const int m = basis.num_expressions();
+  pairs.truth.resize(MotionLayout{m}.size(), set.samples.size());
+  for (size_t i = 0; i < set.samples.size(); ++i) {
+    const TrainingSample& sample = set.samples[i];
+    GOMBF_CHECK(sample.expression.size() == m, "{} sample {} ({}): {} expression weights, the model has {}", what, i,
+                sample.image.string(), sample.expression.size(), m);
+    GOMBF_CHECK(sample.identity.size() <= basis.num_identities(),
+                "{} sample {} ({}): {} identity coefficients, the model has {}", what, i, sample.image.string(),
+                sample.identity.size(), basis.num_identities());
+    pairs.bases.emplace_back(basis, sample.identity);
+    pairs.cameras.push_back(SampleCamera(sample));
+    pairs.truth.col(i) = TruthMotion(sample).flat();
+  }
+  pairs.starts = MakeTrainingStarts(set, pool, pool_is_set, options, stream);
+  return pairs;
+}
+
+PairErrors MeasurePairs(const CascadeRegressor& cascade, const PairSet& pairs, int threads) {
+  const int n = pairs.starts.size();
+  const MotionLayout layout = cascade.layout();
+  std::vector<double> errors(n);
+  // Squared errors per pair and modality, summed serially afterwards: the result does not depend on
+  // the thread count.
+  Eigen::Matrix4Xd squared(4, n);
+#pragma omp parallel num_threads(threads)
+  {
+    CascadeRegressor::Workspace workspace;
+    Eigen::VectorXd current;
+#pragma omp for schedule(dynamic, 256)
+    for (int k = 0; k < n; ++k) {
+      const int image = pairs.starts.image[k];
+      current = pairs.starts.motion.col(k);
+      const Landmarks2D landmarks = cascade.CurrentLandmarks(pairs.bases[image], pairs.cameras[image], current, workspace);
+      const double error = NormalizedLandmarkError(landmarks, pairs.images->set->samples[image].landmarks_px);
+      errors[k] = std::isfinite(error) ? error : 1e9;
+      for (Modality modality : kAllModalities) {
+        const int offset = layout.offset(modality), length = layout.length(modality);
+        const double scale = modality == Modality::kRotation ? 1.0 / kRadiansPerDegree : 1.0;
+        squared(static_cast<int>(modality), k) =
+            ((pairs.truth.col(image).segment(offset, length) - current.segment(offset, length)) * scale).squaredNorm();
+      }
+    }
+  }
+  PairErrors result;
+  result.pairs = n;
+  double sum = 0;
+  for (double e : errors) sum += e;
+  result.landmark_error_mean = sum / std::max(n, 1);
+  std::vector<double> sorted = errors;
+  std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+  result.landmark_error_median = n > 0 ? sorted[n / 2] : 0;
+  for (Modality modality : kAllModalities) {
+    double total = 0;
+    for (int k = 0; k < n; ++k) total += squared(static_cast<int>(modality), k);
+    result.rmse[static_cast<int>(modality)] = std::sqrt(total / (std::max(n, 1) * layout.length(modality)));
+  }
+  return result;
+}
+
+// Applies one trained stage to every pair, exactly as CascadeRegressor::Predict does at run time.
+void ApplyStageToPairs(const CascadeRegressor& cascade, int stage, PairSet& pairs, int threads) {
+  const int n = pairs.starts.size();
+#pragma omp parallel num_threads(threads)
+  {
+    CascadeRegressor::Workspace workspace;
+    Eigen::VectorXd current;
+#pragma omp for schedule(dynamic, 256)
+    for (int k = 0; k < n; ++k) {
+      const int image = pairs.starts.image[k];
+      current = pairs.starts.motion.col(k);
+      cascade.ApplyStage(stage, pairs.images->grey[image], pairs.bases[image], pairs.cameras[image], current, workspace);
+      pairs.starts.motion.col(k) = current;
+    }
+  }
+}
+
+}  // namespace
+
+LabelledImages LoadGreyImages(const TrainingSet& set, bool show_progress) {
+  LabelledImages images;
+  images.set = &set;
+  images.grey.resize(set.samples.size());
+  std::unique_ptr<Progress> progress;
+  if (show_progress) progress = std::make_unique<Progress>("decoding images", set.samples.size());
+  std::vector<std::string> failures(set.samples.size());
+#pragma omp parallel for schedule(dynamic, 8)
+  for (size_t i = 0; i < set.samples.size(); ++i) {
+    const TrainingSample& sample = set.samples[i];
+    cv::Mat grey = cv::imread(sample.image.string(), cv::IMREAD_GRAYSCALE);
+    if (grey.empty()) {
+      failures[i] = fmt::format("cannot read image {}", sample.image.string());
+    } else if ((sample.width > 0 && grey.cols != sample.width) || (sample.height > 0 && grey.rows != sample.height)) {
+      failures[i] = fmt::format("image {} is {}x{}, its label says {}x{}", sample.image.string(), grey.cols, grey.rows,
+                                sample.width, sample.height);
+    }
+    images.grey[i] = std::move(grey);
+    if (progress) progress->Advance();
+  }
+  if (progress) progress->Finish();
+  for (const auto& failure : failures) GOMBF_CHECK(failure.empty(), "training images: {}", failure);
+  return images;
+}
+
+uint64_t TrainingDataFingerprint(const TrainingSet& set) {
+  ByteWriter w;
+  w.Put<uint64_t>(set.model_fingerprint);
+  w.Put<uint64_t>(set.samples.size());
+  for (const auto& sample : set.samples) {
+    w.PutString(sample.image.filename().string());
+    w.Put(sample.focal_length_px);
+    w.Put(sample.cx);
+    w.Put(sample.cy);
+    w.PutMatrix(sample.identity);
+    w.PutMatrix(sample.expression);
+    w.PutMatrix(sample.rotation);
+    w.PutMatrix(sample.translation_cm);
+    w.PutMatrix(sample.displacement_px);
+    w.PutMatrix(sample.landmarks_px);
+  }
+  return Fingerprint64(w.bytes());
+}
+
+Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, const LabelledImages* validation,
+                     const CascadeTrainerOptions& trainer_options, const Tracker* resume) {
+  const CascadeOptions& options = trainer_options.cascade;
+  options.Validate();
+  GOMBF_CHECK(training.set && training.grey.size() == training.set->samples.size(),
+              "cascade training: the training images are not loaded");
+  const TrainingSet& set = *training.set;
+  GOMBF_CHECK(set.samples.size() >= 2, "cascade training: {} training images (at least 2 needed)", set.samples.size());
+  const uint64_t model_fingerprint = model.Fingerprint();
+  GOMBF_CHECK(set.model_fingerprint == model_fingerprint,
+              "cascade training: the training set was labelled with face model {:016x}, the given model is {:016x}",
+              set.model_fingerprint, model_fingerprint);
+  if (validation) {
+    GOMBF_CHECK(validation->set && validation->grey.size() == validation->set->samples.size(),
+                "cascade training: the validation images are not loaded");
+    GOMBF_CHECK(validation->set->model_fingerprint == model_fingerprint,
+                "cascade training: the validation set was labelled with face model {:016x}, the given model is {:016x}",
+                validation->set->model_fingerprint, model_fingerprint);
+  }
+  const int threads = ThreadCount(options.threads);
+  const int m = model.num_expressions();
+  const MotionLayout layout{m};
+  const LandmarkBasis basis(model);
+
+  Tracker tracker;
+  tracker.model_fingerprint = model_fingerprint;
+  tracker.expression_names = model.expression_names;
+  tracker.training_expressions = ExpressionPool(set);
+  tracker.training.stages_planned = options.stages;
+  tracker.training.training_data_fingerprint = TrainingDataFingerprint(set);
+  tracker.training.training_images = static_cast<int>(set.samples.size());
+  tracker.training.data_files = trainer_options.data_files;
+
+  if (resume) {
+    CheckTrackerMatchesModel(*resume, model, "the checkpoint");
+    ByteWriter mine, theirs;
+    options.Serialize(mine);
+    resume->cascade.options().Serialize(theirs);
+    GOMBF_CHECK(mine.bytes() == theirs.bytes(),
+                "cascade training: --resume with options that differ from the checkpoint's (regressor, stages, "
+                "ferns, depth, features, lambda and seed must be the same)");
+    GOMBF_CHECK(resume->training.training_data_fingerprint == tracker.training.training_data_fingerprint,
+                "cascade training: --resume with other training data than the checkpoint's ({:016x} vs {:016x})",
+                tracker.training.training_data_fingerprint, resume->training.training_data_fingerprint);
+    tracker.cascade = resume->cascade;
+  } else {
+    std::vector<Landmarks2D> shapes;
+    shapes.reserve(set.samples.size());
+    for (const auto& sample : set.samples) shapes.push_back(sample.landmarks_px);
+    tracker.cascade = CascadeRegressor(options, FeatureReference::FromShapes(shapes), m);
+  }
+  const int resumed_stages = tracker.cascade.num_stages();
+
+  PairSet train_pairs = MakePairSet(training, basis, tracker.training_expressions, true, options,
+                                    kStreamTrainingStarts, "training");
+  std::optional<PairSet> validation_pairs;
+  if (validation)
+    validation_pairs = MakePairSet(*validation, basis, tracker.training_expressions, false, options,
+                                   kStreamValidationStarts, "validation");
+  const int n = train_pairs.starts.size();
+  spdlog::info("cascade training: {} images, {} pairs, P = {}, {} stages of {} ({} threads){}", set.samples.size(), n,
+               layout.size(), options.stages, RegressorKindName(options.stage.kind), threads,
+               validation_pairs ? fmt::format(", {} validation pairs", validation_pairs->starts.size()) : "");
+
+  auto report = [&](StageLog log) {
+    log.training = MeasurePairs(tracker.cascade, train_pairs, threads);
+    if (validation_pairs) log.validation = MeasurePairs(tracker.cascade, *validation_pairs, threads);
+    if (trainer_options.on_stage) trainer_options.on_stage(log);
+  };
+  report(StageLog{});
+  // Resuming: replay the stages the checkpoint holds; the pairs then are where training left them.
+  for (int s = 0; s < resumed_stages; ++s) {
+    ApplyStageToPairs(tracker.cascade, s, train_pairs, threads);
+    if (validation_pairs) ApplyStageToPairs(tracker.cascade, s, *validation_pairs, threads);
+    StageLog log;
+    log.stage = s + 1;
+    report(log);
+  }
+
+  StageOptions stage_options = options.stage;
+  stage_options.threads = threads;
+  for (int s = resumed_stages; s < options.stages; ++s) {
+    if (trainer_options.should_stop && trainer_options.should_stop()) break;
+    StageLog log;
+    log.stage = s + 1;
+    auto start = std::chrono::steady_clock::now();
+    CascadeRegressor::Stage stage;
+    stage.features = ShapeIndexedFeatures::Sample(tracker.cascade.reference(), options.num_features,
+                                                  options.feature_radius,
+                                                  SeedForItem(options.seed, kStreamStageFeatures, s));
+    FeatureMatrix pixels(n, options.num_features);
+    Eigen::MatrixXf targets(n, layout.size());
+    {
+      std::unique_ptr<Progress> progress;
+      if (trainer_options.show_progress)
+        progress = std::make_unique<Progress>(fmt::format("stage {}/{}: features", s + 1, options.stages), n);
+#pragma omp parallel num_threads(threads)
+      {
+        CascadeRegressor::Workspace workspace;
+        Eigen::VectorXd current;
+        std::vector<float> target(layout.size());
+#pragma omp for schedule(dynamic, 256)
+        for (int k = 0; k < n; ++k) {
+          const int image = train_pairs.starts.image[k];
+          current = train_pairs.starts.motion.col(k);
+          const Landmarks2D landmarks = tracker.cascade.CurrentLandmarks(train_pairs.bases[image],
+                                                                         train_pairs.cameras[image], current, workspace);
+          stage.features.Extract(training.grey[image], landmarks, pixels.row(k));
+          StageTarget(train_pairs.truth.col(image), current, target.data());
+          for (int p = 0; p < layout.size(); ++p) targets(k, p) = target[p];
+          if (progress && (k & 255) == 0) progress->Advance(std::min(256, n - k));
+        }
+      }
+      if (progress) progress->Finish();
+    }
+    log.seconds_features = SecondsSince(start);
+    start = std::chrono::steady_clock::now();
+    stage.regressor = StageRegressor::Train(pixels, targets, layout, stage_options,
+                                            SeedForItem(options.seed, kStreamStageRegressor, s), &log.report);
+    log.seconds_regressor = SecondsSince(start);
+    pixels = FeatureMatrix();
+    targets.resize(0, 0);
+    tracker.cascade.AddStage(std::move(stage));
+    start = std::chrono::steady_clock::now();
+    ApplyStageToPairs(tracker.cascade, s, train_pairs, threads);
+    if (validation_pairs) ApplyStageToPairs(tracker.cascade, s, *validation_pairs, threads);
+    log.seconds_apply = SecondsSince(start);
+    if (!trainer_options.checkpoint.empty()) WriteTrackerFile(trainer_options.checkpoint, tracker);
+    report(log);
+  }
+  return tracker;
+}
+
+}  // namespace gombf

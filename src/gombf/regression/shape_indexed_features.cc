@@ -1,0 +1,251 @@
+#include "gombf/regression/shape_indexed_features.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "gombf/core/error.h"
+#include "gombf/core/random.h"
+
+namespace gombf {
+
+namespace {
+
+// Centroid at the origin, outer eye corners on the x axis 1 unit apart (left-to-right in the image).
+Landmarks2D NormalizeShape(const Landmarks2D& shape) {
+  Landmarks2D centred = shape.colwise() - shape.rowwise().mean();
+  const Eigen::Vector2d eye_axis = centred.col(kRightOuterEyeCorner) - centred.col(kLeftOuterEyeCorner);
+  const double length = eye_axis.norm();
+  GOMBF_CHECK(length > 1e-9 && std::isfinite(length), "feature reference: a shape has coincident outer eye corners");
+  const double c = eye_axis.x() / length, s = eye_axis.y() / length;
+  Eigen::Matrix2d undo;  // rotates eye_axis onto +x and scales it to 1
+  undo << c, s, -s, c;
+  return (undo / length) * centred;
+}
+
+double PointSegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double u = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + u * ab - p).norm();
+}
+
+// Barycentric coordinates of p in triangle (a, b, c); any real p (outside gives negative weights).
+std::array<double, 3> Barycentric(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                                  const Eigen::Vector2d& c) {
+  const Eigen::Vector2d v0 = b - a, v1 = c - a, v2 = p - a;
+  const double det = v0.x() * v1.y() - v1.x() * v0.y();
+  const double wb = (v2.x() * v1.y() - v1.x() * v2.y()) / det;
+  const double wc = (v0.x() * v2.y() - v2.x() * v0.y()) / det;
+  return {1.0 - wb - wc, wb, wc};
+}
+
+}  // namespace
+
+Similarity2D FitSimilarity(const Landmarks2D& from, const Landmarks2D& to) {
+  const Eigen::Vector2d mean_from = from.rowwise().mean(), mean_to = to.rowwise().mean();
+  const Landmarks2D a = from.colwise() - mean_from, b = to.colwise() - mean_to;
+  // Closed form: scaled rotation [p −q; q p] minimising Σ‖[p −q; q p]·a_i − b_i‖².
+  const double norm2 = a.squaredNorm();
+  GOMBF_CHECK(norm2 > 0, "similarity fit: the source shape is degenerate");
+  const double p = (a.array() * b.array()).sum() / norm2;
+  const double q = (a.row(0).array() * b.row(1).array() - a.row(1).array() * b.row(0).array()).sum() / norm2;
+  Similarity2D result;
+  result.scaled_rotation << p, -q, q, p;
+  result.translation = mean_to - result.scaled_rotation * mean_from;
+  return result;
+}
+
+FeatureReference FeatureReference::FromShapes(const std::vector<Landmarks2D>& shapes_px) {
+  GOMBF_CHECK(!shapes_px.empty(), "feature reference: no training shapes");
+  std::vector<Landmarks2D> normalized;
+  normalized.reserve(shapes_px.size());
+  for (const auto& shape : shapes_px) {
+    GOMBF_CHECK(shape.allFinite(), "feature reference: a training shape has non-finite landmarks");
+    normalized.push_back(NormalizeShape(shape));
+  }
+  // Generalised Procrustes: align every shape to the current mean by a similarity, re-average, and
+  // re-normalise the mean (fixes the gauge); a few rounds converge to well below a pixel.
+  Landmarks2D mean = normalized.front();
+  for (int round = 0; round < 5; ++round) {
+    Landmarks2D sum = Landmarks2D::Zero();
+    for (const auto& shape : normalized) {
+      const Similarity2D s = FitSimilarity(shape, mean);
+      sum += (s.scaled_rotation * shape).colwise() + s.translation;
+    }
+    mean = NormalizeShape(sum / static_cast<double>(normalized.size()));
+  }
+  return FromMeanShape(mean);
+}
+
+FeatureReference FeatureReference::FromMeanShape(const Landmarks2D& mean_normalised) {
+  FeatureReference reference;
+  reference.mean_landmarks = mean_normalised;
+  const Eigen::Vector2d low = mean_normalised.rowwise().minCoeff(), high = mean_normalised.rowwise().maxCoeff();
+  const double margin = 0.5 * (high - low).maxCoeff() + 1.0;
+  cv::Subdiv2D subdiv(cv::Rect2f(static_cast<float>(low.x() - margin), static_cast<float>(low.y() - margin),
+                                 static_cast<float>(high.x() - low.x() + 2 * margin),
+                                 static_cast<float>(high.y() - low.y() + 2 * margin)));
+  // Subdiv2D numbers inserted points from 4 on (0..3 are its virtual outer vertices); points that
+  // coincide are merged, so map every vertex back by its id.
+  std::vector<int> landmark_of_vertex(4 + kNumLandmarks, -1);
+  for (int i = 0; i < kNumLandmarks; ++i) {
+    const int vertex = subdiv.insert(cv::Point2f(static_cast<float>(mean_normalised(0, i)),
+                                                 static_cast<float>(mean_normalised(1, i))));
+    if (vertex >= 0 && vertex < static_cast<int>(landmark_of_vertex.size()) && landmark_of_vertex[vertex] < 0)
+      landmark_of_vertex[vertex] = i;
+  }
+  std::vector<cv::Vec6f> list;
+  subdiv.getTriangleList(list);
+  for (const auto& t : list) {
+    std::array<uint8_t, 3> triangle{};
+    bool valid = true;
+    for (int k = 0; k < 3 && valid; ++k) {
+      int edge = 0, vertex = 0;
+      const int where = subdiv.locate(cv::Point2f(t[2 * k], t[2 * k + 1]), edge, vertex);
+      if (where != cv::Subdiv2D::PTLOC_VERTEX || vertex >= static_cast<int>(landmark_of_vertex.size()) ||
+          landmark_of_vertex[vertex] < 0) {
+        valid = false;
+      } else {
+        triangle[k] = static_cast<uint8_t>(landmark_of_vertex[vertex]);
+      }
+    }
+    if (!valid) continue;
+    const Eigen::Vector2d a = mean_normalised.col(triangle[0]), b = mean_normalised.col(triangle[1]),
+                          c = mean_normalised.col(triangle[2]);
+    const double area2 = std::abs((b - a).x() * (c - a).y() - (c - a).x() * (b - a).y());
+    if (area2 < 1e-9) continue;  // degenerate sliver: useless for barycentric indexing
+    reference.triangles.push_back(triangle);
+  }
+  GOMBF_CHECK(!reference.triangles.empty(), "feature reference: the Delaunay triangulation of the mean shape is empty");
+  return reference;
+}
+
+void FeatureReference::Serialize(ByteWriter& writer) const {
+  writer.PutMatrix(mean_landmarks);
+  writer.PutVector(triangles);
+}
+
+FeatureReference FeatureReference::Deserialize(ByteReader& reader) {
+  FeatureReference reference;
+  reference.mean_landmarks = reader.GetMatrix<double>(2, kNumLandmarks, "mean landmarks");
+  GOMBF_CHECK(reference.mean_landmarks.allFinite(), "{}: mean landmarks are not finite", reader.context());
+  reference.triangles = reader.GetVector<std::array<uint8_t, 3>>();
+  GOMBF_CHECK(!reference.triangles.empty(), "{}: no Delaunay triangles", reader.context());
+  for (const auto& t : reference.triangles)
+    for (uint8_t corner : t)
+      GOMBF_CHECK(corner < kNumLandmarks, "{}: triangle corner {} is not a landmark index", reader.context(), corner);
+  return reference;
+}
+
+ShapeIndexedFeatures ShapeIndexedFeatures::Sample(const FeatureReference& reference, int count, double radius,
+                                                  uint64_t seed) {
+  GOMBF_CHECK(count > 0 && count <= 65535, "shape-indexed features: {} points requested (1..65535)", count);
+  GOMBF_CHECK(radius >= 0 && std::isfinite(radius), "shape-indexed features: radius {} must be >= 0", radius);
+  GOMBF_CHECK(!reference.triangles.empty(), "shape-indexed features: the reference has no triangles");
+  Rng rng(seed);
+  const Landmarks2D& mean = reference.mean_landmarks;
+  std::vector<ShapeIndexedPoint> points(count);
+  for (auto& point : points) {
+    const int landmark = UniformInt(rng, 0, kNumLandmarks - 1);
+    const double r = radius * std::sqrt(UniformDouble(rng));  // uniform over the disc
+    const double phi = 2 * M_PI * UniformDouble(rng);
+    const Eigen::Vector2d p = mean.col(landmark) + r * Eigen::Vector2d(std::cos(phi), std::sin(phi));
+    // The containing triangle, else the closest one (by distance to its boundary).
+    int best = -1;
+    double best_distance = std::numeric_limits<double>::infinity();
+    for (int t = 0; t < static_cast<int>(reference.triangles.size()); ++t) {
+      const auto& tri = reference.triangles[t];
+      const Eigen::Vector2d a = mean.col(tri[0]), b = mean.col(tri[1]), c = mean.col(tri[2]);
+      const auto w = Barycentric(p, a, b, c);
+      double distance = 0;
+      if (w[0] < 0 || w[1] < 0 || w[2] < 0)
+        distance = std::min({PointSegmentDistance(p, a, b), PointSegmentDistance(p, b, c), PointSegmentDistance(p, c, a)});
+      if (distance < best_distance) {
+        best_distance = distance;
+        best = t;
+        if (distance == 0) break;
+      }
+    }
+    const auto& tri = reference.triangles[best];
+    const auto w = Barycentric(p, mean.col(tri[0]), mean.col(tri[1]), mean.col(tri[2]));
+    point.corner = tri;
+    for (int k = 0; k < 3; ++k) point.weight[k] = static_cast<float>(w[k]);
+  }
+  return ShapeIndexedFeatures(std::move(points));
+}
+
+Eigen::Matrix2Xd ShapeIndexedFeatures::Positions(const Landmarks2D& landmarks_px) const {
+  Eigen::Matrix2Xd positions(2, size());
+  for (int m = 0; m < size(); ++m) {
+    const auto& point = points_[m];
+    positions.col(m) = point.weight[0] * landmarks_px.col(point.corner[0]) +
+                       point.weight[1] * landmarks_px.col(point.corner[1]) +
+                       point.weight[2] * landmarks_px.col(point.corner[2]);
+  }
+  return positions;
+}
+
+void ShapeIndexedFeatures::Extract(const cv::Mat& grey, const Landmarks2D& landmarks_px, uint8_t* pixels) const {
+  GOMBF_CHECK(grey.type() == CV_8UC1 && !grey.empty(), "shape-indexed features: the image must be 8-bit grey");
+  const int width = grey.cols, height = grey.rows;
+  const float max_x = static_cast<float>(width - 1), max_y = static_cast<float>(height - 1);
+  const size_t stride = grey.step[0];
+  const uint8_t* data = grey.data;
+  // Landmarks as floats once: the inner loop then is 6 multiply-adds and 4 pixel reads per point.
+  float lx[kNumLandmarks], ly[kNumLandmarks];
+  for (int i = 0; i < kNumLandmarks; ++i) {
+    lx[i] = static_cast<float>(landmarks_px(0, i));
+    ly[i] = static_cast<float>(landmarks_px(1, i));
+  }
+  const int count = size();
+  for (int m = 0; m < count; ++m) {
+    const auto& point = points_[m];
+    float x = point.weight[0] * lx[point.corner[0]] + point.weight[1] * lx[point.corner[1]] +
+              point.weight[2] * lx[point.corner[2]];
+    float y = point.weight[0] * ly[point.corner[0]] + point.weight[1] * ly[point.corner[1]] +
+              point.weight[2] * ly[point.corner[2]];
+    // Clamping also maps NaN (a diverged shape) to the border: std::clamp would keep it.
+    x = x > 0.f ? (x < max_x ? x : max_x) : 0.f;
+    y = y > 0.f ? (y < max_y ? y : max_y) : 0.f;
+    const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+    const int x1 = std::min(x0 + 1, width - 1), y1 = std::min(y0 + 1, height - 1);
+    const float fx = x - x0, fy = y - y0;
+    const uint8_t* row0 = data + y0 * stride;
+    const uint8_t* row1 = data + y1 * stride;
+    const float top = row0[x0] + fx * (row0[x1] - row0[x0]);
+    const float bottom = row1[x0] + fx * (row1[x1] - row1[x0]);
+    pixels[m] = static_cast<uint8_t>(top + fy * (bottom - top) + 0.5f);
+  }
+}
+
+void ShapeIndexedFeatures::Serialize(ByteWriter& writer) const {
+  // Field by field: the struct has padding, whose bytes must not reach the file (bit-exact output).
+  writer.Put<uint32_t>(static_cast<uint32_t>(points_.size()));
+  for (const auto& point : points_) {
+    for (uint8_t corner : point.corner) writer.Put<uint8_t>(corner);
+    for (float weight : point.weight) writer.Put<float>(weight);
+  }
+}
+
+ShapeIndexedFeatures ShapeIndexedFeatures::Deserialize(ByteReader& reader) {
+  const uint32_t count = reader.Get<uint32_t>();
+  GOMBF_CHECK(count > 0 && count <= 65535 && count * 15ull <= reader.Remaining(),
+              "{}: {} feature points do not fit ({} bytes left)", reader.context(), count, reader.Remaining());
+  std::vector<ShapeIndexedPoint> points(count);
+  for (auto& point : points) {
+    for (auto& corner : point.corner) {
+      corner = reader.Get<uint8_t>();
+      GOMBF_CHECK(corner < kNumLandmarks, "{}: feature corner {} is not a landmark index", reader.context(), corner);
+    }
+    for (auto& weight : point.weight) weight = reader.Get<float>();
+    const float sum = point.weight[0] + point.weight[1] + point.weight[2];
+    GOMBF_CHECK(std::isfinite(sum) && std::abs(sum - 1.f) < 1e-3f, "{}: feature weights sum to {}, not 1",
+                reader.context(), sum);
+  }
+  return ShapeIndexedFeatures(std::move(points));
+}
+
+}  // namespace gombf

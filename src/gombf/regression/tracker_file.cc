@@ -1,0 +1,170 @@
+#include "gombf/regression/tracker_file.h"
+
+#include "gombf/core/binary_file.h"
+#include "gombf/core/error.h"
+
+namespace gombf {
+
+namespace {
+
+ContainerSection MakeSection(const char* tag, ByteWriter&& writer) {
+  return ContainerSection{tag, std::move(writer.bytes())};
+}
+
+}  // namespace
+
+std::vector<uint8_t> EncodeTrackerFile(const Tracker& tracker) {
+  const CascadeRegressor& cascade = tracker.cascade;
+  GOMBF_CHECK(static_cast<int>(tracker.expression_names.size()) == cascade.num_expressions(),
+              "tracker: {} expression names for {} expressions", tracker.expression_names.size(),
+              cascade.num_expressions());
+  GOMBF_CHECK(tracker.training_expressions.rows() == cascade.num_expressions() && tracker.training_expressions.cols() > 0,
+              "tracker: the training expression set is {}x{}, expected {} rows and at least one column",
+              tracker.training_expressions.rows(), tracker.training_expressions.cols(), cascade.num_expressions());
+  Container container;
+  container.magic = kTrackerMagic;
+  container.version = kTrackerVersion;
+  {
+    ByteWriter w;
+    w.Put<uint64_t>(tracker.model_fingerprint);
+    w.Put<uint32_t>(static_cast<uint32_t>(tracker.expression_names.size()));
+    for (const auto& name : tracker.expression_names) w.PutString(name);
+    container.sections.push_back(MakeSection("HEAD", std::move(w)));
+  }
+  {
+    ByteWriter w;
+    cascade.options().Serialize(w);
+    container.sections.push_back(MakeSection("OPTS", std::move(w)));
+  }
+  {
+    ByteWriter w;
+    cascade.reference().Serialize(w);
+    container.sections.push_back(MakeSection("FREF", std::move(w)));
+  }
+  {
+    ByteWriter w;
+    w.Put<uint32_t>(static_cast<uint32_t>(cascade.num_stages()));
+    for (const auto& stage : cascade.stages()) stage.features.Serialize(w);
+    container.sections.push_back(MakeSection("FEAT", std::move(w)));
+  }
+  {
+    ByteWriter w;
+    w.Put<uint32_t>(static_cast<uint32_t>(cascade.num_stages()));
+    for (const auto& stage : cascade.stages()) stage.regressor.Serialize(w);
+    container.sections.push_back(MakeSection("STGS", std::move(w)));
+  }
+  {
+    ByteWriter w;
+    w.PutMatrix(tracker.training_expressions);
+    container.sections.push_back(MakeSection("TEXP", std::move(w)));
+  }
+  {
+    ByteWriter w;
+    w.Put<int32_t>(tracker.training.stages_planned);
+    w.Put<uint64_t>(tracker.training.training_data_fingerprint);
+    w.Put<int32_t>(tracker.training.training_images);
+    w.Put<uint32_t>(static_cast<uint32_t>(tracker.training.data_files.size()));
+    for (const auto& file : tracker.training.data_files) w.PutString(file);
+    container.sections.push_back(MakeSection("TRST", std::move(w)));
+  }
+  return EncodeContainer(container);
+}
+
+void WriteTrackerFile(const std::filesystem::path& path, const Tracker& tracker) {
+  WriteFileAtomically(path, EncodeTrackerFile(tracker));
+}
+
+Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& name) {
+  const Container container = DecodeContainer(bytes, kTrackerMagic, kTrackerVersion, kTrackerVersion, name);
+  Tracker tracker;
+  {
+    ByteReader r(container.Section("HEAD", name).bytes, name + " section HEAD");
+    tracker.model_fingerprint = r.Get<uint64_t>();
+    const uint32_t count = r.Get<uint32_t>();
+    GOMBF_CHECK(count >= 1 && count <= 10000, "{} section HEAD: {} expression names", name, count);
+    for (uint32_t i = 0; i < count; ++i) tracker.expression_names.push_back(r.GetString());
+    r.ExpectEnd();
+  }
+  const int m = static_cast<int>(tracker.expression_names.size());
+  CascadeOptions options;
+  {
+    ByteReader r(container.Section("OPTS", name).bytes, name + " section OPTS");
+    options = CascadeOptions::Deserialize(r);
+    r.ExpectEnd();
+  }
+  FeatureReference reference;
+  {
+    ByteReader r(container.Section("FREF", name).bytes, name + " section FREF");
+    reference = FeatureReference::Deserialize(r);
+    r.ExpectEnd();
+  }
+  CascadeRegressor cascade(options, std::move(reference), m);
+  std::vector<ShapeIndexedFeatures> features;
+  {
+    ByteReader r(container.Section("FEAT", name).bytes, name + " section FEAT");
+    const uint32_t count = r.Get<uint32_t>();
+    GOMBF_CHECK(count <= static_cast<uint32_t>(options.stages), "{} section FEAT: {} stages, the options plan {}", name,
+                count, options.stages);
+    for (uint32_t s = 0; s < count; ++s) features.push_back(ShapeIndexedFeatures::Deserialize(r));
+    r.ExpectEnd();
+  }
+  {
+    ByteReader r(container.Section("STGS", name).bytes, name + " section STGS");
+    const uint32_t count = r.Get<uint32_t>();
+    GOMBF_CHECK(count == features.size(), "{} section STGS: {} stage regressors for {} feature sets", name, count,
+                features.size());
+    for (uint32_t s = 0; s < count; ++s) {
+      CascadeRegressor::Stage stage{std::move(features[s]), StageRegressor::Deserialize(r)};
+      try {
+        cascade.AddStage(std::move(stage));
+      } catch (const Error& e) {
+        Fail("{}: {}", name, e.what());
+      }
+    }
+    r.ExpectEnd();
+  }
+  tracker.cascade = std::move(cascade);
+  {
+    ByteReader r(container.Section("TEXP", name).bytes, name + " section TEXP");
+    tracker.training_expressions = r.GetMatrix<double>(m, -1, "training expression set");
+    GOMBF_CHECK(tracker.training_expressions.cols() > 0 && tracker.training_expressions.allFinite(),
+                "{} section TEXP: the training expression set is empty or not finite", name);
+    r.ExpectEnd();
+  }
+  {
+    ByteReader r(container.Section("TRST", name).bytes, name + " section TRST");
+    tracker.training.stages_planned = r.Get<int32_t>();
+    tracker.training.training_data_fingerprint = r.Get<uint64_t>();
+    tracker.training.training_images = r.Get<int32_t>();
+    const uint32_t files = r.Get<uint32_t>();
+    GOMBF_CHECK(files <= 100000, "{} section TRST: {} data files", name, files);
+    for (uint32_t i = 0; i < files; ++i) tracker.training.data_files.push_back(r.GetString());
+    GOMBF_CHECK(tracker.training.stages_planned == options.stages, "{} section TRST: {} stages planned, options say {}",
+                name, tracker.training.stages_planned, options.stages);
+    r.ExpectEnd();
+  }
+  return tracker;
+}
+
+Tracker ReadTrackerFile(const std::filesystem::path& path) {
+  return DecodeTrackerFile(ReadFileBytes(path), path.string());
+}
+
+void CheckTrackerMatchesModel(const Tracker& tracker, const FaceModel& model, const std::string& name) {
+  const uint64_t fingerprint = model.Fingerprint();
+  GOMBF_CHECK(tracker.model_fingerprint == fingerprint,
+              "{}: the tracker was trained with face model {:016x}, but the given model is {:016x}; use the model "
+              "the training labels were made with",
+              name, tracker.model_fingerprint, fingerprint);
+  GOMBF_CHECK(tracker.expression_names == model.expression_names,
+              "{}: the tracker's {} expression names differ from the model's {}", name,
+              tracker.expression_names.size(), model.expression_names.size());
+}
+
+Tracker ReadTrackerFile(const std::filesystem::path& path, const FaceModel& model) {
+  Tracker tracker = ReadTrackerFile(path);
+  CheckTrackerMatchesModel(tracker, model, path.string());
+  return tracker;
+}
+
+}  // namespace gombf

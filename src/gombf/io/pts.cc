@@ -83,8 +83,10 @@ Landmarks2D ParsePts(std::string_view text, const std::string& name) {
   std::string_view value;
   // Optional header, in iBUG order: version, n_points, '{'.
   if (HeaderValue(lines[at].text, "version", value)) {
-    GOMBF_CHECK(value == "1", "{}:{}: expected 'version: 1', found {}", name, lines[at].number,
-                Quote(lines[at].text));
+    // 300VW writes "version: 1.0", 300-W "version: 1": the same format.
+    double version = 0;
+    GOMBF_CHECK(ParseDouble(value, version) && version == 1.0, "{}:{}: expected 'version: 1', found {}", name,
+                lines[at].number, Quote(lines[at].text));
     ++at;
   }
   if (at < lines.size() && HeaderValue(lines[at].text, "n_points", value)) {

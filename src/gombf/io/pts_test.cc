@@ -78,6 +78,8 @@ TEST(Pts, ErrorsNameFileLineExpectedAndFound) {
             "nan.pts:4: point 1: expected two finite numbers 'x y', found 'nan 2'");
   EXPECT_EQ(testing::ErrorMessageOf([&] { ParsePts("version: 1\nn_points: 68\n" + Body(68), "nobrace.pts"); }),
             "nobrace.pts:3: expected '{' after the n_points line, found '10.5 20'");
+  EXPECT_EQ(testing::ErrorMessageOf([&] { ParsePts("version: 2\nn_points: 68\n{\n" + Body(68) + "}\n", "v2.pts"); }),
+            "v2.pts:1: expected 'version: 1', found 'version: 2'");
   EXPECT_EQ(testing::ErrorMessageOf([&] { ParsePts("", "empty.pts"); }), "empty.pts: empty .pts file: expected 68 points");
   EXPECT_EQ(testing::ErrorMessageOf([&] { ParsePts(Body(68) + "trailing words\n", "tail.pts"); }),
             "tail.pts:69: unexpected text after the points: 'trailing words'");
@@ -94,6 +96,8 @@ TEST(Pts, ReadsThe300VWSample) {
   EXPECT_EQ(points(1, 0), 197.764);
   EXPECT_EQ(points(0, 67), 790.094);
   EXPECT_EQ(points(1, 67), 256.132);
+  // Video 401 writes "version: 1.0".
+  EXPECT_NO_THROW(ReadPts(dir.parent_path().parent_path() / "401" / "annot" / "000731.pts"));
 }
 
 }  // namespace

@@ -1,0 +1,222 @@
+#include "gombf/io/frame_source.h"
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <vector>
+
+#include "gombf/core/error.h"
+#include "gombf/io/image_io.h"
+
+namespace gombf {
+
+namespace {
+
+// Only 8-bit BGR leaves a source; gray or BGRA inputs are converted here once.
+cv::Mat ToBgr(const cv::Mat& image) {
+  GOMBF_CHECK(image.depth() == CV_8U, "frame has pixel depth {} (expected 8-bit)", image.depth());
+  if (image.channels() == 3) return image;
+  cv::Mat bgr;
+  if (image.channels() == 1) cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
+  else if (image.channels() == 4) cv::cvtColor(image, bgr, cv::COLOR_BGRA2BGR);
+  else Fail("frame has {} channels (expected 1, 3 or 4)", image.channels());
+  return bgr;
+}
+
+class VideoFileSource final : public FrameSource {
+ public:
+  explicit VideoFileSource(const std::filesystem::path& path) : path_(path) {
+    GOMBF_CHECK(std::filesystem::exists(path), "{}: video does not exist", path.string());
+    GOMBF_CHECK(std::filesystem::is_regular_file(path), "{}: not a regular file (expected a video)", path.string());
+    // ffmpeg only: it reads every common container, and OpenCV's other backends (GStreamer, image
+    // sequences) would misread a damaged file and flood the log while failing.
+    capture_.open(path.string(), cv::CAP_FFMPEG);
+    GOMBF_CHECK(capture_.isOpened(), "{}: cannot open video (not a format OpenCV/ffmpeg reads, or damaged)",
+                path.string());
+    frame_count_ = static_cast<int64_t>(capture_.get(cv::CAP_PROP_FRAME_COUNT));
+    if (frame_count_ <= 0) frame_count_ = -1;
+    fps_ = capture_.get(cv::CAP_PROP_FPS);
+    if (!(fps_ > 0 && fps_ < 1000)) fps_ = 25.0;
+    // Decode the first frame now so an undecodable file fails at open, before any work is done.
+    bool first = false;
+    try {
+      first = capture_.read(pending_);
+    } catch (const cv::Exception& e) {
+      Fail("{}: the first frame cannot be decoded: {}", path.string(), e.what());
+    }
+    GOMBF_CHECK(first && !pending_.empty(), "{}: the first frame cannot be decoded (the container announces {} frames)",
+                path.string(), frame_count_);
+    size_ = pending_.size();
+  }
+
+  bool Next(Frame& frame) override {
+    cv::Mat image;
+    if (!pending_.empty()) {
+      image = std::move(pending_);
+      pending_.release();
+    } else {
+      bool ok = false;
+      try {
+        ok = capture_.read(image);
+      } catch (const cv::Exception& e) {
+        Fail("{}: decoding frame {} failed: {}", path_.string(), read_, e.what());
+      }
+      if (!ok || image.empty()) {
+        // Containers whose count is an estimate (duration × fps) may overstate it by a frame or so;
+        // anything more means the file ends early.
+        const int64_t tolerance = std::max<int64_t>(1, frame_count_ / 100);
+        GOMBF_CHECK(frame_count_ < 0 || read_ >= frame_count_ - tolerance,
+                    "{}: truncated or damaged video: the container announces {} frames but only {} could be read",
+                    path_.string(), frame_count_, read_);
+        return false;
+      }
+    }
+    frame.index = read_;
+    frame.timestamp_ms = static_cast<double>(read_) * 1000.0 / fps_;
+    frame.image_bgr = ToBgr(image);
+    frame.file.clear();
+    ++read_;
+    return true;
+  }
+  int64_t FrameCount() const override { return frame_count_; }
+  double FramesPerSecond() const override { return fps_; }
+  cv::Size FrameSize() const override { return size_; }
+  std::string Description() const override { return "video " + path_.string(); }
+
+ private:
+  std::filesystem::path path_;
+  cv::VideoCapture capture_;
+  cv::Mat pending_;
+  int64_t frame_count_ = -1;
+  int64_t read_ = 0;
+  double fps_ = 25.0;
+  cv::Size size_;
+};
+
+class ImageFolderSource final : public FrameSource {
+ public:
+  ImageFolderSource(const std::filesystem::path& folder, double fps) : folder_(folder), fps_(fps) {
+    GOMBF_CHECK(std::filesystem::is_directory(folder), "{}: image folder does not exist or is not a folder",
+                folder.string());
+    GOMBF_CHECK(fps > 0, "{}: frame rate must be positive, got {}", folder.string(), fps);
+    for (const auto& entry : std::filesystem::directory_iterator(folder))
+      if (entry.is_regular_file() && HasImageExtension(entry.path())) files_.push_back(entry.path());
+    std::sort(files_.begin(), files_.end(),
+              [](const auto& a, const auto& b) { return a.filename().string() < b.filename().string(); });
+    GOMBF_CHECK(!files_.empty(), "{}: no images (.jpg/.jpeg/.png/.bmp) in the folder", folder.string());
+    first_ = ReadImage(files_.front());
+    size_ = first_.size();
+  }
+
+  bool Next(Frame& frame) override {
+    if (next_ >= files_.size()) return false;
+    cv::Mat image = next_ == 0 && !first_.empty() ? std::move(first_) : ReadImage(files_[next_]);
+    first_.release();
+    frame.index = static_cast<int64_t>(next_);
+    frame.timestamp_ms = static_cast<double>(next_) * 1000.0 / fps_;
+    frame.image_bgr = ToBgr(image);
+    frame.file = files_[next_];
+    ++next_;
+    return true;
+  }
+  int64_t FrameCount() const override { return static_cast<int64_t>(files_.size()); }
+  double FramesPerSecond() const override { return fps_; }
+  cv::Size FrameSize() const override { return size_; }
+  std::string Description() const override { return "image folder " + folder_.string(); }
+
+ private:
+  std::filesystem::path folder_;
+  double fps_;
+  std::vector<std::filesystem::path> files_;
+  size_t next_ = 0;
+  cv::Mat first_;
+  cv::Size size_;
+};
+
+class CameraSource final : public FrameSource {
+ public:
+  CameraSource(int index, const CameraOptions& options) : index_(index) {
+    GOMBF_CHECK(index >= 0, "camera index must be non-negative, got {}", index);
+#ifdef __linux__
+    // V4L2 directly: the generic path tries GStreamer first, which is slower to fail and noisier.
+    capture_.open(index, cv::CAP_V4L2);
+#else
+    capture_.open(index, cv::CAP_ANY);
+#endif
+    GOMBF_CHECK(capture_.isOpened(), "camera {}: cannot be opened (no such device, no permission, or in use)", index);
+    capture_.set(cv::CAP_PROP_FRAME_WIDTH, options.width);
+    capture_.set(cv::CAP_PROP_FRAME_HEIGHT, options.height);
+    capture_.set(cv::CAP_PROP_FPS, options.fps);
+    fps_ = capture_.get(cv::CAP_PROP_FPS);
+    if (!(fps_ > 0)) fps_ = options.fps;
+    const bool ok = capture_.read(pending_);
+    GOMBF_CHECK(ok && !pending_.empty(), "camera {}: opened but delivers no frames", index);
+    size_ = pending_.size();
+    start_ = std::chrono::steady_clock::now();
+  }
+
+  bool Next(Frame& frame) override {
+    cv::Mat image;
+    if (!pending_.empty()) {
+      image = std::move(pending_);
+      pending_.release();
+    } else {
+      GOMBF_CHECK(capture_.read(image) && !image.empty(), "camera {}: stopped delivering frames after {}", index_,
+                  read_);
+    }
+    frame.index = read_;
+    frame.timestamp_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
+    frame.image_bgr = ToBgr(image);
+    frame.file.clear();
+    ++read_;
+    return true;
+  }
+  int64_t FrameCount() const override { return -1; }
+  double FramesPerSecond() const override { return fps_; }
+  cv::Size FrameSize() const override { return size_; }
+  std::string Description() const override { return "camera " + std::to_string(index_); }
+
+ private:
+  int index_;
+  cv::VideoCapture capture_;
+  cv::Mat pending_;
+  int64_t read_ = 0;
+  double fps_ = 30.0;
+  cv::Size size_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace
+
+std::unique_ptr<FrameSource> OpenVideoFile(const std::filesystem::path& path) {
+  return std::make_unique<VideoFileSource>(path);
+}
+
+std::unique_ptr<FrameSource> OpenImageFolder(const std::filesystem::path& folder, double fps) {
+  return std::make_unique<ImageFolderSource>(folder, fps);
+}
+
+std::unique_ptr<FrameSource> OpenCamera(int index, const CameraOptions& options) {
+  return std::make_unique<CameraSource>(index, options);
+}
+
+std::unique_ptr<FrameSource> OpenFrameSource(const std::string& spec, const CameraOptions& camera) {
+  GOMBF_CHECK(!spec.empty(), "empty input: give a video file, an image folder or a camera index");
+  int index = -1;
+  const auto result = std::from_chars(spec.data(), spec.data() + spec.size(), index);
+  if (result.ec == std::errc() && result.ptr == spec.data() + spec.size() && !std::filesystem::exists(spec))
+    return OpenCamera(index, camera);
+  const std::filesystem::path path(spec);
+  if (std::filesystem::is_directory(path)) {
+    if (std::filesystem::is_regular_file(path / "vid.avi")) return OpenVideoFile(path / "vid.avi");
+    if (std::filesystem::is_directory(path / "imgs")) return OpenImageFolder(path / "imgs", camera.fps);
+    return OpenImageFolder(path, camera.fps);
+  }
+  return OpenVideoFile(path);
+}
+
+}  // namespace gombf

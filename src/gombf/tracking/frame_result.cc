@@ -1,0 +1,71 @@
+#include "gombf/tracking/frame_result.h"
+
+#include <fmt/format.h>
+
+namespace gombf {
+
+std::string_view FrameSourceName(FrameSource source) {
+  switch (source) {
+    case FrameSource::kNone: return "none";
+    case FrameSource::kTracked: return "tracked";
+    case FrameSource::kInitialised: return "initialised";
+  }
+  return "none";
+}
+
+double TrackingSummary::steady_fps() const {
+  // Per-frame costs of the steady loop: decode and writing run on every frame, regression on tracked
+  // frames, overlay on every frame when enabled.
+  const double ms = decode.ms_per_frame() + regression.ms_per_frame() + writing.ms_per_frame() +
+                    overlay.ms_per_frame();
+  return ms > 0 ? 1000.0 / ms : 0.0;
+}
+
+namespace {
+nlohmann::json PartJson(const PartTiming& part) {
+  return {{"seconds", part.seconds}, {"frames", part.frames}, {"ms_per_frame", part.ms_per_frame()},
+          {"fps", part.fps()}};
+}
+}  // namespace
+
+nlohmann::json SummaryToJson(const TrackingSummary& s) {
+  return {{"frames", s.frames},
+          {"tracked", s.tracked},
+          {"share_tracked", s.share_tracked()},
+          {"initialised_frames", s.initialised_frames},
+          {"reinitialisations", s.reinitialisations},
+          {"detection_attempts", s.detection_attempts},
+          {"losses", s.losses},
+          {"interrupted", s.interrupted},
+          {"wall_seconds", s.wall_seconds},
+          {"overall_fps", s.wall_seconds > 0 ? s.frames / s.wall_seconds : 0.0},
+          {"steady_fps", s.steady_fps()},
+          {"parts",
+           {{"decode", PartJson(s.decode)},
+            {"regression", PartJson(s.regression)},
+            {"init", PartJson(s.init)},
+            {"writing", PartJson(s.writing)},
+            {"overlay", PartJson(s.overlay)}}}};
+}
+
+std::string FormatSummary(const TrackingSummary& s) {
+  std::string text = fmt::format(
+      "frames {}, tracked {} ({:.1f}%), initialised {}, re-initialisations {}, detector calls {}, losses {}{}\n",
+      s.frames, s.tracked, 100.0 * s.share_tracked(), s.initialised_frames, s.reinitialisations,
+      s.detection_attempts, s.losses, s.interrupted ? " (interrupted)" : "");
+  text += fmt::format("wall {:.2f} s: {:.1f} fps overall, {:.1f} fps steady (initialisation frames aside)\n",
+                      s.wall_seconds, s.wall_seconds > 0 ? s.frames / s.wall_seconds : 0.0, s.steady_fps());
+  auto line = [&](const char* name, const PartTiming& p) {
+    if (p.frames == 0) return;
+    text += fmt::format("  {:<10} {:7.3f} ms/frame  {:8.1f} fps  ({} frames, {:.2f} s)\n", name, p.ms_per_frame(),
+                        p.fps(), p.frames, p.seconds);
+  };
+  line("decode", s.decode);
+  line("regression", s.regression);
+  line("init", s.init);
+  line("writing", s.writing);
+  line("overlay", s.overlay);
+  return text;
+}
+
+}  // namespace gombf

@@ -1,0 +1,66 @@
+// What the tracker reports per frame and at the end of a run (pure data; writers in track_outputs.h).
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <string>
+
+#include "gombf/core/landmarks.h"
+#include "gombf/geometry/face_projection.h"
+#include "gombf/geometry/motion_vector.h"
+#include "gombf/tracking/failure_detection.h"
+
+namespace gombf {
+
+enum class FrameSource { kNone, kTracked, kInitialised };
+std::string_view FrameSourceName(FrameSource source);  // "none", "tracked", "initialised"
+
+struct FrameResult {
+  int64_t frame_number = 0;   // 1-based, in input order (matches landmarks/NNNNNN.pts)
+  double timestamp_ms = 0;    // the source's timestamp (video position, camera clock, or index / fps)
+  bool success = false;       // false: no usable face; motion and landmarks are then meaningless
+  FrameSource source = FrameSource::kNone;  // how the values were obtained
+  // Confidence of the candidate in [0, 1]; kept for failed frames when a candidate was evaluated
+  // (so the CSV shows how close it came), 0 when there was none.
+  double confidence = 0;
+  bool confidence_known = false;
+  ConfidenceParts parts;
+  std::string failure_reason;  // why success is false, empty otherwise
+  MotionVector motion;         // δ, θ (radians), t (cm, camera frame), D (px)
+  Landmarks2D landmarks_px = Landmarks2D::Zero();  // projected model landmarks + D
+  LandmarkSelection selection{};
+};
+
+// Wall time spent in one part of the loop and how many frames went through it.
+struct PartTiming {
+  double seconds = 0;
+  int64_t frames = 0;
+  void Add(double s) { seconds += s; ++frames; }
+  // Frames per second of this part alone (0 when unused).
+  double fps() const { return seconds > 0 ? frames / seconds : 0.0; }
+  double ms_per_frame() const { return frames > 0 ? 1000.0 * seconds / frames : 0.0; }
+};
+
+struct TrackingSummary {
+  int64_t frames = 0;             // frames read
+  int64_t tracked = 0;            // success = 1
+  int64_t initialised_frames = 0;  // frames whose values came from the initializer
+  int64_t reinitialisations = 0;  // successful initialisations after the first
+  int64_t detection_attempts = 0;  // initializer calls (found or not)
+  int64_t losses = 0;             // times the tracker went from tracking to lost
+  bool interrupted = false;
+  double wall_seconds = 0;        // the whole loop
+  // Parts of the loop. `regression` is the per-frame tracking (neighbours, L cascades, mean, contour,
+  // confidence) on frames tracked from the previous frame; `init` is every initializer call.
+  PartTiming decode, regression, init, writing, overlay;
+  // Overall speed on frames that needed no initializer call (decode + regression + writing + overlay).
+  double steady_fps() const;
+  double share_tracked() const { return frames > 0 ? static_cast<double>(tracked) / frames : 0.0; }
+};
+
+nlohmann::json SummaryToJson(const TrackingSummary& summary);
+// A few human-readable lines (printed at the end of `gombf track`).
+std::string FormatSummary(const TrackingSummary& summary);
+
+}  // namespace gombf

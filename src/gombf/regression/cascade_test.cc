@@ -1,0 +1,229 @@
+#include "gombf/regression/cascade.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "gombf/core/error.h"
+#include "gombf/regression/cascade_trainer.h"
+#include "gombf/regression/procedural_faces.h"
+#include "gombf/regression/tracker_file.h"
+#include "gombf/regression/training_pairs.h"
+#include "test_support.h"
+
+namespace gombf {
+namespace {
+
+CascadeOptions SmallOptions(RegressorKind kind, int stages) {
+  CascadeOptions options;
+  options.stage.kind = kind;
+  options.stage.ferns_per_modality = 12;
+  options.stage.ferns = 48;
+  options.stage.depth = 4;
+  options.stages = stages;
+  options.num_features = 200;
+  options.random_expression_starts = 8;
+  options.random_rotation_starts = 4;
+  options.random_translation_starts = 4;
+  options.seed = 5;
+  options.threads = 2;
+  return options;
+}
+
+struct Data {
+  FaceModel model = ProceduralFaceModel();
+  ProceduralSet train = MakeProceduralSet(model, 48, 21, 128, 128, "train");
+  ProceduralSet validation = MakeProceduralSet(model, 16, 22, 128, 128, "validation");
+  LabelledImages TrainImages() const { return {&train.set, train.grey}; }
+  LabelledImages ValidationImages() const { return {&validation.set, validation.grey}; }
+};
+
+const Data& TestData() {
+  static const Data data;
+  return data;
+}
+
+struct Trained {
+  Tracker tracker;
+  std::vector<StageLog> logs;
+};
+
+Trained Train(const CascadeOptions& options, const Tracker* resume = nullptr, int stop_after = -1,
+              const std::filesystem::path& checkpoint = {}) {
+  const Data& data = TestData();
+  Trained result;
+  CascadeTrainerOptions trainer;
+  trainer.cascade = options;
+  trainer.checkpoint = checkpoint;
+  trainer.on_stage = [&](const StageLog& log) { result.logs.push_back(log); };
+  int stages_seen = 0;
+  trainer.should_stop = [&] { return stop_after >= 0 && stages_seen++ >= stop_after; };
+  const LabelledImages train = data.TrainImages(), validation = data.ValidationImages();
+  result.tracker = TrainCascade(data.model, train, &validation, trainer, resume);
+  return result;
+}
+
+const Trained& GombfTracker() {
+  static const Trained trained = Train(SmallOptions(RegressorKind::kGombf, 4));
+  return trained;
+}
+
+TEST(Cascade, TrainingLowersTheLandmarkErrorStageByStage) {
+  const Trained& trained = GombfTracker();
+  ASSERT_EQ(trained.logs.size(), 5u);  // the starts, then 4 stages
+  for (size_t s = 1; s < trained.logs.size(); ++s) {
+    EXPECT_LT(trained.logs[s].training.landmark_error_mean, trained.logs[s - 1].training.landmark_error_mean)
+        << "stage " << s;
+    ASSERT_TRUE(trained.logs[s].validation.has_value());
+  }
+  const auto& first = trained.logs.front();
+  const auto& last = trained.logs.back();
+  EXPECT_LT(last.training.landmark_error_mean, 0.6 * first.training.landmark_error_mean);
+  EXPECT_LT(last.validation->landmark_error_mean, 0.8 * first.validation->landmark_error_mean);
+  // Every modality's parameter error shrinks on the training pairs (D starts at 0, truth ~0.4 px).
+  for (int k = 0; k < 3; ++k) EXPECT_LT(last.training.rmse[k], first.training.rmse[k]) << "modality " << k;
+  EXPECT_TRUE(trained.tracker.complete());
+  EXPECT_EQ(trained.tracker.cascade.num_stages(), 4);
+  EXPECT_EQ(trained.tracker.training_expressions.cols(), 48);
+}
+
+TEST(Cascade, EsrTrainsThroughTheSameCascade) {
+  const Trained trained = Train(SmallOptions(RegressorKind::kEsr, 2));
+  ASSERT_EQ(trained.logs.size(), 3u);
+  EXPECT_LT(trained.logs[2].training.landmark_error_mean, trained.logs[0].training.landmark_error_mean);
+}
+
+TEST(Cascade, SameSeedGivesTheSameFileWithOneOrTwoThreads) {
+  CascadeOptions options = SmallOptions(RegressorKind::kGombf, 2);
+  options.threads = 1;
+  const auto one = EncodeTrackerFile(Train(options).tracker);
+  options.threads = 2;
+  const auto two = EncodeTrackerFile(Train(options).tracker);
+  EXPECT_TRUE(one == two) << "tracker files differ between 1 and 2 threads";
+  options.seed = 6;
+  EXPECT_FALSE(EncodeTrackerFile(Train(options).tracker) == two);
+}
+
+TEST(Cascade, PredictMatchesTrainingAndSurvivesSaveLoad) {
+  const Data& data = TestData();
+  const Tracker& tracker = GombfTracker().tracker;
+  const auto path = testing::ScratchDir("cascade_save_load") / "tracker.gmbf";
+  WriteTrackerFile(path, tracker);
+  const Tracker loaded = ReadTrackerFile(path, data.model);
+  EXPECT_TRUE(loaded.complete());
+  EXPECT_EQ(loaded.training_expressions, tracker.training_expressions);
+  EXPECT_EQ(loaded.expression_names, data.model.expression_names);
+  const LandmarkBasis basis(data.model);
+  CascadeRegressor::Workspace workspace;
+  double sum_before = 0, sum_after = 0;
+  for (int i = 0; i < 8; ++i) {
+    const TrainingSample& sample = data.validation.set.samples[i];
+    const PersonalizedLandmarkBasis personal(basis, sample.identity);
+    const PinholeCamera camera = SampleCamera(sample);
+    MotionVector start = TruthMotion(sample);
+    start.displacement_px().setZero();
+    start.rotation()[0] += Radians(8.0);
+    start.translation_cm()[0] += 0.8;
+    LandmarkSelection a{}, b{};
+    const MotionVector p = tracker.cascade.Predict(data.validation.grey[i], personal, camera, start, &a, &workspace);
+    const MotionVector q = loaded.cascade.Predict(data.validation.grey[i], personal, camera, start, &b);
+    EXPECT_EQ(p.flat(), q.flat());
+    EXPECT_EQ(a, b);
+    // The cascade's landmark composition is the geometry layer's.
+    LandmarkSelection reference{};
+    const Landmarks2D expected = ProjectLandmarks(personal, p, camera, &reference, true);
+    EXPECT_LT((tracker.cascade.CurrentLandmarks(personal, camera, p.flat(), workspace) - expected).norm(), 1e-9);
+    EXPECT_EQ(a, reference);
+    sum_before += NormalizedLandmarkError(ProjectLandmarks(personal, start, camera, nullptr), sample.landmarks_px);
+    sum_after += NormalizedLandmarkError(expected, sample.landmarks_px);
+  }
+  // Prediction moves the faces toward the truth (a 4-stage toy cascade: on average, not every face).
+  EXPECT_LT(sum_after, 0.7 * sum_before);
+}
+
+TEST(Cascade, PredictManyIsTheMeanOfPredict) {
+  const Data& data = TestData();
+  const Tracker& tracker = GombfTracker().tracker;
+  const LandmarkBasis basis(data.model);
+  const TrainingSample& sample = data.validation.set.samples[0];
+  const PersonalizedLandmarkBasis personal(basis, sample.identity);
+  const PinholeCamera camera = SampleCamera(sample);
+  std::vector<MotionVector> starts;
+  for (int k = 0; k < 5; ++k) {
+    MotionVector start = TruthMotion(sample);
+    start.displacement_px().setZero();
+    start.expression() = tracker.training_expressions.col(k);
+    starts.push_back(start);
+  }
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(starts[0].flat().size());
+  for (const auto& start : starts)
+    mean += tracker.cascade.Predict(data.validation.grey[0], personal, camera, start, nullptr).flat();
+  mean /= starts.size();
+  LandmarkSelection selection{};
+  const MotionVector many = tracker.cascade.PredictMany(data.validation.grey[0], personal, camera, starts, &selection);
+  EXPECT_LT((many.flat() - mean).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST(Cascade, ResumeFromACheckpointGivesTheUninterruptedResult) {
+  const CascadeOptions options = SmallOptions(RegressorKind::kGombf, 3);
+  const auto checkpoint = testing::ScratchDir("cascade_resume") / "partial.gmbf";
+  const Trained stopped = Train(options, nullptr, 2, checkpoint);  // stops after 2 of 3 stages
+  ASSERT_EQ(stopped.tracker.cascade.num_stages(), 2);
+  const Tracker partial = ReadTrackerFile(checkpoint, TestData().model);
+  EXPECT_FALSE(partial.complete());
+  EXPECT_EQ(partial.cascade.num_stages(), 2);
+  const Trained resumed = Train(options, &partial);
+  const Trained straight = Train(options);
+  EXPECT_TRUE(EncodeTrackerFile(resumed.tracker) == EncodeTrackerFile(straight.tracker));
+  ASSERT_EQ(resumed.logs.size(), straight.logs.size());
+  EXPECT_EQ(resumed.logs.back().training.landmark_error_mean, straight.logs.back().training.landmark_error_mean);
+  // Other options than the checkpoint's are refused.
+  CascadeOptions other = options;
+  other.num_features = 150;
+  try {
+    Train(other, &partial);
+    FAIL() << "resumed with other options";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--resume"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TrackerFile, CorruptedTruncatedOrMismatchedFilesAreRejected) {
+  const Data& data = TestData();
+  const std::vector<uint8_t> bytes = EncodeTrackerFile(GombfTracker().tracker);
+  for (size_t position : {size_t(12), bytes.size() / 2, bytes.size() - 5}) {
+    std::vector<uint8_t> flipped = bytes;
+    flipped[position] ^= 0x10;
+    try {
+      DecodeTrackerFile(flipped, "flipped.gmbf");
+      FAIL() << "accepted a bit flip at " << position;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("flipped.gmbf"), std::string::npos) << e.what();
+    }
+  }
+  for (size_t keep : {size_t(0), size_t(7), bytes.size() / 3, bytes.size() - 1}) {
+    const std::vector<uint8_t> truncated(bytes.begin(), bytes.begin() + keep);
+    try {
+      DecodeTrackerFile(truncated, "truncated.gmbf");
+      FAIL() << "accepted a file truncated to " << keep << " bytes";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("truncated.gmbf"), std::string::npos) << e.what();
+    }
+  }
+  // Another face model: the message names both fingerprints.
+  FaceModel other = data.model;
+  other.neutral_vertices(1, 0) += 0.5f;
+  const Tracker tracker = DecodeTrackerFile(bytes, "ok.gmbf");
+  try {
+    CheckTrackerMatchesModel(tracker, other, "ok.gmbf");
+    FAIL() << "accepted another face model";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find(fmt::format("{:016x}", data.model.Fingerprint())), std::string::npos) << message;
+    EXPECT_NE(message.find(fmt::format("{:016x}", other.Fingerprint())), std::string::npos) << message;
+  }
+  EXPECT_NO_THROW(CheckTrackerMatchesModel(tracker, data.model, "ok.gmbf"));
+}
+
+}  // namespace
+}  // namespace gombf

@@ -114,8 +114,10 @@ ContainerView DecodeContainerView(std::span<const uint8_t> bytes, std::string_vi
   container.magic = magic;
   container.version = reader.Get<uint32_t>();
   // Checksum first: a flipped bit in the version field is corruption, not a newer format.
-  GOMBF_CHECK(stored_crc == actual_crc, "{}: corrupt: checksum mismatch (stored {:08x}, computed {:08x})", name,
-              stored_crc, actual_crc);
+  GOMBF_CHECK(stored_crc == actual_crc,
+              "{}: corrupt: checksum mismatch (stored {:08x}, computed {:08x}): the file is damaged or truncated "
+              "({} bytes)",
+              name, stored_crc, actual_crc, bytes.size());
   GOMBF_CHECK(container.version >= min_version && container.version <= max_version,
               "{}: format version {} is not supported (this build reads versions {} to {})", name, container.version,
               min_version, max_version);

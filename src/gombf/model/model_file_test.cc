@@ -1,0 +1,196 @@
+#include "gombf/model/model_file.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+
+#include "gombf/core/binary_file.h"
+#include "gombf/core/error.h"
+#include "model_fixture.h"
+
+namespace gombf {
+namespace {
+
+void ExpectSameModel(const FaceModel& a, const FaceModel& b) {
+  EXPECT_EQ(a.neutral_vertices, b.neutral_vertices);
+  EXPECT_EQ(a.identity_basis, b.identity_basis);
+  EXPECT_EQ(a.expression_basis, b.expression_basis);
+  EXPECT_EQ(a.identity_stddev, b.identity_stddev);
+  EXPECT_EQ(a.expression_names, b.expression_names);
+  EXPECT_EQ(a.triangles, b.triangles);
+  EXPECT_EQ(a.uvs, b.uvs);
+  EXPECT_EQ(a.triangle_uvs, b.triangle_uvs);
+  ASSERT_EQ(a.parts.size(), b.parts.size());
+  for (size_t i = 0; i < a.parts.size(); ++i) {
+    EXPECT_EQ(a.parts[i].name, b.parts[i].name);
+    EXPECT_EQ(a.parts[i].first_vertex, b.parts[i].first_vertex);
+    EXPECT_EQ(a.parts[i].vertex_count, b.parts[i].vertex_count);
+  }
+  EXPECT_EQ(a.landmark_vertex_ids, b.landmark_vertex_ids);
+  ASSERT_EQ(a.contour_lines.size(), b.contour_lines.size());
+  for (size_t i = 0; i < a.contour_lines.size(); ++i) {
+    EXPECT_EQ(a.contour_lines[i].landmark, b.contour_lines[i].landmark);
+    EXPECT_EQ(a.contour_lines[i].vertex_ids, b.contour_lines[i].vertex_ids);
+  }
+  EXPECT_EQ(a.source_description, b.source_description);
+  EXPECT_EQ(a.Fingerprint(), b.Fingerprint());
+}
+
+// A small hand-made model: a tetrahedron with 68 landmarks on its 4 vertices, for fast exhaustive
+// corruption tests.
+FaceModel TinyModel() {
+  FaceModel model;
+  model.neutral_vertices.resize(3, 4);
+  model.neutral_vertices << 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1;
+  model.identity_basis = Eigen::MatrixXf::Constant(12, 2, 0.25f);
+  model.expression_basis = Eigen::MatrixXf::Constant(12, 1, -0.5f);
+  model.identity_stddev = Eigen::VectorXf::Ones(2);
+  model.expression_names = {"jawOpen"};
+  model.triangles.resize(3, 2);
+  model.triangles << 0, 0, 1, 2, 2, 3;
+  model.uvs = Eigen::Matrix2Xf::Zero(2, 1);
+  model.triangle_uvs = Eigen::Matrix3Xi::Zero(3, 2);
+  model.parts = {{"Face", 0, 4}};
+  for (int i = 0; i < kNumLandmarks; ++i) model.landmark_vertex_ids[i] = i % 4;
+  for (int j = 0; j < kNumJawLandmarks; ++j) model.contour_lines.push_back({j, {j % 4, (j + 1) % 4}});
+  model.source_description = "tiny test model";
+  return model;
+}
+
+TEST(ModelFile, TinyModelRoundTripsExactly) {
+  const FaceModel model = TinyModel();
+  const auto bytes = EncodeFaceModel(model);
+  const FaceModel back = DecodeFaceModel(bytes, "tiny.gfm");
+  ExpectSameModel(model, back);
+  EXPECT_EQ(EncodeFaceModel(back), bytes);
+  const auto dir = testing::ScratchDir("model_file");
+  WriteFaceModel(dir / "tiny.gfm", model);
+  EXPECT_EQ(ReadFileBytes(dir / "tiny.gfm"), bytes);
+  ExpectSameModel(ReadFaceModel(dir / "tiny.gfm"), model);
+}
+
+TEST(ModelFile, IctModelRoundTripsExactly) {
+  GOMBF_REQUIRE_FACE_MODEL(model);
+  const auto bytes = EncodeFaceModel(model);
+  const FaceModel back = DecodeFaceModel(bytes, "ict.gfm");
+  ExpectSameModel(model, back);
+  EXPECT_EQ(EncodeFaceModel(back), bytes);
+}
+
+TEST(ModelFile, LoadsFast) {
+  GOMBF_REQUIRE_FACE_MODEL(model);
+  const auto dir = testing::ScratchDir("model_file_speed");
+  WriteFaceModel(dir / "ict.gfm", model);
+  double best_ms = 1e9;
+  for (int i = 0; i < 3; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    const FaceModel loaded = ReadFaceModel(dir / "ict.gfm");
+    best_ms = std::min(best_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    EXPECT_EQ(loaded.num_vertices(), model.num_vertices());
+  }
+  RecordProperty("load_ms", std::to_string(best_ms));
+  std::printf("ReadFaceModel: %.1f ms for %.1f MB (best of 3)\n", best_ms,
+              std::filesystem::file_size(dir / "ict.gfm") / 1e6);
+  // The contract is well under 100 ms; the bound leaves room for a loaded CI machine.
+  EXPECT_LT(best_ms, 250.0);
+}
+
+TEST(ModelFile, EveryTruncationIsRejectedNamingTheFile) {
+  const auto bytes = EncodeFaceModel(TinyModel());
+  for (size_t size = 0; size < bytes.size(); ++size) {
+    try {
+      DecodeFaceModel(std::span(bytes).first(size), "cut.gfm");
+      ADD_FAILURE() << "truncation to " << size << " bytes accepted";
+    } catch (const Error& e) {
+      const std::string message = e.what();
+      EXPECT_EQ(message.rfind("cut.gfm: ", 0), 0u) << message;
+      EXPECT_TRUE(message.find("truncated") != std::string::npos || message.find("not a gombf file") != std::string::npos)
+          << message;
+    }
+  }
+}
+
+TEST(ModelFile, EveryBitFlipIsRejectedNamingTheFile) {
+  auto bytes = EncodeFaceModel(TinyModel());
+  for (size_t i = 0; i < bytes.size(); ++i) {
+    for (uint8_t bit : {0x01, 0x80}) {
+      bytes[i] ^= bit;
+      try {
+        DecodeFaceModel(bytes, "flipped.gfm");
+        ADD_FAILURE() << "flip at byte " << i << " accepted";
+      } catch (const Error& e) {
+        const std::string message = e.what();
+        EXPECT_EQ(message.rfind("flipped.gfm: ", 0), 0u) << message;
+        EXPECT_TRUE(message.find("checksum") != std::string::npos || message.find("magic") != std::string::npos)
+            << message;
+      }
+      bytes[i] ^= bit;
+    }
+  }
+}
+
+// Structurally wrong content behind a valid checksum (what a buggy writer would produce) is caught
+// by the section checks and by FaceModel::Validate, naming the file.
+TEST(ModelFile, InconsistentContentIsRejected) {
+  const auto good = EncodeFaceModel(TinyModel());
+  auto decode_error = [](const Container& container) -> std::string {
+    try {
+      DecodeFaceModel(EncodeContainer(container), "bad.gfm");
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "accepted";
+  };
+  auto replace = [](Container& container, const std::string& tag, ByteWriter&& writer) {
+    for (auto& section : container.sections)
+      if (section.tag == tag) section.bytes = std::move(writer.bytes());
+  };
+  Container container = DecodeContainer(good, kFaceModelMagic, 1, 1, "tiny");
+  {
+    ByteWriter w;
+    std::vector<int32_t> ids(kNumLandmarks, 0);
+    ids[5] = 4;
+    w.PutVector(ids);
+    replace(container, "LMKS", std::move(w));
+  }
+  EXPECT_NE(decode_error(container).find("bad.gfm: face model: landmark 6 has vertex id 4 outside [0, 4)"),
+            std::string::npos)
+      << decode_error(container);
+
+  container = DecodeContainer(good, kFaceModelMagic, 1, 1, "tiny");
+  {
+    ByteWriter w;
+    w.PutMatrix(Eigen::Matrix3Xf::Zero(3, 5));  // 5 vertices where META says 4
+    replace(container, "NEUT", std::move(w));
+  }
+  EXPECT_NE(decode_error(container).find("bad.gfm: section 'NEUT': the neutral mesh has shape 3x5, expected 3x4"),
+            std::string::npos)
+      << decode_error(container);
+
+  container = DecodeContainer(good, kFaceModelMagic, 1, 1, "tiny");
+  container.sections.erase(container.sections.begin() + 2);
+  EXPECT_NE(decode_error(container).find("bad.gfm: required section 'IDBS' is missing"), std::string::npos)
+      << decode_error(container);
+
+  container = DecodeContainer(good, kFaceModelMagic, 1, 1, "tiny");
+  container.version = kFaceModelVersion + 1;
+  EXPECT_NE(decode_error(container).find("bad.gfm: format version 2 is not supported"), std::string::npos)
+      << decode_error(container);
+
+  // Writing validates first: a broken model never reaches a file.
+  FaceModel model = TinyModel();
+  model.identity_basis(0, 0) = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(EncodeFaceModel(model), Error);
+}
+
+TEST(ModelFile, MissingFileIsNamed) {
+  try {
+    ReadFaceModel("/nonexistent/face.gfm");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/face.gfm: face model file does not exist"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace gombf

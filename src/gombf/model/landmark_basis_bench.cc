@@ -1,0 +1,131 @@
+// The per-frame landmark path against the full mesh: PersonalizedLandmarkBasis::Points + projection
+// of the 68 landmarks with contour re-selection, versus FaceModel::Vertices. Needs $GOMBF_MODEL (a
+// .gfm file); without it every benchmark here is skipped with a message.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <memory>
+
+#include "gombf/core/random.h"
+#include "gombf/geometry/face_projection.h"
+#include "gombf/model/landmark_basis.h"
+#include "gombf/model/model_file.h"
+
+namespace gombf {
+namespace {
+
+struct BenchModel {
+  std::unique_ptr<FaceModel> model;
+  std::unique_ptr<LandmarkBasis> basis;
+  Eigen::VectorXd identity;
+  Eigen::VectorXd expression;
+};
+
+// Loaded once; nullptr (with the reason in `why`) when $GOMBF_MODEL is unset or unreadable.
+const BenchModel* Model(std::string& why) {
+  static std::unique_ptr<BenchModel> loaded;
+  static std::string reason;
+  static bool tried = false;
+  if (!tried) {
+    tried = true;
+    const char* path = std::getenv("GOMBF_MODEL");
+    if (!path) {
+      reason = "skipped: $GOMBF_MODEL is not set (point it at a .gfm, e.g. from `gombf model import-ict`)";
+    } else {
+      try {
+        auto bench = std::make_unique<BenchModel>();
+        bench->model = std::make_unique<FaceModel>(ReadFaceModel(path));
+        bench->basis = std::make_unique<LandmarkBasis>(*bench->model);
+        Rng rng(SeedForItem(1, 0));
+        bench->identity.resize(bench->model->num_identities());
+        for (auto& a : bench->identity) a = StandardNormal(rng);
+        bench->expression.resize(bench->model->num_expressions());
+        for (auto& d : bench->expression) d = UniformDouble(rng, 0, 0.5);
+        loaded = std::move(bench);
+      } catch (const std::exception& e) {
+        reason = std::string("skipped: ") + e.what();
+      }
+    }
+  }
+  why = reason;
+  return loaded.get();
+}
+
+MotionVector TurnedMotion(const BenchModel& bench) {
+  MotionVector motion(bench.model->num_expressions());
+  motion.expression() = bench.expression;
+  motion.rotation() = Eigen::Vector3d(0.5, 0.1, 0.05);
+  motion.translation_cm() = Eigen::Vector3d(1, -2, 60);
+  return motion;
+}
+
+// Mean time of one FaceModel::Vertices call, measured once, for the ratio counters.
+double FullMeshMicroseconds(const BenchModel& bench) {
+  static double microseconds = [&] {
+    const Eigen::VectorXf identity = bench.identity.cast<float>(), expression = bench.expression.cast<float>();
+    benchmark::DoNotOptimize(bench.model->Vertices(identity, expression));
+    constexpr int kRuns = 20;
+    const auto start = std::chrono::steady_clock::now();
+    for (int i = 0; i < kRuns; ++i) benchmark::DoNotOptimize(bench.model->Vertices(identity, expression));
+    return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count() / kRuns;
+  }();
+  return microseconds;
+}
+
+// Counters: the baseline's time and how many times faster this benchmark's iteration is
+// (an iteration-invariant rate of the baseline's seconds is baseline time / iteration time).
+void ReportRatio(benchmark::State& state, const BenchModel& bench) {
+  const double full_mesh_us = FullMeshMicroseconds(bench);
+  state.counters["full_mesh_us"] = full_mesh_us;
+  state.counters["speedup_vs_full_mesh"] =
+      benchmark::Counter(full_mesh_us * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// Baseline: the whole mesh for (α, δ), 3V × (m_id + m_exp) multiply-adds.
+void BM_FullMeshVertices(benchmark::State& state) {
+  std::string why;
+  const BenchModel* bench = Model(why);
+  if (!bench) return state.SkipWithError(why.c_str());
+  const Eigen::VectorXf identity = bench->identity.cast<float>(), expression = bench->expression.cast<float>();
+  for (auto _ : state) benchmark::DoNotOptimize(bench->model->Vertices(identity, expression));
+  state.counters["vertices"] = bench->model->num_vertices();
+}
+BENCHMARK(BM_FullMeshVertices)->Unit(benchmark::kMicrosecond);
+
+// The sub-basis points for δ with the identity folded in (no allocation).
+void BM_PersonalizedPoints(benchmark::State& state) {
+  std::string why;
+  const BenchModel* bench = Model(why);
+  if (!bench) return state.SkipWithError(why.c_str());
+  const PersonalizedLandmarkBasis personal(*bench->basis, bench->identity);
+  Eigen::Matrix3Xd points;
+  for (auto _ : state) {
+    personal.Points(bench->expression, points);
+    benchmark::DoNotOptimize(points.data());
+  }
+  state.counters["points"] = bench->basis->num_points();
+  ReportRatio(state, *bench);
+}
+BENCHMARK(BM_PersonalizedPoints)->Unit(benchmark::kMicrosecond);
+
+// The tracker's per-frame model step: points, rigid transform, contour re-selection, projection.
+void BM_ProjectLandmarksWithContour(benchmark::State& state) {
+  std::string why;
+  const BenchModel* bench = Model(why);
+  if (!bench) return state.SkipWithError(why.c_str());
+  const PersonalizedLandmarkBasis personal(*bench->basis, bench->identity);
+  const MotionVector motion = TurnedMotion(*bench);
+  const PinholeCamera camera = PinholeCamera::Default(640, 480);
+  LandmarkSelection selection = bench->basis->landmark_points();
+  ProjectionWorkspace workspace;
+  for (auto _ : state) {
+    Landmarks2D landmarks = ProjectModelLandmarks(personal, motion, camera, &selection, true, &workspace);
+    benchmark::DoNotOptimize(landmarks.data());
+  }
+  ReportRatio(state, *bench);
+}
+BENCHMARK(BM_ProjectLandmarksWithContour)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace gombf

@@ -1,0 +1,44 @@
+// Synthetic test videos for the tracker: the procedural face (regression/procedural_faces.h) moving
+// along a smooth trajectory, with exact per-frame ground truth, optionally absent for some frames.
+// Used by the tracking tests and the CLI tests; the tiny tracker trained on procedural faces in
+// seconds goes with it.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <functional>
+#include <vector>
+
+#include "gombf/fitting/landmark_fit.h"
+#include "gombf/geometry/camera.h"
+#include "gombf/geometry/motion_vector.h"
+#include "gombf/model/face_model.h"
+#include "gombf/model/landmark_basis.h"
+#include "gombf/regression/tracker_file.h"
+#include "gombf/tracking/tracker.h"
+
+namespace gombf::detail {
+
+struct ProceduralVideo {
+  PinholeCamera camera;
+  Eigen::VectorXd identity;
+  std::vector<cv::Mat> frames_bgr;
+  std::vector<bool> face_visible;
+  std::vector<MotionVector> truth;        // meaningful where face_visible
+  std::vector<Landmarks2D> truth_landmarks;
+};
+
+// `frames` frames of width × height; the face is absent on frames i with hidden(i) (0-based).
+ProceduralVideo MakeProceduralVideo(const FaceModel& model, const LandmarkBasis& basis, int frames, int width,
+                                    int height, uint64_t seed, const std::function<bool(int)>& hidden = {});
+
+// A small GoMBF cascade trained on procedural faces (a few seconds on 2 cores).
+Tracker TrainTinyProceduralTracker(const FaceModel& model, int images = 60, int stages = 5, uint64_t seed = 11);
+
+// An initializer that "detects" the face wherever the video shows one, by fitting the model to the
+// ground-truth landmarks (what Haar + dlib would deliver on a real face). Frames are recognised by
+// their index in the video, passed through the frame counter the caller advances.
+FrameInitializer GroundTruthInitializer(const ProceduralVideo& video, const LandmarkFitter& fitter,
+                                        const int* current_frame);
+
+}  // namespace gombf::detail

@@ -1,0 +1,262 @@
+#include "gombf/tracking/tracker.h"
+
+#include <omp.h>
+#include <opencv2/imgproc.hpp>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+
+#include "gombf/core/error.h"
+
+namespace gombf {
+
+namespace {
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+}  // namespace
+
+void TrackerOptions::Validate() const {
+  GOMBF_CHECK(starts >= 1 && starts <= 1000, "tracker: --starts must be in [1, 1000] (got {})", starts);
+  GOMBF_CHECK(confidence_threshold >= 0 && confidence_threshold <= 1,
+              "tracker: confidence threshold must be in [0, 1] (got {})", confidence_threshold);
+  GOMBF_CHECK(redetect_interval >= 1, "tracker: re-detection interval must be >= 1 frame (got {})", redetect_interval);
+  GOMBF_CHECK(identity_frames >= 1, "tracker: identity frames must be >= 1 (got {})", identity_frames);
+  GOMBF_CHECK(threads >= 0, "tracker: threads must be >= 0 (0: all cores; got {})", threads);
+  failure.Validate();
+}
+
+// Per-thread cascade workspaces and the per-start results, kept across frames (no allocation per frame).
+struct FaceTracker::Scratch {
+  std::vector<CascadeRegressor::Workspace> workspaces;
+  std::vector<MotionVector> starts;
+  std::vector<MotionVector> results;
+  std::vector<Landmarks2D> landmarks;
+  std::vector<int> nearest;
+  CascadeRegressor::Workspace mean_workspace;
+};
+
+FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained,
+                         FrameInitializer initializer, TrackerOptions options, const LandmarkFitter* fitter)
+    : model_(model),
+      basis_(basis),
+      trained_(trained),
+      initializer_(std::move(initializer)),
+      options_((options.Validate(), std::move(options))),
+      fitter_(fitter),
+      appearance_(options_.failure),
+      scratch_(std::make_unique<Scratch>()) {
+  GOMBF_CHECK(initializer_ != nullptr, "tracker: no initializer");
+  GOMBF_CHECK(trained_.cascade.num_stages() > 0, "tracker: the tracker file has no trained stage");
+  GOMBF_CHECK(trained_.cascade.num_expressions() == basis_.num_expressions(),
+              "tracker: the cascade regresses {} expressions, the face model has {}",
+              trained_.cascade.num_expressions(), basis_.num_expressions());
+  GOMBF_CHECK(trained_.training_expressions.rows() == basis_.num_expressions() &&
+                  trained_.training_expressions.cols() > 0,
+              "tracker: the tracker file's training expressions are {}×{}, expected {}×N (N > 0)",
+              trained_.training_expressions.rows(), trained_.training_expressions.cols(), basis_.num_expressions());
+  GOMBF_CHECK(options_.identity_frames == 1 || fitter_ != nullptr,
+              "tracker: identity_frames = {} needs a landmark fitter for the joint identity fit", options_.identity_frames);
+  const int threads = options_.threads > 0 ? options_.threads : omp_get_max_threads();
+  scratch_->workspaces.resize(std::max(1, threads));
+}
+
+FaceTracker::~FaceTracker() = default;
+
+void FaceTracker::SetIdentity(const Eigen::VectorXd& identity) {
+  identity_ = identity;
+  has_identity_ = true;
+  person_ = std::make_unique<PersonalizedLandmarkBasis>(basis_, identity_);
+  // Once per identity: the 3D landmarks of every training expression on this person's basis.
+  neighbours_ = std::make_unique<ExpressionNeighbourIndex>(*person_, trained_.training_expressions);
+}
+
+FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
+  GOMBF_CHECK(!image.empty() && image.depth() == CV_8U && (image.channels() == 3 || image.channels() == 1),
+              "tracker: frame {} is not an 8-bit BGR or grey image", frame_number_ + 1);
+  if (!has_camera_) {
+    camera_ = PinholeCamera::Default(image.cols, image.rows);
+    has_camera_ = true;
+  }
+  GOMBF_CHECK(image.cols == camera_.width && image.rows == camera_.height,
+              "tracker: frame {} is {}×{}, the video started at {}×{}", frame_number_ + 1, image.cols, image.rows,
+              camera_.width, camera_.height);
+  FrameResult result;
+  result.frame_number = ++frame_number_;
+  result.timestamp_ms = timestamp_ms;
+  ++summary_.frames;
+
+  const auto start = std::chrono::steady_clock::now();
+  cv::Mat grey;
+  if (image.channels() == 3)
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else
+    grey = image;
+
+  if (tracking_) {
+    Regress(grey, result);
+    if (result.confidence >= options_.confidence_threshold) {
+      result.success = true;
+      result.source = FrameSource::kTracked;
+      Accept(grey, result);
+    } else {
+      result.failure_reason = result.parts.sane ? fmt::format("confidence {:.2f} below {:.2f}", result.confidence,
+                                                              options_.confidence_threshold)
+                                                : result.parts.insane_reason;
+      spdlog::debug("frame {}: lost ({})", result.frame_number, result.failure_reason);
+      tracking_ = false;
+      ++summary_.losses;
+      attempted_ = false;  // re-detect on this very frame
+    }
+    summary_.regression.Add(SecondsSince(start));
+  }
+  if (!tracking_) {
+    const bool due = !attempted_ || frames_since_attempt_ >= options_.redetect_interval;
+    if (due) {
+      const auto init_start = std::chrono::steady_clock::now();
+      attempted_ = true;
+      frames_since_attempt_ = 0;
+      const bool was_identified = has_identity_;
+      FrameResult candidate = result;
+      if (Initialise(image, grey, candidate)) {
+        result = candidate;
+        result.success = true;
+        result.source = FrameSource::kInitialised;
+        ++summary_.initialised_frames;
+        if (was_identified) ++summary_.reinitialisations;
+        Accept(grey, result);
+      } else if (!result.confidence_known) {
+        result = candidate;  // keep the initializer's reason (and a rejected candidate's confidence)
+      }
+      summary_.init.Add(SecondsSince(init_start));
+    } else if (result.failure_reason.empty()) {
+      result.failure_reason = fmt::format("lost (next face detection within {} frames)",
+                                          options_.redetect_interval - frames_since_attempt_);
+    }
+    ++frames_since_attempt_;
+  }
+  if (!result.success) {
+    // Never a stale or wild guess: a failed frame carries no values.
+    result.motion = MotionVector();
+    result.landmarks_px.setZero();
+    result.source = FrameSource::kNone;
+  } else {
+    ++summary_.tracked;
+  }
+  return result;
+}
+
+void FaceTracker::Regress(const cv::Mat& grey, FrameResult& result) {
+  Scratch& s = *scratch_;
+  const CascadeRegressor& cascade = trained_.cascade;
+  neighbours_->Nearest(Eigen::VectorXd(previous_.expression()), options_.starts, s.nearest);
+  const int count = static_cast<int>(s.nearest.size());
+  s.starts.resize(count);
+  s.results.resize(count);
+  s.landmarks.resize(count);
+  for (int k = 0; k < count; ++k) {
+    MotionVector& start = s.starts[k];
+    start = previous_;
+    start.expression() = neighbours_->expressions().col(s.nearest[k]);
+    start.displacement_px().setZero();
+  }
+  const int threads = static_cast<int>(s.workspaces.size());
+  // Each start is independent; results land in their own slot, so the mean does not depend on threads.
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1 && count > 1)
+  for (int k = 0; k < count; ++k) {
+    CascadeRegressor::Workspace& work = s.workspaces[omp_get_thread_num()];
+    s.results[k] = cascade.Predict(grey, *person_, camera_, s.starts[k], nullptr, &work);
+    s.landmarks[k] = cascade.CurrentLandmarks(*person_, camera_, s.results[k].flat(), work);
+  }
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(cascade.layout().size());
+  for (const MotionVector& r : s.results) mean += r.flat();
+  mean /= static_cast<double>(count);
+  result.motion = MotionVector(cascade.num_expressions(), mean);
+  result.landmarks_px = cascade.CurrentLandmarks(*person_, camera_, mean, s.mean_workspace, &result.selection);
+
+  result.parts = {};
+  result.parts.spread = StartSpread(s.landmarks);
+  const std::string problem =
+      SanityProblem(result.motion, result.landmarks_px, camera_.width, camera_.height, options_.failure);
+  result.parts.sane = problem.empty();
+  result.parts.insane_reason = problem;
+  if (result.parts.sane) ScoreAppearance(grey, result);
+  CombineConfidence(result.parts, options_.failure);
+  result.confidence = result.parts.confidence;
+  result.confidence_known = true;
+}
+
+void FaceTracker::ScoreAppearance(const cv::Mat& grey, FrameResult& result) {
+  if (!appearance_.has_mean()) return;
+  const cv::Mat patch = appearance_.CanonicalPatch(grey, result.landmarks_px);
+  result.parts.appearance_known = true;
+  result.parts.appearance_ncc = appearance_.Correlation(patch);
+}
+
+bool FaceTracker::Initialise(const cv::Mat& image, const cv::Mat& grey, FrameResult& result) {
+  ++summary_.detection_attempts;
+  const cv::Mat bgr = image.channels() == 3 ? image : cv::Mat();
+  std::optional<Initialization> found = initializer_(bgr, grey, camera_, has_identity_ ? &identity_ : nullptr);
+  if (!found) {
+    if (result.failure_reason.empty()) result.failure_reason = "no face found";
+    return false;
+  }
+  const LandmarkFit& fit = found->fit;
+  GOMBF_CHECK(fit.motion.num_expressions() == basis_.num_expressions(),
+              "tracker: the initializer returned {} expressions, the model has {}", fit.motion.num_expressions(),
+              basis_.num_expressions());
+  if (!has_identity_) {
+    SetIdentity(fit.identity);
+    identity_final_ = options_.identity_frames == 1;
+    if (identity_final_) identity_frame_numbers_ = {result.frame_number};
+  }
+  result.motion = fit.motion;
+  result.selection = fit.selection;
+  result.landmarks_px = fit.projected_px + fit.motion.displacement_px();
+  result.parts = {};
+  const std::string problem =
+      SanityProblem(result.motion, result.landmarks_px, camera_.width, camera_.height, options_.failure);
+  result.parts.sane = problem.empty();
+  result.parts.insane_reason = problem;
+  if (result.parts.sane) ScoreAppearance(grey, result);
+  CombineConfidence(result.parts, options_.failure);
+  result.confidence = result.parts.confidence;
+  result.confidence_known = true;
+  if (result.confidence < options_.confidence_threshold) {
+    result.failure_reason = result.parts.sane ? fmt::format("detected face rejected: appearance {:.2f}",
+                                                            result.parts.appearance_ncc)
+                                              : "detected face rejected: " + result.parts.insane_reason;
+    spdlog::debug("frame {}: {}", result.frame_number, result.failure_reason);
+    return false;
+  }
+  return true;
+}
+
+void FaceTracker::Accept(const cv::Mat& grey, FrameResult& result) {
+  tracking_ = true;
+  previous_ = result.motion;
+  // Teach the mean face patch with frames the starts agree on (and the initializer's own frames).
+  if (appearance_.learning() &&
+      (result.source == FrameSource::kInitialised ||
+       result.parts.spread_score >= options_.failure.appearance_learning_min_score))
+    appearance_.Learn(appearance_.CanonicalPatch(grey, result.landmarks_px));
+  if (!identity_final_) {
+    identity_landmarks_.push_back(result.landmarks_px);
+    identity_frame_numbers_.push_back(result.frame_number);
+    RefineIdentityIfDue();
+  }
+}
+
+void FaceTracker::RefineIdentityIfDue() {
+  if (static_cast<int>(identity_landmarks_.size()) < options_.identity_frames) return;
+  const JointFit joint = fitter_->FitJointly(identity_landmarks_, camera_);
+  spdlog::info("identity refined over {} frames (mean residual {:.2f} px)", identity_landmarks_.size(),
+               joint.summary.residual_px);
+  SetIdentity(joint.identity);
+  // Continue from the last frame's pose and expression as re-fitted with the joint identity.
+  previous_ = joint.frames.back().motion;
+  identity_final_ = true;
+  identity_landmarks_.clear();
+}
+
+}  // namespace gombf

@@ -1,0 +1,127 @@
+// The per-frame tracker (paper IV.C.2) with failure detection and re-initialisation.
+//
+// State machine, one call per frame:
+//   LOST ──(initializer finds a face)──▶ TRACKING ──(confidence < threshold)──▶ LOST
+//   * TRACKING: start from the previous frame's state — θ and t carried over, D = 0, δ from each of the
+//     L training expressions nearest to the previous δ (expression_neighbours.h) — run the cascade from
+//     every start, take the mean, re-select the contour landmarks; then score the result
+//     (failure_detection.h). Below the threshold the frame is reported failed (success = 0, no values)
+//     and the tracker is LOST.
+//   * LOST: the initializer (face detection + landmarks + Eq. 10 fit; ~40 ms) runs on the frame where
+//     the face was lost and then at most every `redetect_interval` frames until it finds a face; frames
+//     in between are reported failed without any work. A face it finds is checked like a tracked one
+//     (sanity; appearance once the video's mean face patch exists) before it is accepted.
+// The first frame is LOST: the first initialisation fixes α (identity) for the video, optionally
+// refined over the first `identity_frames` tracked frames by a joint fit; every re-initialisation
+// keeps α and fits δ, θ, t, D only.
+//
+// Named FaceTracker because gombf::Tracker is the trained model in regression/tracker_file.h.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <Eigen/Core>
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "gombf/fitting/landmark_fit.h"
+#include "gombf/geometry/camera.h"
+#include "gombf/model/face_model.h"
+#include "gombf/model/landmark_basis.h"
+#include "gombf/regression/tracker_file.h"
+#include "gombf/tracking/expression_neighbours.h"
+#include "gombf/tracking/failure_detection.h"
+#include "gombf/tracking/frame_result.h"
+
+namespace gombf {
+
+struct TrackerOptions {
+  int starts = 20;                     // L (paper: 20)
+  double confidence_threshold = 0.3;   // below: the frame fails and the tracker re-detects
+  int redetect_interval = 5;           // K: while lost, run the initializer at most every K frames
+  int identity_frames = 1;             // 1: α from the first frame; N > 1: joint fit over N tracked frames
+  int threads = 0;                     // OpenMP threads for the L starts; 0: all cores
+  FailureDetectionOptions failure;
+  void Validate() const;               // fails naming the bad option
+};
+
+// What an initializer returns for a face it found and fitted.
+struct Initialization {
+  LandmarkFit fit;             // α, P = [δ; θ; t; D], camera, selection (fitting/landmark_fit.h)
+  Landmarks2D detected_px;     // the detector's 68 landmarks the fit was made to
+  cv::Rect face_box;           // the face detector's box
+};
+
+// Finds the largest face in a frame and fits the model to it; nullopt when there is none. With
+// `identity` non-null α is known (a re-initialisation) and must be kept. Throws only on real errors.
+// The CLI passes the fitting layer's initializer (Haar + dlib + Eq. 10); tests may pass a known-
+// landmarks fit for synthetic videos that no face detector would find.
+using FrameInitializer = std::function<std::optional<Initialization>(
+    const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera, const Eigen::VectorXd* identity)>;
+
+class FaceTracker {
+ public:
+  // `model`, `basis` and `trained` must outlive the tracker. `fitter` (optional, may be null) is used
+  // for the multi-frame identity fit when identity_frames > 1.
+  FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained, FrameInitializer initializer,
+              TrackerOptions options = {}, const LandmarkFitter* fitter = nullptr);
+  ~FaceTracker();
+
+  // Tracks one frame (BGR, or grey). Frames must come in order; their size must not change.
+  FrameResult Track(const cv::Mat& image, double timestamp_ms);
+
+  const TrackerOptions& options() const { return options_; }
+  const TrackingSummary& summary() const { return summary_; }
+  TrackingSummary& summary() { return summary_; }  // the caller adds decode/writing/overlay timings
+
+  bool has_identity() const { return has_identity_; }
+  // True once α will not change any more (after the first frame, or after the joint fit).
+  bool identity_final() const { return identity_final_; }
+  const Eigen::VectorXd& identity() const { return identity_; }
+  // Frames (1-based numbers) whose landmarks determined α.
+  const std::vector<int64_t>& identity_frames() const { return identity_frame_numbers_; }
+  const PinholeCamera& camera() const { return camera_; }
+
+ private:
+  struct Scratch;
+  void SetIdentity(const Eigen::VectorXd& identity);
+  // One frame from the previous state: fills motion, landmarks, selection and the confidence parts.
+  void Regress(const cv::Mat& grey, FrameResult& result);
+  // Runs the initializer; true when a face was found and accepted.
+  bool Initialise(const cv::Mat& image, const cv::Mat& grey, FrameResult& result);
+  void ScoreAppearance(const cv::Mat& grey, FrameResult& result);
+  void Accept(const cv::Mat& grey, FrameResult& result);
+  void RefineIdentityIfDue();
+
+  const FaceModel& model_;
+  const LandmarkBasis& basis_;
+  const Tracker& trained_;
+  FrameInitializer initializer_;
+  TrackerOptions options_;
+  const LandmarkFitter* fitter_;
+
+  PinholeCamera camera_;
+  bool has_camera_ = false;
+  int64_t frame_number_ = 0;
+
+  bool has_identity_ = false;
+  bool identity_final_ = false;
+  Eigen::VectorXd identity_;
+  std::vector<int64_t> identity_frame_numbers_;
+  std::vector<Landmarks2D> identity_landmarks_;  // tracked landmarks collected for the joint fit
+  std::unique_ptr<PersonalizedLandmarkBasis> person_;
+  std::unique_ptr<ExpressionNeighbourIndex> neighbours_;
+
+  bool tracking_ = false;
+  MotionVector previous_;
+  int64_t frames_since_attempt_ = 0;
+  bool attempted_ = false;
+  AppearanceModel appearance_;
+  std::unique_ptr<Scratch> scratch_;
+  TrackingSummary summary_;
+};
+
+}  // namespace gombf

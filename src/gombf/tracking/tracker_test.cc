@@ -1,0 +1,140 @@
+#include "gombf/tracking/tracker.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+
+#include "gombf/core/error.h"
+#include "gombf/geometry/rotation.h"
+#include "gombf/regression/procedural_faces.h"
+#include "gombf/tracking/detail/procedural_video.h"
+
+namespace gombf {
+namespace {
+
+struct Fixture {
+  FaceModel model = ProceduralFaceModel();
+  LandmarkBasis basis{model};
+  Tracker trained = detail::TrainTinyProceduralTracker(model);
+  LandmarkFitter fitter{model, basis};
+};
+
+const Fixture& Shared() {
+  static const Fixture fixture;
+  return fixture;
+}
+
+struct TrackRun {
+  std::vector<FrameResult> results;
+  TrackingSummary summary;
+};
+
+TrackRun TrackVideo(const detail::ProceduralVideo& video, TrackerOptions options = {}) {
+  const Fixture& f = Shared();
+  int current = 0;
+  FaceTracker tracker(f.model, f.basis, f.trained, detail::GroundTruthInitializer(video, f.fitter, &current), options);
+  TrackRun run;
+  for (current = 0; current < static_cast<int>(video.frames_bgr.size()); ++current)
+    run.results.push_back(tracker.Track(video.frames_bgr[current], 40.0 * current));
+  run.summary = tracker.summary();
+  return run;
+}
+
+TEST(FaceTracker, TracksASmoothProceduralVideoAfterOneInitialisation) {
+  const Fixture& f = Shared();
+  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 40, 192, 192, 3);
+  const TrackRun run = TrackVideo(video);
+  ASSERT_EQ(run.results.size(), 40u);
+  EXPECT_EQ(run.summary.tracked, 40);
+  EXPECT_EQ(run.summary.detection_attempts, 1);
+  EXPECT_EQ(run.summary.reinitialisations, 0);
+  EXPECT_EQ(run.results[0].source, FrameSource::kInitialised);
+  double error_sum = 0, rotation_sum = 0;
+  for (int i = 1; i < 40; ++i) {
+    const FrameResult& r = run.results[i];
+    ASSERT_TRUE(r.success) << "frame " << i + 1 << ": " << r.failure_reason;
+    EXPECT_EQ(r.frame_number, i + 1);
+    EXPECT_EQ(r.source, FrameSource::kTracked);
+    EXPECT_GE(r.confidence, 0.3);
+    error_sum += NormalizedLandmarkError(r.landmarks_px, video.truth_landmarks[i]);
+    rotation_sum += Degrees(RotationAngleBetween(r.motion.R_cam_from_model(), video.truth[i].R_cam_from_model()));
+  }
+  const double mean_error = error_sum / 39, mean_rotation = rotation_sum / 39;
+  RecordProperty("mean_landmark_error", std::to_string(mean_error));
+  RecordProperty("mean_rotation_error_deg", std::to_string(mean_rotation));
+  EXPECT_LT(mean_error, 0.08);
+  EXPECT_LT(mean_rotation, 6.0);
+}
+
+TEST(FaceTracker, AFaceThatLeavesIsMarkedLostAndReinitialisedWhenItReturns) {
+  const Fixture& f = Shared();
+  const auto hidden = [](int i) { return i >= 15 && i < 27; };
+  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 40, 192, 192, 4, hidden);
+  TrackerOptions options;
+  options.redetect_interval = 4;
+  const TrackRun run = TrackVideo(video, options);
+  for (int i = 0; i < 15; ++i) EXPECT_TRUE(run.results[i].success) << "frame " << i + 1;
+  // The face is gone on frames 16–27: at most the first of them may still pass before the loss shows.
+  for (int i = 16; i < 27; ++i) {
+    EXPECT_FALSE(run.results[i].success) << "frame " << i + 1;
+    EXPECT_EQ(run.results[i].motion.flat().size(), 0) << "a failed frame must carry no values";
+  }
+  // Back on frame 28: found again at the next re-detection (every 4 frames), then tracked.
+  int first_back = -1;
+  for (int i = 27; i < 40; ++i)
+    if (run.results[i].success) {
+      first_back = i;
+      break;
+    }
+  ASSERT_GE(first_back, 27);
+  EXPECT_LE(first_back, 27 + options.redetect_interval);
+  EXPECT_EQ(run.results[first_back].source, FrameSource::kInitialised);
+  for (int i = first_back; i < 40; ++i) EXPECT_TRUE(run.results[i].success) << "frame " << i + 1;
+  EXPECT_GE(run.summary.reinitialisations, 1);
+  EXPECT_GE(run.summary.losses, 1);
+  // While lost, the initializer ran at most every 4 frames.
+  EXPECT_LE(run.summary.detection_attempts, 1 + 1 + (27 - 15) / 4 + 2);
+}
+
+TEST(FaceTracker, AVideoWithoutAFaceHasNoTrackedFrame) {
+  const Fixture& f = Shared();
+  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 20, 160, 120, 5, [](int) { return true; });
+  TrackerOptions options;
+  options.redetect_interval = 5;
+  const TrackRun run = TrackVideo(video, options);
+  for (const auto& r : run.results) {
+    EXPECT_FALSE(r.success);
+    EXPECT_EQ(r.source, FrameSource::kNone);
+    EXPECT_FALSE(r.failure_reason.empty());
+  }
+  EXPECT_EQ(run.summary.tracked, 0);
+  EXPECT_EQ(run.summary.detection_attempts, 4);  // frames 1, 6, 11, 16
+}
+
+TEST(FaceTracker, OptionsAndInputsAreValidated) {
+  const Fixture& f = Shared();
+  TrackerOptions options;
+  options.starts = 0;
+  EXPECT_THROW(options.Validate(), Error);
+  options = {};
+  options.confidence_threshold = 1.5;
+  EXPECT_THROW(options.Validate(), Error);
+  options = {};
+  options.identity_frames = 3;  // needs a fitter
+  auto none = [](const cv::Mat&, const cv::Mat&, const PinholeCamera&, const Eigen::VectorXd*) {
+    return std::optional<Initialization>();
+  };
+  EXPECT_THROW(FaceTracker(f.model, f.basis, f.trained, none, options), Error);
+  FaceTracker tracker(f.model, f.basis, f.trained, none);
+  EXPECT_THROW(tracker.Track(cv::Mat(), 0), Error);
+  tracker.Track(cv::Mat(120, 160, CV_8UC3, cv::Scalar(0)), 0);
+  try {
+    tracker.Track(cv::Mat(100, 160, CV_8UC3, cv::Scalar(0)), 40);
+    FAIL() << "a frame of another size must fail";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("160×100"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace gombf

@@ -1,0 +1,63 @@
+#include "gombf/fitting/face_detector.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "gombf/core/error.h"
+
+namespace gombf {
+
+std::filesystem::path DefaultHaarCascadeDir() { return "/usr/share/opencv4/haarcascades"; }
+
+std::filesystem::path FaceDetectorOptions::ResolvedCascade() const {
+  GOMBF_CHECK(!cascade.empty(), "face detector: no cascade file given");
+  std::filesystem::path path = cascade;
+  if (!std::filesystem::exists(path) && !cascade.has_parent_path()) path = DefaultHaarCascadeDir() / cascade;
+  GOMBF_CHECK(std::filesystem::is_regular_file(path),
+              "face detector: cascade {} not found (as given, nor in {}; Debian package opencv-data)",
+              cascade.string(), DefaultHaarCascadeDir().string());
+  return path;
+}
+
+void FaceDetectorOptions::Validate() const {
+  GOMBF_CHECK(std::isfinite(scale_factor) && scale_factor > 1.0 && scale_factor < 2.0,
+              "face detector: scale factor {} must be in (1, 2)", scale_factor);
+  GOMBF_CHECK(min_neighbors >= 0, "face detector: min neighbours {} must be >= 0", min_neighbors);
+  GOMBF_CHECK(min_size_px >= 8, "face detector: min size {} px must be >= 8", min_size_px);
+  ResolvedCascade();
+}
+
+FaceDetector::FaceDetector(FaceDetectorOptions options) : options_(std::move(options)) {
+  options_.Validate();
+  const std::filesystem::path file = options_.ResolvedCascade();
+  GOMBF_CHECK(classifier_.load(file.string()) && !classifier_.empty(),
+              "face detector: {} is not a readable OpenCV cascade", file.string());
+}
+
+std::vector<cv::Rect> FaceDetector::Detect(const cv::Mat& image) {
+  GOMBF_CHECK(!image.empty(), "face detector: empty image");
+  cv::Mat gray;
+  if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  else if (image.channels() == 4) cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
+  else gray = image;
+  if (options_.equalize_histogram) {
+    cv::Mat equalized;  // never in place: `gray` may share the caller's pixels
+    cv::equalizeHist(gray, equalized);
+    gray = equalized;
+  }
+  std::vector<cv::Rect> faces;
+  classifier_.detectMultiScale(gray, faces, options_.scale_factor, options_.min_neighbors, 0,
+                               cv::Size(options_.min_size_px, options_.min_size_px));
+  std::stable_sort(faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() > b.area(); });
+  return faces;
+}
+
+std::optional<cv::Rect> FaceDetector::DetectLargest(const cv::Mat& image) {
+  auto faces = Detect(image);
+  if (faces.empty()) return std::nullopt;
+  return faces.front();
+}
+
+}  // namespace gombf

@@ -1,0 +1,48 @@
+// Viola–Jones face detection with OpenCV's Haar cascades (opencv-data), the paper's first-frame detector.
+// Detection costs 35–45 ms on a 640×480 frame here: run it at (re-)initialisation only.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <opencv2/objdetect.hpp>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace gombf {
+
+// Where Debian's opencv-data installs the cascades.
+std::filesystem::path DefaultHaarCascadeDir();
+
+struct FaceDetectorOptions {
+  // A file, or a bare name looked up in DefaultHaarCascadeDir(). alt2 found the most faces on the
+  // shared HELEN/AFW crops (see the fitting notes for the per-cascade rates).
+  std::filesystem::path cascade = "haarcascade_frontalface_alt2.xml";
+  double scale_factor = 1.1;  // image pyramid step
+  int min_neighbors = 3;      // overlapping detections needed to accept a face
+  int min_size_px = 40;       // smallest face side searched
+  bool equalize_histogram = true;  // on the grey image before detection
+
+  void Validate() const;
+  // The cascade file this refers to (fails naming it when it does not exist).
+  std::filesystem::path ResolvedCascade() const;
+};
+
+// Not thread-safe (cv::CascadeClassifier keeps scratch state): one detector per thread.
+class FaceDetector {
+ public:
+  explicit FaceDetector(FaceDetectorOptions options = {});
+  const FaceDetectorOptions& options() const { return options_; }
+
+  // All faces, largest first, in pixels of `image` (BGR or grey).
+  std::vector<cv::Rect> Detect(const cv::Mat& image);
+  // The largest face, if any.
+  std::optional<cv::Rect> DetectLargest(const cv::Mat& image);
+
+ private:
+  FaceDetectorOptions options_;
+  cv::CascadeClassifier classifier_;
+};
+
+}  // namespace gombf

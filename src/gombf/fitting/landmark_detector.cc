@@ -1,0 +1,79 @@
+#include "gombf/fitting/landmark_detector.h"
+
+#include <dlib/image_processing/shape_predictor.h>
+#include <dlib/opencv/cv_image.h>
+#include <dlib/serialize.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "gombf/core/error.h"
+
+namespace gombf {
+
+std::filesystem::path DefaultShapePredictorPath() { return "/usr/share/dlib/shape_predictor_68_face_landmarks.dat"; }
+
+cv::Rect2d DlibBoxFromHaarBox(const cv::Rect2d& haar_box) {
+  const double side = std::max(haar_box.width, haar_box.height) * kDlibFromHaarScale;
+  const double cx = haar_box.x + 0.5 * haar_box.width;
+  const double cy = haar_box.y + 0.5 * haar_box.height + kDlibFromHaarShiftY * std::max(haar_box.width, haar_box.height);
+  return {cx - 0.5 * side, cy - 0.5 * side, side, side};
+}
+
+cv::Rect2d HaarBoxFromLandmarks(const Landmarks2D& landmarks_px) {
+  const Eigen::Vector2d low = landmarks_px.rowwise().minCoeff();
+  const Eigen::Vector2d high = landmarks_px.rowwise().maxCoeff();
+  const double landmark_side = (high - low).maxCoeff();
+  const double side = kHaarFromLandmarkBoxScale * landmark_side;
+  const Eigen::Vector2d centre = 0.5 * (low + high) - Eigen::Vector2d(0, kHaarAboveLandmarkBoxCentre * landmark_side);
+  return {centre.x() - 0.5 * side, centre.y() - 0.5 * side, side, side};
+}
+
+cv::Rect2d DlibBoxFromLandmarks(const Landmarks2D& landmarks_px) {
+  return DlibBoxFromHaarBox(HaarBoxFromLandmarks(landmarks_px));
+}
+
+struct LandmarkDetector::Impl {
+  dlib::shape_predictor predictor;
+};
+
+LandmarkDetector::LandmarkDetector(const std::filesystem::path& model) : impl_(std::make_unique<Impl>()) {
+  GOMBF_CHECK(std::filesystem::is_regular_file(model),
+              "landmark detector: {} not found (Debian package libdlib-data)", model.string());
+  try {
+    dlib::deserialize(model.string()) >> impl_->predictor;
+  } catch (const std::exception& e) {
+    Fail("landmark detector: {} is not a dlib shape predictor: {}", model.string(), e.what());
+  }
+  GOMBF_CHECK(impl_->predictor.num_parts() == kNumLandmarks,
+              "landmark detector: {} predicts {} points, expected {}", model.string(), impl_->predictor.num_parts(),
+              kNumLandmarks);
+}
+
+LandmarkDetector::~LandmarkDetector() = default;
+LandmarkDetector::LandmarkDetector(LandmarkDetector&&) noexcept = default;
+LandmarkDetector& LandmarkDetector::operator=(LandmarkDetector&&) noexcept = default;
+
+Landmarks2D LandmarkDetector::Detect(const cv::Mat& image, const cv::Rect2d& dlib_box) const {
+  GOMBF_CHECK(!image.empty() && image.depth() == CV_8U && (image.channels() == 3 || image.channels() == 1),
+              "landmark detector: expected an 8-bit BGR or grey image, got {} channels of depth {}", image.channels(),
+              image.depth());
+  GOMBF_CHECK(dlib_box.width > 1 && dlib_box.height > 1 && std::isfinite(dlib_box.x) && std::isfinite(dlib_box.y),
+              "landmark detector: degenerate face box {}x{}", dlib_box.width, dlib_box.height);
+  const dlib::rectangle box(std::lround(dlib_box.x), std::lround(dlib_box.y),
+                            std::lround(dlib_box.x + dlib_box.width) - 1, std::lround(dlib_box.y + dlib_box.height) - 1);
+  dlib::full_object_detection shape;
+  if (image.channels() == 3) {
+    const dlib::cv_image<dlib::bgr_pixel> view(image);  // wraps the pixels, no copy
+    shape = impl_->predictor(view, box);
+  } else {
+    const dlib::cv_image<unsigned char> view(image);
+    shape = impl_->predictor(view, box);
+  }
+  Landmarks2D landmarks;
+  for (int i = 0; i < kNumLandmarks; ++i)
+    landmarks.col(i) = Eigen::Vector2d(shape.part(i).x() + kPtsPixelOrigin, shape.part(i).y() + kPtsPixelOrigin);
+  return landmarks;
+}
+
+}  // namespace gombf

@@ -31,6 +31,16 @@ pkg_check_modules(LZMA REQUIRED IMPORTED_TARGET liblzma)
 
 set(GOMBF_WARNINGS -Wall -Wextra -Wno-sign-compare -Wno-unused-parameter)
 
+# Fuzzing builds (see the GOMBF_BUILD_FUZZERS block at the end and scripts/fuzz.sh): every library is
+# compiled with coverage instrumentation and AddressSanitizer, so libFuzzer sees inside the decoders.
+if(GOMBF_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "GOMBF_BUILD_FUZZERS needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address)
+endif()
+
 # One library, one folder per layer (see ARCHITECTURE.md). Each layer is a static component that links
 # only the layers below it, so the build enforces that dependencies point one way; gombf::gombf is the
 # single public target over all of them. Sources are picked up by glob (adding a file needs no edit
@@ -134,14 +144,31 @@ if(GOMBF_BUILD_BENCHMARKS)
 endif()
 
 if(GOMBF_BUILD_FUZZERS)
+  # One libFuzzer executable per fuzz/<name>_fuzz.cc. Each links only the layers it includes
+  # ("gombf/<layer>/..."), so building a fuzzer does not build the whole toolkit.
   file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzz.cc)
   foreach(src ${fuzz_sources})
     get_filename_component(name ${src} NAME_WE)
+    file(STRINGS ${src} fuzz_includes REGEX "^#include \"gombf/[a-z]+/")
+    set(fuzz_layers)
+    foreach(line ${fuzz_includes})
+      string(REGEX REPLACE "^#include \"gombf/([a-z]+)/.*" "\\1" layer "${line}")
+      if(TARGET gombf_${layer})
+        list(APPEND fuzz_layers gombf_${layer})
+      endif()
+    endforeach()
+    list(REMOVE_DUPLICATES fuzz_layers)
+    if(NOT fuzz_layers)
+      set(fuzz_layers gombf)
+    endif()
     add_executable(${name} ${src})
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer,address)
-    target_link_libraries(${name} PRIVATE gombf)
+    target_link_libraries(${name} PRIVATE ${fuzz_layers})
+    list(APPEND GOMBF_FUZZ_TARGETS ${name})
   endforeach()
+  add_custom_target(gombf_fuzzers DEPENDS ${GOMBF_FUZZ_TARGETS})
 endif()
 
 install(TARGETS gombf ${GOMBF_COMPONENTS} gombf_cli EXPORT gombfTargets

@@ -7,6 +7,7 @@
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "model_fixture.h"
+#include "tiny_face_model.h"
 
 namespace gombf {
 namespace {
@@ -36,29 +37,10 @@ void ExpectSameModel(const FaceModel& a, const FaceModel& b) {
   EXPECT_EQ(a.Fingerprint(), b.Fingerprint());
 }
 
-// A small hand-made model: a tetrahedron with 68 landmarks on its 4 vertices, for fast exhaustive
-// corruption tests.
-FaceModel TinyModel() {
-  FaceModel model;
-  model.neutral_vertices.resize(3, 4);
-  model.neutral_vertices << 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1;
-  model.identity_basis = Eigen::MatrixXf::Constant(12, 2, 0.25f);
-  model.expression_basis = Eigen::MatrixXf::Constant(12, 1, -0.5f);
-  model.identity_stddev = Eigen::VectorXf::Ones(2);
-  model.expression_names = {"jawOpen"};
-  model.triangles.resize(3, 2);
-  model.triangles << 0, 0, 1, 2, 2, 3;
-  model.uvs = Eigen::Matrix2Xf::Zero(2, 1);
-  model.triangle_uvs = Eigen::Matrix3Xi::Zero(3, 2);
-  model.parts = {{"Face", 0, 4}};
-  for (int i = 0; i < kNumLandmarks; ++i) model.landmark_vertex_ids[i] = i % 4;
-  for (int j = 0; j < kNumJawLandmarks; ++j) model.contour_lines.push_back({j, {j % 4, (j + 1) % 4}});
-  model.source_description = "tiny test model";
-  return model;
-}
+using testing::TinyFaceModel;
 
 TEST(ModelFile, TinyModelRoundTripsExactly) {
-  const FaceModel model = TinyModel();
+  const FaceModel model = TinyFaceModel();
   const auto bytes = EncodeFaceModel(model);
   const FaceModel back = DecodeFaceModel(bytes, "tiny.gfm");
   ExpectSameModel(model, back);
@@ -96,7 +78,7 @@ TEST(ModelFile, LoadsFast) {
 }
 
 TEST(ModelFile, EveryTruncationIsRejectedNamingTheFile) {
-  const auto bytes = EncodeFaceModel(TinyModel());
+  const auto bytes = EncodeFaceModel(TinyFaceModel());
   for (size_t size = 0; size < bytes.size(); ++size) {
     try {
       DecodeFaceModel(std::span(bytes).first(size), "cut.gfm");
@@ -111,7 +93,7 @@ TEST(ModelFile, EveryTruncationIsRejectedNamingTheFile) {
 }
 
 TEST(ModelFile, EveryBitFlipIsRejectedNamingTheFile) {
-  auto bytes = EncodeFaceModel(TinyModel());
+  auto bytes = EncodeFaceModel(TinyFaceModel());
   for (size_t i = 0; i < bytes.size(); ++i) {
     for (uint8_t bit : {0x01, 0x80}) {
       bytes[i] ^= bit;
@@ -132,7 +114,7 @@ TEST(ModelFile, EveryBitFlipIsRejectedNamingTheFile) {
 // Structurally wrong content behind a valid checksum (what a buggy writer would produce) is caught
 // by the section checks and by FaceModel::Validate, naming the file.
 TEST(ModelFile, InconsistentContentIsRejected) {
-  const auto good = EncodeFaceModel(TinyModel());
+  const auto good = EncodeFaceModel(TinyFaceModel());
   auto decode_error = [](const Container& container) -> std::string {
     try {
       DecodeFaceModel(EncodeContainer(container), "bad.gfm");
@@ -178,7 +160,7 @@ TEST(ModelFile, InconsistentContentIsRejected) {
       << decode_error(container);
 
   // Writing validates first: a broken model never reaches a file.
-  FaceModel model = TinyModel();
+  FaceModel model = TinyFaceModel();
   model.identity_basis(0, 0) = std::numeric_limits<float>::quiet_NaN();
   EXPECT_THROW(EncodeFaceModel(model), Error);
 }

@@ -1,0 +1,194 @@
+#include "gombf/evaluation/video_evaluation.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "gombf/core/binary_file.h"
+#include "gombf/core/error.h"
+#include "gombf/evaluation/plots.h"
+#include "gombf/io/video_folder.h"
+
+namespace gombf {
+
+namespace {
+
+// The prediction folder that corresponds to a ground-truth video.
+std::filesystem::path PredictionVideoFolder(const std::filesystem::path& predictions, const VideoFolder& truth,
+                                            bool single_truth_video) {
+  // One ground-truth video and a prediction root that is itself a video folder: they correspond.
+  if (single_truth_video && IsVideoFolder(predictions) &&
+      !std::filesystem::is_directory(predictions / truth.name))
+    return predictions;
+  return predictions / truth.name;
+}
+
+std::string Cell(double value, int decimals = 4) {
+  if (std::isnan(value)) return "–";
+  if (std::isinf(value)) return "inf";
+  return fmt::format("{:.{}f}", value, decimals);
+}
+
+std::string CsvNumber(double value) {
+  if (std::isnan(value)) return "";
+  if (std::isinf(value)) return "inf";
+  return fmt::format("{}", value);
+}
+
+std::string SummaryRow(const std::string& method, const std::string& video, const ErrorStatistics& s66,
+                       const ErrorStatistics& s68) {
+  return fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", method, video, s66.frames, s66.missing,
+                     CsvNumber(s66.mean), CsvNumber(s66.median), CsvNumber(s66.auc), CsvNumber(s66.failure_share),
+                     CsvNumber(s68.mean), CsvNumber(s68.median), CsvNumber(s68.auc), CsvNumber(s68.failure_share));
+}
+
+std::string MarkdownStatsRow(const std::string& label, const ErrorStatistics& s) {
+  return fmt::format("| {} | {} | {} | {} | {} | {} | {:.1f}% |\n", label, s.frames, s.missing, Cell(s.mean),
+                     Cell(s.median), Cell(s.auc), 100.0 * s.failure_share);
+}
+
+}  // namespace
+
+std::vector<double> MethodEvaluation::Errors66() const {
+  std::vector<double> errors;
+  for (const auto& frame : frames) errors.push_back(frame.error.error_66);
+  return errors;
+}
+
+std::vector<double> MethodEvaluation::Errors68() const {
+  std::vector<double> errors;
+  for (const auto& frame : frames) errors.push_back(frame.error.error_68);
+  return errors;
+}
+
+MethodEvaluation EvaluatePredictions(const std::filesystem::path& ground_truth,
+                                     const std::filesystem::path& predictions, const std::string& name,
+                                     double threshold) {
+  GOMBF_CHECK(std::filesystem::is_directory(predictions), "{}: prediction folder does not exist",
+              predictions.string());
+  std::vector<VideoFolder> truth_videos;
+  for (VideoFolder& video : ListVideoFolders(ground_truth))
+    if (!video.annotations.empty()) truth_videos.push_back(std::move(video));
+  GOMBF_CHECK(!truth_videos.empty(), "{}: no ground truth: no video folder with {}/ inside", ground_truth.string(),
+              kAnnotationFolder);
+  MethodEvaluation method;
+  method.name = name;
+  method.predictions = predictions;
+  for (const VideoFolder& truth : truth_videos) {
+    const auto truth_frames = ReadFrameLandmarks(truth.annotations);
+    const auto folder = PredictionVideoFolder(predictions, truth, truth_videos.size() == 1);
+    std::map<int64_t, Landmarks2D> predicted;
+    if (std::filesystem::is_directory(folder) && IsVideoFolder(folder))
+      predicted = ReadFrameLandmarks(LandmarkFolder(OpenVideoFolder(folder)));
+    else
+      ++method.missing_videos;
+    std::vector<double> errors_66, errors_68;
+    for (const auto& [number, truth_points] : truth_frames) {
+      FrameEvaluation frame{.video = truth.name, .frame = number, .predicted = false, .error = MissingFrameError()};
+      if (const auto it = predicted.find(number); it != predicted.end()) {
+        frame.predicted = true;
+        try {
+          frame.error = ComputeFrameError(it->second, truth_points);
+        } catch (const Error& e) {
+          Fail("{} frame {}: {}", truth.annotations.string(), number, e.what());
+        }
+      }
+      errors_66.push_back(frame.error.error_66);
+      errors_68.push_back(frame.error.error_68);
+      method.frames.push_back(frame);
+    }
+    for (const auto& [number, points] : predicted) method.unmatched_predictions += !truth_frames.count(number);
+    method.videos.push_back({truth.name, SummariseErrors(errors_66, threshold), SummariseErrors(errors_68, threshold)});
+  }
+  method.overall_66 = SummariseErrors(method.Errors66(), threshold);
+  method.overall_68 = SummariseErrors(method.Errors68(), threshold);
+  return method;
+}
+
+std::string FormatEvaluationSummary(const std::vector<MethodEvaluation>& methods) {
+  std::string text = fmt::format("{:<24} {:>8} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9}\n", "method", "frames", "missing",
+                                 "mean66", "median66", "AUC66", "fail66", "mean68");
+  for (const auto& m : methods)
+    text += fmt::format("{:<24} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8.1f}% {:>9}\n", m.name, m.overall_66.frames,
+                        m.overall_66.missing, Cell(m.overall_66.mean), Cell(m.overall_66.median),
+                        Cell(m.overall_66.auc), 100.0 * m.overall_66.failure_share, Cell(m.overall_68.mean));
+  return text;
+}
+
+void WriteEvaluationReport(const std::filesystem::path& out, const std::filesystem::path& ground_truth,
+                           const std::vector<MethodEvaluation>& methods) {
+  GOMBF_CHECK(!methods.empty(), "no methods to report");
+  std::filesystem::create_directories(out);
+  const double threshold = methods.front().overall_66.threshold;
+
+  std::string errors_csv = "method,video,frame,predicted,error_66,error_68\n";
+  for (const auto& m : methods)
+    for (const auto& f : m.frames)
+      errors_csv += fmt::format("{},{},{},{},{},{}\n", m.name, f.video, f.frame, f.predicted ? 1 : 0,
+                                CsvNumber(f.error.error_66), CsvNumber(f.error.error_68));
+  WriteTextFileAtomically(out / "errors.csv", errors_csv);
+
+  std::string summary_csv =
+      "method,video,frames,missing,mean_66,median_66,auc_66,failure_share_66,mean_68,median_68,auc_68,"
+      "failure_share_68\n";
+  for (const auto& m : methods) {
+    summary_csv += SummaryRow(m.name, "ALL", m.overall_66, m.overall_68);
+    for (const auto& v : m.videos) summary_csv += SummaryRow(m.name, v.video, v.stats_66, v.stats_68);
+  }
+  WriteTextFileAtomically(out / "summary.csv", summary_csv);
+
+  std::vector<MethodErrors> ced_66, ced_68;
+  for (const auto& m : methods) {
+    ced_66.push_back({m.name, m.Errors66()});
+    ced_68.push_back({m.name, m.Errors68()});
+  }
+  PlotCed(out / "ced.png", ced_66, "Cumulative error distribution (66 points)", threshold);
+  PlotCed(out / "ced_68.png", ced_68, "Cumulative error distribution (68 points)", threshold);
+  // Videos in the order of the first method (every method is evaluated on the same ground truth).
+  std::vector<std::string> videos, names;
+  for (const auto& v : methods.front().videos) videos.push_back(v.video);
+  std::vector<std::vector<double>> means;
+  for (const auto& m : methods) {
+    names.push_back(m.name);
+    std::vector<double> row;
+    for (const auto& v : m.videos) row.push_back(v.stats_66.mean);
+    means.push_back(row);
+  }
+  PlotPerVideo(out / "per_video.png", videos, names, means, "Mean error per video (66 points, predicted frames)",
+               "mean normalised error");
+
+  std::string report = "# Landmark evaluation\n\n";
+  report += fmt::format("Ground truth: `{}` ({} videos, {} annotated frames). Error: mean point-to-point distance / "
+                        "outer-eye-corner distance of the ground truth. Frames without a prediction count as "
+                        "failures (error +inf) in median, AUC and failure share, not in the mean. AUC is the area "
+                        "under the CED from 0 to {} divided by {}; failure: error > {}.\n\n",
+                        ground_truth.string(), videos.size(), methods.front().frames.size(), threshold, threshold,
+                        threshold);
+  for (const auto& [label, pick] : {std::pair{"66 points", 66}, std::pair{"68 points", 68}}) {
+    report += fmt::format("## Overall ({})\n\n| method | frames | missing | mean | median | AUC@{} | failures |\n"
+                          "|---|---|---|---|---|---|---|\n",
+                          label, threshold);
+    for (const auto& m : methods) report += MarkdownStatsRow(m.name, pick == 66 ? m.overall_66 : m.overall_68);
+    report += "\n";
+  }
+  report += "## Predictions\n\n| method | folder | videos without predictions | predicted frames without ground truth |\n"
+            "|---|---|---|---|\n";
+  for (const auto& m : methods)
+    report += fmt::format("| {} | `{}` | {} | {} |\n", m.name, m.predictions.string(), m.missing_videos,
+                          m.unmatched_predictions);
+  report += "\n![CED, 66 points](ced.png)\n\n![CED, 68 points](ced_68.png)\n\n![Per video](per_video.png)\n\n";
+  report += "## Per video (66 points)\n\n";
+  for (const auto& m : methods) {
+    report += fmt::format("### {}\n\n| video | frames | missing | mean | median | AUC@{} | failures |\n"
+                          "|---|---|---|---|---|---|---|\n",
+                          m.name, threshold);
+    for (const auto& v : m.videos) report += MarkdownStatsRow(v.video, v.stats_66);
+    report += "\n";
+  }
+  report += "Per-frame errors: `errors.csv`; all statistics for both subsets: `summary.csv`.\n";
+  WriteTextFileAtomically(out / "report.md", report);
+}
+
+}  // namespace gombf

@@ -1,0 +1,220 @@
+// `gombf train`: trains a GoMBF-Cascade (or the ESR baseline) tracker from labelled .gds sets, with a
+// checkpoint after every stage, --resume, a per-stage CSV log and a convergence plot (paper Fig. 5).
+#include <fmt/format.h>
+#include <omp.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "cli/command_registry.h"
+#include "gombf/core/binary_file.h"
+#include "gombf/core/error.h"
+#include "gombf/core/progress.h"
+#include "gombf/io/plot.h"
+#include "gombf/io/training_set.h"
+#include "gombf/model/model_file.h"
+#include "gombf/regression/cascade_trainer.h"
+#include "gombf/regression/tracker_file.h"
+
+namespace gombf::cli {
+
+namespace {
+
+std::vector<std::string> SplitCommaList(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ','))
+    if (!item.empty()) items.push_back(item);
+  return items;
+}
+
+struct TrainArguments {
+  std::string model, data, validation, regressor = "gombf", out, log, plot, starts = "30,8,8";
+  int stages = 10, ferns = -1, depth = 5, features = 600, threads = 0, max_images = 0;
+  double lambda = StageOptions{}.ridge_lambda, rotation_sigma_deg = CascadeOptions{}.rotation_sigma_deg,
+         translation_sigma_cm = CascadeOptions{}.translation_sigma_cm,
+         feature_radius = CascadeOptions{}.feature_radius, shrinkage = StageOptions{}.shrinkage;
+  uint64_t seed = 1;
+  bool resume = false;
+};
+
+std::string FormatNumber(double value) { return std::isfinite(value) ? fmt::format("{:.6g}", value) : ""; }
+
+std::string CsvLog(const std::vector<StageLog>& logs) {
+  std::string csv =
+      "stage,train_error_mean,train_error_median,validation_error_mean,validation_error_median,"
+      "train_rmse_expression,train_rmse_rotation_deg,train_rmse_translation_cm,train_rmse_displacement_px,"
+      "validation_rmse_expression,validation_rmse_rotation_deg,validation_rmse_translation_cm,"
+      "validation_rmse_displacement_px,seconds_features,seconds_regressor,seconds_apply,"
+      "stage_fit_rmse_ferns,stage_fit_rmse\n";
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const auto& log : logs) {
+    const auto& v = log.validation;
+    csv += fmt::format("{},{},{},{},{}", log.stage, FormatNumber(log.training.landmark_error_mean),
+                       FormatNumber(log.training.landmark_error_median), FormatNumber(v ? v->landmark_error_mean : nan),
+                       FormatNumber(v ? v->landmark_error_median : nan));
+    for (double r : log.training.rmse) csv += "," + FormatNumber(r);
+    for (int k = 0; k < 4; ++k) csv += "," + FormatNumber(v ? v->rmse[k] : nan);
+    const bool trained = log.seconds_regressor > 0;
+    csv += fmt::format(",{},{},{},{},{}\n", FormatNumber(log.seconds_features), FormatNumber(log.seconds_regressor),
+                       FormatNumber(log.seconds_apply),
+                       FormatNumber(trained ? log.report.training_rmse_before_global : nan),
+                       FormatNumber(trained ? log.report.training_rmse : nan));
+  }
+  return csv;
+}
+
+void WriteConvergencePlot(const std::filesystem::path& png, const std::vector<StageLog>& logs,
+                          const std::string& regressor) {
+  LinePlot plot;
+  plot.title = fmt::format("{} training convergence", regressor == "esr" ? "ESR" : "GoMBF-Cascade");
+  plot.x_label = "stage";
+  plot.y_label = "landmark error (mean, / outer-eye distance)";
+  plot.markers = true;
+  plot.integer_x_ticks = true;
+  plot.legend = "top right";
+  PlotSeries train{"training", {}, {}}, validation{"validation", {}, {}};
+  for (const auto& log : logs) {
+    train.x.push_back(log.stage);
+    train.y.push_back(log.training.landmark_error_mean);
+    if (log.validation) {
+      validation.x.push_back(log.stage);
+      validation.y.push_back(log.validation->landmark_error_mean);
+    }
+  }
+  plot.series.push_back(train);
+  if (!validation.x.empty()) plot.series.push_back(validation);
+  WriteLinePlot(png, plot);
+}
+
+void RunTrain(const TrainArguments& args) {
+  const RegressorKind kind = ParseRegressorKind(args.regressor);
+  if (args.threads > 0) omp_set_num_threads(args.threads);
+  const FaceModel model = ReadFaceModel(args.model);
+  const std::vector<std::string> data_files = SplitCommaList(args.data);
+  GOMBF_CHECK(!data_files.empty(), "train: --data names no .gds file");
+  std::vector<std::filesystem::path> data_paths(data_files.begin(), data_files.end());
+  TrainingSet training = ReadTrainingSets(data_paths);
+  GOMBF_CHECK(training.model_fingerprint == model.Fingerprint(),
+              "train: {} was labelled with face model {:016x}, but --model {} is {:016x}", args.data,
+              training.model_fingerprint, args.model, model.Fingerprint());
+  if (args.max_images > 0 && static_cast<int>(training.samples.size()) > args.max_images)
+    training.samples.resize(args.max_images);
+  std::optional<TrainingSet> validation;
+  if (!args.validation.empty()) validation = ReadTrainingSet(args.validation);
+
+  CascadeOptions options;
+  options.stage.kind = kind;
+  if (kind == RegressorKind::kGombf) options.stage.ferns_per_modality = args.ferns > 0 ? args.ferns : 80;
+  else options.stage.ferns = args.ferns > 0 ? args.ferns : 320;
+  options.stage.depth = args.depth;
+  options.stage.ridge_lambda = args.lambda;
+  options.stage.shrinkage = args.shrinkage;
+  options.stages = args.stages;
+  options.num_features = args.features;
+  options.feature_radius = args.feature_radius;
+  options.rotation_sigma_deg = args.rotation_sigma_deg;
+  options.translation_sigma_cm = args.translation_sigma_cm;
+  const auto starts = SplitCommaList(args.starts);
+  GOMBF_CHECK(starts.size() == 3, "train: --starts wants three counts E,R,T (got \"{}\")", args.starts);
+  try {
+    options.random_expression_starts = std::stoi(starts[0]);
+    options.random_rotation_starts = std::stoi(starts[1]);
+    options.random_translation_starts = std::stoi(starts[2]);
+  } catch (const std::exception&) {
+    Fail("train: --starts wants three integers E,R,T (got \"{}\")", args.starts);
+  }
+  options.seed = args.seed;
+  options.threads = args.threads;
+  options.Validate();
+
+  std::optional<Tracker> checkpoint;
+  if (args.resume) {
+    GOMBF_CHECK(std::filesystem::exists(args.out), "train: --resume, but {} does not exist", args.out);
+    checkpoint = ReadTrackerFile(args.out, model);
+    if (checkpoint->complete()) {
+      fmt::print("{} already has all {} stages; nothing to resume\n", args.out, checkpoint->cascade.num_stages());
+      return;
+    }
+    fmt::print("resuming {} after stage {} of {}\n", args.out, checkpoint->cascade.num_stages(),
+               checkpoint->training.stages_planned);
+  }
+
+  const LabelledImages training_images = LoadGreyImages(training, true);
+  std::optional<LabelledImages> validation_images;
+  if (validation) validation_images = LoadGreyImages(*validation, true);
+
+  std::vector<StageLog> logs;
+  CascadeTrainerOptions trainer;
+  trainer.cascade = options;
+  trainer.checkpoint = args.out;
+  trainer.data_files = data_files;
+  trainer.show_progress = true;
+  trainer.should_stop = [] { return InterruptRequested(); };
+  trainer.on_stage = [&](const StageLog& log) {
+    logs.push_back(log);
+    std::string line = fmt::format("stage {:2d}: train error {:.4f} (median {:.4f})", log.stage,
+                                   log.training.landmark_error_mean, log.training.landmark_error_median);
+    if (log.validation)
+      line += fmt::format(", validation {:.4f} (median {:.4f})", log.validation->landmark_error_mean,
+                          log.validation->landmark_error_median);
+    line += fmt::format("; rmse δ {:.4f} θ {:.2f}° t {:.3f} cm D {:.2f} px", log.training.rmse[0],
+                        log.training.rmse[1], log.training.rmse[2], log.training.rmse[3]);
+    if (log.seconds_regressor > 0)
+      line += fmt::format("; {:.1f} s features, {:.1f} s regressor, {:.1f} s apply", log.seconds_features,
+                          log.seconds_regressor, log.seconds_apply);
+    fmt::print("{}\n", line);
+    std::fflush(stdout);
+    if (!args.log.empty()) WriteTextFileAtomically(args.log, CsvLog(logs));
+  };
+  const auto start = std::chrono::steady_clock::now();
+  const Tracker tracker = TrainCascade(model, training_images, validation_images ? &*validation_images : nullptr,
+                                       trainer, checkpoint ? &*checkpoint : nullptr);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!args.plot.empty()) WriteConvergencePlot(args.plot, logs, args.regressor);
+  if (tracker.complete()) {
+    fmt::print("wrote {} ({} stages, {:.1f} MB) in {:.0f} s\n", args.out, tracker.cascade.num_stages(),
+               std::filesystem::file_size(args.out) / 1e6, seconds);
+  } else {
+    fmt::print("stopped after stage {} of {}; {} holds the checkpoint (continue with --resume)\n",
+               tracker.cascade.num_stages(), tracker.training.stages_planned, args.out);
+  }
+}
+
+const CommandRegistration registration(60, [](CLI::App& app) {
+  auto args = std::make_shared<TrainArguments>();
+  CLI::App* train = app.add_subcommand("train", "Train a GoMBF-Cascade (or ESR) tracker from labelled .gds sets");
+  train->add_option("--model", args->model, "Face model (.gfm) the labels were made with")->required();
+  train->add_option("--data", args->data, "Training sets, comma-separated .gds files")->required();
+  train->add_option("--validation", args->validation, "A .gds set to report the error on after every stage");
+  train->add_option("--regressor", args->regressor, "gombf (modular ferns + global ridge) or esr (one boosted ferns)")
+      ->check(CLI::IsMember({"gombf", "esr"}));
+  train->add_option("--stages", args->stages, "Cascade stages T")->check(CLI::Range(1, 1000));
+  train->add_option("--ferns", args->ferns, "Ferns per modality for gombf (default 80), in total for esr (default 320)");
+  train->add_option("--depth", args->depth, "Fern depth F (2^F leaves)")->check(CLI::Range(1, 12));
+  train->add_option("--features", args->features, "Shape-indexed feature points M per stage")->check(CLI::Range(2, 65535));
+  train->add_option("--lambda", args->lambda, "Ridge λ of the global leaf optimisation (gombf)");
+  train->add_option("--shrinkage", args->shrinkage, "Leaf shrinkage β (leaf = Σ residual / (|leaf| + β))");
+  train->add_option("--starts", args->starts, "Starts per image: random expression, rotation, translation (E,R,T)");
+  train->add_option("--rotation-sigma", args->rotation_sigma_deg, "σ of the rotation starts, degrees per Euler angle");
+  train->add_option("--translation-sigma", args->translation_sigma_cm, "σ of the x/y translation starts, cm");
+  train->add_option("--feature-radius", args->feature_radius, "Feature sampling radius, outer-eye distances");
+  train->add_option("--seed", args->seed, "Seed of every random choice (same seed: same file, any thread count)");
+  train->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+  train->add_option("--out", args->out, "Output tracker (.gmbf), rewritten as a checkpoint after every stage")
+      ->required();
+  train->add_flag("--resume", args->resume, "Continue the checkpoint in --out (same data and options)");
+  train->add_option("--log", args->log, "Per-stage CSV log (training and validation error, RMSE, timings)");
+  train->add_option("--plot", args->plot, "PNG convergence plot (landmark error per stage)");
+  train->add_option("--max-images", args->max_images, "Use only the first N training images")
+      ->check(CLI::NonNegativeNumber);
+  train->callback([args] { RunTrain(*args); });
+});
+
+}  // namespace
+
+}  // namespace gombf::cli

@@ -1,0 +1,76 @@
+// `gombf train` end to end on a tiny procedural set: tracker, CSV log, plot, --resume, bad inputs.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "gombf/model/model_file.h"
+#include "gombf/regression/procedural_faces.h"
+#include "gombf/regression/tracker_file.h"
+#include "test_support.h"
+
+namespace gombf {
+namespace {
+
+struct CliRun {
+  int status;
+  std::string output;
+};
+
+CliRun RunCli(const std::string& arguments) {
+  const std::string command = std::string(GOMBF_CLI) + " " + arguments + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  std::string output;
+  char buffer[4096];
+  while (size_t n = fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, n);
+  const int status = pclose(pipe);
+  return {WEXITSTATUS(status), output};
+}
+
+std::string ReadText(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+TEST(TrainCommand, TrainsLogsPlotsAndRefusesAnotherModel) {
+  const auto dir = testing::ScratchDir("cli_train");
+  const FaceModel model = ProceduralFaceModel();
+  WriteFaceModel(dir / "face.gfm", model);
+  ProceduralSet train = MakeProceduralSet(model, 24, 1, 112, 112, "train");
+  ProceduralSet validation = MakeProceduralSet(model, 8, 2, 112, 112, "validation");
+  const auto train_gds = WriteProceduralSet(train, dir / "train", "train");
+  const auto validation_gds = WriteProceduralSet(validation, dir / "validation", "validation");
+  const std::string rest = fmt::format(
+      " --data {} --validation {} --stages 2 --ferns 8 --depth 3 --features 120 --starts 6,3,3 --threads 2 --out {}",
+      train_gds.string(), validation_gds.string(), (dir / "t.gmbf").string());
+  const std::string common = "train --model " + (dir / "face.gfm").string() + rest;
+  const CliRun run = RunCli(common + fmt::format(" --log {} --plot {}", (dir / "stages.csv").string(),
+                                             (dir / "convergence.png").string()));
+  ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find("stage  2: train error"), std::string::npos) << run.output;
+  const Tracker tracker = ReadTrackerFile(dir / "t.gmbf", model);
+  EXPECT_TRUE(tracker.complete());
+  EXPECT_EQ(tracker.cascade.num_stages(), 2);
+  EXPECT_EQ(tracker.training.data_files, std::vector<std::string>{train_gds.string()});
+  const std::string csv = ReadText(dir / "stages.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4) << csv;  // header + stages 0, 1, 2
+  EXPECT_EQ(csv.rfind("stage,train_error_mean,", 0), 0u) << csv;
+  EXPECT_GT(std::filesystem::file_size(dir / "convergence.png"), 1000u);
+
+  const CliRun again = RunCli(common + " --resume");
+  EXPECT_EQ(again.status, 0) << again.output;
+  EXPECT_NE(again.output.find("nothing to resume"), std::string::npos) << again.output;
+
+  FaceModel other = model;
+  other.neutral_vertices(0, 3) += 0.25f;
+  WriteFaceModel(dir / "other.gfm", other);
+  const CliRun mismatch = RunCli("train --model " + (dir / "other.gfm").string() + rest + " --resume");
+  EXPECT_EQ(mismatch.status, 1) << mismatch.output;
+  EXPECT_NE(mismatch.output.find(fmt::format("{:016x}", other.Fingerprint())), std::string::npos) << mismatch.output;
+}
+
+}  // namespace
+}  // namespace gombf

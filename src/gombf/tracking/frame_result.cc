@@ -4,21 +4,13 @@
 
 namespace gombf {
 
-std::string_view FrameSourceName(FrameSource source) {
+std::string_view ResultOriginName(ResultOrigin source) {
   switch (source) {
-    case FrameSource::kNone: return "none";
-    case FrameSource::kTracked: return "tracked";
-    case FrameSource::kInitialised: return "initialised";
+    case ResultOrigin::kNone: return "none";
+    case ResultOrigin::kTracked: return "tracked";
+    case ResultOrigin::kInitialised: return "initialised";
   }
   return "none";
-}
-
-double TrackingSummary::steady_fps() const {
-  // Per-frame costs of the steady loop: decode and writing run on every frame, regression on tracked
-  // frames, overlay on every frame when enabled.
-  const double ms = decode.ms_per_frame() + regression.ms_per_frame() + writing.ms_per_frame() +
-                    overlay.ms_per_frame();
-  return ms > 0 ? 1000.0 / ms : 0.0;
 }
 
 namespace {
@@ -45,7 +37,8 @@ nlohmann::json SummaryToJson(const TrackingSummary& s) {
             {"regression", PartJson(s.regression)},
             {"init", PartJson(s.init)},
             {"writing", PartJson(s.writing)},
-            {"overlay", PartJson(s.overlay)}}}};
+            {"overlay", PartJson(s.overlay)},
+            {"steady", PartJson(s.steady)}}}};
 }
 
 std::string FormatSummary(const TrackingSummary& s) {
@@ -65,6 +58,7 @@ std::string FormatSummary(const TrackingSummary& s) {
   line("init", s.init);
   line("writing", s.writing);
   line("overlay", s.overlay);
+  line("steady", s.steady);
   return text;
 }
 

@@ -13,14 +13,14 @@
 
 namespace gombf {
 
-enum class FrameSource { kNone, kTracked, kInitialised };
-std::string_view FrameSourceName(FrameSource source);  // "none", "tracked", "initialised"
+enum class ResultOrigin { kNone, kTracked, kInitialised };
+std::string_view ResultOriginName(ResultOrigin source);  // "none", "tracked", "initialised"
 
 struct FrameResult {
   int64_t frame_number = 0;   // 1-based, in input order (matches landmarks/NNNNNN.pts)
   double timestamp_ms = 0;    // the source's timestamp (video position, camera clock, or index / fps)
   bool success = false;       // false: no usable face; motion and landmarks are then meaningless
-  FrameSource source = FrameSource::kNone;  // how the values were obtained
+  ResultOrigin source = ResultOrigin::kNone;  // how the values were obtained
   // Confidence of the candidate in [0, 1]; kept for failed frames when a candidate was evaluated
   // (so the CSV shows how close it came), 0 when there was none.
   double confidence = 0;
@@ -53,9 +53,12 @@ struct TrackingSummary {
   double wall_seconds = 0;        // the whole loop
   // Parts of the loop. `regression` is the per-frame tracking (neighbours, L cascades, mean, contour,
   // confidence) on frames tracked from the previous frame; `init` is every initializer call.
+  // `decode` runs on its own thread (overlapping the rest), so the parts do not add up to the wall time.
   PartTiming decode, regression, init, writing, overlay;
-  // Overall speed on frames that needed no initializer call (decode + regression + writing + overlay).
-  double steady_fps() const;
+  // Wall time of the frames that needed no initializer call, end of one frame to end of the next
+  // (waiting for the decoder included): the real speed of the steady loop.
+  PartTiming steady;
+  double steady_fps() const { return steady.fps(); }
   double share_tracked() const { return frames > 0 ? static_cast<double>(tracked) / frames : 0.0; }
 };
 

@@ -51,7 +51,7 @@ void TrackingCsvWriter::Write(const FrameResult& frame) {
   auto it = std::back_inserter(out);
   fmt::format_to(it, "{},{:.3f},{},", frame.frame_number, frame.timestamp_ms, frame.success ? 1 : 0);
   if (frame.confidence_known) fmt::format_to(it, "{:.4f}", frame.confidence);
-  fmt::format_to(it, ",{}", FrameSourceName(frame.source));
+  fmt::format_to(it, ",{}", ResultOriginName(frame.source));
   const size_t value_columns = 6 + num_expressions_ + 2 * kNumLandmarks;
   if (frame.success) {
     GOMBF_CHECK(static_cast<size_t>(frame.motion.num_expressions()) == num_expressions_,

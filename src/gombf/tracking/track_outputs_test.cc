@@ -33,7 +33,7 @@ FrameResult TrackedFrame(const FaceModel& model, int64_t number) {
   frame.frame_number = number;
   frame.timestamp_ms = 40.0 * (number - 1);
   frame.success = true;
-  frame.source = FrameSource::kTracked;
+  frame.source = ResultOrigin::kTracked;
   frame.confidence = 0.93;
   frame.confidence_known = true;
   frame.motion = MotionVector(model.num_expressions());

@@ -97,7 +97,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
     Regress(grey, result);
     if (result.confidence >= options_.confidence_threshold) {
       result.success = true;
-      result.source = FrameSource::kTracked;
+      result.source = ResultOrigin::kTracked;
       Accept(grey, result);
     } else {
       result.failure_reason = result.parts.sane ? fmt::format("confidence {:.2f} below {:.2f}", result.confidence,
@@ -121,7 +121,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
       if (Initialise(image, grey, candidate)) {
         result = candidate;
         result.success = true;
-        result.source = FrameSource::kInitialised;
+        result.source = ResultOrigin::kInitialised;
         ++summary_.initialised_frames;
         if (was_identified) ++summary_.reinitialisations;
         Accept(grey, result);
@@ -139,7 +139,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
     // Never a stale or wild guess: a failed frame carries no values.
     result.motion = MotionVector();
     result.landmarks_px.setZero();
-    result.source = FrameSource::kNone;
+    result.source = ResultOrigin::kNone;
   } else {
     ++summary_.tracked;
   }
@@ -237,7 +237,7 @@ void FaceTracker::Accept(const cv::Mat& grey, FrameResult& result) {
   previous_ = result.motion;
   // Teach the mean face patch with frames the starts agree on (and the initializer's own frames).
   if (appearance_.learning() &&
-      (result.source == FrameSource::kInitialised ||
+      (result.source == ResultOrigin::kInitialised ||
        result.parts.spread_score >= options_.failure.appearance_learning_min_score))
     appearance_.Learn(appearance_.CanonicalPatch(grey, result.landmarks_px));
   if (!identity_final_) {

@@ -48,13 +48,13 @@ TEST(FaceTracker, TracksASmoothProceduralVideoAfterOneInitialisation) {
   EXPECT_EQ(run.summary.tracked, 40);
   EXPECT_EQ(run.summary.detection_attempts, 1);
   EXPECT_EQ(run.summary.reinitialisations, 0);
-  EXPECT_EQ(run.results[0].source, FrameSource::kInitialised);
+  EXPECT_EQ(run.results[0].source, ResultOrigin::kInitialised);
   double error_sum = 0, rotation_sum = 0;
   for (int i = 1; i < 40; ++i) {
     const FrameResult& r = run.results[i];
     ASSERT_TRUE(r.success) << "frame " << i + 1 << ": " << r.failure_reason;
     EXPECT_EQ(r.frame_number, i + 1);
-    EXPECT_EQ(r.source, FrameSource::kTracked);
+    EXPECT_EQ(r.source, ResultOrigin::kTracked);
     EXPECT_GE(r.confidence, 0.3);
     error_sum += NormalizedLandmarkError(r.landmarks_px, video.truth_landmarks[i]);
     rotation_sum += Degrees(RotationAngleBetween(r.motion.R_cam_from_model(), video.truth[i].R_cam_from_model()));
@@ -88,7 +88,7 @@ TEST(FaceTracker, AFaceThatLeavesIsMarkedLostAndReinitialisedWhenItReturns) {
     }
   ASSERT_GE(first_back, 27);
   EXPECT_LE(first_back, 27 + options.redetect_interval);
-  EXPECT_EQ(run.results[first_back].source, FrameSource::kInitialised);
+  EXPECT_EQ(run.results[first_back].source, ResultOrigin::kInitialised);
   for (int i = first_back; i < 40; ++i) EXPECT_TRUE(run.results[i].success) << "frame " << i + 1;
   EXPECT_GE(run.summary.reinitialisations, 1);
   EXPECT_GE(run.summary.losses, 1);
@@ -104,7 +104,7 @@ TEST(FaceTracker, AVideoWithoutAFaceHasNoTrackedFrame) {
   const TrackRun run = TrackVideo(video, options);
   for (const auto& r : run.results) {
     EXPECT_FALSE(r.success);
-    EXPECT_EQ(r.source, FrameSource::kNone);
+    EXPECT_EQ(r.source, ResultOrigin::kNone);
     EXPECT_FALSE(r.failure_reason.empty());
   }
   EXPECT_EQ(run.summary.tracked, 0);

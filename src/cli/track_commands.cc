@@ -1,0 +1,152 @@
+// `gombf track`: 3D facial tracking of a video file, an image folder or a live camera.
+//
+// Exit codes: 0 at least one frame tracked; 1 an error (bad option, unreadable or truncated input,
+// camera that cannot be opened — outputs up to the last good frame are kept); 3 the input was read
+// to the end but no frame had a usable face (tracking.csv lists every frame with success = 0);
+// 130 interrupted (Ctrl-C: the current frame is finished and every file closed).
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+
+#include "cli/command_registry.h"
+#include "gombf/core/error.h"
+#include "gombf/core/progress.h"
+#include "gombf/fitting/initializer.h"
+#include "gombf/io/frame_source.h"
+#include "gombf/model/model_file.h"
+#include "gombf/regression/tracker_file.h"
+#include "gombf/tracking/track_session.h"
+#include "gombf/tracking/tracker.h"
+
+namespace gombf::cli {
+
+namespace {
+
+constexpr int kExitNoFaceTracked = 3;
+
+struct TrackArgs {
+  std::string input;
+  int camera = -1;
+  std::string camera_size = "640x480";
+  std::string model, tracker, out;
+  bool overlay = false, show = false, no_pts = false, quiet = false;
+  int obj_every = 0;
+  std::string obj_frame = "camera";
+  int64_t max_frames = -1;
+  TrackerOptions tracker_options;
+};
+
+// The fitting layer's initializer (Haar box, dlib landmarks, Eq. 10 fit; α fixed on re-initialisation).
+FrameInitializer MakeDetectorInitializer(const LandmarkFitter& fitter, const LandmarkDetector& landmarks) {
+  auto initializer = std::make_shared<FaceInitializer>(fitter, landmarks);
+  return [initializer](const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
+                       const Eigen::VectorXd* identity) -> std::optional<Initialization> {
+    std::optional<FaceInitialization> found = initializer->TryInitialize(grey, &camera, identity);
+    if (!found) return std::nullopt;
+    return Initialization{.fit = std::move(found->fit),
+                          .detected_px = found->detection.landmarks_px,
+                          .face_box = found->detection.haar_box};
+  };
+}
+
+int RunTrack(const TrackArgs& args) {
+  GOMBF_CHECK(args.input.empty() != (args.camera < 0),
+              "track: give either an INPUT (video file or image folder) or --camera N, not {}",
+              args.input.empty() ? "neither" : "both");
+  TrackSessionOptions session;
+  session.outputs.dir = args.out;
+  session.outputs.write_pts = !args.no_pts;
+  session.outputs.obj_every = args.obj_every;
+  session.outputs.obj_frame = ParseMeshFrame(args.obj_frame);
+  session.overlay_video = args.overlay;
+  session.show = args.show;
+  session.max_frames = args.max_frames;
+  session.tracker_file = args.tracker;
+  session.quiet = args.quiet;
+  session.Validate();
+  args.tracker_options.Validate();
+  if (args.show) CheckDisplayAvailable();  // before anything slow is loaded
+
+  const auto load_start = std::chrono::steady_clock::now();
+  const FaceModel model = ReadFaceModel(args.model);
+  const LandmarkBasis basis(model);
+  const Tracker trained = ReadTrackerFile(args.tracker, model);
+  if (!trained.complete())
+    spdlog::warn("{} is a checkpoint with {} of {} stages; tracking with what it has", args.tracker,
+                 trained.cascade.num_stages(), trained.training.stages_planned);
+  const LandmarkFitter fitter(model, basis);
+  const LandmarkDetector landmark_detector;
+  FaceTracker tracker(model, basis, trained, MakeDetectorInitializer(fitter, landmark_detector), args.tracker_options,
+                      &fitter);
+
+  std::unique_ptr<FrameSource> source;
+  if (args.camera >= 0) {
+    int width = 0, height = 0;
+    char tail = 0;
+    GOMBF_CHECK(std::sscanf(args.camera_size.c_str(), "%dx%d%c", &width, &height, &tail) == 2 && width > 0 &&
+                    height > 0,
+                "track: --camera-size must look like 640x480, not '{}'", args.camera_size);
+    source = OpenCamera(args.camera, {.width = width, .height = height});
+    session.prefetch_frames = 1;  // a live camera: never more than one frame behind
+  } else {
+    source = OpenFrameSource(args.input);
+  }
+  session.input_description = source->Description();
+  spdlog::info("tracking {} ({}×{}, {} frames announced) with {} ({} stages, L = {}); loaded in {:.2f} s",
+               source->Description(), source->FrameSize().width, source->FrameSize().height, source->FrameCount(),
+               args.tracker, trained.cascade.num_stages(), args.tracker_options.starts,
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - load_start).count());
+
+  const TrackingSummary summary = RunTrackSession(*source, tracker, model, session);
+  std::fputs(FormatSummary(summary).c_str(), stdout);
+  std::fflush(stdout);
+  if (summary.tracked == 0 && !summary.interrupted) {
+    std::fprintf(stderr,
+                 "gombf: no face was tracked in any of the %lld frames of %s (tracking.csv marks them all "
+                 "success = 0)\n",
+                 static_cast<long long>(summary.frames), source->Description().c_str());
+    return kExitNoFaceTracked;
+  }
+  return 0;
+}
+
+const CommandRegistration registration(60, [](CLI::App& app) {
+  auto args = std::make_shared<TrackArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "track",
+      "Track a face in a video file, an image folder (name order) or a live camera; writes tracking.csv, "
+      "landmarks/NNNNNN.pts, identity.json, summary.json (exit 3: no face in any frame)");
+  cmd->add_option("input", args->input, "Video file, image folder, or 300VW video folder");
+  cmd->add_option("--camera", args->camera, "Live camera index instead of INPUT")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--camera-size", args->camera_size, "Camera frame size WxH")->capture_default_str();
+  cmd->add_option("--model", args->model, "Face model (.gfm)")->required();
+  cmd->add_option("--tracker", args->tracker, "Trained tracker (.gmbf)")->required();
+  cmd->add_option("--out", args->out, "Output folder")->required();
+  cmd->add_flag("--overlay", args->overlay, "Write overlay.mp4: the video with the tracked mesh and landmarks");
+  cmd->add_option("--obj-every", args->obj_every, "Write meshes/NNNNNN.obj every N tracked frames (0: never)")->capture_default_str();
+  cmd->add_option("--obj-frame", args->obj_frame, "OBJ vertices in the 'camera' frame (posed) or the 'model' frame")
+      ->check(CLI::IsMember({"camera", "model"}))->capture_default_str();
+  cmd->add_flag("--show", args->show, "Show the overlay and the fps in a window (needs a display; q/Esc stops)");
+  cmd->add_option("--starts", args->tracker_options.starts, "L: starts per frame (nearest training expressions)")->capture_default_str();
+  cmd->add_option("--max-frames", args->max_frames, "Stop after N frames");
+  cmd->add_option("--threshold", args->tracker_options.confidence_threshold,
+                  "Confidence below which a frame fails and the face is re-detected")->capture_default_str();
+  cmd->add_option("--redetect-every", args->tracker_options.redetect_interval,
+                  "While lost, run the face detector at most every K frames")->capture_default_str();
+  cmd->add_option("--identity-frames", args->tracker_options.identity_frames,
+                  "Fit the identity jointly over the first N tracked frames (1: the first frame only)")->capture_default_str();
+  cmd->add_option("--threads", args->tracker_options.threads, "Threads for the L starts (0: all cores)")->capture_default_str();
+  cmd->add_flag("--no-pts", args->no_pts, "Do not write landmarks/NNNNNN.pts");
+  cmd->add_flag("--quiet", args->quiet, "No progress bar");
+  cmd->callback([args] {
+    const int code = RunTrack(*args);
+    if (code != 0) std::exit(code);  // every file is closed by now
+  });
+});
+
+}  // namespace
+
+}  // namespace gombf::cli

@@ -1,0 +1,59 @@
+// The whole `gombf track` loop: frames from a FrameSource (decoded on their own thread), the
+// FaceTracker, the outputs (track_outputs.h), the overlay video and the live window.
+//
+// Interruptible: InterruptRequested() (core/progress.h, SIGINT) is checked after every frame; the
+// frame in hand is finished and written, files are closed, the summary says "interrupted".
+// A source that breaks mid-way (a truncated video, a camera that stops) ends the loop after the last
+// good frame: everything up to it is written and closed, then the error is re-thrown.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "gombf/io/frame_source.h"
+#include "gombf/model/face_model.h"
+#include "gombf/render/overlay.h"
+#include "gombf/tracking/track_outputs.h"
+#include "gombf/tracking/tracker.h"
+
+namespace gombf {
+
+// Draws one frame's result: the tracked mesh as a wireframe, the 68 landmarks, and a status line.
+class TrackOverlay {
+ public:
+  explicit TrackOverlay(const FaceModel& model);
+  // `image` is the BGR frame, drawn on in place. `fps` < 0 leaves it out of the status line.
+  void Draw(cv::Mat& image, const FrameResult& result, const Eigen::VectorXd& identity, const PinholeCamera& camera,
+            double fps = -1) const;
+
+ private:
+  const FaceModel& model_;
+  FaceWireframe wireframe_;
+  mutable Eigen::Matrix3Xf vertices_in_cam_;  // only the wireframe's vertices are filled
+};
+
+struct TrackSessionOptions {
+  TrackOutputOptions outputs;
+  bool overlay_video = false;   // DIR/overlay.mp4
+  bool show = false;            // a window with the overlay and the fps (needs a display)
+  int64_t max_frames = -1;      // stop after this many frames; −1: all
+  int prefetch_frames = 4;      // decoded ahead (1 for live cameras)
+  std::string tracker_file;     // recorded in identity.json and summary.json
+  std::string input_description;
+  bool quiet = false;           // no progress lines
+  void Validate() const;
+};
+
+// Fails with a clear message when `show` is asked for and there is no display to show it on.
+void CheckDisplayAvailable();
+
+// Runs the loop to the end of the source (or max_frames, or an interrupt) and returns the summary
+// (also written to summary.json).
+TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const FaceModel& model,
+                                const TrackSessionOptions& options);
+
+}  // namespace gombf

@@ -1,0 +1,183 @@
+// `gombf bench stage`: one cascade stage's training and prediction cost at the paper's scale, on the
+// synthetic stage problem of regression/synthetic_fern_problem.h (GoMBF and ESR in the same run, so
+// their ratio survives a busy machine).
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "cli/command_registry.h"
+#include "gombf/core/error.h"
+#include "gombf/regression/stage_regressor.h"
+#include "gombf/regression/synthetic_fern_problem.h"
+
+namespace gombf::cli {
+
+namespace {
+
+struct StageBenchOptions {
+  int samples = 297000;  // 6,461 images × 46 starts
+  int test_samples = 2000;
+  int features = 600;
+  int num_expressions = 53;
+  int depth = 5;
+  int ferns = 320;
+  int ferns_per_modality = 80;
+  double shrinkage = 1000;
+  double ridge_lambda = StageOptions{}.ridge_lambda;
+  int repeats = 1;
+  int threads = 0;
+  std::string kinds = "gombf,esr";
+  int predict_rounds = 20;
+};
+
+double Seconds(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Per-modality RMSE / RMS(target) on a sample set, and the plain RMSE over all outputs.
+struct HeldOutError {
+  std::array<double, 4> relative{};
+  double rmse = 0;
+};
+HeldOutError Evaluate(const Eigen::MatrixXf& predictions, const SyntheticFernProblem& problem) {
+  HeldOutError error;
+  const Eigen::MatrixXd residual = (problem.targets - predictions).cast<double>();
+  error.rmse = std::sqrt(residual.squaredNorm() / residual.size());
+  for (Modality m : kAllModalities) {
+    const int first = problem.layout.offset(m), count = problem.layout.length(m);
+    error.relative[static_cast<int>(m)] =
+        std::sqrt(residual.middleCols(first, count).squaredNorm() /
+                  problem.targets.middleCols(first, count).cast<double>().squaredNorm());
+  }
+  return error;
+}
+
+// Median single-thread time of one PredictAdd, over `rounds` passes over the held-out samples.
+double MicrosecondsPerPrediction(const StageRegressor& stage, const FeatureMatrix& pixels, int rounds) {
+  std::vector<float> delta(stage.output_size());
+  std::vector<double> per_round;
+  float sink = 0;
+  for (int r = 0; r < rounds; ++r) {
+    const auto start = std::chrono::steady_clock::now();
+    for (int n = 0; n < pixels.num_samples; ++n) {
+      std::fill(delta.begin(), delta.end(), 0.f);
+      stage.PredictAdd(pixels.row(n), delta.data());
+      sink += delta[n % delta.size()];
+    }
+    per_round.push_back(Seconds(start) * 1e6 / pixels.num_samples);
+  }
+  if (!std::isfinite(sink)) fmt::print("(non-finite prediction)\n");
+  std::nth_element(per_round.begin(), per_round.begin() + per_round.size() / 2, per_round.end());
+  return per_round[per_round.size() / 2];
+}
+
+void RunStageBench(const StageBenchOptions& o) {
+  GOMBF_CHECK(o.repeats >= 1 && o.predict_rounds >= 1, "bench stage: --repeats and --predict-rounds must be >= 1");
+  std::vector<RegressorKind> kinds;
+  for (size_t start = 0; start <= o.kinds.size();) {
+    const size_t comma = std::min(o.kinds.find(',', start), o.kinds.size());
+    kinds.push_back(ParseRegressorKind(std::string_view(o.kinds).substr(start, comma - start)));
+    start = comma + 1;
+  }
+  SyntheticFernProblemOptions problem_options;
+  problem_options.samples = o.samples;
+  problem_options.features = o.features;
+  problem_options.num_expressions = o.num_expressions;
+  problem_options.threads = o.threads;
+  auto start = std::chrono::steady_clock::now();
+  const SyntheticFernProblem train = MakeSyntheticFernProblem(problem_options);
+  problem_options.samples = o.test_samples;
+  problem_options.sample_seed = 1000;
+  const SyntheticFernProblem test = MakeSyntheticFernProblem(problem_options);
+  fmt::print("synthetic stage problem: N = {} (+{} held out), M = {}, P = {}, F = {}; generated in {:.1f} s\n", o.samples,
+             o.test_samples, o.features, train.layout.size(), o.depth, Seconds(start));
+
+  std::vector<std::vector<double>> seconds(kinds.size());
+  std::vector<StageRegressor> stages(kinds.size());
+  for (int r = 0; r < o.repeats; ++r) {
+    for (size_t i = 0; i < kinds.size(); ++i) {
+      StageOptions options;
+      options.kind = kinds[i];
+      options.depth = o.depth;
+      options.ferns = o.ferns;
+      options.ferns_per_modality = o.ferns_per_modality;
+      options.shrinkage = o.shrinkage;
+      options.ridge_lambda = o.ridge_lambda;
+      options.leaf_precision = LeafPrecision::kFloat32;
+      options.threads = o.threads;
+      StageTrainingReport report;
+      start = std::chrono::steady_clock::now();
+      stages[i] = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 1, &report);
+      const double total = Seconds(start);
+      seconds[i].push_back(total);
+      const HeldOutError held_out = Evaluate(stages[i].PredictAll(test.pixels, o.threads), test);
+      fmt::print("[{}] {} K = {}: train {:.1f} s (statistics {:.1f}, ferns {:.1f}, global {:.1f}, report {:.1f}); "
+                 "training RMSE {:.4f} before global, {:.4f} after; held-out RMSE {:.4f}, relative δ {:.3f} θ {:.3f} "
+                 "t {:.3f} D {:.3f}\n",
+                 r + 1, RegressorKindName(kinds[i]), options.total_ferns(), total, report.seconds_statistics,
+                 report.seconds_ferns, report.seconds_global,
+                 total - report.seconds_statistics - report.seconds_ferns - report.seconds_global,
+                 report.training_rmse_before_global, report.training_rmse, held_out.rmse, held_out.relative[0],
+                 held_out.relative[1], held_out.relative[2], held_out.relative[3]);
+      std::fflush(stdout);
+    }
+  }
+  for (size_t i = 0; i < kinds.size(); ++i) {
+    std::vector<double> sorted = seconds[i];
+    std::sort(sorted.begin(), sorted.end());
+    fmt::print("{} stage training: best {:.1f} s, median {:.1f} s over {} run(s)\n", RegressorKindName(kinds[i]),
+               sorted.front(), sorted[sorted.size() / 2], sorted.size());
+  }
+  if (kinds.size() == 2) {
+    for (int r = 0; r < o.repeats; ++r)
+      fmt::print("run {}: {}/{} training time ratio {:.3f}\n", r + 1, RegressorKindName(kinds[0]),
+                 RegressorKindName(kinds[1]), seconds[0][r] / seconds[1][r]);
+  }
+
+  // Prediction: one sample, one core, each leaf precision; the accuracy quantisation costs on held-out samples.
+  for (size_t i = 0; i < kinds.size(); ++i) {
+    const Eigen::MatrixXf reference = stages[i].PredictAll(test.pixels, o.threads);
+    for (LeafPrecision precision : {LeafPrecision::kFloat32, LeafPrecision::kInt16, LeafPrecision::kInt8}) {
+      const StageRegressor stage = stages[i].WithLeafPrecision(precision);
+      const Eigen::MatrixXf predictions = stage.PredictAll(test.pixels, o.threads);
+      const double deviation =
+          std::sqrt((predictions - reference).cast<double>().squaredNorm() / predictions.size());
+      const HeldOutError held_out = Evaluate(predictions, test);
+      const double us = MicrosecondsPerPrediction(stage, test.pixels, o.predict_rounds);
+      fmt::print("{} {} leaves: {:.2f} µs per prediction (K = {}, P = {}); RMSE vs float32 {:.3g}; held-out RMSE {:.5f} "
+                 "(relative δ {:.4f} θ {:.4f} t {:.4f} D {:.4f})\n",
+                 RegressorKindName(kinds[i]), LeafPrecisionName(precision), us, stage.num_ferns(),
+                 stage.output_size(), deviation, held_out.rmse, held_out.relative[0], held_out.relative[1],
+                 held_out.relative[2], held_out.relative[3]);
+    }
+  }
+}
+
+const CommandRegistration registration(90, [](CLI::App& app) {
+  CLI::App* group = GroupCommand(app, "bench", "Benchmarks at the paper's scale");
+  auto o = std::make_shared<StageBenchOptions>();
+  CLI::App* stage = group->add_subcommand(
+      "stage", "Train one GoMBF and one ESR stage on a synthetic problem of the paper's size; time prediction");
+  stage->add_option("--samples", o->samples, "Training samples N (paper: 6,461 images × 46 = 297,000)");
+  stage->add_option("--test-samples", o->test_samples, "Held-out samples for accuracy and prediction timing");
+  stage->add_option("--features", o->features, "Pixels per sample M");
+  stage->add_option("--expressions", o->num_expressions, "Expressions in P (P = expressions + 142)");
+  stage->add_option("--depth", o->depth, "Fern depth F");
+  stage->add_option("--ferns", o->ferns, "ESR ferns K");
+  stage->add_option("--ferns-per-modality", o->ferns_per_modality, "GoMBF ferns per modality");
+  stage->add_option("--shrinkage", o->shrinkage, "Leaf shrinkage β");
+  stage->add_option("--ridge-lambda", o->ridge_lambda, "GoMBF λ relative to N / 2^F");
+  stage->add_option("--kinds", o->kinds, "Comma-separated kinds to train: gombf, esr");
+  stage->add_option("--repeats", o->repeats, "Training runs per kind (alternating)");
+  stage->add_option("--predict-rounds", o->predict_rounds, "Timing passes over the held-out samples");
+  stage->add_option("--threads", o->threads, "Worker threads (0: all cores)");
+  stage->callback([o] { RunStageBench(*o); });
+});
+
+}  // namespace
+
+}  // namespace gombf::cli

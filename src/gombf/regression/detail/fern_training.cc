@@ -1,0 +1,446 @@
+#include "gombf/regression/detail/fern_training.h"
+
+#include <omp.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+
+#include "gombf/core/error.h"
+#include "gombf/core/random.h"
+
+namespace gombf::fern_detail {
+
+namespace {
+
+// Rows per float GEMM of the pixel second moments: 256 · 255² < 2^24, so every partial sum of these
+// integer products is exact in float and the result does not depend on summation order.
+constexpr int kMomentChunk = 256;
+// The fixed partition of the samples for every floating-point reduction (independent of threads).
+constexpr int kSampleChunk = 4096;
+// Samples per float accumulation block of ΦᵀY before it is added to the double total.
+constexpr int kRhsBlock = 1024;
+constexpr int kRhsFernGroup = 8;
+constexpr int kCholeskyBlock = 256;
+constexpr int kSolveColumnBlocks = 4;
+
+int NumChunks(int count, int chunk) { return (count + chunk - 1) / chunk; }
+
+using RowMajorMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Per-chunk partial sums of one fern pass (reused across ferns).
+struct ChunkSums {
+  std::vector<int32_t> count;        // L
+  std::vector<int32_t> pixel_sum;    // L × M
+  std::vector<double> residual_sum;  // L × Q
+  std::vector<double> squares;       // Q (final pass only)
+};
+
+}  // namespace
+
+void ParallelTasks(int threads, const std::function<void()>& work) {
+  const int eigen_threads = Eigen::nbThreads();
+  const bool eigen_automatic = eigen_threads == omp_get_max_threads();
+  Eigen::setNbThreads(1);
+  std::exception_ptr error;
+#pragma omp parallel num_threads(std::max(1, threads))
+#pragma omp single
+  {
+    try {
+      work();
+    } catch (...) {
+      error = std::current_exception();
+    }
+  }
+  Eigen::setNbThreads(eigen_automatic ? -1 : eigen_threads);
+  if (error) std::rethrow_exception(error);
+}
+
+PixelStatistics ComputePixelStatistics(const FeatureMatrix& pixels) {
+  const int N = pixels.num_samples;
+  const int M = pixels.num_features;
+  PixelStatistics stats;
+  stats.num_samples = N;
+  stats.num_features = M;
+  stats.by_feature.resize(static_cast<size_t>(N) * M);
+
+  // Second moments as exact integer sums: one accumulator per thread is order-independent.
+  const int team = omp_get_num_threads();
+  std::vector<Eigen::MatrixXd> moments(team, Eigen::MatrixXd::Zero(M, M));
+  std::vector<Eigen::VectorXd> sums(team, Eigen::VectorXd::Zero(M));
+  std::vector<RowMajorMatrixXf> blocks(team, RowMajorMatrixXf(kMomentChunk, M));
+  std::vector<Eigen::MatrixXf> products(team, Eigen::MatrixXf(M, M));
+  const int chunks = NumChunks(N, kMomentChunk);
+  uint8_t* by_feature = stats.by_feature.data();
+#pragma omp taskloop grainsize(4) default(shared)
+  for (int c = 0; c < chunks; ++c) {
+    const int thread = omp_get_thread_num();
+    const int begin = c * kMomentChunk;
+    const int rows = std::min(kMomentChunk, N - begin);
+    RowMajorMatrixXf& block = blocks[thread];
+    for (int r = 0; r < rows; ++r) {
+      const uint8_t* x = pixels.row(begin + r);
+      float* out = block.row(r).data();
+      for (int m = 0; m < M; ++m) out[m] = x[m];
+    }
+    auto used = block.topRows(rows);
+    Eigen::MatrixXf& product = products[thread];
+    product.setZero();
+    product.selfadjointView<Eigen::Lower>().rankUpdate(used.transpose());
+    moments[thread] += product.cast<double>();
+    sums[thread] += used.colwise().sum().transpose().cast<double>();
+    for (int m = 0; m < M; ++m) {
+      uint8_t* column = by_feature + static_cast<size_t>(m) * N + begin;
+      for (int r = 0; r < rows; ++r) column[r] = pixels.row(begin + r)[m];
+    }
+  }
+  Eigen::MatrixXd moment = Eigen::MatrixXd::Zero(M, M);
+  stats.sum = Eigen::VectorXd::Zero(M);
+  for (int t = 0; t < team; ++t) {
+    moment += moments[t];
+    stats.sum += sums[t];
+  }
+  stats.covariance.resize(M, M);
+  for (int b = 0; b < M; ++b) {
+    for (int a = b; a < M; ++a) {
+      const double c = (moment(a, b) - stats.sum[a] * stats.sum[b] / N) / N;
+      stats.covariance(a, b) = c;
+      stats.covariance(b, a) = c;
+    }
+  }
+  return stats;
+}
+
+std::pair<int, int> SelectPixelPair(const Eigen::VectorXd& cov_with_target, const Eigen::MatrixXd& pixel_covariance,
+                                    int num_samples) {
+  const int M = static_cast<int>(cov_with_target.size());
+  // The variance of a difference of 8-bit pixels that differ in at least one of N samples is at least
+  // about 1/N; anything below half of that is rounding noise of an identical pair.
+  const double min_variance = 0.5 / std::max(1, num_samples);
+  double best = -1.0;
+  std::pair<int, int> chosen{0, std::min(1, M - 1)};
+  const double* c = cov_with_target.data();
+  for (int a = 0; a < M; ++a) {
+    const double ca = c[a];
+    const double vaa = pixel_covariance(a, a);
+    const double* column_a = pixel_covariance.col(a).data();
+    for (int b = a + 1; b < M; ++b) {
+      const double variance = vaa + pixel_covariance(b, b) - 2.0 * column_a[b];
+      const double d = ca - c[b];
+      // corr² ∝ d² / variance (var(y) is the same for every pair)
+      if (variance > min_variance && d * d > best * variance) {
+        best = d * d / variance;
+        chosen = {a, b};
+      }
+    }
+  }
+  return chosen;
+}
+
+BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistics& stats, const Eigen::MatrixXf& targets,
+                               int first_output, int num_outputs, const FernTrainingOptions& options, uint64_t seed,
+                               uint64_t stream) {
+  const int N = pixels.num_samples;
+  const int M = pixels.num_features;
+  const int Q = num_outputs;
+  const int K = options.ferns;
+  const int F = options.depth;
+  const int L = 1 << F;
+  BoostedFerns out;
+  out.depth = F;
+  out.num_outputs = Q;
+  out.tests.resize(static_cast<size_t>(K) * F);
+  out.leaves.assign(static_cast<size_t>(K) * L * Q, 0.f);
+  out.training_leaf.assign(static_cast<size_t>(K) * N, 0);
+
+  // The residual, row-major N × Q (starts as the target block).
+  std::vector<float> residual(static_cast<size_t>(N) * Q);
+  for (int q = 0; q < Q; ++q) {
+    const float* column = targets.col(first_output + q).data();
+    for (int n = 0; n < N; ++n) residual[static_cast<size_t>(n) * Q + q] = column[n];
+  }
+
+  // Σ_n x_n r_nᵀ (M × Q) and Σ_n r_n: after this pass they are kept up to date analytically from each
+  // fern's per-leaf pixel sums, so feature selection never touches the samples again.
+  const int chunks = NumChunks(N, kSampleChunk);
+  Eigen::MatrixXd pixel_residual = Eigen::MatrixXd::Zero(M, Q);
+  Eigen::VectorXd residual_total = Eigen::VectorXd::Zero(Q);
+  {
+    std::vector<Eigen::MatrixXd> partial(chunks);
+    std::vector<Eigen::VectorXd> partial_total(chunks);
+#pragma omp taskloop grainsize(1) default(shared)
+    for (int c = 0; c < chunks; ++c) {
+      const int begin = c * kSampleChunk;
+      const int rows = std::min(kSampleChunk, N - begin);
+      RowMajorMatrixXf x(rows, M);
+      for (int r = 0; r < rows; ++r) {
+        const uint8_t* row = pixels.row(begin + r);
+        for (int m = 0; m < M; ++m) x(r, m) = row[m];
+      }
+      Eigen::Map<const RowMajorMatrixXf> r_block(residual.data() + static_cast<size_t>(begin) * Q, rows, Q);
+      partial[c] = (x.transpose() * r_block).cast<double>();
+      partial_total[c] = r_block.colwise().sum().transpose().cast<double>();
+    }
+    for (int c = 0; c < chunks; ++c) {
+      pixel_residual += partial[c];
+      residual_total += partial_total[c];
+    }
+  }
+
+  std::vector<ChunkSums> chunk_sums(chunks);
+  for (ChunkSums& s : chunk_sums) {
+    s.count.resize(L);
+    s.pixel_sum.resize(static_cast<size_t>(L) * M);
+    s.residual_sum.resize(static_cast<size_t>(L) * Q);
+    s.squares.resize(Q);
+  }
+  std::vector<int64_t> leaf_count(L);
+  std::vector<int64_t> leaf_pixel_sum(static_cast<size_t>(L) * M);
+  Eigen::MatrixXd leaf_residual_sum(Q, L);  // column l: Σ residual over leaf l
+  Eigen::VectorXd direction(Q);
+  Eigen::VectorXd cov_with_target(M);
+
+  float* residual_data = residual.data();
+  const float* previous_leaves = nullptr;   // the fern whose update the next pass applies
+  const uint8_t* previous_leaf_of = nullptr;
+  for (int k = 0; k < K; ++k) {
+    Rng rng(SeedForItem(seed, stream, static_cast<uint64_t>(k)));
+    uint8_t* leaf_of = out.training_leaf.data() + static_cast<size_t>(k) * N;
+    for (int f = 0; f < F; ++f) {
+      // y = R·direction; cov(x_i, y) = (Σ x_i y − Σx_i Σy / N) / N for every pixel at once.
+      for (int q = 0; q < Q; ++q) direction[q] = StandardNormal(rng);
+      const double y_total = residual_total.dot(direction);
+      cov_with_target.noalias() = pixel_residual * direction;
+      cov_with_target = (cov_with_target - stats.sum * (y_total / N)) / N;
+      const auto [a, b] = SelectPixelPair(cov_with_target, stats.covariance, N);
+      const uint8_t* xa = stats.column(a);
+      const uint8_t* xb = stats.column(b);
+      int max_difference = 0;
+      for (int n = 0; n < N; ++n) max_difference = std::max(max_difference, std::abs(int{xa[n]} - int{xb[n]}));
+      const double range = options.threshold_fraction * max_difference;
+      // Differences are integers, so d > t ⇔ d > floor(t): the stored threshold is exact.
+      const int threshold = static_cast<int>(std::floor(UniformDouble(rng, -range, range)));
+      out.tests[static_cast<size_t>(k) * F + f] = {static_cast<uint16_t>(a), static_cast<uint16_t>(b),
+                                                   static_cast<int16_t>(threshold)};
+      const uint8_t bit = static_cast<uint8_t>(1u << f);
+      for (int n = 0; n < N; ++n) leaf_of[n] |= (int{xa[n]} - int{xb[n]} > threshold) ? bit : 0;
+    }
+
+    // One pass over the samples: apply the previous fern to the residual, then sum this fern's leaves.
+#pragma omp taskloop grainsize(1) default(shared)
+    for (int c = 0; c < chunks; ++c) {
+      ChunkSums& s = chunk_sums[c];
+      std::fill(s.count.begin(), s.count.end(), 0);
+      std::fill(s.pixel_sum.begin(), s.pixel_sum.end(), 0);
+      std::fill(s.residual_sum.begin(), s.residual_sum.end(), 0.0);
+      const int end = std::min(N, (c + 1) * kSampleChunk);
+      for (int n = c * kSampleChunk; n < end; ++n) {
+        float* __restrict r = residual_data + static_cast<size_t>(n) * Q;
+        if (previous_leaves) {
+          const float* __restrict w = previous_leaves + static_cast<size_t>(previous_leaf_of[n]) * Q;
+          for (int q = 0; q < Q; ++q) r[q] -= w[q];
+        }
+        const int leaf = leaf_of[n];
+        ++s.count[leaf];
+        double* __restrict rs = s.residual_sum.data() + static_cast<size_t>(leaf) * Q;
+        for (int q = 0; q < Q; ++q) rs[q] += r[q];
+        int32_t* __restrict ps = s.pixel_sum.data() + static_cast<size_t>(leaf) * M;
+        const uint8_t* __restrict x = pixels.row(n);
+        for (int m = 0; m < M; ++m) ps[m] += x[m];
+      }
+    }
+    std::fill(leaf_count.begin(), leaf_count.end(), 0);
+    std::fill(leaf_pixel_sum.begin(), leaf_pixel_sum.end(), 0);
+    leaf_residual_sum.setZero();
+    for (int c = 0; c < chunks; ++c) {
+      const ChunkSums& s = chunk_sums[c];
+      for (int l = 0; l < L; ++l) leaf_count[l] += s.count[l];
+      for (size_t i = 0; i < leaf_pixel_sum.size(); ++i) leaf_pixel_sum[i] += s.pixel_sum[i];
+      leaf_residual_sum += Eigen::Map<const Eigen::MatrixXd>(s.residual_sum.data(), Q, L);
+    }
+
+    // Leaves with ESR's shrinkage, then the analytic update of Σ x rᵀ and Σ r for the next fern.
+    float* w = out.leaves.data() + static_cast<size_t>(k) * L * Q;
+    Eigen::VectorXd count(L);
+    for (int l = 0; l < L; ++l) {
+      count[l] = static_cast<double>(leaf_count[l]);
+      const double denominator = count[l] + options.shrinkage;
+      for (int q = 0; q < Q; ++q)
+        w[static_cast<size_t>(l) * Q + q] =
+            denominator > 0 ? static_cast<float>(leaf_residual_sum(q, l) / denominator) : 0.f;
+    }
+    const Eigen::MatrixXd w_double =
+        Eigen::Map<const RowMajorMatrixXf>(w, L, Q).cast<double>();  // L × Q as used
+    const Eigen::MatrixXd pixel_sum =
+        Eigen::Map<const Eigen::Matrix<int64_t, Eigen::Dynamic, Eigen::Dynamic>>(leaf_pixel_sum.data(), M, L)
+            .cast<double>();
+    pixel_residual.noalias() -= pixel_sum * w_double;
+    residual_total.noalias() -= w_double.transpose() * count;
+    previous_leaves = w;
+    previous_leaf_of = leaf_of;
+  }
+
+  // Apply the last fern and measure what is left.
+#pragma omp taskloop grainsize(1) default(shared)
+  for (int c = 0; c < chunks; ++c) {
+    ChunkSums& s = chunk_sums[c];
+    std::fill(s.squares.begin(), s.squares.end(), 0.0);
+    const int end = std::min(N, (c + 1) * kSampleChunk);
+    for (int n = c * kSampleChunk; n < end; ++n) {
+      float* __restrict r = residual_data + static_cast<size_t>(n) * Q;
+      if (previous_leaves) {
+        const float* __restrict w = previous_leaves + static_cast<size_t>(previous_leaf_of[n]) * Q;
+        for (int q = 0; q < Q; ++q) r[q] -= w[q];
+      }
+      for (int q = 0; q < Q; ++q) s.squares[q] += static_cast<double>(r[q]) * r[q];
+    }
+  }
+  out.residual_sum_squares = Eigen::VectorXd::Zero(Q);
+  for (int c = 0; c < chunks; ++c)
+    out.residual_sum_squares += Eigen::Map<const Eigen::VectorXd>(chunk_sums[c].squares.data(), Q);
+  return out;
+}
+
+void BlockedCholesky(Eigen::MatrixXd& matrix, const char* what) {
+  const int n = static_cast<int>(matrix.rows());
+  const int blocks = NumChunks(n, kCholeskyBlock);
+  auto start = [](int block) { return block * kCholeskyBlock; };
+  auto size = [n](int block) { return std::min(kCholeskyBlock, n - block * kCholeskyBlock); };
+  std::vector<std::pair<int, int>> tiles;
+  for (int j = 0; j < blocks; ++j) {
+    const int j0 = start(j), bj = size(j);
+    Eigen::Ref<Eigen::MatrixXd> diagonal = matrix.block(j0, j0, bj, bj);
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(diagonal);  // in place, lower triangle
+    GOMBF_CHECK(llt.info() == Eigen::Success, "{}: the matrix is not positive definite (diagonal block {} of {})",
+                what, j + 1, blocks);
+    const Eigen::MatrixXd factor = matrix.block(j0, j0, bj, bj).triangularView<Eigen::Lower>();
+    // Panel: L_ij = A_ij · L_jj^{-T}.
+#pragma omp taskloop grainsize(1) default(shared)
+    for (int i = j + 1; i < blocks; ++i) {
+      auto panel = matrix.block(start(i), j0, size(i), bj);
+      factor.transpose().triangularView<Eigen::Upper>().solveInPlace<Eigen::OnTheRight>(panel);
+    }
+    // Trailing update of the lower triangle: A_ik −= L_ij · L_kjᵀ, one task per tile.
+    tiles.clear();
+    for (int i = j + 1; i < blocks; ++i)
+      for (int k = j + 1; k <= i; ++k) tiles.emplace_back(i, k);
+    const int num_tiles = static_cast<int>(tiles.size());
+#pragma omp taskloop grainsize(1) default(shared)
+    for (int t = 0; t < num_tiles; ++t) {
+      const auto [i, k] = tiles[t];
+      matrix.block(start(i), start(k), size(i), size(k)).noalias() -=
+          matrix.block(start(i), j0, size(i), bj) * matrix.block(start(k), j0, size(k), bj).transpose();
+    }
+  }
+}
+
+void CholeskySolveInPlace(const Eigen::MatrixXd& factor, Eigen::MatrixXd& rhs) {
+  const int columns = static_cast<int>(rhs.cols());
+  const int blocks = std::min(columns, kSolveColumnBlocks);
+#pragma omp taskloop grainsize(1) default(shared)
+  for (int b = 0; b < blocks; ++b) {
+    const int begin = static_cast<int>(static_cast<int64_t>(columns) * b / blocks);
+    const int end = static_cast<int>(static_cast<int64_t>(columns) * (b + 1) / blocks);
+    auto x = rhs.middleCols(begin, end - begin);
+    factor.triangularView<Eigen::Lower>().solveInPlace(x);
+    factor.triangularView<Eigen::Lower>().transpose().solveInPlace(x);
+  }
+}
+
+std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
+                                   const Eigen::MatrixXf& targets, double ridge_lambda) {
+  const int N = static_cast<int>(targets.rows());
+  const int P = static_cast<int>(targets.cols());
+  const int K = num_ferns;
+  const int L = 1 << depth;
+  const int D = K * L;
+  GOMBF_CHECK(training_leaf.size() == static_cast<size_t>(K) * N, "global refit: {} leaf indices for {} ferns × {} samples",
+              training_leaf.size(), K, N);
+  auto leaf_of = [&](int fern) { return training_leaf.data() + static_cast<size_t>(fern) * N; };
+
+  // ΦᵀΦ, lower triangle: block (j, k) counts the samples in leaf a of fern j and leaf b of fern k. The
+  // diagonal blocks are diagonal (a fern's leaves are exclusive). Integer counts: any order is exact.
+  Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(D, D);
+#pragma omp taskloop grainsize(1) default(shared)
+  for (int j = 0; j < K; ++j) {
+    const uint8_t* lj = leaf_of(j);
+    std::vector<uint16_t> code(N);
+    std::vector<uint32_t> histogram(4 * L * L);
+    std::vector<uint32_t> counts(L, 0);
+    for (int n = 0; n < N; ++n) {
+      code[n] = static_cast<uint16_t>(lj[n] << depth);
+      ++counts[lj[n]];
+    }
+    for (int a = 0; a < L; ++a) gram(j * L + a, j * L + a) = counts[a];
+    for (int k = 0; k < j; ++k) {
+      const uint8_t* lk = leaf_of(k);
+      std::fill(histogram.begin(), histogram.end(), 0u);
+      uint32_t* h0 = histogram.data();
+      uint32_t* h1 = h0 + L * L;
+      uint32_t* h2 = h1 + L * L;
+      uint32_t* h3 = h2 + L * L;
+      int n = 0;
+      // Four interleaved histograms keep consecutive increments of one bin from serialising.
+      for (; n + 4 <= N; n += 4) {
+        ++h0[code[n] | lk[n]];
+        ++h1[code[n + 1] | lk[n + 1]];
+        ++h2[code[n + 2] | lk[n + 2]];
+        ++h3[code[n + 3] | lk[n + 3]];
+      }
+      for (; n < N; ++n) ++h0[code[n] | lk[n]];
+      for (int a = 0; a < L; ++a)
+        for (int b = 0; b < L; ++b) {
+          const int bin = a * L + b;
+          gram(j * L + a, k * L + b) = static_cast<double>(h0[bin]) + h1[bin] + h2[bin] + h3[bin];
+        }
+    }
+  }
+
+  // ΦᵀY: per fern, the sum of the targets over each leaf. Samples row-major so a leaf adds whole rows;
+  // float sums over blocks of kRhsBlock samples, then double, in a fixed order.
+  const RowMajorMatrixXf target_rows = targets;
+  Eigen::MatrixXd rhs(D, P);
+  const int groups = NumChunks(K, kRhsFernGroup);
+#pragma omp taskloop grainsize(1) default(shared)
+  for (int g = 0; g < groups; ++g) {
+    const int first = g * kRhsFernGroup;
+    const int count = std::min(kRhsFernGroup, K - first);
+    std::vector<float> block_sum(static_cast<size_t>(count) * L * P);
+    std::vector<double> total(static_cast<size_t>(count) * L * P, 0.0);
+    for (int begin = 0; begin < N; begin += kRhsBlock) {
+      const int end = std::min(N, begin + kRhsBlock);
+      std::fill(block_sum.begin(), block_sum.end(), 0.f);
+      for (int f = 0; f < count; ++f) {
+        const uint8_t* leaves = leaf_of(first + f);
+        float* fern_sum = block_sum.data() + static_cast<size_t>(f) * L * P;
+        for (int n = begin; n < end; ++n) {
+          float* __restrict s = fern_sum + static_cast<size_t>(leaves[n]) * P;
+          const float* __restrict y = target_rows.row(n).data();
+          for (int p = 0; p < P; ++p) s[p] += y[p];
+        }
+      }
+      for (size_t i = 0; i < total.size(); ++i) total[i] += block_sum[i];
+    }
+    for (int f = 0; f < count; ++f)
+      for (int l = 0; l < L; ++l)
+        for (int p = 0; p < P; ++p)
+          rhs((first + f) * L + l, p) = total[(static_cast<size_t>(f) * L + l) * P + p];
+  }
+
+  // λ relative to the mean diagonal of ΦᵀΦ (the mean leaf population N / 2^F), so its strength does not
+  // change with N or K.
+  const double lambda = ridge_lambda * static_cast<double>(N) / L;
+  for (int i = 0; i < D; ++i) gram(i, i) += lambda;
+  BlockedCholesky(gram, "GoMBF global optimisation (ΦᵀΦ + λI)");
+  CholeskySolveInPlace(gram, rhs);
+
+  std::vector<float> leaves(static_cast<size_t>(D) * P);
+  for (int p = 0; p < P; ++p)
+    for (int i = 0; i < D; ++i) leaves[static_cast<size_t>(i) * P + p] = static_cast<float>(rhs(i, p));
+  return leaves;
+}
+
+}  // namespace gombf::fern_detail

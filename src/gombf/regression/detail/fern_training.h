@@ -1,0 +1,83 @@
+// Internals of StageRegressor training: the per-stage pixel statistics, one boosted ferns over a block
+// of target columns, and the GoMBF ridge re-fit of all leaves (paper IV.A–B).
+//
+// Parallelism: these functions spawn OpenMP tasks (taskloop). Call them inside ParallelTasks(...) to
+// use several threads; called elsewhere they run on the calling thread. Every floating-point
+// reduction runs over a fixed partition of the samples (independent of the thread count) and is
+// combined in a fixed order, and integer sums are exact, so results are bit-identical for any number
+// of threads.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "gombf/regression/stage_regressor.h"
+
+namespace gombf::fern_detail {
+
+using NodeTest = StageRegressor::NodeTest;
+
+// Runs `work` on one thread of a team of `threads` (OpenMP parallel + single) so the tasks it spawns
+// spread over the team. Eigen's own multi-threading is switched off meanwhile: its blocking depends on
+// the thread count, and our tasks already keep the cores busy.
+void ParallelTasks(int threads, const std::function<void()>& work);
+
+// Statistics of one stage's pixels shared by every boosted ferns of the stage.
+struct PixelStatistics {
+  int num_samples = 0;
+  int num_features = 0;
+  Eigen::VectorXd sum;                // Σ_n x_n (exact)
+  Eigen::MatrixXd covariance;         // M × M population covariance of the pixels
+  std::vector<uint8_t> by_feature;    // M × N feature-major copy, for scans over one feature
+  const uint8_t* column(int feature) const { return by_feature.data() + static_cast<size_t>(feature) * num_samples; }
+};
+PixelStatistics ComputePixelStatistics(const FeatureMatrix& pixels);
+
+// The pair (a, b), a < b, maximising corr(y, x_a − x_b)² given cov(x_i, y) for all i and the pixel
+// covariance; ties go to the first pair in (a, b) order. Pairs whose difference has (near) zero
+// variance over the samples are skipped; returns {0, 1} when every pair is degenerate.
+std::pair<int, int> SelectPixelPair(const Eigen::VectorXd& cov_with_target, const Eigen::MatrixXd& pixel_covariance,
+                                    int num_samples);
+
+struct BoostedFerns {
+  int depth = 0;
+  int num_outputs = 0;                  // Q: the width of the target block
+  std::vector<NodeTest> tests;          // K × F
+  std::vector<float> leaves;            // K × 2^F × Q
+  std::vector<uint8_t> training_leaf;   // K × N: the leaf of every training sample in every fern
+  Eigen::VectorXd residual_sum_squares; // Q: Σ_n residual² after all K ferns
+  int num_ferns() const { return depth ? static_cast<int>(tests.size()) / depth : 0; }
+};
+
+struct FernTrainingOptions {
+  int ferns = 0;
+  int depth = 5;
+  double shrinkage = 1000.0;
+  double threshold_fraction = kThresholdFraction;
+};
+
+// Boosted ferns (ESR's second level) fitted to columns [first_output, first_output + num_outputs) of
+// `targets`: each fern fits the residual left by the ones before it. Fern k draws its randomness from
+// SeedForItem(seed, stream, k).
+BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistics& stats, const Eigen::MatrixXf& targets,
+                               int first_output, int num_outputs, const FernTrainingOptions& options, uint64_t seed,
+                               uint64_t stream);
+
+// Eq. 8: re-fits every leaf of the concatenated ferns to all P targets by ridge regression,
+// (ΦᵀΦ + λI) W = ΦᵀY with λ = ridge_lambda · trace(ΦᵀΦ) / (K·2^F). `training_leaf` is K × N (the ferns'
+// training_leaf arrays back to back). Returns W row-major: (K·2^F) × P, i.e. the fern × leaf × output
+// leaf layout.
+std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
+                                   const Eigen::MatrixXf& targets, double ridge_lambda);
+
+// In-place lower Cholesky factorisation A = L Lᵀ of a symmetric positive-definite matrix (only the
+// lower triangle is read), right-looking by blocks with the tile updates spread over tasks. Fails
+// naming `what` when A is not positive definite.
+void BlockedCholesky(Eigen::MatrixXd& matrix, const char* what);
+// Solves L Lᵀ X = B in place for the factor of BlockedCholesky; columns in a fixed number of blocks.
+void CholeskySolveInPlace(const Eigen::MatrixXd& factor, Eigen::MatrixXd& rhs);
+
+}  // namespace gombf::fern_detail

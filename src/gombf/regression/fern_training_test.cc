@@ -1,0 +1,120 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+
+#include "error_message.h"
+#include "gombf/core/random.h"
+#include "gombf/regression/detail/fern_training.h"
+#include "gombf/regression/synthetic_fern_problem.h"
+
+namespace gombf::fern_detail {
+namespace {
+
+FeatureMatrix RandomPixels(int samples, int features, uint64_t seed) {
+  FeatureMatrix pixels(samples, features);
+  Rng rng(seed);
+  for (uint8_t& v : pixels.values) v = static_cast<uint8_t>(UniformInt(rng, 0, 255));
+  return pixels;
+}
+
+TEST(FernTraining, PixelStatisticsMatchADirectComputation) {
+  const FeatureMatrix pixels = RandomPixels(700, 13, 1);  // not a multiple of the 256-row chunks
+  PixelStatistics stats;
+  ParallelTasks(2, [&] { stats = ComputePixelStatistics(pixels); });
+  Eigen::MatrixXd x(700, 13);
+  for (int n = 0; n < 700; ++n)
+    for (int m = 0; m < 13; ++m) x(n, m) = pixels.row(n)[m];
+  const Eigen::RowVectorXd mean = x.colwise().mean();
+  const Eigen::MatrixXd centred = x.rowwise() - mean;
+  const Eigen::MatrixXd covariance = centred.transpose() * centred / 700.0;
+  EXPECT_LT((stats.covariance - covariance).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((stats.sum.transpose() - x.colwise().sum()).cwiseAbs().maxCoeff(), 1e-9);
+  for (int m = 0; m < 13; ++m)
+    for (int n = 0; n < 700; ++n) ASSERT_EQ(stats.column(m)[n], pixels.row(n)[m]);
+}
+
+TEST(FernTraining, SelectsTheMostCorrelatedDifference) {
+  // y = x2 − x5 + small noise: corr(y, x2 − x5) ≈ 1, every other pair is far lower.
+  const FeatureMatrix pixels = RandomPixels(2000, 9, 2);
+  PixelStatistics stats = ComputePixelStatistics(pixels);
+  Eigen::VectorXd y(2000);
+  Rng rng(3);
+  for (int n = 0; n < 2000; ++n) y[n] = int{pixels.row(n)[2]} - int{pixels.row(n)[5]} + 5 * StandardNormal(rng);
+  Eigen::VectorXd cov = Eigen::VectorXd::Zero(9);
+  const double y_mean = y.mean();
+  for (int n = 0; n < 2000; ++n)
+    for (int m = 0; m < 9; ++m) cov[m] += (y[n] - y_mean) * pixels.row(n)[m] / 2000.0;
+  EXPECT_EQ(SelectPixelPair(cov, stats.covariance, 2000), std::make_pair(2, 5));
+  EXPECT_EQ(SelectPixelPair(-cov, stats.covariance, 2000), std::make_pair(2, 5));  // |corr|: the sign is the threshold's
+}
+
+TEST(FernTraining, IdenticalPixelsAreNeverSelected) {
+  FeatureMatrix pixels = RandomPixels(500, 4, 4);
+  for (int n = 0; n < 500; ++n) pixels.row(n)[1] = pixels.row(n)[0];  // x0 − x1 ≡ 0
+  PixelStatistics stats = ComputePixelStatistics(pixels);
+  Eigen::VectorXd cov(4);
+  cov << 100, -100, 0.1, 0.2;  // would make (0, 1) the winner if its zero variance were not skipped
+  const auto pair = SelectPixelPair(cov, stats.covariance, 500);
+  EXPECT_NE(pair, std::make_pair(0, 1));
+  FeatureMatrix constant(50, 3);
+  std::fill(constant.values.begin(), constant.values.end(), 7);
+  stats = ComputePixelStatistics(constant);
+  EXPECT_EQ(SelectPixelPair(Eigen::VectorXd::Ones(3), stats.covariance, 50), std::make_pair(0, 1));
+}
+
+TEST(FernTraining, BlockedCholeskyMatchesEigen) {
+  const int n = 600;  // two full 256 blocks and a partial one
+  Rng rng(5);
+  Eigen::MatrixXd a(n, n + 10);
+  for (int i = 0; i < a.size(); ++i) a.data()[i] = StandardNormal(rng);
+  Eigen::MatrixXd spd = a * a.transpose() + Eigen::MatrixXd::Identity(n, n);
+  Eigen::MatrixXd rhs(n, 7);
+  for (int i = 0; i < rhs.size(); ++i) rhs.data()[i] = StandardNormal(rng);
+  const Eigen::MatrixXd expected = spd.llt().solve(rhs);
+  Eigen::MatrixXd factor = spd;
+  Eigen::MatrixXd x = rhs;
+  ParallelTasks(2, [&] {
+    BlockedCholesky(factor, "test matrix");
+    CholeskySolveInPlace(factor, x);
+  });
+  EXPECT_LT((x - expected).cwiseAbs().maxCoeff(), 1e-8 * expected.cwiseAbs().maxCoeff());
+  const Eigen::MatrixXd lower = factor.triangularView<Eigen::Lower>();
+  EXPECT_LT((lower * lower.transpose() - spd).cwiseAbs().maxCoeff(), 1e-9 * spd.cwiseAbs().maxCoeff());
+
+  Eigen::MatrixXd indefinite = spd;
+  indefinite(300, 300) = -1;
+  EXPECT_EQ(testing::ErrorMessageOf([&] { BlockedCholesky(indefinite, "test matrix"); }),
+            "test matrix: the matrix is not positive definite (diagonal block 2 of 3)");
+}
+
+TEST(FernTraining, RidgeRefitOfOneFernIsTheShrunkLeafMean) {
+  // With a single fern, ΦᵀΦ is diagonal (the leaf counts): the ridge solution is Σ y / (count + λ).
+  const int N = 1000, depth = 3;
+  Rng rng(6);
+  std::vector<uint8_t> leaf(N);
+  Eigen::MatrixXf targets(N, 2);
+  for (int n = 0; n < N; ++n) {
+    leaf[n] = static_cast<uint8_t>(UniformInt(rng, 0, 7));
+    targets(n, 0) = static_cast<float>(leaf[n] + StandardNormal(rng));
+    targets(n, 1) = static_cast<float>(-2.0 * leaf[n]);
+  }
+  const double ridge = 0.2;
+  const std::vector<float> w = GlobalLeafRefit(leaf, 1, depth, targets, ridge);
+  const double lambda = ridge * N / 8;
+  for (int l = 0; l < 8; ++l) {
+    double sum0 = 0, sum1 = 0;
+    int count = 0;
+    for (int n = 0; n < N; ++n)
+      if (leaf[n] == l) {
+        sum0 += targets(n, 0);
+        sum1 += targets(n, 1);
+        ++count;
+      }
+    EXPECT_NEAR(w[l * 2 + 0], sum0 / (count + lambda), 1e-4);
+    EXPECT_NEAR(w[l * 2 + 1], sum1 / (count + lambda), 1e-4);
+  }
+}
+
+}  // namespace
+}  // namespace gombf::fern_detail

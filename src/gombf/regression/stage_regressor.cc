@@ -1,0 +1,449 @@
+#include "gombf/regression/stage_regressor.h"
+
+#include <omp.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "gombf/core/error.h"
+#include "gombf/regression/detail/fern_training.h"
+
+namespace gombf {
+
+namespace {
+
+constexpr uint32_t kStageTag = 0x47545347;  // "GSTG" little-endian
+constexpr uint32_t kStageVersion = 1;
+// Randomness streams of the boosted ferns: ESR's one, then one per modality (stream 1 + modality).
+constexpr uint64_t kEsrStream = 0x45535200;
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+int ResolveThreads(int threads) { return threads > 0 ? threads : std::max(1, omp_get_max_threads()); }
+
+// Σ over leaves of one fern's row into an accumulator, for each leaf representation.
+template <typename Leaf, typename Accumulator>
+inline void AddRow(const Leaf* __restrict row, Accumulator* __restrict acc, int count) {
+  for (int p = 0; p < count; ++p) acc[p] += static_cast<Accumulator>(row[p]);
+}
+
+template <typename Leaf, typename Accumulator>
+inline void AccumulateLeaves(const StageRegressor& stage, const Leaf* leaves, const uint8_t* pixels,
+                             Accumulator* acc) {
+  const int P = stage.output_size();
+  const int L = 1 << stage.depth();
+  const size_t fern_stride = static_cast<size_t>(L) * P;
+  std::fill_n(acc, P, Accumulator{0});
+  for (int k = 0; k < stage.num_ferns(); ++k) {
+    const int leaf = stage.LeafIndex(k, pixels);
+    AddRow(leaves + k * fern_stride + static_cast<size_t>(leaf) * P, acc, P);
+  }
+}
+
+struct ModuleSpec {
+  int first_output = 0;
+  int num_outputs = 0;
+  int ferns = 0;
+  uint64_t stream = 0;
+};
+
+// RMSE over the columns [first, first + count) given per-output sums of squares.
+double Rmse(const Eigen::VectorXd& sum_squares, int first, int count, int samples) {
+  if (count == 0 || samples == 0) return 0.0;
+  return std::sqrt(sum_squares.segment(first, count).sum() / (static_cast<double>(count) * samples));
+}
+
+void FillRmse(const Eigen::VectorXd& sum_squares, const MotionLayout& layout, int samples, double& total,
+              std::array<double, 4>& per_modality) {
+  total = Rmse(sum_squares, 0, static_cast<int>(sum_squares.size()), samples);
+  for (Modality m : kAllModalities)
+    per_modality[static_cast<int>(m)] = Rmse(sum_squares, layout.offset(m), layout.length(m), samples);
+}
+
+}  // namespace
+
+std::string_view RegressorKindName(RegressorKind kind) {
+  switch (kind) {
+    case RegressorKind::kGombf: return "gombf";
+    case RegressorKind::kEsr: return "esr";
+  }
+  return "unknown";
+}
+
+RegressorKind ParseRegressorKind(std::string_view name) {
+  if (name == "gombf") return RegressorKind::kGombf;
+  if (name == "esr") return RegressorKind::kEsr;
+  Fail("unknown regressor kind '{}' (expected gombf or esr)", name);
+}
+
+std::string_view LeafPrecisionName(LeafPrecision precision) {
+  switch (precision) {
+    case LeafPrecision::kFloat32: return "float32";
+    case LeafPrecision::kInt16: return "int16";
+    case LeafPrecision::kInt8: return "int8";
+  }
+  return "unknown";
+}
+
+LeafPrecision ParseLeafPrecision(std::string_view name) {
+  if (name == "float32") return LeafPrecision::kFloat32;
+  if (name == "int16") return LeafPrecision::kInt16;
+  if (name == "int8") return LeafPrecision::kInt8;
+  Fail("unknown leaf precision '{}' (expected float32, int16 or int8)", name);
+}
+
+void StageOptions::Validate() const {
+  GOMBF_CHECK(kind == RegressorKind::kGombf || kind == RegressorKind::kEsr, "stage options: unknown regressor kind {}",
+              static_cast<int>(kind));
+  GOMBF_CHECK(ferns_per_modality >= 1 && ferns_per_modality <= 4096,
+              "stage options: ferns per modality = {} (expected 1..4096)", ferns_per_modality);
+  GOMBF_CHECK(ferns >= 1 && ferns <= 16384, "stage options: ferns = {} (expected 1..16384)", ferns);
+  GOMBF_CHECK(depth >= 1 && depth <= kMaxFernDepth, "stage options: fern depth = {} (expected 1..{})", depth,
+              kMaxFernDepth);
+  GOMBF_CHECK(std::isfinite(shrinkage) && shrinkage >= 0, "stage options: shrinkage = {} (expected a finite value >= 0)",
+              shrinkage);
+  GOMBF_CHECK(std::isfinite(ridge_lambda) && ridge_lambda > 0,
+              "stage options: ridge lambda = {} (expected a finite value > 0)", ridge_lambda);
+  GOMBF_CHECK(leaf_precision == LeafPrecision::kFloat32 || leaf_precision == LeafPrecision::kInt16 ||
+                  leaf_precision == LeafPrecision::kInt8,
+              "stage options: unknown leaf precision {}", static_cast<int>(leaf_precision));
+  GOMBF_CHECK(threads >= 0 && threads <= 1024, "stage options: threads = {} (0 means all cores)", threads);
+  if (kind == RegressorKind::kGombf && global_refit) {
+    const int64_t leaves = static_cast<int64_t>(total_ferns()) << depth;
+    GOMBF_CHECK(leaves <= kMaxGlobalLeaves,
+                "stage options: GoMBF's global optimisation would solve for {} leaves (4 × {} ferns × 2^{}), at most "
+                "{} fit a dense ridge system",
+                leaves, ferns_per_modality, depth, kMaxGlobalLeaves);
+  }
+}
+
+int StageRegressor::LeafIndex(int fern, const uint8_t* pixels) const {
+  const NodeTest* test = tests_.data() + static_cast<size_t>(fern) * depth_;
+  int leaf = 0;
+  for (int f = 0; f < depth_; ++f)
+    leaf |= static_cast<int>(int{pixels[test[f].feature_a]} - int{pixels[test[f].feature_b]} > test[f].threshold) << f;
+  return leaf;
+}
+
+float StageRegressor::LeafValue(int fern, int leaf, int output) const {
+  const size_t index = (static_cast<size_t>(fern) * (size_t{1} << depth_) + leaf) * output_size_ + output;
+  switch (precision_) {
+    case LeafPrecision::kFloat32: return leaves_f32_[index];
+    case LeafPrecision::kInt16: return leaf_scale_[output] * static_cast<float>(leaves_i16_[index]);
+    case LeafPrecision::kInt8: return leaf_scale_[output] * static_cast<float>(leaves_i8_[index]);
+  }
+  return 0.f;
+}
+
+void StageRegressor::PredictAdd(const uint8_t* pixels, float* delta) const {
+  const int P = output_size_;
+  switch (precision_) {
+    case LeafPrecision::kFloat32: {
+      alignas(64) float acc[kMaxStageOutputs];
+      AccumulateLeaves(*this, leaves_f32_.data(), pixels, acc);
+      for (int p = 0; p < P; ++p) delta[p] += acc[p];
+      return;
+    }
+    case LeafPrecision::kInt16: {
+      alignas(64) int32_t acc[kMaxStageOutputs];
+      AccumulateLeaves(*this, leaves_i16_.data(), pixels, acc);
+      for (int p = 0; p < P; ++p) delta[p] += leaf_scale_[p] * static_cast<float>(acc[p]);
+      return;
+    }
+    case LeafPrecision::kInt8: {
+      alignas(64) int32_t acc[kMaxStageOutputs];
+      AccumulateLeaves(*this, leaves_i8_.data(), pixels, acc);
+      for (int p = 0; p < P; ++p) delta[p] += leaf_scale_[p] * static_cast<float>(acc[p]);
+      return;
+    }
+  }
+}
+
+Eigen::VectorXf StageRegressor::Predict(const uint8_t* pixels) const {
+  Eigen::VectorXf delta = Eigen::VectorXf::Zero(output_size_);
+  PredictAdd(pixels, delta.data());
+  return delta;
+}
+
+Eigen::MatrixXf StageRegressor::PredictAll(const FeatureMatrix& pixels, int threads) const {
+  GOMBF_CHECK(pixels.num_features == num_features_, "stage regressor: {} pixels per sample, the stage uses {}",
+              pixels.num_features, num_features_);
+  const int N = pixels.num_samples;
+  const int P = output_size_;
+  Eigen::MatrixXf predictions(N, P);
+#pragma omp parallel for schedule(static) num_threads(ResolveThreads(threads))
+  for (int n = 0; n < N; ++n) {
+    float delta[kMaxStageOutputs];
+    std::fill_n(delta, P, 0.f);
+    PredictAdd(pixels.row(n), delta);
+    for (int p = 0; p < P; ++p) predictions(n, p) = delta[p];
+  }
+  return predictions;
+}
+
+StageRegressor StageRegressor::WithLeafPrecision(LeafPrecision precision) const {
+  GOMBF_CHECK(precision_ == LeafPrecision::kFloat32, "stage regressor: re-quantising needs float32 leaves, this stage has {}",
+              LeafPrecisionName(precision_));
+  StageRegressor copy = *this;
+  copy.Quantize(leaves_f32_, precision);
+  return copy;
+}
+
+void StageRegressor::Quantize(const std::vector<float>& leaves, LeafPrecision precision) {
+  precision_ = precision;
+  leaves_f32_.clear();
+  leaves_i16_.clear();
+  leaves_i8_.clear();
+  leaf_scale_.clear();
+  if (precision == LeafPrecision::kFloat32) {
+    leaves_f32_ = leaves;
+    return;
+  }
+  const int P = output_size_;
+  const size_t rows = leaves.size() / P;
+  const int q_max = precision == LeafPrecision::kInt16 ? 32767 : 127;
+  // One scale per output: outputs differ by orders of magnitude (radians vs pixels), leaves of one
+  // output do not.
+  leaf_scale_.assign(P, 0.f);
+  for (size_t r = 0; r < rows; ++r)
+    for (int p = 0; p < P; ++p) leaf_scale_[p] = std::max(leaf_scale_[p], std::abs(leaves[r * P + p]));
+  for (int p = 0; p < P; ++p) leaf_scale_[p] /= static_cast<float>(q_max);
+  auto quantize = [&](size_t i) {
+    const float scale = leaf_scale_[i % P];
+    if (scale <= 0) return 0l;
+    return std::clamp(std::lround(leaves[i] / scale), -static_cast<long>(q_max), static_cast<long>(q_max));
+  };
+  if (precision == LeafPrecision::kInt16) {
+    leaves_i16_.resize(leaves.size());
+    for (size_t i = 0; i < leaves.size(); ++i) leaves_i16_[i] = static_cast<int16_t>(quantize(i));
+  } else {
+    leaves_i8_.resize(leaves.size());
+    for (size_t i = 0; i < leaves.size(); ++i) leaves_i8_[i] = static_cast<int8_t>(quantize(i));
+  }
+}
+
+StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::MatrixXf& targets,
+                                     const MotionLayout& layout, const StageOptions& options, uint64_t seed,
+                                     StageTrainingReport* report) {
+  options.Validate();
+  const int N = pixels.num_samples;
+  const int M = pixels.num_features;
+  const int P = layout.size();
+  GOMBF_CHECK(layout.num_expressions >= 0, "stage training: {} expressions in the motion layout",
+              layout.num_expressions);
+  GOMBF_CHECK(N >= 2, "stage training: {} samples (need at least 2)", N);
+  GOMBF_CHECK(M >= 2 && M <= 65535, "stage training: {} pixels per sample (expected 2..65535)", M);
+  GOMBF_CHECK(pixels.values.size() == static_cast<size_t>(N) * M,
+              "stage training: the feature matrix holds {} values, expected {} × {}", pixels.values.size(), N, M);
+  GOMBF_CHECK(targets.rows() == N && targets.cols() == P, "stage training: targets are {}×{}, expected {}×{} (N × P)",
+              targets.rows(), targets.cols(), N, P);
+  GOMBF_CHECK(P <= kMaxStageOutputs, "stage training: {} outputs (at most {})", P, kMaxStageOutputs);
+  GOMBF_CHECK(targets.allFinite(), "stage training: the targets contain NaN or infinite values");
+
+  const int threads = ResolveThreads(options.threads);
+  std::vector<ModuleSpec> modules;
+  if (options.kind == RegressorKind::kEsr) {
+    modules.push_back({0, P, options.ferns, kEsrStream});
+  } else {
+    for (Modality m : kAllModalities)
+      if (layout.length(m) > 0)
+        modules.push_back({layout.offset(m), layout.length(m), options.ferns_per_modality,
+                           1 + static_cast<uint64_t>(m)});
+  }
+  fern_detail::FernTrainingOptions fern_options;
+  fern_options.depth = options.depth;
+  fern_options.shrinkage = options.shrinkage;
+
+  StageTrainingReport local_report;
+  std::vector<fern_detail::BoostedFerns> trained(modules.size());
+  {
+    fern_detail::PixelStatistics stats;
+    const auto start = std::chrono::steady_clock::now();
+    auto ferns_start = start;
+    fern_detail::ParallelTasks(threads, [&] {
+      stats = fern_detail::ComputePixelStatistics(pixels);
+      ferns_start = std::chrono::steady_clock::now();
+      for (size_t i = 0; i < modules.size(); ++i) {
+#pragma omp task default(shared) firstprivate(i)
+        {
+          fern_detail::FernTrainingOptions module_options = fern_options;
+          module_options.ferns = modules[i].ferns;
+          trained[i] = fern_detail::TrainBoostedFerns(pixels, stats, targets, modules[i].first_output,
+                                                      modules[i].num_outputs, module_options, seed, modules[i].stream);
+        }
+      }
+#pragma omp taskwait
+    });
+    local_report.seconds_statistics = std::chrono::duration<double>(ferns_start - start).count();
+    local_report.seconds_ferns = SecondsSince(ferns_start);
+  }
+
+  StageRegressor stage;
+  stage.kind_ = options.kind;
+  stage.output_size_ = P;
+  stage.num_features_ = M;
+  stage.depth_ = options.depth;
+  const int L = 1 << options.depth;
+  for (const auto& module : trained) stage.num_ferns_ += module.num_ferns();
+  const int K = stage.num_ferns_;
+  // The modules side by side: each fern's leaves hold its own modality and zeros elsewhere (Eq. 6).
+  std::vector<float> leaves(static_cast<size_t>(K) * L * P, 0.f);
+  Eigen::VectorXd sum_squares(P);
+  {
+    int fern = 0;
+    for (size_t i = 0; i < modules.size(); ++i) {
+      const auto& module = trained[i];
+      stage.tests_.insert(stage.tests_.end(), module.tests.begin(), module.tests.end());
+      const int Q = module.num_outputs;
+      for (int k = 0; k < module.num_ferns(); ++k, ++fern)
+        for (int l = 0; l < L; ++l)
+          std::copy_n(module.leaves.data() + (static_cast<size_t>(k) * L + l) * Q, Q,
+                      leaves.data() + (static_cast<size_t>(fern) * L + l) * P + modules[i].first_output);
+      sum_squares.segment(modules[i].first_output, Q) = module.residual_sum_squares;
+    }
+  }
+  FillRmse(sum_squares, layout, N, local_report.training_rmse_before_global, local_report.modality_rmse_before_global);
+
+  if (options.kind == RegressorKind::kGombf && options.global_refit) {
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<uint8_t> training_leaf;
+    training_leaf.reserve(static_cast<size_t>(K) * N);
+    for (auto& module : trained) {
+      training_leaf.insert(training_leaf.end(), module.training_leaf.begin(), module.training_leaf.end());
+      module = {};
+    }
+    fern_detail::ParallelTasks(threads, [&] {
+      leaves = fern_detail::GlobalLeafRefit(training_leaf, K, options.depth, targets, options.ridge_lambda);
+    });
+    local_report.seconds_global = SecondsSince(start);
+  }
+  trained.clear();
+  stage.Quantize(leaves, options.leaf_precision);
+
+  if (report) {
+    const Eigen::MatrixXf residual = targets - stage.PredictAll(pixels, threads);
+    Eigen::VectorXd after = residual.cast<double>().colwise().squaredNorm().transpose();
+    FillRmse(after, layout, N, local_report.training_rmse, local_report.modality_rmse);
+    Eigen::VectorXd target_squares = targets.cast<double>().colwise().squaredNorm().transpose();
+    double ignored = 0;
+    FillRmse(target_squares, layout, N, ignored, local_report.modality_target_rms);
+    *report = local_report;
+    spdlog::debug("stage {} (K = {}, F = {}, N = {}, M = {}): statistics {:.2f} s, ferns {:.2f} s, global {:.2f} s, "
+                  "training RMSE {:.5g} → {:.5g}",
+                  RegressorKindName(options.kind), K, options.depth, N, M, local_report.seconds_statistics,
+                  local_report.seconds_ferns, local_report.seconds_global, local_report.training_rmse_before_global,
+                  local_report.training_rmse);
+  }
+  return stage;
+}
+
+void StageRegressor::Serialize(ByteWriter& writer) const {
+  ByteWriter payload;
+  payload.Put<uint32_t>(kStageTag);
+  payload.Put<uint32_t>(kStageVersion);
+  payload.Put<uint8_t>(static_cast<uint8_t>(kind_));
+  payload.Put<uint8_t>(static_cast<uint8_t>(precision_));
+  payload.Put<int32_t>(output_size_);
+  payload.Put<int32_t>(num_features_);
+  payload.Put<int32_t>(depth_);
+  payload.Put<int32_t>(num_ferns_);
+  std::vector<uint16_t> feature_a, feature_b;
+  std::vector<int16_t> thresholds;
+  for (const NodeTest& t : tests_) {
+    feature_a.push_back(t.feature_a);
+    feature_b.push_back(t.feature_b);
+    thresholds.push_back(t.threshold);
+  }
+  payload.PutVector(feature_a);
+  payload.PutVector(feature_b);
+  payload.PutVector(thresholds);
+  payload.PutVector(leaf_scale_);
+  switch (precision_) {
+    case LeafPrecision::kFloat32: payload.PutVector(leaves_f32_); break;
+    case LeafPrecision::kInt16: payload.PutVector(leaves_i16_); break;
+    case LeafPrecision::kInt8: payload.PutVector(leaves_i8_); break;
+  }
+  writer.PutVector(payload.bytes());
+  writer.Put<uint32_t>(Crc32(payload.bytes()));
+}
+
+StageRegressor StageRegressor::Deserialize(ByteReader& reader) {
+  const std::vector<uint8_t> bytes = reader.GetVector<uint8_t>();
+  const uint32_t crc = reader.Get<uint32_t>();
+  GOMBF_CHECK(Crc32(bytes) == crc, "{}: stage regressor: checksum mismatch ({} bytes; corrupted data)",
+              reader.context(), bytes.size());
+  ByteReader r(bytes, reader.context() + ": stage regressor");
+  const std::string& where = r.context();
+  const uint32_t tag = r.Get<uint32_t>();
+  GOMBF_CHECK(tag == kStageTag, "{}: not a stage regressor (tag {:#010x})", where, tag);
+  const uint32_t version = r.Get<uint32_t>();
+  GOMBF_CHECK(version == kStageVersion, "{}: version {} (this build reads version {})", where, version, kStageVersion);
+  StageRegressor stage;
+  const uint8_t kind = r.Get<uint8_t>();
+  GOMBF_CHECK(kind <= static_cast<uint8_t>(RegressorKind::kEsr), "{}: unknown regressor kind {}", where, kind);
+  stage.kind_ = static_cast<RegressorKind>(kind);
+  const uint8_t precision = r.Get<uint8_t>();
+  GOMBF_CHECK(precision <= static_cast<uint8_t>(LeafPrecision::kInt8), "{}: unknown leaf precision {}", where, precision);
+  stage.precision_ = static_cast<LeafPrecision>(precision);
+  stage.output_size_ = r.Get<int32_t>();
+  stage.num_features_ = r.Get<int32_t>();
+  stage.depth_ = r.Get<int32_t>();
+  stage.num_ferns_ = r.Get<int32_t>();
+  const int P = stage.output_size_, M = stage.num_features_, F = stage.depth_, K = stage.num_ferns_;
+  GOMBF_CHECK(P >= 1 && P <= kMaxStageOutputs, "{}: {} outputs (expected 1..{})", where, P, kMaxStageOutputs);
+  GOMBF_CHECK(M >= 2 && M <= 65535, "{}: {} features (expected 2..65535)", where, M);
+  GOMBF_CHECK(F >= 1 && F <= kMaxFernDepth, "{}: fern depth {} (expected 1..{})", where, F, kMaxFernDepth);
+  GOMBF_CHECK(K >= 1 && K <= 65535, "{}: {} ferns (expected 1..65535)", where, K);
+  const size_t num_tests = static_cast<size_t>(K) * F;
+  const size_t num_leaves = (static_cast<size_t>(K) << F) * P;
+  const auto feature_a = r.GetVector<uint16_t>();
+  const auto feature_b = r.GetVector<uint16_t>();
+  const auto thresholds = r.GetVector<int16_t>();
+  GOMBF_CHECK(feature_a.size() == num_tests && feature_b.size() == num_tests && thresholds.size() == num_tests,
+              "{}: {}/{}/{} node tests, expected {} ferns × depth {}", where, feature_a.size(), feature_b.size(),
+              thresholds.size(), K, F);
+  stage.tests_.resize(num_tests);
+  for (size_t i = 0; i < num_tests; ++i) {
+    GOMBF_CHECK(feature_a[i] < M && feature_b[i] < M, "{}: node test {} reads features {} and {} of {}", where, i,
+                feature_a[i], feature_b[i], M);
+    GOMBF_CHECK(thresholds[i] >= -256 && thresholds[i] <= 255,
+                "{}: node test {} has threshold {} outside the 8-bit difference range", where, i, thresholds[i]);
+    stage.tests_[i] = {feature_a[i], feature_b[i], thresholds[i]};
+  }
+  stage.leaf_scale_ = r.GetVector<float>();
+  const size_t expected_scales = stage.precision_ == LeafPrecision::kFloat32 ? 0 : P;
+  GOMBF_CHECK(stage.leaf_scale_.size() == expected_scales, "{}: {} leaf scales, expected {}", where,
+              stage.leaf_scale_.size(), expected_scales);
+  for (float s : stage.leaf_scale_)
+    GOMBF_CHECK(std::isfinite(s) && s >= 0, "{}: leaf scale {} is not a finite value >= 0", where, s);
+  size_t stored = 0;
+  switch (stage.precision_) {
+    case LeafPrecision::kFloat32:
+      stage.leaves_f32_ = r.GetVector<float>();
+      stored = stage.leaves_f32_.size();
+      for (float v : stage.leaves_f32_) GOMBF_CHECK(std::isfinite(v), "{}: a leaf value is not finite", where);
+      break;
+    case LeafPrecision::kInt16:
+      stage.leaves_i16_ = r.GetVector<int16_t>();
+      stored = stage.leaves_i16_.size();
+      for (int16_t v : stage.leaves_i16_)
+        GOMBF_CHECK(v >= -32767, "{}: int16 leaf value {} outside ±32767", where, v);
+      break;
+    case LeafPrecision::kInt8:
+      stage.leaves_i8_ = r.GetVector<int8_t>();
+      stored = stage.leaves_i8_.size();
+      for (int8_t v : stage.leaves_i8_) GOMBF_CHECK(v >= -127, "{}: int8 leaf value {} outside ±127", where, v);
+      break;
+  }
+  GOMBF_CHECK(stored == num_leaves, "{}: {} leaf values, expected {} ferns × 2^{} leaves × {} outputs", where, stored, K,
+              F, P);
+  r.ExpectEnd();
+  return stage;
+}
+
+}  // namespace gombf

@@ -1,0 +1,336 @@
+#include "gombf/regression/stage_regressor.h"
+
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "error_message.h"
+#include "gombf/regression/synthetic_fern_problem.h"
+
+namespace gombf {
+namespace {
+
+using testing::ErrorMessageOf;
+
+SyntheticFernProblem Problem(int samples, uint64_t sample_seed) {
+  SyntheticFernProblemOptions options;
+  options.samples = samples;
+  options.features = 48;
+  options.num_expressions = 6;
+  options.sample_seed = sample_seed;
+  return MakeSyntheticFernProblem(options);
+}
+
+// A small-N configuration: shrinkage scaled down with N as ESR's β = 1000 is for ~10^5 samples.
+StageOptions SmallOptions(RegressorKind kind) {
+  StageOptions options;
+  options.kind = kind;
+  options.ferns_per_modality = 24;
+  options.ferns = 96;
+  options.depth = 4;
+  options.shrinkage = 20;
+  options.ridge_lambda = 0.1;
+  options.leaf_precision = LeafPrecision::kFloat32;
+  return options;
+}
+
+// Per-modality RMSE of predictions against targets.
+std::array<double, 4> ModalityRmse(const StageRegressor& stage, const SyntheticFernProblem& problem) {
+  const Eigen::MatrixXf residual = problem.targets - stage.PredictAll(problem.pixels);
+  std::array<double, 4> rmse{};
+  for (Modality m : kAllModalities) {
+    const auto block = residual.middleCols(problem.layout.offset(m), problem.layout.length(m));
+    rmse[static_cast<int>(m)] = std::sqrt(block.cast<double>().squaredNorm() / block.size());
+  }
+  return rmse;
+}
+
+std::array<double, 4> ModalityRms(const SyntheticFernProblem& problem) {
+  std::array<double, 4> rms{};
+  for (Modality m : kAllModalities) {
+    const auto block = problem.targets.middleCols(problem.layout.offset(m), problem.layout.length(m));
+    rms[static_cast<int>(m)] = std::sqrt(block.cast<double>().squaredNorm() / block.size());
+  }
+  return rms;
+}
+
+// Mean over the four modalities of RMSE / RMS(target): every modality counts the same, whatever its unit.
+double NormalizedError(const std::array<double, 4>& rmse, const std::array<double, 4>& rms) {
+  double sum = 0;
+  for (int i = 0; i < 4; ++i) sum += rmse[i] / rms[i];
+  return sum / 4;
+}
+
+std::vector<uint8_t> Bytes(const StageRegressor& stage) {
+  ByteWriter writer;
+  stage.Serialize(writer);
+  return writer.bytes();
+}
+
+StageRegressor FromBytes(const std::vector<uint8_t>& bytes) {
+  ByteReader reader(bytes, "test bytes");
+  StageRegressor stage = StageRegressor::Deserialize(reader);
+  reader.ExpectEnd();
+  return stage;
+}
+
+TEST(StageRegressor, SelectsThePixelPairTheTargetDependsOn) {
+  // Target = step of x7 − x3; with one fern level and a smooth target the first test must read (3, 7).
+  SyntheticFernProblem problem = Problem(3000, 5);
+  problem.targets.setZero();
+  for (int n = 0; n < problem.pixels.num_samples; ++n) {
+    const uint8_t* x = problem.pixels.row(n);
+    const float d = static_cast<float>(int{x[7]} - int{x[3]});
+    for (int p = 0; p < problem.layout.size(); ++p) problem.targets(n, p) = d / 100.f;
+  }
+  StageOptions options = SmallOptions(RegressorKind::kEsr);
+  options.ferns = 4;
+  const StageRegressor stage = StageRegressor::Train(problem.pixels, problem.targets, problem.layout, options, 1);
+  for (const auto& test : stage.node_tests()) {
+    EXPECT_EQ(test.feature_a, 3);
+    EXPECT_EQ(test.feature_b, 7);
+    EXPECT_LE(std::abs(test.threshold), 51);  // ±0.2 · max|x_a − x_b| ≤ 0.2 · 255
+  }
+}
+
+TEST(StageRegressor, GlobalStepLowersTheErrorOfTheModularFerns) {
+  // Enough samples for the 4·24·16 re-fitted leaves per output not to overfit the smallest modality.
+  const SyntheticFernProblem train = Problem(8000, 11);
+  const SyntheticFernProblem test = Problem(2000, 12);
+  StageOptions options = SmallOptions(RegressorKind::kGombf);
+  StageTrainingReport report;
+  const StageRegressor refined = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 3, &report);
+  options.global_refit = false;
+  StageTrainingReport modular_report;
+  const StageRegressor modular =
+      StageRegressor::Train(train.pixels, train.targets, train.layout, options, 3, &modular_report);
+
+  // The training report: the global step lowers the training error, and the "before" figure is the
+  // modular ferns' own error.
+  EXPECT_LT(report.training_rmse, 0.8 * report.training_rmse_before_global);
+  EXPECT_NEAR(modular_report.training_rmse, report.training_rmse_before_global,
+              1e-4 * report.training_rmse_before_global);
+  EXPECT_GT(report.seconds_global, 0.0);
+  EXPECT_EQ(modular_report.seconds_global, 0.0);
+  // Same ferns (same node tests), different leaves.
+  ASSERT_EQ(refined.node_tests().size(), modular.node_tests().size());
+  EXPECT_EQ(std::memcmp(refined.node_tests().data(), modular.node_tests().data(),
+                        refined.node_tests().size_bytes()), 0);
+
+  // And on held-out samples, for every modality.
+  const auto rms = ModalityRms(test);
+  const auto refined_error = ModalityRmse(refined, test);
+  const auto modular_error = ModalityRmse(modular, test);
+  for (int m = 0; m < 4; ++m) {
+    SCOPED_TRACE(ModalityName(kAllModalities[m]));
+    EXPECT_LT(refined_error[m], modular_error[m]);
+  }
+  EXPECT_LT(NormalizedError(refined_error, rms), 0.85 * NormalizedError(modular_error, rms));
+}
+
+TEST(StageRegressor, GombfFitsBetterThanEsrAtEqualFernBudget) {
+  const SyntheticFernProblem train = Problem(4000, 21);
+  const SyntheticFernProblem test = Problem(2000, 22);
+  const StageOptions gombf_options = SmallOptions(RegressorKind::kGombf);  // 4 × 24 ferns
+  const StageOptions esr_options = SmallOptions(RegressorKind::kEsr);      // 96 ferns
+  ASSERT_EQ(gombf_options.total_ferns(), esr_options.total_ferns());
+  const StageRegressor gombf = StageRegressor::Train(train.pixels, train.targets, train.layout, gombf_options, 4);
+  const StageRegressor esr = StageRegressor::Train(train.pixels, train.targets, train.layout, esr_options, 4);
+  const auto rms = ModalityRms(test);
+  const auto gombf_error = ModalityRmse(gombf, test);
+  const auto esr_error = ModalityRmse(esr, test);
+  const double gombf_normalized = NormalizedError(gombf_error, rms);
+  const double esr_normalized = NormalizedError(esr_error, rms);
+  RecordProperty("gombf_normalized_error", std::to_string(gombf_normalized));
+  RecordProperty("esr_normalized_error", std::to_string(esr_normalized));
+  EXPECT_LT(gombf_normalized, 0.85 * esr_normalized);
+  // ESR's random projections are dominated by D (136 values in pixels): the rotation, three values in
+  // radians, is where the modular ferns help most.
+  const int rotation = static_cast<int>(Modality::kRotation);
+  EXPECT_LT(gombf_error[rotation], 0.8 * esr_error[rotation]);
+}
+
+TEST(StageRegressor, SerializationRoundTripIsExactForEveryPrecision) {
+  const SyntheticFernProblem train = Problem(1500, 31);
+  const SyntheticFernProblem test = Problem(200, 32);
+  for (LeafPrecision precision : {LeafPrecision::kFloat32, LeafPrecision::kInt16, LeafPrecision::kInt8}) {
+    SCOPED_TRACE(LeafPrecisionName(precision));
+    StageOptions options = SmallOptions(RegressorKind::kGombf);
+    options.ferns_per_modality = 6;
+    options.leaf_precision = precision;
+    const StageRegressor stage = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 5);
+    const std::vector<uint8_t> bytes = Bytes(stage);
+    const StageRegressor loaded = FromBytes(bytes);
+    EXPECT_EQ(Bytes(loaded), bytes);
+    EXPECT_EQ(loaded.output_size(), train.layout.size());
+    EXPECT_EQ(loaded.num_features(), train.pixels.num_features);
+    EXPECT_EQ(loaded.num_ferns(), 24);
+    EXPECT_EQ(loaded.leaf_precision(), precision);
+    for (int n = 0; n < test.pixels.num_samples; ++n) {
+      const Eigen::VectorXf a = stage.Predict(test.pixels.row(n));
+      const Eigen::VectorXf b = loaded.Predict(test.pixels.row(n));
+      ASSERT_EQ(std::memcmp(a.data(), b.data(), sizeof(float) * a.size()), 0) << "sample " << n;
+    }
+  }
+}
+
+TEST(StageRegressor, SameSeedGivesIdenticalBytesWithOneOrTwoThreads) {
+  const SyntheticFernProblem train = Problem(9000, 41);  // > 2 sample chunks, so the partition matters
+  const int saved = omp_get_max_threads();
+  for (RegressorKind kind : {RegressorKind::kGombf, RegressorKind::kEsr}) {
+    SCOPED_TRACE(RegressorKindName(kind));
+    StageOptions options = SmallOptions(kind);
+    options.ferns_per_modality = 8;
+    options.ferns = 16;
+    options.depth = 5;
+    options.leaf_precision = LeafPrecision::kFloat32;
+    omp_set_num_threads(1);
+    const auto one = Bytes(StageRegressor::Train(train.pixels, train.targets, train.layout, options, 6));
+    omp_set_num_threads(2);
+    const auto two = Bytes(StageRegressor::Train(train.pixels, train.targets, train.layout, options, 6));
+    options.threads = 2;
+    omp_set_num_threads(1);
+    const auto explicit_two = Bytes(StageRegressor::Train(train.pixels, train.targets, train.layout, options, 6));
+    EXPECT_EQ(one, two);
+    EXPECT_EQ(one, explicit_two);
+    const auto other_seed = Bytes(StageRegressor::Train(train.pixels, train.targets, train.layout, options, 7));
+    EXPECT_NE(one, other_seed);
+  }
+  omp_set_num_threads(saved);
+}
+
+TEST(StageRegressor, QuantisedLeavesStayCloseToFloat) {
+  const SyntheticFernProblem train = Problem(3000, 51);
+  const SyntheticFernProblem test = Problem(500, 52);
+  StageOptions options = SmallOptions(RegressorKind::kGombf);
+  options.leaf_precision = LeafPrecision::kFloat32;
+  const StageRegressor f32 = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 8);
+  options.leaf_precision = LeafPrecision::kInt16;
+  const StageRegressor i16 = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 8);
+  options.leaf_precision = LeafPrecision::kInt8;
+  const StageRegressor i8 = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 8);
+  const Eigen::MatrixXf reference = f32.PredictAll(test.pixels);
+  const auto rms = ModalityRms(test);
+  for (Modality m : kAllModalities) {
+    SCOPED_TRACE(ModalityName(m));
+    const int first = test.layout.offset(m), count = test.layout.length(m);
+    auto deviation = [&](const StageRegressor& stage) {
+      const Eigen::MatrixXf diff = (stage.PredictAll(test.pixels) - reference).middleCols(first, count);
+      return std::sqrt(diff.cast<double>().squaredNorm() / diff.size()) / rms[static_cast<int>(m)];
+    };
+    EXPECT_LT(deviation(i16), 1e-3);
+    EXPECT_LT(deviation(i8), 0.1);
+  }
+  // Every quantised leaf is within half a step of the float leaf.
+  for (int p = 0; p < train.layout.size(); p += 17) {
+    const float step = std::abs(i16.LeafValue(0, 0, p) - f32.LeafValue(0, 0, p));
+    float max_leaf = 0;
+    for (int k = 0; k < f32.num_ferns(); ++k)
+      for (int l = 0; l < 16; ++l) max_leaf = std::max(max_leaf, std::abs(f32.LeafValue(k, l, p)));
+    EXPECT_LE(step, 0.5f * max_leaf / 32767 * 1.001f);
+  }
+}
+
+TEST(StageRegressor, PredictAllMatchesPredictAndPredictAddAdds) {
+  const SyntheticFernProblem train = Problem(1500, 61);
+  StageOptions options = SmallOptions(RegressorKind::kEsr);
+  options.ferns = 12;
+  options.leaf_precision = LeafPrecision::kInt16;
+  const StageRegressor stage = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 9);
+  const Eigen::MatrixXf all = stage.PredictAll(train.pixels, 2);
+  for (int n = 0; n < 50; ++n) {
+    const Eigen::VectorXf one = stage.Predict(train.pixels.row(n));
+    EXPECT_EQ(Eigen::VectorXf(all.row(n).transpose()), one);
+    Eigen::VectorXf delta = Eigen::VectorXf::Constant(stage.output_size(), 1.0f);
+    stage.PredictAdd(train.pixels.row(n), delta.data());
+    EXPECT_TRUE(delta.isApprox(one + Eigen::VectorXf::Ones(stage.output_size()), 1e-6f));
+  }
+}
+
+TEST(StageRegressor, BadOptionsAreRejectedNamingTheOption) {
+  auto message = [](auto change) {
+    StageOptions options;
+    change(options);
+    return ErrorMessageOf([&] { options.Validate(); });
+  };
+  EXPECT_EQ(message([](StageOptions&) {}), "(no error)");
+  EXPECT_EQ(message([](StageOptions& o) { o.depth = 0; }), "stage options: fern depth = 0 (expected 1..8)");
+  EXPECT_EQ(message([](StageOptions& o) { o.depth = 9; }), "stage options: fern depth = 9 (expected 1..8)");
+  EXPECT_EQ(message([](StageOptions& o) { o.ferns = 0; }), "stage options: ferns = 0 (expected 1..16384)");
+  EXPECT_EQ(message([](StageOptions& o) { o.ferns_per_modality = -3; }),
+            "stage options: ferns per modality = -3 (expected 1..4096)");
+  EXPECT_EQ(message([](StageOptions& o) { o.shrinkage = -1; }),
+            "stage options: shrinkage = -1 (expected a finite value >= 0)");
+  EXPECT_EQ(message([](StageOptions& o) { o.ridge_lambda = 0; }),
+            "stage options: ridge lambda = 0 (expected a finite value > 0)");
+  EXPECT_EQ(message([](StageOptions& o) { o.ridge_lambda = std::nan(""); }),
+            "stage options: ridge lambda = nan (expected a finite value > 0)");
+  EXPECT_EQ(message([](StageOptions& o) { o.threads = -1; }), "stage options: threads = -1 (0 means all cores)");
+  EXPECT_EQ(message([](StageOptions& o) { o.ferns_per_modality = 200; o.depth = 6; }),
+            "stage options: GoMBF's global optimisation would solve for 51200 leaves (4 × 200 ferns × 2^6), at most "
+            "20480 fit a dense ridge system");
+  // ESR has no global step, so the same fern count is fine there.
+  EXPECT_EQ(message([](StageOptions& o) { o.kind = RegressorKind::kEsr; o.ferns_per_modality = 200; o.depth = 6; }),
+            "(no error)");
+  EXPECT_EQ(ErrorMessageOf([] { ParseRegressorKind("ferns"); }),
+            "unknown regressor kind 'ferns' (expected gombf or esr)");
+  EXPECT_EQ(ErrorMessageOf([] { ParseLeafPrecision("fp16"); }),
+            "unknown leaf precision 'fp16' (expected float32, int16 or int8)");
+  EXPECT_EQ(ParseLeafPrecision(LeafPrecisionName(LeafPrecision::kInt8)), LeafPrecision::kInt8);
+  EXPECT_EQ(ParseRegressorKind(RegressorKindName(RegressorKind::kEsr)), RegressorKind::kEsr);
+}
+
+TEST(StageRegressor, BadTrainingInputsAreRejected) {
+  SyntheticFernProblem problem = Problem(100, 71);
+  const StageOptions options = SmallOptions(RegressorKind::kEsr);
+  const Eigen::MatrixXf short_targets = problem.targets.topRows(99);
+  EXPECT_EQ(ErrorMessageOf([&] {
+              StageRegressor::Train(problem.pixels, short_targets, problem.layout, options, 1);
+            }),
+            "stage training: targets are 99×148, expected 100×148 (N × P)");
+  EXPECT_EQ(ErrorMessageOf([&] {
+              StageRegressor::Train(problem.pixels, problem.targets, MotionLayout{5}, options, 1);
+            }),
+            "stage training: targets are 100×148, expected 100×147 (N × P)");
+  problem.targets(3, 4) = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(ErrorMessageOf([&] {
+              StageRegressor::Train(problem.pixels, problem.targets, problem.layout, options, 1);
+            }),
+            "stage training: the targets contain NaN or infinite values");
+}
+
+TEST(StageRegressor, CorruptedBytesAreRejected) {
+  const SyntheticFernProblem train = Problem(800, 81);
+  StageOptions options = SmallOptions(RegressorKind::kEsr);
+  options.ferns = 4;
+  const std::vector<uint8_t> bytes = Bytes(StageRegressor::Train(train.pixels, train.targets, train.layout, options, 2));
+  // Every single flipped byte is caught: in the size prefix as an overrun or mismatch, elsewhere by the CRC.
+  for (size_t i = 0; i < bytes.size(); i += 97) {
+    std::vector<uint8_t> corrupted = bytes;
+    corrupted[i] ^= 0x20;
+    EXPECT_NE(ErrorMessageOf([&] { FromBytes(corrupted); }), "(no error)") << "byte " << i;
+  }
+  std::vector<uint8_t> flipped = bytes;
+  flipped[40] ^= 1;
+  EXPECT_EQ(ErrorMessageOf([&] { FromBytes(flipped); }),
+            fmt::format("test bytes: stage regressor: checksum mismatch ({} bytes; corrupted data)", bytes.size() - 12));
+  const std::vector<uint8_t> truncated(bytes.begin(), bytes.end() - 3);
+  EXPECT_EQ(ErrorMessageOf([&] { FromBytes(truncated); }).substr(0, 11), "test bytes:");
+  // A payload with a valid checksum but inconsistent content is still rejected by the field checks.
+  ByteWriter payload;
+  payload.Put<uint32_t>(0x47545347);
+  payload.Put<uint32_t>(1);
+  payload.Put<uint8_t>(1);
+  payload.Put<uint8_t>(0);
+  for (int32_t v : {148, 48, 9, 4}) payload.Put<int32_t>(v);
+  ByteWriter outer;
+  outer.PutVector(payload.bytes());
+  outer.Put<uint32_t>(Crc32(payload.bytes()));
+  EXPECT_EQ(ErrorMessageOf([&] { FromBytes(outer.bytes()); }),
+            "test bytes: stage regressor: fern depth 9 (expected 1..8)");
+}
+
+}  // namespace
+}  // namespace gombf

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "gombf/core/random.h"
 #include "gombf/geometry/face_projection.h"
 #include "gombf/geometry/rotation.h"
 #include "model_fixture.h"
@@ -44,10 +45,11 @@ class ContourTest : public ::testing::Test {
   // How far (px, along the face's horizontal image axis) the projected face-area mesh reaches beyond
   // each selected far-side jaw point, among mesh vertices within 1 px of its height. ≤ 0 means the
   // point is on the silhouette.
-  std::vector<double> SilhouetteExcess(const PosedFace& posed, const PinholeCamera& camera, int far_side) const {
+  std::vector<double> SilhouetteExcess(const PosedFace& posed, const PinholeCamera& camera, int far_side,
+                                       const Eigen::VectorXd& identity = Eigen::VectorXd()) const {
     const Eigen::Matrix3d R = posed.motion.R_cam_from_model();
     const Eigen::Vector3d t = posed.motion.translation_cm();
-    const Eigen::Matrix3Xf mesh = model_->Vertices(Eigen::VectorXf(), Eigen::VectorXf());
+    const Eigen::Matrix3Xf mesh = model_->Vertices(identity.cast<float>(), Eigen::VectorXf());
     Eigen::Vector2d axis = R.col(0).head<2>().normalized();
     const Eigen::Vector2d up(-axis.y(), axis.x());
     std::vector<Eigen::Vector2d> pixels;
@@ -107,6 +109,27 @@ TEST_F(ContourTest, TurnedFaceSlidesTheFarSideOntoTheSilhouette) {
         EXPECT_LT(excess[k], 1.5) << "yaw " << yaw << " roll " << roll << " far-side jaw point " << k;
       std::printf("yaw %+.0f roll %.0f: %d far-side points slid; silhouette excess max %.2f px\n", yaw, roll, slid,
                   *std::max_element(excess.begin(), excess.end()));
+    }
+  }
+}
+
+TEST_F(ContourTest, SilhouetteHoldsForOtherIdentitiesAndYaws) {
+  const PinholeCamera camera = PinholeCamera::Default(640, 480);
+  Rng rng(SeedForItem(3, 0));
+  // Random identities move the jaw by millimetres off the neutral lines' planes: the lines still hold
+  // the silhouette to within a mesh spacing (3 px ≈ 1.8 mm at 60 cm).
+  for (int person = 0; person < 4; ++person) {
+    Eigen::VectorXd identity(model_->num_identities());
+    for (auto& a : identity) a = StandardNormal(rng);
+    const PersonalizedLandmarkBasis personal(*testing::TestLandmarkBasis(), identity);
+    // Up to ~40°: beyond that the nose and the lips start to break the cheek's outline (at 50° the
+    // nose tip reaches 5-17 px past the cheek at nose height), which the jaw contour does not follow.
+    for (double yaw : {30.0, -35.0, 40.0, -40.0}) {
+      const PosedFace posed = Pose(personal, camera, yaw, 5, 0);
+      const int far_side = FarSide(posed.motion.R_cam_from_model());
+      const std::vector<double> excess = SilhouetteExcess(posed, camera, far_side, identity);
+      for (size_t k = 0; k < excess.size(); ++k)
+        EXPECT_LT(excess[k], 3.0) << "person " << person << " yaw " << yaw << " far-side jaw point " << k;
     }
   }
 }

@@ -1,5 +1,8 @@
 #include "gombf/regression/cascade.h"
 
+#include <omp.h>
+
+#include <algorithm>
 #include <cmath>
 
 #include "gombf/core/error.h"
@@ -151,19 +154,47 @@ MotionVector CascadeRegressor::Predict(const cv::Mat& grey_image, const Personal
 
 MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
                                            const PinholeCamera& camera, std::span<const MotionVector> starts,
-                                           LandmarkSelection* selection, Workspace* workspace) const {
+                                           LandmarkSelection* selection, Workspace* workspace,
+                                           std::vector<MotionVector>* results_per_start, int threads) const {
   GOMBF_CHECK(!starts.empty(), "cascade: PredictMany needs at least one start");
-  Workspace local;
-  Workspace& work = workspace ? *workspace : local;
-  work.sum.setZero(layout().size());
-  for (const MotionVector& start : starts) {
+  GOMBF_CHECK(grey_image.type() == CV_8UC1 && !grey_image.empty(), "cascade: the image must be 8-bit grey");
+  for (const MotionVector& start : starts)
     GOMBF_CHECK(start.num_expressions() == num_expressions_, "cascade: a start has {} expressions, the tracker {}",
                 start.num_expressions(), num_expressions_);
-    work.current = start.flat();
-    for (int s = 0; s < num_stages(); ++s) ApplyStage(s, grey_image, basis, camera, work.current, work);
-    work.sum += work.current;
+  Workspace local;
+  Workspace& work = workspace ? *workspace : local;
+  const int count = static_cast<int>(starts.size());
+  const int workers = std::max(1, std::min(threads > 0 ? threads : omp_get_max_threads(), count));
+  work.results.resize(layout().size(), count);
+  if (static_cast<int>(work.per_thread.size()) < workers) work.per_thread.resize(workers);
+  const auto run = [&](int k, Workspace& w) {
+    w.current = starts[k].flat();
+    for (int s = 0; s < num_stages(); ++s) ApplyStage(s, grey_image, basis, camera, w.current, w);
+    work.results.col(k) = w.current;
+  };
+  if (workers == 1) {
+    for (int k = 0; k < count; ++k) run(k, work);
+  } else {
+    // Exceptions must not leave an OpenMP region: keep the first message and rethrow after it.
+    std::string failure;
+#pragma omp parallel for num_threads(workers) schedule(static)
+    for (int k = 0; k < count; ++k) {
+      try {
+        run(k, work.per_thread[omp_get_thread_num()]);
+      } catch (const std::exception& e) {
+#pragma omp critical(gombf_predict_many)
+        if (failure.empty()) failure = e.what();
+      }
+    }
+    if (!failure.empty()) throw Error(failure);
   }
-  work.current = work.sum / static_cast<double>(starts.size());
+  work.sum.setZero(layout().size());
+  for (int k = 0; k < count; ++k) work.sum += work.results.col(k);
+  work.current = work.sum / static_cast<double>(count);
+  if (results_per_start) {
+    results_per_start->resize(count);
+    for (int k = 0; k < count; ++k) (*results_per_start)[k] = MotionVector(num_expressions_, work.results.col(k));
+  }
   if (selection) CurrentLandmarks(basis, camera, work.current, work, selection);
   return MotionVector(num_expressions_, work.current);
 }

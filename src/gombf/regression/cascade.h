@@ -69,6 +69,8 @@ class CascadeRegressor {
     std::vector<float> delta;       // P
     Eigen::VectorXd current;        // P
     Eigen::VectorXd sum;            // P, for PredictMany
+    Eigen::MatrixXd results;        // P × L, for PredictMany (each start's result, in start order)
+    std::vector<Workspace> per_thread;  // PredictMany's workers when threads > 1
   };
 
   CascadeRegressor() = default;
@@ -93,10 +95,13 @@ class CascadeRegressor {
 
   // The mean of Predict over several starts (the tracker's L starts, paper IV.C.2). Euler angles are
   // averaged component-wise (the results of one frame differ by a few degrees at most). `selection`
-  // receives the contour choice for the mean.
+  // receives the contour choice for the mean; `results_per_start` (if given) each start's own result,
+  // in start order. `threads` > 1 (0: all cores) runs the starts in parallel with OpenMP; the result
+  // is the same for any thread count (the mean is summed in start order).
   MotionVector PredictMany(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
                            const PinholeCamera& camera, std::span<const MotionVector> starts,
-                           LandmarkSelection* selection, Workspace* workspace = nullptr) const;
+                           LandmarkSelection* selection, Workspace* workspace = nullptr,
+                           std::vector<MotionVector>* results_per_start = nullptr, int threads = 1) const;
 
   // Applies stage `stage` once in place: the building block of Predict, also used by the trainer.
   void ApplyStage(int stage, const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,

@@ -162,6 +162,16 @@ TEST(Cascade, PredictManyIsTheMeanOfPredict) {
   LandmarkSelection selection{};
   const MotionVector many = tracker.cascade.PredictMany(data.validation.grey[0], personal, camera, starts, &selection);
   EXPECT_LT((many.flat() - mean).cwiseAbs().maxCoeff(), 1e-12);
+  // In parallel: the same mean bit for bit, and each start's own result.
+  std::vector<MotionVector> each;
+  CascadeRegressor::Workspace workspace;
+  const MotionVector parallel = tracker.cascade.PredictMany(data.validation.grey[0], personal, camera, starts,
+                                                            nullptr, &workspace, &each, 2);
+  EXPECT_EQ(parallel.flat(), many.flat());
+  ASSERT_EQ(each.size(), starts.size());
+  for (size_t k = 0; k < starts.size(); ++k)
+    EXPECT_EQ(each[k].flat(),
+              tracker.cascade.Predict(data.validation.grey[0], personal, camera, starts[k], nullptr).flat());
 }
 
 TEST(Cascade, ResumeFromACheckpointGivesTheUninterruptedResult) {

@@ -186,8 +186,8 @@ void WriteFaceModel(const std::filesystem::path& path, const FaceModel& model) {
 
 FaceModel ReadFaceModel(const std::filesystem::path& path) {
   GOMBF_CHECK(std::filesystem::exists(path), "{}: face model file does not exist", path.string());
-  const std::vector<uint8_t> bytes = ReadFileBytes(path);
-  return DecodeFaceModel(bytes, path.string());
+  const MappedFile file(path);
+  return DecodeFaceModel(file.bytes(), path.string());
 }
 
 }  // namespace gombf

@@ -34,7 +34,11 @@ namespace gombf {
 struct FitOptions {
   int outer_iterations = 3;            // coordinate-descent rounds (pose, contour, shape); the paper's 3
   double identity_weight = 10.0;       // w1, on Σ (α_i/σ_i)²
-  double expression_weight = 1.0;      // w2, on Σ |δ_j| = Σ δ_j
+  // w2, on Σ |δ_j| = Σ δ_j. The paper's 1 is far too weak in these units with the ICT blendshapes: on
+  // HELEN it drives 9 of 53 expressions to saturation per face (cheekPuff, eyeLookIn, noseSneer at ≈1)
+  // for a residual gain of 0.2% of the eye distance; 50 keeps δ sparse (≈0.8 saturated per face) at a
+  // mean residual of 2.8% (see the fitting notes for the sweep).
+  double expression_weight = 50.0;
   double reference_eye_distance_px = 100.0;  // scale of the landmark term (see above); 0: image pixels
   LandmarkSubset subset = LandmarkSubset::k66;  // the paper fits 66 points (no inner mouth corners)
   int num_identities = -1;             // fit the first N identity modes; −1: all of the model's

@@ -52,7 +52,11 @@ TEST(LandmarkFit, NoiseFreeSyntheticRecoversPoseAndReprojects) {
   GOMBF_REQUIRE_FACE_MODEL(model);
   const LandmarkBasis& basis = *testing::TestLandmarkBasis();
   const PinholeCamera camera = PinholeCamera::Default(640, 480);
-  const LandmarkFitter fitter(model, basis);
+  // The paper's w2 = 1: the stronger default sparsity prior (tuned on real faces) pulls these faces'
+  // four random expressions toward 0 and costs up to 1.1° here.
+  FitOptions options;
+  options.expression_weight = 1.0;
+  const LandmarkFitter fitter(model, basis, options);
   std::vector<double> rotation_errors, residuals, times;
   for (uint64_t item = 0; item < 20; ++item) {
     const SyntheticFace face = MakeFace(model, basis, camera, item, 100);

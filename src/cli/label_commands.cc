@@ -1,0 +1,199 @@
+// `gombf label` (labelling a folder of real images into a .gds training set) and `gombf fit` (one image).
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <memory>
+
+#include "cli/command_registry.h"
+#include "gombf/core/binary_file.h"
+#include "gombf/core/error.h"
+#include "gombf/core/progress.h"
+#include "gombf/fitting/initializer.h"
+#include "gombf/fitting/labeling.h"
+#include "gombf/io/image_io.h"
+#include "gombf/io/pts.h"
+#include "gombf/io/training_set.h"
+#include "gombf/model/model_file.h"
+
+namespace gombf::cli {
+
+namespace {
+
+struct FitArgs {
+  int iterations = FitOptions{}.outer_iterations;
+  double w1 = FitOptions{}.identity_weight;
+  double w2 = FitOptions{}.expression_weight;
+  double reference_eye_px = FitOptions{}.reference_eye_distance_px;
+  int points = 66;
+  int identities = -1;
+  std::string cascade = FaceDetectorOptions{}.cascade.string();
+  double scale_factor = FaceDetectorOptions{}.scale_factor;
+  int neighbours = FaceDetectorOptions{}.min_neighbors;
+  int min_size = FaceDetectorOptions{}.min_size_px;
+
+  FitOptions Fit() const {
+    GOMBF_CHECK(points == 66 || points == 68, "--points {} must be 66 (the paper) or 68", points);
+    FitOptions options;
+    options.outer_iterations = iterations;
+    options.identity_weight = w1;
+    options.expression_weight = w2;
+    options.reference_eye_distance_px = reference_eye_px;
+    options.subset = points == 68 ? LandmarkSubset::k68 : LandmarkSubset::k66;
+    options.num_identities = identities;
+    return options;
+  }
+  FaceDetectorOptions Detector() const {
+    FaceDetectorOptions options;
+    options.cascade = cascade;
+    options.scale_factor = scale_factor;
+    options.min_neighbors = neighbours;
+    options.min_size_px = min_size;
+    return options;
+  }
+};
+
+void AddFitOptions(CLI::App* command, FitArgs& args) {
+  command->add_option("--iterations", args.iterations, "Coordinate-descent rounds of the fit (paper: 3)");
+  command->add_option("--w1", args.w1, "Identity prior weight w1 on sum (alpha_i/sigma_i)^2 (paper: 10)");
+  command->add_option("--w2", args.w2, "Expression sparsity weight w2 on sum delta_j (paper: 1)");
+  command->add_option("--reference-eye-px", args.reference_eye_px,
+                      "Landmark term in pixels of a face with this outer-eye distance (0: image pixels)");
+  command->add_option("--points", args.points, "Landmarks fitted: 66 (no inner mouth corners, the paper) or 68");
+  command->add_option("--identities", args.identities, "Fit the first N identity modes (-1: all)");
+  command->add_option("--cascade", args.cascade, "Haar cascade file or name in /usr/share/opencv4/haarcascades");
+  command->add_option("--scale-factor", args.scale_factor, "Haar pyramid step");
+  command->add_option("--neighbours", args.neighbours, "Haar min neighbours");
+  command->add_option("--min-face", args.min_size, "Smallest face side searched, px");
+}
+
+struct LabelArgs {
+  std::string model, images, out, overlay, source_name;
+  bool detect = false, mat = false, quiet = false;
+  int threads = 0, limit = 0, sheet = 24;
+  uint64_t seed = 1;
+  FitArgs fit;
+};
+
+void RunLabel(const LabelArgs& args) {
+  GOMBF_CHECK(!(args.detect && args.mat), "label: --detect and --mat exclude each other");
+  const FaceModel model = ReadFaceModel(args.model);
+  const LandmarkBasis basis(model);
+  LabelOptions options;
+  options.source = args.mat ? LabelSource::kMat : args.detect ? LabelSource::kDetect : LabelSource::kPts;
+  options.fit = args.fit.Fit();
+  options.detector = args.fit.Detector();
+  options.threads = args.threads;
+  options.limit = args.limit;
+  options.source_name = args.source_name;
+  options.overlay_dir = args.overlay;
+  options.contact_sheet_faces = args.sheet;
+  options.seed = args.seed;
+  options.progress = !args.quiet;
+  const LabelReport report = LabelImages(model, basis, args.images, options);
+  GOMBF_CHECK(!report.set.samples.empty(), "label: no image in {} could be labelled ({} considered, {} skipped)",
+              args.images, report.images_considered, report.skipped.size());
+  WriteTrainingSet(args.out, report.set);
+  std::fputs(FormatLabelReport(report).c_str(), stdout);
+  fmt::print("wrote {} samples to {}\n", report.set.samples.size(), args.out);
+}
+
+struct FitImageArgs {
+  std::string image, pts, model, out;
+  FitArgs fit;
+};
+
+void RunFit(const FitImageArgs& args) {
+  const FaceModel model = ReadFaceModel(args.model);
+  const LandmarkBasis basis(model);
+  const LandmarkFitter fitter(model, basis, args.fit.Fit());
+  const cv::Mat image = ReadImage(args.image, ImageColor::kBgr);
+  const PinholeCamera camera = PinholeCamera::Default(image.cols, image.rows);
+  Landmarks2D landmarks;
+  nlohmann::json detection = nullptr;
+  if (!args.pts.empty()) {
+    landmarks = ReadPts(args.pts);
+  } else {
+    const LandmarkDetector landmark_detector;
+    FaceInitializer initializer(fitter, landmark_detector, args.fit.Detector());
+    const auto face = initializer.Detect(image);
+    GOMBF_CHECK(face.has_value(), "no face found in {}", args.image);
+    landmarks = face->landmarks_px;
+    detection = {{"haar_box", {face->haar_box.x, face->haar_box.y, face->haar_box.width, face->haar_box.height}},
+                 {"faces_found", face->faces_found}};
+  }
+  const LandmarkFit fit = fitter.Fit(landmarks, camera);
+  nlohmann::json expression = nlohmann::json::object();
+  for (int j = 0; j < model.num_expressions(); ++j)
+    if (fit.motion.expression()[j] > 0.01) expression[model.expression_names[j]] = fit.motion.expression()[j];
+  auto to_list = [](const auto& values) {
+    std::vector<double> list(values.data(), values.data() + values.size());
+    return list;
+  };
+  nlohmann::json result = {
+      {"image", args.image},
+      {"landmarks_from", args.pts.empty() ? "haar+dlib" : args.pts},
+      {"detection", detection},
+      {"camera", {{"focal_length_px", camera.focal_length_px}, {"cx", camera.cx}, {"cy", camera.cy},
+                  {"width", camera.width}, {"height", camera.height}}},
+      {"rotation_deg", {{"yaw", Degrees(fit.motion.rotation()[0])}, {"pitch", Degrees(fit.motion.rotation()[1])},
+                        {"roll", Degrees(fit.motion.rotation()[2])}}},
+      {"translation_cm", to_list(fit.motion.translation_cm())},
+      {"identity", to_list(fit.identity)},
+      {"expression_above_0.01", expression},
+      {"expression", to_list(fit.motion.expression())},
+      {"displacement_px", to_list(fit.motion.displacement_px())},
+      {"landmarks_px", to_list(landmarks)},
+      {"projected_px", to_list(fit.projected_px)},
+      {"residual_px", fit.summary.residual_px},
+      {"residual_share_of_eye_distance", fit.summary.residual_share},
+      {"energy", fit.summary.energy},
+      {"solver_iterations", fit.summary.solver_iterations},
+      {"fit_ms", 1e3 * fit.summary.seconds},
+  };
+  if (!args.out.empty()) {
+    WriteTextFileAtomically(args.out, result.dump(2) + "\n");
+    fmt::print("fit {}: yaw {:.1f} pitch {:.1f} roll {:.1f} deg, residual {:.2f} px ({:.2f}% of the outer-eye "
+               "distance), {:.1f} ms -> {}\n",
+               args.image, Degrees(fit.motion.rotation()[0]), Degrees(fit.motion.rotation()[1]),
+               Degrees(fit.motion.rotation()[2]), fit.summary.residual_px, 100 * fit.summary.residual_share,
+               1e3 * fit.summary.seconds, args.out);
+  } else {
+    std::fputs((result.dump(2) + "\n").c_str(), stdout);
+  }
+}
+
+const CommandRegistration registration(40, [](CLI::App& app) {
+  auto label = std::make_shared<LabelArgs>();
+  CLI::App* command = app.add_subcommand(
+      "label", "Label real face images (human .pts, .mat 3D labels, or Haar+dlib) by fitting the face model: a .gds set");
+  command->add_option("--model", label->model, "Face model .gfm")->required();
+  command->add_option("--images", label->images, "Folder of images (searched recursively)")->required();
+  command->add_option("--out", label->out, "Output .gds training set")->required();
+  command->add_flag("--detect", label->detect,
+                    "Landmarks from Haar + dlib instead of the .pts (also labels images without .pts; a .pts, where "
+                    "present, measures the detector)");
+  command->add_flag("--mat", label->mat, "300W-3D / AFLW2000-3D .mat labels (pt3d_68): the 3D fit variant");
+  command->add_option("--overlay", label->overlay, "Write an overlay per image and contact_sheet.jpg into this folder");
+  command->add_option("--sheet", label->sheet, "Random faces on the overlay contact sheet");
+  command->add_option("--seed", label->seed, "Seed for the contact sheet's choice of faces");
+  command->add_option("--threads", label->threads, "Worker threads (0: all cores)");
+  command->add_option("--limit", label->limit, "Label only the first N images (listing order)");
+  command->add_option("--source", label->source_name, "Source name stored per sample (default: the folder name)");
+  command->add_flag("-q,--quiet", label->quiet, "No progress bar");
+  AddFitOptions(command, label->fit);
+  command->callback([label] { RunLabel(*label); });
+
+  auto fit = std::make_shared<FitImageArgs>();
+  CLI::App* fit_command = app.add_subcommand("fit", "Fit the face model to one image's landmarks (.pts or Haar+dlib)");
+  fit_command->add_option("image", fit->image, "Image file")->required();
+  fit_command->add_option("--pts", fit->pts, "iBUG .pts landmarks (default: detect with Haar + dlib)");
+  fit_command->add_option("--model", fit->model, "Face model .gfm")->required();
+  fit_command->add_option("--out", fit->out, "Write the result as JSON to this file (default: print it)");
+  AddFitOptions(fit_command, fit->fit);
+  fit_command->callback([fit] { RunFit(*fit); });
+});
+
+}  // namespace
+
+}  // namespace gombf::cli

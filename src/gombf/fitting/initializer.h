@@ -1,0 +1,53 @@
+// First-frame initialisation (paper IV.C.2): Viola–Jones face box → dlib's 68 landmarks → the Eq. 10
+// fit, giving α, P = [δ; θ; t; D], the camera and the landmarks. Also the detector-only step for
+// labelling unannotated images.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "gombf/fitting/face_detector.h"
+#include "gombf/fitting/landmark_detector.h"
+#include "gombf/fitting/landmark_fit.h"
+
+namespace gombf {
+
+struct DetectedFace {
+  cv::Rect haar_box;          // the Viola–Jones box (largest face)
+  cv::Rect2d dlib_box;        // the box given to the shape predictor (DlibBoxFromHaarBox)
+  Landmarks2D landmarks_px;   // dlib's 68 points, .pts pixel convention
+  int faces_found = 0;        // detections in the image (the largest is used)
+};
+
+struct FaceInitialization {
+  DetectedFace detection;
+  LandmarkFit fit;            // α, motion, camera (PinholeCamera::Default for the image unless given)
+};
+
+// Holds a FaceDetector (not thread-safe): one initializer per thread. The LandmarkDetector and the
+// fitter are shared and must outlive it.
+class FaceInitializer {
+ public:
+  FaceInitializer(const LandmarkFitter& fitter, const LandmarkDetector& landmark_detector,
+                  FaceDetectorOptions detector_options = {});
+
+  // Largest Haar face and its dlib landmarks; nullopt when no face is found.
+  std::optional<DetectedFace> Detect(const cv::Mat& image);
+  // Detect + fit. `camera` defaults to PinholeCamera::Default(image size); `identity` (a known
+  // person) fixes α. nullopt when no face is found.
+  std::optional<FaceInitialization> TryInitialize(const cv::Mat& image, const PinholeCamera* camera = nullptr,
+                                                  const Eigen::VectorXd* identity = nullptr);
+  // Same, failing with "no face found in <name>" instead of nullopt.
+  FaceInitialization Initialize(const cv::Mat& image, const std::string& name_for_errors,
+                                const PinholeCamera* camera = nullptr, const Eigen::VectorXd* identity = nullptr);
+
+ private:
+  const LandmarkFitter* fitter_;
+  const LandmarkDetector* landmark_detector_;
+  FaceDetector face_detector_;
+};
+
+}  // namespace gombf

@@ -1,0 +1,78 @@
+// `gombf synth warp-video`: 300VW-layout pseudo-videos with exact landmarks from annotated stills.
+#include <fmt/format.h>
+
+#include "cli/command_registry.h"
+#include "gombf/core/error.h"
+#include "gombf/synthesis/warp_video.h"
+
+namespace gombf::cli {
+
+namespace {
+
+const CommandRegistration registration(45, [](CLI::App& app) {
+  CLI::App* group = GroupCommand(app, "synth", "Synthetic training and test data");
+  auto image = std::make_shared<std::string>();
+  auto pts = std::make_shared<std::string>();
+  auto faces = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto count = std::make_shared<int>(0);
+  auto border = std::make_shared<std::string>("reflect");
+  auto options = std::make_shared<WarpVideoOptions>();
+  CLI::App* warp = group->add_subcommand(
+      "warp-video",
+      "Pseudo-video from an annotated still (or every face of a folder): the face moves along a smooth random path, "
+      "the landmarks move exactly with it; writes imgs/NNNNNN.jpg + annot/NNNNNN.pts");
+  auto* image_option = warp->add_option("--image", *image, "Annotated still (its .pts beside it unless --pts)");
+  warp->add_option("--pts", *pts, "iBUG .pts of --image (default: same name, .pts)")->needs(image_option);
+  auto* faces_option =
+      warp->add_option("--faces", *faces, "300-W style folder (image + .pts pairs, nested): one video per face");
+  faces_option->excludes(image_option);
+  warp->add_option("--count", *count, "With --faces: this many faces, spread over the sorted listing (0: all)")
+      ->needs(faces_option);
+  warp->add_option("-o,--out", *out,
+                   "Output video folder (--image) or folder of video folders named after the faces (--faces)")
+      ->required();
+  warp->add_option("--frames", options->frames, "Frames per video")->capture_default_str();
+  warp->add_option("--width", options->width, "Frame width")->capture_default_str();
+  warp->add_option("--height", options->height, "Frame height")->capture_default_str();
+  warp->add_option("--face-share", options->face_share, "Landmark-box height / frame height at scale 1")
+      ->capture_default_str();
+  warp->add_option("--max-translation", options->max_translation, "Face-centre offset, share of the frame size")
+      ->capture_default_str();
+  warp->add_option("--max-rotation-deg", options->max_rotation_deg, "In-plane rotation limit, degrees")
+      ->capture_default_str();
+  warp->add_option("--max-scale-change", options->max_scale_change, "Scale within [1/(1+s), 1+s]")
+      ->capture_default_str();
+  warp->add_option("--max-brightness-change", options->max_brightness_change, "Gain within [1-b, 1+b]")
+      ->capture_default_str();
+  warp->add_option("--min-period", options->min_period_frames, "Shortest motion period, frames (larger: slower)")
+      ->capture_default_str();
+  warp->add_option("--pts-origin", options->pts_origin,
+                   "Coordinate of the top-left pixel centre in the .pts files (iBUG: 1)")
+      ->capture_default_str();
+  warp->add_option("--border", *border, "Fill beyond the photo: reflect or replicate")->capture_default_str();
+  warp->add_flag("--png", options->png, "Write frames as PNG (lossless) instead of JPEG");
+  warp->add_option("--jpeg-quality", options->jpeg_quality, "JPEG quality")->capture_default_str();
+  warp->add_option("--seed", options->seed, "Random seed")->capture_default_str();
+  warp->callback([=] {
+    options->border = ParseWarpBorder(*border);
+    options->Validate();
+    GOMBF_CHECK(!image->empty() || !faces->empty(), "give --image (one still) or --faces (a folder)");
+    if (!image->empty()) {
+      std::filesystem::path pts_path = *pts;
+      if (pts_path.empty()) pts_path = std::filesystem::path(*image).replace_extension(".pts");
+      WriteWarpVideo(*image, pts_path, *out, *options);
+      fmt::print("wrote {} frames to {}\n", options->frames, *out);
+      return;
+    }
+    const WarpFolderResult result = WriteWarpVideos(*faces, *out, *count, *options);
+    fmt::print("wrote {} videos of {} frames to {}\n", result.videos.size(), options->frames, *out);
+    if (!result.skipped_images.empty())
+      fmt::print("skipped {} images without .pts (first: {})\n", result.skipped_images.size(),
+                 result.skipped_images.front().string());
+  });
+});
+
+}  // namespace
+
+}  // namespace gombf::cli

@@ -70,18 +70,7 @@ int RunTrack(const TrackArgs& args) {
   args.tracker_options.Validate();
   if (args.show) CheckDisplayAvailable();  // before anything slow is loaded
 
-  const auto load_start = std::chrono::steady_clock::now();
-  const FaceModel model = ReadFaceModel(args.model);
-  const LandmarkBasis basis(model);
-  const Tracker trained = ReadTrackerFile(args.tracker, model);
-  if (!trained.complete())
-    spdlog::warn("{} is a checkpoint with {} of {} stages; tracking with what it has", args.tracker,
-                 trained.cascade.num_stages(), trained.training.stages_planned);
-  const LandmarkFitter fitter(model, basis);
-  const LandmarkDetector landmark_detector;
-  FaceTracker tracker(model, basis, trained, MakeDetectorInitializer(fitter, landmark_detector), args.tracker_options,
-                      &fitter);
-
+  // The input first: a missing file or camera fails before seconds of model loading.
   std::unique_ptr<FrameSource> source;
   if (args.camera >= 0) {
     int width = 0, height = 0;
@@ -94,6 +83,18 @@ int RunTrack(const TrackArgs& args) {
   } else {
     source = OpenFrameSource(args.input);
   }
+  const auto load_start = std::chrono::steady_clock::now();
+  const FaceModel model = ReadFaceModel(args.model);
+  const LandmarkBasis basis(model);
+  const Tracker trained = ReadTrackerFile(args.tracker, model);
+  if (!trained.complete())
+    spdlog::warn("{} is a checkpoint with {} of {} stages; tracking with what it has", args.tracker,
+                 trained.cascade.num_stages(), trained.training.stages_planned);
+  const LandmarkFitter fitter(model, basis);
+  const LandmarkDetector landmark_detector;
+  FaceTracker tracker(model, basis, trained, MakeDetectorInitializer(fitter, landmark_detector), args.tracker_options,
+                      &fitter);
+
   session.input_description = source->Description();
   spdlog::info("tracking {} ({}×{}, {} frames announced) with {} ({} stages, L = {}); loaded in {:.2f} s",
                source->Description(), source->FrameSize().width, source->FrameSize().height, source->FrameCount(),

@@ -3,7 +3,7 @@
 // .gfm file); without it every benchmark here is skipped with a message.
 #include <benchmark/benchmark.h>
 
-#include <chrono>
+#include <ctime>
 #include <cstdlib>
 #include <memory>
 
@@ -60,15 +60,22 @@ MotionVector TurnedMotion(const BenchModel& bench) {
   return motion;
 }
 
-// Mean time of one FaceModel::Vertices call, measured once, for the ratio counters.
+double ThreadCpuSeconds() {
+  timespec now{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+  return now.tv_sec + 1e-9 * now.tv_nsec;
+}
+
+// Mean CPU time of one FaceModel::Vertices call, measured once, for the ratio counters (CPU time, like
+// the rates Google Benchmark derives, so a loaded machine does not skew the ratio).
 double FullMeshMicroseconds(const BenchModel& bench) {
   static double microseconds = [&] {
     const Eigen::VectorXf identity = bench.identity.cast<float>(), expression = bench.expression.cast<float>();
     benchmark::DoNotOptimize(bench.model->Vertices(identity, expression));
-    constexpr int kRuns = 20;
-    const auto start = std::chrono::steady_clock::now();
+    constexpr int kRuns = 50;
+    const double start = ThreadCpuSeconds();
     for (int i = 0; i < kRuns; ++i) benchmark::DoNotOptimize(bench.model->Vertices(identity, expression));
-    return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count() / kRuns;
+    return (ThreadCpuSeconds() - start) * 1e6 / kRuns;
   }();
   return microseconds;
 }

@@ -6,11 +6,13 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <chrono>
 #include <set>
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/progress.h"
 #include "gombf/model/detail/contour_lines.h"
 #include "gombf/model/detail/obj_reader.h"
 
@@ -93,6 +95,11 @@ VertexIndices ReadVertexIndices(const std::filesystem::path& path) {
     GOMBF_CHECK(!result.expressions.empty(), "{}: \"expressions\" is empty", path.string());
     std::set<std::string> unique(result.expressions.begin(), result.expressions.end());
     GOMBF_CHECK(unique.size() == result.expressions.size(), "{}: \"expressions\" lists a name twice", path.string());
+    // The names become file names: keep them to plain identifiers (no paths).
+    for (const auto& name : result.expressions)
+      GOMBF_CHECK(!name.empty() && std::all_of(name.begin(), name.end(),
+                                               [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }),
+                  "{}: expression name \"{}\" is not a plain identifier", path.string(), name);
     GOMBF_CHECK(json.contains("idx_to_landmark_verts") && json["idx_to_landmark_verts"].is_array(),
                 "{}: no \"idx_to_landmark_verts\" array", path.string());
     const auto landmarks = json["idx_to_landmark_verts"].get<std::vector<int>>();
@@ -184,6 +191,7 @@ FaceModel ImportIctModel(const std::filesystem::path& dir, const IctImportOption
   model.expression_basis.resize(3 * V, m_exp);
   std::vector<std::string> errors(shape_paths.size());
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  Progress progress("ICT import", shape_paths.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
   for (size_t f = 0; f < shape_paths.size(); ++f) {
     try {
@@ -200,7 +208,9 @@ FaceModel ImportIctModel(const std::filesystem::path& dir, const IctImportOption
     } catch (const std::exception& e) {
       errors[f] = e.what();
     }
+    progress.Advance();
   }
+  progress.Finish();
   for (const auto& error : errors)
     if (!error.empty()) throw Error(error);
 

@@ -161,6 +161,9 @@ TEST(IctImport, MissingDirectoryAndFilesAreNamed) {
   WriteText(scratch / "vertex_indices.json", "{\"expressions\": [\"jawOpen\"]");
   EXPECT_NE(ErrorOf([&] { ImportIctModel(scratch); }).find("vertex_indices.json: [json.exception.parse_error"),
             std::string::npos);
+  WriteText(scratch / "vertex_indices.json", "{\"expressions\": [\"../../etc/passwd\"], \"idx_to_landmark_verts\": []}");
+  EXPECT_NE(ErrorOf([&] { ImportIctModel(scratch); }).find("expression name \"../../etc/passwd\" is not a plain identifier"),
+            std::string::npos);
   WriteText(scratch / "vertex_indices.json", FakeVertexIndices());
   EXPECT_NE(ErrorOf([&] { ImportIctModel(scratch); }).find("missing generic_neutral_mesh.obj"), std::string::npos);
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <ctime>
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
@@ -59,22 +60,32 @@ TEST(ModelFile, IctModelRoundTripsExactly) {
   EXPECT_EQ(EncodeFaceModel(back), bytes);
 }
 
+double ThreadCpuMilliseconds() {
+  timespec now{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+  return now.tv_sec * 1e3 + now.tv_nsec * 1e-6;
+}
+
 TEST(ModelFile, LoadsFast) {
   GOMBF_REQUIRE_FACE_MODEL(model);
   const auto dir = testing::ScratchDir("model_file_speed");
   WriteFaceModel(dir / "ict.gfm", model);
-  double best_ms = 1e9;
+  double best_wall_ms = 1e9, best_cpu_ms = 1e9;
   for (int i = 0; i < 3; ++i) {
     const auto start = std::chrono::steady_clock::now();
+    const double cpu_start = ThreadCpuMilliseconds();
     const FaceModel loaded = ReadFaceModel(dir / "ict.gfm");
-    best_ms = std::min(best_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    best_cpu_ms = std::min(best_cpu_ms, ThreadCpuMilliseconds() - cpu_start);
+    best_wall_ms =
+        std::min(best_wall_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
     EXPECT_EQ(loaded.num_vertices(), model.num_vertices());
   }
-  RecordProperty("load_ms", std::to_string(best_ms));
-  std::printf("ReadFaceModel: %.1f ms for %.1f MB (best of 3)\n", best_ms,
+  std::printf("ReadFaceModel: %.1f ms CPU, %.1f ms wall for %.1f MB (best of 3)\n", best_cpu_ms, best_wall_ms,
               std::filesystem::file_size(dir / "ict.gfm") / 1e6);
-  // The contract is well under 100 ms; the bound leaves room for a loaded CI machine.
-  EXPECT_LT(best_ms, 250.0);
+  // The contract is well under 100 ms. CPU time is what the loader costs; wall time on a machine
+  // shared by parallel builds can be several times that, so its bound is loose.
+  EXPECT_LT(best_cpu_ms, 100.0);
+  EXPECT_LT(best_wall_ms, 500.0);
 }
 
 TEST(ModelFile, EveryTruncationIsRejectedNamingTheFile) {

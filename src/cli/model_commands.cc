@@ -25,8 +25,7 @@ std::vector<std::string> SplitList(const std::string& text) {
   return items;
 }
 
-void PrintModelInfo(const std::filesystem::path& path, double load_ms) {
-  const FaceModel model = ReadFaceModel(path);
+void PrintModelInfo(const std::filesystem::path& path, const FaceModel& model, double load_ms) {
   fmt::print("file:         {} ({:.1f} MB, format GOMBFGFM version {}, loaded in {:.1f} ms)\n", path.string(),
              std::filesystem::file_size(path) / 1e6, kFaceModelVersion, load_ms);
   fmt::print("source:       {}\n", model.source_description);
@@ -90,9 +89,9 @@ const CommandRegistration registration(20, [](CLI::App& app) {
   info->add_option("file", *info_file, "A .gfm file")->required();
   info->callback([=] {
     const auto start = std::chrono::steady_clock::now();
-    ReadFaceModel(*info_file);
+    const FaceModel model = ReadFaceModel(*info_file);
     const double load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    PrintModelInfo(*info_file, load_ms);
+    PrintModelInfo(*info_file, model, load_ms);
   });
 });
 

@@ -1,5 +1,6 @@
 #include "gombf/model/ict_import.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -118,28 +119,48 @@ TEST(IctImport, ShapesAreDeltasOfPlausibleSize) {
   }
 }
 
+// A fake ICT directory whose vertex v sits at x = v (so renumbering is visible), with one triangle in
+// the face, one across face and teeth, one in the head-and-neck part and one in the teeth.
 TEST(IctImport, PartsOptionKeepsOnlyThoseVertices) {
-  GOMBF_REQUIRE_SHARED(dir, "data/ict-facekit");
-  GOMBF_REQUIRE_FACE_MODEL(full);
+  const auto dir = testing::ScratchDir("ict_import_parts");
+  WriteText(dir / "vertex_indices.json", FakeVertexIndices());
+  auto mesh = [](int moved_vertex) {
+    std::string text;
+    for (int v = 0; v < 26719; ++v) text += fmt::format("v {} 0 {}\n", v, v == moved_vertex ? 1 : 0);
+    text += "vt 0 0\nvt 1 0\nvt 1 1\n";
+    text += "f 1/1 2/2 3/3\nf 1/1 17040/2 17041/3\nf 9410/1 9411/2 9412/3\nf 17040/3 17041/2 17042/1 17043/1\n";
+    return text;
+  };
+  WriteText(dir / "generic_neutral_mesh.obj", mesh(-1));
+  WriteText(dir / "identity000.obj", mesh(0));
+  WriteText(dir / "jawOpen.obj", mesh(17040));  // moves the second tooth vertex by +1 cm in z
   IctImportOptions options;
   options.parts = {"Teeth"};  // Face is always kept
-  options.max_identities = 2;
+  options.max_identities = 1;
   const FaceModel model = ImportIctModel(dir, options);
   ASSERT_EQ(model.parts.size(), 2u);
   EXPECT_EQ(model.parts[0].name, "Face");
+  EXPECT_EQ(model.parts[0].first_vertex, 0);
   EXPECT_EQ(model.parts[1].name, "Teeth");
-  EXPECT_EQ(model.num_vertices(), 9409 + 4412);
-  EXPECT_EQ(model.num_identities(), 2);
-  EXPECT_EQ(model.landmark_vertex_ids, full.landmark_vertex_ids);  // the face comes first in both
-  // Same face vertices and deltas as the full import; the teeth are renumbered behind the face.
-  const int face = 9409;
-  EXPECT_EQ(model.neutral_vertices.leftCols(face), full.neutral_vertices.leftCols(face));
-  EXPECT_EQ(model.identity_basis.topRows(3 * face), full.identity_basis.topLeftCorner(3 * face, 2));
-  const MeshPart& teeth = *std::find_if(full.parts.begin(), full.parts.end(), [](const MeshPart& p) { return p.name == "Teeth"; });
-  EXPECT_EQ(model.neutral_vertices.rightCols(4412), full.neutral_vertices.middleCols(teeth.first_vertex, 4412));
-  EXPECT_EQ(model.expression_basis.bottomRows(3 * 4412), full.expression_basis.middleRows(3 * teeth.first_vertex, 3 * 4412));
-  EXPECT_LT(model.num_triangles(), full.num_triangles());
-  EXPECT_EQ(model.triangles.maxCoeff(), model.num_vertices() - 1);
+  EXPECT_EQ(model.parts[1].first_vertex, 9409);
+  EXPECT_EQ(model.parts[1].vertex_count, 4412);
+  ASSERT_EQ(model.num_vertices(), 9409 + 4412);
+  // Face vertices keep their ids; ICT vertex 17039 (the first tooth vertex) becomes 9409.
+  EXPECT_EQ(model.neutral_vertices(0, 9408), 9408.0f);
+  EXPECT_EQ(model.neutral_vertices(0, 9409), 17039.0f);
+  EXPECT_EQ(model.neutral_vertices(0, model.num_vertices() - 1), 21450.0f);
+  // The head-and-neck triangle is dropped; the quad in the teeth becomes two triangles.
+  Eigen::Matrix3Xi expected(3, 4);
+  expected << 0, 0, 9409, 9409, 1, 9409, 9410, 9411, 2, 9410, 9411, 9412;
+  EXPECT_EQ(model.triangles, expected);
+  Eigen::Matrix3Xi expected_uvs(3, 4);
+  expected_uvs << 0, 0, 2, 2, 1, 1, 1, 0, 2, 2, 0, 0;
+  EXPECT_EQ(model.triangle_uvs, expected_uvs);
+  // Deltas follow the renumbering: the moved tooth vertex is kept vertex 9410.
+  EXPECT_EQ(model.expression_basis(3 * 9410 + 2, 0), 1.0f);
+  EXPECT_EQ(model.expression_basis.cwiseAbs().sum(), 1.0f);
+  EXPECT_EQ(model.identity_basis(2, 0), 1.0f);
+  EXPECT_EQ(model.landmark_vertex_ids[67], 67);
 }
 
 TEST(IctImport, BadOptionsAreNamed) {

@@ -52,9 +52,13 @@ ict_source_dir() {
   fi
 }
 
-# Imports the ICT model once into the cache and prints the .gfm path.
+# Imports the ICT model once into the cache and prints the .gfm path. The cache name carries a hash of
+# the importer's sources, so a changed importer re-imports instead of serving a stale model.
 face_model_file() {
-  local model="$GOMBF_CACHE_DIR/ict-face-model.gfm"
+  local importer_hash
+  importer_hash="$(cat "$GOMBF_ROOT"/src/gombf/model/*.cc "$GOMBF_ROOT"/src/gombf/model/detail/*.cc \
+                   "$GOMBF_ROOT"/src/gombf/core/binary_file.cc 2>/dev/null | sha256sum | cut -c1-12)"
+  local model="$GOMBF_CACHE_DIR/ict-face-model-$importer_hash.gfm"
   if [[ ! -f "$model" ]]; then
     local source
     source="$(ict_source_dir)"

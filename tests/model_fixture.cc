@@ -26,7 +26,11 @@ Loaded& Load() {
       file = env;
     } else if (std::filesystem::exists(IctDir())) {
       file = std::filesystem::path(GOMBF_BINARY_DIR) / "test-ict-face-model.gfm";
-      if (!std::filesystem::exists(file)) WriteFaceModel(file, ImportIctModel(IctDir()));
+      // Re-import when the model layer was rebuilt after the cache was written (importer changes).
+      const auto model_library = std::filesystem::path(GOMBF_BINARY_DIR) / "libgombf_model.a";
+      const bool stale = std::filesystem::exists(file) && std::filesystem::exists(model_library) &&
+                         std::filesystem::last_write_time(file) < std::filesystem::last_write_time(model_library);
+      if (!std::filesystem::exists(file) || stale) WriteFaceModel(file, ImportIctModel(IctDir()));
     } else {
       return;
     }

@@ -5,12 +5,16 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <exception>
 
 #include "gombf/core/error.h"
 #include "gombf/core/random.h"
+#include "gombf/regression/detail/dense_kernels.h"
 
 namespace gombf::fern_detail {
 
@@ -29,6 +33,13 @@ constexpr int kSolveColumnBlocks = 4;
 
 int NumChunks(int count, int chunk) { return (count + chunk - 1) / chunk; }
 
+double SecondsSince(std::chrono::steady_clock::time_point& start) {
+  const auto now = std::chrono::steady_clock::now();
+  const double seconds = std::chrono::duration<double>(now - start).count();
+  start = now;
+  return seconds;
+}
+
 using RowMajorMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // Per-chunk partial sums of one fern pass (reused across ferns).
@@ -38,6 +49,82 @@ struct ChunkSums {
   std::vector<double> residual_sum;  // L × Q
   std::vector<double> squares;       // Q (final pass only)
 };
+
+// max_n |a[n] − b[n]|.
+int MaxAbsDifference(const uint8_t* __restrict a, const uint8_t* __restrict b, int count) {
+  int best = 0;
+  for (int n = 0; n < count; ++n) best = std::max(best, std::abs(int{a[n]} - int{b[n]}));
+  return best;
+}
+
+// leaf[n] |= (a[n] − b[n] > threshold) << bit.
+void SetLeafBit(const uint8_t* __restrict a, const uint8_t* __restrict b, int count, int threshold, int bit,
+                uint8_t* __restrict leaf) {
+  const uint8_t mask = static_cast<uint8_t>(1u << bit);
+  for (int n = 0; n < count; ++n) leaf[n] |= (int{a[n]} - int{b[n]} > threshold) ? mask : 0;
+}
+
+// s += y.
+inline void AddRow(float* __restrict s, const float* __restrict y, int count) {
+  for (int p = 0; p < count; ++p) s[p] += y[p];
+}
+
+// r −= w for one sample's residual.
+inline void SubtractRow(float* __restrict r, const float* __restrict w, int count) {
+  for (int q = 0; q < count; ++q) r[q] -= w[q];
+}
+
+// Samples [begin, end) of one fern pass: applies the previous fern's leaves to the residual (when there
+// is one), then sums the residual and the pixels over this fern's leaves. Pixel sums accumulate in
+// 16 bits (an L1-sized table, 8 lanes per SIMD add) and move to 32 bits every 256 samples of a leaf.
+void FernPassChunk(int begin, int end, int M, int Q, int L, const uint8_t* __restrict pixel_rows,
+                   float* __restrict residual, const float* __restrict previous_leaves,
+                   const uint8_t* __restrict previous_leaf_of, const uint8_t* __restrict leaf_of, ChunkSums& s) {
+  std::fill(s.count.begin(), s.count.end(), 0);
+  std::fill(s.pixel_sum.begin(), s.pixel_sum.end(), 0);
+  std::fill(s.residual_sum.begin(), s.residual_sum.end(), 0.0);
+  thread_local std::vector<uint16_t> narrow;
+  thread_local std::vector<int> pending;
+  narrow.assign(static_cast<size_t>(L) * M, 0);
+  pending.assign(L, 0);
+  int32_t* __restrict pixel_sum = s.pixel_sum.data();
+  double* __restrict residual_sum = s.residual_sum.data();
+  auto flush = [&](int leaf) {
+    uint16_t* __restrict from = narrow.data() + static_cast<size_t>(leaf) * M;
+    int32_t* __restrict to = pixel_sum + static_cast<size_t>(leaf) * M;
+    for (int m = 0; m < M; ++m) {
+      to[m] += from[m];
+      from[m] = 0;
+    }
+    pending[leaf] = 0;
+  };
+  for (int n = begin; n < end; ++n) {
+    float* __restrict r = residual + static_cast<size_t>(n) * Q;
+    if (previous_leaves) SubtractRow(r, previous_leaves + static_cast<size_t>(previous_leaf_of[n]) * Q, Q);
+    const int leaf = leaf_of[n];
+    ++s.count[leaf];
+    double* __restrict rs = residual_sum + static_cast<size_t>(leaf) * Q;
+    for (int q = 0; q < Q; ++q) rs[q] += r[q];
+    uint16_t* __restrict ps = narrow.data() + static_cast<size_t>(leaf) * M;
+    const uint8_t* __restrict x = pixel_rows + static_cast<size_t>(n) * M;
+    for (int m = 0; m < M; ++m) ps[m] = static_cast<uint16_t>(ps[m] + x[m]);
+    if (++pending[leaf] == 256) flush(leaf);  // 257 · 255 would overflow 16 bits
+  }
+  for (int l = 0; l < L; ++l)
+    if (pending[l]) flush(l);
+}
+
+// The pass after the last fern: apply it and sum the squared residual per output.
+void FinalPassChunk(int begin, int end, int Q, float* __restrict residual, const float* __restrict previous_leaves,
+                    const uint8_t* __restrict previous_leaf_of, ChunkSums& s) {
+  std::fill(s.squares.begin(), s.squares.end(), 0.0);
+  double* __restrict squares = s.squares.data();
+  for (int n = begin; n < end; ++n) {
+    float* __restrict r = residual + static_cast<size_t>(n) * Q;
+    if (previous_leaves) SubtractRow(r, previous_leaves + static_cast<size_t>(previous_leaf_of[n]) * Q, Q);
+    for (int q = 0; q < Q; ++q) squares[q] += static_cast<double>(r[q]) * r[q];
+  }
+}
 
 }  // namespace
 
@@ -216,42 +303,20 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
       cov_with_target.noalias() = pixel_residual * direction;
       cov_with_target = (cov_with_target - stats.sum * (y_total / N)) / N;
       const auto [a, b] = SelectPixelPair(cov_with_target, stats.covariance, N);
-      const uint8_t* xa = stats.column(a);
-      const uint8_t* xb = stats.column(b);
-      int max_difference = 0;
-      for (int n = 0; n < N; ++n) max_difference = std::max(max_difference, std::abs(int{xa[n]} - int{xb[n]}));
+      const int max_difference = MaxAbsDifference(stats.column(a), stats.column(b), N);
       const double range = options.threshold_fraction * max_difference;
       // Differences are integers, so d > t ⇔ d > floor(t): the stored threshold is exact.
       const int threshold = static_cast<int>(std::floor(UniformDouble(rng, -range, range)));
       out.tests[static_cast<size_t>(k) * F + f] = {static_cast<uint16_t>(a), static_cast<uint16_t>(b),
                                                    static_cast<int16_t>(threshold)};
-      const uint8_t bit = static_cast<uint8_t>(1u << f);
-      for (int n = 0; n < N; ++n) leaf_of[n] |= (int{xa[n]} - int{xb[n]} > threshold) ? bit : 0;
+      SetLeafBit(stats.column(a), stats.column(b), N, threshold, f, leaf_of);
     }
 
     // One pass over the samples: apply the previous fern to the residual, then sum this fern's leaves.
 #pragma omp taskloop grainsize(1) default(shared)
-    for (int c = 0; c < chunks; ++c) {
-      ChunkSums& s = chunk_sums[c];
-      std::fill(s.count.begin(), s.count.end(), 0);
-      std::fill(s.pixel_sum.begin(), s.pixel_sum.end(), 0);
-      std::fill(s.residual_sum.begin(), s.residual_sum.end(), 0.0);
-      const int end = std::min(N, (c + 1) * kSampleChunk);
-      for (int n = c * kSampleChunk; n < end; ++n) {
-        float* __restrict r = residual_data + static_cast<size_t>(n) * Q;
-        if (previous_leaves) {
-          const float* __restrict w = previous_leaves + static_cast<size_t>(previous_leaf_of[n]) * Q;
-          for (int q = 0; q < Q; ++q) r[q] -= w[q];
-        }
-        const int leaf = leaf_of[n];
-        ++s.count[leaf];
-        double* __restrict rs = s.residual_sum.data() + static_cast<size_t>(leaf) * Q;
-        for (int q = 0; q < Q; ++q) rs[q] += r[q];
-        int32_t* __restrict ps = s.pixel_sum.data() + static_cast<size_t>(leaf) * M;
-        const uint8_t* __restrict x = pixels.row(n);
-        for (int m = 0; m < M; ++m) ps[m] += x[m];
-      }
-    }
+    for (int c = 0; c < chunks; ++c)
+      FernPassChunk(c * kSampleChunk, std::min(N, (c + 1) * kSampleChunk), M, Q, L, pixels.values.data(), residual_data,
+                    previous_leaves, previous_leaf_of, leaf_of, chunk_sums[c]);
     std::fill(leaf_count.begin(), leaf_count.end(), 0);
     std::fill(leaf_pixel_sum.begin(), leaf_pixel_sum.end(), 0);
     leaf_residual_sum.setZero();
@@ -285,19 +350,9 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
 
   // Apply the last fern and measure what is left.
 #pragma omp taskloop grainsize(1) default(shared)
-  for (int c = 0; c < chunks; ++c) {
-    ChunkSums& s = chunk_sums[c];
-    std::fill(s.squares.begin(), s.squares.end(), 0.0);
-    const int end = std::min(N, (c + 1) * kSampleChunk);
-    for (int n = c * kSampleChunk; n < end; ++n) {
-      float* __restrict r = residual_data + static_cast<size_t>(n) * Q;
-      if (previous_leaves) {
-        const float* __restrict w = previous_leaves + static_cast<size_t>(previous_leaf_of[n]) * Q;
-        for (int q = 0; q < Q; ++q) r[q] -= w[q];
-      }
-      for (int q = 0; q < Q; ++q) s.squares[q] += static_cast<double>(r[q]) * r[q];
-    }
-  }
+  for (int c = 0; c < chunks; ++c)
+    FinalPassChunk(c * kSampleChunk, std::min(N, (c + 1) * kSampleChunk), Q, residual_data, previous_leaves,
+                   previous_leaf_of, chunk_sums[c]);
   out.residual_sum_squares = Eigen::VectorXd::Zero(Q);
   for (int c = 0; c < chunks; ++c)
     out.residual_sum_squares += Eigen::Map<const Eigen::VectorXd>(chunk_sums[c].squares.data(), Q);
@@ -306,6 +361,7 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
 
 void BlockedCholesky(Eigen::MatrixXd& matrix, const char* what) {
   const int n = static_cast<int>(matrix.rows());
+  const long ld = matrix.outerStride();
   const int blocks = NumChunks(n, kCholeskyBlock);
   auto start = [](int block) { return block * kCholeskyBlock; };
   auto size = [n](int block) { return std::min(kCholeskyBlock, n - block * kCholeskyBlock); };
@@ -316,12 +372,17 @@ void BlockedCholesky(Eigen::MatrixXd& matrix, const char* what) {
     Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(diagonal);  // in place, lower triangle
     GOMBF_CHECK(llt.info() == Eigen::Success, "{}: the matrix is not positive definite (diagonal block {} of {})",
                 what, j + 1, blocks);
-    const Eigen::MatrixXd factor = matrix.block(j0, j0, bj, bj).triangularView<Eigen::Lower>();
-    // Panel: L_ij = A_ij · L_jj^{-T}.
+    // Panel L_ij = A_ij · L_jj^{-T}, as a product with the explicit inverse so it runs on the fast kernel
+    // (the diagonal blocks are well conditioned: their condition number is the square root of A_jj's).
+    Eigen::MatrixXd inverse_transpose = Eigen::MatrixXd::Identity(bj, bj);
+    matrix.block(j0, j0, bj, bj).triangularView<Eigen::Lower>().solveInPlace(inverse_transpose);
+    inverse_transpose = (-inverse_transpose.transpose()).eval();  // −L_jj^{-T}: GemmSubtract subtracts
 #pragma omp taskloop grainsize(1) default(shared)
     for (int i = j + 1; i < blocks; ++i) {
-      auto panel = matrix.block(start(i), j0, size(i), bj);
-      factor.transpose().triangularView<Eigen::Upper>().solveInPlace<Eigen::OnTheRight>(panel);
+      const int i0 = start(i), bi = size(i);
+      Eigen::MatrixXd panel = Eigen::MatrixXd::Zero(bi, bj);
+      GemmSubtract(panel.data(), bi, {&matrix(i0, j0), 1, ld}, {inverse_transpose.data(), 1, bj}, bi, bj, bj);
+      matrix.block(i0, j0, bi, bj) = panel;
     }
     // Trailing update of the lower triangle: A_ik −= L_ij · L_kjᵀ, one task per tile.
     tiles.clear();
@@ -330,23 +391,41 @@ void BlockedCholesky(Eigen::MatrixXd& matrix, const char* what) {
     const int num_tiles = static_cast<int>(tiles.size());
 #pragma omp taskloop grainsize(1) default(shared)
     for (int t = 0; t < num_tiles; ++t) {
-      const auto [i, k] = tiles[t];
-      matrix.block(start(i), start(k), size(i), size(k)).noalias() -=
-          matrix.block(start(i), j0, size(i), bj) * matrix.block(start(k), j0, size(k), bj).transpose();
+      const int i = tiles[t].first, k = tiles[t].second;
+      GemmSubtract(&matrix(start(i), start(k)), ld, {&matrix(start(i), j0), 1, ld}, {&matrix(start(k), j0), ld, 1},
+                   size(i), size(k), bj);
     }
   }
 }
 
 void CholeskySolveInPlace(const Eigen::MatrixXd& factor, Eigen::MatrixXd& rhs) {
+  const int n = static_cast<int>(factor.rows());
+  const long ld = factor.outerStride();
+  const long ldr = rhs.outerStride();
   const int columns = static_cast<int>(rhs.cols());
-  const int blocks = std::min(columns, kSolveColumnBlocks);
+  const int groups = std::min(columns, kSolveColumnBlocks);
+  const int blocks = NumChunks(n, kCholeskyBlock);
+  auto start = [](int block) { return block * kCholeskyBlock; };
+  auto size = [n](int block) { return std::min(kCholeskyBlock, n - block * kCholeskyBlock); };
+  // Block forward then backward substitution; the off-diagonal products run on the fast kernel.
 #pragma omp taskloop grainsize(1) default(shared)
-  for (int b = 0; b < blocks; ++b) {
-    const int begin = static_cast<int>(static_cast<int64_t>(columns) * b / blocks);
-    const int end = static_cast<int>(static_cast<int64_t>(columns) * (b + 1) / blocks);
-    auto x = rhs.middleCols(begin, end - begin);
-    factor.triangularView<Eigen::Lower>().solveInPlace(x);
-    factor.triangularView<Eigen::Lower>().transpose().solveInPlace(x);
+  for (int g = 0; g < groups; ++g) {
+    const int c0 = static_cast<int>(static_cast<int64_t>(columns) * g / groups);
+    const int nc = static_cast<int>(static_cast<int64_t>(columns) * (g + 1) / groups) - c0;
+    for (int i = 0; i < blocks; ++i) {  // L Z = B
+      const int i0 = start(i), bi = size(i);
+      for (int j = 0; j < i; ++j)
+        GemmSubtract(&rhs(i0, c0), ldr, {&factor(i0, start(j)), 1, ld}, {&rhs(start(j), c0), 1, ldr}, bi, nc, size(j));
+      auto x = rhs.block(i0, c0, bi, nc);
+      factor.block(i0, i0, bi, bi).triangularView<Eigen::Lower>().solveInPlace(x);
+    }
+    for (int i = blocks - 1; i >= 0; --i) {  // Lᵀ X = Z
+      const int i0 = start(i), bi = size(i);
+      for (int j = i + 1; j < blocks; ++j)
+        GemmSubtract(&rhs(i0, c0), ldr, {&factor(start(j), i0), ld, 1}, {&rhs(start(j), c0), 1, ldr}, bi, nc, size(j));
+      auto x = rhs.block(i0, c0, bi, nc);
+      factor.block(i0, i0, bi, bi).triangularView<Eigen::Lower>().transpose().solveInPlace(x);
+    }
   }
 }
 
@@ -360,12 +439,14 @@ std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, in
   GOMBF_CHECK(training_leaf.size() == static_cast<size_t>(K) * N, "global refit: {} leaf indices for {} ferns × {} samples",
               training_leaf.size(), K, N);
   auto leaf_of = [&](int fern) { return training_leaf.data() + static_cast<size_t>(fern) * N; };
+  auto clock = std::chrono::steady_clock::now();
 
   // ΦᵀΦ, lower triangle: block (j, k) counts the samples in leaf a of fern j and leaf b of fern k. The
   // diagonal blocks are diagonal (a fern's leaves are exclusive). Integer counts: any order is exact.
   Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(D, D);
 #pragma omp taskloop grainsize(1) default(shared)
   for (int j = 0; j < K; ++j) {
+    const int samples = N;
     const uint8_t* lj = leaf_of(j);
     std::vector<uint16_t> code(N);
     std::vector<uint32_t> histogram(4 * L * L);
@@ -384,13 +465,13 @@ std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, in
       uint32_t* h3 = h2 + L * L;
       int n = 0;
       // Four interleaved histograms keep consecutive increments of one bin from serialising.
-      for (; n + 4 <= N; n += 4) {
+      for (; n + 4 <= samples; n += 4) {
         ++h0[code[n] | lk[n]];
         ++h1[code[n + 1] | lk[n + 1]];
         ++h2[code[n + 2] | lk[n + 2]];
         ++h3[code[n + 3] | lk[n + 3]];
       }
-      for (; n < N; ++n) ++h0[code[n] | lk[n]];
+      for (; n < samples; ++n) ++h0[code[n] | lk[n]];
       for (int a = 0; a < L; ++a)
         for (int b = 0; b < L; ++b) {
           const int bin = a * L + b;
@@ -399,6 +480,7 @@ std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, in
     }
   }
 
+  const double seconds_gram = SecondsSince(clock);
   // ΦᵀY: per fern, the sum of the targets over each leaf. Samples row-major so a leaf adds whole rows;
   // float sums over blocks of kRhsBlock samples, then double, in a fixed order.
   const RowMajorMatrixXf target_rows = targets;
@@ -417,9 +499,7 @@ std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, in
         const uint8_t* leaves = leaf_of(first + f);
         float* fern_sum = block_sum.data() + static_cast<size_t>(f) * L * P;
         for (int n = begin; n < end; ++n) {
-          float* __restrict s = fern_sum + static_cast<size_t>(leaves[n]) * P;
-          const float* __restrict y = target_rows.row(n).data();
-          for (int p = 0; p < P; ++p) s[p] += y[p];
+          AddRow(fern_sum + static_cast<size_t>(leaves[n]) * P, target_rows.row(n).data(), P);
         }
       }
       for (size_t i = 0; i < total.size(); ++i) total[i] += block_sum[i];
@@ -432,10 +512,14 @@ std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, in
 
   // λ relative to the mean diagonal of ΦᵀΦ (the mean leaf population N / 2^F), so its strength does not
   // change with N or K.
+  const double seconds_rhs = SecondsSince(clock);
   const double lambda = ridge_lambda * static_cast<double>(N) / L;
   for (int i = 0; i < D; ++i) gram(i, i) += lambda;
   BlockedCholesky(gram, "GoMBF global optimisation (ΦᵀΦ + λI)");
+  const double seconds_cholesky = SecondsSince(clock);
   CholeskySolveInPlace(gram, rhs);
+  spdlog::debug("global refit of {} leaves × {} outputs: ΦᵀΦ {:.2f} s, ΦᵀY {:.2f} s, Cholesky {:.2f} s, solve {:.2f} s",
+                D, P, seconds_gram, seconds_rhs, seconds_cholesky, SecondsSince(clock));
 
   std::vector<float> leaves(static_cast<size_t>(D) * P);
   for (int p = 0; p < P; ++p)

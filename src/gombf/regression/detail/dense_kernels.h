@@ -1,0 +1,28 @@
+// The dense kernel behind GoMBF's global optimisation: C −= A·B on tiles of the (K·2^F)² ridge system.
+// The product build targets baseline x86-64 (SSE2), where Eigen's double GEMM reaches a few GFLOPS; this
+// kernel is compiled for AVX-512 and AVX2+FMA as well and picks the widest the CPU supports at run time,
+// so the ~3.6·10^11 flops of a 10,240² Cholesky take seconds instead of minutes. Results are
+// deterministic on a given machine (fixed blocking, independent of the thread count); machines with
+// different vector units may differ in the last bits.
+#pragma once
+
+#include <string_view>
+
+namespace gombf::fern_detail {
+
+// A matrix operand given by its base pointer and the strides of its two indices:
+// element (r, c) is at data[r * row_stride + c * col_stride].
+struct StridedMatrix {
+  const double* data;
+  long row_stride;
+  long col_stride;
+  double operator()(long r, long c) const { return data[r * row_stride + c * col_stride]; }
+};
+
+// C (m × n, column-major with leading dimension ldc) −= A (m × k) · B (k × n).
+void GemmSubtract(double* c, long ldc, StridedMatrix a, StridedMatrix b, int m, int n, int k);
+
+// Which kernel GemmSubtract runs here: "avx512", "avx2" or "baseline".
+std::string_view GemmKernelName();
+
+}  // namespace gombf::fern_detail

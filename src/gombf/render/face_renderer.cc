@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
 
 #include "gombf/core/error.h"
 #include "gombf/geometry/rotation.h"
@@ -77,6 +78,37 @@ Eigen::Matrix3Xf FaceAlbedo(const FaceModel& model, const FacePalette& palette, 
   return albedo;
 }
 
+std::vector<uint8_t> FaceAreaVertices(const FaceModel& model, double margin_cm, double forehead_fraction) {
+  const std::vector<FacePartKind> kinds = VertexPartKinds(model);
+  Eigen::Vector3f low = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity()), high = -low;
+  for (const int v : model.landmark_vertex_ids) {
+    low = low.cwiseMin(model.neutral_vertices.col(v));
+    high = high.cwiseMax(model.neutral_vertices.col(v));
+  }
+  const float margin = static_cast<float>(margin_cm);
+  const float forehead = static_cast<float>(forehead_fraction) * (high.y() - low.y());
+  std::vector<uint8_t> area(model.num_vertices(), 0);
+  for (int v = 0; v < model.num_vertices(); ++v) {
+    const Eigen::Vector3f p = model.neutral_vertices.col(v);
+    area[v] = kinds[v] == FacePartKind::kFace && p.x() >= low.x() - margin && p.x() <= high.x() + margin &&
+              p.y() >= low.y() - margin && p.y() <= high.y() + forehead && p.z() >= low.z() - margin;
+  }
+  return area;
+}
+
+std::vector<uint8_t> FaceAreaTriangles(const FaceModel& model, const std::vector<uint8_t>& area_vertices) {
+  GOMBF_CHECK(static_cast<int>(area_vertices.size()) == model.num_vertices(), "face area: {} flags for {} vertices",
+              area_vertices.size(), model.num_vertices());
+  const std::vector<FacePartKind> kinds = VertexPartKinds(model);
+  std::vector<uint8_t> triangles(model.num_triangles(), 0);
+  for (int t = 0; t < model.num_triangles(); ++t) {
+    const int a = model.triangles(0, t), b = model.triangles(1, t), c = model.triangles(2, t);
+    triangles[t] = kinds[a] == FacePartKind::kFace ? (area_vertices[a] && area_vertices[b] && area_vertices[c])
+                                                   : kinds[a] != FacePartKind::kOther;
+  }
+  return triangles;
+}
+
 FaceRenderer::FaceRenderer(const FaceModel& model, const RenderOptions& options)
     : model_(model), rasterizer_(options) {
   GOMBF_CHECK(model.num_vertices() > 0 && model.num_triangles() > 0, "face renderer: the model has no mesh");
@@ -140,6 +172,11 @@ const RenderMesh& FaceRenderer::Pose(const FaceRenderRequest& request) {
   mesh_.positions_in_cam.colwise() += t;
   ComputeVertexNormals(mesh_.positions_in_cam, mesh_.triangles, adjacency_, mesh_.normals_in_cam);
   mesh_.albedo_rgb = request.albedo ? *request.albedo : default_albedo_;
+  GOMBF_CHECK(!request.triangle_mask || static_cast<int>(request.triangle_mask->size()) == model_.num_triangles(),
+              "face renderer: {} triangle-mask flags for {} triangles",
+              request.triangle_mask ? request.triangle_mask->size() : 0, model_.num_triangles());
+  if (request.triangle_mask) mesh_.draw_mask = *request.triangle_mask;
+  else mesh_.draw_mask.clear();
   return mesh_;
 }
 

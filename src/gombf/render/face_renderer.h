@@ -37,12 +37,21 @@ std::vector<FacePartKind> VertexPartKinds(const FaceModel& model);
 Eigen::Matrix3Xf FaceAlbedo(const FaceModel& model, const FacePalette& palette = {},
                             const Eigen::Matrix3Xf& face_albedo = {});
 
+// The face area of the model: face-part vertices inside the box of the 68 neutral landmark vertices
+// (widened by `margin_cm`, and upward by `forehead_fraction` of the landmarks' height for the forehead),
+// in front of the jaw line (ICT's "Face" part is the whole head and neck). 1 = in the area.
+std::vector<uint8_t> FaceAreaVertices(const FaceModel& model, double margin_cm = 0.6, double forehead_fraction = 0.45);
+// Triangles to draw for the face area: those with every vertex in the area, plus the eyeballs and the
+// mouth interior (parts inside the face).
+std::vector<uint8_t> FaceAreaTriangles(const FaceModel& model, const std::vector<uint8_t>& area_vertices);
+
 struct FaceRenderRequest {
   Eigen::VectorXf identity;    // α (may be shorter than the model's: the rest are 0)
   Eigen::VectorXf expression;  // δ
   Eigen::Matrix3d R_cam_from_model = Eigen::Matrix3d::Identity();
   Eigen::Vector3d translation_cm{0.0, 0.0, 60.0};
   const Eigen::Matrix3Xf* albedo = nullptr;  // 3×V linear RGB; nullptr: FaceAlbedo(model)
+  const std::vector<uint8_t>* triangle_mask = nullptr;  // per triangle, 0 = not drawn; nullptr: all
 };
 
 class FaceRenderer {

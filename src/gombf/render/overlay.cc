@@ -43,20 +43,9 @@ FaceWireframe FaceWireframe::Build(const FaceModel& model, double spacing_cm) {
   GOMBF_CHECK(spacing_cm > 0 && std::isfinite(spacing_cm), "face wireframe: spacing {} cm must be positive", spacing_cm);
   const int V = model.num_vertices();
   std::vector<FacePartKind> kinds = VertexPartKinds(model);
-  // The face area: the landmarks' extent on the neutral mesh, widened to the forehead, and only the front
-  // of the head (ICT's "Face" part is the whole head and neck).
-  Eigen::Vector3f low = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity()), high = -low;
-  for (const int v : model.landmark_vertex_ids) {
-    low = low.cwiseMin(model.neutral_vertices.col(v));
-    high = high.cwiseMax(model.neutral_vertices.col(v));
-  }
-  const float margin = 0.6f, forehead = 0.45f * (high.y() - low.y());
-  for (int v = 0; v < V; ++v) {
-    const Eigen::Vector3f p = model.neutral_vertices.col(v);
-    const bool in_area = p.x() >= low.x() - margin && p.x() <= high.x() + margin && p.y() >= low.y() - margin &&
-                         p.y() <= high.y() + forehead && p.z() >= low.z() - margin;
-    if (kinds[v] == FacePartKind::kFace && !in_area) kinds[v] = FacePartKind::kOther;
-  }
+  const std::vector<uint8_t> area = FaceAreaVertices(model);
+  for (int v = 0; v < V; ++v)
+    if (!area[v]) kinds[v] = FacePartKind::kOther;
   // Graph of the face area's edges, lengths on the neutral mesh.
   std::vector<std::vector<std::pair<int, float>>> neighbours(V);
   std::vector<int> face_triangles;
@@ -190,6 +179,35 @@ void BlendRender(cv::Mat& image, const RenderTarget& render, double opacity) {
       for (int c = 0; c < 3; ++c) out[x][c] = static_cast<uint8_t>((out[x][c] * (256 - w) + in[x][c] * w + 128) >> 8);
     }
   }
+}
+
+cv::Mat ContactSheet(const std::vector<cv::Mat>& images, const std::vector<std::string>& captions, int columns,
+                     int cell_width, int cell_height) {
+  GOMBF_CHECK(!images.empty(), "contact sheet: no images");
+  GOMBF_CHECK(columns > 0 && cell_width > 0 && cell_height > 0, "contact sheet: bad layout {} columns of {}x{}",
+              columns, cell_width, cell_height);
+  GOMBF_CHECK(captions.empty() || captions.size() == images.size(), "contact sheet: {} captions for {} images",
+              captions.size(), images.size());
+  const int caption_height = captions.empty() ? 0 : 18;
+  const int rows = (static_cast<int>(images.size()) + columns - 1) / columns;
+  cv::Mat sheet(rows * (cell_height + caption_height), columns * cell_width, CV_8UC3, cv::Scalar::all(24));
+  for (size_t i = 0; i < images.size(); ++i) {
+    cv::Mat image = images[i];
+    GOMBF_CHECK(!image.empty(), "contact sheet: image {} is empty", i);
+    if (image.channels() == 1) cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);
+    const double scale = std::min(double(cell_width) / image.cols, double(cell_height) / image.rows);
+    const cv::Size size(std::max(1, int(image.cols * scale)), std::max(1, int(image.rows * scale)));
+    cv::Mat scaled;
+    cv::resize(image, scaled, size, 0, 0, scale < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+    const int column = static_cast<int>(i) % columns, row = static_cast<int>(i) / columns;
+    const int x = column * cell_width + (cell_width - size.width) / 2;
+    const int y = row * (cell_height + caption_height) + (cell_height - size.height) / 2;
+    scaled.copyTo(sheet(cv::Rect(x, y, size.width, size.height)));
+    if (!captions.empty())
+      cv::putText(sheet, captions[i], cv::Point(column * cell_width + 4, row * (cell_height + caption_height) + cell_height + 13),
+                  cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
+  }
+  return sheet;
 }
 
 }  // namespace gombf

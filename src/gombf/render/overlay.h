@@ -7,6 +7,7 @@
 #include <opencv2/core.hpp>
 
 #include <array>
+#include <string>
 #include <vector>
 
 #include "gombf/core/landmarks.h"
@@ -70,5 +71,10 @@ class FaceWireframe {
 
 // Blends a render into `image` (same size): image ← image + opacity·coverage·(render − image).
 void BlendRender(cv::Mat& image, const RenderTarget& render, double opacity = 0.5);
+
+// Tiles images (BGR or gray, any sizes) into one sheet of `columns` columns, each scaled to fit a
+// cell_width×cell_height cell, with an optional caption under each.
+cv::Mat ContactSheet(const std::vector<cv::Mat>& images, const std::vector<std::string>& captions, int columns,
+                     int cell_width, int cell_height);
 
 }  // namespace gombf

@@ -46,6 +46,8 @@ void RenderMesh::Validate() const {
               "render mesh: triangle vertex id out of range [0, {})", V);
   GOMBF_CHECK(two_sided.empty() || static_cast<Eigen::Index>(two_sided.size()) == triangles.cols(),
               "render mesh: {} two-sided flags for {} triangles", two_sided.size(), triangles.cols());
+  GOMBF_CHECK(draw_mask.empty() || static_cast<Eigen::Index>(draw_mask.size()) == triangles.cols(),
+              "render mesh: {} draw-mask flags for {} triangles", draw_mask.size(), triangles.cols());
   GOMBF_CHECK(positions_in_cam.allFinite(), "render mesh: non-finite vertex positions");
 }
 
@@ -97,10 +99,11 @@ int RenderTarget::TriangleAt(int x, int y) const {
 
 Rasterizer::Rasterizer(const RenderOptions& options) : options_(options) { options_.Validate(); }
 
-void Rasterizer::Render(const RenderMesh& mesh, const Lighting& lighting, const PinholeCamera& camera,
+void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, const PinholeCamera& camera,
                         RenderTarget& target) {
   mesh.Validate();
-  lighting.Validate();
+  Lighting lighting = given_lighting;
+  lighting.Prepare();
   camera.Validate();
   const int S = options_.supersampling;
   const int W = camera.width, H = camera.height;
@@ -128,6 +131,7 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& lighting, const 
   for (Eigen::Index t = 0; t < T; ++t) {
     detail::RasterTriangle& s = setups_[t];
     s.valid = false;
+    if (!mesh.draw_mask.empty() && !mesh.draw_mask[t]) continue;
     int ids[3] = {mesh.triangles(0, t), mesh.triangles(1, t), mesh.triangles(2, t)};
     bool usable = true;
     for (int k = 0; k < 3; ++k) {
@@ -204,22 +208,24 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& lighting, const 
         row_start[k] = dx * (py0 - s.y[a]) - dy * (px0 - s.x[a]) + s.bias[k];
       }
       const float c0 = s.depth_coefficient[0], c1 = s.depth_coefficient[1], c2 = s.depth_coefficient[2];
+      // 1/z is affine in the sample position: start each row exactly, then step (the same arithmetic
+      // whichever band the row falls in, so results do not depend on the split).
+      const float depth_step = float(step_x[0]) * c0 + float(step_x[1]) * c1 + float(step_x[2]) * c2;
       for (int y = y0; y <= y1; ++y) {
         int64_t e0 = row_start[0], e1 = row_start[1], e2 = row_start[2];
+        float inverse_z = float(e0) * c0 + float(e1) * c1 + float(e2) * c2;
         float* depth_row = sample_inverse_depth_.data() + size_t(y) * Ws;
         int32_t* id_row = sample_triangle_.data() + size_t(y) * Ws;
         for (int x = s.min_x; x <= s.max_x; ++x) {
-          if ((e0 | e1 | e2) >= 0) {
-            // The bias (0 or −1) only decides ties; it is too small to matter for the depth.
-            const float inverse_z = float(e0) * c0 + float(e1) * c1 + float(e2) * c2;
-            if (inverse_z > depth_row[x]) {
-              depth_row[x] = inverse_z;
-              id_row[x] = t;
-            }
+          // The bias (0 or −1) in e only decides ties; it is far too small to matter for the depth.
+          if ((e0 | e1 | e2) >= 0 && inverse_z > depth_row[x]) {
+            depth_row[x] = inverse_z;
+            id_row[x] = t;
           }
           e0 += step_x[0];
           e1 += step_x[1];
           e2 += step_x[2];
+          inverse_z += depth_step;
         }
         row_start[0] += step_y[0];
         row_start[1] += step_y[1];
@@ -253,6 +259,19 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& lighting, const 
       float group_sx[16], group_sy[16];
       int groups = 0, covered = 0;
       float max_inverse_depth = 0.0f;
+      {  // fast path for empty pixels
+        int any = -1;
+        for (int b = 0; b < S && any < 0; ++b) {
+          const int32_t* ids = sample_triangle_.data() + size_t(y * S + b) * Ws + size_t(x * S);
+          for (int a = 0; a < S; ++a) any = std::max(any, ids[a]);
+        }
+        if (any < 0) {
+          coverage_row[x] = 0;
+          depth_row[x] = std::numeric_limits<float>::infinity();
+          id_row[x] = -1;
+          continue;
+        }
+      }
       for (int b = 0; b < S; ++b) {
         const size_t row = size_t(y * S + b) * Ws;
         for (int a = 0; a < S; ++a) {
@@ -286,20 +305,20 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& lighting, const 
       for (int g = 0; g < groups; ++g) {
         if (group_count[g] > group_count[best]) best = g;
         const int t = group_id[g];
-        const double px = x + group_sx[g] / group_count[g], py = y + group_sy[g] / group_count[g];
+        const float px = x + group_sx[g] / group_count[g], py = y + group_sy[g] / group_count[g];
         const int i0 = mesh.triangles(0, t), i1 = mesh.triangles(1, t), i2 = mesh.triangles(2, t);
         const Eigen::Vector3f &s0 = screen_[i0], &s1 = screen_[i1], &s2 = screen_[i2];
         // Screen-space barycentrics at the group's centroid, then perspective correction with 1/z.
-        const double e1x = s1.x() - s0.x(), e1y = s1.y() - s0.y(), e2x = s2.x() - s0.x(), e2y = s2.y() - s0.y();
-        const double det = e1x * e2y - e2x * e1y;
-        const double qx = px - s0.x(), qy = py - s0.y();
-        double l1 = (qx * e2y - e2x * qy) / det, l2 = (e1x * qy - qx * e1y) / det;
-        double l0 = 1.0 - l1 - l2;
-        l0 = std::max(l0, 0.0) * s0.z();
-        l1 = std::max(l1, 0.0) * s1.z();
-        l2 = std::max(l2, 0.0) * s2.z();
-        const double total = l0 + l1 + l2;
-        const float w0 = float(l0 / total), w1 = float(l1 / total), w2 = 1.0f - w0 - w1;
+        const float e1x = s1.x() - s0.x(), e1y = s1.y() - s0.y(), e2x = s2.x() - s0.x(), e2y = s2.y() - s0.y();
+        const float det = e1x * e2y - e2x * e1y;
+        const float qx = px - s0.x(), qy = py - s0.y();
+        float l1 = (qx * e2y - e2x * qy) / det, l2 = (e1x * qy - qx * e1y) / det;
+        float l0 = 1.0f - l1 - l2;
+        l0 = std::max(l0, 0.0f) * s0.z();
+        l1 = std::max(l1, 0.0f) * s1.z();
+        l2 = std::max(l2, 0.0f) * s2.z();
+        const float inverse_total = 1.0f / (l0 + l1 + l2);
+        const float w0 = l0 * inverse_total, w1 = l1 * inverse_total, w2 = 1.0f - w0 - w1;
         const Eigen::Vector3f albedo =
             w0 * mesh.albedo_rgb.col(i0) + w1 * mesh.albedo_rgb.col(i1) + w2 * mesh.albedo_rgb.col(i2);
         Eigen::Vector3f normal =
@@ -318,8 +337,7 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& lighting, const 
       cv::Vec3b& out = color_row[x];
       const float face_bgr[3] = {float(SrgbByteFromLinear(face.z())), float(SrgbByteFromLinear(face.y())),
                                  float(SrgbByteFromLinear(face.x()))};
-      for (int c = 0; c < 3; ++c)
-        out[c] = static_cast<uint8_t>(std::lround(weight * face_bgr[c] + (1.0f - weight) * out[c]));
+      for (int c = 0; c < 3; ++c) out[c] = static_cast<uint8_t>(weight * face_bgr[c] + (1.0f - weight) * out[c] + 0.5f);
     }
   }
 }

@@ -51,6 +51,8 @@ struct RenderMesh {
   // Optional, one per triangle: 1 = never culled and shaded from whichever side is seen (the inside of
   // the mouth, for example). Empty: every triangle follows RenderOptions::cull.
   std::vector<uint8_t> two_sided;
+  // Optional, one per triangle: 0 = not drawn (render a region of a mesh without copying it).
+  std::vector<uint8_t> draw_mask;
   void Validate() const;
 };
 

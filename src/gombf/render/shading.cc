@@ -135,7 +135,8 @@ Eigen::Vector3f Lighting::Shade(const Eigen::Vector3f& albedo, const Eigen::Vect
         color += (phong.diffuse * n_dot_l) * albedo;
         const Eigen::Vector3f reflected = 2.0f * n_dot_l * normal - l;
         const float r_dot_v = reflected.dot(to_viewer);
-        if (r_dot_v > 0.0f && phong.specular > 0.0f)
+        // Below the cutoff the highlight is under 1/1000 (invisible in 8 bits): skip the pow.
+        if (r_dot_v > specular_cutoff_)
           color += Eigen::Vector3f::Constant(phong.specular * std::pow(r_dot_v, phong.shininess));
       }
       return color.cwiseProduct(phong.color);
@@ -143,11 +144,11 @@ Eigen::Vector3f Lighting::Shade(const Eigen::Vector3f& albedo, const Eigen::Vect
     case ShadingModel::kSphericalHarmonics: {
       Eigen::Vector3f color = albedo.cwiseProduct(sh.Irradiance(normal)) * (1.0f / kPi);
       if (sh.specular > 0.0f) {
-        const Eigen::Vector3f l = sh.DominantDirection();
+        const Eigen::Vector3f& l = dominant_direction_;
         const float n_dot_l = normal.dot(l);
         if (n_dot_l > 0.0f) {
           const float r_dot_v = (2.0f * n_dot_l * normal - l).dot(to_viewer);
-          if (r_dot_v > 0.0f) color += Eigen::Vector3f::Constant(sh.specular * std::pow(r_dot_v, sh.shininess));
+          if (r_dot_v > specular_cutoff_) color += Eigen::Vector3f::Constant(sh.specular * std::pow(r_dot_v, sh.shininess));
         }
       }
       return color.cwiseMax(0.0f);
@@ -159,6 +160,14 @@ Eigen::Vector3f Lighting::Shade(const Eigen::Vector3f& albedo, const Eigen::Vect
 void Lighting::Validate() const {
   if (model == ShadingModel::kPhong) phong.Validate();
   if (model == ShadingModel::kSphericalHarmonics) sh.Validate();
+}
+
+void Lighting::Prepare() {
+  Validate();
+  const float specular = model == ShadingModel::kPhong ? phong.specular : sh.specular;
+  const float shininess = model == ShadingModel::kPhong ? phong.shininess : sh.shininess;
+  specular_cutoff_ = specular > 1e-3f ? std::pow(1e-3f / specular, 1.0f / shininess) : 2.0f;
+  if (model == ShadingModel::kSphericalHarmonics) dominant_direction_ = sh.DominantDirection();
 }
 
 float LinearFromSrgb(float srgb) {
@@ -173,20 +182,18 @@ float SrgbFromLinear(float linear) {
 
 namespace {
 constexpr int kSrgbTableSize = 4096;
-const std::vector<uint8_t>& SrgbTable() {
-  static const std::vector<uint8_t> table = [] {
-    std::vector<uint8_t> t(kSrgbTableSize + 1);
-    for (int i = 0; i <= kSrgbTableSize; ++i)
-      t[i] = static_cast<uint8_t>(std::lround(255.0f * SrgbFromLinear(static_cast<float>(i) / kSrgbTableSize)));
-    return t;
-  }();
-  return table;
-}
+// Built at load time, so the per-pixel lookup has no initialisation guard.
+const std::vector<uint8_t> kSrgbTable = [] {
+  std::vector<uint8_t> t(kSrgbTableSize + 1);
+  for (int i = 0; i <= kSrgbTableSize; ++i)
+    t[i] = static_cast<uint8_t>(std::lround(255.0f * SrgbFromLinear(static_cast<float>(i) / kSrgbTableSize)));
+  return t;
+}();
 }  // namespace
 
 uint8_t SrgbByteFromLinear(float linear) {
   const float clamped = std::clamp(linear, 0.0f, 1.0f);
-  return SrgbTable()[static_cast<int>(clamped * kSrgbTableSize + 0.5f)];
+  return kSrgbTable[static_cast<int>(clamped * kSrgbTableSize + 0.5f)];
 }
 
 float LinearFromSrgbByte(uint8_t srgb) {

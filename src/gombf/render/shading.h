@@ -65,15 +65,30 @@ struct Lighting {
   PhongLight phong;
   SphericalHarmonicsLight sh;
 
-  static Lighting Unlit() { return Lighting{ShadingModel::kUnlit, {}, {}}; }
-  static Lighting Phong(const PhongLight& light) { return Lighting{ShadingModel::kPhong, light, {}}; }
-  static Lighting Sh(const SphericalHarmonicsLight& light) { return Lighting{ShadingModel::kSphericalHarmonics, {}, light}; }
+  static Lighting Unlit() { return Make(ShadingModel::kUnlit, {}, {}); }
+  static Lighting Phong(const PhongLight& light) { return Make(ShadingModel::kPhong, light, {}); }
+  static Lighting Sh(const SphericalHarmonicsLight& light) { return Make(ShadingModel::kSphericalHarmonics, {}, light); }
+  static Lighting Make(ShadingModel model, const PhongLight& phong, const SphericalHarmonicsLight& sh) {
+    Lighting lighting;
+    lighting.model = model;
+    lighting.phong = phong;
+    lighting.sh = sh;
+    lighting.Prepare();
+    return lighting;
+  }
 
   // Outgoing linear RGB for a surface point: albedo (linear), unit normal facing the viewer, and the unit
   // direction from the point toward the camera. Not clamped (the sRGB conversion clamps).
+  // Call Prepare() after changing the fields (the rasteriser does, on its own copy).
   Eigen::Vector3f Shade(const Eigen::Vector3f& albedo, const Eigen::Vector3f& normal,
                         const Eigen::Vector3f& to_viewer) const;
   void Validate() const;
+  // Validates and precomputes what Shade needs (the specular cutoff, the SH highlight direction).
+  void Prepare();
+
+ private:
+  float specular_cutoff_ = 0.0f;
+  Eigen::Vector3f dominant_direction_{0.0f, 0.0f, -1.0f};
 };
 
 // sRGB transfer functions on [0, 1] (values outside are clamped).

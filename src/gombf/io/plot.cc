@@ -178,7 +178,13 @@ void WriteBarPlot(const std::filesystem::path& png, const BarPlot& plot) {
   body += "set title " + Quoted(plot.title) + "\nset ylabel " + Quoted(plot.y_label) + "\n";
   body += "set style data histograms\nset style histogram clustered gap 1\nset style fill solid 0.85 border -1\n";
   body += "set boxwidth 0.9\nset grid ytics\nset key top left box opaque\n";
-  if (plot.categories.size() > 12) body += "set xtics rotate by -60 font ',8'\n";
+  // Labels that would not fit side by side (about 7 px per character at this font) are turned.
+  size_t label_chars = 0;
+  for (const auto& category : plot.categories) label_chars += category.size() + 2;
+  if (label_chars * 7 > static_cast<size_t>(plot.width_px) * 4 / 5) {
+    body += "set xtics rotate by -45 font ',9'\n";
+    body += "set bmargin 8\n";
+  }
   body += RangeLine("y", plot.y_range);
   if (!plot.y_range) body += "set yrange [0:*]\n";
   if (plot.reference_y)

@@ -65,9 +65,9 @@ class VideoFileSource final : public FrameSource {
         Fail("{}: decoding frame {} failed: {}", path_.string(), read_, e.what());
       }
       if (!ok || image.empty()) {
-        // Containers whose count is an estimate (duration × fps) may overstate it by a frame or so;
-        // anything more means the file ends early.
-        const int64_t tolerance = std::max<int64_t>(1, frame_count_ / 100);
+        // Containers without a stored count (Matroska, raw streams) make OpenCV estimate it from
+        // duration × fps, which can overstate it by a few frames; a real truncation loses far more.
+        const int64_t tolerance = std::max<int64_t>(2, frame_count_ / 50);
         GOMBF_CHECK(frame_count_ < 0 || read_ >= frame_count_ - tolerance,
                     "{}: truncated or damaged video: the container announces {} frames but only {} could be read",
                     path_.string(), frame_count_, read_);

@@ -50,7 +50,7 @@ std::string CsvLog(const std::vector<StageLog>& logs) {
       "train_rmse_expression,train_rmse_rotation_deg,train_rmse_translation_cm,train_rmse_displacement_px,"
       "validation_rmse_expression,validation_rmse_rotation_deg,validation_rmse_translation_cm,"
       "validation_rmse_displacement_px,seconds_features,seconds_regressor,seconds_apply,"
-      "stage_fit_rmse_ferns,stage_fit_rmse\n";
+      "stage_fit_rmse_ferns,stage_fit_rmse,seconds_ferns,seconds_global\n";
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (const auto& log : logs) {
     const auto& v = log.validation;
@@ -60,10 +60,12 @@ std::string CsvLog(const std::vector<StageLog>& logs) {
     for (double r : log.training.rmse) csv += "," + FormatNumber(r);
     for (int k = 0; k < 4; ++k) csv += "," + FormatNumber(v ? v->rmse[k] : nan);
     const bool trained = log.seconds_regressor > 0;
-    csv += fmt::format(",{},{},{},{},{}\n", FormatNumber(log.seconds_features), FormatNumber(log.seconds_regressor),
-                       FormatNumber(log.seconds_apply),
+    csv += fmt::format(",{},{},{},{},{},{},{}\n", FormatNumber(log.seconds_features),
+                       FormatNumber(log.seconds_regressor), FormatNumber(log.seconds_apply),
                        FormatNumber(trained ? log.report.training_rmse_before_global : nan),
-                       FormatNumber(trained ? log.report.training_rmse : nan));
+                       FormatNumber(trained ? log.report.training_rmse : nan),
+                       FormatNumber(trained ? log.report.seconds_ferns : nan),
+                       FormatNumber(trained ? log.report.seconds_global : nan));
   }
   return csv;
 }

@@ -134,9 +134,9 @@ Eigen::Matrix3Xf ProceduralFaceAlbedo(const FaceModel& model, const SkinAppearan
     if (p.y() < chin_y - 1.0f) color *= 0.92f;
     // Freckles: sparse dark spots over nose and cheeks.
     if (front && a.freckles > 0 && p.y() < brow_y && p.y() > nose_bottom_y - 1.5f && std::abs(p.x() - face_centre_x) < eye_outer_x + 1.0f) {
-      const float n = ValueNoise3(p, 3.2f, seed + 3);
+      const float n = ValueNoise3(p, 5.0f, seed + 3);
       const float threshold = 0.75f - 0.3f * a.freckles;
-      if (n > threshold) color *= 1.0f - 0.35f * SmoothStep(threshold, threshold + 0.12f, n);
+      if (n > threshold) color *= 1.0f - 0.22f * SmoothStep(threshold, threshold + 0.12f, n);
     }
     // Stubble below the nose and over the lower cheeks, chin and upper neck.
     if (a.stubble > 0 && front && p.y() < nose_bottom_y - 0.3f && p.y() > chin_y - 4.5f) {

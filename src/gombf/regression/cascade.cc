@@ -96,28 +96,45 @@ void CascadeRegressor::AddStage(Stage stage) {
 }
 
 // The same composition as ProjectLandmarks (geometry/face_projection.h), written against the
-// workspace so the per-stage path allocates nothing.
+// workspace so the per-stage path allocates nothing, and in single precision for the model points
+// (float rounding moves a landmark by ~1e-5 cm, far below a pixel; training and prediction both use
+// this function, so they agree exactly).
 Landmarks2D CascadeRegressor::CurrentLandmarks(const PersonalizedLandmarkBasis& basis, const PinholeCamera& camera,
                                                const Eigen::VectorXd& motion_flat, Workspace& workspace,
                                                LandmarkSelection* selection) const {
   const MotionLayout motion_layout = layout();
   GOMBF_CHECK(motion_flat.size() == motion_layout.size(), "cascade: motion vector has {} values, expected {}",
               motion_flat.size(), motion_layout.size());
-  workspace.expression = motion_flat.head(num_expressions_);
-  basis.Points(workspace.expression, workspace.projection.points_in_model);
+  const LandmarkBasis& full = basis.basis();
+  GOMBF_CHECK(full.num_expressions() == num_expressions_, "cascade: the landmark basis has {} expressions, the tracker {}",
+              full.num_expressions(), num_expressions_);
+  if (workspace.cached_basis != &full || workspace.cached_identity.size() != basis.identity().size() ||
+      workspace.cached_identity != basis.identity()) {
+    workspace.cached_basis = &full;
+    workspace.cached_identity = basis.identity();
+    workspace.expression_basis_f = full.expression_basis().cast<float>();
+    workspace.identity_points_f = full.IdentityPoints(basis.identity()).cast<float>();
+  }
+  const int S = full.num_points();
+  workspace.expression_f = motion_flat.head(num_expressions_).cast<float>();
+  workspace.points_f = workspace.identity_points_f;
+  workspace.points_f.noalias() += workspace.expression_basis_f * workspace.expression_f;
   const int rot = motion_layout.offset(Modality::kRotation);
   const int trans = motion_layout.offset(Modality::kTranslation);
   const int disp = motion_layout.offset(Modality::kDisplacement);
   const Eigen::Matrix3d R =
       CameraFromModelRotation(EulerAngles{motion_flat[rot], motion_flat[rot + 1], motion_flat[rot + 2]});
   const Eigen::Vector3d t(motion_flat[trans], motion_flat[trans + 1], motion_flat[trans + 2]);
-  workspace.projection.points_in_cam.noalias() = R * workspace.projection.points_in_model;
-  workspace.projection.points_in_cam.colwise() += t;
-  const LandmarkSelection chosen = SelectLandmarkPoints(basis.basis(), workspace.projection.points_in_cam, R, camera);
+  Eigen::Matrix3Xd& points_in_cam = workspace.projection.points_in_cam;
+  points_in_cam.resize(3, S);
+  points_in_cam.noalias() =
+      R * Eigen::Map<const Eigen::Matrix3Xf>(workspace.points_f.data(), 3, S).cast<double>();
+  points_in_cam.colwise() += t;
+  const LandmarkSelection chosen = SelectLandmarkPoints(full, points_in_cam, R, camera);
   if (selection) *selection = chosen;
   Landmarks2D landmarks;
   for (int i = 0; i < kNumLandmarks; ++i) {
-    landmarks.col(i) = camera.Project(Eigen::Vector3d(workspace.projection.points_in_cam.col(chosen[i])));
+    landmarks.col(i) = camera.Project(Eigen::Vector3d(points_in_cam.col(chosen[i])));
     landmarks(0, i) += motion_flat[disp + 2 * i];
     landmarks(1, i) += motion_flat[disp + 2 * i + 1];
   }

@@ -71,6 +71,14 @@ class CascadeRegressor {
     Eigen::VectorXd sum;            // P, for PredictMany
     Eigen::MatrixXd results;        // P × L, for PredictMany (each start's result, in start order)
     std::vector<Workspace> per_thread;  // PredictMany's workers when threads > 1
+    // A single-precision copy of the personalised landmark basis, rebuilt when the basis or the
+    // identity changes: the projection is one (3S × m_exp) matrix-vector product per stage and start,
+    // the largest cost of the per-frame path after the ferns, and float halves it.
+    const LandmarkBasis* cached_basis = nullptr;
+    Eigen::VectorXd cached_identity;
+    Eigen::MatrixXf expression_basis_f;  // 3S × m_exp
+    Eigen::VectorXf identity_points_f;   // 3S
+    Eigen::VectorXf expression_f, points_f;  // m_exp, 3S
   };
 
   CascadeRegressor() = default;

@@ -132,7 +132,9 @@ TEST(Cascade, PredictMatchesTrainingAndSurvivesSaveLoad) {
     // The cascade's landmark composition is the geometry layer's.
     LandmarkSelection reference{};
     const Landmarks2D expected = ProjectLandmarks(personal, p, camera, &reference, true);
-    EXPECT_LT((tracker.cascade.CurrentLandmarks(personal, camera, p.flat(), workspace) - expected).norm(), 1e-9);
+    // (single-precision model points: agreement far below a pixel)
+    EXPECT_LT((tracker.cascade.CurrentLandmarks(personal, camera, p.flat(), workspace) - expected).cwiseAbs().maxCoeff(),
+              1e-3);
     EXPECT_EQ(a, reference);
     sum_before += NormalizedLandmarkError(ProjectLandmarks(personal, start, camera, nullptr), sample.landmarks_px);
     sum_after += NormalizedLandmarkError(expected, sample.landmarks_px);

@@ -18,6 +18,9 @@
 #include "gombf/io/frame_source.h"
 #include "gombf/model/model_file.h"
 #include "gombf/regression/tracker_file.h"
+#include "gombf/core/binary_file.h"
+#include "gombf/io/video_folder.h"
+#include "gombf/tracking/track_evaluation.h"
 #include "gombf/tracking/track_session.h"
 #include "gombf/tracking/tracker.h"
 
@@ -52,6 +55,28 @@ FrameInitializer MakeDetectorInitializer(const LandmarkFitter& fitter, const Lan
   };
 }
 
+// Everything a FaceTracker needs, loaded once (model, tracker file, fitter, dlib's predictor).
+struct TrackerResources {
+  FaceModel model;
+  LandmarkBasis basis;
+  Tracker trained;
+  std::unique_ptr<LandmarkFitter> fitter;
+  std::unique_ptr<LandmarkDetector> landmark_detector;
+
+  TrackerResources(const std::string& model_path, const std::string& tracker_path)
+      : model(ReadFaceModel(model_path)), basis(model), trained(ReadTrackerFile(tracker_path, model)) {
+    if (!trained.complete())
+      spdlog::warn("{} is a checkpoint with {} of {} stages; tracking with what it has", tracker_path,
+                   trained.cascade.num_stages(), trained.training.stages_planned);
+    fitter = std::make_unique<LandmarkFitter>(model, basis);
+    landmark_detector = std::make_unique<LandmarkDetector>();
+  }
+  std::unique_ptr<FaceTracker> MakeTracker(const TrackerOptions& options) const {
+    return std::make_unique<FaceTracker>(model, basis, trained, MakeDetectorInitializer(*fitter, *landmark_detector),
+                                         options, fitter.get());
+  }
+};
+
 int RunTrack(const TrackArgs& args) {
   GOMBF_CHECK(args.input.empty() != (args.camera < 0),
               "track: give either an INPUT (video file or image folder) or --camera N, not {}",
@@ -84,24 +109,16 @@ int RunTrack(const TrackArgs& args) {
     source = OpenFrameSource(args.input);
   }
   const auto load_start = std::chrono::steady_clock::now();
-  const FaceModel model = ReadFaceModel(args.model);
-  const LandmarkBasis basis(model);
-  const Tracker trained = ReadTrackerFile(args.tracker, model);
-  if (!trained.complete())
-    spdlog::warn("{} is a checkpoint with {} of {} stages; tracking with what it has", args.tracker,
-                 trained.cascade.num_stages(), trained.training.stages_planned);
-  const LandmarkFitter fitter(model, basis);
-  const LandmarkDetector landmark_detector;
-  FaceTracker tracker(model, basis, trained, MakeDetectorInitializer(fitter, landmark_detector), args.tracker_options,
-                      &fitter);
+  const TrackerResources resources(args.model, args.tracker);
+  const std::unique_ptr<FaceTracker> tracker = resources.MakeTracker(args.tracker_options);
 
   session.input_description = source->Description();
   spdlog::info("tracking {} ({}×{}, {} frames announced) with {} ({} stages, L = {}); loaded in {:.2f} s",
                source->Description(), source->FrameSize().width, source->FrameSize().height, source->FrameCount(),
-               args.tracker, trained.cascade.num_stages(), args.tracker_options.starts,
+               args.tracker, resources.trained.cascade.num_stages(), args.tracker_options.starts,
                std::chrono::duration<double>(std::chrono::steady_clock::now() - load_start).count());
 
-  const TrackingSummary summary = RunTrackSession(*source, tracker, model, session);
+  const TrackingSummary summary = RunTrackSession(*source, *tracker, resources.model, session);
   std::fputs(FormatSummary(summary).c_str(), stdout);
   std::fflush(stdout);
   if (summary.tracked == 0 && !summary.interrupted) {
@@ -145,6 +162,63 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   cmd->callback([args] {
     const int code = RunTrack(*args);
     if (code != 0) std::exit(code);  // every file is closed by now
+  });
+});
+
+const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
+  struct Args {
+    std::string track, truth, csv;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "track-eval", "Errors of a `gombf track` run against a synthetic ground-truth video (`gombf synth video`): "
+                    "landmarks, rotation (degrees), translation (cm), expression weights");
+  cmd->add_option("--track", args->track, "Output folder of gombf track (holds tracking.csv)")->required();
+  cmd->add_option("--truth", args->truth, "The synthetic video folder (annot/, ground_truth.csv)")->required();
+  cmd->add_option("--csv", args->csv, "Write the per-frame errors here");
+  cmd->callback([args] {
+    const GroundTruthComparison comparison = CompareWithGroundTruth(args->track, args->truth);
+    std::fputs(FormatErrorSummary(comparison.summary).c_str(), stdout);
+    if (!args->csv.empty()) WriteFrameErrorsCsv(args->csv, comparison.frames);
+  });
+
+  struct CompareArgs {
+    std::vector<std::string> videos;
+    std::string model, tracker, out;
+    int max_frames = -1;
+    TrackerOptions tracker_options;
+  };
+  auto compare = std::make_shared<CompareArgs>();
+  CLI::App* vs = app.add_subcommand(
+      "track-vs-dlib",
+      "Tracker and dlib's detector (Haar box, else the previous landmarks' box) on every frame of annotated "
+      "videos (300VW layout, e.g. gombf synth warp-video): per-frame landmark errors of both and a table");
+  vs->add_option("videos", compare->videos, "Video folders (imgs/ or vid.avi + annot/), or folders of them")
+      ->required();
+  vs->add_option("--model", compare->model, "Face model (.gfm)")->required();
+  vs->add_option("--tracker", compare->tracker, "Trained tracker (.gmbf)")->required();
+  vs->add_option("--out", compare->out, "Writes comparison.md and errors.csv here")->required();
+  vs->add_option("--max-frames", compare->max_frames, "Frames per video (−1: all)");
+  vs->add_option("--starts", compare->tracker_options.starts, "L")->capture_default_str();
+  vs->add_option("--threshold", compare->tracker_options.confidence_threshold, "Tracker confidence threshold")
+      ->capture_default_str();
+  vs->callback([compare] {
+    compare->tracker_options.Validate();
+    std::vector<std::filesystem::path> folders;
+    for (const auto& root : compare->videos)
+      for (const VideoFolder& folder : ListVideoFolders(root)) folders.push_back(folder.root);
+    const TrackerResources resources(compare->model, compare->tracker);
+    const auto results = CompareWithDlib(
+        folders, [&] { return resources.MakeTracker(compare->tracker_options); }, *resources.landmark_detector,
+        compare->max_frames);
+    const std::string table = FormatDlibComparison(results);
+    std::filesystem::create_directories(compare->out);
+    WriteTextFileAtomically(std::filesystem::path(compare->out) / "comparison.md",
+                            fmt::format("# gombf tracker vs dlib per frame\n\ntracker {}, {} videos, L = {}; error = "
+                                        "66-point mean / outer-eye distance, failure = error > 0.08 or no result\n\n{}",
+                                        compare->tracker, results.size(), compare->tracker_options.starts, table));
+    WriteDlibComparisonCsv(std::filesystem::path(compare->out) / "errors.csv", results);
+    std::fputs(table.c_str(), stdout);
   });
 });
 

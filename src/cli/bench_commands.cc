@@ -3,6 +3,8 @@
 // their ratio survives a busy machine).
 #include <fmt/format.h>
 
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -38,6 +40,19 @@ double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+// CPU seconds of this process (all threads) or of the calling thread: on a machine shared with other
+// work, CPU time is what the code costs, wall time also counts waiting for a core.
+double ProcessCpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+double ThreadCpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
 // Per-modality RMSE / RMS(target) on a sample set, and the plain RMSE over all outputs.
 struct HeldOutError {
   std::array<double, 4> relative{};
@@ -56,23 +71,28 @@ HeldOutError Evaluate(const Eigen::MatrixXf& predictions, const SyntheticFernPro
   return error;
 }
 
-// Median single-thread time of one PredictAdd, over `rounds` passes over the held-out samples.
-double MicrosecondsPerPrediction(const StageRegressor& stage, const FeatureMatrix& pixels, int rounds) {
+// Median single-thread time of one PredictAdd (wall and thread CPU µs), over `rounds` passes over the
+// held-out samples.
+std::pair<double, double> MicrosecondsPerPrediction(const StageRegressor& stage, const FeatureMatrix& pixels,
+                                                    int rounds) {
   std::vector<float> delta(stage.output_size());
-  std::vector<double> per_round;
+  std::vector<double> wall, cpu;
   float sink = 0;
   for (int r = 0; r < rounds; ++r) {
     const auto start = std::chrono::steady_clock::now();
+    const double cpu_start = ThreadCpuSeconds();
     for (int n = 0; n < pixels.num_samples; ++n) {
       std::fill(delta.begin(), delta.end(), 0.f);
       stage.PredictAdd(pixels.row(n), delta.data());
       sink += delta[n % delta.size()];
     }
-    per_round.push_back(Seconds(start) * 1e6 / pixels.num_samples);
+    cpu.push_back((ThreadCpuSeconds() - cpu_start) * 1e6 / pixels.num_samples);
+    wall.push_back(Seconds(start) * 1e6 / pixels.num_samples);
   }
   if (!std::isfinite(sink)) fmt::print("(non-finite prediction)\n");
-  std::nth_element(per_round.begin(), per_round.begin() + per_round.size() / 2, per_round.end());
-  return per_round[per_round.size() / 2];
+  std::sort(wall.begin(), wall.end());
+  std::sort(cpu.begin(), cpu.end());
+  return {wall[wall.size() / 2], cpu[cpu.size() / 2]};
 }
 
 void RunStageBench(const StageBenchOptions& o) {
@@ -96,7 +116,7 @@ void RunStageBench(const StageBenchOptions& o) {
   fmt::print("synthetic stage problem: N = {} (+{} held out), M = {}, P = {}, F = {}; generated in {:.1f} s\n", o.samples,
              o.test_samples, o.features, train.layout.size(), o.depth, Seconds(start));
 
-  std::vector<std::vector<double>> seconds(kinds.size());
+  std::vector<std::vector<double>> seconds(kinds.size()), cpu_seconds(kinds.size());
   std::vector<StageRegressor> stages(kinds.size());
   for (int r = 0; r < o.repeats; ++r) {
     for (size_t i = 0; i < kinds.size(); ++i) {
@@ -111,14 +131,17 @@ void RunStageBench(const StageBenchOptions& o) {
       options.threads = o.threads;
       StageTrainingReport report;
       start = std::chrono::steady_clock::now();
+      const double cpu_start = ProcessCpuSeconds();
       stages[i] = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 1, &report);
       const double total = Seconds(start);
+      const double cpu = ProcessCpuSeconds() - cpu_start;
+      cpu_seconds[i].push_back(cpu);
       seconds[i].push_back(total);
       const HeldOutError held_out = Evaluate(stages[i].PredictAll(test.pixels, o.threads), test);
-      fmt::print("[{}] {} K = {}: train {:.1f} s (statistics {:.1f}, ferns {:.1f}, global {:.1f}, report {:.1f}); "
+      fmt::print("[{}] {} K = {}: train {:.1f} s wall, {:.1f} s CPU (statistics {:.1f}, ferns {:.1f}, global {:.1f}, report {:.1f}); "
                  "training RMSE {:.4f} before global, {:.4f} after; held-out RMSE {:.4f}, relative δ {:.3f} θ {:.3f} "
                  "t {:.3f} D {:.3f}\n",
-                 r + 1, RegressorKindName(kinds[i]), options.total_ferns(), total, report.seconds_statistics,
+                 r + 1, RegressorKindName(kinds[i]), options.total_ferns(), total, cpu, report.seconds_statistics,
                  report.seconds_ferns, report.seconds_global,
                  total - report.seconds_statistics - report.seconds_ferns - report.seconds_global,
                  report.training_rmse_before_global, report.training_rmse, held_out.rmse, held_out.relative[0],
@@ -134,8 +157,8 @@ void RunStageBench(const StageBenchOptions& o) {
   }
   if (kinds.size() == 2) {
     for (int r = 0; r < o.repeats; ++r)
-      fmt::print("run {}: {}/{} training time ratio {:.3f}\n", r + 1, RegressorKindName(kinds[0]),
-                 RegressorKindName(kinds[1]), seconds[0][r] / seconds[1][r]);
+      fmt::print("run {}: {}/{} training time ratio {:.3f} wall, {:.3f} CPU\n", r + 1, RegressorKindName(kinds[0]),
+                 RegressorKindName(kinds[1]), seconds[0][r] / seconds[1][r], cpu_seconds[0][r] / cpu_seconds[1][r]);
   }
 
   // Prediction: one sample, one core, each leaf precision; the accuracy quantisation costs on held-out samples.
@@ -147,10 +170,10 @@ void RunStageBench(const StageBenchOptions& o) {
       const double deviation =
           std::sqrt((predictions - reference).cast<double>().squaredNorm() / predictions.size());
       const HeldOutError held_out = Evaluate(predictions, test);
-      const double us = MicrosecondsPerPrediction(stage, test.pixels, o.predict_rounds);
-      fmt::print("{} {} leaves: {:.2f} µs per prediction (K = {}, P = {}); RMSE vs float32 {:.3g}; held-out RMSE {:.5f} "
+      const auto [us, cpu_us] = MicrosecondsPerPrediction(stage, test.pixels, o.predict_rounds);
+      fmt::print("{} {} leaves: {:.2f} µs wall, {:.2f} µs CPU per prediction (K = {}, P = {}); RMSE vs float32 {:.3g}; held-out RMSE {:.5f} "
                  "(relative δ {:.4f} θ {:.4f} t {:.4f} D {:.4f})\n",
-                 RegressorKindName(kinds[i]), LeafPrecisionName(precision), us, stage.num_ferns(),
+                 RegressorKindName(kinds[i]), LeafPrecisionName(precision), us, cpu_us, stage.num_ferns(),
                  stage.output_size(), deviation, held_out.rmse, held_out.relative[0], held_out.relative[1],
                  held_out.relative[2], held_out.relative[3]);
     }

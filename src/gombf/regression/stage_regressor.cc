@@ -32,16 +32,33 @@ inline void AddRow(const Leaf* __restrict row, Accumulator* __restrict acc, int 
   for (int p = 0; p < count; ++p) acc[p] += static_cast<Accumulator>(row[p]);
 }
 
+// Leaf indices are computed a group of ferns ahead so the leaf rows can be prefetched: the rows of one
+// prediction are scattered over the whole table (K·2^F·P values, megabytes), so the adds would
+// otherwise wait on memory.
 template <typename Leaf, typename Accumulator>
 inline void AccumulateLeaves(const StageRegressor& stage, const Leaf* leaves, const uint8_t* pixels,
                              Accumulator* acc) {
+  constexpr int kGroup = 32;
+  constexpr int kAhead = 4;
   const int P = stage.output_size();
-  const int L = 1 << stage.depth();
-  const size_t fern_stride = static_cast<size_t>(L) * P;
+  const int K = stage.num_ferns();
+  const size_t fern_stride = (size_t{1} << stage.depth()) * P;
+  const size_t row_bytes = sizeof(Leaf) * P;
   std::fill_n(acc, P, Accumulator{0});
-  for (int k = 0; k < stage.num_ferns(); ++k) {
-    const int leaf = stage.LeafIndex(k, pixels);
-    AddRow(leaves + k * fern_stride + static_cast<size_t>(leaf) * P, acc, P);
+  const Leaf* rows[kGroup];
+  for (int first = 0; first < K; first += kGroup) {
+    const int count = std::min(kGroup, K - first);
+    for (int g = 0; g < count; ++g)
+      rows[g] = leaves + (first + g) * fern_stride + static_cast<size_t>(stage.LeafIndex(first + g, pixels)) * P;
+    auto prefetch = [&](const Leaf* row) {
+      const char* bytes = reinterpret_cast<const char*>(row);
+      for (size_t offset = 0; offset < row_bytes; offset += 64) __builtin_prefetch(bytes + offset);
+    };
+    for (int g = 0; g < std::min(kAhead, count); ++g) prefetch(rows[g]);
+    for (int g = 0; g < count; ++g) {
+      if (g + kAhead < count) prefetch(rows[g + kAhead]);
+      AddRow(rows[g], acc, P);
+    }
   }
 }
 

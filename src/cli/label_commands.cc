@@ -27,6 +27,7 @@ struct FitArgs {
   double reference_eye_px = FitOptions{}.reference_eye_distance_px;
   int points = 66;
   int identities = -1;
+  double tolerance = FitOptions{}.solver_tolerance;
   std::string cascade = FaceDetectorOptions{}.cascade.string();
   double scale_factor = FaceDetectorOptions{}.scale_factor;
   int neighbours = FaceDetectorOptions{}.min_neighbors;
@@ -41,6 +42,7 @@ struct FitArgs {
     options.reference_eye_distance_px = reference_eye_px;
     options.subset = points == 68 ? LandmarkSubset::k68 : LandmarkSubset::k66;
     options.num_identities = identities;
+    options.solver_tolerance = tolerance;
     return options;
   }
   FaceDetectorOptions Detector() const {
@@ -61,6 +63,7 @@ void AddFitOptions(CLI::App* command, FitArgs& args) {
                       "Landmark term in pixels of a face with this outer-eye distance (0: image pixels)");
   command->add_option("--points", args.points, "Landmarks fitted: 66 (no inner mouth corners, the paper) or 68");
   command->add_option("--identities", args.identities, "Fit the first N identity modes (-1: all)");
+  command->add_option("--solver-tolerance", args.tolerance, "L-BFGS-B projected-gradient tolerance (preconditioned)");
   command->add_option("--cascade", args.cascade, "Haar cascade file or name in /usr/share/opencv4/haarcascades");
   command->add_option("--scale-factor", args.scale_factor, "Haar pyramid step");
   command->add_option("--neighbours", args.neighbours, "Haar min neighbours");
@@ -150,6 +153,7 @@ void RunFit(const FitImageArgs& args) {
       {"energy", fit.summary.energy},
       {"solver_iterations", fit.summary.solver_iterations},
       {"fit_ms", 1e3 * fit.summary.seconds},
+      {"fit_cpu_ms", 1e3 * fit.summary.cpu_seconds},
   };
   if (!args.out.empty()) {
     WriteTextFileAtomically(args.out, result.dump(2) + "\n");

@@ -110,9 +110,12 @@ cv::Mat DrawOverlay(const cv::Mat& image, const FaceModel& model, const FaceWire
   const Eigen::Matrix3Xf vertices = model.Vertices(fit.identity.cast<float>(), fit.motion.expression().cast<float>());
   const Eigen::Matrix3f R = fit.motion.R_cam_from_model().cast<float>();
   const Eigen::Matrix3Xf in_cam = (R * vertices).colwise() + fit.motion.translation_cm().cast<float>();
+  // The wireframe at half opacity, so the face under it (eyes, mouth) stays visible for judging δ.
+  cv::Mat wired = overlay.clone();
   WireframeStyle wire;
   wire.color = cv::Scalar(255, 200, 0);
-  wireframe.Draw(overlay, in_cam, fit.camera, wire);
+  wireframe.Draw(wired, in_cam, fit.camera, wire);
+  cv::addWeighted(wired, 0.45, overlay, 0.55, 0.0, overlay);
   const double radius = std::clamp(OuterEyeCornerDistance(target) / 60.0, 1.0, 3.0);
   LandmarkStyle target_style;
   target_style.color = cv::Scalar(0, 255, 0);
@@ -218,7 +221,7 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
       const PinholeCamera camera = PinholeCamera::Default(image.cols, image.rows);
       const LandmarkFit fit = options.source == LabelSource::kMat ? fitter.Fit3D(mat->pt3d_68, target, camera)
                                                                   : fitter.Fit(target, camera);
-      result.fit_seconds = fit.summary.seconds;
+      result.fit_seconds = fit.summary.cpu_seconds;
       TrainingSample sample;
       sample.image = std::filesystem::absolute(item.image).lexically_normal();
       sample.focal_length_px = camera.focal_length_px;
@@ -296,7 +299,7 @@ std::string FormatLabelReport(const LabelReport& report) {
       "fit residual before D (share of outer-eye distance): mean {:.4f}, median {:.4f}, p90 {:.4f}, max {:.4f}\n", r.mean,
       r.median, r.p90, r.max);
   const auto& t = report.fit_ms;
-  text += fmt::format("fit time per image: mean {:.2f} ms, median {:.2f} ms, p90 {:.2f} ms\n", t.mean, t.median, t.p90);
+  text += fmt::format("fit CPU time per image (one core): mean {:.2f} ms, median {:.2f} ms, p90 {:.2f} ms\n", t.mean, t.median, t.p90);
   if (report.annotated_images > 0) {
     const auto& d = report.detection_error;
     text += fmt::format("detection on annotated images: faces found {}/{} ({:.1f}%); dlib landmark error (66-point, "

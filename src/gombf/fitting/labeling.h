@@ -56,7 +56,7 @@ struct LabelReport {
   std::vector<SkippedImage> skipped;    // in listing order
   size_t images_considered = 0;
   Distribution residual_share;          // fit residual before D / outer-eye distance
-  Distribution fit_ms;                  // per-image fit time
+  Distribution fit_ms;                  // per-image fit CPU time (thread CPU clock, ms)
   // kDetect on annotated images: dlib's error against the .pts (66-point metric), and how many of
   // the annotated images had a face found.
   Distribution detection_error;

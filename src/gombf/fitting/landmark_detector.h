@@ -1,13 +1,17 @@
 // 68-point landmark detection with dlib's shape predictor (Debian libdlib-data, trained on iBUG 300-W
 // with dlib's own HOG face detector boxes), and the box conventions that connect it to the Haar detector.
 //
-// Box conventions, measured on the shared HELEN crops (see the fitting notes for the numbers):
-//   Haar box (haarcascade_frontalface_alt2, 1.1, 3, 40 px): a square of side ≈ 1.14 × the larger side of
-//     the landmark bounding box, its centre ≈ 0.17 × that side above the landmark box centre.
-//   dlib box (what the predictor was trained on): the Haar box scaled by kDlibFromHaarScale about its
-//     centre and shifted down by kDlibFromHaarShiftY × its side.
+// Box conventions, measured on 300 shared HELEN crops (faces with a single detection; the numbers and
+// the command are in the fitting notes):
+//   Haar box (haarcascade_frontalface_alt2, 1.1, 3, 40 px): a square of side 1.135 × the larger side of
+//     the landmark bounding box, its centre 0.172 × that side above the landmark box centre.
+//   dlib's own HOG detector box (what the predictor was trained on): side 0.943 × the landmark side,
+//     centre 0.094 × above the landmark centre, i.e. 0.83 × the Haar side and 0.07 Haar sides lower.
+//   The mapping used, DlibBoxFromHaarBox: the Haar box scaled by 0.90 about its centre and moved down
+//     by 0.04 × its side — the best of a 6 × 6 grid of scales and shifts by dlib's mean landmark error
+//     (0.0360 against 0.0379 for the raw Haar box; 0.0363 at the HOG geometry itself).
 // A box made from landmarks (re-initialisation from a previous shape) goes through the same Haar
-// convention first, so it matches what the predictor saw in training.
+// convention first, so it matches what the predictor sees after detection.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -21,9 +25,9 @@ namespace gombf {
 
 std::filesystem::path DefaultShapePredictorPath();  // /usr/share/dlib/shape_predictor_68_face_landmarks.dat
 
-// The Haar-to-dlib mapping (measured: see landmark_detector.h's header comment).
-inline constexpr double kDlibFromHaarScale = 1.0;
-inline constexpr double kDlibFromHaarShiftY = 0.0;
+// The Haar-to-dlib mapping (measured: see the comment at the top of this file).
+inline constexpr double kDlibFromHaarScale = 0.90;
+inline constexpr double kDlibFromHaarShiftY = 0.04;
 // The Haar convention relative to the landmark bounding box.
 inline constexpr double kHaarFromLandmarkBoxScale = 1.14;
 inline constexpr double kHaarAboveLandmarkBoxCentre = 0.17;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -419,6 +420,12 @@ double ElapsedSeconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+double ThreadCpuSeconds() {
+  timespec now{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+  return now.tv_sec + 1e-9 * now.tv_nsec;
+}
+
 }  // namespace
 
 void FitOptions::Validate(const LandmarkBasis& basis) const {
@@ -466,6 +473,7 @@ struct Fit2DProblem {
   JointFit Solve(std::span<const Landmarks2D> targets, const PinholeCamera& camera, Eigen::VectorXd identity,
                  std::span<const MotionVector* const> initial) const {
     const auto start_time = std::chrono::steady_clock::now();
+    const double start_cpu = ThreadCpuSeconds();
     camera.Validate();
     GOMBF_CHECK(!targets.empty(), "landmark fit: no frames to fit");
     const auto indices = LandmarkIndices(options.subset);
@@ -584,9 +592,11 @@ struct Fit2DProblem {
     result.summary.residual_px = residual_sum / F;
     result.summary.residual_share = share_sum / F;
     result.summary.seconds = ElapsedSeconds(start_time);
+    result.summary.cpu_seconds = ThreadCpuSeconds() - start_cpu;
     for (auto& fit : result.frames) {
       fit.summary.solver_iterations = solver_iterations;
       fit.summary.seconds = result.summary.seconds / F;
+      fit.summary.cpu_seconds = result.summary.cpu_seconds / F;
       if (F == 1) fit.summary.energy += prior;
     }
     return result;
@@ -625,6 +635,7 @@ JointFit LandmarkFitter::FitJointly(std::span<const Landmarks2D> frames_px, cons
 LandmarkFit LandmarkFitter::Fit3D(const Landmarks3D& landmarks_world, const Landmarks2D& landmarks_px,
                                   const PinholeCamera& camera) const {
   const auto start_time = std::chrono::steady_clock::now();
+  const double start_cpu = ThreadCpuSeconds();
   camera.Validate();
   GOMBF_CHECK(landmarks_world.allFinite(), "landmark fit 3D: the 3D landmarks have non-finite coordinates");
   ValidateTarget2D(landmarks_px, "the 2D landmarks");
@@ -749,6 +760,7 @@ LandmarkFit LandmarkFitter::Fit3D(const Landmarks3D& landmarks_world, const Land
                        options_.identity_weight * identity.head(n_id).cwiseAbs2().cwiseProduct(inverse_variance).sum() +
                        options_.expression_weight * expression.sum();
   fit.summary.seconds = ElapsedSeconds(start_time);
+  fit.summary.cpu_seconds = ThreadCpuSeconds() - start_cpu;
   return fit;
 }
 

@@ -50,7 +50,7 @@ struct FitOptions {
   // faces with known answers it leaves 1.5–10° rotation errors after 3 rounds (see the notes).
   bool refine_pose_jointly = true;
   int max_solver_iterations = 100;     // L-BFGS-B iterations per shape solve
-  double solver_tolerance = 0.1;       // L-BFGS-B: projected-gradient infinity norm, preconditioned variables
+  double solver_tolerance = 0.01;      // L-BFGS-B: projected-gradient infinity norm, preconditioned variables
 
   // Fails naming the field and the reason.
   void Validate(const LandmarkBasis& basis) const;
@@ -64,6 +64,7 @@ struct FitSummary {
   double residual_px = 0;       // mean point distance over the subset, before D, image pixels
   double residual_share = 0;    // residual_px / outer-eye distance of the target landmarks
   double seconds = 0;           // wall time of the fit
+  double cpu_seconds = 0;       // CPU time of the fitting thread (the cost on one core, free of contention)
 };
 
 // One fitted face: identity α, motion P = [δ; θ; t; D], the camera, the contour selection used.

@@ -69,13 +69,13 @@ TEST(LandmarkFit, NoiseFreeSyntheticRecoversPoseAndReprojects) {
     EXPECT_TRUE((fit.motion.expression().array() >= 0).all() && (fit.motion.expression().array() <= 1).all());
     rotation_errors.push_back(rotation_error);
     residuals.push_back(fit.summary.residual_share);
-    times.push_back(fit.summary.seconds);
+    times.push_back(fit.summary.cpu_seconds);
   }
   double mean_residual = 0;
   for (double r : residuals) mean_residual += r / residuals.size();
   EXPECT_LT(mean_residual, 0.005);
   std::sort(times.begin(), times.end());
-  std::printf("noise-free: max rotation error %.3f deg, max residual %.4f eye distances, median time %.2f ms\n",
+  std::printf("noise-free: max rotation error %.3f deg, max residual %.4f eye distances, median CPU time %.2f ms\n",
               *std::max_element(rotation_errors.begin(), rotation_errors.end()),
               *std::max_element(residuals.begin(), residuals.end()), 1e3 * times[times.size() / 2]);
 }

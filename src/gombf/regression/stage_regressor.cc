@@ -28,7 +28,7 @@ int ResolveThreads(int threads) { return threads > 0 ? threads : std::max(1, omp
 
 // Σ over leaves of one fern's row into an accumulator, for each leaf representation.
 template <typename Leaf, typename Accumulator>
-inline void AddRow(const Leaf* __restrict row, Accumulator* __restrict acc, int count) {
+inline __attribute__((always_inline)) void AddRow(const Leaf* __restrict row, Accumulator* __restrict acc, int count) {
   for (int p = 0; p < count; ++p) acc[p] += static_cast<Accumulator>(row[p]);
 }
 
@@ -36,7 +36,7 @@ inline void AddRow(const Leaf* __restrict row, Accumulator* __restrict acc, int 
 // prediction are scattered over the whole table (K·2^F·P values, megabytes), so the adds would
 // otherwise wait on memory.
 template <typename Leaf, typename Accumulator>
-inline void AccumulateLeaves(const StageRegressor& stage, const Leaf* leaves, const uint8_t* pixels,
+inline __attribute__((always_inline)) void AccumulateLeaves(const StageRegressor& stage, const Leaf* leaves, const uint8_t* pixels,
                              Accumulator* acc) {
   constexpr int kGroup = 32;
   constexpr int kAhead = 4;
@@ -60,6 +60,34 @@ inline void AccumulateLeaves(const StageRegressor& stage, const Leaf* leaves, co
       AddRow(rows[g], acc, P);
     }
   }
+}
+
+// The leaf sums compiled twice: for the baseline target and for AVX2, chosen once at run time. Each
+// output is summed over the ferns in the same order either way, so predictions are bit-identical.
+template <typename Leaf, typename Accumulator>
+using AccumulateFunction = void (*)(const StageRegressor&, const Leaf*, const uint8_t*, Accumulator*);
+
+template <typename Leaf, typename Accumulator>
+void AccumulateBaseline(const StageRegressor& stage, const Leaf* leaves, const uint8_t* pixels, Accumulator* acc) {
+  AccumulateLeaves(stage, leaves, pixels, acc);
+}
+
+template <typename Leaf, typename Accumulator>
+__attribute__((target("avx2"))) void AccumulateAvx2(const StageRegressor& stage, const Leaf* leaves,
+                                                    const uint8_t* pixels, Accumulator* acc) {
+  AccumulateLeaves(stage, leaves, pixels, acc);
+}
+
+template <typename Leaf, typename Accumulator>
+AccumulateFunction<Leaf, Accumulator> ChooseAccumulate() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") ? AccumulateAvx2<Leaf, Accumulator> : AccumulateBaseline<Leaf, Accumulator>;
+}
+
+template <typename Leaf, typename Accumulator>
+inline void Accumulate(const StageRegressor& stage, const Leaf* leaves, const uint8_t* pixels, Accumulator* acc) {
+  static const AccumulateFunction<Leaf, Accumulator> function = ChooseAccumulate<Leaf, Accumulator>();
+  function(stage, leaves, pixels, acc);
 }
 
 struct ModuleSpec {
@@ -162,19 +190,19 @@ void StageRegressor::PredictAdd(const uint8_t* pixels, float* delta) const {
   switch (precision_) {
     case LeafPrecision::kFloat32: {
       alignas(64) float acc[kMaxStageOutputs];
-      AccumulateLeaves(*this, leaves_f32_.data(), pixels, acc);
+      Accumulate(*this, leaves_f32_.data(), pixels, acc);
       for (int p = 0; p < P; ++p) delta[p] += acc[p];
       return;
     }
     case LeafPrecision::kInt16: {
       alignas(64) int32_t acc[kMaxStageOutputs];
-      AccumulateLeaves(*this, leaves_i16_.data(), pixels, acc);
+      Accumulate(*this, leaves_i16_.data(), pixels, acc);
       for (int p = 0; p < P; ++p) delta[p] += leaf_scale_[p] * static_cast<float>(acc[p]);
       return;
     }
     case LeafPrecision::kInt8: {
       alignas(64) int32_t acc[kMaxStageOutputs];
-      AccumulateLeaves(*this, leaves_i8_.data(), pixels, acc);
+      Accumulate(*this, leaves_i8_.data(), pixels, acc);
       for (int p = 0; p < P; ++p) delta[p] += leaf_scale_[p] * static_cast<float>(acc[p]);
       return;
     }
@@ -326,6 +354,7 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
   }
   FillRmse(sum_squares, layout, N, local_report.training_rmse_before_global, local_report.modality_rmse_before_global);
 
+  Eigen::VectorXd sum_squares_after = sum_squares;  // ESR and unrefined GoMBF: the ferns' own residual
   if (options.kind == RegressorKind::kGombf && options.global_refit) {
     const auto start = std::chrono::steady_clock::now();
     std::vector<uint8_t> training_leaf;
@@ -335,7 +364,8 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
       module = {};
     }
     fern_detail::ParallelTasks(threads, [&] {
-      leaves = fern_detail::GlobalLeafRefit(training_leaf, K, options.depth, targets, options.ridge_lambda);
+      leaves = fern_detail::GlobalLeafRefit(training_leaf, K, options.depth, targets, options.ridge_lambda,
+                                            &sum_squares_after);
     });
     local_report.seconds_global = SecondsSince(start);
   }
@@ -343,9 +373,7 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
   stage.Quantize(leaves, options.leaf_precision);
 
   if (report) {
-    const Eigen::MatrixXf residual = targets - stage.PredictAll(pixels, threads);
-    Eigen::VectorXd after = residual.cast<double>().colwise().squaredNorm().transpose();
-    FillRmse(after, layout, N, local_report.training_rmse, local_report.modality_rmse);
+    FillRmse(sum_squares_after, layout, N, local_report.training_rmse, local_report.modality_rmse);
     Eigen::VectorXd target_squares = targets.cast<double>().colwise().squaredNorm().transpose();
     double ignored = 0;
     FillRmse(target_squares, layout, N, ignored, local_report.modality_target_rms);

@@ -78,8 +78,11 @@ struct StageTrainingReport {
   double seconds_statistics = 0;  // pixel covariance and feature-major copy (shared by all modules)
   double seconds_ferns = 0;       // learning the (modular) boosted ferns
   double seconds_global = 0;      // the ridge re-fit (GoMBF only)
-  double training_rmse_before_global = 0;  // of the targets, after the ferns alone (float leaves)
-  double training_rmse = 0;                // after the whole stage, with the stored leaf precision
+  // RMSE of the training targets over all P outputs, from the training residuals (float leaves; the
+  // stored int16/int8 rounding is not included, see LeafPrecision): after the ferns alone, and after
+  // the whole stage (= the former for ESR; for GoMBF exact from the ridge system, no extra pass).
+  double training_rmse_before_global = 0;
+  double training_rmse = 0;
   // The same per modality (δ, θ, t, D in kAllModalities order), in the modality's own units.
   std::array<double, 4> modality_rmse_before_global{};
   std::array<double, 4> modality_rmse{};

@@ -63,6 +63,12 @@ double NormalizedError(const std::array<double, 4>& rmse, const std::array<doubl
   return sum / 4;
 }
 
+// RMSE over all outputs by prediction, to check the report's figures (computed without prediction).
+double PredictedRmse(const StageRegressor& stage, const SyntheticFernProblem& problem) {
+  const Eigen::MatrixXd residual = (problem.targets - stage.PredictAll(problem.pixels)).cast<double>();
+  return std::sqrt(residual.squaredNorm() / residual.size());
+}
+
 std::vector<uint8_t> Bytes(const StageRegressor& stage) {
   ByteWriter writer;
   stage.Serialize(writer);
@@ -114,6 +120,11 @@ TEST(StageRegressor, GlobalStepLowersTheErrorOfTheModularFerns) {
               1e-4 * report.training_rmse_before_global);
   EXPECT_GT(report.seconds_global, 0.0);
   EXPECT_EQ(modular_report.seconds_global, 0.0);
+  // The reported errors are what prediction gives on the training samples (float32 leaves).
+  EXPECT_NEAR(report.training_rmse, PredictedRmse(refined, train), 1e-4 * report.training_rmse);
+  EXPECT_NEAR(modular_report.training_rmse, PredictedRmse(modular, train), 1e-4 * modular_report.training_rmse);
+  const auto per_modality = ModalityRmse(refined, train);
+  for (int m = 0; m < 4; ++m) EXPECT_NEAR(report.modality_rmse[m], per_modality[m], 1e-4 * per_modality[m]);
   // Same ferns (same node tests), different leaves.
   ASSERT_EQ(refined.node_tests().size(), modular.node_tests().size());
   EXPECT_EQ(std::memcmp(refined.node_tests().data(), modular.node_tests().data(),
@@ -137,7 +148,11 @@ TEST(StageRegressor, GombfFitsBetterThanEsrAtEqualFernBudget) {
   const StageOptions esr_options = SmallOptions(RegressorKind::kEsr);      // 96 ferns
   ASSERT_EQ(gombf_options.total_ferns(), esr_options.total_ferns());
   const StageRegressor gombf = StageRegressor::Train(train.pixels, train.targets, train.layout, gombf_options, 4);
-  const StageRegressor esr = StageRegressor::Train(train.pixels, train.targets, train.layout, esr_options, 4);
+  StageTrainingReport esr_report;
+  const StageRegressor esr =
+      StageRegressor::Train(train.pixels, train.targets, train.layout, esr_options, 4, &esr_report);
+  EXPECT_NEAR(esr_report.training_rmse, PredictedRmse(esr, train), 1e-4 * esr_report.training_rmse);
+  EXPECT_EQ(esr_report.training_rmse, esr_report.training_rmse_before_global);
   const auto rms = ModalityRms(test);
   const auto gombf_error = ModalityRmse(gombf, test);
   const auto esr_error = ModalityRmse(esr, test);

@@ -430,7 +430,8 @@ void CholeskySolveInPlace(const Eigen::MatrixXd& factor, Eigen::MatrixXd& rhs) {
 }
 
 std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
-                                   const Eigen::MatrixXf& targets, double ridge_lambda) {
+                                   const Eigen::MatrixXf& targets, double ridge_lambda,
+                                   Eigen::VectorXd* residual_sum_squares) {
   const int N = static_cast<int>(targets.rows());
   const int P = static_cast<int>(targets.cols());
   const int K = num_ferns;
@@ -517,7 +518,16 @@ std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, in
   for (int i = 0; i < D; ++i) gram(i, i) += lambda;
   BlockedCholesky(gram, "GoMBF global optimisation (ΦᵀΦ + λI)");
   const double seconds_cholesky = SecondsSince(clock);
+  const Eigen::MatrixXd rhs_copy = residual_sum_squares ? rhs : Eigen::MatrixXd();
   CholeskySolveInPlace(gram, rhs);
+  if (residual_sum_squares) {
+    residual_sum_squares->resize(P);
+    for (int p = 0; p < P; ++p) {
+      const double target_squares = targets.col(p).cast<double>().squaredNorm();
+      (*residual_sum_squares)[p] =
+          std::max(0.0, target_squares - rhs.col(p).dot(rhs_copy.col(p)) - lambda * rhs.col(p).squaredNorm());
+    }
+  }
   spdlog::debug("global refit of {} leaves × {} outputs: ΦᵀΦ {:.2f} s, ΦᵀY {:.2f} s, Cholesky {:.2f} s, solve {:.2f} s",
                 D, P, seconds_gram, seconds_rhs, seconds_cholesky, SecondsSince(clock));
 

@@ -69,9 +69,11 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
 // Eq. 8: re-fits every leaf of the concatenated ferns to all P targets by ridge regression,
 // (ΦᵀΦ + λI) W = ΦᵀY with λ = ridge_lambda · trace(ΦᵀΦ) / (K·2^F). `training_leaf` is K × N (the ferns'
 // training_leaf arrays back to back). Returns W row-major: (K·2^F) × P, i.e. the fern × leaf × output
-// leaf layout.
+// leaf layout. `residual_sum_squares` (P) receives Σ_n (y − Φw)² per output, exactly from the ridge
+// system: with (ΦᵀΦ + λI)W = B, ‖Y − ΦW‖² = ‖Y‖² − ⟨W, B⟩ − λ‖W‖² per column (no pass over the samples).
 std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
-                                   const Eigen::MatrixXf& targets, double ridge_lambda);
+                                   const Eigen::MatrixXf& targets, double ridge_lambda,
+                                   Eigen::VectorXd* residual_sum_squares = nullptr);
 
 // In-place lower Cholesky factorisation A = L Lᵀ of a symmetric positive-definite matrix (only the
 // lower triangle is read), right-looking by blocks with the tile updates spread over tasks. Fails

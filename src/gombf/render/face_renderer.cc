@@ -116,12 +116,9 @@ FaceRenderer::FaceRenderer(const FaceModel& model, const RenderOptions& options)
   vertex_parts_ = VertexPartKinds(model);
   mesh_.triangles = model.triangles;
   adjacency_ = VertexTriangles::Build(model.triangles, model.num_vertices());
-  mesh_.two_sided.assign(model.num_triangles(), 0);
-  for (int t = 0; t < model.num_triangles(); ++t) {
-    const FacePartKind kind = vertex_parts_[model.triangles(0, t)];
-    mesh_.two_sided[t] = kind == FacePartKind::kMouthSocket || kind == FacePartKind::kGumsAndTongue ||
-                         kind == FacePartKind::kTeeth;
-  }
+  // Every ICT part, the mouth socket included, is wound counter-clockwise toward where it is seen from
+  // (the socket's inside faces inward), so ordinary back-face culling is right for all of them: no
+  // per-triangle sidedness is needed.
 }
 
 const RenderMesh& FaceRenderer::Pose(const FaceRenderRequest& request) {

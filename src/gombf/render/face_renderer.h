@@ -69,8 +69,6 @@ class FaceRenderer {
   const RenderMesh& mesh() const { return mesh_; }
   const Eigen::Matrix3Xf& default_albedo() const { return default_albedo_; }
   const std::vector<FacePartKind>& vertex_parts() const { return vertex_parts_; }
-  // Which triangles are drawn two-sided (the inside of the mouth is seen from within its socket).
-  const std::vector<uint8_t>& two_sided() const { return mesh_.two_sided; }
 
  private:
   const FaceModel& model_;

@@ -44,8 +44,8 @@ void RenderMesh::Validate() const {
   GOMBF_CHECK(normals_in_cam.cols() == V, "render mesh: {} normals for {} vertices", normals_in_cam.cols(), V);
   GOMBF_CHECK(triangles.size() == 0 || (triangles.minCoeff() >= 0 && triangles.maxCoeff() < V),
               "render mesh: triangle vertex id out of range [0, {})", V);
-  GOMBF_CHECK(two_sided.empty() || static_cast<Eigen::Index>(two_sided.size()) == triangles.cols(),
-              "render mesh: {} two-sided flags for {} triangles", two_sided.size(), triangles.cols());
+  GOMBF_CHECK(sidedness.empty() || static_cast<Eigen::Index>(sidedness.size()) == triangles.cols(),
+              "render mesh: {} sidedness flags for {} triangles", sidedness.size(), triangles.cols());
   GOMBF_CHECK(draw_mask.empty() || static_cast<Eigen::Index>(draw_mask.size()) == triangles.cols(),
               "render mesh: {} draw-mask flags for {} triangles", draw_mask.size(), triangles.cols());
   GOMBF_CHECK(positions_in_cam.allFinite(), "render mesh: non-finite vertex positions");
@@ -149,8 +149,8 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
     if (area == 0) continue;
     // With y pointing down, a negative area here is counter-clockwise as seen by the camera: front-facing.
     const bool back_facing = area > 0;
-    const bool two_sided = !mesh.two_sided.empty() && mesh.two_sided[t];
-    if (back_facing && cull && !two_sided) continue;
+    const Sidedness side = mesh.sidedness.empty() ? Sidedness::kDefault : mesh.sidedness[t];
+    if (side == Sidedness::kInsideOut ? !back_facing : (back_facing && cull && side != Sidedness::kTwoSided)) continue;
     if (!back_facing) {  // make the screen order positive
       std::swap(s.x[1], s.x[2]);
       std::swap(s.y[1], s.y[2]);
@@ -234,7 +234,30 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
     }
   }
 
-  // 5. Resolve: shade each triangle once per pixel, composite over the background.
+  // 5. Per-vertex shading (ShadingRate::kPerVertex): only vertices of drawn triangles, from the side
+  // they are seen from.
+  const bool per_vertex = options_.shading == ShadingRate::kPerVertex;
+  if (per_vertex) {
+    vertex_use_.assign(V, 0);
+    for (Eigen::Index t = 0; t < T; ++t) {
+      const detail::RasterTriangle& s = setups_[t];
+      if (!s.valid) continue;
+      const uint8_t bit = s.flip_normal ? 2 : 1;
+      for (int k = 0; k < 3; ++k) vertex_use_[mesh.triangles(k, t)] |= bit;
+    }
+    front_radiance_.resize(3, V);
+    back_radiance_.resize(3, V);
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (Eigen::Index v = 0; v < V; ++v) {
+      if (!vertex_use_[v]) continue;
+      const Eigen::Vector3f to_viewer = -mesh.positions_in_cam.col(v).normalized();
+      const Eigen::Vector3f normal = mesh.normals_in_cam.col(v);
+      if (vertex_use_[v] & 1) front_radiance_.col(v) = lighting.Shade(mesh.albedo_rgb.col(v), normal, to_viewer);
+      if (vertex_use_[v] & 2) back_radiance_.col(v) = lighting.Shade(mesh.albedo_rgb.col(v), -normal, to_viewer);
+    }
+  }
+
+  // 6. Resolve: shade each triangle once per pixel, composite over the background.
   const bool have_background = target.color.type() == CV_8UC3 && target.color.cols == W && target.color.rows == H;
   if (!have_background) {
     const cv::Vec3b bg(SrgbByteFromLinear(options_.background_rgb.z()), SrgbByteFromLinear(options_.background_rgb.y()),
@@ -319,6 +342,11 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
         l2 = std::max(l2, 0.0f) * s2.z();
         const float inverse_total = 1.0f / (l0 + l1 + l2);
         const float w0 = l0 * inverse_total, w1 = l1 * inverse_total, w2 = 1.0f - w0 - w1;
+        if (per_vertex) {
+          const Eigen::Matrix3Xf& radiance = setups_[t].flip_normal ? back_radiance_ : front_radiance_;
+          sum += float(group_count[g]) * (w0 * radiance.col(i0) + w1 * radiance.col(i1) + w2 * radiance.col(i2));
+          continue;
+        }
         const Eigen::Vector3f albedo =
             w0 * mesh.albedo_rgb.col(i0) + w1 * mesh.albedo_rgb.col(i1) + w2 * mesh.albedo_rgb.col(i2);
         Eigen::Vector3f normal =

@@ -31,10 +31,15 @@
 namespace gombf {
 
 enum class CullMode { kNone, kBack };
+enum class Sidedness : uint8_t { kDefault = 0, kTwoSided = 1, kInsideOut = 2 };
+// Where lighting is evaluated. Per vertex (then interpolated) is exact enough when triangles are a few
+// pixels, as a face model's are, and several times cheaper; per pixel suits large triangles.
+enum class ShadingRate { kPerVertex, kPerPixel };
 
 struct RenderOptions {
   int supersampling = 2;       // samples per pixel side: 1 (aliased), 2 (4 samples), 3 (9) or 4 (16)
   CullMode cull = CullMode::kBack;
+  ShadingRate shading = ShadingRate::kPerVertex;
   float near_plane_cm = 1.0f;  // triangles with a vertex nearer than this (or behind the camera) are dropped
   int threads = 0;             // 0: OpenMP's default
   // Where the target's colour is not given as a background: linear RGB.
@@ -48,9 +53,11 @@ struct RenderMesh {
   Eigen::Matrix3Xi triangles;         // 3×T vertex ids
   Eigen::Matrix3Xf albedo_rgb;        // 3×V linear RGB in [0, 1]
   Eigen::Matrix3Xf normals_in_cam;    // 3×V unit normals (see ComputeVertexNormals)
-  // Optional, one per triangle: 1 = never culled and shaded from whichever side is seen (the inside of
-  // the mouth, for example). Empty: every triangle follows RenderOptions::cull.
-  std::vector<uint8_t> two_sided;
+  // Optional, one per triangle (empty: every triangle follows RenderOptions::cull):
+  //   kDefault    follows RenderOptions::cull;
+  //   kTwoSided   never culled, shaded from whichever side is seen (teeth, tongue);
+  //   kInsideOut  drawn only from its back, i.e. seen from inside a closed surface (the mouth socket).
+  std::vector<Sidedness> sidedness;
   // Optional, one per triangle: 0 = not drawn (render a region of a mesh without copying it).
   std::vector<uint8_t> draw_mask;
   void Validate() const;
@@ -108,6 +115,8 @@ class Rasterizer {
   RenderOptions options_;
   std::vector<detail::RasterTriangle> setups_;
   std::vector<Eigen::Vector3f> screen_;  // per vertex: x, y (pixels), 1/z
+  std::vector<uint8_t> vertex_use_;       // per vertex: 1 seen from the front, 2 from the back (bits)
+  Eigen::Matrix3Xf front_radiance_, back_radiance_;  // per-vertex shading
   std::vector<std::vector<int>> bins_;
   std::vector<float> sample_inverse_depth_;
   std::vector<int32_t> sample_triangle_;

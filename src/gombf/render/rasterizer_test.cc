@@ -85,10 +85,17 @@ TEST(Rasterizer, BackFacesAreCulledUnlessTwoSided) {
   RenderTarget target;
   culling.Render(mesh, Lighting::Unlit(), camera, target);
   EXPECT_EQ(CoveredArea(target), 0.0);
-  mesh.two_sided = {1};
+  mesh.sidedness = {Sidedness::kTwoSided};
   culling.Render(mesh, Lighting::Unlit(), camera, target);
   EXPECT_GT(CoveredArea(target), 1000.0);
-  mesh.two_sided.clear();
+  mesh.sidedness = {Sidedness::kInsideOut};  // seen from its back: drawn
+  culling.Render(mesh, Lighting::Unlit(), camera, target);
+  EXPECT_GT(CoveredArea(target), 1000.0);
+  std::swap(mesh.triangles(1, 0), mesh.triangles(2, 0));  // facing the camera again: inside-out hides it
+  culling.Render(mesh, Lighting::Unlit(), camera, target);
+  EXPECT_EQ(CoveredArea(target), 0.0);
+  std::swap(mesh.triangles(1, 0), mesh.triangles(2, 0));
+  mesh.sidedness.clear();
   RenderOptions no_cull;
   no_cull.cull = CullMode::kNone;
   Rasterizer drawing_all(no_cull);

@@ -199,9 +199,7 @@ Eigen::Matrix3Xf FaceTransfer::SampleColours(FaceRenderer& renderer, const cv::M
     if (!drawn[v]) continue;
     const Eigen::Vector3f p = mesh.positions_in_cam.col(v);
     if (p.z() <= 0) continue;
-    const bool two_sided = kinds[v] == FacePartKind::kMouthSocket || kinds[v] == FacePartKind::kGumsAndTongue ||
-                           kinds[v] == FacePartKind::kTeeth;
-    if (!two_sided && mesh.normals_in_cam.col(v).dot(p.normalized()) > -0.05f) continue;
+    if (mesh.normals_in_cam.col(v).dot(p.normalized()) > -0.05f) continue;  // faces away from the camera
     const Eigen::Vector2d pixel = camera.Project(Eigen::Vector3d(p.cast<double>()));
     const int x = static_cast<int>(std::lround(pixel.x())), y = static_cast<int>(std::lround(pixel.y()));
     if (x < 0 || y < 0 || x >= camera.width || y >= camera.height) continue;

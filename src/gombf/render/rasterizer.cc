@@ -139,9 +139,10 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
       const double sx = (double(screen_[ids[k]].x()) + 0.5) * S - 0.5;
       const double sy = (double(screen_[ids[k]].y()) + 0.5) * S - 0.5;
       if (!(std::abs(sx) < kGuardBandSamples && std::abs(sy) < kGuardBandSamples)) usable = false;
-      if (usable) {
-        s.x[k] = std::llround(sx * kSubOne);
-        s.y[k] = std::llround(sy * kSubOne);
+      if (usable) {  // round half away from zero (inline, unlike llround's libm call)
+        const double fx = sx * kSubOne, fy = sy * kSubOne;
+        s.x[k] = static_cast<int64_t>(fx >= 0 ? fx + 0.5 : fx - 0.5);
+        s.y[k] = static_cast<int64_t>(fy >= 0 ? fy + 0.5 : fy - 0.5);
       }
     }
     if (!usable) continue;
@@ -270,6 +271,8 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
   target.triangle_id.create(H, W, CV_32S);
   const int samples_per_pixel = S * S;
   const float inverse_samples = 1.0f / samples_per_pixel;
+  float sample_offset[4];  // sample centres within the pixel, pixel units from its centre
+  for (int a = 0; a < S; ++a) sample_offset[a] = (a + 0.5f) / S - 0.5f;
 #pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
   for (int y = 0; y < H; ++y) {
     auto* color_row = target.color.ptr<cv::Vec3b>(y);
@@ -312,8 +315,8 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
             ++groups;
           }
           ++group_count[g];
-          group_sx[g] += (a + 0.5f) / S - 0.5f;
-          group_sy[g] += (b + 0.5f) / S - 0.5f;
+          group_sx[g] += sample_offset[a];
+          group_sy[g] += sample_offset[b];
         }
       }
       coverage_row[x] = static_cast<uint8_t>((covered * 255 + samples_per_pixel / 2) / samples_per_pixel);

@@ -181,20 +181,16 @@ float SrgbFromLinear(float linear) {
 }
 
 namespace {
-constexpr int kSrgbTableSize = 4096;
 // Built at load time, so the per-pixel lookup has no initialisation guard.
-const std::vector<uint8_t> kSrgbTable = [] {
-  std::vector<uint8_t> t(kSrgbTableSize + 1);
-  for (int i = 0; i <= kSrgbTableSize; ++i)
-    t[i] = static_cast<uint8_t>(std::lround(255.0f * SrgbFromLinear(static_cast<float>(i) / kSrgbTableSize)));
+const std::vector<uint8_t> kSrgbTableStorage = [] {
+  std::vector<uint8_t> t(detail::kSrgbTableSize + 1);
+  for (int i = 0; i <= detail::kSrgbTableSize; ++i)
+    t[i] = static_cast<uint8_t>(std::lround(255.0f * SrgbFromLinear(static_cast<float>(i) / detail::kSrgbTableSize)));
   return t;
 }();
 }  // namespace
 
-uint8_t SrgbByteFromLinear(float linear) {
-  const float clamped = std::clamp(linear, 0.0f, 1.0f);
-  return kSrgbTable[static_cast<int>(clamped * kSrgbTableSize + 0.5f)];
-}
+const uint8_t* const detail::kSrgbTable = kSrgbTableStorage.data();
 
 float LinearFromSrgbByte(uint8_t srgb) {
   static const std::array<float, 256> table = [] {

@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include <array>
+#include <cstdint>
 #include <string>
 
 namespace gombf {
@@ -94,8 +95,15 @@ struct Lighting {
 // sRGB transfer functions on [0, 1] (values outside are clamped).
 float LinearFromSrgb(float srgb);
 float SrgbFromLinear(float linear);
-// Linear [0, 1] → sRGB byte through a 4096-entry table (the rasteriser's resolve step).
-uint8_t SrgbByteFromLinear(float linear);
+// Linear [0, 1] → sRGB byte through a 4096-entry table (the rasteriser's resolve step; inline).
+namespace detail {
+inline constexpr int kSrgbTableSize = 4096;
+extern const uint8_t* const kSrgbTable;  // kSrgbTableSize + 1 entries
+}  // namespace detail
+inline uint8_t SrgbByteFromLinear(float linear) {
+  const float clamped = linear < 0.0f ? 0.0f : (linear > 1.0f ? 1.0f : linear);
+  return detail::kSrgbTable[static_cast<int>(clamped * detail::kSrgbTableSize + 0.5f)];
+}
 // sRGB byte → linear, exact table.
 float LinearFromSrgbByte(uint8_t srgb);
 

@@ -59,9 +59,16 @@ part_lines() {
     /"(decode|regression|init|writing|overlay|steady)": \{/ { gsub(/[":{ ]/, "", $1); part=$1 }
     part && /"fps"/ { gsub(/[",]/, "", $2); fps[part]=$2 }
     part && /"frames"/ { gsub(/[",]/, "", $2); n[part]=$2 }
-    part && /"ms_per_frame"/ { gsub(/[",]/, "", $2); ms[part]=$2 }
+    part && /"ms_per_frame"/ && !/cpu/ { gsub(/[",]/, "", $2); ms[part]=$2 }
+    part && /"cpu_ms_per_frame"/ { gsub(/[",]/, "", $2); cpu[part]=$2 }
     part && /\}/ { order[++k]=part; part="" }
-    END { for (i = 1; i <= k; i++) { p = order[i]; printf "%-11s %8.3f ms/frame %9.1f fps  (%s frames)\n", p, ms[p], fps[p], n[p] } }
+    END {
+      for (i = 1; i <= k; i++) { p = order[i]; printf "%-11s %8.3f ms/frame %9.1f fps   cpu %7.3f ms/frame  (%s frames)\n", p, ms[p], fps[p], cpu[p], n[p] }
+      # Load-independent estimate: the decoder thread and the main thread each need their CPU time per
+      # frame; on two free cores the slower of them sets the rate.
+      main = cpu["steady"]; dec = cpu["decode"]; bound = main > dec ? main : dec
+      if (bound > 0) printf "cpu-bound estimate on 2 free cores: %.1f fps (main thread %.3f ms, decoder %.3f ms per frame)\n", 1000 / bound, main, dec
+    }
   ' "$summary"
 }
 echo "== gombf track speed: $(basename "$video"), L = $starts, $(nproc) cores =="

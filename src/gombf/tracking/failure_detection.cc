@@ -170,6 +170,14 @@ double AppearanceModel::Correlation(const cv::Mat& patch) const {
   return dot / norms;
 }
 
+void AppearanceModel::Reset() {
+  has_layout_ = false;
+  mask_.release();
+  sum_.release();
+  mean_.release();
+  learned_ = 0;
+}
+
 void AppearanceModel::Learn(const cv::Mat& patch) {
   if (!learning()) return;
   if (sum_.empty()) sum_ = cv::Mat::zeros(patch.size(), CV_32F);

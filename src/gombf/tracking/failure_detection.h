@@ -76,6 +76,8 @@ class AppearanceModel {
   // Adds a patch to the mean until appearance_learning_frames have been added.
   void Learn(const cv::Mat& patch);
   bool learning() const { return learned_ < options_.appearance_learning_frames; }
+  // Forgets the layout and the mean (after a false start: the face it learnt may not have been one).
+  void Reset();
   bool has_mean() const { return learned_ > 0; }
   int frames_learned() const { return learned_; }
 

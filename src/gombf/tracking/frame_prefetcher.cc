@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "gombf/core/error.h"
+#include "gombf/tracking/frame_result.h"
 
 namespace gombf {
 
@@ -32,15 +33,18 @@ void FramePrefetcher::Run() {
     bool got = false;
     std::exception_ptr error;
     const auto start = std::chrono::steady_clock::now();
+    const double cpu_start = ThreadCpuSeconds();
     try {
       got = source_.Next(frame);
     } catch (...) {
       error = std::current_exception();
     }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double cpu_seconds = ThreadCpuSeconds() - cpu_start;
     {
       std::lock_guard lock(mutex_);
       decode_seconds_ += seconds;
+      decode_cpu_seconds_ += cpu_seconds;
       if (got) {
         ++decoded_;
         queue_.push_back(std::move(frame));
@@ -71,6 +75,11 @@ bool FramePrefetcher::Next(Frame& frame) {
 double FramePrefetcher::decode_seconds() const {
   std::lock_guard lock(mutex_);
   return decode_seconds_;
+}
+
+double FramePrefetcher::decode_cpu_seconds() const {
+  std::lock_guard lock(mutex_);
+  return decode_cpu_seconds_;
 }
 
 int64_t FramePrefetcher::decoded_frames() const {

@@ -29,6 +29,7 @@ class FramePrefetcher {
   bool Next(Frame& frame);
   // Seconds the decoder thread spent inside FrameSource::Next, and frames it produced.
   double decode_seconds() const;
+  double decode_cpu_seconds() const;  // CPU time of the decoder thread
   int64_t decoded_frames() const;
 
  private:
@@ -42,6 +43,7 @@ class FramePrefetcher {
   bool stopping_ = false;   // the consumer is gone
   std::exception_ptr error_;
   double decode_seconds_ = 0;
+  double decode_cpu_seconds_ = 0;
   int64_t decoded_ = 0;
   std::thread thread_;
 };

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <ctime>
+
 namespace gombf {
 
 std::string_view ResultOriginName(ResultOrigin source) {
@@ -13,10 +15,17 @@ std::string_view ResultOriginName(ResultOrigin source) {
   return "none";
 }
 
+double ThreadCpuSeconds() {
+  timespec now{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+  return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
+}
+
 namespace {
 nlohmann::json PartJson(const PartTiming& part) {
-  return {{"seconds", part.seconds}, {"frames", part.frames}, {"ms_per_frame", part.ms_per_frame()},
-          {"fps", part.fps()}};
+  return {{"seconds", part.seconds},        {"cpu_seconds", part.cpu_seconds},
+          {"frames", part.frames},          {"ms_per_frame", part.ms_per_frame()},
+          {"cpu_ms_per_frame", part.cpu_ms_per_frame()}, {"fps", part.fps()}};
 }
 }  // namespace
 
@@ -28,6 +37,7 @@ nlohmann::json SummaryToJson(const TrackingSummary& s) {
           {"reinitialisations", s.reinitialisations},
           {"detection_attempts", s.detection_attempts},
           {"losses", s.losses},
+          {"false_starts", s.false_starts},
           {"interrupted", s.interrupted},
           {"wall_seconds", s.wall_seconds},
           {"overall_fps", s.wall_seconds > 0 ? s.frames / s.wall_seconds : 0.0},
@@ -43,15 +53,16 @@ nlohmann::json SummaryToJson(const TrackingSummary& s) {
 
 std::string FormatSummary(const TrackingSummary& s) {
   std::string text = fmt::format(
-      "frames {}, tracked {} ({:.1f}%), initialised {}, re-initialisations {}, detector calls {}, losses {}{}\n",
+      "frames {}, tracked {} ({:.1f}%), initialised {}, re-initialisations {}, detector calls {}, losses {} "
+      "(false starts {}){}\n",
       s.frames, s.tracked, 100.0 * s.share_tracked(), s.initialised_frames, s.reinitialisations,
-      s.detection_attempts, s.losses, s.interrupted ? " (interrupted)" : "");
+      s.detection_attempts, s.losses, s.false_starts, s.interrupted ? " (interrupted)" : "");
   text += fmt::format("wall {:.2f} s: {:.1f} fps overall, {:.1f} fps steady (initialisation frames aside)\n",
                       s.wall_seconds, s.wall_seconds > 0 ? s.frames / s.wall_seconds : 0.0, s.steady_fps());
   auto line = [&](const char* name, const PartTiming& p) {
     if (p.frames == 0) return;
-    text += fmt::format("  {:<10} {:7.3f} ms/frame  {:8.1f} fps  ({} frames, {:.2f} s)\n", name, p.ms_per_frame(),
-                        p.fps(), p.frames, p.seconds);
+    text += fmt::format("  {:<10} {:7.3f} ms/frame  {:8.1f} fps  (cpu {:6.3f} ms/frame; {} frames, {:.2f} s)\n", name,
+                        p.ms_per_frame(), p.fps(), p.cpu_ms_per_frame(), p.frames, p.seconds);
   };
   line("decode", s.decode);
   line("regression", s.regression);

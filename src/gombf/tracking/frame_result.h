@@ -32,11 +32,19 @@ struct FrameResult {
   LandmarkSelection selection{};
 };
 
-// Wall time spent in one part of the loop and how many frames went through it.
+// Wall time spent in one part of the loop, CPU time of the thread that ran it, and how many frames went
+// through it. On a shared machine the wall time includes waiting for a core; the CPU time is the cost
+// itself (for the regression it counts the calling thread only, so it is the full cost with --threads 1).
 struct PartTiming {
   double seconds = 0;
+  double cpu_seconds = 0;
   int64_t frames = 0;
-  void Add(double s) { seconds += s; ++frames; }
+  void Add(double wall, double cpu = 0) {
+    seconds += wall;
+    cpu_seconds += cpu;
+    ++frames;
+  }
+  double cpu_ms_per_frame() const { return frames > 0 ? 1000.0 * cpu_seconds / frames : 0.0; }
   // Frames per second of this part alone (0 when unused).
   double fps() const { return seconds > 0 ? frames / seconds : 0.0; }
   double ms_per_frame() const { return frames > 0 ? 1000.0 * seconds / frames : 0.0; }
@@ -49,6 +57,8 @@ struct TrackingSummary {
   int64_t reinitialisations = 0;  // successful initialisations after the first
   int64_t detection_attempts = 0;  // initializer calls (found or not)
   int64_t losses = 0;             // times the tracker went from tracking to lost
+  int64_t false_starts = 0;       // losses soon after an initialisation, before the mean face patch was
+                                  // complete: appearance (and an identity from that start) discarded
   bool interrupted = false;
   double wall_seconds = 0;        // the whole loop
   // Parts of the loop. `regression` is the per-frame tracking (neighbours, L cascades, mean, contour,
@@ -61,6 +71,9 @@ struct TrackingSummary {
   double steady_fps() const { return steady.fps(); }
   double share_tracked() const { return frames > 0 ? static_cast<double>(tracked) / frames : 0.0; }
 };
+
+// CPU time of the calling thread, seconds (CLOCK_THREAD_CPUTIME_ID).
+double ThreadCpuSeconds();
 
 nlohmann::json SummaryToJson(const TrackingSummary& summary);
 // A few human-readable lines (printed at the end of `gombf track`).

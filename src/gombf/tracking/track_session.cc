@@ -90,6 +90,7 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
   std::exception_ptr source_error;
   const auto loop_start = Clock::now();
   auto frame_start = loop_start;
+  double frame_cpu_start = ThreadCpuSeconds();
   double recent_fps = -1;
   Frame frame;
   for (;;) {
@@ -106,13 +107,15 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
     const bool initialiser_ran = tracker.summary().detection_attempts != attempts_before;
 
     const auto write_start = Clock::now();
+    const double write_cpu_start = ThreadCpuSeconds();
     if (!identity_written && tracker.identity_final()) {
       outputs.WriteIdentity(tracker.identity(), tracker.camera(), options.tracker_file, tracker.identity_frames());
       identity_written = true;
     }
     outputs.WriteFrame(result, tracker.identity());
     const auto write_end = Clock::now();
-    tracker.summary().writing.Add(SecondsBetween(write_start, write_end));
+    const double write_cpu_end = ThreadCpuSeconds();
+    tracker.summary().writing.Add(SecondsBetween(write_start, write_end), write_cpu_end - write_cpu_start);
 
     if (overlay) {
       cv::Mat drawn = frame.image_bgr;  // the frame is ours: draw in place
@@ -134,12 +137,14 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
           tracker.summary().interrupted = true;
         }
       }
-      tracker.summary().overlay.Add(SecondsBetween(write_end, Clock::now()));
+      tracker.summary().overlay.Add(SecondsBetween(write_end, Clock::now()), ThreadCpuSeconds() - write_cpu_end);
     }
     const auto frame_end = Clock::now();
     const double frame_seconds = SecondsBetween(frame_start, frame_end);
     frame_start = frame_end;
-    if (!initialiser_ran) tracker.summary().steady.Add(frame_seconds);
+    const double frame_cpu_end = ThreadCpuSeconds();
+    if (!initialiser_ran) tracker.summary().steady.Add(frame_seconds, frame_cpu_end - frame_cpu_start);
+    frame_cpu_start = frame_cpu_end;
     recent_fps = recent_fps < 0 ? 1.0 / std::max(frame_seconds, 1e-6)
                                 : 0.9 * recent_fps + 0.1 / std::max(frame_seconds, 1e-6);
     if (progress) progress->Advance();
@@ -150,6 +155,7 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
   TrackingSummary summary = tracker.summary();
   summary.wall_seconds = SecondsBetween(loop_start, Clock::now());
   summary.decode.seconds = prefetcher.decode_seconds();
+  summary.decode.cpu_seconds = prefetcher.decode_cpu_seconds();
   summary.decode.frames = prefetcher.decoded_frames();
   if (overlay_writer.isOpened()) overlay_writer.release();
   if (options.show) cv::destroyWindow(window);

@@ -87,6 +87,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
   ++summary_.frames;
 
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = ThreadCpuSeconds();
   cv::Mat grey;
   if (image.channels() == 3)
     cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
@@ -106,19 +107,34 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
       spdlog::debug("frame {}: lost ({})", result.frame_number, result.failure_reason);
       tracking_ = false;
       ++summary_.losses;
+      if (appearance_.learning() && track_length_ <= 2 * options_.failure.appearance_learning_frames) {
+        ++summary_.false_starts;
+        appearance_.Reset();
+        if (identity_from_current_track_) {
+          has_identity_ = false;
+          identity_final_ = false;
+          identity_frame_numbers_.clear();
+          identity_landmarks_.clear();
+        }
+        spdlog::debug("frame {}: false start after {} frames; appearance{} discarded", result.frame_number,
+                      track_length_, identity_from_current_track_ ? " and identity" : "");
+      }
       attempted_ = false;  // re-detect on this very frame
     }
-    summary_.regression.Add(SecondsSince(start));
+    summary_.regression.Add(SecondsSince(start), ThreadCpuSeconds() - cpu_start);
   }
   if (!tracking_) {
     const bool due = !attempted_ || frames_since_attempt_ >= options_.redetect_interval;
     if (due) {
       const auto init_start = std::chrono::steady_clock::now();
+      const double init_cpu_start = ThreadCpuSeconds();
       attempted_ = true;
       frames_since_attempt_ = 0;
       const bool was_identified = has_identity_;
       FrameResult candidate = result;
       if (Initialise(image, grey, candidate)) {
+        track_length_ = 0;
+        identity_from_current_track_ = !was_identified;
         result = candidate;
         result.success = true;
         result.source = ResultOrigin::kInitialised;
@@ -128,7 +144,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
       } else if (!result.confidence_known) {
         result = candidate;  // keep the initializer's reason (and a rejected candidate's confidence)
       }
-      summary_.init.Add(SecondsSince(init_start));
+      summary_.init.Add(SecondsSince(init_start), ThreadCpuSeconds() - init_cpu_start);
     } else if (result.failure_reason.empty()) {
       result.failure_reason = fmt::format("lost (next face detection within {} frames)",
                                           options_.redetect_interval - frames_since_attempt_);
@@ -218,7 +234,9 @@ bool FaceTracker::Initialise(const cv::Mat& image, const cv::Mat& grey, FrameRes
       SanityProblem(result.motion, result.landmarks_px, camera_.width, camera_.height, options_.failure);
   result.parts.sane = problem.empty();
   result.parts.insane_reason = problem;
-  if (result.parts.sane) ScoreAppearance(grey, result);
+  // A detection is judged by appearance only against a complete mean patch: a partial one may come
+  // from a false start.
+  if (result.parts.sane && !appearance_.learning()) ScoreAppearance(grey, result);
   CombineConfidence(result.parts, options_.failure);
   result.confidence = result.parts.confidence;
   result.confidence_known = true;
@@ -234,6 +252,7 @@ bool FaceTracker::Initialise(const cv::Mat& image, const cv::Mat& grey, FrameRes
 
 void FaceTracker::Accept(const cv::Mat& grey, FrameResult& result) {
   tracking_ = true;
+  ++track_length_;
   previous_ = result.motion;
   // Teach the mean face patch with frames the starts agree on (and the initializer's own frames).
   if (appearance_.learning() &&

@@ -14,6 +14,10 @@
 // The first frame is LOST: the first initialisation fixes α (identity) for the video, optionally
 // refined over the first `identity_frames` tracked frames by a joint fit; every re-initialisation
 // keeps α and fits δ, θ, t, D only.
+// False starts: a track lost before the video's mean face patch is complete (within 2 × its learning
+// frames of the initialisation) may have started on something that was not the face (a Haar false
+// positive, a reflection). Its mean patch is discarded, and so is α if that track produced it, so
+// the next detection starts afresh instead of being judged against a wrong face.
 //
 // Named FaceTracker because gombf::Tracker is the trained model in regression/tracker_file.h.
 #pragma once
@@ -116,6 +120,8 @@ class FaceTracker {
   std::unique_ptr<ExpressionNeighbourIndex> neighbours_;
 
   bool tracking_ = false;
+  int64_t track_length_ = 0;             // frames accepted since the current track's initialisation
+  bool identity_from_current_track_ = false;
   MotionVector previous_;
   int64_t frames_since_attempt_ = 0;
   bool attempted_ = false;

@@ -49,7 +49,7 @@ TEST(FaceTracker, TracksASmoothProceduralVideoAfterOneInitialisation) {
   EXPECT_EQ(run.summary.detection_attempts, 1);
   EXPECT_EQ(run.summary.reinitialisations, 0);
   EXPECT_EQ(run.results[0].source, ResultOrigin::kInitialised);
-  double error_sum = 0, rotation_sum = 0;
+  double error_sum = 0, rotation_sum = 0, expression_sum = 0;
   for (int i = 1; i < 40; ++i) {
     const FrameResult& r = run.results[i];
     ASSERT_TRUE(r.success) << "frame " << i + 1 << ": " << r.failure_reason;
@@ -58,12 +58,17 @@ TEST(FaceTracker, TracksASmoothProceduralVideoAfterOneInitialisation) {
     EXPECT_GE(r.confidence, 0.3);
     error_sum += NormalizedLandmarkError(r.landmarks_px, video.truth_landmarks[i]);
     rotation_sum += Degrees(RotationAngleBetween(r.motion.R_cam_from_model(), video.truth[i].R_cam_from_model()));
+    expression_sum += (r.motion.expression() - video.truth[i].expression()).cwiseAbs().mean();
   }
-  const double mean_error = error_sum / 39, mean_rotation = rotation_sum / 39;
+  const double mean_error = error_sum / 39, mean_rotation = rotation_sum / 39, mean_expression = expression_sum / 39;
+  RecordProperty("mean_expression_error", std::to_string(mean_expression));
   RecordProperty("mean_landmark_error", std::to_string(mean_error));
   RecordProperty("mean_rotation_error_deg", std::to_string(mean_rotation));
   EXPECT_LT(mean_error, 0.08);
   EXPECT_LT(mean_rotation, 6.0);
+  // The truth is 0.5 + 0.45·sin(…): answering a constant 0.5 would be 0.29 off on average. Measured
+  // 0.17 with this tiny tracker (60 procedural images; blinks and brows barely change its pixels).
+  EXPECT_LT(mean_expression, 0.22);
 }
 
 TEST(FaceTracker, AFaceThatLeavesIsMarkedLostAndReinitialisedWhenItReturns) {
@@ -109,6 +114,45 @@ TEST(FaceTracker, AVideoWithoutAFaceHasNoTrackedFrame) {
   }
   EXPECT_EQ(run.summary.tracked, 0);
   EXPECT_EQ(run.summary.detection_attempts, 4);  // frames 1, 6, 11, 16
+}
+
+TEST(FaceTracker, AFalseStartOnTheBackgroundIsDiscardedAndTheRealFaceTracked) {
+  const Fixture& f = Shared();
+  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 40, 256, 192, 6);
+  int current = 0, calls = 0;
+  const FrameInitializer truth = detail::GroundTruthInitializer(video, f.fitter, &current);
+  // The first detection is a false positive: a "face" fitted to landmarks on the background.
+  const FrameInitializer fooled = [&](const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
+                                      const Eigen::VectorXd* identity) -> std::optional<Initialization> {
+    if (calls++ > 0) return truth(bgr, grey, camera, identity);
+    Landmarks2D wrong = video.truth_landmarks[current];
+    wrong.row(0).array() += wrong.row(0).maxCoeff() > 128 ? -110.0 : 110.0;
+    Initialization init;
+    init.fit = f.fitter.Fit(wrong, camera);
+    init.detected_px = wrong;
+    return init;
+  };
+  TrackerOptions options;
+  options.redetect_interval = 3;
+  FaceTracker tracker(f.model, f.basis, f.trained, fooled, options);
+  std::vector<FrameResult> results;
+  for (current = 0; current < 40; ++current) results.push_back(tracker.Track(video.frames_bgr[current], 40.0 * current));
+  EXPECT_EQ(tracker.summary().false_starts, 1);
+  EXPECT_GE(calls, 2);
+  // From the second detection on, the real face is tracked to the end, and α is the real one.
+  int first_real = -1;
+  for (int i = 1; i < 40; ++i)
+    if (results[i].success && results[i].source == ResultOrigin::kInitialised) {
+      first_real = i;
+      break;
+    }
+  ASSERT_GT(first_real, 0);
+  EXPECT_LE(first_real, 12);
+  for (int i = first_real; i < 40; ++i) {
+    ASSERT_TRUE(results[i].success) << "frame " << i + 1 << ": " << results[i].failure_reason;
+    EXPECT_LT(NormalizedLandmarkError(results[i].landmarks_px, video.truth_landmarks[i]), 0.1) << "frame " << i + 1;
+  }
+  EXPECT_EQ(tracker.identity_frames(), std::vector<int64_t>{first_real + 1});
 }
 
 TEST(FaceTracker, OptionsAndInputsAreValidated) {

@@ -93,6 +93,67 @@ void WriteConvergencePlot(const std::filesystem::path& png, const std::vector<St
   WriteLinePlot(png, plot);
 }
 
+
+// Reads the stage, train and validation mean error columns of a `gombf train --log` CSV.
+struct LoggedCurve {
+  std::vector<double> stage, train, validation;
+};
+
+LoggedCurve ReadLogCsv(const std::filesystem::path& path) {
+  const std::vector<uint8_t> bytes = ReadFileBytes(path);
+  std::stringstream text(std::string(bytes.begin(), bytes.end()));
+  std::string line;
+  GOMBF_CHECK(std::getline(text, line) && line.rfind("stage,train_error_mean,", 0) == 0,
+              "{}: not a `gombf train --log` CSV (the header must start with stage,train_error_mean,)", path.string());
+  LoggedCurve curve;
+  int line_number = 1;
+  while (std::getline(text, line)) {
+    ++line_number;
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream row(line);
+    std::string cell;
+    while (std::getline(row, cell, ',')) cells.push_back(cell);
+    GOMBF_CHECK(cells.size() >= 4, "{} line {}: {} columns, expected at least 4", path.string(), line_number,
+                cells.size());
+    const auto number = [&](const std::string& value) {
+      if (value.empty()) return std::numeric_limits<double>::quiet_NaN();
+      try {
+        return std::stod(value);
+      } catch (const std::exception&) {
+        Fail("{} line {}: \"{}\" is not a number", path.string(), line_number, value);
+      }
+    };
+    curve.stage.push_back(number(cells[0]));
+    curve.train.push_back(number(cells[1]));
+    curve.validation.push_back(number(cells[3]));
+  }
+  GOMBF_CHECK(!curve.stage.empty(), "{}: no stages logged", path.string());
+  return curve;
+}
+
+void PlotLogs(const std::vector<std::string>& logs, std::vector<std::string> labels, const std::string& png) {
+  GOMBF_CHECK(labels.empty() || labels.size() == logs.size(), "train-plot: {} labels for {} logs", labels.size(),
+              logs.size());
+  LinePlot plot;
+  plot.title = "Training convergence (paper Fig. 5)";
+  plot.x_label = "stage";
+  plot.y_label = "landmark error (mean, / outer-eye distance)";
+  plot.markers = true;
+  plot.integer_x_ticks = true;
+  plot.legend = "top right";
+  for (size_t i = 0; i < logs.size(); ++i) {
+    const LoggedCurve curve = ReadLogCsv(logs[i]);
+    const std::string label = labels.empty() ? std::filesystem::path(logs[i]).stem().string() : labels[i];
+    plot.series.push_back({label + " training", curve.stage, curve.train});
+    bool any_validation = false;
+    for (double v : curve.validation) any_validation |= std::isfinite(v);
+    if (any_validation) plot.series.push_back({label + " validation", curve.stage, curve.validation});
+  }
+  WriteLinePlot(png, plot);
+  fmt::print("wrote {}\n", png);
+}
+
 void RunTrain(const TrainArguments& args) {
   const RegressorKind kind = ParseRegressorKind(args.regressor);
   if (args.threads > 0) omp_set_num_threads(args.threads);
@@ -215,6 +276,15 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   train->add_option("--max-images", args->max_images, "Use only the first N training images")
       ->check(CLI::NonNegativeNumber);
   train->callback([args] { RunTrain(*args); });
+
+  auto logs = std::make_shared<std::vector<std::string>>();
+  auto labels = std::make_shared<std::vector<std::string>>();
+  auto png = std::make_shared<std::string>();
+  CLI::App* plot = app.add_subcommand("train-plot", "Plot the convergence of one or more `gombf train --log` CSVs");
+  plot->add_option("--log", *logs, "A per-stage CSV from gombf train (repeat for several runs)")->required();
+  plot->add_option("--label", *labels, "Legend name of each --log, in order (default: file names)");
+  plot->add_option("--out", *png, "Output PNG")->required();
+  plot->callback([=] { PlotLogs(*logs, *labels, *png); });
 });
 
 }  // namespace

@@ -60,6 +60,15 @@ TEST(TrainCommand, TrainsLogsPlotsAndRefusesAnotherModel) {
   EXPECT_EQ(csv.rfind("stage,train_error_mean,", 0), 0u) << csv;
   EXPECT_GT(std::filesystem::file_size(dir / "convergence.png"), 1000u);
 
+  const CliRun plot = RunCli(fmt::format("train-plot --log {0} --log {0} --label a --label b --out {1}",
+                                         (dir / "stages.csv").string(), (dir / "both.png").string()));
+  EXPECT_EQ(plot.status, 0) << plot.output;
+  EXPECT_GT(std::filesystem::file_size(dir / "both.png"), 1000u);
+  const CliRun bad_plot = RunCli(fmt::format("train-plot --log {} --out {}", (dir / "face.gfm").string(),
+                                             (dir / "bad.png").string()));
+  EXPECT_EQ(bad_plot.status, 1) << bad_plot.output;
+  EXPECT_NE(bad_plot.output.find("not a `gombf train --log` CSV"), std::string::npos) << bad_plot.output;
+
   const CliRun again = RunCli(common + " --resume");
   EXPECT_EQ(again.status, 0) << again.output;
   EXPECT_NE(again.output.find("nothing to resume"), std::string::npos) << again.output;

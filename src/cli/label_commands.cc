@@ -11,6 +11,7 @@
 #include "gombf/core/progress.h"
 #include "gombf/fitting/initializer.h"
 #include "gombf/fitting/labeling.h"
+#include "gombf/io/frame_source.h"
 #include "gombf/io/image_io.h"
 #include "gombf/io/pts.h"
 #include "gombf/io/training_set.h"
@@ -71,15 +72,43 @@ void AddFitOptions(CLI::App* command, FitArgs& args) {
 }
 
 struct LabelArgs {
-  std::string model, images, out, overlay, source_name;
+  std::string model, images, out, overlay, source_name, frames_dir;
   bool detect = false, mat = false, quiet = false;
-  int threads = 0, limit = 0, sheet = 24;
+  int threads = 0, limit = 0, sheet = 24, every = 1;
   uint64_t seed = 1;
   FitArgs fit;
 };
 
-void RunLabel(const LabelArgs& args) {
-  GOMBF_CHECK(!(args.detect && args.mat), "label: --detect and --mat exclude each other");
+// A video given as --images: every Nth frame is written as a JPEG (the .gds refers to image files) and
+// the frames are labelled by detection.
+std::filesystem::path ExtractVideoFrames(const LabelArgs& args) {
+  GOMBF_CHECK(args.every >= 1, "label: --every {} must be >= 1", args.every);
+  const std::filesystem::path dir =
+      args.frames_dir.empty() ? std::filesystem::path(args.out).replace_extension(".frames")
+                              : std::filesystem::path(args.frames_dir);
+  auto source = OpenVideoFile(args.images);
+  Frame frame;
+  int written = 0;
+  while (source->Next(frame) && !InterruptRequested()) {
+    if (frame.index % args.every != 0) continue;
+    if (args.limit > 0 && written >= args.limit) break;
+    WriteImage(dir / fmt::format("frame_{:06d}.jpg", frame.index), frame.image_bgr, 95);
+    ++written;
+  }
+  GOMBF_CHECK(written > 0, "label: no frames read from {}", args.images);
+  fmt::print("extracted {} frames of {} into {}\n", written, source->Description(), dir.string());
+  return dir;
+}
+
+void RunLabel(const LabelArgs& input) {
+  GOMBF_CHECK(!(input.detect && input.mat), "label: --detect and --mat exclude each other");
+  LabelArgs args = input;
+  if (std::filesystem::is_regular_file(args.images)) {
+    GOMBF_CHECK(!args.mat, "label: --mat needs a folder of .mat files, {} is a file", args.images);
+    if (args.source_name.empty()) args.source_name = std::filesystem::path(args.images).stem().string();
+    args.images = ExtractVideoFrames(args).string();
+    args.detect = true;
+  }
   const FaceModel model = ReadFaceModel(args.model);
   const LandmarkBasis basis(model);
   LabelOptions options;
@@ -172,7 +201,11 @@ const CommandRegistration registration(40, [](CLI::App& app) {
   CLI::App* command = app.add_subcommand(
       "label", "Label real face images (human .pts, .mat 3D labels, or Haar+dlib) by fitting the face model: a .gds set");
   command->add_option("--model", label->model, "Face model .gfm")->required();
-  command->add_option("--images", label->images, "Folder of images (searched recursively)")->required();
+  command->add_option("--images", label->images,
+                      "Folder of images (searched recursively), or a video file (frames labelled by detection)")
+      ->required();
+  command->add_option("--every", label->every, "Video input: label every Nth frame");
+  command->add_option("--frames-dir", label->frames_dir, "Video input: where the frames go (default: OUT.frames)");
   command->add_option("--out", label->out, "Output .gds training set")->required();
   command->add_flag("--detect", label->detect,
                     "Landmarks from Haar + dlib instead of the .pts (also labels images without .pts; a .pts, where "

@@ -77,7 +77,19 @@ inline void SubtractRow(float* __restrict r, const float* __restrict w, int coun
 // Samples [begin, end) of one fern pass: applies the previous fern's leaves to the residual (when there
 // is one), then sums the residual and the pixels over this fern's leaves. Pixel sums accumulate in
 // 16 bits (an L1-sized table, 8 lanes per SIMD add) and move to 32 bits every 256 samples of a leaf.
-void FernPassChunk(int begin, int end, int M, int Q, int L, const uint8_t* __restrict pixel_rows,
+// Moves one leaf's 16-bit pixel sums into the 32-bit ones.
+inline __attribute__((always_inline)) void FlushNarrow(uint16_t* __restrict narrow, int32_t* __restrict wide, int leaf,
+                                                       int M, int* pending) {
+  uint16_t* __restrict from = narrow + static_cast<size_t>(leaf) * M;
+  int32_t* __restrict to = wide + static_cast<size_t>(leaf) * M;
+  for (int m = 0; m < M; ++m) {
+    to[m] += from[m];
+    from[m] = 0;
+  }
+  pending[leaf] = 0;
+}
+
+inline __attribute__((always_inline)) void FernPassChunkBody(int begin, int end, int M, int Q, int L, const uint8_t* __restrict pixel_rows,
                    float* __restrict residual, const float* __restrict previous_leaves,
                    const uint8_t* __restrict previous_leaf_of, const uint8_t* __restrict leaf_of, ChunkSums& s) {
   std::fill(s.count.begin(), s.count.end(), 0);
@@ -89,15 +101,6 @@ void FernPassChunk(int begin, int end, int M, int Q, int L, const uint8_t* __res
   pending.assign(L, 0);
   int32_t* __restrict pixel_sum = s.pixel_sum.data();
   double* __restrict residual_sum = s.residual_sum.data();
-  auto flush = [&](int leaf) {
-    uint16_t* __restrict from = narrow.data() + static_cast<size_t>(leaf) * M;
-    int32_t* __restrict to = pixel_sum + static_cast<size_t>(leaf) * M;
-    for (int m = 0; m < M; ++m) {
-      to[m] += from[m];
-      from[m] = 0;
-    }
-    pending[leaf] = 0;
-  };
   for (int n = begin; n < end; ++n) {
     float* __restrict r = residual + static_cast<size_t>(n) * Q;
     if (previous_leaves) SubtractRow(r, previous_leaves + static_cast<size_t>(previous_leaf_of[n]) * Q, Q);
@@ -108,10 +111,33 @@ void FernPassChunk(int begin, int end, int M, int Q, int L, const uint8_t* __res
     uint16_t* __restrict ps = narrow.data() + static_cast<size_t>(leaf) * M;
     const uint8_t* __restrict x = pixel_rows + static_cast<size_t>(n) * M;
     for (int m = 0; m < M; ++m) ps[m] = static_cast<uint16_t>(ps[m] + x[m]);
-    if (++pending[leaf] == 256) flush(leaf);  // 257 · 255 would overflow 16 bits
+    if (++pending[leaf] == 256) FlushNarrow(narrow.data(), pixel_sum, leaf, M, pending.data());  // 257·255 > 2^16
   }
   for (int l = 0; l < L; ++l)
-    if (pending[l]) flush(l);
+    if (pending[l]) FlushNarrow(narrow.data(), pixel_sum, l, M, pending.data());
+}
+
+#define GOMBF_FERN_PASS_ARGS                                                                                  \
+  int begin, int end, int M, int Q, int L, const uint8_t *__restrict pixel_rows, float *__restrict residual,       \
+      const float *__restrict previous_leaves, const uint8_t *__restrict previous_leaf_of,                        \
+      const uint8_t *__restrict leaf_of, ChunkSums &s
+void FernPassChunkBaseline(GOMBF_FERN_PASS_ARGS) {
+  FernPassChunkBody(begin, end, M, Q, L, pixel_rows, residual, previous_leaves, previous_leaf_of, leaf_of, s);
+}
+// The same code for AVX2 (twice the SIMD width); every sum keeps its order, so results are bit-identical.
+__attribute__((target("avx2"))) void FernPassChunkAvx2(GOMBF_FERN_PASS_ARGS) {
+  FernPassChunkBody(begin, end, M, Q, L, pixel_rows, residual, previous_leaves, previous_leaf_of, leaf_of, s);
+}
+#undef GOMBF_FERN_PASS_ARGS
+
+void FernPassChunk(int begin, int end, int M, int Q, int L, const uint8_t* pixel_rows, float* residual,
+                   const float* previous_leaves, const uint8_t* previous_leaf_of, const uint8_t* leaf_of,
+                   ChunkSums& s) {
+  static const auto function = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") ? FernPassChunkAvx2 : FernPassChunkBaseline;
+  }();
+  function(begin, end, M, Q, L, pixel_rows, residual, previous_leaves, previous_leaf_of, leaf_of, s);
 }
 
 // The pass after the last fern: apply it and sum the squared residual per output.

@@ -273,6 +273,15 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
   const float inverse_samples = 1.0f / samples_per_pixel;
   float sample_offset[4];  // sample centres within the pixel, pixel units from its centre
   for (int a = 0; a < S; ++a) sample_offset[a] = (a + 0.5f) / S - 0.5f;
+  // Raw pointers held in locals: the byte stores below may alias anything, which would otherwise make
+  // the compiler reload every member and Eigen data pointer after each store.
+  const int32_t* const sample_ids = sample_triangle_.data();
+  const float* const sample_depths = sample_inverse_depth_.data();
+  const Eigen::Vector3f* const screen = screen_.data();
+  const detail::RasterTriangle* const setups = setups_.data();
+  const int* const triangle_vertices = mesh.triangles.data();
+  const float* const front = front_radiance_.data();
+  const float* const back = back_radiance_.data();
 #pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
   for (int y = 0; y < H; ++y) {
     auto* color_row = target.color.ptr<cv::Vec3b>(y);
@@ -288,7 +297,7 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
       {  // fast path for empty pixels
         int any = -1;
         for (int b = 0; b < S && any < 0; ++b) {
-          const int32_t* ids = sample_triangle_.data() + size_t(y * S + b) * Ws + size_t(x * S);
+          const int32_t* ids = sample_ids + size_t(y * S + b) * Ws + size_t(x * S);
           for (int a = 0; a < S; ++a) any = std::max(any, ids[a]);
         }
         if (any < 0) {
@@ -302,10 +311,10 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
         const size_t row = size_t(y * S + b) * Ws;
         for (int a = 0; a < S; ++a) {
           const size_t index = row + size_t(x * S + a);
-          const int32_t t = sample_triangle_[index];
+          const int32_t t = sample_ids[index];
           if (t < 0) continue;
           ++covered;
-          max_inverse_depth = std::max(max_inverse_depth, sample_inverse_depth_[index]);
+          max_inverse_depth = std::max(max_inverse_depth, sample_depths[index]);
           int g = 0;
           while (g < groups && group_id[g] != t) ++g;
           if (g == groups) {
@@ -332,8 +341,8 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
         if (group_count[g] > group_count[best]) best = g;
         const int t = group_id[g];
         const float px = x + group_sx[g] / group_count[g], py = y + group_sy[g] / group_count[g];
-        const int i0 = mesh.triangles(0, t), i1 = mesh.triangles(1, t), i2 = mesh.triangles(2, t);
-        const Eigen::Vector3f &s0 = screen_[i0], &s1 = screen_[i1], &s2 = screen_[i2];
+        const int i0 = triangle_vertices[3 * t], i1 = triangle_vertices[3 * t + 1], i2 = triangle_vertices[3 * t + 2];
+        const Eigen::Vector3f s0 = screen[i0], s1 = screen[i1], s2 = screen[i2];
         // Screen-space barycentrics at the group's centroid, then perspective correction with 1/z.
         const float e1x = s1.x() - s0.x(), e1y = s1.y() - s0.y(), e2x = s2.x() - s0.x(), e2y = s2.y() - s0.y();
         const float det = e1x * e2y - e2x * e1y;
@@ -346,8 +355,12 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
         const float inverse_total = 1.0f / (l0 + l1 + l2);
         const float w0 = l0 * inverse_total, w1 = l1 * inverse_total, w2 = 1.0f - w0 - w1;
         if (per_vertex) {
-          const Eigen::Matrix3Xf& radiance = setups_[t].flip_normal ? back_radiance_ : front_radiance_;
-          sum += float(group_count[g]) * (w0 * radiance.col(i0) + w1 * radiance.col(i1) + w2 * radiance.col(i2));
+          const float* radiance = setups[t].flip_normal ? back : front;
+          const float* r0 = radiance + 3 * i0;
+          const float* r1 = radiance + 3 * i1;
+          const float* r2 = radiance + 3 * i2;
+          const float weight = float(group_count[g]);
+          for (int c = 0; c < 3; ++c) sum[c] += weight * (w0 * r0[c] + w1 * r1[c] + w2 * r2[c]);
           continue;
         }
         const Eigen::Vector3f albedo =
@@ -356,7 +369,7 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
             w0 * mesh.normals_in_cam.col(i0) + w1 * mesh.normals_in_cam.col(i1) + w2 * mesh.normals_in_cam.col(i2);
         const float normal_length = normal.norm();
         normal = normal_length > 0 ? Eigen::Vector3f(normal / normal_length) : Eigen::Vector3f(0, 0, -1);
-        if (setups_[t].flip_normal) normal = -normal;
+        if (setups[t].flip_normal) normal = -normal;
         const Eigen::Vector3f position = w0 * mesh.positions_in_cam.col(i0) + w1 * mesh.positions_in_cam.col(i1) +
                                          w2 * mesh.positions_in_cam.col(i2);
         const Eigen::Vector3f to_viewer = -position.normalized();

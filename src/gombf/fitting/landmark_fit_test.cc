@@ -154,10 +154,12 @@ TEST(LandmarkFit, ThreeDimensionalVariantInAMirroredSimilarityFrame) {
   Landmarks3D world = (face.motion.R_cam_from_model() * model_points * 13.0).colwise() + Eigen::Vector3d(200, 210, 5);
   world.row(2) *= -1.0;
   const LandmarkFit fit = fitter.Fit3D(world, face.landmarks_px, camera);
-  // The 3D variant is less exact than the 2D fit on these faces (measured 0.3–1.7° and 0.2–2% of the
-  // outer-eye distance; see the fitting notes): it is the 300W-3D labelling path, not the tracker's.
-  EXPECT_LT(RotationErrorDegrees(fit.motion, face.motion), 2.0);
-  EXPECT_LT(fit.summary.residual_share, 0.025);
+  // Measured 0.75° and 0.8% here (0.26–0.69° and 0.33–0.56% on six other such faces): the jaw
+  // correspondence in 3D (nearest contour candidate) is looser than the 2D silhouette rule.
+  EXPECT_LT(RotationErrorDegrees(fit.motion, face.motion), 1.5);
+  EXPECT_LT(fit.summary.residual_share, 0.015);
+  std::printf("3D variant: rotation error %.3f deg, 2D residual %.4f eye distances\n",
+              RotationErrorDegrees(fit.motion, face.motion), fit.summary.residual_share);
 }
 
 TEST(LandmarkFit, RejectsBadOptionsAndLandmarks) {

@@ -183,10 +183,19 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
   const int num_bands = (Hs + kBandRows - 1) / kBandRows;
   bins_.resize(num_bands);
   for (auto& bin : bins_) bin.clear();
+  // Also the span of pixel columns each pixel row can be covered in (from the bounding boxes): the
+  // resolve only looks at samples inside it.
+  row_span_min_.assign(H, W);
+  row_span_max_.assign(H, -1);
   for (Eigen::Index t = 0; t < T; ++t) {
     const detail::RasterTriangle& s = setups_[t];
     if (!s.valid) continue;
     for (int band = s.min_y / kBandRows; band <= s.max_y / kBandRows; ++band) bins_[band].push_back(static_cast<int>(t));
+    const int x0 = s.min_x / S, x1 = s.max_x / S;
+    for (int y = s.min_y / S; y <= s.max_y / S; ++y) {
+      row_span_min_[y] = std::min(row_span_min_[y], x0);
+      row_span_max_[y] = std::max(row_span_max_[y], x1);
+    }
   }
 
   // 4. Rasterise: 1/z and triangle id per sample.
@@ -288,25 +297,21 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
     auto* depth_row = target.depth_cm.ptr<float>(y);
     auto* coverage_row = target.coverage.ptr<uint8_t>(y);
     auto* id_row = target.triangle_id.ptr<int32_t>(y);
+    // Outside the row's span nothing was drawn.
+    const int span_min = row_span_min_[y], span_max = row_span_max_[y];
     for (int x = 0; x < W; ++x) {
+      if (x < span_min || x > span_max) {
+        coverage_row[x] = 0;
+        depth_row[x] = std::numeric_limits<float>::infinity();
+        id_row[x] = -1;
+      }
+    }
+    for (int x = span_min; x <= span_max; ++x) {
       // Group the pixel's samples by triangle (at most 16 groups).
       int group_id[16], group_count[16];
       float group_sx[16], group_sy[16];
       int groups = 0, covered = 0;
       float max_inverse_depth = 0.0f;
-      {  // fast path for empty pixels
-        int any = -1;
-        for (int b = 0; b < S && any < 0; ++b) {
-          const int32_t* ids = sample_ids + size_t(y * S + b) * Ws + size_t(x * S);
-          for (int a = 0; a < S; ++a) any = std::max(any, ids[a]);
-        }
-        if (any < 0) {
-          coverage_row[x] = 0;
-          depth_row[x] = std::numeric_limits<float>::infinity();
-          id_row[x] = -1;
-          continue;
-        }
-      }
       for (int b = 0; b < S; ++b) {
         const size_t row = size_t(y * S + b) * Ws;
         for (int a = 0; a < S; ++a) {

@@ -115,6 +115,7 @@ class Rasterizer {
   RenderOptions options_;
   std::vector<detail::RasterTriangle> setups_;
   std::vector<Eigen::Vector3f> screen_;  // per vertex: x, y (pixels), 1/z
+  std::vector<int> row_span_min_, row_span_max_;  // per pixel row: columns that may be covered
   std::vector<uint8_t> vertex_use_;       // per vertex: 1 seen from the front, 2 from the back (bits)
   Eigen::Matrix3Xf front_radiance_, back_radiance_;  // per-vertex shading
   std::vector<std::vector<int>> bins_;

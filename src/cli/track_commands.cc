@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 
 #include "cli/command_registry.h"
 #include "gombf/core/error.h"
@@ -35,7 +36,7 @@ struct TrackArgs {
   int camera = -1;
   std::string camera_size = "640x480";
   std::string model, tracker, out;
-  bool overlay = false, show = false, no_pts = false, quiet = false;
+  bool overlay = false, show = false, no_pts = false, quiet = false, init_from_annotations = false;
   int obj_every = 0;
   std::string obj_frame = "camera";
   int64_t max_frames = -1;
@@ -55,6 +56,23 @@ FrameInitializer MakeDetectorInitializer(const LandmarkFitter& fitter, const Lan
   };
 }
 
+// For evaluation: initialise from the video folder's own annotations (annot/NNNNNN.pts of the frame)
+// instead of the face detector, so an error measures the tracker alone. Frames without an annotation
+// count as "no face found".
+NumberedFrameInitializer MakeAnnotationInitializer(const LandmarkFitter& fitter, const std::filesystem::path& annot_dir) {
+  auto annotations = std::make_shared<std::map<int64_t, Landmarks2D>>(ReadFrameLandmarks(annot_dir));
+  GOMBF_CHECK(!annotations->empty(), "track: --init-from-annotations: no NNNNNN.pts in {}", annot_dir.string());
+  return [annotations, &fitter](const cv::Mat&, const cv::Mat&, const PinholeCamera& camera,
+                                const Eigen::VectorXd* identity, int64_t frame) -> std::optional<Initialization> {
+    const auto it = annotations->find(frame);
+    if (it == annotations->end()) return std::nullopt;
+    Initialization init;
+    init.detected_px = it->second;
+    init.fit = identity ? fitter.FitWithIdentity(it->second, camera, *identity) : fitter.Fit(it->second, camera);
+    return init;
+  };
+}
+
 // Everything a FaceTracker needs, loaded once (model, tracker file, fitter, dlib's predictor).
 struct TrackerResources {
   FaceModel model;
@@ -71,7 +89,11 @@ struct TrackerResources {
     fitter = std::make_unique<LandmarkFitter>(model, basis);
     landmark_detector = std::make_unique<LandmarkDetector>();
   }
-  std::unique_ptr<FaceTracker> MakeTracker(const TrackerOptions& options) const {
+  std::unique_ptr<FaceTracker> MakeTracker(const TrackerOptions& options,
+                                           const std::filesystem::path& init_annotations = {}) const {
+    if (!init_annotations.empty())
+      return std::make_unique<FaceTracker>(model, basis, trained, MakeAnnotationInitializer(*fitter, init_annotations),
+                                           options, fitter.get());
     return std::make_unique<FaceTracker>(model, basis, trained, MakeDetectorInitializer(*fitter, *landmark_detector),
                                          options, fitter.get());
   }
@@ -110,7 +132,13 @@ int RunTrack(const TrackArgs& args) {
   }
   const auto load_start = std::chrono::steady_clock::now();
   const TrackerResources resources(args.model, args.tracker);
-  const std::unique_ptr<FaceTracker> tracker = resources.MakeTracker(args.tracker_options);
+  std::filesystem::path init_annotations;
+  if (args.init_from_annotations) {
+    GOMBF_CHECK(!args.input.empty() && IsVideoFolder(args.input),
+                "track: --init-from-annotations needs a video folder with annot/ as INPUT");
+    init_annotations = LandmarkFolder(OpenVideoFolder(args.input));
+  }
+  const std::unique_ptr<FaceTracker> tracker = resources.MakeTracker(args.tracker_options, init_annotations);
 
   session.input_description = source->Description();
   spdlog::info("tracking {} ({}×{}, {} frames announced) with {} ({} stages, L = {}); loaded in {:.2f} s",
@@ -159,6 +187,8 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   cmd->add_option("--threads", args->tracker_options.threads, "Threads for the L starts (0: all cores)")->capture_default_str();
   cmd->add_flag("--no-pts", args->no_pts, "Do not write landmarks/NNNNNN.pts");
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
+  cmd->add_flag("--init-from-annotations", args->init_from_annotations,
+                "Evaluation: (re-)initialise from INPUT's annot/NNNNNN.pts instead of the face detector");
   cmd->callback([args] {
     const int code = RunTrack(*args);
     if (code != 0) std::exit(code);  // every file is closed by now

@@ -38,6 +38,18 @@ struct FaceTracker::Scratch {
 
 FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained,
                          FrameInitializer initializer, TrackerOptions options, const LandmarkFitter* fitter)
+    : FaceTracker(model, basis, trained,
+                  initializer ? NumberedFrameInitializer(
+                                    [initializer = std::move(initializer)](
+                                        const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
+                                        const Eigen::VectorXd* identity, int64_t) {
+                                      return initializer(bgr, grey, camera, identity);
+                                    })
+                              : NumberedFrameInitializer(),
+                  std::move(options), fitter) {}
+
+FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained,
+                         NumberedFrameInitializer initializer, TrackerOptions options, const LandmarkFitter* fitter)
     : model_(model),
       basis_(basis),
       trained_(trained),
@@ -212,7 +224,7 @@ void FaceTracker::ScoreAppearance(const cv::Mat& grey, FrameResult& result) {
 bool FaceTracker::Initialise(const cv::Mat& image, const cv::Mat& grey, FrameResult& result) {
   ++summary_.detection_attempts;
   const cv::Mat bgr = image.channels() == 3 ? image : cv::Mat();
-  std::optional<Initialization> found = initializer_(bgr, grey, camera_, has_identity_ ? &identity_ : nullptr);
+  std::optional<Initialization> found = initializer_(bgr, grey, camera_, has_identity_ ? &identity_ : nullptr, result.frame_number);
   if (!found) {
     if (result.failure_reason.empty()) result.failure_reason = "no face found";
     return false;

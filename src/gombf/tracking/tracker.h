@@ -65,11 +65,18 @@ struct Initialization {
 // landmarks fit for synthetic videos that no face detector would find.
 using FrameInitializer = std::function<std::optional<Initialization>(
     const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera, const Eigen::VectorXd* identity)>;
+// The same, also told the 1-based number of the frame (FrameResult::frame_number): for initializers that
+// look the frame up, e.g. in a video folder's annotations (`gombf track --init-from-annotations`).
+using NumberedFrameInitializer = std::function<std::optional<Initialization>(
+    const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera, const Eigen::VectorXd* identity,
+    int64_t frame_number)>;
 
 class FaceTracker {
  public:
   // `model`, `basis` and `trained` must outlive the tracker. `fitter` (optional, may be null) is used
   // for the multi-frame identity fit when identity_frames > 1.
+  FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained,
+              NumberedFrameInitializer initializer, TrackerOptions options = {}, const LandmarkFitter* fitter = nullptr);
   FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained, FrameInitializer initializer,
               TrackerOptions options = {}, const LandmarkFitter* fitter = nullptr);
   ~FaceTracker();
@@ -103,7 +110,7 @@ class FaceTracker {
   const FaceModel& model_;
   const LandmarkBasis& basis_;
   const Tracker& trained_;
-  FrameInitializer initializer_;
+  NumberedFrameInitializer initializer_;
   TrackerOptions options_;
   const LandmarkFitter* fitter_;
 

@@ -31,11 +31,10 @@ struct TrackRun {
 
 TrackRun TrackVideo(const detail::ProceduralVideo& video, TrackerOptions options = {}) {
   const Fixture& f = Shared();
-  int current = 0;
-  FaceTracker tracker(f.model, f.basis, f.trained, detail::GroundTruthInitializer(video, f.fitter, &current), options);
+  FaceTracker tracker(f.model, f.basis, f.trained, detail::GroundTruthInitializer(video, f.fitter), options);
   TrackRun run;
-  for (current = 0; current < static_cast<int>(video.frames_bgr.size()); ++current)
-    run.results.push_back(tracker.Track(video.frames_bgr[current], 40.0 * current));
+  for (int i = 0; i < static_cast<int>(video.frames_bgr.size()); ++i)
+    run.results.push_back(tracker.Track(video.frames_bgr[i], 40.0 * i));
   run.summary = tracker.summary();
   return run;
 }
@@ -119,13 +118,14 @@ TEST(FaceTracker, AVideoWithoutAFaceHasNoTrackedFrame) {
 TEST(FaceTracker, AFalseStartOnTheBackgroundIsDiscardedAndTheRealFaceTracked) {
   const Fixture& f = Shared();
   const auto video = detail::MakeProceduralVideo(f.model, f.basis, 40, 256, 192, 6);
-  int current = 0, calls = 0;
-  const FrameInitializer truth = detail::GroundTruthInitializer(video, f.fitter, &current);
+  int calls = 0;
+  const NumberedFrameInitializer truth = detail::GroundTruthInitializer(video, f.fitter);
   // The first detection is a false positive: a "face" fitted to landmarks on the background.
-  const FrameInitializer fooled = [&](const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
-                                      const Eigen::VectorXd* identity) -> std::optional<Initialization> {
-    if (calls++ > 0) return truth(bgr, grey, camera, identity);
-    Landmarks2D wrong = video.truth_landmarks[current];
+  const NumberedFrameInitializer fooled = [&](const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
+                                      const Eigen::VectorXd* identity,
+                                      int64_t frame) -> std::optional<Initialization> {
+    if (calls++ > 0) return truth(bgr, grey, camera, identity, frame);
+    Landmarks2D wrong = video.truth_landmarks[frame - 1];
     wrong.row(0).array() += wrong.row(0).maxCoeff() > 128 ? -110.0 : 110.0;
     Initialization init;
     init.fit = f.fitter.Fit(wrong, camera);
@@ -136,7 +136,7 @@ TEST(FaceTracker, AFalseStartOnTheBackgroundIsDiscardedAndTheRealFaceTracked) {
   options.redetect_interval = 3;
   FaceTracker tracker(f.model, f.basis, f.trained, fooled, options);
   std::vector<FrameResult> results;
-  for (current = 0; current < 40; ++current) results.push_back(tracker.Track(video.frames_bgr[current], 40.0 * current));
+  for (int i = 0; i < 40; ++i) results.push_back(tracker.Track(video.frames_bgr[i], 40.0 * i));
   EXPECT_EQ(tracker.summary().false_starts, 1);
   EXPECT_GE(calls, 2);
   // From the second detection on, the real face is tracked to the end, and α is the real one.
@@ -168,8 +168,9 @@ TEST(FaceTracker, OptionsAndInputsAreValidated) {
   auto none = [](const cv::Mat&, const cv::Mat&, const PinholeCamera&, const Eigen::VectorXd*) {
     return std::optional<Initialization>();
   };
-  EXPECT_THROW(FaceTracker(f.model, f.basis, f.trained, none, options), Error);
-  FaceTracker tracker(f.model, f.basis, f.trained, none);
+  EXPECT_THROW(FaceTracker(f.model, f.basis, f.trained, FrameInitializer(none), options), Error);
+  EXPECT_THROW(FaceTracker(f.model, f.basis, f.trained, FrameInitializer()), Error);
+  FaceTracker tracker(f.model, f.basis, f.trained, FrameInitializer(none));
   EXPECT_THROW(tracker.Track(cv::Mat(), 0), Error);
   tracker.Track(cv::Mat(120, 160, CV_8UC3, cv::Scalar(0)), 0);
   try {

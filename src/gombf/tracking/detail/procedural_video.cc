@@ -70,11 +70,10 @@ Tracker TrainTinyProceduralTracker(const FaceModel& model, int images, int stage
   return TrainCascade(model, labelled, nullptr, trainer);
 }
 
-FrameInitializer GroundTruthInitializer(const ProceduralVideo& video, const LandmarkFitter& fitter,
-                                        const int* current_frame) {
-  return [&video, &fitter, current_frame](const cv::Mat&, const cv::Mat&, const PinholeCamera& camera,
-                                          const Eigen::VectorXd* identity) -> std::optional<Initialization> {
-    const int f = *current_frame;
+NumberedFrameInitializer GroundTruthInitializer(const ProceduralVideo& video, const LandmarkFitter& fitter) {
+  return [&video, &fitter](const cv::Mat&, const cv::Mat&, const PinholeCamera& camera, const Eigen::VectorXd* identity,
+                           int64_t frame_number) -> std::optional<Initialization> {
+    const int f = static_cast<int>(frame_number - 1);
     GOMBF_CHECK(f >= 0 && f < static_cast<int>(video.frames_bgr.size()), "test initializer: frame {} of {}", f,
                 video.frames_bgr.size());
     if (!video.face_visible[f]) return std::nullopt;

@@ -36,9 +36,7 @@ ProceduralVideo MakeProceduralVideo(const FaceModel& model, const LandmarkBasis&
 Tracker TrainTinyProceduralTracker(const FaceModel& model, int images = 60, int stages = 5, uint64_t seed = 11);
 
 // An initializer that "detects" the face wherever the video shows one, by fitting the model to the
-// ground-truth landmarks (what Haar + dlib would deliver on a real face). Frames are recognised by
-// their index in the video, passed through the frame counter the caller advances.
-FrameInitializer GroundTruthInitializer(const ProceduralVideo& video, const LandmarkFitter& fitter,
-                                        const int* current_frame);
+// ground-truth landmarks (what Haar + dlib would deliver on a real face); frame n is video frame n − 1.
+NumberedFrameInitializer GroundTruthInitializer(const ProceduralVideo& video, const LandmarkFitter& fitter);
 
 }  // namespace gombf::detail

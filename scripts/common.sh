@@ -66,5 +66,7 @@ face_model_file() {
     log "importing the ICT face model from $source (once; cached at $model)"
     "$GOMBF_BUILD_DIR/gombf" model import-ict "$source" -o "$model" >&2
   fi
+  # The commands' default --model is $GOMBF_CACHE_DIR/ict-face-model.gfm: point it at the current import.
+  ln -sfn "$model" "$GOMBF_CACHE_DIR/ict-face-model.gfm"
   echo "$model"
 }

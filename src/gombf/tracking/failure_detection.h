@@ -29,11 +29,11 @@ namespace gombf {
 
 struct FailureDetectionOptions {
   double spread_good = 0.02;  // spread (eye distances) at or below which score_a = 1
-  double spread_bad = 0.10;   // at or above which score_a = 0
+  double spread_bad = 0.15;   // at or above which score_a = 0
   double appearance_good = 0.70;  // NCC at or above which score_b = 1
   double appearance_bad = 0.30;   // at or below which score_b = 0
   int appearance_learning_frames = 12;   // frames averaged into the mean patch
-  double appearance_learning_min_score = 0.8;  // only frames whose spread score is at least this teach it
+  double appearance_learning_min_score = 0.5;  // only frames whose spread score is at least this teach it
   int patch_size = 40;                    // canonical patch side, pixels
   double min_eye_distance_px = 8.0;
   double max_eye_distance_fraction = 0.9;  // of the image's larger side

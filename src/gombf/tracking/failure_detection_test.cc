@@ -52,7 +52,7 @@ TEST(FailureDetection, RampAndCombination) {
   EXPECT_DOUBLE_EQ(RampScore(std::numeric_limits<double>::quiet_NaN(), 0.0, 1.0), 0.0);
   FailureDetectionOptions options;
   ConfidenceParts parts;
-  parts.spread = 0.06;  // halfway between good 0.02 and bad 0.10
+  parts.spread = 0.085;  // halfway between good 0.02 and bad 0.15
   parts.appearance_known = true;
   parts.appearance_ncc = 0.9;
   CombineConfidence(parts, options);

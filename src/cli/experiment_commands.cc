@@ -12,7 +12,7 @@ struct ExperimentArgs {
   std::string name, model, out, cache, faces_root = "../shared/data/faces", real_labels, validation_labels,
       size = "default";
   bool quick = false, fresh = false;
-  int threads = 0;
+  int threads = 0, train_images = 0, stages = 0, ferns = 0, features = 0;
 };
 
 std::string DefaultModel() {
@@ -40,6 +40,10 @@ const CommandRegistration kRegistration(91, [](CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--fresh", args->fresh, "Redo every step (ignore the outputs of earlier runs)");
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)");
+  cmd->add_option("--train-images", args->train_images, "Override: real training images");
+  cmd->add_option("--stages", args->stages, "Override: cascade stages T");
+  cmd->add_option("--ferns", args->ferns, "Override: ferns per modality K (ESR gets 4K)");
+  cmd->add_option("--features", args->features, "Override: shape-indexed features M");
   cmd->callback([args] {
     ExperimentOptions options;
     options.name = args->name;
@@ -52,6 +56,10 @@ const CommandRegistration kRegistration(91, [](CLI::App& app) {
     options.size = ParseExperimentSize(args->quick ? "quick" : args->size);
     options.fresh = args->fresh;
     options.threads = args->threads;
+    options.train_images = args->train_images;
+    options.stages = args->stages;
+    options.ferns_per_modality = args->ferns;
+    options.features = args->features;
     RunExperiment(options);
   });
 });

@@ -142,8 +142,17 @@ std::vector<fs::path> RenderGallery(const FaceModel& model, const LandmarkBasis&
   return written;
 }
 
-void PlotPerFrame(const fs::path& png, const std::string& title, const std::string& y_label,
+bool AnyFinite(const std::vector<PlotSeries>& series) {
+  for (const PlotSeries& s : series)
+    for (double y : s.y)
+      if (std::isfinite(y)) return true;
+  return false;
+}
+
+// Returns false (and writes nothing) when no frame has a value: gnuplot refuses an empty plot.
+bool PlotPerFrame(const fs::path& png, const std::string& title, const std::string& y_label,
                   const std::vector<PlotSeries>& series) {
+  if (!AnyFinite(series)) return false;
   LinePlot plot;
   plot.title = title;
   plot.x_label = "frame";
@@ -151,6 +160,7 @@ void PlotPerFrame(const fs::path& png, const std::string& title, const std::stri
   plot.series = series;
   plot.legend = series.size() > 1 ? "top right" : "off";
   WriteLinePlot(png, plot);
+  return true;
 }
 
 std::vector<PlotSeries> ConvergenceSeries(const TrainingRun& run) {
@@ -490,13 +500,14 @@ DemoResult RunDemo(const DemoOptions& options) {
   report += "\nLandmark error: mean distance over the 66 points / ground-truth outer-eye distance; failure: error > "
             "0.08 or frame not tracked. Rotation error: geodesic angle between tracked and true head rotation. "
             "Expression MAE: mean |δ − δ̂| over the model's blendshape weights (in [0, 1]).\n\n";
-  PlotPerFrame(out / "landmark-error.png", "landmark error per frame", "error / outer-eye distance", landmark_series);
-  report += "![landmark error per frame](landmark-error.png)\n\n";
-  if (!rotation_series.empty()) {
-    PlotPerFrame(out / "rotation-error.png", "head rotation error per frame", "degrees", rotation_series);
-    PlotPerFrame(out / "expression-error.png", "expression error per frame", "mean |δ − δ̂|", expression_series);
+  if (PlotPerFrame(out / "landmark-error.png", "landmark error per frame", "error / outer-eye distance",
+                   landmark_series))
+    report += "![landmark error per frame](landmark-error.png)\n\n";
+  else
+    report += "No frame was tracked, so there are no per-frame plots.\n\n";
+  if (PlotPerFrame(out / "rotation-error.png", "head rotation error per frame", "degrees", rotation_series) &&
+      PlotPerFrame(out / "expression-error.png", "expression error per frame", "mean |δ − δ̂|", expression_series))
     report += "![rotation error per frame](rotation-error.png)\n\n![expression error per frame](expression-error.png)\n\n";
-  }
   PlotCed(out / "ced.png", ced, "cumulative error distribution (held-out video)");
   report += "![CED](ced.png)\n\n";
   if (!clips.empty()) {
@@ -520,7 +531,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   result.report = out / "report.md";
   WriteTextFileAtomically(result.report, report);
   for (const auto& file : {result.report, result.tracking_csv, result.overlay, out / "landmark-error.png", out / "ced.png"})
-    result.written.push_back(file);
+    if (fs::exists(file)) result.written.push_back(file);
   if (fs::exists(out / "errors.csv")) result.written.push_back(out / "errors.csv");
   return result;
 }

@@ -29,21 +29,21 @@ struct DemoOptions {
   std::vector<std::filesystem::path> videos;  // optional: real clips to track (with `faces`)
   int threads = 0;
 
-  // Sizes (the defaults take about 5–10 minutes on 2 cores).
+  // Sizes (the defaults take about 4–8 minutes on 2 busy cores).
   int gallery_size = 450;
   bool full_gallery = true;       // 9 shots; false: 3
-  int phong_images = 240;         // SynData1
-  int ibl_images = 120;           // SynData2
+  int phong_images = 400;         // SynData1
+  int ibl_images = 200;           // SynData2
   int image_size = 300;
   int supersampling = 2;
   int max_real_images = 0;        // with `faces`: label at most N (0: all)
   int held_out_faces = 3;         // with `faces`: pseudo-videos of faces kept out of training
-  int stages = 6;                 // T
-  int ferns_per_modality = 40;    // K per modality
+  int stages = 8;                 // T
+  int ferns_per_modality = 60;    // K per modality
   int depth = 5;                  // F
-  int features = 300;             // M
+  int features = 400;             // M
   int expression_starts = 20, rotation_starts = 6, translation_starts = 6;
-  int video_frames = 150;
+  int video_frames = 250;
   int video_width = 640, video_height = 480;
   int tracker_starts = 20;        // L
   uint64_t seed = 1;

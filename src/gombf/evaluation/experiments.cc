@@ -50,7 +50,7 @@ struct Sizes {
   bool label_all = false;  // label the whole face folders (else only what the size uses)
 };
 
-Sizes SizesFor(ExperimentSize size) {
+Sizes SizesFor(ExperimentSize size, const ExperimentOptions& overrides) {
   Sizes s;
   switch (size) {
     case ExperimentSize::kTiny:
@@ -66,12 +66,18 @@ Sizes SizesFor(ExperimentSize size) {
            .tracker_starts = 5};
       break;
     case ExperimentSize::kDefault:
-      s = {.name = "default", .train_images = 400, .validation_images = 150, .stages = 10, .ferns_per_modality = 80,
-           .depth = 5, .features = 400, .expression_starts = 15, .rotation_starts = 5, .translation_starts = 5,
-           .pseudo_videos = 8, .pseudo_frames = 60, .synth_videos = 2, .synth_frames = 100, .syn_images = 400,
+      // The paper's T, F and L; fewer images, starts, ferns and features than the paper's (6,461 images,
+      // 46 starts, K = 4 × 80, M = 600) so that each experiment fits well under an hour on 2 busy cores.
+      s = {.name = "default", .train_images = 200, .validation_images = 100, .stages = 10, .ferns_per_modality = 40,
+           .depth = 5, .features = 200, .expression_starts = 10, .rotation_starts = 4, .translation_starts = 4,
+           .pseudo_videos = 8, .pseudo_frames = 60, .synth_videos = 2, .synth_frames = 100, .syn_images = 200,
            .tracker_starts = 20, .label_all = true};
       break;
   }
+  if (overrides.train_images > 0) s.train_images = overrides.train_images;
+  if (overrides.stages > 0) s.stages = overrides.stages;
+  if (overrides.ferns_per_modality > 0) s.ferns_per_modality = overrides.ferns_per_modality;
+  if (overrides.features > 0) s.features = overrides.features;
   return s;
 }
 
@@ -89,7 +95,7 @@ struct Context {
 
   Context(const ExperimentOptions& o, const fs::path& cache_dir)
       : options(o),
-        sizes(SizesFor(o.size)),
+        sizes(SizesFor(o.size, o)),
         model(ReadFaceModel(o.model)),
         basis(model),
         shared(cache_dir, o.fresh),
@@ -363,6 +369,10 @@ std::string ScorePlots(const fs::path& out, const std::vector<ModelScore>& score
     for (const VideoScore& v : s.videos) row.push_back(v.stats.mean);
     values.push_back(row);
   }
+  bool any = false;
+  for (const auto& row : values)
+    for (double v : row) any |= std::isfinite(v);
+  if (!any) return "![CED](ced.png)\n\nNo video had a tracked frame, so there is no per-video plot.\n\n";
   PlotPerVideo(out / "per_video.png", videos, methods, values, "mean landmark error per video: " + title,
                "mean error / outer-eye distance");
   return "![CED](ced.png)\n\n![per-video error](per_video.png)\n\n";
@@ -703,7 +713,9 @@ fs::path RunAblations(Context& ctx) {
                           "without it validation error {} vs {}, video AUC {} vs {}. **{}**\n",
                           FormatValue(refit->validation_error), FormatValue(base_score.validation_error),
                           FormatValue(refit->stats.auc, 3), FormatValue(base_score.stats.auc, 3),
-                          refit->validation_error >= base_score.validation_error ? "Agrees." : "Does not agree.");
+                          (refit->validation_error >= base_score.validation_error) == (refit->stats.auc <= base_score.stats.auc)
+                              ? (refit->stats.auc <= base_score.stats.auc ? "Agrees." : "Does not agree.")
+                              : "Partly: the two measures disagree.");
   if (const ModelScore* i8 = find("leaf precision", "int8"))
     report += fmt::format("- Quantised leaves (not in the paper; the speed plan in ../shared/NOTES.md): int8 changes the "
                           "video AUC from {} to {} at {} vs {} ms per frame.\n",

@@ -36,6 +36,8 @@ struct ExperimentOptions {
   ExperimentSize size = ExperimentSize::kDefault;
   bool fresh = false;
   int threads = 0;
+  // Overrides of the size's values (0: keep), e.g. the paper's K = 80 and M = 600.
+  int train_images = 0, stages = 0, ferns_per_modality = 0, features = 0;
   void Validate() const;
 };
 

@@ -497,10 +497,12 @@ fs::path RunGombfVsEsr(Context& ctx) {
       FormatValue(scores[1].stats.failure_share, 3),
       2 * gombf_better_videos > static_cast<int>(scores[0].videos.size()) ? "Agrees." : "Does not agree.");
   report += fmt::format(
-      "- Paper: GoMBF converges faster in training (Fig. 5). Here: GoMBF's training error is lower after {} of {} "
-      "stages; final validation error (afw stills) {} vs {}. **{}**\n",
+      "- Paper: GoMBF converges faster in training (Fig. 5, training error). Here: GoMBF's training error is lower "
+      "after {} of {} stages; final validation error (afw stills) {} vs {}. **{}**\n",
       faster_stages, compared_stages, FormatValue(g_val), FormatValue(e_val),
-      2 * faster_stages > compared_stages ? "Agrees." : "Does not agree.");
+      2 * faster_stages > compared_stages
+          ? (g_val <= e_val ? "Agrees." : "Agrees on the training error, but GoMBF's validation error is higher: it over-fits.")
+          : "Does not agree.");
   report += fmt::format(
       "- Paper: a GoMBF stage trains in 65.2% less time than an ESR stage. Here: {:.0f}% {}. **{}**\n",
       std::abs(100 * saving), saving >= 0 ? "less" : "more",

@@ -11,7 +11,7 @@
 # as the speed target does.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
-tracker="" model="" frames=300 starts=20 threads=0 video="" overlay=""
+tracker="" model="" frames=300 starts=20 threads=1 video="" overlay=""
 while (($#)); do
   case "$1" in
     --tracker) tracker="$2"; shift 2 ;;

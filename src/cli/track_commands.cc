@@ -184,7 +184,7 @@ const CommandRegistration registration(60, [](CLI::App& app) {
                   "While lost, run the face detector at most every K frames")->capture_default_str();
   cmd->add_option("--identity-frames", args->tracker_options.identity_frames,
                   "Fit the identity jointly over the first N tracked frames (1: the first frame only)")->capture_default_str();
-  cmd->add_option("--threads", args->tracker_options.threads, "Threads for the L starts (0: all cores)")->capture_default_str();
+  cmd->add_option("--threads", args->tracker_options.threads, "Threads for the L starts (0: all cores; 1 measured fastest on 2 cores)")->capture_default_str();
   cmd->add_flag("--no-pts", args->no_pts, "Do not write landmarks/NNNNNN.pts");
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
   cmd->add_flag("--init-from-annotations", args->init_from_annotations,

@@ -47,7 +47,9 @@ struct TrackerOptions {
   double confidence_threshold = 0.3;   // below: the frame fails and the tracker re-detects
   int redetect_interval = 5;           // K: while lost, run the initializer at most every K frames
   int identity_frames = 1;             // 1: α from the first frame; N > 1: joint fit over N tracked frames
-  int threads = 0;                     // OpenMP threads for the L starts; 0: all cores
+  // OpenMP threads for the L starts; 0: all cores. 1 by default: on 2 cores the decoder thread takes the
+  // other core, and a per-frame barrier across threads measured 2× slower on this (shared) machine.
+  int threads = 1;
   FailureDetectionOptions failure;
   void Validate() const;               // fails naming the bad option
 };

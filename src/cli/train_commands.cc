@@ -35,7 +35,7 @@ std::vector<std::string> SplitCommaList(const std::string& text) {
 struct TrainArguments {
   std::string model, data, validation, regressor = "gombf", out, log, plot, starts = "30,8,8";
   int stages = 10, ferns = -1, depth = 5, features = 600, threads = 0, max_images = 0;
-  double lambda = StageOptions{}.ridge_lambda, rotation_sigma_deg = CascadeOptions{}.rotation_sigma_deg,
+  double lambda = CascadeOptions{}.stage.ridge_lambda, rotation_sigma_deg = CascadeOptions{}.rotation_sigma_deg,
          translation_sigma_cm = CascadeOptions{}.translation_sigma_cm,
          feature_radius = CascadeOptions{}.feature_radius, shrinkage = StageOptions{}.shrinkage;
   uint64_t seed = 1;

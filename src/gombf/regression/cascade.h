@@ -24,7 +24,13 @@
 namespace gombf {
 
 struct CascadeOptions {
-  StageOptions stage;
+  // The cascade's ridge λ was chosen on validation data (helen-train → afw, README "Results"): relative
+  // λ = 10 generalises best there, 0.1 (StageOptions' own default) over-fits a HELEN-sized set.
+  StageOptions stage = [] {
+    StageOptions options;
+    options.ridge_lambda = 10.0;
+    return options;
+  }();
   int stages = 10;           // T
   int num_features = 600;    // M shape-indexed feature points per stage
   // Feature points are sampled in a disc of this radius around a landmark of the mean shape, in

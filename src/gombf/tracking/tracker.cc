@@ -189,18 +189,15 @@ void FaceTracker::Regress(const cv::Mat& grey, FrameResult& result) {
     start.displacement_px().setZero();
   }
   const int threads = static_cast<int>(s.workspaces.size());
-  // Each start is independent; results land in their own slot, so the mean does not depend on threads.
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1 && count > 1)
-  for (int k = 0; k < count; ++k) {
-    CascadeRegressor::Workspace& work = s.workspaces[omp_get_thread_num()];
-    s.results[k] = cascade.Predict(grey, *person_, camera_, s.starts[k], nullptr, &work);
-    s.landmarks[k] = cascade.CurrentLandmarks(*person_, camera_, s.results[k].flat(), work);
-  }
-  Eigen::VectorXd mean = Eigen::VectorXd::Zero(cascade.layout().size());
-  for (const MotionVector& r : s.results) mean += r.flat();
-  mean /= static_cast<double>(count);
-  result.motion = MotionVector(cascade.num_expressions(), mean);
-  result.landmarks_px = cascade.CurrentLandmarks(*person_, camera_, mean, s.mean_workspace, &result.selection);
+  // The cascade runs the starts (in parallel when threads > 1) and averages them in start order, so
+  // the mean does not depend on the thread count; each start's result feeds the spread score.
+  const MotionVector mean = cascade.PredictMany(grey, *person_, camera_, s.starts, nullptr, &s.workspaces[0],
+                                                &s.results, threads);
+  for (int k = 0; k < count; ++k)
+    s.landmarks[k] = cascade.CurrentLandmarks(*person_, camera_, s.results[k].flat(), s.workspaces[0]);
+  result.motion = mean;
+  result.landmarks_px =
+      cascade.CurrentLandmarks(*person_, camera_, mean.flat(), s.mean_workspace, &result.selection);
 
   result.parts = {};
   result.parts.spread = StartSpread(s.landmarks);

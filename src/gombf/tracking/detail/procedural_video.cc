@@ -60,6 +60,9 @@ Tracker TrainTinyProceduralTracker(const FaceModel& model, int images, int stage
   options.stage.kind = RegressorKind::kGombf;
   options.stage.ferns_per_modality = 16;
   options.stage.depth = 4;
+  // The tiny procedural tracker's failure-detection tests were calibrated with this λ (on a few hundred
+  // pairs a light ridge is what makes the cascade converge within the test's stages).
+  options.stage.ridge_lambda = 0.1;
   options.stages = stages;
   options.num_features = 200;
   options.random_expression_starts = 10;

@@ -672,7 +672,7 @@ fs::path RunAblations(Context& ctx) {
               [k](CascadeOptions& o) { o.stage.ferns_per_modality = k; });
   for (int m : {std::max(20, s.features / 3), (3 * s.features) / 2})
     retrain("M (features)", std::to_string(m), fmt::format("M{}", m), [m](CascadeOptions& o) { o.num_features = m; });
-  for (double lambda : {0.01, 1.0})
+  for (double lambda : {base.stage.ridge_lambda / 10, base.stage.ridge_lambda * 10})
     retrain("λ (ridge)", FormatValue(lambda, 2), fmt::format("lambda{}", lambda),
             [lambda](CascadeOptions& o) { o.stage.ridge_lambda = lambda; });
   retrain("global re-fit (Eq. 8)", "off", "no-refit", [](CascadeOptions& o) { o.stage.global_refit = false; });

@@ -15,7 +15,12 @@ std::filesystem::path SharedPath(const std::string& relative) {
 }
 
 std::filesystem::path ScratchDir(const std::string& name) {
-  const auto dir = std::filesystem::path(GOMBF_BINARY_DIR) / "test-scratch" / name;
+  // Under the running test's own folder: ctest runs tests as parallel processes, and two tests that
+  // asked for the same name would otherwise empty each other's files.
+  std::filesystem::path dir = std::filesystem::path(GOMBF_BINARY_DIR) / "test-scratch";
+  if (const ::testing::TestInfo* test = ::testing::UnitTest::GetInstance()->current_test_info())
+    dir /= std::string(test->test_suite_name()) + "." + test->name();
+  dir /= name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;

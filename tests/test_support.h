@@ -13,7 +13,7 @@ namespace gombf::testing {
 std::filesystem::path SharedDir();
 // SharedDir()/relative; empty path if it does not exist.
 std::filesystem::path SharedPath(const std::string& relative);
-// A scratch directory under the build tree, emptied on each call.
+// A scratch directory under the build tree, private to the running test, emptied on each call.
 std::filesystem::path ScratchDir(const std::string& name);
 
 }  // namespace gombf::testing

@@ -8,14 +8,14 @@
 
 #include "gombf/core/random.h"
 #include "gombf/fitting/landmark_fit.h"
-#include "gombf/model/model_file.h"
+#include "bench_model.h"
 
 namespace gombf {
 namespace {
 
 struct FitBench {
-  std::unique_ptr<FaceModel> model;
-  std::unique_ptr<LandmarkBasis> basis;
+  const FaceModel* model = nullptr;
+  const LandmarkBasis* basis = nullptr;
   std::unique_ptr<LandmarkFitter> fitter;
   Eigen::VectorXd identity;
   Landmarks2D landmarks_px;
@@ -24,36 +24,27 @@ struct FitBench {
 
 const FitBench* Bench(std::string& why) {
   static std::unique_ptr<FitBench> loaded;
-  static std::string reason;
   static bool tried = false;
+  const testing::BenchModel* shared = testing::SharedBenchModel(why);
+  if (!shared) return nullptr;
   if (!tried) {
     tried = true;
-    const char* path = std::getenv("GOMBF_MODEL");
-    if (!path) {
-      reason = "skipped: $GOMBF_MODEL is not set (point it at a .gfm, e.g. from `gombf model import-ict`)";
-    } else {
-      try {
-        auto bench = std::make_unique<FitBench>();
-        bench->model = std::make_unique<FaceModel>(ReadFaceModel(path));
-        bench->basis = std::make_unique<LandmarkBasis>(*bench->model);
-        bench->fitter = std::make_unique<LandmarkFitter>(*bench->model, *bench->basis);
-        Rng rng(SeedForItem(3, 0));
-        bench->identity.resize(bench->basis->num_identities());
-        for (auto& a : bench->identity) a = 0.3 * StandardNormal(rng);
-        MotionVector motion(bench->basis->num_expressions());
-        motion.expression()[bench->model->ExpressionIndex("jawOpen") >= 0 ? bench->model->ExpressionIndex("jawOpen") : 0] = 0.4;
-        motion.rotation() << 0.5, 0.1, 0.05;
-        motion.translation_cm() << 1, -1, 89;  // about 100 px between the outer eye corners
-        const PersonalizedLandmarkBasis personalized(*bench->basis, bench->identity);
-        LandmarkSelection selection = bench->basis->landmark_points();
-        bench->landmarks_px = ProjectModelLandmarks(personalized, motion, bench->camera, &selection, true);
-        loaded = std::move(bench);
-      } catch (const std::exception& e) {
-        reason = std::string("skipped: ") + e.what();
-      }
-    }
+    auto bench = std::make_unique<FitBench>();
+    bench->model = shared->model.get();
+    bench->basis = shared->basis.get();
+    bench->fitter = std::make_unique<LandmarkFitter>(*bench->model, *bench->basis);
+    Rng rng(SeedForItem(3, 0));
+    bench->identity.resize(bench->basis->num_identities());
+    for (auto& a : bench->identity) a = 0.3 * StandardNormal(rng);
+    MotionVector motion(bench->basis->num_expressions());
+    motion.expression()[bench->model->ExpressionIndex("jawOpen") >= 0 ? bench->model->ExpressionIndex("jawOpen") : 0] = 0.4;
+    motion.rotation() << 0.5, 0.1, 0.05;
+    motion.translation_cm() << 1, -1, 89;  // about 100 px between the outer eye corners
+    const PersonalizedLandmarkBasis personalized(*bench->basis, bench->identity);
+    LandmarkSelection selection = bench->basis->landmark_points();
+    bench->landmarks_px = ProjectModelLandmarks(personalized, motion, bench->camera, &selection, true);
+    loaded = std::move(bench);
   }
-  why = reason;
   return loaded.get();
 }
 

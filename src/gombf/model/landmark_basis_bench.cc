@@ -10,49 +10,38 @@
 #include "gombf/core/random.h"
 #include "gombf/geometry/face_projection.h"
 #include "gombf/model/landmark_basis.h"
-#include "gombf/model/model_file.h"
+#include "bench_model.h"
 
 namespace gombf {
 namespace {
 
-struct BenchModel {
-  std::unique_ptr<FaceModel> model;
-  std::unique_ptr<LandmarkBasis> basis;
+struct BasisBench {
+  const FaceModel* model = nullptr;
+  const LandmarkBasis* basis = nullptr;
   Eigen::VectorXd identity;
   Eigen::VectorXd expression;
 };
 
 // Loaded once; nullptr (with the reason in `why`) when $GOMBF_MODEL is unset or unreadable.
-const BenchModel* Model(std::string& why) {
-  static std::unique_ptr<BenchModel> loaded;
-  static std::string reason;
-  static bool tried = false;
-  if (!tried) {
-    tried = true;
-    const char* path = std::getenv("GOMBF_MODEL");
-    if (!path) {
-      reason = "skipped: $GOMBF_MODEL is not set (point it at a .gfm, e.g. from `gombf model import-ict`)";
-    } else {
-      try {
-        auto bench = std::make_unique<BenchModel>();
-        bench->model = std::make_unique<FaceModel>(ReadFaceModel(path));
-        bench->basis = std::make_unique<LandmarkBasis>(*bench->model);
-        Rng rng(SeedForItem(1, 0));
-        bench->identity.resize(bench->model->num_identities());
-        for (auto& a : bench->identity) a = StandardNormal(rng);
-        bench->expression.resize(bench->model->num_expressions());
-        for (auto& d : bench->expression) d = UniformDouble(rng, 0, 0.5);
-        loaded = std::move(bench);
-      } catch (const std::exception& e) {
-        reason = std::string("skipped: ") + e.what();
-      }
-    }
+const BasisBench* Model(std::string& why) {
+  static std::unique_ptr<BasisBench> loaded;
+  const testing::BenchModel* shared = testing::SharedBenchModel(why);
+  if (!shared) return nullptr;
+  if (!loaded) {
+    auto bench = std::make_unique<BasisBench>();
+    bench->model = shared->model.get();
+    bench->basis = shared->basis.get();
+    Rng rng(SeedForItem(1, 0));
+    bench->identity.resize(bench->model->num_identities());
+    for (auto& a : bench->identity) a = StandardNormal(rng);
+    bench->expression.resize(bench->model->num_expressions());
+    for (auto& d : bench->expression) d = UniformDouble(rng, 0, 0.5);
+    loaded = std::move(bench);
   }
-  why = reason;
   return loaded.get();
 }
 
-MotionVector TurnedMotion(const BenchModel& bench) {
+MotionVector TurnedMotion(const BasisBench& bench) {
   MotionVector motion(bench.model->num_expressions());
   motion.expression() = bench.expression;
   motion.rotation() = Eigen::Vector3d(0.5, 0.1, 0.05);
@@ -68,7 +57,7 @@ double ThreadCpuSeconds() {
 
 // Mean CPU time of one FaceModel::Vertices call, measured once, for the ratio counters (CPU time, like
 // the rates Google Benchmark derives, so a loaded machine does not skew the ratio).
-double FullMeshMicroseconds(const BenchModel& bench) {
+double FullMeshMicroseconds(const BasisBench& bench) {
   static double microseconds = [&] {
     const Eigen::VectorXf identity = bench.identity.cast<float>(), expression = bench.expression.cast<float>();
     benchmark::DoNotOptimize(bench.model->Vertices(identity, expression));
@@ -82,7 +71,7 @@ double FullMeshMicroseconds(const BenchModel& bench) {
 
 // Counters: the baseline's time and how many times faster this benchmark's iteration is
 // (an iteration-invariant rate of the baseline's seconds is baseline time / iteration time).
-void ReportRatio(benchmark::State& state, const BenchModel& bench) {
+void ReportRatio(benchmark::State& state, const BasisBench& bench) {
   const double full_mesh_us = FullMeshMicroseconds(bench);
   state.counters["full_mesh_us"] = full_mesh_us;
   state.counters["speedup_vs_full_mesh"] =
@@ -92,7 +81,7 @@ void ReportRatio(benchmark::State& state, const BenchModel& bench) {
 // Baseline: the whole mesh for (α, δ), 3V × (m_id + m_exp) multiply-adds.
 void BM_FullMeshVertices(benchmark::State& state) {
   std::string why;
-  const BenchModel* bench = Model(why);
+  const BasisBench* bench = Model(why);
   if (!bench) return state.SkipWithError(why.c_str());
   const Eigen::VectorXf identity = bench->identity.cast<float>(), expression = bench->expression.cast<float>();
   for (auto _ : state) benchmark::DoNotOptimize(bench->model->Vertices(identity, expression));
@@ -103,7 +92,7 @@ BENCHMARK(BM_FullMeshVertices)->Unit(benchmark::kMicrosecond);
 // The sub-basis points for δ with the identity folded in (no allocation).
 void BM_PersonalizedPoints(benchmark::State& state) {
   std::string why;
-  const BenchModel* bench = Model(why);
+  const BasisBench* bench = Model(why);
   if (!bench) return state.SkipWithError(why.c_str());
   const PersonalizedLandmarkBasis personal(*bench->basis, bench->identity);
   Eigen::Matrix3Xd points;
@@ -119,7 +108,7 @@ BENCHMARK(BM_PersonalizedPoints)->Unit(benchmark::kMicrosecond);
 // The tracker's per-frame model step: points, rigid transform, contour re-selection, projection.
 void BM_ProjectLandmarksWithContour(benchmark::State& state) {
   std::string why;
-  const BenchModel* bench = Model(why);
+  const BasisBench* bench = Model(why);
   if (!bench) return state.SkipWithError(why.c_str());
   const PersonalizedLandmarkBasis personal(*bench->basis, bench->identity);
   const MotionVector motion = TurnedMotion(*bench);

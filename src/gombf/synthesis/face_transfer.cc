@@ -176,11 +176,7 @@ Eigen::Matrix3Xf FaceTransfer::SampleColours(FaceRenderer& renderer, const cv::M
   GOMBF_CHECK(photo.type() == CV_8UC3 && photo.cols == camera.width && photo.rows == camera.height,
               "face transfer: the photo ({}x{}) must be 8-bit BGR of the camera's size {}x{}", photo.cols, photo.rows,
               camera.width, camera.height);
-  FaceRenderRequest request;
-  request.identity = state.identity;
-  request.expression = state.expression;
-  request.R_cam_from_model = CameraFromModelRotation(state.rotation);
-  request.translation_cm = state.translation_cm;
+  FaceRenderRequest request = RenderRequestFor(state);
   request.triangle_mask = &area_triangles_;
   RenderTarget target;
   renderer.Render(request, Lighting::Unlit(), camera, target);
@@ -242,11 +238,7 @@ Eigen::Matrix3Xf FaceTransfer::SampleColours(FaceRenderer& renderer, const cv::M
 
 std::vector<cv::Point2f> FaceTransfer::DriverPoints(FaceRenderer& renderer, const FaceState& state,
                                                     const PinholeCamera& camera) const {
-  FaceRenderRequest request;
-  request.identity = state.identity;
-  request.expression = state.expression;
-  request.R_cam_from_model = CameraFromModelRotation(state.rotation);
-  request.translation_cm = state.translation_cm;
+  FaceRenderRequest request = RenderRequestFor(state);
   const RenderMesh& mesh = renderer.Pose(request);
   std::vector<cv::Point2f> points;
   auto add = [&](int v) {
@@ -268,11 +260,7 @@ cv::Mat FaceTransfer::Transfer(FaceRenderer& renderer, const cv::Mat& photo, con
   const std::vector<cv::Point2f> to = DriverPoints(renderer, target, camera);
   GOMBF_CHECK(from.size() == to.size(), "face transfer: the face passes behind the camera");
   const cv::Mat background = PiecewiseAffineWarp(photo, from, to);
-  FaceRenderRequest request;
-  request.identity = target.identity;
-  request.expression = target.expression;
-  request.R_cam_from_model = CameraFromModelRotation(target.rotation);
-  request.translation_cm = target.translation_cm;
+  FaceRenderRequest request = RenderRequestFor(target);
   request.albedo = &colours;
   request.triangle_mask = &area_triangles_;
   RenderTarget render;

@@ -29,6 +29,16 @@ struct FaceState {
   Eigen::Vector3d translation_cm = Eigen::Vector3d::Zero();
 };
 
+// The render request for a face state (shape and pose; albedo and triangle mask left to the caller).
+inline FaceRenderRequest RenderRequestFor(const FaceState& state) {
+  FaceRenderRequest request;
+  request.identity = state.identity;
+  request.expression = state.expression;
+  request.R_cam_from_model = CameraFromModelRotation(state.rotation);
+  request.translation_cm = state.translation_cm;
+  return request;
+}
+
 // Warps `image` so that the points `from` (pixels) move to `to`, affinely inside each triangle of a
 // Delaunay triangulation of `to` plus fixed image-border points. Outside every triangle: identity.
 cv::Mat PiecewiseAffineWarp(const cv::Mat& image, const std::vector<cv::Point2f>& from,

@@ -248,11 +248,7 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
             image = ProceduralBackground(background_rng, camera.width, camera.height);
           }
         }
-        FaceRenderRequest request;
-        request.identity = state.identity;
-        request.expression = state.expression;
-        request.R_cam_from_model = CameraFromModelRotation(state.rotation);
-        request.translation_cm = state.translation_cm;
+        FaceRenderRequest request = RenderRequestFor(state);
         request.albedo = &worker.albedo;
         RenderTarget target;
         target.color = image;

@@ -210,11 +210,7 @@ VideoSynthesisReport SynthesizeVideo(const FaceModel& model, const VideoSynthesi
       try {
         FaceRenderer& renderer = *renderers[omp_get_thread_num()];
         const FaceState& s = states[f];
-        FaceRenderRequest request;
-        request.identity = s.identity;
-        request.expression = s.expression;
-        request.R_cam_from_model = CameraFromModelRotation(s.rotation);
-        request.translation_cm = s.translation_cm;
+        FaceRenderRequest request = RenderRequestFor(s);
         request.albedo = &albedo;
         RenderTarget target;
         target.color = background.clone();

@@ -8,6 +8,7 @@
 #include "gombf/core/error.h"
 #include "gombf/geometry/contour.h"
 #include "gombf/geometry/rotation.h"
+#include "gombf/regression/detail/vector_kernels.h"
 
 namespace gombf {
 
@@ -95,30 +96,38 @@ void CascadeRegressor::AddStage(Stage stage) {
   stages_.push_back(std::move(stage));
 }
 
-// The same composition as ProjectLandmarks (geometry/face_projection.h), written against the
-// workspace so the per-stage path allocates nothing, and in single precision for the model points
-// (float rounding moves a landmark by ~1e-5 cm, far below a pixel; training and prediction both use
-// this function, so they agree exactly).
-Landmarks2D CascadeRegressor::CurrentLandmarks(const PersonalizedLandmarkBasis& basis, const PinholeCamera& camera,
-                                               const Eigen::VectorXd& motion_flat, Workspace& workspace,
-                                               LandmarkSelection* selection) const {
-  const MotionLayout motion_layout = layout();
-  GOMBF_CHECK(motion_flat.size() == motion_layout.size(), "cascade: motion vector has {} values, expected {}",
-              motion_flat.size(), motion_layout.size());
+void CascadeRegressor::PrepareBasis(const PersonalizedLandmarkBasis& basis, Workspace& workspace) const {
   const LandmarkBasis& full = basis.basis();
   GOMBF_CHECK(full.num_expressions() == num_expressions_, "cascade: the landmark basis has {} expressions, the tracker {}",
               full.num_expressions(), num_expressions_);
-  if (workspace.cached_basis != &full || workspace.cached_identity.size() != basis.identity().size() ||
-      workspace.cached_identity != basis.identity()) {
-    workspace.cached_basis = &full;
-    workspace.cached_identity = basis.identity();
-    workspace.expression_basis_f = full.expression_basis().cast<float>();
-    workspace.identity_points_f = full.IdentityPoints(basis.identity()).cast<float>();
-  }
+  if (workspace.cached_basis == &full && workspace.cached_identity.size() == basis.identity().size() &&
+      workspace.cached_identity == basis.identity())
+    return;
+  workspace.cached_basis = &full;
+  workspace.cached_identity = basis.identity();
+  const int rows = 3 * full.num_points();
+  const int padded = regression_detail::PaddedCombineRows(rows);
+  workspace.padded_rows = padded;
+  workspace.expression_basis_f.assign(static_cast<size_t>(padded) * num_expressions_, 0.f);
+  for (int c = 0; c < num_expressions_; ++c)
+    for (int r = 0; r < rows; ++r)
+      workspace.expression_basis_f[static_cast<size_t>(c) * padded + r] = static_cast<float>(full.expression_basis()(r, c));
+  const Eigen::VectorXd identity_points = full.IdentityPoints(basis.identity());
+  workspace.identity_points_f.assign(padded, 0.f);
+  for (int r = 0; r < rows; ++r) workspace.identity_points_f[r] = static_cast<float>(identity_points[r]);
+}
+
+// The same composition as ProjectLandmarks (geometry/face_projection.h), written against the
+// workspace so the per-stage path allocates nothing, and in single precision for the model points
+// (float rounding moves a landmark by ~1e-5 cm, far below a pixel; training and prediction both use
+// these functions, so they agree exactly).
+Landmarks2D CascadeRegressor::ProjectModelPoints(const float* points, const PersonalizedLandmarkBasis& basis,
+                                                 const PinholeCamera& camera,
+                                                 const Eigen::Ref<const Eigen::VectorXd>& motion_flat,
+                                                 Workspace& workspace, LandmarkSelection* selection) const {
+  const MotionLayout motion_layout = layout();
+  const LandmarkBasis& full = basis.basis();
   const int S = full.num_points();
-  workspace.expression_f = motion_flat.head(num_expressions_).cast<float>();
-  workspace.points_f = workspace.identity_points_f;
-  workspace.points_f.noalias() += workspace.expression_basis_f * workspace.expression_f;
   const int rot = motion_layout.offset(Modality::kRotation);
   const int trans = motion_layout.offset(Modality::kTranslation);
   const int disp = motion_layout.offset(Modality::kDisplacement);
@@ -127,8 +136,7 @@ Landmarks2D CascadeRegressor::CurrentLandmarks(const PersonalizedLandmarkBasis& 
   const Eigen::Vector3d t(motion_flat[trans], motion_flat[trans + 1], motion_flat[trans + 2]);
   Eigen::Matrix3Xd& points_in_cam = workspace.projection.points_in_cam;
   points_in_cam.resize(3, S);
-  points_in_cam.noalias() =
-      R * Eigen::Map<const Eigen::Matrix3Xf>(workspace.points_f.data(), 3, S).cast<double>();
+  points_in_cam.noalias() = R * Eigen::Map<const Eigen::Matrix3Xf>(points, 3, S).cast<double>();
   points_in_cam.colwise() += t;
   const LandmarkSelection chosen = SelectLandmarkPoints(full, points_in_cam, R, camera);
   if (selection) *selection = chosen;
@@ -139,6 +147,21 @@ Landmarks2D CascadeRegressor::CurrentLandmarks(const PersonalizedLandmarkBasis& 
     landmarks(1, i) += motion_flat[disp + 2 * i + 1];
   }
   return landmarks;
+}
+
+Landmarks2D CascadeRegressor::CurrentLandmarks(const PersonalizedLandmarkBasis& basis, const PinholeCamera& camera,
+                                               const Eigen::Ref<const Eigen::VectorXd>& motion_flat,
+                                               Workspace& workspace, LandmarkSelection* selection) const {
+  GOMBF_CHECK(motion_flat.size() == layout().size(), "cascade: motion vector has {} values, expected {}",
+              motion_flat.size(), layout().size());
+  PrepareBasis(basis, workspace);
+  workspace.expression_f.resize(num_expressions_);
+  for (int c = 0; c < num_expressions_; ++c) workspace.expression_f[c] = static_cast<float>(motion_flat[c]);
+  workspace.points_f.resize(workspace.padded_rows);
+  regression_detail::AffineColumnCombination(workspace.expression_basis_f.data(), workspace.padded_rows,
+                                             num_expressions_, workspace.expression_f.data(), 1,
+                                             workspace.identity_points_f.data(), workspace.points_f.data());
+  return ProjectModelPoints(workspace.points_f.data(), basis, camera, motion_flat, workspace, selection);
 }
 
 void CascadeRegressor::ApplyStage(int stage, const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
@@ -169,6 +192,39 @@ MotionVector CascadeRegressor::Predict(const cv::Mat& grey_image, const Personal
   return MotionVector(num_expressions_, work.current);
 }
 
+void CascadeRegressor::RunStartsStageByStage(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
+                                             const PinholeCamera& camera, Eigen::MatrixXd& results, int begin,
+                                             int end, Workspace& workspace) const {
+  const int count = end - begin;
+  if (count <= 0) return;
+  const int P = layout().size();
+  PrepareBasis(basis, workspace);
+  const int rows = workspace.padded_rows;
+  workspace.expression_f.resize(static_cast<size_t>(count) * num_expressions_);
+  workspace.points_f.resize(static_cast<size_t>(count) * rows);
+  for (const Stage& stage : stages_) {
+    // All the batch's model points in one pass over the basis, then each start's landmarks and pixels.
+    for (int k = 0; k < count; ++k)
+      for (int c = 0; c < num_expressions_; ++c)
+        workspace.expression_f[static_cast<size_t>(k) * num_expressions_ + c] = static_cast<float>(results(c, begin + k));
+    regression_detail::AffineColumnCombination(workspace.expression_basis_f.data(), rows, num_expressions_,
+                                               workspace.expression_f.data(), count, workspace.identity_points_f.data(),
+                                               workspace.points_f.data());
+    const int M = stage.features.size();
+    workspace.batch_pixels.resize(static_cast<size_t>(count) * M);
+    for (int k = 0; k < count; ++k) {
+      const Landmarks2D landmarks = ProjectModelPoints(workspace.points_f.data() + static_cast<size_t>(k) * rows, basis,
+                                                       camera, results.col(begin + k), workspace, nullptr);
+      stage.features.Extract(grey_image, landmarks, workspace.batch_pixels.data() + static_cast<size_t>(k) * M);
+    }
+    workspace.batch_delta.assign(static_cast<size_t>(count) * P, 0.f);
+    stage.regressor.PredictAddBatch(workspace.batch_pixels.data(), count, workspace.batch_delta.data(),
+                                    workspace.scratch);
+    for (int k = 0; k < count; ++k)
+      for (int p = 0; p < P; ++p) results(p, begin + k) += workspace.batch_delta[static_cast<size_t>(k) * P + p];
+  }
+}
+
 MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
                                            const PinholeCamera& camera, std::span<const MotionVector> starts,
                                            LandmarkSelection* selection, Workspace* workspace,
@@ -183,21 +239,19 @@ MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const Pers
   const int count = static_cast<int>(starts.size());
   const int workers = std::max(1, std::min(threads > 0 ? threads : omp_get_max_threads(), count));
   work.results.resize(layout().size(), count);
+  for (int k = 0; k < count; ++k) work.results.col(k) = starts[k].flat();
   if (static_cast<int>(work.per_thread.size()) < workers) work.per_thread.resize(workers);
-  const auto run = [&](int k, Workspace& w) {
-    w.current = starts[k].flat();
-    for (int s = 0; s < num_stages(); ++s) ApplyStage(s, grey_image, basis, camera, w.current, w);
-    work.results.col(k) = w.current;
-  };
   if (workers == 1) {
-    for (int k = 0; k < count; ++k) run(k, work);
+    RunStartsStageByStage(grey_image, basis, camera, work.results, 0, count, work);
   } else {
-    // Exceptions must not leave an OpenMP region: keep the first message and rethrow after it.
+    // Each worker takes a contiguous share of the starts. Exceptions must not leave an OpenMP region:
+    // keep the first message and rethrow after it.
     std::string failure;
 #pragma omp parallel for num_threads(workers) schedule(static)
-    for (int k = 0; k < count; ++k) {
+    for (int w = 0; w < workers; ++w) {
       try {
-        run(k, work.per_thread[omp_get_thread_num()]);
+        RunStartsStageByStage(grey_image, basis, camera, work.results, w * count / workers, (w + 1) * count / workers,
+                              work.per_thread[w]);
       } catch (const std::exception& e) {
 #pragma omp critical(gombf_predict_many)
         if (failure.empty()) failure = e.what();

@@ -78,13 +78,19 @@ class CascadeRegressor {
     Eigen::MatrixXd results;        // P × L, for PredictMany (each start's result, in start order)
     std::vector<Workspace> per_thread;  // PredictMany's workers when threads > 1
     // A single-precision copy of the personalised landmark basis, rebuilt when the basis or the
-    // identity changes: the projection is one (3S × m_exp) matrix-vector product per stage and start,
-    // the largest cost of the per-frame path after the ferns, and float halves it.
+    // identity changes: the model points are one (3S × m_exp) matrix-vector product per stage and start
+    // (regression_detail::AffineColumnCombination), rows padded to its alignment.
     const LandmarkBasis* cached_basis = nullptr;
     Eigen::VectorXd cached_identity;
-    Eigen::MatrixXf expression_basis_f;  // 3S × m_exp
-    Eigen::VectorXf identity_points_f;   // 3S
-    Eigen::VectorXf expression_f, points_f;  // m_exp, 3S
+    int padded_rows = 0;                     // 3S rounded up
+    std::vector<float> expression_basis_f;   // padded_rows × m_exp, column-major
+    std::vector<float> identity_points_f;    // padded_rows
+    std::vector<float> expression_f;         // m_exp per start
+    std::vector<float> points_f;             // padded_rows per start (x, y, z of point 0, then point 1, ...)
+    // PredictMany's stage-by-stage pass over a batch of starts.
+    std::vector<uint8_t> batch_pixels;  // starts × M
+    std::vector<float> batch_delta;     // starts × P
+    StageRegressor::PredictionScratch scratch;
   };
 
   CascadeRegressor() = default;
@@ -123,11 +129,25 @@ class CascadeRegressor {
 
   // The 68 landmarks (with D) for a flat motion vector, contour re-selected; no allocation.
   Landmarks2D CurrentLandmarks(const PersonalizedLandmarkBasis& basis, const PinholeCamera& camera,
-                               const Eigen::VectorXd& motion_flat, Workspace& workspace,
+                               const Eigen::Ref<const Eigen::VectorXd>& motion_flat, Workspace& workspace,
                                LandmarkSelection* selection = nullptr) const;
 
   // Stored by tracker_file.h (.gmbf), one section per part.
  private:
+  // Checks the basis against the tracker and refreshes the workspace's float copy of it.
+  void PrepareBasis(const PersonalizedLandmarkBasis& basis, Workspace& workspace) const;
+  // The 68 landmarks (with D) of motion_flat from its model points (3 × S floats, from PrepareBasis'
+  // copy), contour re-selected for the pose.
+  Landmarks2D ProjectModelPoints(const float* points, const PersonalizedLandmarkBasis& basis,
+                                 const PinholeCamera& camera, const Eigen::Ref<const Eigen::VectorXd>& motion_flat,
+                                 Workspace& workspace, LandmarkSelection* selection) const;
+  // Runs results' columns [begin, end) (each a start's flat P) through every stage, stage by stage:
+  // all the batch's pixels, then one batched leaf pass (StageRegressor::PredictAddBatch). Each start's
+  // arithmetic is Predict's, so the results equal Predict's bit for bit.
+  void RunStartsStageByStage(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
+                             const PinholeCamera& camera, Eigen::MatrixXd& results, int begin, int end,
+                             Workspace& workspace) const;
+
   CascadeOptions options_;
   FeatureReference reference_;
   int num_expressions_ = 0;

@@ -1,5 +1,6 @@
 #include "gombf/regression/shape_indexed_features.h"
 
+#include <immintrin.h>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -188,37 +189,133 @@ Eigen::Matrix2Xd ShapeIndexedFeatures::Positions(const Landmarks2D& landmarks_px
   return positions;
 }
 
+ShapeIndexedFeatures::ShapeIndexedFeatures(std::vector<ShapeIndexedPoint> points) : points_(std::move(points)) {
+  for (int k = 0; k < 3; ++k) {
+    columns_.corner[k].reserve(points_.size());
+    columns_.weight[k].reserve(points_.size());
+    for (const auto& point : points_) {
+      columns_.corner[k].push_back(point.corner[k]);
+      columns_.weight[k].push_back(point.weight[k]);
+    }
+  }
+}
+
+namespace {
+
+// The image as the extraction kernels see it.
+struct GreyImage {
+  const uint8_t* data;
+  size_t stride;
+  int width, height;
+  float max_x, max_y;
+
+  explicit GreyImage(const cv::Mat& grey)
+      : data(grey.data), stride(grey.step[0]), width(grey.cols), height(grey.rows),
+        max_x(static_cast<float>(grey.cols - 1)), max_y(static_cast<float>(grey.rows - 1)) {}
+};
+
+// One point: barycentric position from the landmarks, clamped to the image, bilinear grey value
+// rounded to 8 bits. The vector kernel performs exactly these float operations in this order.
+inline uint8_t SamplePoint(const GreyImage& image, const float* lx, const float* ly, const int32_t* const corner[3],
+                           const float* const weight[3], int m) {
+  float x = weight[0][m] * lx[corner[0][m]] + weight[1][m] * lx[corner[1][m]] + weight[2][m] * lx[corner[2][m]];
+  float y = weight[0][m] * ly[corner[0][m]] + weight[1][m] * ly[corner[1][m]] + weight[2][m] * ly[corner[2][m]];
+  // Clamping also maps NaN (a diverged shape) to the border: std::clamp would keep it.
+  x = x > 0.f ? (x < image.max_x ? x : image.max_x) : 0.f;
+  y = y > 0.f ? (y < image.max_y ? y : image.max_y) : 0.f;
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const int x1 = std::min(x0 + 1, image.width - 1), y1 = std::min(y0 + 1, image.height - 1);
+  const float fx = x - x0, fy = y - y0;
+  const uint8_t* row0 = image.data + y0 * image.stride;
+  const uint8_t* row1 = image.data + y1 * image.stride;
+  const float top = row0[x0] + fx * (row0[x1] - row0[x0]);
+  const float bottom = row1[x0] + fx * (row1[x1] - row1[x0]);
+  return static_cast<uint8_t>(top + fy * (bottom - top) + 0.5f);
+}
+
+void ExtractBaseline(const GreyImage& image, const float* lx, const float* ly, const int32_t* const corner[3],
+                     const float* const weight[3], int begin, int count, uint8_t* pixels) {
+  for (int m = begin; m < count; ++m) pixels[m] = SamplePoint(image, lx, ly, corner, weight, m);
+}
+
+// 8 points per step: landmark coordinates and pixel pairs by gathers. A 32-bit gather at (y, x0) reads
+// the pixels x0 and x0 + 1 of a row; at x0 = width − 1 the second is the next row's first, but fx = 0
+// there, so it does not change the value (as x1 = x0 in SamplePoint). Groups whose last read would run
+// past the image's last byte take SamplePoint.
+__attribute__((target("avx2,fma"))) void ExtractAvx2(const GreyImage& image, const float* lx, const float* ly,
+                                                     const int32_t* const corner[3], const float* const weight[3],
+                                                     int count, uint8_t* pixels) {
+  const size_t last_byte = (image.height - 1) * image.stride + image.width - 1;
+  if (last_byte > static_cast<size_t>(std::numeric_limits<int32_t>::max()) - 8)
+    return ExtractBaseline(image, lx, ly, corner, weight, 0, count, pixels);
+  const __m256 zero = _mm256_setzero_ps(), half = _mm256_set1_ps(0.5f);
+  const __m256 max_x = _mm256_set1_ps(image.max_x), max_y = _mm256_set1_ps(image.max_y);
+  const __m256i last_row = _mm256_set1_epi32(image.height - 1), one = _mm256_set1_epi32(1);
+  const __m256i stride = _mm256_set1_epi32(static_cast<int32_t>(image.stride));
+  const __m256i last_safe_start = _mm256_set1_epi32(static_cast<int32_t>(last_byte) - 3);
+  const __m256i byte_mask = _mm256_set1_epi32(0xff);
+  const int* base = reinterpret_cast<const int*>(image.data);
+  int m = 0;
+  for (; m + 8 <= count; m += 8) {
+    __m256 w[3];
+    __m256i c[3];
+    for (int k = 0; k < 3; ++k) {
+      w[k] = _mm256_loadu_ps(weight[k] + m);
+      c[k] = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(corner[k] + m));
+    }
+    __m256 x = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(w[0], _mm256_i32gather_ps(lx, c[0], 4)),
+                                           _mm256_mul_ps(w[1], _mm256_i32gather_ps(lx, c[1], 4))),
+                             _mm256_mul_ps(w[2], _mm256_i32gather_ps(lx, c[2], 4)));
+    __m256 y = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(w[0], _mm256_i32gather_ps(ly, c[0], 4)),
+                                           _mm256_mul_ps(w[1], _mm256_i32gather_ps(ly, c[1], 4))),
+                             _mm256_mul_ps(w[2], _mm256_i32gather_ps(ly, c[2], 4)));
+    // max(v, 0) returns 0 for NaN (the second operand), as SamplePoint's comparisons do.
+    x = _mm256_min_ps(_mm256_max_ps(x, zero), max_x);
+    y = _mm256_min_ps(_mm256_max_ps(y, zero), max_y);
+    const __m256i x0 = _mm256_cvttps_epi32(x), y0 = _mm256_cvttps_epi32(y);
+    const __m256i y1 = _mm256_min_epi32(_mm256_add_epi32(y0, one), last_row);
+    const __m256i start0 = _mm256_add_epi32(_mm256_mullo_epi32(y0, stride), x0);
+    const __m256i start1 = _mm256_add_epi32(_mm256_mullo_epi32(y1, stride), x0);
+    if (_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(start1, last_safe_start))) != 0) {
+      ExtractBaseline(image, lx, ly, corner, weight, m, m + 8, pixels);
+      continue;
+    }
+    const __m256 fx = _mm256_sub_ps(x, _mm256_cvtepi32_ps(x0)), fy = _mm256_sub_ps(y, _mm256_cvtepi32_ps(y0));
+    const __m256i row0 = _mm256_i32gather_epi32(base, start0, 1), row1 = _mm256_i32gather_epi32(base, start1, 1);
+    const __m256i p00 = _mm256_and_si256(row0, byte_mask), p01 = _mm256_and_si256(_mm256_srli_epi32(row0, 8), byte_mask);
+    const __m256i p10 = _mm256_and_si256(row1, byte_mask), p11 = _mm256_and_si256(_mm256_srli_epi32(row1, 8), byte_mask);
+    const __m256 top = _mm256_add_ps(_mm256_cvtepi32_ps(p00), _mm256_mul_ps(fx, _mm256_cvtepi32_ps(_mm256_sub_epi32(p01, p00))));
+    const __m256 bottom =
+        _mm256_add_ps(_mm256_cvtepi32_ps(p10), _mm256_mul_ps(fx, _mm256_cvtepi32_ps(_mm256_sub_epi32(p11, p10))));
+    const __m256 value = _mm256_add_ps(_mm256_add_ps(top, _mm256_mul_ps(fy, _mm256_sub_ps(bottom, top))), half);
+    const __m256i rounded = _mm256_cvttps_epi32(value);
+    const __m128i words = _mm_packus_epi32(_mm256_castsi256_si128(rounded), _mm256_extracti128_si256(rounded, 1));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(pixels + m), _mm_packus_epi16(words, words));
+  }
+  ExtractBaseline(image, lx, ly, corner, weight, m, count, pixels);
+}
+
+}  // namespace
+
 void ShapeIndexedFeatures::Extract(const cv::Mat& grey, const Landmarks2D& landmarks_px, uint8_t* pixels) const {
+  Extract(HostSimdLevel(), grey, landmarks_px, pixels);
+}
+
+void ShapeIndexedFeatures::Extract(SimdLevel level, const cv::Mat& grey, const Landmarks2D& landmarks_px,
+                                   uint8_t* pixels) const {
   GOMBF_CHECK(grey.type() == CV_8UC1 && !grey.empty(), "shape-indexed features: the image must be 8-bit grey");
-  const int width = grey.cols, height = grey.rows;
-  const float max_x = static_cast<float>(width - 1), max_y = static_cast<float>(height - 1);
-  const size_t stride = grey.step[0];
-  const uint8_t* data = grey.data;
+  GOMBF_CHECK(CpuSupports(level), "shape-indexed features: this CPU cannot run the {} kernel", SimdLevelName(level));
+  const GreyImage image(grey);
   // Landmarks as floats once: the inner loop then is 6 multiply-adds and 4 pixel reads per point.
   float lx[kNumLandmarks], ly[kNumLandmarks];
   for (int i = 0; i < kNumLandmarks; ++i) {
     lx[i] = static_cast<float>(landmarks_px(0, i));
     ly[i] = static_cast<float>(landmarks_px(1, i));
   }
-  const int count = size();
-  for (int m = 0; m < count; ++m) {
-    const auto& point = points_[m];
-    float x = point.weight[0] * lx[point.corner[0]] + point.weight[1] * lx[point.corner[1]] +
-              point.weight[2] * lx[point.corner[2]];
-    float y = point.weight[0] * ly[point.corner[0]] + point.weight[1] * ly[point.corner[1]] +
-              point.weight[2] * ly[point.corner[2]];
-    // Clamping also maps NaN (a diverged shape) to the border: std::clamp would keep it.
-    x = x > 0.f ? (x < max_x ? x : max_x) : 0.f;
-    y = y > 0.f ? (y < max_y ? y : max_y) : 0.f;
-    const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-    const int x1 = std::min(x0 + 1, width - 1), y1 = std::min(y0 + 1, height - 1);
-    const float fx = x - x0, fy = y - y0;
-    const uint8_t* row0 = data + y0 * stride;
-    const uint8_t* row1 = data + y1 * stride;
-    const float top = row0[x0] + fx * (row0[x1] - row0[x0]);
-    const float bottom = row1[x0] + fx * (row1[x1] - row1[x0]);
-    pixels[m] = static_cast<uint8_t>(top + fy * (bottom - top) + 0.5f);
-  }
+  const int32_t* const corner[3] = {columns_.corner[0].data(), columns_.corner[1].data(), columns_.corner[2].data()};
+  const float* const weight[3] = {columns_.weight[0].data(), columns_.weight[1].data(), columns_.weight[2].data()};
+  if (level == SimdLevel::kBaseline) ExtractBaseline(image, lx, ly, corner, weight, 0, size(), pixels);
+  else ExtractAvx2(image, lx, ly, corner, weight, size(), pixels);
 }
 
 void ShapeIndexedFeatures::Serialize(ByteWriter& writer) const {

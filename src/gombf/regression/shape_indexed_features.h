@@ -14,6 +14,7 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/landmarks.h"
+#include "gombf/core/simd_level.h"
 
 namespace gombf {
 
@@ -42,7 +43,7 @@ struct ShapeIndexedPoint {
 class ShapeIndexedFeatures {
  public:
   ShapeIndexedFeatures() = default;
-  explicit ShapeIndexedFeatures(std::vector<ShapeIndexedPoint> points) : points_(std::move(points)) {}
+  explicit ShapeIndexedFeatures(std::vector<ShapeIndexedPoint> points);
 
   // M points: each around a uniformly chosen landmark of the reference mean shape, offset uniformly in a
   // disc of `radius` (in outer-eye distances), indexed by its closest Delaunay triangle. Seeded.
@@ -54,14 +55,23 @@ class ShapeIndexedFeatures {
   // Where the points fall for given landmarks (2×M, pixels).
   Eigen::Matrix2Xd Positions(const Landmarks2D& landmarks_px) const;
   // Grey values (bilinear, rounded to 8 bits) at the points for the given landmarks; `grey` is CV_8UC1.
-  // Points outside the image read the nearest border pixel. Writes size() bytes; no allocation.
+  // Points outside the image read the nearest border pixel. Writes size() bytes; no allocation. Runs
+  // 8 points at a time with AVX2 gathers where the CPU has them (core/simd_level.h); every level gives
+  // the same bytes (the same float operations in the same order).
   void Extract(const cv::Mat& grey, const Landmarks2D& landmarks_px, uint8_t* pixels) const;
+  void Extract(SimdLevel level, const cv::Mat& grey, const Landmarks2D& landmarks_px, uint8_t* pixels) const;
 
   void Serialize(ByteWriter& writer) const;
   static ShapeIndexedFeatures Deserialize(ByteReader& reader);
 
  private:
   std::vector<ShapeIndexedPoint> points_;
+  // The same points as columns (structure of arrays) for the vector kernel's gathers.
+  struct Columns {
+    std::array<std::vector<int32_t>, 3> corner;
+    std::array<std::vector<float>, 3> weight;
+  };
+  Columns columns_;
 };
 
 // The similarity (scale·rotation, translation) that maps `from` onto `to` best in least squares.

@@ -7,8 +7,10 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "gombf/core/error.h"
+#include "gombf/core/simd_level.h"
 #include "gombf/regression/detail/fern_training.h"
 
 namespace gombf {
@@ -32,63 +34,85 @@ inline __attribute__((always_inline)) void AddRow(const Leaf* __restrict row, Ac
   for (int p = 0; p < count; ++p) acc[p] += static_cast<Accumulator>(row[p]);
 }
 
-// Leaf indices are computed a group of ferns ahead so the leaf rows can be prefetched: the rows of one
-// prediction are scattered over the whole table (K·2^F·P values, megabytes), so the adds would
-// otherwise wait on memory.
+// The leaf sums of `count` samples, ferns outer and samples inner. `leaf_of` holds each fern's leaf per
+// sample (fern-major: leaf_of[k · count + n]); sample n's sums go to acc[n · acc_stride, + P).
+// The rows of one fern are prefetched a few ferns ahead: a stage's table (K·2^F·P values, megabytes)
+// does not fit in cache, so the adds would otherwise wait on memory. Samples that share a leaf (the
+// tracker's L starts agree on most fern tests) share its row in L1. Each output is summed over the
+// ferns in fern order whatever `count` is, so a sample's result does not depend on its batch.
 template <typename Leaf, typename Accumulator>
-inline __attribute__((always_inline)) void AccumulateLeaves(const StageRegressor& stage, const Leaf* leaves, const uint8_t* pixels,
-                             Accumulator* acc) {
-  constexpr int kGroup = 32;
-  constexpr int kAhead = 4;
+inline __attribute__((always_inline)) void AccumulateLeaves(const StageRegressor& stage, const Leaf* leaves,
+                                                            const uint8_t* leaf_of, int count, Accumulator* acc,
+                                                            int acc_stride) {
+  constexpr int kAhead = 3;
   const int P = stage.output_size();
   const int K = stage.num_ferns();
-  const size_t fern_stride = (size_t{1} << stage.depth()) * P;
+  const size_t rows_per_fern = size_t{1} << stage.depth();
   const size_t row_bytes = sizeof(Leaf) * P;
-  std::fill_n(acc, P, Accumulator{0});
-  const Leaf* rows[kGroup];
-  for (int first = 0; first < K; first += kGroup) {
-    const int count = std::min(kGroup, K - first);
-    for (int g = 0; g < count; ++g)
-      rows[g] = leaves + (first + g) * fern_stride + static_cast<size_t>(stage.LeafIndex(first + g, pixels)) * P;
-    auto prefetch = [&](const Leaf* row) {
-      const char* bytes = reinterpret_cast<const char*>(row);
+  std::fill_n(acc, static_cast<size_t>(count) * acc_stride, Accumulator{0});
+  const auto prefetch_fern = [&](int k) {
+    uint64_t seen[4] = {0, 0, 0, 0};  // leaves of this fern already prefetched (2^F ≤ 256)
+    for (int n = 0; n < count; ++n) {
+      const int leaf = leaf_of[static_cast<size_t>(k) * count + n];
+      if (seen[leaf >> 6] >> (leaf & 63) & 1) continue;
+      seen[leaf >> 6] |= uint64_t{1} << (leaf & 63);
+      const char* bytes = reinterpret_cast<const char*>(leaves + (k * rows_per_fern + leaf) * P);
       for (size_t offset = 0; offset < row_bytes; offset += 64) __builtin_prefetch(bytes + offset);
-    };
-    for (int g = 0; g < std::min(kAhead, count); ++g) prefetch(rows[g]);
-    for (int g = 0; g < count; ++g) {
-      if (g + kAhead < count) prefetch(rows[g + kAhead]);
-      AddRow(rows[g], acc, P);
     }
+  };
+  for (int k = 0; k < std::min(kAhead, K); ++k) prefetch_fern(k);
+  for (int k = 0; k < K; ++k) {
+    if (k + kAhead < K) prefetch_fern(k + kAhead);
+    const Leaf* fern_rows = leaves + k * rows_per_fern * P;
+    const uint8_t* fern_leaf_of = leaf_of + static_cast<size_t>(k) * count;
+    for (int n = 0; n < count; ++n) AddRow(fern_rows + fern_leaf_of[n] * P, acc + static_cast<size_t>(n) * acc_stride, P);
   }
 }
 
-// The leaf sums compiled twice: for the baseline target and for AVX2, chosen once at run time. Each
-// output is summed over the ferns in the same order either way, so predictions are bit-identical.
+// The leaf sums compiled for the baseline target, AVX2 and AVX-512, chosen once at run time. Integer
+// and float sums keep their order on every level, so predictions are bit-identical across levels.
 template <typename Leaf, typename Accumulator>
-using AccumulateFunction = void (*)(const StageRegressor&, const Leaf*, const uint8_t*, Accumulator*);
+using AccumulateFunction = void (*)(const StageRegressor&, const Leaf*, const uint8_t*, int, Accumulator*, int);
 
 template <typename Leaf, typename Accumulator>
-void AccumulateBaseline(const StageRegressor& stage, const Leaf* leaves, const uint8_t* pixels, Accumulator* acc) {
-  AccumulateLeaves(stage, leaves, pixels, acc);
+void AccumulateBaseline(const StageRegressor& stage, const Leaf* leaves, const uint8_t* leaf_of, int count,
+                        Accumulator* acc, int acc_stride) {
+  AccumulateLeaves(stage, leaves, leaf_of, count, acc, acc_stride);
 }
 
 template <typename Leaf, typename Accumulator>
 __attribute__((target("avx2"))) void AccumulateAvx2(const StageRegressor& stage, const Leaf* leaves,
-                                                    const uint8_t* pixels, Accumulator* acc) {
-  AccumulateLeaves(stage, leaves, pixels, acc);
+                                                    const uint8_t* leaf_of, int count, Accumulator* acc,
+                                                    int acc_stride) {
+  AccumulateLeaves(stage, leaves, leaf_of, count, acc, acc_stride);
+}
+
+template <typename Leaf, typename Accumulator>
+__attribute__((target("avx512f,avx512bw,avx512vl"))) void AccumulateAvx512(const StageRegressor& stage,
+                                                                          const Leaf* leaves, const uint8_t* leaf_of,
+                                                                          int count, Accumulator* acc, int acc_stride) {
+  AccumulateLeaves(stage, leaves, leaf_of, count, acc, acc_stride);
 }
 
 template <typename Leaf, typename Accumulator>
 AccumulateFunction<Leaf, Accumulator> ChooseAccumulate() {
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2") ? AccumulateAvx2<Leaf, Accumulator> : AccumulateBaseline<Leaf, Accumulator>;
+  switch (HostSimdLevel()) {
+    case SimdLevel::kAvx512: return AccumulateAvx512<Leaf, Accumulator>;
+    case SimdLevel::kAvx2: return AccumulateAvx2<Leaf, Accumulator>;
+    case SimdLevel::kBaseline: break;
+  }
+  return AccumulateBaseline<Leaf, Accumulator>;
 }
 
 template <typename Leaf, typename Accumulator>
-inline void Accumulate(const StageRegressor& stage, const Leaf* leaves, const uint8_t* pixels, Accumulator* acc) {
+inline void Accumulate(const StageRegressor& stage, const Leaf* leaves, const uint8_t* leaf_of, int count,
+                       Accumulator* acc, int acc_stride) {
   static const AccumulateFunction<Leaf, Accumulator> function = ChooseAccumulate<Leaf, Accumulator>();
-  function(stage, leaves, pixels, acc);
+  function(stage, leaves, leaf_of, count, acc, acc_stride);
 }
+
+// Accumulator rows are padded to whole cache lines.
+int AccumulatorStride(int outputs) { return (outputs + 15) / 16 * 16; }
 
 struct ModuleSpec {
   int first_output = 0;
@@ -147,7 +171,7 @@ void StageOptions::Validate() const {
               static_cast<int>(kind));
   GOMBF_CHECK(ferns_per_modality >= 1 && ferns_per_modality <= 4096,
               "stage options: ferns per modality = {} (expected 1..4096)", ferns_per_modality);
-  GOMBF_CHECK(ferns >= 1 && ferns <= 16384, "stage options: ferns = {} (expected 1..16384)", ferns);
+  GOMBF_CHECK(ferns >= 1 && ferns <= kMaxFerns, "stage options: ferns = {} (expected 1..{})", ferns, kMaxFerns);
   GOMBF_CHECK(depth >= 1 && depth <= kMaxFernDepth, "stage options: fern depth = {} (expected 1..{})", depth,
               kMaxFernDepth);
   GOMBF_CHECK(std::isfinite(shrinkage) && shrinkage >= 0, "stage options: shrinkage = {} (expected a finite value >= 0)",
@@ -185,27 +209,53 @@ float StageRegressor::LeafValue(int fern, int leaf, int output) const {
   return 0.f;
 }
 
-void StageRegressor::PredictAdd(const uint8_t* pixels, float* delta) const {
+void StageRegressor::LeafIndices(const uint8_t* pixels, int count, uint8_t* leaf_of) const {
+  for (int n = 0; n < count; ++n) {
+    const uint8_t* sample = pixels + static_cast<size_t>(n) * num_features_;
+    for (int k = 0; k < num_ferns_; ++k) leaf_of[static_cast<size_t>(k) * count + n] = static_cast<uint8_t>(LeafIndex(k, sample));
+  }
+}
+
+template <typename Accumulator>
+void StageRegressor::AccumulateAndAdd(const uint8_t* leaf_of, int count, Accumulator* acc, float* delta) const {
   const int P = output_size_;
-  switch (precision_) {
-    case LeafPrecision::kFloat32: {
-      alignas(64) float acc[kMaxStageOutputs];
-      Accumulate(*this, leaves_f32_.data(), pixels, acc);
-      for (int p = 0; p < P; ++p) delta[p] += acc[p];
-      return;
-    }
-    case LeafPrecision::kInt16: {
-      alignas(64) int32_t acc[kMaxStageOutputs];
-      Accumulate(*this, leaves_i16_.data(), pixels, acc);
-      for (int p = 0; p < P; ++p) delta[p] += leaf_scale_[p] * static_cast<float>(acc[p]);
-      return;
-    }
-    case LeafPrecision::kInt8: {
-      alignas(64) int32_t acc[kMaxStageOutputs];
-      Accumulate(*this, leaves_i8_.data(), pixels, acc);
-      for (int p = 0; p < P; ++p) delta[p] += leaf_scale_[p] * static_cast<float>(acc[p]);
-      return;
-    }
+  const int stride = AccumulatorStride(P);
+  if constexpr (std::is_same_v<Accumulator, float>) {
+    Accumulate(*this, leaves_f32_.data(), leaf_of, count, acc, stride);
+    for (int n = 0; n < count; ++n)
+      for (int p = 0; p < P; ++p) delta[static_cast<size_t>(n) * P + p] += acc[static_cast<size_t>(n) * stride + p];
+  } else {
+    if (precision_ == LeafPrecision::kInt16) Accumulate(*this, leaves_i16_.data(), leaf_of, count, acc, stride);
+    else Accumulate(*this, leaves_i8_.data(), leaf_of, count, acc, stride);
+    for (int n = 0; n < count; ++n)
+      for (int p = 0; p < P; ++p)
+        delta[static_cast<size_t>(n) * P + p] += leaf_scale_[p] * static_cast<float>(acc[static_cast<size_t>(n) * stride + p]);
+  }
+}
+
+void StageRegressor::PredictAdd(const uint8_t* pixels, float* delta) const {
+  uint8_t leaf_of[kMaxFerns];
+  LeafIndices(pixels, 1, leaf_of);
+  if (precision_ == LeafPrecision::kFloat32) {
+    alignas(64) float acc[kMaxStageOutputs];
+    AccumulateAndAdd(leaf_of, 1, acc, delta);
+  } else {
+    alignas(64) int32_t acc[kMaxStageOutputs];
+    AccumulateAndAdd(leaf_of, 1, acc, delta);
+  }
+}
+
+void StageRegressor::PredictAddBatch(const uint8_t* pixels, int count, float* delta, PredictionScratch& scratch) const {
+  if (count <= 0) return;
+  scratch.leaf_of.resize(static_cast<size_t>(count) * num_ferns_);
+  LeafIndices(pixels, count, scratch.leaf_of.data());
+  const size_t acc_size = static_cast<size_t>(count) * AccumulatorStride(output_size_);
+  if (precision_ == LeafPrecision::kFloat32) {
+    scratch.float_sums.resize(acc_size);
+    AccumulateAndAdd(scratch.leaf_of.data(), count, scratch.float_sums.data(), delta);
+  } else {
+    scratch.integer_sums.resize(acc_size);
+    AccumulateAndAdd(scratch.leaf_of.data(), count, scratch.integer_sums.data(), delta);
   }
 }
 
@@ -443,7 +493,7 @@ StageRegressor StageRegressor::Deserialize(ByteReader& reader) {
   GOMBF_CHECK(P >= 1 && P <= kMaxStageOutputs, "{}: {} outputs (expected 1..{})", where, P, kMaxStageOutputs);
   GOMBF_CHECK(M >= 2 && M <= 65535, "{}: {} features (expected 2..65535)", where, M);
   GOMBF_CHECK(F >= 1 && F <= kMaxFernDepth, "{}: fern depth {} (expected 1..{})", where, F, kMaxFernDepth);
-  GOMBF_CHECK(K >= 1 && K <= 65535, "{}: {} ferns (expected 1..65535)", where, K);
+  GOMBF_CHECK(K >= 1 && K <= kMaxFerns, "{}: {} ferns (expected 1..{})", where, K, kMaxFerns);
   const size_t num_tests = static_cast<size_t>(K) * F;
   const size_t num_leaves = (static_cast<size_t>(K) << F) * P;
   const auto feature_a = r.GetVector<uint16_t>();

@@ -53,6 +53,7 @@ LeafPrecision ParseLeafPrecision(std::string_view name);        // fails naming 
 inline constexpr double kThresholdFraction = 0.2;
 inline constexpr int kMaxFernDepth = 8;        // leaf indices are stored in 8 bits while training
 inline constexpr int kMaxStageOutputs = 4096;  // P; PredictAdd accumulates on the stack
+inline constexpr int kMaxFerns = 16384;        // K (GoMBF: 4 × 4096 per modality); leaf indices on the stack
 inline constexpr int kMaxGlobalLeaves = 20480; // K · 2^F of the GoMBF ridge system (dense, 8 bytes each)
 
 struct StageOptions {
@@ -115,6 +116,16 @@ class StageRegressor {
   // Adds this stage's prediction for one sample's M pixels to `delta` (P values). Allocates nothing;
   // safe to call from many threads at once.
   void PredictAdd(const uint8_t* pixels, float* delta) const;
+  // Buffers of PredictAddBatch, reused between calls (one per thread).
+  struct PredictionScratch {
+    std::vector<uint8_t> leaf_of;
+    std::vector<int32_t> integer_sums;
+    std::vector<float> float_sums;
+  };
+  // PredictAdd for `count` samples at once: pixels holds count rows of M, delta count rows of P. Each
+  // row's result is bit-identical to PredictAdd's; ferns are the outer loop, so a leaf row that several
+  // samples reach (the tracker's L starts of one frame) is read from memory once.
+  void PredictAddBatch(const uint8_t* pixels, int count, float* delta, PredictionScratch& scratch) const;
   Eigen::VectorXf Predict(const uint8_t* pixels) const;
   // Predictions for every row of `pixels` (N × P), in parallel over samples (threads: 0 = all cores).
   Eigen::MatrixXf PredictAll(const FeatureMatrix& pixels, int threads = 0) const;
@@ -133,12 +144,17 @@ class StageRegressor {
   // Implementation detail exposed for tests/benchmarks.
   std::span<const NodeTest> node_tests() const { return tests_; }  // fern-major, K × F
   int LeafIndex(int fern, const uint8_t* pixels) const;
+  // LeafIndex of every fern for `count` samples (rows of M pixels), fern-major: leaf_of[k · count + n].
+  void LeafIndices(const uint8_t* pixels, int count, uint8_t* leaf_of) const;
   // Leaf value of (fern, leaf, output) as prediction uses it (de-quantised).
   float LeafValue(int fern, int leaf, int output) const;
 
  private:
   friend struct StageRegressorBuilder;
   void Quantize(const std::vector<float>& leaves, LeafPrecision precision);
+  // Leaf sums for leaf_of (see LeafIndices) into acc (count rows, padded), then delta += scaled sums.
+  template <typename Accumulator>
+  void AccumulateAndAdd(const uint8_t* leaf_of, int count, Accumulator* acc, float* delta) const;
 
   RegressorKind kind_ = RegressorKind::kGombf;
   int output_size_ = 0;

@@ -295,6 +295,77 @@ __attribute__((target("avx2,fma"))) void ExtractAvx2(const GreyImage& image, con
   ExtractBaseline(image, lx, ly, corner, weight, m, count, pixels);
 }
 
+// Looks up table[index] for 16 indices < 80 held in 5 registers (the 68 landmark coordinates, padded):
+// three register permutes instead of a memory gather.
+__attribute__((target("avx512f"))) inline __m512 LookUp80(const __m512 table[5], __m512i index) {
+  __m512 value = _mm512_permutex2var_ps(table[0], index, table[1]);
+  value = _mm512_mask_mov_ps(value, _mm512_cmpge_epi32_mask(index, _mm512_set1_epi32(32)),
+                             _mm512_permutex2var_ps(table[2], index, table[3]));
+  return _mm512_mask_mov_ps(value, _mm512_cmpge_epi32_mask(index, _mm512_set1_epi32(64)),
+                            _mm512_permutexvar_ps(index, table[4]));
+}
+
+// 16 points per step; the same operations as SamplePoint (see ExtractAvx2 for the pixel reads).
+__attribute__((target("avx512f,avx512bw,avx512vl"))) void ExtractAvx512(const GreyImage& image, const float* lx,
+                                                                      const float* ly, const int32_t* const corner[3],
+                                                                      const float* const weight[3], int count,
+                                                                      uint8_t* pixels) {
+  const size_t last_byte = (image.height - 1) * image.stride + image.width - 1;
+  if (last_byte > static_cast<size_t>(std::numeric_limits<int32_t>::max()) - 8)
+    return ExtractBaseline(image, lx, ly, corner, weight, 0, count, pixels);
+  static_assert(kNumLandmarks <= 80);
+  alignas(64) float padded_x[80] = {}, padded_y[80] = {};
+  std::copy_n(lx, kNumLandmarks, padded_x);
+  std::copy_n(ly, kNumLandmarks, padded_y);
+  __m512 table_x[5], table_y[5];
+  for (int i = 0; i < 5; ++i) {
+    table_x[i] = _mm512_load_ps(padded_x + 16 * i);
+    table_y[i] = _mm512_load_ps(padded_y + 16 * i);
+  }
+  const __m512 zero = _mm512_setzero_ps(), half = _mm512_set1_ps(0.5f);
+  const __m512 max_x = _mm512_set1_ps(image.max_x), max_y = _mm512_set1_ps(image.max_y);
+  const __m512i last_row = _mm512_set1_epi32(image.height - 1), one = _mm512_set1_epi32(1);
+  const __m512i stride = _mm512_set1_epi32(static_cast<int32_t>(image.stride));
+  const __m512i last_safe_start = _mm512_set1_epi32(static_cast<int32_t>(last_byte) - 3);
+  const __m512i byte_mask = _mm512_set1_epi32(0xff);
+  int m = 0;
+  for (; m + 16 <= count; m += 16) {
+    __m512 w[3];
+    __m512i c[3];
+    for (int k = 0; k < 3; ++k) {
+      w[k] = _mm512_loadu_ps(weight[k] + m);
+      c[k] = _mm512_loadu_si512(corner[k] + m);
+    }
+    __m512 x = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(w[0], LookUp80(table_x, c[0])),
+                                           _mm512_mul_ps(w[1], LookUp80(table_x, c[1]))),
+                             _mm512_mul_ps(w[2], LookUp80(table_x, c[2])));
+    __m512 y = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(w[0], LookUp80(table_y, c[0])),
+                                           _mm512_mul_ps(w[1], LookUp80(table_y, c[1]))),
+                             _mm512_mul_ps(w[2], LookUp80(table_y, c[2])));
+    x = _mm512_min_ps(_mm512_max_ps(x, zero), max_x);
+    y = _mm512_min_ps(_mm512_max_ps(y, zero), max_y);
+    const __m512i x0 = _mm512_cvttps_epi32(x), y0 = _mm512_cvttps_epi32(y);
+    const __m512i y1 = _mm512_min_epi32(_mm512_add_epi32(y0, one), last_row);
+    const __m512i start0 = _mm512_add_epi32(_mm512_mullo_epi32(y0, stride), x0);
+    const __m512i start1 = _mm512_add_epi32(_mm512_mullo_epi32(y1, stride), x0);
+    if (_mm512_cmpgt_epi32_mask(start1, last_safe_start) != 0) {
+      ExtractBaseline(image, lx, ly, corner, weight, m, m + 16, pixels);
+      continue;
+    }
+    const __m512 fx = _mm512_sub_ps(x, _mm512_cvtepi32_ps(x0)), fy = _mm512_sub_ps(y, _mm512_cvtepi32_ps(y0));
+    const __m512i row0 = _mm512_i32gather_epi32(start0, image.data, 1);
+    const __m512i row1 = _mm512_i32gather_epi32(start1, image.data, 1);
+    const __m512i p00 = _mm512_and_si512(row0, byte_mask), p01 = _mm512_and_si512(_mm512_srli_epi32(row0, 8), byte_mask);
+    const __m512i p10 = _mm512_and_si512(row1, byte_mask), p11 = _mm512_and_si512(_mm512_srli_epi32(row1, 8), byte_mask);
+    const __m512 top = _mm512_add_ps(_mm512_cvtepi32_ps(p00), _mm512_mul_ps(fx, _mm512_cvtepi32_ps(_mm512_sub_epi32(p01, p00))));
+    const __m512 bottom =
+        _mm512_add_ps(_mm512_cvtepi32_ps(p10), _mm512_mul_ps(fx, _mm512_cvtepi32_ps(_mm512_sub_epi32(p11, p10))));
+    const __m512 value = _mm512_add_ps(_mm512_add_ps(top, _mm512_mul_ps(fy, _mm512_sub_ps(bottom, top))), half);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(pixels + m), _mm512_cvtepi32_epi8(_mm512_cvttps_epi32(value)));
+  }
+  ExtractBaseline(image, lx, ly, corner, weight, m, count, pixels);
+}
+
 }  // namespace
 
 void ShapeIndexedFeatures::Extract(const cv::Mat& grey, const Landmarks2D& landmarks_px, uint8_t* pixels) const {
@@ -314,8 +385,11 @@ void ShapeIndexedFeatures::Extract(SimdLevel level, const cv::Mat& grey, const L
   }
   const int32_t* const corner[3] = {columns_.corner[0].data(), columns_.corner[1].data(), columns_.corner[2].data()};
   const float* const weight[3] = {columns_.weight[0].data(), columns_.weight[1].data(), columns_.weight[2].data()};
-  if (level == SimdLevel::kBaseline) ExtractBaseline(image, lx, ly, corner, weight, 0, size(), pixels);
-  else ExtractAvx2(image, lx, ly, corner, weight, size(), pixels);
+  switch (level) {
+    case SimdLevel::kAvx512: return ExtractAvx512(image, lx, ly, corner, weight, size(), pixels);
+    case SimdLevel::kAvx2: return ExtractAvx2(image, lx, ly, corner, weight, size(), pixels);
+    case SimdLevel::kBaseline: return ExtractBaseline(image, lx, ly, corner, weight, 0, size(), pixels);
+  }
 }
 
 void ShapeIndexedFeatures::Serialize(ByteWriter& writer) const {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 
@@ -34,22 +35,34 @@ inline __attribute__((always_inline)) void AddRow(const Leaf* __restrict row, Ac
   for (int p = 0; p < count; ++p) acc[p] += static_cast<Accumulator>(row[p]);
 }
 
+// acc += add − subtract, exact in integers.
+template <typename Leaf, typename Accumulator>
+inline __attribute__((always_inline)) void AddRowDifference(const Leaf* __restrict add, const Leaf* __restrict subtract,
+                                                            Accumulator* __restrict acc, int count) {
+  for (int p = 0; p < count; ++p) acc[p] += static_cast<Accumulator>(add[p]) - static_cast<Accumulator>(subtract[p]);
+}
+
 // The leaf sums of `count` samples, ferns outer and samples inner. `leaf_of` holds each fern's leaf per
-// sample (fern-major: leaf_of[k · count + n]); sample n's sums go to acc[n · acc_stride, + P).
+// sample (fern-major: leaf_of[k · count + n]); sample n's sums go to acc[n · acc_stride, + P), and
+// acc has count + 1 rows (the last is scratch).
 // The rows of one fern are prefetched a few ferns ahead: a stage's table (K·2^F·P values, megabytes)
-// does not fit in cache, so the adds would otherwise wait on memory. Samples that share a leaf (the
-// tracker's L starts agree on most fern tests) share its row in L1. Each output is summed over the
-// ferns in fern order whatever `count` is, so a sample's result does not depend on its batch.
+// does not fit in cache, so the adds would otherwise wait on memory.
+// Integer leaves: the tracker's L starts reach the same leaf of most ferns (measured: 14% of the rows
+// of a frame are distinct), so the sum of each fern's most common leaf is formed once (the last acc
+// row), and each sample adds only its differences from it — exact in integer arithmetic, so the
+// result is the plain sum whatever the batch. Float leaves are summed directly, in fern order.
 template <typename Leaf, typename Accumulator>
 inline __attribute__((always_inline)) void AccumulateLeaves(const StageRegressor& stage, const Leaf* leaves,
                                                             const uint8_t* leaf_of, int count, Accumulator* acc,
                                                             int acc_stride) {
   constexpr int kAhead = 3;
+  constexpr bool kShareCommonLeaves = std::is_integral_v<Accumulator>;
   const int P = stage.output_size();
   const int K = stage.num_ferns();
   const size_t rows_per_fern = size_t{1} << stage.depth();
   const size_t row_bytes = sizeof(Leaf) * P;
-  std::fill_n(acc, static_cast<size_t>(count) * acc_stride, Accumulator{0});
+  std::fill_n(acc, static_cast<size_t>(count + 1) * acc_stride, Accumulator{0});
+  Accumulator* common_sum = acc + static_cast<size_t>(count) * acc_stride;
   const auto prefetch_fern = [&](int k) {
     uint64_t seen[4] = {0, 0, 0, 0};  // leaves of this fern already prefetched (2^F ≤ 256)
     for (int n = 0; n < count; ++n) {
@@ -60,13 +73,28 @@ inline __attribute__((always_inline)) void AccumulateLeaves(const StageRegressor
       for (size_t offset = 0; offset < row_bytes; offset += 64) __builtin_prefetch(bytes + offset);
     }
   };
+  uint16_t votes[256] = {};
   for (int k = 0; k < std::min(kAhead, K); ++k) prefetch_fern(k);
   for (int k = 0; k < K; ++k) {
     if (k + kAhead < K) prefetch_fern(k + kAhead);
     const Leaf* fern_rows = leaves + k * rows_per_fern * P;
     const uint8_t* fern_leaf_of = leaf_of + static_cast<size_t>(k) * count;
-    for (int n = 0; n < count; ++n) AddRow(fern_rows + fern_leaf_of[n] * P, acc + static_cast<size_t>(n) * acc_stride, P);
+    if constexpr (kShareCommonLeaves) {
+      int common = fern_leaf_of[0];  // the most frequent leaf; ties go to the first reached
+      for (int n = 0; n < count; ++n)
+        if (++votes[fern_leaf_of[n]] > votes[common]) common = fern_leaf_of[n];
+      for (int n = 0; n < count; ++n) votes[fern_leaf_of[n]] = 0;
+      const Leaf* common_row = fern_rows + common * P;
+      AddRow(common_row, common_sum, P);
+      for (int n = 0; n < count; ++n)
+        if (fern_leaf_of[n] != common)
+          AddRowDifference(fern_rows + fern_leaf_of[n] * P, common_row, acc + static_cast<size_t>(n) * acc_stride, P);
+    } else {
+      for (int n = 0; n < count; ++n) AddRow(fern_rows + fern_leaf_of[n] * P, acc + static_cast<size_t>(n) * acc_stride, P);
+    }
   }
+  if constexpr (kShareCommonLeaves)
+    for (int n = 0; n < count; ++n) AddRow(common_sum, acc + static_cast<size_t>(n) * acc_stride, P);
 }
 
 // The leaf sums compiled for the baseline target, AVX2 and AVX-512, chosen once at run time. Integer
@@ -109,6 +137,64 @@ inline void Accumulate(const StageRegressor& stage, const Leaf* leaves, const ui
                        Accumulator* acc, int acc_stride) {
   static const AccumulateFunction<Leaf, Accumulator> function = ChooseAccumulate<Leaf, Accumulator>();
   function(stage, leaves, leaf_of, count, acc, acc_stride);
+}
+
+// Node tests of a batch of samples, 32 at a time: pixels are feature-major (feature_major[m · stride +
+// n], stride a multiple of 32, padding zero), so each test compares two contiguous 32-byte runs and the
+// compiler vectorises the comparison over the samples. Exactly LeafIndex's tests, in its order.
+constexpr int kLeafIndexLanes = 32;
+
+// GCC vector types (lowered to each level's registers): 32 lanes of bytes and of 16-bit values.
+typedef uint8_t ByteLanes __attribute__((vector_size(kLeafIndexLanes), aligned(1)));
+typedef int16_t WordLanes __attribute__((vector_size(2 * kLeafIndexLanes)));
+
+inline __attribute__((always_inline)) void BatchLeafIndices(const StageRegressor::NodeTest* tests, int ferns,
+                                                            int depth, const uint8_t* feature_major, int stride,
+                                                            int count, uint8_t* leaf_of) {
+  for (int n0 = 0; n0 < count; n0 += kLeafIndexLanes) {
+    const int width = std::min(kLeafIndexLanes, count - n0);
+    for (int k = 0; k < ferns; ++k) {
+      WordLanes leaf = {};
+      for (int f = 0; f < depth; ++f) {
+        const StageRegressor::NodeTest& test = tests[k * depth + f];
+        ByteLanes a, b;
+        std::memcpy(&a, feature_major + static_cast<size_t>(test.feature_a) * stride + n0, sizeof(a));
+        std::memcpy(&b, feature_major + static_cast<size_t>(test.feature_b) * stride + n0, sizeof(b));
+        const WordLanes difference = __builtin_convertvector(a, WordLanes) - __builtin_convertvector(b, WordLanes);
+        leaf |= (difference > test.threshold) & static_cast<int16_t>(1 << f);  // comparison lanes are 0 or −1
+      }
+      const ByteLanes leaf_bytes = __builtin_convertvector(leaf, ByteLanes);
+      std::memcpy(leaf_of + static_cast<size_t>(k) * count + n0, &leaf_bytes, width);
+    }
+  }
+}
+
+using BatchLeafIndicesFunction = void (*)(const StageRegressor::NodeTest*, int, int, const uint8_t*, int, int, uint8_t*);
+
+void BatchLeafIndicesBaseline(const StageRegressor::NodeTest* tests, int ferns, int depth, const uint8_t* feature_major,
+                              int stride, int count, uint8_t* leaf_of) {
+  BatchLeafIndices(tests, ferns, depth, feature_major, stride, count, leaf_of);
+}
+
+__attribute__((target("avx2"))) void BatchLeafIndicesAvx2(const StageRegressor::NodeTest* tests, int ferns, int depth,
+                                                          const uint8_t* feature_major, int stride, int count,
+                                                          uint8_t* leaf_of) {
+  BatchLeafIndices(tests, ferns, depth, feature_major, stride, count, leaf_of);
+}
+
+__attribute__((target("avx512f,avx512bw,avx512vl"))) void BatchLeafIndicesAvx512(
+    const StageRegressor::NodeTest* tests, int ferns, int depth, const uint8_t* feature_major, int stride, int count,
+    uint8_t* leaf_of) {
+  BatchLeafIndices(tests, ferns, depth, feature_major, stride, count, leaf_of);
+}
+
+BatchLeafIndicesFunction ChooseBatchLeafIndices() {
+  switch (HostSimdLevel()) {
+    case SimdLevel::kAvx512: return BatchLeafIndicesAvx512;
+    case SimdLevel::kAvx2: return BatchLeafIndicesAvx2;
+    case SimdLevel::kBaseline: break;
+  }
+  return BatchLeafIndicesBaseline;
 }
 
 // Accumulator rows are padded to whole cache lines.
@@ -237,10 +323,10 @@ void StageRegressor::PredictAdd(const uint8_t* pixels, float* delta) const {
   uint8_t leaf_of[kMaxFerns];
   LeafIndices(pixels, 1, leaf_of);
   if (precision_ == LeafPrecision::kFloat32) {
-    alignas(64) float acc[kMaxStageOutputs];
+    alignas(64) float acc[2 * kMaxStageOutputs];
     AccumulateAndAdd(leaf_of, 1, acc, delta);
   } else {
-    alignas(64) int32_t acc[kMaxStageOutputs];
+    alignas(64) int32_t acc[2 * kMaxStageOutputs];
     AccumulateAndAdd(leaf_of, 1, acc, delta);
   }
 }
@@ -248,8 +334,22 @@ void StageRegressor::PredictAdd(const uint8_t* pixels, float* delta) const {
 void StageRegressor::PredictAddBatch(const uint8_t* pixels, int count, float* delta, PredictionScratch& scratch) const {
   if (count <= 0) return;
   scratch.leaf_of.resize(static_cast<size_t>(count) * num_ferns_);
-  LeafIndices(pixels, count, scratch.leaf_of.data());
-  const size_t acc_size = static_cast<size_t>(count) * AccumulatorStride(output_size_);
+  // Few samples: test by test; more: feature-major and vectorised over the samples.
+  constexpr int kMinBatchForVectorTests = 4;
+  if (count < kMinBatchForVectorTests) {
+    LeafIndices(pixels, count, scratch.leaf_of.data());
+  } else {
+    const int stride = (count + kLeafIndexLanes - 1) / kLeafIndexLanes * kLeafIndexLanes;
+    scratch.feature_major.assign(static_cast<size_t>(num_features_) * stride, 0);
+    for (int n = 0; n < count; ++n) {
+      const uint8_t* sample = pixels + static_cast<size_t>(n) * num_features_;
+      for (int m = 0; m < num_features_; ++m) scratch.feature_major[static_cast<size_t>(m) * stride + n] = sample[m];
+    }
+    static const BatchLeafIndicesFunction batch_leaf_indices = ChooseBatchLeafIndices();
+    batch_leaf_indices(tests_.data(), num_ferns_, depth_, scratch.feature_major.data(), stride, count,
+                       scratch.leaf_of.data());
+  }
+  const size_t acc_size = static_cast<size_t>(count + 1) * AccumulatorStride(output_size_);
   if (precision_ == LeafPrecision::kFloat32) {
     scratch.float_sums.resize(acc_size);
     AccumulateAndAdd(scratch.leaf_of.data(), count, scratch.float_sums.data(), delta);

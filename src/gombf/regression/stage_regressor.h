@@ -118,6 +118,7 @@ class StageRegressor {
   void PredictAdd(const uint8_t* pixels, float* delta) const;
   // Buffers of PredictAddBatch, reused between calls (one per thread).
   struct PredictionScratch {
+    std::vector<uint8_t> feature_major;  // the batch's pixels transposed
     std::vector<uint8_t> leaf_of;
     std::vector<int32_t> integer_sums;
     std::vector<float> float_sums;

@@ -14,10 +14,21 @@ namespace {
 // (A struct typedef: GCC drops vector attributes on alias templates.)
 template <int W>
 struct FloatVectorOf {
-  typedef float type __attribute__((vector_size(W * sizeof(float)), aligned(sizeof(float))));
+  typedef float type __attribute__((vector_size(W * sizeof(float))));
+  // The same in memory at any float address.
+  typedef float unaligned __attribute__((vector_size(W * sizeof(float)), aligned(sizeof(float)), may_alias));
 };
 template <int W>
 using FloatVector = typename FloatVectorOf<W>::type;
+
+template <int W>
+inline __attribute__((always_inline)) FloatVector<W> LoadVector(const float* from) {
+  return *reinterpret_cast<const typename FloatVectorOf<W>::unaligned*>(from);
+}
+template <int W>
+inline __attribute__((always_inline)) void StoreVector(float* to, FloatVector<W> value) {
+  *reinterpret_cast<typename FloatVectorOf<W>::unaligned*>(to) = value;
+}
 
 // R vectors of rows starting at r0, L weight vectors: the accumulators stay in registers, each basis
 // value is loaded once per block and used L times.
@@ -28,17 +39,17 @@ inline __attribute__((always_inline)) void CombineBlock(const float* basis, int 
   static_assert(sizeof(V) == W * sizeof(float));
   V acc[L][R];
   for (int l = 0; l < L; ++l)
-    for (int i = 0; i < R; ++i) std::memcpy(&acc[l][i], offset + r0 + W * i, sizeof(V));
+    for (int i = 0; i < R; ++i) acc[l][i] = LoadVector<W>(offset + r0 + W * i);
   for (int c = 0; c < cols; ++c) {
     V column[R];
-    for (int i = 0; i < R; ++i) std::memcpy(&column[i], basis + static_cast<size_t>(c) * rows + r0 + W * i, sizeof(V));
+    for (int i = 0; i < R; ++i) column[i] = LoadVector<W>(basis + static_cast<size_t>(c) * rows + r0 + W * i);
     for (int l = 0; l < L; ++l) {
       const float w = weights[static_cast<size_t>(l) * cols + c];
       for (int i = 0; i < R; ++i) acc[l][i] = acc[l][i] + column[i] * w;
     }
   }
   for (int l = 0; l < L; ++l)
-    for (int i = 0; i < R; ++i) std::memcpy(out + static_cast<size_t>(l) * rows + r0 + W * i, &acc[l][i], sizeof(V));
+    for (int i = 0; i < R; ++i) StoreVector<W>(out + static_cast<size_t>(l) * rows + r0 + W * i, acc[l][i]);
 }
 
 // One vector: blocks of 8 registers (8 independent chains hide the multiply-add latency). Several:

@@ -19,4 +19,11 @@ std::array<int, kNumLandmarks> SelectLandmarkPoints(const LandmarkBasis& basis, 
                                                     const Eigen::Matrix3d& R_cam_from_model,
                                                     const PinholeCamera& camera);
 
+// The same choice from the points' image positions and depths already computed (point i at
+// (x_px[i], y_px[i]), depth z_cm[i]; z ≤ 0 is behind the camera and never chosen): the per-frame path
+// projects every sub-basis point once in single precision and selects from those.
+std::array<int, kNumLandmarks> SelectLandmarkPointsInImage(const LandmarkBasis& basis, const float* x_px,
+                                                           const float* y_px, const float* z_cm,
+                                                           const Eigen::Matrix3d& R_cam_from_model);
+
 }  // namespace gombf

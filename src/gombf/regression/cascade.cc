@@ -105,46 +105,61 @@ void CascadeRegressor::PrepareBasis(const PersonalizedLandmarkBasis& basis, Work
     return;
   workspace.cached_basis = &full;
   workspace.cached_identity = basis.identity();
-  const int rows = 3 * full.num_points();
-  const int padded = regression_detail::PaddedCombineRows(rows);
+  const int S = full.num_points();
+  // Each coordinate block a multiple of the kernel's row alignment: the three together are too.
+  const int padded_points = regression_detail::PaddedCombineRows(S);
+  const int padded = 3 * padded_points;
+  workspace.padded_points = padded_points;
   workspace.padded_rows = padded;
+  const auto row_of = [&](int point, int coordinate) { return coordinate * padded_points + point; };
   workspace.expression_basis_f.assign(static_cast<size_t>(padded) * num_expressions_, 0.f);
   for (int c = 0; c < num_expressions_; ++c)
-    for (int r = 0; r < rows; ++r)
-      workspace.expression_basis_f[static_cast<size_t>(c) * padded + r] = static_cast<float>(full.expression_basis()(r, c));
+    for (int i = 0; i < S; ++i)
+      for (int d = 0; d < 3; ++d)
+        workspace.expression_basis_f[static_cast<size_t>(c) * padded + row_of(i, d)] =
+            static_cast<float>(full.expression_basis()(3 * i + d, c));
   const Eigen::VectorXd identity_points = full.IdentityPoints(basis.identity());
   workspace.identity_points_f.assign(padded, 0.f);
-  for (int r = 0; r < rows; ++r) workspace.identity_points_f[r] = static_cast<float>(identity_points[r]);
+  for (int i = 0; i < S; ++i)
+    for (int d = 0; d < 3; ++d) workspace.identity_points_f[row_of(i, d)] = static_cast<float>(identity_points[3 * i + d]);
+  workspace.image_x.assign(padded_points, 0.f);
+  workspace.image_y.assign(padded_points, 0.f);
+  workspace.depth.assign(padded_points, 0.f);
 }
 
 // The same composition as ProjectLandmarks (geometry/face_projection.h), written against the
-// workspace so the per-stage path allocates nothing, and in single precision for the model points
-// (float rounding moves a landmark by ~1e-5 cm, far below a pixel; training and prediction both use
-// these functions, so they agree exactly).
+// workspace so the per-stage path allocates nothing, and in single precision (float rounding moves a
+// landmark by ~1e-5 px, far below what matters; training and prediction both use these functions, so
+// they agree exactly).
 Landmarks2D CascadeRegressor::ProjectModelPoints(const float* points, const PersonalizedLandmarkBasis& basis,
                                                  const PinholeCamera& camera,
                                                  const Eigen::Ref<const Eigen::VectorXd>& motion_flat,
                                                  Workspace& workspace, LandmarkSelection* selection) const {
   const MotionLayout motion_layout = layout();
   const LandmarkBasis& full = basis.basis();
-  const int S = full.num_points();
   const int rot = motion_layout.offset(Modality::kRotation);
   const int trans = motion_layout.offset(Modality::kTranslation);
   const int disp = motion_layout.offset(Modality::kDisplacement);
   const Eigen::Matrix3d R =
       CameraFromModelRotation(EulerAngles{motion_flat[rot], motion_flat[rot + 1], motion_flat[rot + 2]});
-  const Eigen::Vector3d t(motion_flat[trans], motion_flat[trans + 1], motion_flat[trans + 2]);
-  Eigen::Matrix3Xd& points_in_cam = workspace.projection.points_in_cam;
-  points_in_cam.resize(3, S);
-  points_in_cam.noalias() = R * Eigen::Map<const Eigen::Matrix3Xf>(points, 3, S).cast<double>();
-  points_in_cam.colwise() += t;
-  const LandmarkSelection chosen = SelectLandmarkPoints(full, points_in_cam, R, camera);
+  regression_detail::RigidProjection projection;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) projection.R[3 * r + c] = static_cast<float>(R(r, c));
+    projection.t[r] = static_cast<float>(motion_flat[trans + r]);
+  }
+  projection.focal_length_px = static_cast<float>(camera.focal_length_px);
+  projection.cx = static_cast<float>(camera.cx);
+  projection.cy = static_cast<float>(camera.cy);
+  const int stride = workspace.padded_points;
+  regression_detail::ProjectPoints(projection, points, points + stride, points + 2 * stride, full.num_points(),
+                                   workspace.image_x.data(), workspace.image_y.data(), workspace.depth.data());
+  const LandmarkSelection chosen = SelectLandmarkPointsInImage(full, workspace.image_x.data(), workspace.image_y.data(),
+                                                               workspace.depth.data(), R);
   if (selection) *selection = chosen;
   Landmarks2D landmarks;
   for (int i = 0; i < kNumLandmarks; ++i) {
-    landmarks.col(i) = camera.Project(Eigen::Vector3d(points_in_cam.col(chosen[i])));
-    landmarks(0, i) += motion_flat[disp + 2 * i];
-    landmarks(1, i) += motion_flat[disp + 2 * i + 1];
+    landmarks(0, i) = workspace.image_x[chosen[i]] + motion_flat[disp + 2 * i];
+    landmarks(1, i) = workspace.image_y[chosen[i]] + motion_flat[disp + 2 * i + 1];
   }
   return landmarks;
 }

@@ -82,11 +82,14 @@ class CascadeRegressor {
     // (regression_detail::AffineColumnCombination), rows padded to its alignment.
     const LandmarkBasis* cached_basis = nullptr;
     Eigen::VectorXd cached_identity;
-    int padded_rows = 0;                     // 3S rounded up
+    // Rows are coordinate-major: the S x's, the S y's, the S z's, each block padded to padded_points.
+    int padded_points = 0;                   // S rounded up
+    int padded_rows = 0;                     // 3 · padded_points
     std::vector<float> expression_basis_f;   // padded_rows × m_exp, column-major
     std::vector<float> identity_points_f;    // padded_rows
     std::vector<float> expression_f;         // m_exp per start
-    std::vector<float> points_f;             // padded_rows per start (x, y, z of point 0, then point 1, ...)
+    std::vector<float> points_f;             // padded_rows per start
+    std::vector<float> image_x, image_y, depth;  // padded_points: the points projected
     // PredictMany's stage-by-stage pass over a batch of starts.
     std::vector<uint8_t> batch_pixels;  // starts × M
     std::vector<float> batch_delta;     // starts × P
@@ -136,8 +139,8 @@ class CascadeRegressor {
  private:
   // Checks the basis against the tracker and refreshes the workspace's float copy of it.
   void PrepareBasis(const PersonalizedLandmarkBasis& basis, Workspace& workspace) const;
-  // The 68 landmarks (with D) of motion_flat from its model points (3 × S floats, from PrepareBasis'
-  // copy), contour re-selected for the pose.
+  // The 68 landmarks (with D) of motion_flat from its model points (padded_rows floats laid out as
+  // PrepareBasis' copy), contour re-selected for the pose.
   Landmarks2D ProjectModelPoints(const float* points, const PersonalizedLandmarkBasis& basis,
                                  const PinholeCamera& camera, const Eigen::Ref<const Eigen::VectorXd>& motion_flat,
                                  Workspace& workspace, LandmarkSelection* selection) const;

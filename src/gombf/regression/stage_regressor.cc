@@ -139,12 +139,13 @@ inline void Accumulate(const StageRegressor& stage, const Leaf* leaves, const ui
   function(stage, leaves, leaf_of, count, acc, acc_stride);
 }
 
-// Node tests of a batch of samples, 32 at a time: pixels are feature-major (feature_major[m · stride +
-// n], stride a multiple of 32, padding zero), so each test compares two contiguous 32-byte runs and the
+// Node tests of a batch of samples, 16 at a time: pixels are feature-major (feature_major[m · stride +
+// n], stride a multiple of 16, padding zero), so each test compares two contiguous 16-byte runs and the
 // compiler vectorises the comparison over the samples. Exactly LeafIndex's tests, in its order.
-constexpr int kLeafIndexLanes = 32;
+constexpr int kLeafIndexLanes = 16;
 
-// GCC vector types (lowered to each level's registers): 32 lanes of bytes and of 16-bit values.
+// GCC vector types (lowered to each level's registers): 16 lanes of bytes and of 16-bit values (one
+// AVX2 register; wider comparisons are split badly by GCC 12).
 typedef uint8_t ByteLanes __attribute__((vector_size(kLeafIndexLanes), aligned(1)));
 typedef int16_t WordLanes __attribute__((vector_size(2 * kLeafIndexLanes)));
 
@@ -161,7 +162,8 @@ inline __attribute__((always_inline)) void BatchLeafIndices(const StageRegressor
         std::memcpy(&a, feature_major + static_cast<size_t>(test.feature_a) * stride + n0, sizeof(a));
         std::memcpy(&b, feature_major + static_cast<size_t>(test.feature_b) * stride + n0, sizeof(b));
         const WordLanes difference = __builtin_convertvector(a, WordLanes) - __builtin_convertvector(b, WordLanes);
-        leaf |= (difference > test.threshold) & static_cast<int16_t>(1 << f);  // comparison lanes are 0 or −1
+        const WordLanes threshold = WordLanes{} + test.threshold;
+        leaf |= (difference > threshold) & static_cast<int16_t>(1 << f);  // comparison lanes are 0 or −1
       }
       const ByteLanes leaf_bytes = __builtin_convertvector(leaf, ByteLanes);
       std::memcpy(leaf_of + static_cast<size_t>(k) * count + n0, &leaf_bytes, width);

@@ -92,6 +92,38 @@ __attribute__((target("avx512f"), optimize("fp-contract=fast"))) void CombineAvx
   Combine<16>(basis, rows, cols, weights, count, offset, out);
 }
 
+inline __attribute__((always_inline)) void ProjectBody(const RigidProjection& q, const float* __restrict x_cm,
+                                                       const float* __restrict y_cm, const float* __restrict z_cm, int n,
+                                                       float* __restrict x_px, float* __restrict y_px,
+                                                       float* __restrict depth_cm) {
+  const RigidProjection p = q;  // local copy: no aliasing with the outputs
+  for (int i = 0; i < n; ++i) {
+    const float x = p.R[0] * x_cm[i] + p.R[1] * y_cm[i] + p.R[2] * z_cm[i] + p.t[0];
+    const float y = p.R[3] * x_cm[i] + p.R[4] * y_cm[i] + p.R[5] * z_cm[i] + p.t[1];
+    const float z = p.R[6] * x_cm[i] + p.R[7] * y_cm[i] + p.R[8] * z_cm[i] + p.t[2];
+    x_px[i] = p.focal_length_px * x / z + p.cx;
+    y_px[i] = p.focal_length_px * y / z + p.cy;
+    depth_cm[i] = z;
+  }
+}
+
+void ProjectBaseline(const RigidProjection& p, const float* x_cm, const float* y_cm, const float* z_cm, int n,
+                     float* x_px, float* y_px, float* depth_cm) {
+  ProjectBody(p, x_cm, y_cm, z_cm, n, x_px, y_px, depth_cm);
+}
+
+__attribute__((target("avx2,fma"), optimize("fp-contract=fast"))) void ProjectAvx2(
+    const RigidProjection& p, const float* x_cm, const float* y_cm, const float* z_cm, int n, float* x_px, float* y_px,
+    float* depth_cm) {
+  ProjectBody(p, x_cm, y_cm, z_cm, n, x_px, y_px, depth_cm);
+}
+
+__attribute__((target("avx512f"), optimize("fp-contract=fast"))) void ProjectAvx512(
+    const RigidProjection& p, const float* x_cm, const float* y_cm, const float* z_cm, int n, float* x_px, float* y_px,
+    float* depth_cm) {
+  ProjectBody(p, x_cm, y_cm, z_cm, n, x_px, y_px, depth_cm);
+}
+
 void Run(SimdLevel level, const float* basis, int rows, int cols, const float* weights, int count,
          const float* offset, float* out) {
   GOMBF_CHECK(rows % kCombineRowAlignment == 0, "vector kernels: {} rows is not a multiple of {}", rows,
@@ -114,6 +146,15 @@ void AffineColumnCombination(SimdLevel level, const float* basis, int rows, int 
 void AffineColumnCombination(const float* basis, int rows, int cols, const float* weights, int count,
                              const float* offset, float* out) {
   Run(HostSimdLevel(), basis, rows, cols, weights, count, offset, out);
+}
+
+void ProjectPoints(const RigidProjection& projection, const float* x_cm, const float* y_cm, const float* z_cm, int n,
+                   float* x_px, float* y_px, float* depth_cm) {
+  switch (HostSimdLevel()) {
+    case SimdLevel::kAvx512: return ProjectAvx512(projection, x_cm, y_cm, z_cm, n, x_px, y_px, depth_cm);
+    case SimdLevel::kAvx2: return ProjectAvx2(projection, x_cm, y_cm, z_cm, n, x_px, y_px, depth_cm);
+    case SimdLevel::kBaseline: return ProjectBaseline(projection, x_cm, y_cm, z_cm, n, x_px, y_px, depth_cm);
+  }
 }
 
 }  // namespace gombf::regression_detail

@@ -24,4 +24,16 @@ void AffineColumnCombination(const float* basis, int rows, int cols, const float
 void AffineColumnCombination(SimdLevel level, const float* basis, int rows, int cols, const float* weights, int count,
                              const float* offset, float* out);
 
+// Rigid motion and pinhole projection of n points given as coordinate arrays (x_cm[i], y_cm[i],
+// z_cm[i], model frame): p_cam = R · p + t (R row-major), then x_px = f · p_cam.x / p_cam.z + cx,
+// y_px = f · p_cam.y / p_cam.z + cy, and depth_cm = p_cam.z. Single precision (a landmark moves by
+// ~1e-5 px against double).
+struct RigidProjection {
+  float R[9];
+  float t[3];
+  float focal_length_px, cx, cy;
+};
+void ProjectPoints(const RigidProjection& projection, const float* x_cm, const float* y_cm, const float* z_cm, int n,
+                   float* x_px, float* y_px, float* depth_cm);
+
 }  // namespace gombf::regression_detail

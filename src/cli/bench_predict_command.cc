@@ -1,0 +1,245 @@
+// `gombf bench predict`: the per-frame cost and accuracy of a trained tracker's cascade on labelled
+// images, run as the tracker runs it (L starts from the L training expressions nearest the face's
+// expression, the pose of a "previous frame" perturbed from the label, D = 0; averaged). Reports the
+// time per frame for each thread count (wall and thread CPU), the vector instruction set used, and the
+// landmark error before and after the cascade.
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <memory>
+#include <vector>
+
+#include "cli/command_registry.h"
+#include "gombf/core/error.h"
+#include "gombf/core/progress.h"
+#include "gombf/core/random.h"
+#include "gombf/core/simd_level.h"
+#include "gombf/core/binary_file.h"
+#include "gombf/io/training_set.h"
+#include "gombf/model/model_file.h"
+#include "gombf/regression/cascade_trainer.h"
+#include "gombf/regression/training_pairs.h"
+#include "gombf/tracking/expression_neighbours.h"
+
+namespace gombf::cli {
+
+namespace {
+
+struct PredictBenchArgs {
+  std::string model, tracker, data, threads = "1,2", json;
+  int starts = 20;
+  int max_images = 0;
+  int rounds = 3;
+  double rotation_sigma_deg = 3.0;
+  double translation_sigma_cm = 0.5;
+  uint64_t seed = 1;
+};
+
+double ThreadCpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+double Percentile(std::vector<double> values, double fraction) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  const size_t index = std::min(values.size() - 1, static_cast<size_t>(fraction * (values.size() - 1) + 0.5));
+  return values[index];
+}
+
+double Mean(const std::vector<double>& values) {
+  double sum = 0;
+  for (double v : values) sum += v;
+  return values.empty() ? 0 : sum / values.size();
+}
+
+std::vector<int> ParseThreadCounts(const std::string& text) {
+  std::vector<int> counts;
+  size_t begin = 0;
+  while (begin <= text.size()) {
+    const size_t end = std::min(text.find(',', begin), text.size());
+    const std::string item = text.substr(begin, end - begin);
+    int value = 0;
+    try {
+      size_t used = 0;
+      value = std::stoi(item, &used);
+      GOMBF_CHECK(used == item.size(), "");
+    } catch (const std::exception&) {
+      Fail("bench predict: --threads '{}': '{}' is not a thread count", text, item);
+    }
+    GOMBF_CHECK(value >= 1 && value <= 256, "bench predict: --threads '{}': {} is not in 1..256", text, value);
+    counts.push_back(value);
+    begin = end + 1;
+  }
+  return counts;
+}
+
+// One image's problem: its basis, camera, label and the tracker's starts.
+struct Frame {
+  std::unique_ptr<PersonalizedLandmarkBasis> basis;
+  PinholeCamera camera;
+  std::vector<MotionVector> starts;
+};
+
+void RunPredictBench(const PredictBenchArgs& args) {
+  GOMBF_CHECK(args.starts >= 1 && args.starts <= 1000, "bench predict: --starts {} (expected 1..1000)", args.starts);
+  GOMBF_CHECK(args.rounds >= 1, "bench predict: --rounds {} (expected >= 1)", args.rounds);
+  GOMBF_CHECK(args.max_images >= 0, "bench predict: --images {} (expected >= 0; 0 = all)", args.max_images);
+  GOMBF_CHECK(std::isfinite(args.rotation_sigma_deg) && args.rotation_sigma_deg >= 0 &&
+                  std::isfinite(args.translation_sigma_cm) && args.translation_sigma_cm >= 0,
+              "bench predict: the start perturbation sigmas must be finite and >= 0");
+  const std::vector<int> thread_counts = ParseThreadCounts(args.threads);
+  const FaceModel model = ReadFaceModel(args.model);
+  const Tracker tracker = ReadTrackerFile(args.tracker, model);
+  GOMBF_CHECK(tracker.complete(), "bench predict: {} is a checkpoint ({} of {} stages), not a finished tracker",
+              args.tracker, tracker.cascade.num_stages(), tracker.training.stages_planned);
+  TrainingSet set = ReadTrainingSet(args.data);
+  GOMBF_CHECK(set.model_fingerprint == model.Fingerprint(),
+              "bench predict: {} was labelled with face model {:016x}, but --model {} is {:016x}", args.data,
+              set.model_fingerprint, args.model, model.Fingerprint());
+  if (args.max_images > 0 && static_cast<int>(set.samples.size()) > args.max_images) set.samples.resize(args.max_images);
+  GOMBF_CHECK(!set.samples.empty(), "bench predict: {} has no samples", args.data);
+  const LabelledImages images = LoadGreyImages(set, true);
+  const LandmarkBasis basis(model);
+  const CascadeRegressor& cascade = tracker.cascade;
+  const int count = static_cast<int>(set.samples.size());
+
+  // The starts, as the tracker makes them from a previous frame near the label.
+  std::vector<Frame> frames(count);
+  std::vector<double> start_errors(count);
+  for (int i = 0; i < count; ++i) {
+    const TrainingSample& sample = set.samples[i];
+    Frame& frame = frames[i];
+    frame.basis = std::make_unique<PersonalizedLandmarkBasis>(basis, sample.identity);
+    frame.camera = SampleCamera(sample);
+    MotionVector previous = TruthMotion(sample);
+    Rng rng(SeedForItem(args.seed, 0x62656e63, i));
+    for (int a = 0; a < 3; ++a) previous.rotation()[a] += args.rotation_sigma_deg * M_PI / 180 * StandardNormal(rng);
+    for (int a = 0; a < 3; ++a) previous.translation_cm()[a] += args.translation_sigma_cm * StandardNormal(rng);
+    previous.displacement_px().setZero();
+    const ExpressionNeighbourIndex neighbours(*frame.basis, tracker.training_expressions);
+    std::vector<int> nearest;
+    neighbours.Nearest(Eigen::VectorXd(previous.expression()), args.starts, nearest);
+    for (int k : nearest) {
+      MotionVector start = previous;
+      start.expression() = neighbours.expressions().col(k);
+      frame.starts.push_back(start);
+    }
+    CascadeRegressor::Workspace workspace;
+    start_errors[i] = NormalizedLandmarkError(
+        cascade.CurrentLandmarks(*frame.basis, frame.camera, previous.flat(), workspace), sample.landmarks_px);
+  }
+
+  nlohmann::json report = {{"tracker", args.tracker},
+                           {"data", args.data},
+                           {"images", count},
+                           {"starts", args.starts},
+                           {"stages", cascade.num_stages()},
+                           {"simd", std::string(SimdLevelName(HostSimdLevel()))},
+                           {"leaf_precision", std::string(LeafPrecisionName(cascade.stages()[0].regressor.leaf_precision()))}};
+  fmt::print("bench predict: {} images of {}, L = {} starts, T = {} stages, {} kernels, {} leaves\n", count, args.data,
+             args.starts, cascade.num_stages(), SimdLevelName(HostSimdLevel()),
+             LeafPrecisionName(cascade.stages()[0].regressor.leaf_precision()));
+
+  // The same frames one start at a time (CascadeRegressor::Predict per start, then the mean): the path
+  // without the batched stage-by-stage kernels, as a baseline measured in this run.
+  {
+    CascadeRegressor::Workspace workspace;
+    std::vector<double> cpu_ms;
+    double max_difference = 0;
+    for (int i = 0; i < count; ++i) {
+      const Frame& frame = frames[i];
+      const double cpu_start = ThreadCpuSeconds();
+      Eigen::VectorXd sum = Eigen::VectorXd::Zero(cascade.layout().size());
+      for (const MotionVector& start : frame.starts)
+        sum += cascade.Predict(images.grey[i], *frame.basis, frame.camera, start, nullptr, &workspace).flat();
+      cpu_ms.push_back(1e3 * (ThreadCpuSeconds() - cpu_start));
+      const MotionVector batched =
+          cascade.PredictMany(images.grey[i], *frame.basis, frame.camera, frame.starts, nullptr, &workspace);
+      max_difference = std::max(max_difference, (sum / frame.starts.size() - batched.flat()).cwiseAbs().maxCoeff());
+    }
+    fmt::print("  one start at a time (Predict × L): thread CPU per frame median {:.3f} ms; largest difference from "
+               "the batched result {:.3g}\n",
+               Percentile(cpu_ms, 0.5), max_difference);
+    report["one_start_at_a_time"] = {{"thread_cpu_ms_median", Percentile(cpu_ms, 0.5)},
+                                     {"max_difference", max_difference}};
+  }
+
+  std::vector<double> end_errors(count), end_errors_68(count);
+  for (int threads : thread_counts) {
+    CascadeRegressor::Workspace workspace;
+    std::vector<double> wall_ms, cpu_ms;
+    Progress progress(fmt::format("predict ({} thread{})", threads, threads > 1 ? "s" : ""),
+                         static_cast<size_t>(args.rounds) * count);
+    for (int round = 0; round < args.rounds; ++round) {
+      for (int i = 0; i < count; ++i) {
+        const Frame& frame = frames[i];
+        const auto wall_start = std::chrono::steady_clock::now();
+        const double cpu_start = ThreadCpuSeconds();
+        const MotionVector mean = cascade.PredictMany(images.grey[i], *frame.basis, frame.camera, frame.starts, nullptr,
+                                                      &workspace, nullptr, threads);
+        cpu_ms.push_back(1e3 * (ThreadCpuSeconds() - cpu_start));
+        wall_ms.push_back(1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count());
+        if (round == 0) {
+          const Landmarks2D landmarks = cascade.CurrentLandmarks(*frame.basis, frame.camera, mean.flat(), workspace);
+          end_errors[i] = NormalizedLandmarkError(landmarks, set.samples[i].landmarks_px);
+          end_errors_68[i] = NormalizedLandmarkError(landmarks, set.samples[i].landmarks_px, LandmarkSubset::k68);
+        }
+        progress.Advance();
+      }
+    }
+    progress.Finish();
+    fmt::print("  {} thread{}: wall per frame median {:.3f} ms, p90 {:.3f} ms, mean {:.3f} ms", threads,
+               threads > 1 ? "s" : " ", Percentile(wall_ms, 0.5), Percentile(wall_ms, 0.9), Mean(wall_ms));
+    if (threads == 1) fmt::print("; thread CPU median {:.3f} ms", Percentile(cpu_ms, 0.5));
+    fmt::print("\n");
+    report["timing"].push_back({{"threads", threads},
+                                {"wall_ms_median", Percentile(wall_ms, 0.5)},
+                                {"wall_ms_p90", Percentile(wall_ms, 0.9)},
+                                {"wall_ms_mean", Mean(wall_ms)},
+                                {"thread_cpu_ms_median", threads == 1 ? Percentile(cpu_ms, 0.5) : 0.0}});
+  }
+  fmt::print("  landmark error (66 points / outer-eye distance): starts mean {:.4f}; after the cascade mean {:.4f}, "
+             "median {:.4f} (68 points: mean {:.4f})\n",
+             Mean(start_errors), Mean(end_errors), Percentile(end_errors, 0.5), Mean(end_errors_68));
+  report["error"] = {{"start_mean", Mean(start_errors)},
+                     {"mean", Mean(end_errors)},
+                     {"median", Percentile(end_errors, 0.5)},
+                     {"mean_68", Mean(end_errors_68)}};
+  if (!args.json.empty()) {
+    WriteTextFileAtomically(args.json, report.dump(2) + "\n");
+    fmt::print("  wrote {}\n", args.json);
+  }
+}
+
+const CommandRegistration registration(91, [](CLI::App& app) {
+  CLI::App* group = GroupCommand(app, "bench", "Benchmarks at the paper's scale");
+  auto args = std::make_shared<PredictBenchArgs>();
+  CLI::App* predict = group->add_subcommand(
+      "predict", "Per-frame cascade time (L starts, T stages) and landmark error of a trained tracker on labelled images");
+  predict->add_option("--model", args->model, "Face model (.gfm) the tracker was trained with")->required();
+  predict->add_option("--tracker", args->tracker, "Trained tracker (.gmbf)")->required();
+  predict->add_option("--data", args->data, "Labelled images (.gds, e.g. from gombf label)")->required();
+  predict->add_option("--starts", args->starts, "L: starts per frame (the tracker's default is 20)");
+  predict->add_option("--threads", args->threads, "Comma-separated thread counts to time, e.g. 1,2");
+  predict->add_option("--images", args->max_images, "Use the first N images only (0: all)");
+  predict->add_option("--rounds", args->rounds, "Timing passes over the images");
+  predict->add_option("--rotation-sigma", args->rotation_sigma_deg,
+                      "σ (degrees) of the previous frame's rotation around the label");
+  predict->add_option("--translation-sigma", args->translation_sigma_cm,
+                      "σ (cm) of the previous frame's translation around the label");
+  predict->add_option("--seed", args->seed, "Seed of the start perturbations");
+  predict->add_option("--json", args->json, "Also write the figures as JSON");
+  predict->callback([args] { RunPredictBench(*args); });
+});
+
+}  // namespace
+
+}  // namespace gombf::cli

@@ -126,6 +126,14 @@ if(GOMBF_BUILD_TESTS)
     add_dependencies(gombf_cli_test gombf_cli)
     gtest_discover_tests(gombf_cli_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
   endif()
+  # The vector kernels pick the widest instruction set at run time; run the layers that have kernels
+  # again capped to AVX2 and to baseline x86-64, so every level's code is tested on this machine.
+  foreach(level baseline avx2)
+    foreach(layer core regression)
+      add_test(NAME ${layer}_tests_simd_${level} COMMAND gombf_${layer}_test)
+      set_tests_properties(${layer}_tests_simd_${level} PROPERTIES ENVIRONMENT GOMBF_SIMD=${level} LABELS ${layer})
+    endforeach()
+  endforeach()
   # Installed-package consumer test: install into the build tree and build a program with find_package(gombf).
   add_test(NAME install_find_package
     COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_CURRENT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}

@@ -242,7 +242,9 @@ void ExtractBaseline(const GreyImage& image, const float* lx, const float* ly, c
 // the pixels x0 and x0 + 1 of a row; at x0 = width − 1 the second is the next row's first, but fx = 0
 // there, so it does not change the value (as x1 = x0 in SamplePoint). Groups whose last read would run
 // past the image's last byte take SamplePoint.
-__attribute__((target("avx2,fma"))) void ExtractAvx2(const GreyImage& image, const float* lx, const float* ly,
+// No contraction into FMA (GCC's default for C++ where the target has it): the vector kernels must
+// round exactly as SamplePoint does on baseline x86-64.
+__attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractAvx2(const GreyImage& image, const float* lx, const float* ly,
                                                      const int32_t* const corner[3], const float* const weight[3],
                                                      int count, uint8_t* pixels) {
   const size_t last_byte = (image.height - 1) * image.stride + image.width - 1;
@@ -297,7 +299,7 @@ __attribute__((target("avx2,fma"))) void ExtractAvx2(const GreyImage& image, con
 
 // Looks up table[index] for 16 indices < 80 held in 5 registers (the 68 landmark coordinates, padded):
 // three register permutes instead of a memory gather.
-__attribute__((target("avx512f"))) inline __m512 LookUp80(const __m512 table[5], __m512i index) {
+__attribute__((target("avx512f"), optimize("fp-contract=off"))) inline __m512 LookUp80(const __m512 table[5], __m512i index) {
   __m512 value = _mm512_permutex2var_ps(table[0], index, table[1]);
   value = _mm512_mask_mov_ps(value, _mm512_cmpge_epi32_mask(index, _mm512_set1_epi32(32)),
                              _mm512_permutex2var_ps(table[2], index, table[3]));
@@ -306,7 +308,7 @@ __attribute__((target("avx512f"))) inline __m512 LookUp80(const __m512 table[5],
 }
 
 // 16 points per step; the same operations as SamplePoint (see ExtractAvx2 for the pixel reads).
-__attribute__((target("avx512f,avx512bw,avx512vl"))) void ExtractAvx512(const GreyImage& image, const float* lx,
+__attribute__((target("avx512f,avx512bw,avx512vl"), optimize("fp-contract=off"))) void ExtractAvx512(const GreyImage& image, const float* lx,
                                                                       const float* ly, const int32_t* const corner[3],
                                                                       const float* const weight[3], int count,
                                                                       uint8_t* pixels) {

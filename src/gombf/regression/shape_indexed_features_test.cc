@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <chrono>
+#include <limits>
 
 #include "gombf/core/error.h"
 #include "gombf/regression/procedural_faces.h"
@@ -121,6 +122,34 @@ TEST(ShapeIndexedFeatures, ExtractClampsToTheImageAndReadsKnownValues) {
   EXPECT_EQ(pixels[1], 82);   // 81.5 rounded
   EXPECT_EQ(pixels[2], 0);
   EXPECT_EQ(pixels[3], 198);
+}
+
+TEST(ShapeIndexedFeatures, EveryVectorLevelGivesTheBaselineBytes) {
+  Fixture f;
+  const FeatureReference reference = FeatureReference::FromShapes(f.Shapes());
+  const auto features = ShapeIndexedFeatures::Sample(reference, 603, 0.4, 5);  // not a multiple of 8 or 16
+  cv::Mat image(97, 131, CV_8UC1);
+  cv::RNG(7).fill(image, cv::RNG::UNIFORM, 0, 256);
+  const cv::Mat region = image(cv::Rect(5, 3, 100, 80));  // rows longer than the region
+  const Landmarks2D mean = reference.mean_landmarks;
+  // Inside; larger than the image (points beyond every border); pressed into the bottom-right corner
+  // (points on the last row and column, where the vector reads would pass the image's end); a NaN.
+  std::vector<Landmarks2D> shapes = {(60 * mean).colwise() + Eigen::Vector2d(50, 45),
+                                     (400 * mean).colwise() + Eigen::Vector2d(50, 40),
+                                     (60 * mean).colwise() + Eigen::Vector2d(125, 92)};
+  shapes.push_back(shapes[0]);
+  shapes.back()(0, 30) = std::numeric_limits<double>::quiet_NaN();
+  for (const cv::Mat& grey : {image, region}) {
+    for (size_t k = 0; k < shapes.size(); ++k) {
+      std::vector<uint8_t> baseline(features.size()), vector(features.size());
+      features.Extract(SimdLevel::kBaseline, grey, shapes[k], baseline.data());
+      for (SimdLevel level : {SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+        if (!CpuSupports(level)) continue;
+        features.Extract(level, grey, shapes[k], vector.data());
+        EXPECT_EQ(vector, baseline) << SimdLevelName(level) << ", shape " << k << ", " << grey.cols << " columns";
+      }
+    }
+  }
 }
 
 TEST(ShapeIndexedFeatures, SerialisationRoundTripsAndRejectsBadPoints) {

@@ -264,6 +264,31 @@ TEST(StageRegressor, PredictAllMatchesPredictAndPredictAddAdds) {
   }
 }
 
+TEST(StageRegressor, PredictAddBatchEqualsPredictAddBitForBit) {
+  const SyntheticFernProblem train = Problem(1500, 62);
+  StageOptions options = SmallOptions(RegressorKind::kGombf);
+  const StageRegressor exact = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 10);
+  const int M = train.pixels.num_features, P = exact.output_size();
+  for (LeafPrecision precision : {LeafPrecision::kFloat32, LeafPrecision::kInt16, LeafPrecision::kInt8}) {
+    const StageRegressor stage = precision == LeafPrecision::kFloat32 ? exact : exact.WithLeafPrecision(precision);
+    StageRegressor::PredictionScratch scratch;
+    for (int count : {1, 3, 4, 17, 40}) {
+      // Rows repeat (as the tracker's starts reach the same leaves): every third is row 0.
+      std::vector<uint8_t> pixels(static_cast<size_t>(count) * M);
+      for (int n = 0; n < count; ++n)
+        std::copy_n(train.pixels.row(n % 3 == 0 ? 0 : n), M, pixels.begin() + static_cast<size_t>(n) * M);
+      std::vector<float> batch(static_cast<size_t>(count) * P, 0.5f);
+      stage.PredictAddBatch(pixels.data(), count, batch.data(), scratch);
+      for (int n = 0; n < count; ++n) {
+        std::vector<float> one(P, 0.5f);
+        stage.PredictAdd(pixels.data() + static_cast<size_t>(n) * M, one.data());
+        EXPECT_TRUE(std::equal(one.begin(), one.end(), batch.begin() + static_cast<size_t>(n) * P))
+            << LeafPrecisionName(precision) << ", sample " << n << " of " << count;
+      }
+    }
+  }
+}
+
 TEST(StageRegressor, BadOptionsAreRejectedNamingTheOption) {
   auto message = [](auto change) {
     StageOptions options;

@@ -207,29 +207,35 @@ MotionVector CascadeRegressor::Predict(const cv::Mat& grey_image, const Personal
   return MotionVector(num_expressions_, work.current);
 }
 
+void CascadeRegressor::BatchModelPoints(const Eigen::MatrixXd& results, int begin, int end,
+                                        Workspace& workspace) const {
+  const int count = end - begin;
+  workspace.expression_f.resize(static_cast<size_t>(count) * num_expressions_);
+  workspace.points_f.resize(static_cast<size_t>(count) * workspace.padded_rows);
+  for (int k = 0; k < count; ++k)
+    for (int c = 0; c < num_expressions_; ++c)
+      workspace.expression_f[static_cast<size_t>(k) * num_expressions_ + c] = static_cast<float>(results(c, begin + k));
+  regression_detail::AffineColumnCombination(workspace.expression_basis_f.data(), workspace.padded_rows,
+                                             num_expressions_, workspace.expression_f.data(), count,
+                                             workspace.identity_points_f.data(), workspace.points_f.data());
+}
+
 void CascadeRegressor::RunStartsStageByStage(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
                                              const PinholeCamera& camera, Eigen::MatrixXd& results, int begin,
-                                             int end, Workspace& workspace) const {
+                                             int end, Workspace& workspace, Landmarks2D* final_landmarks) const {
   const int count = end - begin;
   if (count <= 0) return;
   const int P = layout().size();
   PrepareBasis(basis, workspace);
-  const int rows = workspace.padded_rows;
-  workspace.expression_f.resize(static_cast<size_t>(count) * num_expressions_);
-  workspace.points_f.resize(static_cast<size_t>(count) * rows);
+  const size_t rows = workspace.padded_rows;
   for (const Stage& stage : stages_) {
     // All the batch's model points in one pass over the basis, then each start's landmarks and pixels.
-    for (int k = 0; k < count; ++k)
-      for (int c = 0; c < num_expressions_; ++c)
-        workspace.expression_f[static_cast<size_t>(k) * num_expressions_ + c] = static_cast<float>(results(c, begin + k));
-    regression_detail::AffineColumnCombination(workspace.expression_basis_f.data(), rows, num_expressions_,
-                                               workspace.expression_f.data(), count, workspace.identity_points_f.data(),
-                                               workspace.points_f.data());
+    BatchModelPoints(results, begin, end, workspace);
     const int M = stage.features.size();
     workspace.batch_pixels.resize(static_cast<size_t>(count) * M);
     for (int k = 0; k < count; ++k) {
-      const Landmarks2D landmarks = ProjectModelPoints(workspace.points_f.data() + static_cast<size_t>(k) * rows, basis,
-                                                       camera, results.col(begin + k), workspace, nullptr);
+      const Landmarks2D landmarks = ProjectModelPoints(workspace.points_f.data() + k * rows, basis, camera,
+                                                       results.col(begin + k), workspace, nullptr);
       stage.features.Extract(grey_image, landmarks, workspace.batch_pixels.data() + static_cast<size_t>(k) * M);
     }
     workspace.batch_delta.assign(static_cast<size_t>(count) * P, 0.f);
@@ -238,12 +244,19 @@ void CascadeRegressor::RunStartsStageByStage(const cv::Mat& grey_image, const Pe
     for (int k = 0; k < count; ++k)
       for (int p = 0; p < P; ++p) results(p, begin + k) += workspace.batch_delta[static_cast<size_t>(k) * P + p];
   }
+  if (final_landmarks) {
+    BatchModelPoints(results, begin, end, workspace);
+    for (int k = 0; k < count; ++k)
+      final_landmarks[begin + k] = ProjectModelPoints(workspace.points_f.data() + k * rows, basis, camera,
+                                                      results.col(begin + k), workspace, nullptr);
+  }
 }
 
 MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
                                            const PinholeCamera& camera, std::span<const MotionVector> starts,
                                            LandmarkSelection* selection, Workspace* workspace,
-                                           std::vector<MotionVector>* results_per_start, int threads) const {
+                                           std::vector<MotionVector>* results_per_start, int threads,
+                                           std::vector<Landmarks2D>* landmarks_per_start) const {
   GOMBF_CHECK(!starts.empty(), "cascade: PredictMany needs at least one start");
   GOMBF_CHECK(grey_image.type() == CV_8UC1 && !grey_image.empty(), "cascade: the image must be 8-bit grey");
   for (const MotionVector& start : starts)
@@ -256,8 +269,10 @@ MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const Pers
   work.results.resize(layout().size(), count);
   for (int k = 0; k < count; ++k) work.results.col(k) = starts[k].flat();
   if (static_cast<int>(work.per_thread.size()) < workers) work.per_thread.resize(workers);
+  if (landmarks_per_start) landmarks_per_start->resize(count);
+  Landmarks2D* final_landmarks = landmarks_per_start ? landmarks_per_start->data() : nullptr;
   if (workers == 1) {
-    RunStartsStageByStage(grey_image, basis, camera, work.results, 0, count, work);
+    RunStartsStageByStage(grey_image, basis, camera, work.results, 0, count, work, final_landmarks);
   } else {
     // Each worker takes a contiguous share of the starts. Exceptions must not leave an OpenMP region:
     // keep the first message and rethrow after it.
@@ -266,7 +281,7 @@ MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const Pers
     for (int w = 0; w < workers; ++w) {
       try {
         RunStartsStageByStage(grey_image, basis, camera, work.results, w * count / workers, (w + 1) * count / workers,
-                              work.per_thread[w]);
+                              work.per_thread[w], final_landmarks);
       } catch (const std::exception& e) {
 #pragma omp critical(gombf_predict_many)
         if (failure.empty()) failure = e.what();

@@ -119,12 +119,20 @@ class CascadeRegressor {
   // The mean of Predict over several starts (the tracker's L starts, paper IV.C.2). Euler angles are
   // averaged component-wise (the results of one frame differ by a few degrees at most). `selection`
   // receives the contour choice for the mean; `results_per_start` (if given) each start's own result,
-  // in start order. `threads` > 1 (0: all cores) runs the starts in parallel with OpenMP; the result
-  // is the same for any thread count (the mean is summed in start order).
+  // in start order, and `landmarks_per_start` (if given) the landmarks of each start's result (equal
+  // to CurrentLandmarks of it, computed in the same batched pass). `threads` > 1 (0: all cores) runs
+  // the starts in parallel with OpenMP; the result is the same for any thread count (the mean is
+  // summed in start order).
+  //
+  // The starts go through the cascade together, stage by stage: each stage computes the model points
+  // of all of them in one pass over the basis and sums the leaves fern by fern over all of them
+  // (StageRegressor::PredictAddBatch). Each start's arithmetic is Predict's, so every result equals
+  // Predict's bit for bit; it is 2-3 times faster than L calls of Predict (README, "Results").
   MotionVector PredictMany(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
                            const PinholeCamera& camera, std::span<const MotionVector> starts,
                            LandmarkSelection* selection, Workspace* workspace = nullptr,
-                           std::vector<MotionVector>* results_per_start = nullptr, int threads = 1) const;
+                           std::vector<MotionVector>* results_per_start = nullptr, int threads = 1,
+                           std::vector<Landmarks2D>* landmarks_per_start = nullptr) const;
 
   // Applies stage `stage` once in place: the building block of Predict, also used by the trainer.
   void ApplyStage(int stage, const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
@@ -146,10 +154,13 @@ class CascadeRegressor {
                                  Workspace& workspace, LandmarkSelection* selection) const;
   // Runs results' columns [begin, end) (each a start's flat P) through every stage, stage by stage:
   // all the batch's pixels, then one batched leaf pass (StageRegressor::PredictAddBatch). Each start's
-  // arithmetic is Predict's, so the results equal Predict's bit for bit.
+  // arithmetic is Predict's, so the results equal Predict's bit for bit. final_landmarks (if not
+  // null) gets the landmarks of results' columns [begin, end) at the end, at indices [begin, end).
   void RunStartsStageByStage(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
                              const PinholeCamera& camera, Eigen::MatrixXd& results, int begin, int end,
-                             Workspace& workspace) const;
+                             Workspace& workspace, Landmarks2D* final_landmarks) const;
+  // The model points of results' columns [begin, end) into workspace.points_f (PrepareBasis first).
+  void BatchModelPoints(const Eigen::MatrixXd& results, int begin, int end, Workspace& workspace) const;
 
   CascadeOptions options_;
   FeatureReference reference_;

@@ -151,7 +151,7 @@ TEST(Cascade, PredictManyIsTheMeanOfPredict) {
   const PersonalizedLandmarkBasis personal(basis, sample.identity);
   const PinholeCamera camera = SampleCamera(sample);
   std::vector<MotionVector> starts;
-  for (int k = 0; k < 5; ++k) {
+  for (int k = 0; k < 9; ++k) {
     MotionVector start = TruthMotion(sample);
     start.displacement_px().setZero();
     start.expression() = tracker.training_expressions.col(k);
@@ -166,14 +166,18 @@ TEST(Cascade, PredictManyIsTheMeanOfPredict) {
   EXPECT_LT((many.flat() - mean).cwiseAbs().maxCoeff(), 1e-12);
   // In parallel: the same mean bit for bit, and each start's own result.
   std::vector<MotionVector> each;
+  std::vector<Landmarks2D> each_landmarks;
   CascadeRegressor::Workspace workspace;
   const MotionVector parallel = tracker.cascade.PredictMany(data.validation.grey[0], personal, camera, starts,
-                                                            nullptr, &workspace, &each, 2);
+                                                            nullptr, &workspace, &each, 2, &each_landmarks);
   EXPECT_EQ(parallel.flat(), many.flat());
   ASSERT_EQ(each.size(), starts.size());
-  for (size_t k = 0; k < starts.size(); ++k)
+  ASSERT_EQ(each_landmarks.size(), starts.size());
+  for (size_t k = 0; k < starts.size(); ++k) {
     EXPECT_EQ(each[k].flat(),
               tracker.cascade.Predict(data.validation.grey[0], personal, camera, starts[k], nullptr).flat());
+    EXPECT_EQ(each_landmarks[k], tracker.cascade.CurrentLandmarks(personal, camera, each[k].flat(), workspace));
+  }
 }
 
 TEST(Cascade, ResumeFromACheckpointGivesTheUninterruptedResult) {

@@ -192,9 +192,7 @@ void FaceTracker::Regress(const cv::Mat& grey, FrameResult& result) {
   // The cascade runs the starts (in parallel when threads > 1) and averages them in start order, so
   // the mean does not depend on the thread count; each start's result feeds the spread score.
   const MotionVector mean = cascade.PredictMany(grey, *person_, camera_, s.starts, nullptr, &s.workspaces[0],
-                                                &s.results, threads);
-  for (int k = 0; k < count; ++k)
-    s.landmarks[k] = cascade.CurrentLandmarks(*person_, camera_, s.results[k].flat(), s.workspaces[0]);
+                                                &s.results, threads, &s.landmarks);
   result.motion = mean;
   result.landmarks_px =
       cascade.CurrentLandmarks(*person_, camera_, mean.flat(), s.mean_workspace, &result.selection);

@@ -1,5 +1,7 @@
-// `gombf train` end to end on a tiny procedural set: tracker, CSV log, plot, --resume, bad inputs.
+// `gombf train` end to end on a tiny procedural set: tracker, CSV log, plot, --resume, bad inputs; and
+// `gombf bench predict` on the tracker it trains.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <fstream>
@@ -68,6 +70,26 @@ TEST(TrainCommand, TrainsLogsPlotsAndRefusesAnotherModel) {
                                              (dir / "bad.png").string()));
   EXPECT_EQ(bad_plot.status, 1) << bad_plot.output;
   EXPECT_NE(bad_plot.output.find("not a `gombf train --log` CSV"), std::string::npos) << bad_plot.output;
+
+  // bench predict on the trained tracker: timing per thread count, and the batched frame equals the
+  // starts run one at a time.
+  const CliRun bench = RunCli(fmt::format(
+      "bench predict --model {} --tracker {} --data {} --starts 5 --threads 1,2 --rounds 2 --json {}",
+      (dir / "face.gfm").string(), (dir / "t.gmbf").string(), validation_gds.string(), (dir / "bench.json").string()));
+  ASSERT_EQ(bench.status, 0) << bench.output;
+  const nlohmann::json figures = nlohmann::json::parse(ReadText(dir / "bench.json"));
+  EXPECT_EQ(figures["images"], 8);
+  EXPECT_EQ(figures["starts"], 5);
+  ASSERT_EQ(figures["timing"].size(), 2u);
+  EXPECT_GT(figures["timing"][0]["wall_ms_median"].get<double>(), 0.0);
+  EXPECT_EQ(figures["one_start_at_a_time"]["max_difference"].get<double>(), 0.0);
+  EXPECT_GT(figures["error"]["mean"].get<double>(), 0.0);
+  EXPECT_LT(figures["error"]["mean"].get<double>(), figures["error"]["start_mean"].get<double>());
+  const CliRun bad_threads = RunCli(fmt::format("bench predict --model {} --tracker {} --data {} --threads 1,x",
+                                                (dir / "face.gfm").string(), (dir / "t.gmbf").string(),
+                                                validation_gds.string()));
+  EXPECT_EQ(bad_threads.status, 1) << bad_threads.output;
+  EXPECT_NE(bad_threads.output.find("'x' is not a thread count"), std::string::npos) << bad_threads.output;
 
   const CliRun again = RunCli(common + " --resume");
   EXPECT_EQ(again.status, 0) << again.output;

@@ -3,7 +3,6 @@
 // their ratio survives a busy machine).
 #include <fmt/format.h>
 
-#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -12,6 +11,7 @@
 #include <vector>
 
 #include "cli/command_registry.h"
+#include "gombf/core/cpu_time.h"
 #include "gombf/core/error.h"
 #include "gombf/regression/stage_regressor.h"
 #include "gombf/regression/synthetic_fern_problem.h"
@@ -38,19 +38,6 @@ struct StageBenchOptions {
 
 double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-// CPU seconds of this process (all threads) or of the calling thread: on a machine shared with other
-// work, CPU time is what the code costs, wall time also counts waiting for a core.
-double ProcessCpuSeconds() {
-  timespec t;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
-double ThreadCpuSeconds() {
-  timespec t;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
 // Per-modality RMSE / RMS(target) on a sample set, and the plain RMSE over all outputs.

@@ -6,7 +6,6 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -16,6 +15,7 @@
 #include <vector>
 
 #include "cli/command_registry.h"
+#include "gombf/core/cpu_time.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
@@ -40,12 +40,6 @@ struct PredictBenchArgs {
   double translation_sigma_cm = 0.5;
   uint64_t seed = 1;
 };
-
-double ThreadCpuSeconds() {
-  timespec t;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
 double Percentile(std::vector<double> values, double fraction) {
   if (values.empty()) return 0;

@@ -12,6 +12,7 @@
 #include <limits>
 #include <optional>
 
+#include "gombf/core/cpu_time.h"
 #include "gombf/core/error.h"
 #include "gombf/geometry/contour.h"
 #include "gombf/geometry/rotation.h"
@@ -418,12 +419,6 @@ void ValidateTarget2D(const Landmarks2D& landmarks, std::string_view what) {
 
 double ElapsedSeconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-double ThreadCpuSeconds() {
-  timespec now{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
-  return now.tv_sec + 1e-9 * now.tv_nsec;
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <memory>
 
+#include "gombf/core/cpu_time.h"
 #include "gombf/core/random.h"
 #include "gombf/geometry/face_projection.h"
 #include "gombf/model/landmark_basis.h"
@@ -47,12 +48,6 @@ MotionVector TurnedMotion(const BasisBench& bench) {
   motion.rotation() = Eigen::Vector3d(0.5, 0.1, 0.05);
   motion.translation_cm() = Eigen::Vector3d(1, -2, 60);
   return motion;
-}
-
-double ThreadCpuSeconds() {
-  timespec now{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
-  return now.tv_sec + 1e-9 * now.tv_nsec;
 }
 
 // Mean CPU time of one FaceModel::Vertices call, measured once, for the ratio counters (CPU time, like

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <ctime>
 
+#include "gombf/core/cpu_time.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "model_fixture.h"
@@ -60,11 +61,7 @@ TEST(ModelFile, IctModelRoundTripsExactly) {
   EXPECT_EQ(EncodeFaceModel(back), bytes);
 }
 
-double ThreadCpuMilliseconds() {
-  timespec now{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
-  return now.tv_sec * 1e3 + now.tv_nsec * 1e-6;
-}
+double ThreadCpuMilliseconds() { return 1e3 * ThreadCpuSeconds(); }
 
 TEST(ModelFile, LoadsFast) {
   GOMBF_REQUIRE_FACE_MODEL(model);

@@ -15,12 +15,6 @@ std::string_view ResultOriginName(ResultOrigin source) {
   return "none";
 }
 
-double ThreadCpuSeconds() {
-  timespec now{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
-  return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
-}
-
 namespace {
 nlohmann::json PartJson(const PartTiming& part) {
   return {{"seconds", part.seconds},        {"cpu_seconds", part.cpu_seconds},

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 
+#include "gombf/core/cpu_time.h"  // ThreadCpuSeconds, used with the timings below
 #include "gombf/core/landmarks.h"
 #include "gombf/geometry/face_projection.h"
 #include "gombf/geometry/motion_vector.h"
@@ -71,9 +72,6 @@ struct TrackingSummary {
   double steady_fps() const { return steady.fps(); }
   double share_tracked() const { return frames > 0 ? static_cast<double>(tracked) / frames : 0.0; }
 };
-
-// CPU time of the calling thread, seconds (CLOCK_THREAD_CPUTIME_ID).
-double ThreadCpuSeconds();
 
 nlohmann::json SummaryToJson(const TrackingSummary& summary);
 // A few human-readable lines (printed at the end of `gombf track`).

@@ -14,8 +14,9 @@ struct CliResult {
   std::string output;
 };
 
-inline CliResult RunGombf(const std::string& arguments) {
-  const std::string command = std::string(GOMBF_CLI) + " " + arguments + " 2>&1";
+// `environment` (e.g. "GOMBF_SIMD=avx2") is put before the command.
+inline CliResult RunGombf(const std::string& arguments, const std::string& environment = "") {
+  const std::string command = environment + " " + std::string(GOMBF_CLI) + " " + arguments + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return {};
   CliResult result;

@@ -21,24 +21,15 @@
 #include "gombf/regression/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
 #include "gombf/tracking/detail/procedural_video.h"
+#include "cli_run.h"
 #include "test_support.h"
 
 namespace gombf {
 namespace {
 
-struct CliRun {
-  int status;
-  std::string output;
-};
-
+using CliRun = testing::CliResult;
 CliRun RunCli(const std::string& arguments, const std::string& environment = "") {
-  const std::string command = environment + " " + std::string(GOMBF_CLI) + " " + arguments + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  std::string output;
-  char buffer[4096];
-  while (size_t n = fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, n);
-  const int status = pclose(pipe);
-  return {WEXITSTATUS(status), output};
+  return testing::RunGombf(arguments, environment);
 }
 
 std::vector<std::string> ReadLines(const std::filesystem::path& path) {

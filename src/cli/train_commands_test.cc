@@ -10,24 +10,15 @@
 #include "gombf/model/model_file.h"
 #include "gombf/regression/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
+#include "cli_run.h"
 #include "test_support.h"
 
 namespace gombf {
 namespace {
 
-struct CliRun {
-  int status;
-  std::string output;
-};
-
-CliRun RunCli(const std::string& arguments) {
-  const std::string command = std::string(GOMBF_CLI) + " " + arguments + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  std::string output;
-  char buffer[4096];
-  while (size_t n = fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, n);
-  const int status = pclose(pipe);
-  return {WEXITSTATUS(status), output};
+using CliRun = testing::CliResult;
+CliRun RunCli(const std::string& arguments, const std::string& environment = "") {
+  return testing::RunGombf(arguments, environment);
 }
 
 std::string ReadText(const std::filesystem::path& path) {

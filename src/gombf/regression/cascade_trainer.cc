@@ -66,6 +66,23 @@ PairSet MakePairSet(const LabelledImages& images, const LandmarkBasis& basis, co
   return pairs;
 }
 
+// Runs visit(k, image, current, workspace) for every pair k in parallel, with `current` holding the
+// pair's motion vector and one cascade workspace per thread.
+template <typename Visit>
+void ForEachPair(const PairSet& pairs, int threads, Visit visit) {
+  const int n = pairs.starts.size();
+#pragma omp parallel num_threads(threads)
+  {
+    CascadeRegressor::Workspace workspace;
+    Eigen::VectorXd current;
+#pragma omp for schedule(dynamic, 256)
+    for (int k = 0; k < n; ++k) {
+      current = pairs.starts.motion.col(k);
+      visit(k, pairs.starts.image[k], current, workspace);
+    }
+  }
+}
+
 PairErrors MeasurePairs(const CascadeRegressor& cascade, const PairSet& pairs, int threads) {
   const int n = pairs.starts.size();
   const MotionLayout layout = cascade.layout();
@@ -73,25 +90,17 @@ PairErrors MeasurePairs(const CascadeRegressor& cascade, const PairSet& pairs, i
   // Squared errors per pair and modality, summed serially afterwards: the result does not depend on
   // the thread count.
   Eigen::Matrix4Xd squared(4, n);
-#pragma omp parallel num_threads(threads)
-  {
-    CascadeRegressor::Workspace workspace;
-    Eigen::VectorXd current;
-#pragma omp for schedule(dynamic, 256)
-    for (int k = 0; k < n; ++k) {
-      const int image = pairs.starts.image[k];
-      current = pairs.starts.motion.col(k);
-      const Landmarks2D landmarks = cascade.CurrentLandmarks(pairs.bases[image], pairs.cameras[image], current, workspace);
-      const double error = NormalizedLandmarkError(landmarks, pairs.images->set->samples[image].landmarks_px);
-      errors[k] = std::isfinite(error) ? error : 1e9;
-      for (Modality modality : kAllModalities) {
-        const int offset = layout.offset(modality), length = layout.length(modality);
-        const double scale = modality == Modality::kRotation ? 1.0 / kRadiansPerDegree : 1.0;
-        squared(static_cast<int>(modality), k) =
-            ((pairs.truth.col(image).segment(offset, length) - current.segment(offset, length)) * scale).squaredNorm();
-      }
+  ForEachPair(pairs, threads, [&](int k, int image, const Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
+    const Landmarks2D landmarks = cascade.CurrentLandmarks(pairs.bases[image], pairs.cameras[image], current, workspace);
+    const double error = NormalizedLandmarkError(landmarks, pairs.images->set->samples[image].landmarks_px);
+    errors[k] = std::isfinite(error) ? error : 1e9;
+    for (Modality modality : kAllModalities) {
+      const int offset = layout.offset(modality), length = layout.length(modality);
+      const double scale = modality == Modality::kRotation ? 1.0 / kRadiansPerDegree : 1.0;
+      squared(static_cast<int>(modality), k) =
+          ((pairs.truth.col(image).segment(offset, length) - current.segment(offset, length)) * scale).squaredNorm();
     }
-  }
+  });
   PairErrors result;
   result.pairs = n;
   double sum = 0;
@@ -110,19 +119,10 @@ PairErrors MeasurePairs(const CascadeRegressor& cascade, const PairSet& pairs, i
 
 // Applies one trained stage to every pair, exactly as CascadeRegressor::Predict does at run time.
 void ApplyStageToPairs(const CascadeRegressor& cascade, int stage, PairSet& pairs, int threads) {
-  const int n = pairs.starts.size();
-#pragma omp parallel num_threads(threads)
-  {
-    CascadeRegressor::Workspace workspace;
-    Eigen::VectorXd current;
-#pragma omp for schedule(dynamic, 256)
-    for (int k = 0; k < n; ++k) {
-      const int image = pairs.starts.image[k];
-      current = pairs.starts.motion.col(k);
-      cascade.ApplyStage(stage, pairs.images->grey[image], pairs.bases[image], pairs.cameras[image], current, workspace);
-      pairs.starts.motion.col(k) = current;
-    }
-  }
+  ForEachPair(pairs, threads, [&](int k, int image, Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
+    cascade.ApplyStage(stage, pairs.images->grey[image], pairs.bases[image], pairs.cameras[image], current, workspace);
+    pairs.starts.motion.col(k) = current;
+  });
 }
 
 }  // namespace

@@ -297,6 +297,10 @@ __attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractAvx
   ExtractBaseline(image, lx, ly, corner, weight, m, count, pixels);
 }
 
+// GCC 12's AVX-512 headers start conversions from _mm512_undefined_*(), which -Wmaybe-uninitialized
+// reports at -O3 (a known false positive); the kernels below read no uninitialised value.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 // Looks up table[index] for 16 indices < 80 held in 5 registers (the 68 landmark coordinates, padded):
 // three register permutes instead of a memory gather.
 __attribute__((target("avx512f"), optimize("fp-contract=off"))) inline __m512 LookUp80(const __m512 table[5], __m512i index) {
@@ -367,6 +371,7 @@ __attribute__((target("avx512f,avx512bw,avx512vl"), optimize("fp-contract=off"))
   }
   ExtractBaseline(image, lx, ly, corner, weight, m, count, pixels);
 }
+#pragma GCC diagnostic pop
 
 }  // namespace
 

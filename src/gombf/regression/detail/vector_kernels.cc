@@ -20,15 +20,10 @@ struct FloatVectorOf {
 };
 template <int W>
 using FloatVector = typename FloatVectorOf<W>::type;
-
+// Vectors are loaded and stored in place (no helper returning one: that would be an ABI question for
+// the baseline build, which GCC warns about).
 template <int W>
-inline __attribute__((always_inline)) FloatVector<W> LoadVector(const float* from) {
-  return *reinterpret_cast<const typename FloatVectorOf<W>::unaligned*>(from);
-}
-template <int W>
-inline __attribute__((always_inline)) void StoreVector(float* to, FloatVector<W> value) {
-  *reinterpret_cast<typename FloatVectorOf<W>::unaligned*>(to) = value;
-}
+using UnalignedFloatVector = typename FloatVectorOf<W>::unaligned;
 
 // R vectors of rows starting at r0, L weight vectors: the accumulators stay in registers, each basis
 // value is loaded once per block and used L times.
@@ -39,17 +34,19 @@ inline __attribute__((always_inline)) void CombineBlock(const float* basis, int 
   static_assert(sizeof(V) == W * sizeof(float));
   V acc[L][R];
   for (int l = 0; l < L; ++l)
-    for (int i = 0; i < R; ++i) acc[l][i] = LoadVector<W>(offset + r0 + W * i);
+    for (int i = 0; i < R; ++i) acc[l][i] = *reinterpret_cast<const UnalignedFloatVector<W>*>(offset + r0 + W * i);
   for (int c = 0; c < cols; ++c) {
     V column[R];
-    for (int i = 0; i < R; ++i) column[i] = LoadVector<W>(basis + static_cast<size_t>(c) * rows + r0 + W * i);
+    for (int i = 0; i < R; ++i)
+      column[i] = *reinterpret_cast<const UnalignedFloatVector<W>*>(basis + static_cast<size_t>(c) * rows + r0 + W * i);
     for (int l = 0; l < L; ++l) {
       const float w = weights[static_cast<size_t>(l) * cols + c];
       for (int i = 0; i < R; ++i) acc[l][i] = acc[l][i] + column[i] * w;
     }
   }
   for (int l = 0; l < L; ++l)
-    for (int i = 0; i < R; ++i) StoreVector<W>(out + static_cast<size_t>(l) * rows + r0 + W * i, acc[l][i]);
+    for (int i = 0; i < R; ++i)
+      *reinterpret_cast<UnalignedFloatVector<W>*>(out + static_cast<size_t>(l) * rows + r0 + W * i) = acc[l][i];
 }
 
 // One vector: blocks of 8 registers (8 independent chains hide the multiply-add latency). Several:

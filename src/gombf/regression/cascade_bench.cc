@@ -3,7 +3,8 @@
 // imported ICT model: 53 expressions, P = 195) and otherwise the procedural stand-in (P = 146). The
 // tracker is trained at the paper's sizes (T = 10, K = 80 per modality or 320, F = 5, M = 600) on a small
 // procedural 640×480 set: its accuracy is irrelevant here, its shape is what costs time. With
-// $GOMBF_TRACKER (a .gmbf trained with that model) the real tracker is timed instead.
+// $GOMBF_TRACKER (a .gmbf trained with that model) the real tracker is timed instead, and with
+// $GOMBF_ESR_TRACKER a real ESR tracker for the ESR benchmarks (without it they are skipped then).
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -23,6 +24,7 @@ struct BenchSetup {
   std::unique_ptr<LandmarkBasis> basis;
   ProceduralSet data;
   Tracker gombf, esr;
+  bool has_esr = true;
 };
 
 // One stage trained at the paper's sizes, then used for all T = 10 stages (each with its own feature
@@ -62,7 +64,9 @@ const BenchSetup& Setup() {
     const char* tracker = std::getenv("GOMBF_TRACKER");
     if (tracker && *tracker) {
       s->gombf = ReadTrackerFile(tracker, s->model);
-      s->esr = s->gombf;
+      const char* esr = std::getenv("GOMBF_ESR_TRACKER");
+      s->has_esr = esr && *esr;
+      if (s->has_esr) s->esr = ReadTrackerFile(esr, s->model);
     } else {
       s->gombf = TrainSmall(*s, RegressorKind::kGombf);
       s->esr = TrainSmall(*s, RegressorKind::kEsr);
@@ -128,7 +132,13 @@ void PredictFrame(benchmark::State& state, const Tracker& tracker) {
 }
 
 void BM_PredictFrameGombf(benchmark::State& state) { PredictFrame(state, Setup().gombf); }
-void BM_PredictFrameEsr(benchmark::State& state) { PredictFrame(state, Setup().esr); }
+void BM_PredictFrameEsr(benchmark::State& state) {
+  if (!Setup().has_esr) {
+    state.SkipWithError("GOMBF_TRACKER is set: set GOMBF_ESR_TRACKER to an ESR tracker too");
+    return;
+  }
+  PredictFrame(state, Setup().esr);
+}
 BENCHMARK(BM_PredictFrameGombf)->Args({1, 1})->Args({20, 1})->Args({20, 2})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PredictFrameEsr)->Args({1, 1})->Args({20, 1})->Args({20, 2})->Unit(benchmark::kMillisecond);
 

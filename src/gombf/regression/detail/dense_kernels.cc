@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <vector>
 
+#include "gombf/core/simd_level.h"
+
 namespace gombf::fern_detail {
 
 namespace {
@@ -119,9 +121,11 @@ struct Dispatch {
 };
 
 Dispatch Choose() {
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f")) return {GemmAvx512, "avx512"};
-  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return {GemmAvx2, "avx2"};
+  switch (HostSimdLevel()) {
+    case SimdLevel::kAvx512: return {GemmAvx512, "avx512"};
+    case SimdLevel::kAvx2: return {GemmAvx2, "avx2"};
+    case SimdLevel::kBaseline: break;
+  }
   return {GemmBaseline, "baseline"};
 }
 

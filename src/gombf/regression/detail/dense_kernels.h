@@ -1,6 +1,7 @@
 // The dense kernel behind GoMBF's global optimisation: C −= A·B on tiles of the (K·2^F)² ridge system.
 // The product build targets baseline x86-64 (SSE2), where Eigen's double GEMM reaches a few GFLOPS; this
-// kernel is compiled for AVX-512 and AVX2+FMA as well and picks the widest the CPU supports at run time,
+// kernel is compiled for AVX-512 and AVX2+FMA as well and picks the widest the CPU supports at run time
+// (core/simd_level.h: GOMBF_SIMD caps it),
 // so the ~3.6·10^11 flops of a 10,240² Cholesky take seconds instead of minutes. Results are
 // deterministic on a given machine (fixed blocking, independent of the thread count); machines with
 // different vector units may differ in the last bits.

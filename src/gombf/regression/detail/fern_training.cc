@@ -13,6 +13,7 @@
 #include <exception>
 
 #include "gombf/core/error.h"
+#include "gombf/core/simd_level.h"
 #include "gombf/core/random.h"
 #include "gombf/regression/detail/dense_kernels.h"
 
@@ -124,7 +125,9 @@ inline __attribute__((always_inline)) void FernPassChunkBody(int begin, int end,
 void FernPassChunkBaseline(GOMBF_FERN_PASS_ARGS) {
   FernPassChunkBody(begin, end, M, Q, L, pixel_rows, residual, previous_leaves, previous_leaf_of, leaf_of, s);
 }
-// The same code for AVX2 (twice the SIMD width); every sum keeps its order, so results are bit-identical.
+// The same code for AVX2 (twice the SIMD width); every sum keeps its order and there are no
+// multiplications (nothing to contract into FMA), so results are bit-identical. (An AVX-512 build of
+// it measured no faster at the paper's N: the pass is bound by memory.)
 __attribute__((target("avx2"))) void FernPassChunkAvx2(GOMBF_FERN_PASS_ARGS) {
   FernPassChunkBody(begin, end, M, Q, L, pixel_rows, residual, previous_leaves, previous_leaf_of, leaf_of, s);
 }
@@ -134,8 +137,7 @@ void FernPassChunk(int begin, int end, int M, int Q, int L, const uint8_t* pixel
                    const float* previous_leaves, const uint8_t* previous_leaf_of, const uint8_t* leaf_of,
                    ChunkSums& s) {
   static const auto function = [] {
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2") ? FernPassChunkAvx2 : FernPassChunkBaseline;
+    return HostSimdLevel() == SimdLevel::kBaseline ? FernPassChunkBaseline : FernPassChunkAvx2;
   }();
   function(begin, end, M, Q, L, pixel_rows, residual, previous_leaves, previous_leaf_of, leaf_of, s);
 }

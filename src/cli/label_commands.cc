@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "cli/camera_options.h"
 #include "cli/command_registry.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
@@ -77,6 +78,7 @@ struct LabelArgs {
   int threads = 0, limit = 0, sheet = 24, every = 1;
   uint64_t seed = 1;
   FitArgs fit;
+  CameraArgs camera;
 };
 
 // A video given as --images: every Nth frame is written as a JPEG (the .gds refers to image files) and
@@ -122,6 +124,7 @@ void RunLabel(const LabelArgs& input) {
   options.contact_sheet_faces = args.sheet;
   options.seed = args.seed;
   options.progress = !args.quiet;
+  options.camera = args.camera.Spec();
   const LabelReport report = LabelImages(model, basis, args.images, options);
   GOMBF_CHECK(!report.set.samples.empty(), "label: no image in {} could be labelled ({} considered, {} skipped)",
               args.images, report.images_considered, report.skipped.size());
@@ -133,14 +136,16 @@ void RunLabel(const LabelArgs& input) {
 struct FitImageArgs {
   std::string image, pts, model, out;
   FitArgs fit;
+  CameraArgs camera;
 };
 
 void RunFit(const FitImageArgs& args) {
+  const CameraSpec camera_spec = args.camera.Spec();  // a bad option fails before the model loads
   const FaceModel model = ReadFaceModel(args.model);
   const LandmarkBasis basis(model);
   const LandmarkFitter fitter(model, basis, args.fit.Fit());
   const cv::Mat image = ReadImage(args.image, ImageColor::kBgr);
-  const PinholeCamera camera = PinholeCamera::Default(image.cols, image.rows);
+  const PinholeCamera camera = camera_spec.ForImage(image.cols, image.rows);
   Landmarks2D landmarks;
   nlohmann::json detection = nullptr;
   if (!args.pts.empty()) {
@@ -219,6 +224,7 @@ const CommandRegistration registration(40, [](CLI::App& app) {
   command->add_option("--source", label->source_name, "Source name stored per sample (default: the folder name)");
   command->add_flag("-q,--quiet", label->quiet, "No progress bar");
   AddFitOptions(command, label->fit);
+  AddCameraOptions(command, label->camera);
   command->callback([label] { RunLabel(*label); });
 
   auto fit = std::make_shared<FitImageArgs>();
@@ -228,6 +234,7 @@ const CommandRegistration registration(40, [](CLI::App& app) {
   fit_command->add_option("--model", fit->model, "Face model .gfm")->required();
   fit_command->add_option("--out", fit->out, "Write the result as JSON to this file (default: print it)");
   AddFitOptions(fit_command, fit->fit);
+  AddCameraOptions(fit_command, fit->camera);
   fit_command->callback([fit] { RunFit(*fit); });
 });
 

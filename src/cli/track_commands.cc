@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <map>
 
+#include "cli/camera_options.h"
 #include "cli/command_registry.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
@@ -41,6 +42,7 @@ struct TrackArgs {
   std::string obj_frame = "camera";
   int64_t max_frames = -1;
   TrackerOptions tracker_options;
+  CameraArgs camera_args;
 };
 
 // The fitting layer's initializer (Haar box, dlib landmarks, Eq. 10 fit; α fixed on re-initialisation).
@@ -114,7 +116,9 @@ int RunTrack(const TrackArgs& args) {
   session.tracker_file = args.tracker;
   session.quiet = args.quiet;
   session.Validate();
-  args.tracker_options.Validate();
+  TrackerOptions tracker_options = args.tracker_options;
+  tracker_options.camera = args.camera_args.Spec();
+  tracker_options.Validate();
   if (args.show) CheckDisplayAvailable();  // before anything slow is loaded
 
   // The input first: a missing file or camera fails before seconds of model loading.
@@ -130,6 +134,9 @@ int RunTrack(const TrackArgs& args) {
   } else {
     source = OpenFrameSource(args.input);
   }
+  // A calibration for another aspect ratio fails here, before any output is written.
+  if (const cv::Size size = source->FrameSize(); size.width > 0 && size.height > 0)
+    tracker_options.camera.ForImage(size.width, size.height);
   const auto load_start = std::chrono::steady_clock::now();
   const TrackerResources resources(args.model, args.tracker);
   std::filesystem::path init_annotations;
@@ -138,12 +145,12 @@ int RunTrack(const TrackArgs& args) {
                 "track: --init-from-annotations needs a video folder with annot/ as INPUT");
     init_annotations = LandmarkFolder(OpenVideoFolder(args.input));
   }
-  const std::unique_ptr<FaceTracker> tracker = resources.MakeTracker(args.tracker_options, init_annotations);
+  const std::unique_ptr<FaceTracker> tracker = resources.MakeTracker(tracker_options, init_annotations);
 
   session.input_description = source->Description();
   spdlog::info("tracking {} ({}×{}, {} frames announced) with {} ({} stages, L = {}); loaded in {:.2f} s",
                source->Description(), source->FrameSize().width, source->FrameSize().height, source->FrameCount(),
-               args.tracker, resources.trained.cascade.num_stages(), args.tracker_options.starts,
+               args.tracker, resources.trained.cascade.num_stages(), tracker_options.starts,
                std::chrono::duration<double>(std::chrono::steady_clock::now() - load_start).count());
 
   const TrackingSummary summary = RunTrackSession(*source, *tracker, resources.model, session);
@@ -185,6 +192,7 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   cmd->add_option("--identity-frames", args->tracker_options.identity_frames,
                   "Fit the identity jointly over the first N tracked frames (1: the first frame only)")->capture_default_str();
   cmd->add_option("--threads", args->tracker_options.threads, "Threads for the L starts (0: all cores; 1 measured fastest on 2 cores)")->capture_default_str();
+  AddCameraOptions(cmd, args->camera_args);
   cmd->add_flag("--no-pts", args->no_pts, "Do not write landmarks/NNNNNN.pts");
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
   cmd->add_flag("--init-from-annotations", args->init_from_annotations,

@@ -3,6 +3,7 @@
 // interrupt. Model and tracker are the procedural stand-ins (regression/procedural_faces.h), so the
 // test needs no shared data and runs in seconds.
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -17,6 +18,9 @@
 #include <sstream>
 #include <thread>
 
+#include "gombf/io/pts.h"
+#include "gombf/io/video_folder.h"
+#include "gombf/model/landmark_basis.h"
 #include "gombf/model/model_file.h"
 #include "gombf/regression/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
@@ -175,6 +179,81 @@ TEST(TrackCommand, OptionMistakesAreNamed) {
                                           (f.dir / "model_out").string()));
   EXPECT_EQ(model.status, 1) << model.output;
   EXPECT_NE(model.output.find("short.avi"), std::string::npos) << model.output;
+}
+
+// A 300VW-style folder (imgs/ + annot/) of the procedural face, so `--init-from-annotations` starts
+// tracking without Haar/dlib and identity.json (which records the camera) is written.
+std::filesystem::path WriteProceduralVideoFolder(const std::string& name, int frames) {
+  const Files& f = SharedFiles();
+  const FaceModel model = ReadFaceModel(f.model);
+  const auto video = detail::MakeProceduralVideo(model, LandmarkBasis(model), frames, 160, 120, 9);
+  const auto folder = f.dir / name;
+  std::filesystem::create_directories(folder / kFrameImagesFolder);
+  std::filesystem::create_directories(folder / kAnnotationFolder);
+  for (int i = 0; i < frames; ++i) {
+    cv::imwrite((folder / kFrameImagesFolder / FrameFileName(i + 1, ".png")).string(), video.frames_bgr[i]);
+    WritePts(folder / kAnnotationFolder / FrameFileName(i + 1, ".pts"), video.truth_landmarks[i]);
+  }
+  return folder;
+}
+
+nlohmann::json CameraOfRun(const std::filesystem::path& out) {
+  std::ifstream in(out / "identity.json");
+  return nlohmann::json::parse(in)["camera"];
+}
+
+TEST(TrackCommand, TheUsersCameraIntrinsicsAreUsedAndRecorded) {
+  const Files& f = SharedFiles();
+  const auto folder = WriteProceduralVideoFolder("camera_video", 4);
+  const auto track = [&](const std::string& name, const std::string& camera_options) {
+    const auto out = f.dir / name;
+    const CliRun run =
+        RunCli(fmt::format("track {} {} --init-from-annotations {}", folder.string(), Common(out), camera_options));
+    EXPECT_EQ(run.status, 0) << run.output;
+    return out;
+  };
+  const auto defaults = CameraOfRun(track("camera_default", ""));
+  EXPECT_DOUBLE_EQ(defaults["focal_length_px"].get<double>(), 250.0);  // 1000 px at 640 px width, scaled
+  EXPECT_DOUBLE_EQ(defaults["cx"].get<double>(), 80.0);
+  EXPECT_DOUBLE_EQ(defaults["cy"].get<double>(), 60.0);
+
+  const auto given = CameraOfRun(track("camera_given", "--focal 270 --principal-point 82.5,58"));
+  EXPECT_DOUBLE_EQ(given["focal_length_px"].get<double>(), 270.0);
+  EXPECT_DOUBLE_EQ(given["cx"].get<double>(), 82.5);
+  EXPECT_DOUBLE_EQ(given["cy"].get<double>(), 58.0);
+
+  // A calibration at twice the frame size is scaled to the frames.
+  const auto calibration = f.dir / "calibration.yml";
+  std::ofstream(calibration) << "%YAML:1.0\n---\nimage_width: 320\nimage_height: 240\n"
+                                "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+                                "   data: [ 520., 0., 162., 0., 520., 118., 0., 0., 1. ]\n";
+  const auto calibrated = CameraOfRun(track("camera_calibrated", "--calibration " + calibration.string()));
+  EXPECT_DOUBLE_EQ(calibrated["focal_length_px"].get<double>(), 260.0);
+  EXPECT_DOUBLE_EQ(calibrated["cx"].get<double>(), 81.0);
+  EXPECT_DOUBLE_EQ(calibrated["cy"].get<double>(), 59.0);
+}
+
+TEST(TrackCommand, CameraOptionMistakesAreNamed) {
+  const Files& f = SharedFiles();
+  const auto video = f.dir / "camera_short.avi";
+  WriteFacelessVideo(video, 3);
+  const auto expect_error = [&](const std::string& options, const std::string& named) {
+    const CliRun run = RunCli(fmt::format("track {} {} {}", video.string(), Common(f.dir / "camera_bad"), options));
+    EXPECT_EQ(run.status, 1) << options << "\n" << run.output;
+    EXPECT_NE(run.output.find(named), std::string::npos) << options << "\n" << run.output;
+  };
+  expect_error("--focal 0", "--focal must be a positive number of pixels, not '0'");
+  expect_error("--focal 9x", "not '9x'");
+  expect_error("--principal-point 320", "--principal-point must look like 320,240");
+  expect_error("--principal-point 1,2,3", "not '1,2,3'");
+  expect_error("--calibration " + (f.dir / "absent.yml").string(), "absent.yml: no such file");
+  expect_error("--calibration x.yml --focal 900", "leave out --focal");
+  // 160x120 frames with a 4:3 calibration pass; a 16:9 one is the wrong camera.
+  const auto wide = f.dir / "wide.yml";
+  std::ofstream(wide) << "%YAML:1.0\n---\nimage_width: 1280\nimage_height: 720\n"
+                         "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+                         "   data: [ 1000., 0., 640., 0., 1000., 360., 0., 0., 1. ]\n";
+  expect_error("--calibration " + wide.string(), "another aspect ratio");
 }
 
 TEST(TrackCommand, AnInterruptFinishesTheFrameAndClosesTheFiles) {

@@ -28,6 +28,7 @@ void LabelOptions::Validate() const {
   GOMBF_CHECK(limit >= 0, "label: --limit {} must be >= 0", limit);
   GOMBF_CHECK(contact_sheet_faces >= 1, "label: contact sheet needs at least one face, got {}", contact_sheet_faces);
   if (source == LabelSource::kDetect) detector.Validate();
+  camera.Validate();
 }
 
 Distribution Distribution::Of(std::vector<double> values) {
@@ -218,7 +219,7 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
         target = landmark_detector->Detect(image, DlibBoxFromHaarBox(cv::Rect2d(*box)));
         if (annotation) result.detection_error = NormalizedLandmarkError(target, *annotation, LandmarkSubset::k66);
       }
-      const PinholeCamera camera = PinholeCamera::Default(image.cols, image.rows);
+      const PinholeCamera camera = options.camera.ForImage(image.cols, image.rows);
       const LandmarkFit fit = options.source == LabelSource::kMat ? fitter.Fit3D(mat->pt3d_68, target, camera)
                                                                   : fitter.Fit(target, camera);
       result.fit_seconds = fit.summary.cpu_seconds;

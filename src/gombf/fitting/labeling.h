@@ -11,6 +11,7 @@
 
 #include "gombf/fitting/face_detector.h"
 #include "gombf/fitting/landmark_fit.h"
+#include "gombf/geometry/camera.h"
 #include "gombf/io/training_set.h"
 #include "gombf/model/face_model.h"
 #include "gombf/model/landmark_basis.h"
@@ -36,6 +37,7 @@ struct LabelOptions {
   int contact_sheet_faces = 24;           // random faces on the contact sheet
   uint64_t seed = 1;                      // picks the contact-sheet faces
   bool progress = true;
+  CameraSpec camera;                      // intrinsics; default: PinholeCamera::Default per image size
 
   void Validate() const;
 };

@@ -3,6 +3,10 @@
 
 #include <Eigen/Core>
 
+#include <filesystem>
+#include <optional>
+#include <string>
+
 namespace gombf {
 
 struct PinholeCamera {
@@ -26,6 +30,32 @@ struct PinholeCamera {
   Eigen::Matrix3d IntrinsicMatrix() const;
   // Fails with a message if a field is not finite or not positive where it must be.
   void Validate() const;
+};
+
+// What the user says about the camera (`--focal`, `--principal-point`, `--calibration`): whatever is
+// not given takes the developers' default for the image (PinholeCamera::Default). Values are in pixels
+// of an image `reference_width` × `reference_height` (the calibration's size; 0: the images' own size)
+// and scale with the images actually used, so a calibration at 1280×720 serves 640×360 frames.
+struct CameraSpec {
+  std::optional<double> focal_length_px;
+  std::optional<Eigen::Vector2d> principal_point_px;
+  int reference_width = 0;
+  int reference_height = 0;
+  std::string source = "default";  // for messages and outputs: "default", "--focal …", the file name
+
+  bool is_default() const { return !focal_length_px && !principal_point_px; }
+  // The camera for images of this size; fails naming `source` if the result is not valid or the image
+  // has another aspect ratio than the reference.
+  PinholeCamera ForImage(int width, int height) const;
+  // Fails naming the bad value (not finite, focal ≤ 0, reference size negative).
+  void Validate() const;
+
+  // An OpenCV calibration file (YAML, XML or JSON as written by cv::FileStorage, e.g. OpenCV's
+  // calibration sample): `camera_matrix` (or `cameraMatrix`) 3×3 with fx ≈ fy, and `image_width` /
+  // `image_height` (or `imageSize`). The pinhole model has one focal length: fx and fy are averaged
+  // (fails if they differ by more than 5%); lens distortion is not modelled (a warning names non-zero
+  // coefficients: undistort the frames first). Fails naming the file and the missing or bad entry.
+  static CameraSpec FromCalibrationFile(const std::filesystem::path& path);
 };
 
 }  // namespace gombf

@@ -24,6 +24,7 @@ void TrackerOptions::Validate() const {
   GOMBF_CHECK(identity_frames >= 1, "tracker: identity frames must be >= 1 (got {})", identity_frames);
   GOMBF_CHECK(threads >= 0, "tracker: threads must be >= 0 (0: all cores; got {})", threads);
   failure.Validate();
+  camera.Validate();
 }
 
 // Per-thread cascade workspaces and the per-start results, kept across frames (no allocation per frame).
@@ -87,7 +88,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
   GOMBF_CHECK(!image.empty() && image.depth() == CV_8U && (image.channels() == 3 || image.channels() == 1),
               "tracker: frame {} is not an 8-bit BGR or grey image", frame_number_ + 1);
   if (!has_camera_) {
-    camera_ = PinholeCamera::Default(image.cols, image.rows);
+    camera_ = options_.camera.ForImage(image.cols, image.rows);
     has_camera_ = true;
   }
   GOMBF_CHECK(image.cols == camera_.width && image.rows == camera_.height,

@@ -51,6 +51,7 @@ struct TrackerOptions {
   // other core, and a per-frame barrier across threads measured 2× slower on this (shared) machine.
   int threads = 1;
   FailureDetectionOptions failure;
+  CameraSpec camera;                   // intrinsics; default: PinholeCamera::Default for the frame size
   void Validate() const;               // fails naming the bad option
 };
 

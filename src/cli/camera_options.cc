@@ -1,0 +1,51 @@
+#include "cli/camera_options.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "gombf/core/error.h"
+
+namespace gombf::cli {
+
+CameraSpec CameraArgs::Spec() const {
+  CameraSpec spec;
+  if (!calibration.empty()) {
+    GOMBF_CHECK(focal_length_px.empty() && principal_point.empty(),
+                "--calibration gives the focal length and principal point: leave out --focal and --principal-point");
+    return CameraSpec::FromCalibrationFile(calibration);
+  }
+  std::string described;
+  if (!focal_length_px.empty()) {
+    double focal = 0;
+    char tail = 0;
+    GOMBF_CHECK(std::sscanf(focal_length_px.c_str(), "%lf%c", &focal, &tail) == 1 && std::isfinite(focal) && focal > 0,
+                "--focal must be a positive number of pixels, not '{}'", focal_length_px);
+    spec.focal_length_px = focal;
+    described = fmt::format("--focal {}", focal_length_px);
+  }
+  if (!principal_point.empty()) {
+    double x = 0, y = 0;
+    char tail = 0;
+    GOMBF_CHECK(std::sscanf(principal_point.c_str(), "%lf,%lf%c", &x, &y, &tail) == 2,
+                "--principal-point must look like 320,240 (pixels), not '{}'", principal_point);
+    spec.principal_point_px = Eigen::Vector2d(x, y);
+    described += fmt::format("{}--principal-point {}", described.empty() ? "" : " ", principal_point);
+  }
+  if (!described.empty()) spec.source = described;
+  spec.Validate();
+  return spec;
+}
+
+void AddCameraOptions(CLI::App* command, CameraArgs& args) {
+  command->add_option("--focal", args.focal_length_px,
+                      "Camera focal length in pixels of the input images (default: 1000 px at 640 px width, scaled)");
+  command->add_option("--principal-point", args.principal_point,
+                      "Camera principal point X,Y in pixels of the input images (default: the image centre)");
+  command->add_option("--calibration", args.calibration,
+                      "OpenCV camera calibration file (YAML/XML/JSON with camera_matrix and image_width/height; "
+                      "scaled to the input's size; lens distortion is not modelled)");
+}
+
+}  // namespace gombf::cli

@@ -1,6 +1,7 @@
 // `gombf train`: trains a GoMBF-Cascade (or the ESR baseline) tracker from labelled .gds sets, with a
 // checkpoint after every stage, --resume, a per-stage CSV log and a convergence plot (paper Fig. 5).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <omp.h>
 #include <spdlog/spdlog.h>
 
@@ -35,7 +36,8 @@ std::vector<std::string> SplitCommaList(const std::string& text) {
 struct TrainArguments {
   std::string model, data, validation, regressor = "gombf", out, log, plot, starts = "30,8,8";
   int stages = 10, ferns = -1, depth = 5, features = 600, threads = 0, max_images = 0;
-  double lambda = CascadeOptions{}.stage.ridge_lambda, rotation_sigma_deg = CascadeOptions{}.rotation_sigma_deg,
+  std::string lambda = fmt::format("{}", CascadeOptions{}.stage.ridge_lambda);
+  double rotation_sigma_deg = CascadeOptions{}.rotation_sigma_deg,
          translation_sigma_cm = CascadeOptions{}.translation_sigma_cm,
          feature_radius = CascadeOptions{}.feature_radius, shrinkage = StageOptions{}.shrinkage;
   uint64_t seed = 1;
@@ -50,7 +52,8 @@ std::string CsvLog(const std::vector<StageLog>& logs) {
       "train_rmse_expression,train_rmse_rotation_deg,train_rmse_translation_cm,train_rmse_displacement_px,"
       "validation_rmse_expression,validation_rmse_rotation_deg,validation_rmse_translation_cm,"
       "validation_rmse_displacement_px,seconds_features,seconds_regressor,seconds_apply,"
-      "stage_fit_rmse_ferns,stage_fit_rmse,seconds_ferns,seconds_global\n";
+      "stage_fit_rmse_ferns,stage_fit_rmse,seconds_ferns,seconds_global,ridge_lambda,"
+      "validation_stage_error_ferns,validation_stage_error\n";
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (const auto& log : logs) {
     const auto& v = log.validation;
@@ -60,12 +63,16 @@ std::string CsvLog(const std::vector<StageLog>& logs) {
     for (double r : log.training.rmse) csv += "," + FormatNumber(r);
     for (int k = 0; k < 4; ++k) csv += "," + FormatNumber(v ? v->rmse[k] : nan);
     const bool trained = log.seconds_regressor > 0;
-    csv += fmt::format(",{},{},{},{},{},{},{}\n", FormatNumber(log.seconds_features),
+    const bool scored = trained && v;
+    csv += fmt::format(",{},{},{},{},{},{},{},{},{},{}\n", FormatNumber(log.seconds_features),
                        FormatNumber(log.seconds_regressor), FormatNumber(log.seconds_apply),
                        FormatNumber(trained ? log.report.training_rmse_before_global : nan),
                        FormatNumber(trained ? log.report.training_rmse : nan),
                        FormatNumber(trained ? log.report.seconds_ferns : nan),
-                       FormatNumber(trained ? log.report.seconds_global : nan));
+                       FormatNumber(trained ? log.report.seconds_global : nan),
+                       FormatNumber(trained && log.report.ridge_lambda > 0 ? log.report.ridge_lambda : nan),
+                       FormatNumber(scored ? log.report.validation_error_before_global : nan),
+                       FormatNumber(scored ? log.report.validation_error : nan));
   }
   return csv;
 }
@@ -175,7 +182,30 @@ void RunTrain(const TrainArguments& args) {
   if (kind == RegressorKind::kGombf) options.stage.ferns_per_modality = args.ferns > 0 ? args.ferns : 80;
   else options.stage.ferns = args.ferns > 0 ? args.ferns : 320;
   options.stage.depth = args.depth;
-  options.stage.ridge_lambda = args.lambda;
+  // One λ, or candidates the stages choose from on the validation set.
+  const std::vector<std::string> lambdas = SplitCommaList(args.lambda);
+  GOMBF_CHECK(!lambdas.empty(), "train: --lambda wants a value or a list like 1,3,10,30 (got \"{}\")", args.lambda);
+  std::vector<double> lambda_values;
+  for (const auto& text : lambdas) {
+    size_t used = 0;
+    double value = 0;
+    try {
+      value = std::stod(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    GOMBF_CHECK(used == text.size() && std::isfinite(value) && value > 0,
+                "train: --lambda: '{}' is not a positive number (in \"{}\")", text, args.lambda);
+    lambda_values.push_back(value);
+  }
+  if (lambda_values.size() == 1) {
+    options.stage.ridge_lambda = lambda_values[0];
+  } else {
+    GOMBF_CHECK(kind == RegressorKind::kGombf, "train: several --lambda values are for --regressor gombf (ESR has no ridge step)");
+    GOMBF_CHECK(!args.validation.empty(), "train: --lambda {} chooses λ on validation data: give --validation",
+                args.lambda);
+    options.stage.ridge_lambda_candidates = lambda_values;
+  }
   options.stage.shrinkage = args.shrinkage;
   options.stages = args.stages;
   options.num_features = args.features;
@@ -227,6 +257,9 @@ void RunTrain(const TrainArguments& args) {
                           log.validation->landmark_error_median);
     line += fmt::format("; rmse δ {:.4f} θ {:.2f}° t {:.3f} cm D {:.2f} px", log.training.rmse[0],
                         log.training.rmse[1], log.training.rmse[2], log.training.rmse[3]);
+    if (log.seconds_regressor > 0 && !options.stage.ridge_lambda_candidates.empty())
+      line += fmt::format("; λ = {:g} (validation stage error {:.4f})", log.report.ridge_lambda,
+                          log.report.validation_error);
     if (log.seconds_regressor > 0)
       line += fmt::format("; {:.1f} s features, {:.1f} s regressor, {:.1f} s apply", log.seconds_features,
                           log.seconds_regressor, log.seconds_apply);
@@ -239,6 +272,9 @@ void RunTrain(const TrainArguments& args) {
                                        trainer, checkpoint ? &*checkpoint : nullptr);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!args.plot.empty()) WriteConvergencePlot(args.plot, logs, args.regressor);
+  if (!options.stage.ridge_lambda_candidates.empty())
+    fmt::print("ridge λ per stage, chosen on {} from {}: {}\n", args.validation, args.lambda,
+               fmt::join(tracker.training.stage_ridge_lambdas, ", "));
   if (tracker.complete()) {
     fmt::print("wrote {} ({} stages, {:.1f} MB) in {:.0f} s\n", args.out, tracker.cascade.num_stages(),
                std::filesystem::file_size(args.out) / 1e6, seconds);
@@ -260,7 +296,10 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   train->add_option("--ferns", args->ferns, "Ferns per modality for gombf (default 80), in total for esr (default 320)");
   train->add_option("--depth", args->depth, "Fern depth F (2^F leaves)")->check(CLI::Range(1, 12));
   train->add_option("--features", args->features, "Shape-indexed feature points M per stage")->check(CLI::Range(2, 65535));
-  train->add_option("--lambda", args->lambda, "Ridge λ of the global leaf optimisation (gombf)");
+  train->add_option("--lambda", args->lambda,
+                    "Relative ridge λ of the global leaf optimisation (gombf); a list such as 1,3,10,30 lets every "
+                    "stage choose the one with the lowest --validation error")
+      ->capture_default_str();
   train->add_option("--shrinkage", args->shrinkage, "Leaf shrinkage β (leaf = Σ residual / (|leaf| + β))");
   train->add_option("--starts", args->starts, "Starts per image: random expression, rotation, translation (E,R,T)");
   train->add_option("--rotation-sigma", args->rotation_sigma_deg, "σ of the rotation starts, degrees per Euler angle");

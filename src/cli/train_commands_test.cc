@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -92,6 +93,53 @@ TEST(TrainCommand, TrainsLogsPlotsAndRefusesAnotherModel) {
   const CliRun mismatch = RunCli("train --model " + (dir / "other.gfm").string() + rest + " --resume");
   EXPECT_EQ(mismatch.status, 1) << mismatch.output;
   EXPECT_NE(mismatch.output.find(fmt::format("{:016x}", other.Fingerprint())), std::string::npos) << mismatch.output;
+}
+
+TEST(TrainCommand, ChoosesLambdaOnTheValidationSetAndLogsIt) {
+  const auto dir = testing::ScratchDir("cli_train_lambda");
+  const FaceModel model = ProceduralFaceModel();
+  WriteFaceModel(dir / "face.gfm", model);
+  ProceduralSet train = MakeProceduralSet(model, 24, 3, 112, 112, "train");
+  ProceduralSet validation = MakeProceduralSet(model, 8, 4, 112, 112, "validation");
+  const auto train_gds = WriteProceduralSet(train, dir / "train", "train");
+  const auto validation_gds = WriteProceduralSet(validation, dir / "validation", "validation");
+  const std::string common = fmt::format(
+      "train --model {} --data {} --stages 2 --ferns 8 --depth 3 --features 120 --starts 6,3,3 --threads 2 --out {}",
+      (dir / "face.gfm").string(), train_gds.string(), (dir / "t.gmbf").string());
+  const CliRun run = RunCli(common + fmt::format(" --validation {} --lambda 0.01,1,100 --log {}",
+                                                 validation_gds.string(), (dir / "stages.csv").string()));
+  ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find("ridge λ per stage, chosen on"), std::string::npos) << run.output;
+  const Tracker tracker = ReadTrackerFile(dir / "t.gmbf", model);
+  ASSERT_EQ(tracker.training.stage_ridge_lambdas.size(), 2u);
+  const std::vector<double> candidates{0.01, 1, 100};
+  EXPECT_EQ(tracker.cascade.options().stage.ridge_lambda_candidates, candidates);
+  // The CSV's ridge_lambda column holds each stage's choice.
+  std::istringstream csv(ReadText(dir / "stages.csv"));
+  std::string header, line;
+  std::getline(csv, header);
+  std::vector<std::string> columns;
+  for (std::istringstream fields(header); std::getline(fields, line, ',');) columns.push_back(line);
+  const size_t lambda_column = std::find(columns.begin(), columns.end(), "ridge_lambda") - columns.begin();
+  ASSERT_LT(lambda_column, columns.size()) << header;
+  std::getline(csv, line);  // stage 0: no λ
+  for (int s = 0; s < 2; ++s) {
+    ASSERT_TRUE(std::getline(csv, line));
+    std::vector<std::string> fields;
+    for (std::istringstream row(line); std::getline(row, header, ',');) fields.push_back(header);
+    ASSERT_GT(fields.size(), lambda_column) << line;
+    EXPECT_DOUBLE_EQ(std::stod(fields[lambda_column]), tracker.training.stage_ridge_lambdas[s]) << line;
+  }
+
+  const auto expect_error = [&](const std::string& options, const std::string& named) {
+    const CliRun bad = RunCli(common + " " + options);
+    EXPECT_EQ(bad.status, 1) << options << "\n" << bad.output;
+    EXPECT_NE(bad.output.find(named), std::string::npos) << options << "\n" << bad.output;
+  };
+  expect_error("--lambda 1,3", "give --validation");
+  expect_error("--lambda 1,x --validation " + validation_gds.string(), "'x' is not a positive number");
+  expect_error("--lambda 0", "'0' is not a positive number");
+  expect_error("--regressor esr --lambda 1,3 --validation " + validation_gds.string(), "ESR has no ridge step");
 }
 
 }  // namespace

@@ -134,7 +134,7 @@ bool StageCache::Run(const std::string& name, const std::string& parameters, con
 
 std::string DescribeTrainRequest(const TrainRequest& request) {
   ByteWriter writer;
-  request.options.Serialize(writer);
+  request.options.Serialize(writer, kTrackerVersion);
   uint32_t options_crc = Crc32(writer.bytes());
   std::string text = fmt::format("tracker {}\noptions crc {:08x}\nmax_images {}\nmax_validation {}\n", request.name,
                                  options_crc, request.max_images, request.max_validation_images);
@@ -294,6 +294,7 @@ Tracker TruncatedTracker(const Tracker& tracker, int stages) {
   copy.cascade = CascadeRegressor(options, tracker.cascade.reference(), tracker.cascade.num_expressions());
   for (int s = 0; s < stages; ++s) copy.cascade.AddStage(tracker.cascade.stages()[s]);
   copy.training.stages_planned = stages;
+  copy.training.stage_ridge_lambdas.resize(stages);
   return copy;
 }
 

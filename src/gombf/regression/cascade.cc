@@ -35,7 +35,7 @@ void CascadeOptions::Validate() const {
 
 // Every option that changes what training produces; `threads` does not, so it is not stored (a file
 // is the same whatever the thread count).
-void CascadeOptions::Serialize(ByteWriter& writer) const {
+void CascadeOptions::Serialize(ByteWriter& writer, uint32_t format_version) const {
   writer.Put<uint8_t>(static_cast<uint8_t>(stage.kind));
   writer.Put<int32_t>(stage.ferns_per_modality);
   writer.Put<int32_t>(stage.ferns);
@@ -53,9 +53,10 @@ void CascadeOptions::Serialize(ByteWriter& writer) const {
   writer.Put<double>(translation_sigma_cm);
   writer.Put<double>(translation_depth_sigma_fraction);
   writer.Put<uint64_t>(seed);
+  if (format_version >= 2) writer.PutVector(stage.ridge_lambda_candidates);
 }
 
-CascadeOptions CascadeOptions::Deserialize(ByteReader& reader) {
+CascadeOptions CascadeOptions::Deserialize(ByteReader& reader, uint32_t format_version) {
   CascadeOptions options;
   const uint8_t kind = reader.Get<uint8_t>();
   GOMBF_CHECK(kind <= static_cast<uint8_t>(RegressorKind::kEsr), "{}: unknown regressor kind {}", reader.context(), kind);
@@ -79,6 +80,11 @@ CascadeOptions CascadeOptions::Deserialize(ByteReader& reader) {
   options.translation_sigma_cm = reader.Get<double>();
   options.translation_depth_sigma_fraction = reader.Get<double>();
   options.seed = reader.Get<uint64_t>();
+  if (format_version >= 2) {
+    const uint64_t candidates = reader.Get<uint64_t>();
+    GOMBF_CHECK(candidates <= 16, "{}: {} ridge λ candidates (at most 16)", reader.context(), candidates);
+    for (uint64_t i = 0; i < candidates; ++i) options.stage.ridge_lambda_candidates.push_back(reader.Get<double>());
+  }
   try {
     options.Validate();
   } catch (const Error& e) {

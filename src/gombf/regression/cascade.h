@@ -53,8 +53,9 @@ struct CascadeOptions {
   int starts_per_image() const {
     return random_expression_starts + random_rotation_starts + random_translation_starts;
   }
-  void Serialize(ByteWriter& writer) const;
-  static CascadeOptions Deserialize(ByteReader& reader);
+  // `format_version`: the .gmbf version being written / read (version 1 has no λ candidates).
+  void Serialize(ByteWriter& writer, uint32_t format_version) const;
+  static CascadeOptions Deserialize(ByteReader& reader, uint32_t format_version);
 };
 
 // The trained cascade plus everything prediction needs.

@@ -51,6 +51,7 @@ Tracker TrainSmall(const BenchSetup& setup, RegressorKind kind) {
                       tracker.cascade.stages()[0].regressor});
   tracker.cascade = std::move(cascade);
   tracker.training.stages_planned = options.stages;
+  tracker.training.stage_ridge_lambdas.assign(options.stages, tracker.training.stage_ridge_lambdas.front());
   return tracker;
 }
 

@@ -4,6 +4,7 @@
 
 #include <fstream>
 
+#include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/regression/cascade_trainer.h"
 #include "gombf/regression/procedural_faces.h"
@@ -201,6 +202,68 @@ TEST(Cascade, ResumeFromACheckpointGivesTheUninterruptedResult) {
     FAIL() << "resumed with other options";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("--resume"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Cascade, ChoosesTheRidgeLambdaOfEveryStageOnTheValidationPairs) {
+  CascadeOptions options = SmallOptions(RegressorKind::kGombf, 2);
+  options.stage.ridge_lambda_candidates = {0.01, 1.0, 100.0};
+  const Trained trained = Train(options);
+  const Tracker& tracker = trained.tracker;
+  ASSERT_EQ(tracker.training.stage_ridge_lambdas.size(), 2u);
+  ASSERT_EQ(trained.logs.size(), 3u);  // the starts and two stages
+  for (int s = 0; s < 2; ++s) {
+    SCOPED_TRACE(s + 1);
+    const StageTrainingReport& report = trained.logs[s + 1].report;
+    ASSERT_EQ(report.validation_error_per_lambda.size(), 3u);
+    const auto best = std::min_element(report.validation_error_per_lambda.begin(), report.validation_error_per_lambda.end());
+    EXPECT_EQ(report.ridge_lambda, options.stage.ridge_lambda_candidates[best - report.validation_error_per_lambda.begin()]);
+    EXPECT_EQ(tracker.training.stage_ridge_lambdas[s], report.ridge_lambda);
+    EXPECT_EQ(report.validation_error, *best);
+    EXPECT_GT(report.validation_error_before_global, 0.0);
+  }
+  // The candidates and the chosen λ survive the file.
+  const Tracker loaded = DecodeTrackerFile(EncodeTrackerFile(tracker), "chosen.gmbf");
+  EXPECT_EQ(loaded.cascade.options().stage.ridge_lambda_candidates, options.stage.ridge_lambda_candidates);
+  EXPECT_EQ(loaded.training.stage_ridge_lambdas, tracker.training.stage_ridge_lambdas);
+  EXPECT_EQ(EncodeTrackerFile(loaded), EncodeTrackerFile(tracker));
+
+  // Without validation data there is nothing to choose on.
+  const Data& data = TestData();
+  CascadeTrainerOptions trainer;
+  trainer.cascade = options;
+  const LabelledImages train = data.TrainImages();
+  try {
+    TrainCascade(data.model, train, nullptr, trainer);
+    FAIL() << "chose λ without validation data";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("needs validation data (--validation)"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TrackerFile, ReadsVersionOneFiles) {
+  // A version 1 file is a version 2 file without the λ candidates (OPTS) and the stages' λ (TRST).
+  const Tracker& tracker = GombfTracker().tracker;
+  const std::vector<uint8_t> bytes = EncodeTrackerFile(tracker);
+  Container container = DecodeContainer(bytes, kTrackerMagic, kTrackerVersion, kTrackerVersion, "v2.gmbf");
+  container.version = 1;
+  for (ContainerSection& section : container.sections) {
+    if (section.tag == "OPTS") section.bytes.resize(section.bytes.size() - 8);  // the empty candidate list
+    if (section.tag == "TRST")
+      section.bytes.resize(section.bytes.size() - 8 - 8 * tracker.training.stage_ridge_lambdas.size());
+  }
+  const Tracker old = DecodeTrackerFile(EncodeContainer(container), "v1.gmbf");
+  EXPECT_TRUE(old.cascade.options().stage.ridge_lambda_candidates.empty());
+  EXPECT_EQ(old.training.stage_ridge_lambdas,
+            std::vector<double>(tracker.cascade.num_stages(), tracker.cascade.options().stage.ridge_lambda));
+  // Re-written, it is the version 2 file again, byte for byte.
+  EXPECT_EQ(EncodeTrackerFile(old), bytes);
+  container.version = 3;
+  try {
+    DecodeTrackerFile(EncodeContainer(container), "future.gmbf");
+    FAIL() << "accepted version 3";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("future.gmbf"), std::string::npos) << e.what();
   }
 }
 

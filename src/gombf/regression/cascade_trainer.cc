@@ -125,6 +125,24 @@ void ApplyStageToPairs(const CascadeRegressor& cascade, int stage, PairSet& pair
   });
 }
 
+// The regression problem of one stage on a pair set: each pair's pixels at its current landmarks and
+// its target P̂ − P (StageTarget). `progress` (may be null) advances by the pairs done.
+void ExtractStageProblem(const CascadeRegressor& cascade, const ShapeIndexedFeatures& features, const PairSet& pairs,
+                         int threads, Progress* progress, FeatureMatrix& pixels, Eigen::MatrixXf& targets) {
+  const int n = pairs.starts.size();
+  const int P = cascade.layout().size();
+  pixels = FeatureMatrix(n, features.size());
+  targets.resize(n, P);
+  ForEachPair(pairs, threads, [&](int k, int image, const Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
+    const Landmarks2D landmarks = cascade.CurrentLandmarks(pairs.bases[image], pairs.cameras[image], current, workspace);
+    features.Extract(pairs.images->grey[image], landmarks, pixels.row(k));
+    float target[kMaxStageOutputs];
+    StageTarget(pairs.truth.col(image), current, target);
+    for (int p = 0; p < P; ++p) targets(k, p) = target[p];
+    if (progress && (k & 255) == 0) progress->Advance(std::min(256, n - k));
+  });
+}
+
 }  // namespace
 
 LabelledImages LoadGreyImages(const TrainingSet& set, bool show_progress) {
@@ -190,6 +208,9 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
                 "cascade training: the validation set was labelled with face model {:016x}, the given model is {:016x}",
                 validation->set->model_fingerprint, model_fingerprint);
   }
+  GOMBF_CHECK(options.stage.ridge_lambda_candidates.empty() || validation,
+              "cascade training: choosing the ridge λ among {} candidates needs validation data (--validation)",
+              options.stage.ridge_lambda_candidates.size());
   const int threads = ThreadCount(options.threads);
   const int m = model.num_expressions();
   const MotionLayout layout{m};
@@ -207,8 +228,8 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
   if (resume) {
     CheckTrackerMatchesModel(*resume, model, "the checkpoint");
     ByteWriter mine, theirs;
-    options.Serialize(mine);
-    resume->cascade.options().Serialize(theirs);
+    options.Serialize(mine, kTrackerVersion);
+    resume->cascade.options().Serialize(theirs, kTrackerVersion);
     GOMBF_CHECK(mine.bytes() == theirs.bytes(),
                 "cascade training: --resume with options that differ from the checkpoint's (regressor, stages, "
                 "ferns, depth, features, lambda and seed must be the same)");
@@ -216,6 +237,7 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
                 "cascade training: --resume with other training data than the checkpoint's ({:016x} vs {:016x})",
                 tracker.training.training_data_fingerprint, resume->training.training_data_fingerprint);
     tracker.cascade = resume->cascade;
+    tracker.training.stage_ridge_lambdas = resume->training.stage_ridge_lambdas;
   } else {
     std::vector<Landmarks2D> shapes;
     shapes.reserve(set.samples.size());
@@ -261,35 +283,28 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
     stage.features = ShapeIndexedFeatures::Sample(tracker.cascade.reference(), options.num_features,
                                                   options.feature_radius,
                                                   SeedForItem(options.seed, kStreamStageFeatures, s));
-    FeatureMatrix pixels(n, options.num_features);
-    Eigen::MatrixXf targets(n, layout.size());
+    FeatureMatrix pixels;
+    Eigen::MatrixXf targets;
     {
       std::unique_ptr<Progress> progress;
       if (trainer_options.show_progress)
         progress = std::make_unique<Progress>(fmt::format("stage {}/{}: features", s + 1, options.stages), n);
-#pragma omp parallel num_threads(threads)
-      {
-        CascadeRegressor::Workspace workspace;
-        Eigen::VectorXd current;
-        std::vector<float> target(layout.size());
-#pragma omp for schedule(dynamic, 256)
-        for (int k = 0; k < n; ++k) {
-          const int image = train_pairs.starts.image[k];
-          current = train_pairs.starts.motion.col(k);
-          const Landmarks2D landmarks = tracker.cascade.CurrentLandmarks(train_pairs.bases[image],
-                                                                         train_pairs.cameras[image], current, workspace);
-          stage.features.Extract(training.grey[image], landmarks, pixels.row(k));
-          StageTarget(train_pairs.truth.col(image), current, target.data());
-          for (int p = 0; p < layout.size(); ++p) targets(k, p) = target[p];
-          if (progress && (k & 255) == 0) progress->Advance(std::min(256, n - k));
-        }
-      }
+      ExtractStageProblem(tracker.cascade, stage.features, train_pairs, threads, progress.get(), pixels, targets);
       if (progress) progress->Finish();
     }
+    // The validation pairs' own problem: scored by the stage, and what chooses λ among candidates.
+    FeatureMatrix validation_pixels;
+    Eigen::MatrixXf validation_targets;
+    if (validation_pairs)
+      ExtractStageProblem(tracker.cascade, stage.features, *validation_pairs, threads, nullptr, validation_pixels,
+                          validation_targets);
+    const StageValidation stage_validation{&validation_pixels, &validation_targets};
     log.seconds_features = SecondsSince(start);
     start = std::chrono::steady_clock::now();
     stage.regressor = StageRegressor::Train(pixels, targets, layout, stage_options,
-                                            SeedForItem(options.seed, kStreamStageRegressor, s), &log.report);
+                                            SeedForItem(options.seed, kStreamStageRegressor, s), &log.report,
+                                            validation_pairs ? &stage_validation : nullptr);
+    tracker.training.stage_ridge_lambdas.push_back(log.report.ridge_lambda);
     log.seconds_regressor = SecondsSince(start);
     pixels = FeatureMatrix();
     targets.resize(0, 0);

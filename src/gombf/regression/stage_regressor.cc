@@ -1,6 +1,7 @@
 #include "gombf/regression/stage_regressor.h"
 
 #include <omp.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -222,6 +223,52 @@ void FillRmse(const Eigen::VectorXd& sum_squares, const MotionLayout& layout, in
     per_modality[static_cast<int>(m)] = Rmse(sum_squares, layout.offset(m), layout.length(m), samples);
 }
 
+// Relative error on held-out samples of float leaves (K·2^F × P, fern × leaf × output), given the
+// samples' leaf indices (K × N_v): the mean over the modalities present of sqrt(Σ residual² / Σ target²).
+// Per-sample sums in a fixed order, reduced in sample order: the same value for any thread count.
+double RelativeValidationError(const std::vector<float>& leaves, const std::vector<uint8_t>& leaf_of, int num_ferns,
+                               int depth, const Eigen::MatrixXf& targets, const MotionLayout& layout, int threads) {
+  const int count = static_cast<int>(targets.rows());
+  const int P = static_cast<int>(targets.cols());
+  const int L = 1 << depth;
+  std::vector<std::array<double, 4>> residual(count), target(count);
+#pragma omp parallel num_threads(threads)
+  {
+    std::vector<float> prediction(P);
+#pragma omp for schedule(static)
+    for (int n = 0; n < count; ++n) {
+      std::fill(prediction.begin(), prediction.end(), 0.f);
+      for (int k = 0; k < num_ferns; ++k) {
+        const float* row = leaves.data() + (static_cast<size_t>(k) * L + leaf_of[static_cast<size_t>(k) * count + n]) * P;
+        for (int p = 0; p < P; ++p) prediction[p] += row[p];
+      }
+      for (Modality m : kAllModalities) {
+        double r = 0, t = 0;
+        for (int p = layout.offset(m); p < layout.offset(m) + layout.length(m); ++p) {
+          const double y = targets(n, p);
+          r += (y - prediction[p]) * (y - prediction[p]);
+          t += y * y;
+        }
+        residual[n][static_cast<int>(m)] = r;
+        target[n][static_cast<int>(m)] = t;
+      }
+    }
+  }
+  double error = 0;
+  int modalities = 0;
+  for (Modality m : kAllModalities) {
+    double r = 0, t = 0;
+    for (int n = 0; n < count; ++n) {
+      r += residual[n][static_cast<int>(m)];
+      t += target[n][static_cast<int>(m)];
+    }
+    if (layout.length(m) == 0 || t <= 0) continue;
+    error += std::sqrt(r / t);
+    ++modalities;
+  }
+  return modalities ? error / modalities : 0.0;
+}
+
 }  // namespace
 
 std::string_view RegressorKindName(RegressorKind kind) {
@@ -270,6 +317,14 @@ void StageOptions::Validate() const {
                   leaf_precision == LeafPrecision::kInt8,
               "stage options: unknown leaf precision {}", static_cast<int>(leaf_precision));
   GOMBF_CHECK(threads >= 0 && threads <= 1024, "stage options: threads = {} (0 means all cores)", threads);
+  GOMBF_CHECK(ridge_lambda_candidates.size() <= 16, "stage options: {} ridge λ candidates (at most 16)",
+              ridge_lambda_candidates.size());
+  for (double candidate : ridge_lambda_candidates)
+    GOMBF_CHECK(std::isfinite(candidate) && candidate > 0,
+                "stage options: ridge λ candidate {} (expected finite values > 0)", candidate);
+  GOMBF_CHECK(ridge_lambda_candidates.empty() || (kind == RegressorKind::kGombf && global_refit),
+              "stage options: choosing the ridge λ applies to GoMBF with its global optimisation only, not to {}",
+              kind == RegressorKind::kEsr ? "ESR" : "GoMBF without the global step");
   if (kind == RegressorKind::kGombf && global_refit) {
     const int64_t leaves = static_cast<int64_t>(total_ferns()) << depth;
     GOMBF_CHECK(leaves <= kMaxGlobalLeaves,
@@ -426,7 +481,7 @@ void StageRegressor::Quantize(const std::vector<float>& leaves, LeafPrecision pr
 
 StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::MatrixXf& targets,
                                      const MotionLayout& layout, const StageOptions& options, uint64_t seed,
-                                     StageTrainingReport* report) {
+                                     StageTrainingReport* report, const StageValidation* validation) {
   options.Validate();
   const int N = pixels.num_samples;
   const int M = pixels.num_features;
@@ -441,6 +496,19 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
               targets.rows(), targets.cols(), N, P);
   GOMBF_CHECK(P <= kMaxStageOutputs, "stage training: {} outputs (at most {})", P, kMaxStageOutputs);
   GOMBF_CHECK(targets.allFinite(), "stage training: the targets contain NaN or infinite values");
+  if (validation) {
+    GOMBF_CHECK(validation->pixels && validation->targets, "stage training: validation without pixels or targets");
+    const FeatureMatrix& v = *validation->pixels;
+    GOMBF_CHECK(v.num_samples >= 1 && v.num_features == M && v.values.size() == static_cast<size_t>(v.num_samples) * M,
+                "stage training: the validation features are {} × {}, expected N_v × {}", v.num_samples, v.num_features, M);
+    GOMBF_CHECK(validation->targets->rows() == v.num_samples && validation->targets->cols() == P,
+                "stage training: validation targets are {}×{}, expected {}×{}", validation->targets->rows(),
+                validation->targets->cols(), v.num_samples, P);
+    GOMBF_CHECK(validation->targets->allFinite(), "stage training: the validation targets contain NaN or infinite values");
+  }
+  GOMBF_CHECK(options.ridge_lambda_candidates.empty() || validation,
+              "stage training: choosing the ridge λ among {} candidates needs validation samples",
+              options.ridge_lambda_candidates.size());
 
   const int threads = ResolveThreads(options.threads);
   std::vector<ModuleSpec> modules;
@@ -506,6 +574,16 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
   }
   FillRmse(sum_squares, layout, N, local_report.training_rmse_before_global, local_report.modality_rmse_before_global);
 
+  std::vector<uint8_t> validation_leaf;
+  const auto validation_error = [&](const std::vector<float>& candidate) {
+    return RelativeValidationError(candidate, validation_leaf, K, options.depth, *validation->targets, layout, threads);
+  };
+  if (validation) {
+    validation_leaf.resize(static_cast<size_t>(K) * validation->pixels->num_samples);
+    stage.LeafIndices(validation->pixels->values.data(), validation->pixels->num_samples, validation_leaf.data());
+    local_report.validation_error_before_global = validation_error(leaves);
+  }
+
   Eigen::VectorXd sum_squares_after = sum_squares;  // ESR and unrefined GoMBF: the ferns' own residual
   if (options.kind == RegressorKind::kGombf && options.global_refit) {
     const auto start = std::chrono::steady_clock::now();
@@ -515,12 +593,42 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
       training_leaf.insert(training_leaf.end(), module.training_leaf.begin(), module.training_leaf.end());
       module = {};
     }
+    fern_detail::RidgeSystem system;
     fern_detail::ParallelTasks(threads, [&] {
-      leaves = fern_detail::GlobalLeafRefit(training_leaf, K, options.depth, targets, options.ridge_lambda,
-                                            &sum_squares_after);
+      system = fern_detail::BuildRidgeSystem(training_leaf, K, options.depth, targets);
     });
+    training_leaf = {};
+    const std::vector<double>& candidates = options.ridge_lambda_candidates;
+    if (candidates.empty()) {
+      fern_detail::ParallelTasks(threads, [&] {
+        leaves = fern_detail::SolveRidgeSystem(system, options.ridge_lambda, false, &sum_squares_after);
+      });
+      local_report.ridge_lambda = options.ridge_lambda;
+    } else {
+      // The system is built once; each λ costs one factorisation. Ties keep the earlier candidate.
+      double best = std::numeric_limits<double>::infinity();
+      for (size_t i = 0; i < candidates.size(); ++i) {
+        const bool last = i + 1 == candidates.size();
+        std::vector<float> candidate_leaves;
+        Eigen::VectorXd candidate_sum_squares;
+        fern_detail::ParallelTasks(threads, [&] {
+          candidate_leaves = fern_detail::SolveRidgeSystem(system, candidates[i], !last, &candidate_sum_squares);
+        });
+        const double error = validation_error(candidate_leaves);
+        local_report.validation_error_per_lambda.push_back(error);
+        if (error < best) {
+          best = error;
+          leaves = std::move(candidate_leaves);
+          sum_squares_after = std::move(candidate_sum_squares);
+          local_report.ridge_lambda = candidates[i];
+        }
+      }
+      spdlog::debug("stage: validation error per ridge λ {}: {} → λ = {}", fmt::join(candidates, ", "),
+                    fmt::join(local_report.validation_error_per_lambda, ", "), local_report.ridge_lambda);
+    }
     local_report.seconds_global = SecondsSince(start);
   }
+  local_report.validation_error = validation ? validation_error(leaves) : 0.0;
   trained.clear();
   stage.Quantize(leaves, options.leaf_precision);
 

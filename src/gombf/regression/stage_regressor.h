@@ -65,6 +65,10 @@ struct StageOptions {
   // λ of the global optimisation (GoMBF only), relative to the mean diagonal of ΦᵀΦ (= N / 2^F, the
   // mean leaf population): λ_abs = ridge_lambda · N / 2^F. 0.1 matches ESR's β = 1000 at the paper's N.
   double ridge_lambda = 0.1;
+  // GoMBF only: when not empty, the stage solves the ridge system (built once) for each of these relative
+  // λ and keeps the one with the lowest validation error (StageValidation, required then); ridge_lambda is
+  // not used. Costs one Cholesky of the K·2^F system per candidate.
+  std::vector<double> ridge_lambda_candidates;
   LeafPrecision leaf_precision = LeafPrecision::kInt16;
   // GoMBF only: false keeps the modular ferns' own leaves (Eq. 7 without the Eq. 8 re-fit), for
   // ablations and the tests that show what the global step adds.
@@ -88,6 +92,20 @@ struct StageTrainingReport {
   std::array<double, 4> modality_rmse_before_global{};
   std::array<double, 4> modality_rmse{};
   std::array<double, 4> modality_target_rms{};  // RMS of the targets themselves, for scale
+  // The relative λ the global step used (GoMBF with the global step; 0 otherwise).
+  double ridge_lambda = 0;
+  // With validation samples, their relative error: the mean over the modalities present of
+  // RMSE / RMS of the targets (scale-free, so δ, θ, t and D weigh the same; 1 = predicting zero). After
+  // the ferns alone, after the whole stage, and per λ candidate (in ridge_lambda_candidates order).
+  double validation_error_before_global = 0;
+  double validation_error = 0;
+  std::vector<double> validation_error_per_lambda;
+};
+
+// Held-out samples for a stage: their pixels (N_v × M) and targets (N_v × P).
+struct StageValidation {
+  const FeatureMatrix* pixels = nullptr;
+  const Eigen::MatrixXf* targets = nullptr;
 };
 
 class StageRegressor {
@@ -101,10 +119,11 @@ class StageRegressor {
 
   StageRegressor() = default;
   // pixels: N × M; targets: N × P (P = layout.size()). Deterministic in (inputs, options except
-  // threads, seed): the serialised bytes do not depend on options.threads.
+  // threads, seed): the serialised bytes do not depend on options.threads. `validation` (optional
+  // unless options.ridge_lambda_candidates is set) is scored into the report and chooses λ.
   static StageRegressor Train(const FeatureMatrix& pixels, const Eigen::MatrixXf& targets /* N × P */,
                               const MotionLayout& layout, const StageOptions& options, uint64_t seed,
-                              StageTrainingReport* report = nullptr);
+                              StageTrainingReport* report = nullptr, const StageValidation* validation = nullptr);
 
   int output_size() const { return output_size_; }
   int num_features() const { return num_features_; }  // M the node tests index into

@@ -141,6 +141,65 @@ TEST(StageRegressor, GlobalStepLowersTheErrorOfTheModularFerns) {
   EXPECT_LT(NormalizedError(refined_error, rms), 0.85 * NormalizedError(modular_error, rms));
 }
 
+TEST(StageRegressor, ChoosesTheRidgeLambdaWithTheLowestValidationError) {
+  // Few samples for the 4·24·16 leaves, so λ matters: too small over-fits, too large shrinks to zero.
+  const SyntheticFernProblem train = Problem(3000, 51);
+  const SyntheticFernProblem validation = Problem(1500, 52);
+  const StageValidation held_out{&validation.pixels, &validation.targets};
+  StageOptions options = SmallOptions(RegressorKind::kGombf);
+  options.ridge_lambda_candidates = {0.001, 0.1, 3.0, 100.0};
+  StageTrainingReport report;
+  const StageRegressor chosen =
+      StageRegressor::Train(train.pixels, train.targets, train.layout, options, 7, &report, &held_out);
+  ASSERT_EQ(report.validation_error_per_lambda.size(), 4u);
+
+  // Each candidate's reported validation error is what a stage trained with that λ alone predicts
+  // (mean over modalities of RMSE / RMS), and the chosen λ is the one with the smallest.
+  const auto rms = ModalityRms(validation);
+  size_t best = 0;
+  for (size_t i = 0; i < options.ridge_lambda_candidates.size(); ++i) {
+    SCOPED_TRACE(options.ridge_lambda_candidates[i]);
+    StageOptions single = SmallOptions(RegressorKind::kGombf);
+    single.ridge_lambda = options.ridge_lambda_candidates[i];
+    StageTrainingReport single_report;
+    const StageRegressor stage =
+        StageRegressor::Train(train.pixels, train.targets, train.layout, single, 7, &single_report, &held_out);
+    const double predicted = NormalizedError(ModalityRmse(stage, validation), rms);
+    EXPECT_NEAR(report.validation_error_per_lambda[i], predicted, 1e-4 * predicted);
+    EXPECT_DOUBLE_EQ(single_report.validation_error, report.validation_error_per_lambda[i]);
+    EXPECT_DOUBLE_EQ(single_report.ridge_lambda, single.ridge_lambda);
+    if (report.validation_error_per_lambda[i] < report.validation_error_per_lambda[best]) best = i;
+    // The chosen stage is bit for bit the stage trained with the chosen λ alone.
+    if (options.ridge_lambda_candidates[i] == report.ridge_lambda) EXPECT_EQ(Bytes(stage), Bytes(chosen));
+  }
+  EXPECT_DOUBLE_EQ(report.ridge_lambda, options.ridge_lambda_candidates[best]);
+  EXPECT_DOUBLE_EQ(report.validation_error, report.validation_error_per_lambda[best]);
+  // The choice matters here: the extremes are clearly worse than the best.
+  EXPECT_GT(report.validation_error_per_lambda.front(), 1.05 * report.validation_error);
+  EXPECT_GT(report.validation_error_per_lambda.back(), 1.05 * report.validation_error);
+  // The unrefined modular ferns' validation error is reported too.
+  StageOptions modular = SmallOptions(RegressorKind::kGombf);
+  modular.global_refit = false;
+  const StageRegressor unrefined = StageRegressor::Train(train.pixels, train.targets, train.layout, modular, 7);
+  const double unrefined_error = NormalizedError(ModalityRmse(unrefined, validation), rms);
+  EXPECT_NEAR(report.validation_error_before_global, unrefined_error, 1e-4 * unrefined_error);
+}
+
+TEST(StageRegressor, LambdaCandidatesNeedValidationAndTheGlobalStep) {
+  const SyntheticFernProblem train = Problem(500, 55);
+  StageOptions options = SmallOptions(RegressorKind::kGombf);
+  options.ridge_lambda_candidates = {0.1, 1.0};
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              StageRegressor::Train(train.pixels, train.targets, train.layout, options, 1);
+            }).find("needs validation samples"),
+            std::string::npos);
+  options.kind = RegressorKind::kEsr;
+  EXPECT_NE(testing::ErrorMessageOf([&] { options.Validate(); }).find("not to ESR"), std::string::npos);
+  options.kind = RegressorKind::kGombf;
+  options.ridge_lambda_candidates = {0.1, -2.0};
+  EXPECT_NE(testing::ErrorMessageOf([&] { options.Validate(); }).find("candidate -2"), std::string::npos);
+}
+
 TEST(StageRegressor, GombfFitsBetterThanEsrAtEqualFernBudget) {
   const SyntheticFernProblem train = Problem(4000, 21);
   const SyntheticFernProblem test = Problem(2000, 22);

@@ -1,5 +1,7 @@
 #include "gombf/regression/tracker_file.h"
 
+#include <cmath>
+
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 
@@ -33,7 +35,7 @@ std::vector<uint8_t> EncodeTrackerFile(const Tracker& tracker) {
   }
   {
     ByteWriter w;
-    cascade.options().Serialize(w);
+    cascade.options().Serialize(w, kTrackerVersion);
     container.sections.push_back(MakeSection("OPTS", std::move(w)));
   }
   {
@@ -65,6 +67,10 @@ std::vector<uint8_t> EncodeTrackerFile(const Tracker& tracker) {
     w.Put<int32_t>(tracker.training.training_images);
     w.Put<uint32_t>(static_cast<uint32_t>(tracker.training.data_files.size()));
     for (const auto& file : tracker.training.data_files) w.PutString(file);
+    GOMBF_CHECK(tracker.training.stage_ridge_lambdas.size() == static_cast<size_t>(cascade.num_stages()),
+                "tracker: {} stage λ values for {} stages", tracker.training.stage_ridge_lambdas.size(),
+                cascade.num_stages());
+    w.PutVector(tracker.training.stage_ridge_lambdas);
     container.sections.push_back(MakeSection("TRST", std::move(w)));
   }
   return EncodeContainer(container);
@@ -75,7 +81,7 @@ void WriteTrackerFile(const std::filesystem::path& path, const Tracker& tracker)
 }
 
 Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& name) {
-  const Container container = DecodeContainer(bytes, kTrackerMagic, kTrackerVersion, kTrackerVersion, name);
+  const Container container = DecodeContainer(bytes, kTrackerMagic, kOldestTrackerVersion, kTrackerVersion, name);
   Tracker tracker;
   {
     ByteReader r(container.Section("HEAD", name).bytes, name + " section HEAD");
@@ -89,7 +95,7 @@ Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& nam
   CascadeOptions options;
   {
     ByteReader r(container.Section("OPTS", name).bytes, name + " section OPTS");
-    options = CascadeOptions::Deserialize(r);
+    options = CascadeOptions::Deserialize(r, container.version);
     r.ExpectEnd();
   }
   FeatureReference reference;
@@ -141,6 +147,19 @@ Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& nam
     for (uint32_t i = 0; i < files; ++i) tracker.training.data_files.push_back(r.GetString());
     GOMBF_CHECK(tracker.training.stages_planned == options.stages, "{} section TRST: {} stages planned, options say {}",
                 name, tracker.training.stages_planned, options.stages);
+    const size_t stages = static_cast<size_t>(tracker.cascade.num_stages());
+    if (container.version >= 2) {
+      tracker.training.stage_ridge_lambdas = r.GetVector<double>();
+      GOMBF_CHECK(tracker.training.stage_ridge_lambdas.size() == stages,
+                  "{} section TRST: {} stage λ values for {} stages", name, tracker.training.stage_ridge_lambdas.size(),
+                  stages);
+      for (double lambda : tracker.training.stage_ridge_lambdas)
+        GOMBF_CHECK(std::isfinite(lambda) && lambda >= 0, "{} section TRST: stage λ {} is not a finite value >= 0", name,
+                    lambda);
+    } else {
+      const bool refit = options.stage.kind == RegressorKind::kGombf && options.stage.global_refit;
+      tracker.training.stage_ridge_lambdas.assign(stages, refit ? options.stage.ridge_lambda : 0.0);
+    }
     r.ExpectEnd();
   }
   return tracker;

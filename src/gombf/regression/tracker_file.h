@@ -26,7 +26,10 @@
 namespace gombf {
 
 inline constexpr char kTrackerMagic[] = "GOMBFTRK";
-inline constexpr uint32_t kTrackerVersion = 1;
+// Version 2 added the ridge λ candidates (OPTS) and the λ of every stage (TRST); version 1 files are
+// still read (no candidates; every stage used the options' λ).
+inline constexpr uint32_t kTrackerVersion = 2;
+inline constexpr uint32_t kOldestTrackerVersion = 1;
 
 // What `--resume` needs beyond the stages: the pairs are re-generated from the options' seed and the
 // earlier stages re-applied, so nothing per pair is stored.
@@ -35,6 +38,9 @@ struct TrackerTrainingState {
   uint64_t training_data_fingerprint = 0;  // of the labels and image paths used (see cascade_trainer.h)
   int training_images = 0;
   std::vector<std::string> data_files;  // the .gds files, as given
+  // Per trained stage, the relative ridge λ its global step used (chosen on validation data when the
+  // options give candidates); 0 for ESR and stages without the global step.
+  std::vector<double> stage_ridge_lambdas;
 };
 
 struct Tracker {

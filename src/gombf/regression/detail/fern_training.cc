@@ -457,9 +457,8 @@ void CholeskySolveInPlace(const Eigen::MatrixXd& factor, Eigen::MatrixXd& rhs) {
   }
 }
 
-std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
-                                   const Eigen::MatrixXf& targets, double ridge_lambda,
-                                   Eigen::VectorXd* residual_sum_squares) {
+RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
+                             const Eigen::MatrixXf& targets) {
   const int N = static_cast<int>(targets.rows());
   const int P = static_cast<int>(targets.cols());
   const int K = num_ferns;
@@ -472,7 +471,11 @@ std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, in
 
   // ΦᵀΦ, lower triangle: block (j, k) counts the samples in leaf a of fern j and leaf b of fern k. The
   // diagonal blocks are diagonal (a fern's leaves are exclusive). Integer counts: any order is exact.
-  Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(D, D);
+  RidgeSystem system;
+  system.num_samples = N;
+  system.depth = depth;
+  system.gram = Eigen::MatrixXd::Zero(D, D);
+  Eigen::MatrixXd& gram = system.gram;
 #pragma omp taskloop grainsize(1) default(shared)
   for (int j = 0; j < K; ++j) {
     const int samples = N;
@@ -513,7 +516,8 @@ std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, in
   // ΦᵀY: per fern, the sum of the targets over each leaf. Samples row-major so a leaf adds whole rows;
   // float sums over blocks of kRhsBlock samples, then double, in a fixed order.
   const RowMajorMatrixXf target_rows = targets;
-  Eigen::MatrixXd rhs(D, P);
+  system.rhs.resize(D, P);
+  Eigen::MatrixXd& rhs = system.rhs;
   const int groups = NumChunks(K, kRhsFernGroup);
 #pragma omp taskloop grainsize(1) default(shared)
   for (int g = 0; g < groups; ++g) {
@@ -539,30 +543,50 @@ std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, in
           rhs((first + f) * L + l, p) = total[(static_cast<size_t>(f) * L + l) * P + p];
   }
 
+  const double seconds_rhs = SecondsSince(clock);
+  system.target_squares = targets.cast<double>().colwise().squaredNorm().transpose();
+  spdlog::debug("ridge system of {} leaves × {} outputs: ΦᵀΦ {:.2f} s, ΦᵀY {:.2f} s", D, P, seconds_gram,
+                seconds_rhs);
+  return system;
+}
+
+std::vector<float> SolveRidgeSystem(RidgeSystem& system, double ridge_lambda, bool keep_system,
+                                    Eigen::VectorXd* residual_sum_squares) {
+  auto clock = std::chrono::steady_clock::now();
+  const int D = static_cast<int>(system.gram.rows());
+  const int P = static_cast<int>(system.rhs.cols());
+  Eigen::MatrixXd copy;
+  if (keep_system) copy = system.gram;
+  Eigen::MatrixXd& factor = keep_system ? copy : system.gram;
   // λ relative to the mean diagonal of ΦᵀΦ (the mean leaf population N / 2^F), so its strength does not
   // change with N or K.
-  const double seconds_rhs = SecondsSince(clock);
-  const double lambda = ridge_lambda * static_cast<double>(N) / L;
-  for (int i = 0; i < D; ++i) gram(i, i) += lambda;
-  BlockedCholesky(gram, "GoMBF global optimisation (ΦᵀΦ + λI)");
+  const double lambda = ridge_lambda * static_cast<double>(system.num_samples) / (1 << system.depth);
+  for (int i = 0; i < D; ++i) factor(i, i) += lambda;
+  BlockedCholesky(factor, "GoMBF global optimisation (ΦᵀΦ + λI)");
   const double seconds_cholesky = SecondsSince(clock);
-  const Eigen::MatrixXd rhs_copy = residual_sum_squares ? rhs : Eigen::MatrixXd();
-  CholeskySolveInPlace(gram, rhs);
+  Eigen::MatrixXd solution = system.rhs;
+  CholeskySolveInPlace(factor, solution);
   if (residual_sum_squares) {
     residual_sum_squares->resize(P);
-    for (int p = 0; p < P; ++p) {
-      const double target_squares = targets.col(p).cast<double>().squaredNorm();
-      (*residual_sum_squares)[p] =
-          std::max(0.0, target_squares - rhs.col(p).dot(rhs_copy.col(p)) - lambda * rhs.col(p).squaredNorm());
-    }
+    for (int p = 0; p < P; ++p)
+      (*residual_sum_squares)[p] = std::max(0.0, system.target_squares[p] - solution.col(p).dot(system.rhs.col(p)) -
+                                                     lambda * solution.col(p).squaredNorm());
   }
-  spdlog::debug("global refit of {} leaves × {} outputs: ΦᵀΦ {:.2f} s, ΦᵀY {:.2f} s, Cholesky {:.2f} s, solve {:.2f} s",
-                D, P, seconds_gram, seconds_rhs, seconds_cholesky, SecondsSince(clock));
+  if (!keep_system) system = RidgeSystem();
+  spdlog::debug("ridge solve (λ = {}): Cholesky {:.2f} s, solve {:.2f} s", ridge_lambda, seconds_cholesky,
+                SecondsSince(clock));
 
   std::vector<float> leaves(static_cast<size_t>(D) * P);
   for (int p = 0; p < P; ++p)
-    for (int i = 0; i < D; ++i) leaves[static_cast<size_t>(i) * P + p] = static_cast<float>(rhs(i, p));
+    for (int i = 0; i < D; ++i) leaves[static_cast<size_t>(i) * P + p] = static_cast<float>(solution(i, p));
   return leaves;
+}
+
+std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
+                                   const Eigen::MatrixXf& targets, double ridge_lambda,
+                                   Eigen::VectorXd* residual_sum_squares) {
+  RidgeSystem system = BuildRidgeSystem(training_leaf, num_ferns, depth, targets);
+  return SolveRidgeSystem(system, ridge_lambda, false, residual_sum_squares);
 }
 
 }  // namespace gombf::fern_detail

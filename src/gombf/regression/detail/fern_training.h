@@ -67,10 +67,26 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
                                uint64_t stream);
 
 // Eq. 8: re-fits every leaf of the concatenated ferns to all P targets by ridge regression,
-// (ΦᵀΦ + λI) W = ΦᵀY with λ = ridge_lambda · trace(ΦᵀΦ) / (K·2^F). `training_leaf` is K × N (the ferns'
-// training_leaf arrays back to back). Returns W row-major: (K·2^F) × P, i.e. the fern × leaf × output
-// leaf layout. `residual_sum_squares` (P) receives Σ_n (y − Φw)² per output, exactly from the ridge
-// system: with (ΦᵀΦ + λI)W = B, ‖Y − ΦW‖² = ‖Y‖² − ⟨W, B⟩ − λ‖W‖² per column (no pass over the samples).
+// (ΦᵀΦ + λI) W = ΦᵀY with λ = ridge_lambda · N / 2^F (the mean diagonal of ΦᵀΦ). `training_leaf` is
+// K × N (the ferns' training_leaf arrays back to back). The normal equations are built once
+// (BuildRidgeSystem) and can be solved for several λ (SolveRidgeSystem), which is how a stage chooses λ
+// on validation data.
+struct RidgeSystem {
+  int num_samples = 0;
+  int depth = 0;
+  Eigen::MatrixXd gram;            // ΦᵀΦ, lower triangle (D × D, D = K · 2^F)
+  Eigen::MatrixXd rhs;             // ΦᵀY (D × P)
+  Eigen::VectorXd target_squares;  // ‖Y‖² per output
+};
+RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
+                             const Eigen::MatrixXf& targets);
+// Returns W row-major: (K·2^F) × P, i.e. the fern × leaf × output leaf layout. `keep_system` false
+// factorises the Gram matrix in place (the system is spent); true works on a copy (one more D × D).
+// `residual_sum_squares` (P) receives Σ_n (y − Φw)² per output, exactly from the ridge system: with
+// (ΦᵀΦ + λI)W = B, ‖Y − ΦW‖² = ‖Y‖² − ⟨W, B⟩ − λ‖W‖² per column (no pass over the samples).
+std::vector<float> SolveRidgeSystem(RidgeSystem& system, double ridge_lambda, bool keep_system,
+                                    Eigen::VectorXd* residual_sum_squares = nullptr);
+// Build + solve for one λ.
 std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
                                    const Eigen::MatrixXf& targets, double ridge_lambda,
                                    Eigen::VectorXd* residual_sum_squares = nullptr);

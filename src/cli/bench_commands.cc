@@ -2,6 +2,7 @@
 // synthetic stage problem of regression/synthetic_fern_problem.h (GoMBF and ESR in the same run, so
 // their ratio survives a busy machine).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 
 #include <algorithm>
@@ -30,6 +31,7 @@ struct StageBenchOptions {
   int ferns_per_modality = 80;
   double shrinkage = 1000;
   double ridge_lambda = StageOptions{}.ridge_lambda;
+  std::string lambda_candidates;  // GoMBF chooses among these on a validation problem when given
   int repeats = 1;
   int threads = 0;
   std::string kinds = "gombf,esr";
@@ -102,6 +104,24 @@ void RunStageBench(const StageBenchOptions& o) {
   const SyntheticFernProblem test = MakeSyntheticFernProblem(problem_options);
   fmt::print("synthetic stage problem: N = {} (+{} held out), M = {}, P = {}, F = {}; generated in {:.1f} s\n", o.samples,
              o.test_samples, o.features, train.layout.size(), o.depth, Seconds(start));
+  std::vector<double> candidates;
+  for (size_t begin = 0; begin < o.lambda_candidates.size();) {
+    const size_t comma = std::min(o.lambda_candidates.find(',', begin), o.lambda_candidates.size());
+    const std::string item = o.lambda_candidates.substr(begin, comma - begin);
+    char* end = nullptr;
+    const double value = std::strtod(item.c_str(), &end);
+    GOMBF_CHECK(!item.empty() && *end == '\0' && std::isfinite(value) && value > 0,
+                "bench stage: --lambda-candidates '{}': '{}' is not a positive number", o.lambda_candidates, item);
+    candidates.push_back(value);
+    begin = comma + 1;
+  }
+  // The validation problem λ is chosen on: as many samples as the held-out set, another seed.
+  SyntheticFernProblem validation;
+  if (!candidates.empty()) {
+    problem_options.sample_seed = 2000;
+    validation = MakeSyntheticFernProblem(problem_options);
+  }
+  const StageValidation stage_validation{&validation.pixels, &validation.targets};
 
   std::vector<std::vector<double>> seconds(kinds.size()), cpu_seconds(kinds.size());
   std::vector<StageRegressor> stages(kinds.size());
@@ -114,12 +134,14 @@ void RunStageBench(const StageBenchOptions& o) {
       options.ferns_per_modality = o.ferns_per_modality;
       options.shrinkage = o.shrinkage;
       options.ridge_lambda = o.ridge_lambda;
+      if (kinds[i] == RegressorKind::kGombf) options.ridge_lambda_candidates = candidates;
       options.leaf_precision = LeafPrecision::kFloat32;
       options.threads = o.threads;
       StageTrainingReport report;
       start = std::chrono::steady_clock::now();
       const double cpu_start = ProcessCpuSeconds();
-      stages[i] = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 1, &report);
+      stages[i] = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 1, &report,
+                                        options.ridge_lambda_candidates.empty() ? nullptr : &stage_validation);
       const double total = Seconds(start);
       const double cpu = ProcessCpuSeconds() - cpu_start;
       cpu_seconds[i].push_back(cpu);
@@ -133,6 +155,10 @@ void RunStageBench(const StageBenchOptions& o) {
                  total - report.seconds_statistics - report.seconds_ferns - report.seconds_global,
                  report.training_rmse_before_global, report.training_rmse, held_out.rmse, held_out.relative[0],
                  held_out.relative[1], held_out.relative[2], held_out.relative[3]);
+      if (!options.ridge_lambda_candidates.empty())
+        fmt::print("    λ chosen on {} validation samples: {} (validation error per candidate {}: {:.4f})\n",
+                   validation.pixels.num_samples, report.ridge_lambda, fmt::join(candidates, ", "),
+                   fmt::join(report.validation_error_per_lambda, ", "));
       std::fflush(stdout);
     }
   }
@@ -181,6 +207,8 @@ const CommandRegistration registration(90, [](CLI::App& app) {
   stage->add_option("--ferns-per-modality", o->ferns_per_modality, "GoMBF ferns per modality");
   stage->add_option("--shrinkage", o->shrinkage, "Leaf shrinkage β");
   stage->add_option("--ridge-lambda", o->ridge_lambda, "GoMBF λ relative to N / 2^F");
+  stage->add_option("--lambda-candidates", o->lambda_candidates,
+                    "GoMBF: choose λ among these (comma-separated) on a validation problem of --test-samples");
   stage->add_option("--kinds", o->kinds, "Comma-separated kinds to train: gombf, esr");
   stage->add_option("--repeats", o->repeats, "Training runs per kind (alternating)");
   stage->add_option("--predict-rounds", o->predict_rounds, "Timing passes over the held-out samples");

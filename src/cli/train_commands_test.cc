@@ -142,5 +142,18 @@ TEST(TrainCommand, ChoosesLambdaOnTheValidationSetAndLogsIt) {
   expect_error("--regressor esr --lambda 1,3 --validation " + validation_gds.string(), "ESR has no ridge step");
 }
 
+TEST(BenchStageCommand, TimesBothKindsAndChoosesLambdaOnAValidationProblem) {
+  const std::string small =
+      "bench stage --samples 3000 --test-samples 400 --features 48 --expressions 4 --depth 3 --ferns 32 "
+      "--ferns-per-modality 8 --predict-rounds 1 --threads 2";
+  const CliRun run = RunCli(small + " --lambda-candidates 0.01,1,100");
+  ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find("gombf/esr training time ratio"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("λ chosen on 400 validation samples"), std::string::npos) << run.output;
+  const CliRun bad = RunCli(small + " --lambda-candidates 1,,2");
+  EXPECT_EQ(bad.status, 1) << bad.output;
+  EXPECT_NE(bad.output.find("'' is not a positive number"), std::string::npos) << bad.output;
+}
+
 }  // namespace
 }  // namespace gombf

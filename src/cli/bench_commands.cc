@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cli/command_registry.h"
+#include "cli/list_options.h"
 #include "gombf/core/cpu_time.h"
 #include "gombf/core/error.h"
 #include "gombf/regression/stage_regressor.h"
@@ -87,11 +88,8 @@ std::pair<double, double> MicrosecondsPerPrediction(const StageRegressor& stage,
 void RunStageBench(const StageBenchOptions& o) {
   GOMBF_CHECK(o.repeats >= 1 && o.predict_rounds >= 1, "bench stage: --repeats and --predict-rounds must be >= 1");
   std::vector<RegressorKind> kinds;
-  for (size_t start = 0; start <= o.kinds.size();) {
-    const size_t comma = std::min(o.kinds.find(',', start), o.kinds.size());
-    kinds.push_back(ParseRegressorKind(std::string_view(o.kinds).substr(start, comma - start)));
-    start = comma + 1;
-  }
+  for (const std::string& kind : SplitCommaList(o.kinds)) kinds.push_back(ParseRegressorKind(kind));
+  GOMBF_CHECK(!kinds.empty(), "bench stage: --kinds names no regressor (gombf, esr)");
   SyntheticFernProblemOptions problem_options;
   problem_options.samples = o.samples;
   problem_options.features = o.features;
@@ -104,17 +102,9 @@ void RunStageBench(const StageBenchOptions& o) {
   const SyntheticFernProblem test = MakeSyntheticFernProblem(problem_options);
   fmt::print("synthetic stage problem: N = {} (+{} held out), M = {}, P = {}, F = {}; generated in {:.1f} s\n", o.samples,
              o.test_samples, o.features, train.layout.size(), o.depth, Seconds(start));
-  std::vector<double> candidates;
-  for (size_t begin = 0; begin < o.lambda_candidates.size();) {
-    const size_t comma = std::min(o.lambda_candidates.find(',', begin), o.lambda_candidates.size());
-    const std::string item = o.lambda_candidates.substr(begin, comma - begin);
-    char* end = nullptr;
-    const double value = std::strtod(item.c_str(), &end);
-    GOMBF_CHECK(!item.empty() && *end == '\0' && std::isfinite(value) && value > 0,
-                "bench stage: --lambda-candidates '{}': '{}' is not a positive number", o.lambda_candidates, item);
-    candidates.push_back(value);
-    begin = comma + 1;
-  }
+  const std::vector<double> candidates = o.lambda_candidates.empty()
+                                             ? std::vector<double>()
+                                             : ParsePositiveNumbers(o.lambda_candidates, "bench stage: --lambda-candidates");
   // The validation problem λ is chosen on: as many samples as the held-out set, another seed.
   SyntheticFernProblem validation;
   if (!candidates.empty()) {

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "cli/command_registry.h"
+#include "cli/list_options.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
@@ -24,14 +25,6 @@ namespace gombf::cli {
 
 namespace {
 
-std::vector<std::string> SplitCommaList(const std::string& text) {
-  std::vector<std::string> items;
-  std::stringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ','))
-    if (!item.empty()) items.push_back(item);
-  return items;
-}
 
 struct TrainArguments {
   std::string model, data, validation, regressor = "gombf", out, log, plot, starts = "30,8,8";
@@ -183,21 +176,7 @@ void RunTrain(const TrainArguments& args) {
   else options.stage.ferns = args.ferns > 0 ? args.ferns : 320;
   options.stage.depth = args.depth;
   // One λ, or candidates the stages choose from on the validation set.
-  const std::vector<std::string> lambdas = SplitCommaList(args.lambda);
-  GOMBF_CHECK(!lambdas.empty(), "train: --lambda wants a value or a list like 1,3,10,30 (got \"{}\")", args.lambda);
-  std::vector<double> lambda_values;
-  for (const auto& text : lambdas) {
-    size_t used = 0;
-    double value = 0;
-    try {
-      value = std::stod(text, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    GOMBF_CHECK(used == text.size() && std::isfinite(value) && value > 0,
-                "train: --lambda: '{}' is not a positive number (in \"{}\")", text, args.lambda);
-    lambda_values.push_back(value);
-  }
+  const std::vector<double> lambda_values = ParsePositiveNumbers(args.lambda, "train: --lambda");
   if (lambda_values.size() == 1) {
     options.stage.ridge_lambda = lambda_values[0];
   } else {

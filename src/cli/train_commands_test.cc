@@ -29,17 +29,34 @@ std::string ReadText(const std::filesystem::path& path) {
   return text.str();
 }
 
-TEST(TrainCommand, TrainsLogsPlotsAndRefusesAnotherModel) {
-  const auto dir = testing::ScratchDir("cli_train");
+// A procedural face model, a 24-image training set and an 8-image validation set written under `dir`.
+struct TrainingFiles {
+  std::filesystem::path dir, model, train_gds, validation_gds;
+};
+TrainingFiles WriteTrainingFiles(const std::string& name, uint64_t seed) {
+  TrainingFiles files;
+  files.dir = testing::ScratchDir(name);
   const FaceModel model = ProceduralFaceModel();
-  WriteFaceModel(dir / "face.gfm", model);
-  ProceduralSet train = MakeProceduralSet(model, 24, 1, 112, 112, "train");
-  ProceduralSet validation = MakeProceduralSet(model, 8, 2, 112, 112, "validation");
-  const auto train_gds = WriteProceduralSet(train, dir / "train", "train");
-  const auto validation_gds = WriteProceduralSet(validation, dir / "validation", "validation");
-  const std::string rest = fmt::format(
-      " --data {} --validation {} --stages 2 --ferns 8 --depth 3 --features 120 --starts 6,3,3 --threads 2 --out {}",
-      train_gds.string(), validation_gds.string(), (dir / "t.gmbf").string());
+  files.model = files.dir / "face.gfm";
+  WriteFaceModel(files.model, model);
+  ProceduralSet train = MakeProceduralSet(model, 24, seed, 112, 112, "train");
+  ProceduralSet validation = MakeProceduralSet(model, 8, seed + 1, 112, 112, "validation");
+  files.train_gds = WriteProceduralSet(train, files.dir / "train", "train");
+  files.validation_gds = WriteProceduralSet(validation, files.dir / "validation", "validation");
+  return files;
+}
+
+// A small, quick training run's options (2 stages, 4 × 8 ferns of depth 3, 120 features).
+constexpr char kSmallTraining[] = "--stages 2 --ferns 8 --depth 3 --features 120 --starts 6,3,3 --threads 2";
+
+TEST(TrainCommand, TrainsLogsPlotsAndRefusesAnotherModel) {
+  const TrainingFiles files = WriteTrainingFiles("cli_train", 1);
+  const auto& dir = files.dir;
+  const FaceModel model = ReadFaceModel(files.model);
+  const auto& train_gds = files.train_gds;
+  const auto& validation_gds = files.validation_gds;
+  const std::string rest = fmt::format(" --data {} --validation {} {} --out {}", train_gds.string(),
+                                       validation_gds.string(), kSmallTraining, (dir / "t.gmbf").string());
   const std::string common = "train --model " + (dir / "face.gfm").string() + rest;
   const CliRun run = RunCli(common + fmt::format(" --log {} --plot {}", (dir / "stages.csv").string(),
                                              (dir / "convergence.png").string()));
@@ -96,16 +113,12 @@ TEST(TrainCommand, TrainsLogsPlotsAndRefusesAnotherModel) {
 }
 
 TEST(TrainCommand, ChoosesLambdaOnTheValidationSetAndLogsIt) {
-  const auto dir = testing::ScratchDir("cli_train_lambda");
-  const FaceModel model = ProceduralFaceModel();
-  WriteFaceModel(dir / "face.gfm", model);
-  ProceduralSet train = MakeProceduralSet(model, 24, 3, 112, 112, "train");
-  ProceduralSet validation = MakeProceduralSet(model, 8, 4, 112, 112, "validation");
-  const auto train_gds = WriteProceduralSet(train, dir / "train", "train");
-  const auto validation_gds = WriteProceduralSet(validation, dir / "validation", "validation");
-  const std::string common = fmt::format(
-      "train --model {} --data {} --stages 2 --ferns 8 --depth 3 --features 120 --starts 6,3,3 --threads 2 --out {}",
-      (dir / "face.gfm").string(), train_gds.string(), (dir / "t.gmbf").string());
+  const TrainingFiles files = WriteTrainingFiles("cli_train_lambda", 3);
+  const auto& dir = files.dir;
+  const FaceModel model = ReadFaceModel(files.model);
+  const auto& validation_gds = files.validation_gds;
+  const std::string common = fmt::format("train --model {} --data {} {} --out {}", files.model.string(),
+                                         files.train_gds.string(), kSmallTraining, (dir / "t.gmbf").string());
   const CliRun run = RunCli(common + fmt::format(" --validation {} --lambda 0.01,1,100 --log {}",
                                                  validation_gds.string(), (dir / "stages.csv").string()));
   ASSERT_EQ(run.status, 0) << run.output;

@@ -237,8 +237,8 @@ void RunTrain(const TrainArguments& args) {
     line += fmt::format("; rmse δ {:.4f} θ {:.2f}° t {:.3f} cm D {:.2f} px", log.training.rmse[0],
                         log.training.rmse[1], log.training.rmse[2], log.training.rmse[3]);
     if (log.seconds_regressor > 0 && !options.stage.ridge_lambda_candidates.empty())
-      line += fmt::format("; λ = {:g} (validation stage error {:.4f})", log.report.ridge_lambda,
-                          log.report.validation_error);
+      line += fmt::format("; λ = {:g} (validation landmark error per candidate {:.4f})", log.report.ridge_lambda,
+                          fmt::join(log.report.validation_score_per_lambda, " "));
     if (log.seconds_regressor > 0)
       line += fmt::format("; {:.1f} s features, {:.1f} s regressor, {:.1f} s apply", log.seconds_features,
                           log.seconds_regressor, log.seconds_apply);

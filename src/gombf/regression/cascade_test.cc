@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "gombf/core/binary_file.h"
@@ -216,10 +217,14 @@ TEST(Cascade, ChoosesTheRidgeLambdaOfEveryStageOnTheValidationPairs) {
     SCOPED_TRACE(s + 1);
     const StageTrainingReport& report = trained.logs[s + 1].report;
     ASSERT_EQ(report.validation_error_per_lambda.size(), 3u);
-    const auto best = std::min_element(report.validation_error_per_lambda.begin(), report.validation_error_per_lambda.end());
-    EXPECT_EQ(report.ridge_lambda, options.stage.ridge_lambda_candidates[best - report.validation_error_per_lambda.begin()]);
+    // The candidates are judged by the validation pairs' landmark error after the stage: the chosen
+    // one's score is the error the log measures once the stage is applied.
+    ASSERT_EQ(report.validation_score_per_lambda.size(), 3u);
+    const auto best = std::min_element(report.validation_score_per_lambda.begin(), report.validation_score_per_lambda.end());
+    EXPECT_EQ(report.ridge_lambda, options.stage.ridge_lambda_candidates[best - report.validation_score_per_lambda.begin()]);
     EXPECT_EQ(tracker.training.stage_ridge_lambdas[s], report.ridge_lambda);
-    EXPECT_EQ(report.validation_error, *best);
+    ASSERT_TRUE(trained.logs[s + 1].validation.has_value());
+    EXPECT_EQ(*best, trained.logs[s + 1].validation->landmark_error_mean);
     EXPECT_GT(report.validation_error_before_global, 0.0);
   }
   // The candidates and the chosen λ survive the file.

@@ -83,6 +83,22 @@ void ForEachPair(const PairSet& pairs, int threads, Visit visit) {
   }
 }
 
+// The normalised landmark error of one pair at `current` (a huge value for a degenerate state, so a mean
+// stays finite and ranks it last).
+double PairLandmarkError(const CascadeRegressor& cascade, const PairSet& pairs, int image,
+                         const Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
+  const Landmarks2D landmarks = cascade.CurrentLandmarks(pairs.bases[image], pairs.cameras[image], current, workspace);
+  const double error = NormalizedLandmarkError(landmarks, pairs.images->set->samples[image].landmarks_px);
+  return std::isfinite(error) ? error : 1e9;
+}
+
+// Summed in pair order: the same for any thread count.
+double Mean(const std::vector<double>& values) {
+  double sum = 0;
+  for (double v : values) sum += v;
+  return sum / std::max<size_t>(values.size(), 1);
+}
+
 PairErrors MeasurePairs(const CascadeRegressor& cascade, const PairSet& pairs, int threads) {
   const int n = pairs.starts.size();
   const MotionLayout layout = cascade.layout();
@@ -91,9 +107,7 @@ PairErrors MeasurePairs(const CascadeRegressor& cascade, const PairSet& pairs, i
   // the thread count.
   Eigen::Matrix4Xd squared(4, n);
   ForEachPair(pairs, threads, [&](int k, int image, const Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
-    const Landmarks2D landmarks = cascade.CurrentLandmarks(pairs.bases[image], pairs.cameras[image], current, workspace);
-    const double error = NormalizedLandmarkError(landmarks, pairs.images->set->samples[image].landmarks_px);
-    errors[k] = std::isfinite(error) ? error : 1e9;
+    errors[k] = PairLandmarkError(cascade, pairs, image, current, workspace);
     for (Modality modality : kAllModalities) {
       const int offset = layout.offset(modality), length = layout.length(modality);
       const double scale = modality == Modality::kRotation ? 1.0 / kRadiansPerDegree : 1.0;
@@ -103,9 +117,7 @@ PairErrors MeasurePairs(const CascadeRegressor& cascade, const PairSet& pairs, i
   });
   PairErrors result;
   result.pairs = n;
-  double sum = 0;
-  for (double e : errors) sum += e;
-  result.landmark_error_mean = sum / std::max(n, 1);
+  result.landmark_error_mean = Mean(errors);
   std::vector<double> sorted = errors;
   std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
   result.landmark_error_median = n > 0 ? sorted[n / 2] : 0;
@@ -123,6 +135,20 @@ void ApplyStageToPairs(const CascadeRegressor& cascade, int stage, PairSet& pair
     cascade.ApplyStage(stage, pairs.images->grey[image], pairs.bases[image], pairs.cameras[image], current, workspace);
     pairs.starts.motion.col(k) = current;
   });
+}
+
+// The pairs' mean landmark error after `stage` (not yet in the cascade), from their pixels at this
+// stage: what ApplyStageToPairs and MeasurePairs would give with it, without re-extracting the pixels.
+double MeanLandmarkErrorAfterStage(const CascadeRegressor& cascade, const StageRegressor& stage,
+                                   const FeatureMatrix& pixels, const PairSet& pairs, int threads) {
+  std::vector<double> errors(pairs.starts.size());
+  ForEachPair(pairs, threads, [&](int k, int image, Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
+    workspace.delta.assign(current.size(), 0.f);
+    stage.PredictAdd(pixels.row(k), workspace.delta.data());
+    for (Eigen::Index p = 0; p < current.size(); ++p) current[p] += workspace.delta[p];
+    errors[k] = PairLandmarkError(cascade, pairs, image, current, workspace);
+  });
+  return Mean(errors);
 }
 
 // The regression problem of one stage on a pair set: each pair's pixels at its current landmarks and
@@ -298,7 +324,12 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
     if (validation_pairs)
       ExtractStageProblem(tracker.cascade, stage.features, *validation_pairs, threads, nullptr, validation_pixels,
                           validation_targets);
-    const StageValidation stage_validation{&validation_pixels, &validation_targets};
+    StageValidation stage_validation{&validation_pixels, &validation_targets, {}};
+    // λ candidates are judged by what the stage is for: the validation landmark error after it.
+    if (validation_pairs)
+      stage_validation.score = [&](const StageRegressor& candidate) {
+        return MeanLandmarkErrorAfterStage(tracker.cascade, candidate, validation_pixels, *validation_pairs, threads);
+      };
     log.seconds_features = SecondsSince(start);
     start = std::chrono::steady_clock::now();
     stage.regressor = StageRegressor::Train(pixels, targets, layout, stage_options,

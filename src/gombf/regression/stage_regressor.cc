@@ -616,15 +616,22 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
         });
         const double error = validation_error(candidate_leaves);
         local_report.validation_error_per_lambda.push_back(error);
-        if (error < best) {
-          best = error;
+        double score = error;
+        if (validation->score) {
+          StageRegressor candidate = stage;
+          candidate.Quantize(candidate_leaves, options.leaf_precision);
+          score = validation->score(candidate);
+        }
+        local_report.validation_score_per_lambda.push_back(score);
+        if (score < best) {
+          best = score;
           leaves = std::move(candidate_leaves);
           sum_squares_after = std::move(candidate_sum_squares);
           local_report.ridge_lambda = candidates[i];
         }
       }
-      spdlog::debug("stage: validation error per ridge λ {}: {} → λ = {}", fmt::join(candidates, ", "),
-                    fmt::join(local_report.validation_error_per_lambda, ", "), local_report.ridge_lambda);
+      spdlog::debug("stage: validation score per ridge λ {}: {} → λ = {}", fmt::join(candidates, ", "),
+                    fmt::join(local_report.validation_score_per_lambda, ", "), local_report.ridge_lambda);
     }
     local_report.seconds_global = SecondsSince(start);
   }

@@ -18,6 +18,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -100,12 +101,20 @@ struct StageTrainingReport {
   double validation_error_before_global = 0;
   double validation_error = 0;
   std::vector<double> validation_error_per_lambda;
+  // What chose λ, per candidate: StageValidation::score when given, else validation_error_per_lambda.
+  std::vector<double> validation_score_per_lambda;
 };
+
+class StageRegressor;
 
 // Held-out samples for a stage: their pixels (N_v × M) and targets (N_v × P).
 struct StageValidation {
   const FeatureMatrix* pixels = nullptr;
   const Eigen::MatrixXf* targets = nullptr;
+  // Optional: scores a candidate stage, exactly as it would be stored, on these samples (lower is
+  // better); then it, not the relative target error, chooses λ. The cascade passes the validation
+  // pairs' mean landmark error after the stage.
+  std::function<double(const StageRegressor& candidate)> score;
 };
 
 class StageRegressor {

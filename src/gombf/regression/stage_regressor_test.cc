@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -174,6 +175,7 @@ TEST(StageRegressor, ChoosesTheRidgeLambdaWithTheLowestValidationError) {
   }
   EXPECT_DOUBLE_EQ(report.ridge_lambda, options.ridge_lambda_candidates[best]);
   EXPECT_DOUBLE_EQ(report.validation_error, report.validation_error_per_lambda[best]);
+  EXPECT_EQ(report.validation_score_per_lambda, report.validation_error_per_lambda);  // no score callback
   // The choice matters here: the extremes are clearly worse than the best.
   EXPECT_GT(report.validation_error_per_lambda.front(), 1.05 * report.validation_error);
   EXPECT_GT(report.validation_error_per_lambda.back(), 1.05 * report.validation_error);
@@ -183,6 +185,37 @@ TEST(StageRegressor, ChoosesTheRidgeLambdaWithTheLowestValidationError) {
   const StageRegressor unrefined = StageRegressor::Train(train.pixels, train.targets, train.layout, modular, 7);
   const double unrefined_error = NormalizedError(ModalityRmse(unrefined, validation), rms);
   EXPECT_NEAR(report.validation_error_before_global, unrefined_error, 1e-4 * unrefined_error);
+}
+
+TEST(StageRegressor, AScoreCallbackJudgesTheCandidatesAsTheyWouldBeStored) {
+  const SyntheticFernProblem train = Problem(3000, 61);
+  const SyntheticFernProblem validation = Problem(1000, 62);
+  StageOptions options = SmallOptions(RegressorKind::kGombf);
+  options.leaf_precision = LeafPrecision::kInt16;
+  options.ridge_lambda_candidates = {0.003, 0.3, 30.0};
+  // Judge by the rotation error alone, and keep what the callback was shown.
+  std::vector<std::vector<uint8_t>> shown;
+  StageValidation held_out{&validation.pixels, &validation.targets, [&](const StageRegressor& candidate) {
+                             shown.push_back(Bytes(candidate));
+                             return ModalityRmse(candidate, validation)[static_cast<int>(Modality::kRotation)];
+                           }};
+  StageTrainingReport report;
+  const StageRegressor chosen =
+      StageRegressor::Train(train.pixels, train.targets, train.layout, options, 9, &report, &held_out);
+  ASSERT_EQ(shown.size(), 3u);
+  ASSERT_EQ(report.validation_score_per_lambda.size(), 3u);
+  const size_t best = std::min_element(report.validation_score_per_lambda.begin(),
+                                       report.validation_score_per_lambda.end()) -
+                      report.validation_score_per_lambda.begin();
+  EXPECT_EQ(report.ridge_lambda, options.ridge_lambda_candidates[best]);
+  EXPECT_EQ(Bytes(chosen), shown[best]);
+  for (size_t i = 0; i < 3; ++i) {
+    // Each candidate shown is the stage (int16 leaves included) that λ alone trains.
+    StageOptions single = options;
+    single.ridge_lambda_candidates.clear();
+    single.ridge_lambda = options.ridge_lambda_candidates[i];
+    EXPECT_EQ(Bytes(StageRegressor::Train(train.pixels, train.targets, train.layout, single, 9)), shown[i]) << i;
+  }
 }
 
 TEST(StageRegressor, LambdaCandidatesNeedValidationAndTheGlobalStep) {

@@ -24,8 +24,10 @@ std::vector<std::string> AllItems(std::string_view text) {
 
 std::vector<std::string> SplitCommaList(std::string_view text) {
   std::vector<std::string> items;
-  for (std::string& item : AllItems(text))
-    if (!item.empty()) items.push_back(std::move(item));
+  for (const std::string& item : AllItems(text)) {
+    const size_t first = item.find_first_not_of(" \t");
+    if (first != std::string::npos) items.push_back(item.substr(first, item.find_last_not_of(" \t") - first + 1));
+  }
   return items;
 }
 

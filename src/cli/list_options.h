@@ -7,7 +7,7 @@
 
 namespace gombf::cli {
 
-// The non-empty items of "a,b,,c" → {a, b, c}.
+// The non-empty items of "a, b,,c" → {a, b, c} (spaces and tabs around an item are dropped).
 std::vector<std::string> SplitCommaList(std::string_view text);
 
 // "1,3.5,10" → {1, 3.5, 10}. Fails naming `option` and the offending item for anything that is not a

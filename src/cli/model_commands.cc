@@ -3,27 +3,15 @@
 #include <fmt/ranges.h>
 
 #include <chrono>
-#include <sstream>
 
 #include "cli/command_registry.h"
+#include "cli/list_options.h"
 #include "gombf/model/ict_import.h"
 #include "gombf/model/model_file.h"
 
 namespace gombf::cli {
 
 namespace {
-
-std::vector<std::string> SplitList(const std::string& text) {
-  std::vector<std::string> items;
-  std::stringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ',')) {
-    const auto first = item.find_first_not_of(" \t");
-    const auto last = item.find_last_not_of(" \t");
-    if (first != std::string::npos) items.push_back(item.substr(first, last - first + 1));
-  }
-  return items;
-}
 
 void PrintModelInfo(const std::filesystem::path& path, const FaceModel& model, double load_ms) {
   fmt::print("file:         {} ({:.1f} MB, format GOMBFGFM version {}, loaded in {:.1f} ms)\n", path.string(),
@@ -72,7 +60,7 @@ const CommandRegistration registration(20, [](CLI::App& app) {
   import->add_option("--threads", *threads, "Worker threads (0: all cores)");
   import->callback([=] {
     IctImportOptions options;
-    if (!parts->empty()) options.parts = SplitList(*parts);
+    if (!parts->empty()) options.parts = SplitCommaList(*parts);
     options.max_identities = *identities;
     options.threads = *threads;
     const auto start = std::chrono::steady_clock::now();

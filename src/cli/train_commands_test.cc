@@ -144,6 +144,23 @@ TEST(TrainCommand, ChoosesLambdaOnTheValidationSetAndLogsIt) {
     EXPECT_DOUBLE_EQ(std::stod(fields[lambda_column]), tracker.training.stage_ridge_lambdas[s]) << line;
   }
 
+  // tracker-info reports the candidates and every stage's λ, as text and JSON.
+  const CliRun info = RunCli(fmt::format("tracker-info {} --json {}", (dir / "t.gmbf").string(),
+                                         (dir / "info.json").string()));
+  ASSERT_EQ(info.status, 0) << info.output;
+  EXPECT_NE(info.output.find("chosen per stage on validation data from 0.01, 1, 100: "), std::string::npos)
+      << info.output;
+  const nlohmann::json description = nlohmann::json::parse(ReadText(dir / "info.json"));
+  EXPECT_EQ(description["regressor"], "gombf");
+  EXPECT_EQ(description["stages_trained"], 2);
+  EXPECT_EQ(description["ferns_per_stage"], 32);
+  EXPECT_EQ(description["ridge_lambda_candidates"].get<std::vector<double>>(), candidates);
+  EXPECT_EQ(description["ridge_lambda_per_stage"].get<std::vector<double>>(), tracker.training.stage_ridge_lambdas);
+  EXPECT_EQ(description["training_images"], 24);
+  const CliRun not_a_tracker = RunCli("tracker-info " + files.model.string());
+  EXPECT_EQ(not_a_tracker.status, 1) << not_a_tracker.output;
+  EXPECT_NE(not_a_tracker.output.find("face.gfm"), std::string::npos) << not_a_tracker.output;
+
   const auto expect_error = [&](const std::string& options, const std::string& named) {
     const CliRun bad = RunCli(common + " " + options);
     EXPECT_EQ(bad.status, 1) << options << "\n" << bad.output;

@@ -622,6 +622,8 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
           candidate.Quantize(candidate_leaves, options.leaf_precision);
           score = validation->score(candidate);
         }
+        GOMBF_CHECK(std::isfinite(score), "stage training: the validation score of ridge λ = {} is {} (not finite)",
+                    candidates[i], score);
         local_report.validation_score_per_lambda.push_back(score);
         if (score < best) {
           best = score;

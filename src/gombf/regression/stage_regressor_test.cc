@@ -226,6 +226,13 @@ TEST(StageRegressor, LambdaCandidatesNeedValidationAndTheGlobalStep) {
               StageRegressor::Train(train.pixels, train.targets, train.layout, options, 1);
             }).find("needs validation samples"),
             std::string::npos);
+  const SyntheticFernProblem validation = Problem(200, 56);
+  const StageValidation broken{&validation.pixels, &validation.targets,
+                               [](const StageRegressor&) { return std::nan(""); }};
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              StageRegressor::Train(train.pixels, train.targets, train.layout, options, 1, nullptr, &broken);
+            }).find("validation score of ridge λ = 0.1 is nan (not finite)"),
+            std::string::npos);
   options.kind = RegressorKind::kEsr;
   EXPECT_NE(testing::ErrorMessageOf([&] { options.Validate(); }).find("not to ESR"), std::string::npos);
   options.kind = RegressorKind::kGombf;

@@ -2,6 +2,7 @@
 // an unreadable image, a .pts with the wrong point count and an image without a face.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
@@ -43,6 +44,25 @@ TEST(FitCommand, WritesJsonAndFailsClearlyOnBadInput) {
   EXPECT_EQ(result["displacement_px"].size(), 136u);
   EXPECT_LT(result["residual_share_of_eye_distance"].get<double>(), 0.06);
 
+  // The user's camera: recorded as given, and the fitted depth follows the focal length (the face keeps its
+  // size in pixels, so z ∝ f for a fixed shape; the identity fit absorbs a little of the scale, hence 5%).
+  const double default_focal = result["camera"]["focal_length_px"].get<double>();
+  const double default_depth = result["translation_cm"][2].get<double>();
+  const double focal = 0.7 * default_focal;
+  const auto own = testing::RunGombf(fmt::format("fit {} --pts {}{} --focal {} --principal-point 100,90 --out {}",
+                                                 face.image.string(), face.pts.string(), model_arg, focal,
+                                                 (dir / "own.json").string()));
+  ASSERT_EQ(own.status, 0) << own.output;
+  std::ifstream own_in(dir / "own.json");
+  const nlohmann::json own_result = nlohmann::json::parse(own_in);
+  EXPECT_DOUBLE_EQ(own_result["camera"]["focal_length_px"].get<double>(), focal);
+  EXPECT_DOUBLE_EQ(own_result["camera"]["cx"].get<double>(), 100.0);
+  EXPECT_DOUBLE_EQ(own_result["camera"]["cy"].get<double>(), 90.0);
+  EXPECT_NEAR(own_result["translation_cm"][2].get<double>() / default_depth, 0.7, 0.05);
+  const auto bad_camera = testing::RunGombf("fit " + face.image.string() + model_arg + " --principal-point 3");
+  EXPECT_EQ(bad_camera.status, 1);
+  EXPECT_NE(bad_camera.output.find("--principal-point must look like"), std::string::npos) << bad_camera.output;
+
   { std::ofstream(dir / "broken.jpg") << "not an image"; }
   const auto unreadable = testing::RunGombf("fit " + (dir / "broken.jpg").string() + model_arg);
   EXPECT_EQ(unreadable.status, 1);
@@ -74,13 +94,18 @@ TEST(LabelCommand, LabelsAFolderIntoATrainingSet) {
   GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
   const fs::path dir = testing::ScratchDir("cli_label");
   const auto run = testing::RunGombf("label --model " + ModelFile().string() + " --images " + helen.string() +
-                                     " --out " + (dir / "set.gds").string() + " --limit 4 --threads 2 -q");
+                                     " --out " + (dir / "set.gds").string() + " --limit 4 --threads 2 -q --focal 800");
   ASSERT_EQ(run.status, 0) << run.output;
   EXPECT_NE(run.output.find("labelled: 4"), std::string::npos) << run.output;
   const TrainingSet set = ReadTrainingSet(dir / "set.gds");
   ASSERT_EQ(set.samples.size(), 4u);
   EXPECT_EQ(set.model_fingerprint, model.Fingerprint());
   EXPECT_EQ(set.samples[0].source, "helen-train");
+  for (const TrainingSample& sample : set.samples) {  // --focal is used for every image; the centre stays
+    EXPECT_DOUBLE_EQ(sample.focal_length_px, 800.0);
+    EXPECT_DOUBLE_EQ(sample.cx, 0.5 * sample.width);
+    EXPECT_DOUBLE_EQ(sample.cy, 0.5 * sample.height);
+  }
 }
 
 }  // namespace

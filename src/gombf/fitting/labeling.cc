@@ -15,6 +15,7 @@
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
 #include "gombf/fitting/landmark_detector.h"
+#include "gombf/geometry/sample_camera.h"
 #include "gombf/io/aflw_mat.h"
 #include "gombf/io/face_folder.h"
 #include "gombf/io/image_io.h"
@@ -225,11 +226,7 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
       result.fit_seconds = fit.summary.cpu_seconds;
       TrainingSample sample;
       sample.image = std::filesystem::absolute(item.image).lexically_normal();
-      sample.focal_length_px = camera.focal_length_px;
-      sample.cx = camera.cx;
-      sample.cy = camera.cy;
-      sample.width = camera.width;
-      sample.height = camera.height;
+      SetSampleCamera(camera, sample);
       sample.identity = fit.identity;
       sample.expression = fit.motion.expression();
       sample.rotation = fit.motion.rotation();

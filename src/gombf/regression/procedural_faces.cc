@@ -8,6 +8,7 @@
 #include "gombf/core/error.h"
 #include "gombf/core/random.h"
 #include "gombf/geometry/camera.h"
+#include "gombf/geometry/sample_camera.h"
 #include "gombf/geometry/face_projection.h"
 #include "gombf/model/landmark_basis.h"
 
@@ -177,11 +178,7 @@ ProceduralSet MakeProceduralSet(const FaceModel& model, int count, uint64_t seed
     sample.translation_cm = {UniformDouble(rng, -1.5, 1.5), UniformDouble(rng, -1.5, 1.5), UniformDouble(rng, 50, 60)};
     for (int k = 0; k < kNumLandmarks; ++k)
       for (int c = 0; c < 2; ++c) sample.displacement_px(c, k) = 0.4 * StandardNormal(rng);
-    sample.focal_length_px = camera.focal_length_px;
-    sample.cx = camera.cx;
-    sample.cy = camera.cy;
-    sample.width = width;
-    sample.height = height;
+    SetSampleCamera(camera, sample);
     MotionVector motion(model.num_expressions());
     motion.expression() = sample.expression;
     motion.rotation() = sample.rotation;

@@ -14,15 +14,6 @@ MotionVector TruthMotion(const TrainingSample& sample) {
   return truth;
 }
 
-PinholeCamera SampleCamera(const TrainingSample& sample) {
-  PinholeCamera camera;
-  camera.focal_length_px = sample.focal_length_px;
-  camera.cx = sample.cx;
-  camera.cy = sample.cy;
-  camera.width = sample.width;
-  camera.height = sample.height;
-  return camera;
-}
 
 Eigen::MatrixXd ExpressionPool(const TrainingSet& set) {
   GOMBF_CHECK(!set.samples.empty(), "training set: no samples");

@@ -14,6 +14,7 @@
 
 #include "gombf/geometry/camera.h"
 #include "gombf/geometry/motion_vector.h"
+#include "gombf/geometry/sample_camera.h"
 #include "gombf/io/training_set.h"
 #include "gombf/regression/cascade.h"
 
@@ -28,9 +29,8 @@ struct TrainingStarts {
   int size() const { return static_cast<int>(image.size()); }
 };
 
-// The truth P̂ = [δ̂; θ̂; t̂; D̂] and the camera of a labelled sample.
+// The truth P̂ = [δ̂; θ̂; t̂; D̂] of a labelled sample (its camera: geometry/sample_camera.h).
 MotionVector TruthMotion(const TrainingSample& sample);
-PinholeCamera SampleCamera(const TrainingSample& sample);
 
 // Starts for every sample of `set`. Random expressions are drawn from the columns of
 // `expression_pool` (m_exp × K); `pool_is_set` says the pool's column i is sample i's own δ, which is

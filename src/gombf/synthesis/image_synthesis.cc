@@ -10,6 +10,7 @@
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
+#include "gombf/geometry/sample_camera.h"
 #include "gombf/io/image_io.h"
 #include "gombf/model/landmark_basis.h"
 #include "gombf/render/face_renderer.h"
@@ -257,11 +258,7 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
       }
       sample.image = image_dir / fmt::format("{:06d}{}", i, options.image_extension);
       WriteImage(sample.image, image, options.jpeg_quality);
-      sample.focal_length_px = camera.focal_length_px;
-      sample.cx = camera.cx;
-      sample.cy = camera.cy;
-      sample.width = camera.width;
-      sample.height = camera.height;
+      SetSampleCamera(camera, sample);
       sample.identity = Eigen::VectorXd::Zero(model.num_identities());
       sample.identity.head(state.identity.size()) = state.identity.cast<double>();
       sample.expression = state.expression.cast<double>();

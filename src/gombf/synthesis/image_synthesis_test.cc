@@ -8,6 +8,7 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/geometry/sample_camera.h"
 #include "gombf/io/image_io.h"
 #include "gombf/io/pts.h"
 #include "gombf/render/face_renderer.h"
@@ -35,12 +36,7 @@ ImageSynthesisOptions SmallRun(SynthStyle style, const std::filesystem::path& ou
 // projections of the posed landmark vertices, and each lies on (or right beside) the drawn face.
 void ExpectLabelsMatchRender(const FaceModel& model, const TrainingSample& sample) {
   const LandmarkBasis* basis = testing::TestLandmarkBasis();
-  PinholeCamera camera;
-  camera.focal_length_px = sample.focal_length_px;
-  camera.cx = sample.cx;
-  camera.cy = sample.cy;
-  camera.width = sample.width;
-  camera.height = sample.height;
+  const PinholeCamera camera = SampleCamera(sample);
   const EulerAngles rotation = EulerAngles::FromVector(sample.rotation);
   LandmarkSelection selection;
   const Landmarks2D exact =

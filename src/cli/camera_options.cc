@@ -1,6 +1,7 @@
 #include "cli/camera_options.h"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <cmath>
 #include <cstdio>
@@ -14,8 +15,16 @@ CameraSpec CameraArgs::Spec() const {
   if (!calibration.empty()) {
     GOMBF_CHECK(focal_length_px.empty() && principal_point.empty(),
                 "--calibration gives the focal length and principal point: leave out --focal and --principal-point");
-    return CameraSpec::FromCalibrationFile(calibration);
+    CameraSpec calibrated = CameraSpec::FromCalibrationFile(calibration);
+    GOMBF_CHECK(!undistort || calibrated.has_distortion(),
+                "--undistort: {} has no non-zero distortion coefficients (distortion_coefficients or distCoeffs)",
+                calibration);
+    if (calibrated.has_distortion() && !undistort)
+      spdlog::warn("{}: the lens distortion coefficients are not removed{}; accuracy suffers near the image "
+                   "borders", calibration, offers_undistort ? " (add --undistort)" : " (undistort the images first)");
+    return calibrated;
   }
+  GOMBF_CHECK(!undistort, "--undistort needs --calibration (a file with the lens distortion coefficients)");
   std::string described;
   if (!focal_length_px.empty()) {
     double focal = 0;
@@ -38,7 +47,12 @@ CameraSpec CameraArgs::Spec() const {
   return spec;
 }
 
-void AddCameraOptions(CLI::App* command, CameraArgs& args) {
+void AddCameraOptions(CLI::App* command, CameraArgs& args, bool with_undistort) {
+  args.offers_undistort = with_undistort;
+  if (with_undistort)
+    command->add_flag("--undistort", args.undistort,
+                      "Remove the --calibration's lens distortion from every frame before tracking (outputs are "
+                      "in the undistorted frames)");
   command->add_option("--focal", args.focal_length_px,
                       "Camera focal length in pixels of the input images (default: 1000 px at 640 px width, scaled)");
   command->add_option("--principal-point", args.principal_point,

@@ -25,6 +25,7 @@
 #include "gombf/tracking/track_evaluation.h"
 #include "gombf/tracking/track_session.h"
 #include "gombf/tracking/tracker.h"
+#include "gombf/tracking/undistorted_frames.h"
 
 namespace gombf::cli {
 
@@ -137,6 +138,7 @@ int RunTrack(const TrackArgs& args) {
   // A calibration for another aspect ratio fails here, before any output is written.
   if (const cv::Size size = source->FrameSize(); size.width > 0 && size.height > 0)
     tracker_options.camera.ForImage(size.width, size.height);
+  if (args.camera_args.undistort) source = UndistortFrames(std::move(source), tracker_options.camera);
   const auto load_start = std::chrono::steady_clock::now();
   const TrackerResources resources(args.model, args.tracker);
   std::filesystem::path init_annotations;
@@ -192,7 +194,7 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   cmd->add_option("--identity-frames", args->tracker_options.identity_frames,
                   "Fit the identity jointly over the first N tracked frames (1: the first frame only)")->capture_default_str();
   cmd->add_option("--threads", args->tracker_options.threads, "Threads for the L starts (0: all cores; 1 measured fastest on 2 cores)")->capture_default_str();
-  AddCameraOptions(cmd, args->camera_args);
+  AddCameraOptions(cmd, args->camera_args, true);
   cmd->add_flag("--no-pts", args->no_pts, "Do not write landmarks/NNNNNN.pts");
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
   cmd->add_flag("--init-from-annotations", args->init_from_annotations,

@@ -231,6 +231,25 @@ TEST(TrackCommand, TheUsersCameraIntrinsicsAreUsedAndRecorded) {
   EXPECT_DOUBLE_EQ(calibrated["focal_length_px"].get<double>(), 260.0);
   EXPECT_DOUBLE_EQ(calibrated["cx"].get<double>(), 81.0);
   EXPECT_DOUBLE_EQ(calibrated["cy"].get<double>(), 59.0);
+
+  // A calibration with lens distortion: without --undistort a warning says so; with it the frames are
+  // undistorted (summary.json names it) and tracking goes on with the same pinhole camera.
+  const auto lens = f.dir / "lens.yml";
+  std::ofstream(lens) << "%YAML:1.0\n---\nimage_width: 320\nimage_height: 240\n"
+                         "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+                         "   data: [ 520., 0., 162., 0., 520., 118., 0., 0., 1. ]\n"
+                         "distortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 1\n   dt: d\n"
+                         "   data: [ -0.05, 0.01, 0., 0., 0. ]\n";
+  const CliRun warned = RunCli(fmt::format("track {} {} --init-from-annotations --calibration {}", folder.string(),
+                                           Common(f.dir / "lens_plain"), lens.string()));
+  EXPECT_EQ(warned.status, 0) << warned.output;
+  EXPECT_NE(warned.output.find("not removed (add --undistort)"), std::string::npos) << warned.output;
+  const auto undistorted_out = track("lens_undistorted", "--calibration " + lens.string() + " --undistort");
+  EXPECT_DOUBLE_EQ(CameraOfRun(undistorted_out)["focal_length_px"].get<double>(), 260.0);
+  std::ifstream summary_file(undistorted_out / "summary.json");
+  const auto summary = nlohmann::json::parse(summary_file);
+  EXPECT_NE(summary["input"].get<std::string>().find("undistorted with lens.yml"), std::string::npos) << summary;
+  EXPECT_EQ(summary["tracked"], 4);
 }
 
 TEST(TrackCommand, CameraOptionMistakesAreNamed) {
@@ -248,12 +267,14 @@ TEST(TrackCommand, CameraOptionMistakesAreNamed) {
   expect_error("--principal-point 1,2,3", "not '1,2,3'");
   expect_error("--calibration " + (f.dir / "absent.yml").string(), "absent.yml: no such file");
   expect_error("--calibration x.yml --focal 900", "leave out --focal");
+  expect_error("--undistort", "--undistort needs --calibration");
   // 160x120 frames with a 4:3 calibration pass; a 16:9 one is the wrong camera.
   const auto wide = f.dir / "wide.yml";
   std::ofstream(wide) << "%YAML:1.0\n---\nimage_width: 1280\nimage_height: 720\n"
                          "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
                          "   data: [ 1000., 0., 640., 0., 1000., 360., 0., 0., 1. ]\n";
   expect_error("--calibration " + wide.string(), "another aspect ratio");
+  expect_error("--calibration " + wide.string() + " --undistort", "has no non-zero distortion coefficients");
 }
 
 TEST(TrackCommand, AnInterruptFinishesTheFrameAndClosesTheFiles) {

@@ -1,7 +1,6 @@
 #include "gombf/geometry/camera.h"
 
 #include <opencv2/core.hpp>
-#include <spdlog/spdlog.h>
 
 #include <cmath>
 
@@ -124,9 +123,16 @@ CameraSpec CameraSpec::FromCalibrationFile(const std::filesystem::path& path) {
   } catch (const cv::Exception&) {
     distortion.release();
   }
-  if (!distortion.empty() && cv::norm(distortion) > 1e-6)
-    spdlog::warn("camera calibration {}: lens distortion coefficients are not modelled (pinhole); undistort the "
-                 "frames first for best accuracy", path.string());
+  if (!distortion.empty() && cv::norm(distortion) > 1e-6) {
+    distortion.convertTo(distortion, CV_64F);
+    GOMBF_CHECK(distortion.total() == 4 || distortion.total() == 5 || distortion.total() == 8 ||
+                    distortion.total() == 12 || distortion.total() == 14,
+                "camera calibration {}: {} distortion coefficients (OpenCV uses 4, 5, 8, 12 or 14)", path.string(),
+                distortion.total());
+    GOMBF_CHECK(cv::checkRange(distortion), "camera calibration {}: distortion coefficients are not finite",
+                path.string());
+    spec.distortion_coefficients.assign(distortion.ptr<double>(), distortion.ptr<double>() + distortion.total());
+  }
   spec.Validate();
   return spec;
 }

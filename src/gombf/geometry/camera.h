@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace gombf {
 
@@ -42,8 +43,12 @@ struct CameraSpec {
   int reference_width = 0;
   int reference_height = 0;
   std::string source = "default";  // for messages and outputs: "default", "--focal …", the file name
+  // Lens distortion of a calibration, OpenCV's order (k1, k2, p1, p2[, k3, …]); empty when none. The
+  // pinhole model does not include it: FrameUndistorter (geometry/undistortion.h) removes it from frames.
+  std::vector<double> distortion_coefficients;
 
   bool is_default() const { return !focal_length_px && !principal_point_px; }
+  bool has_distortion() const { return !distortion_coefficients.empty(); }
   // The camera for images of this size; fails naming `source` if the result is not valid or the image
   // has another aspect ratio than the reference.
   PinholeCamera ForImage(int width, int height) const;
@@ -53,8 +58,9 @@ struct CameraSpec {
   // An OpenCV calibration file (YAML, XML or JSON as written by cv::FileStorage, e.g. OpenCV's
   // calibration sample): `camera_matrix` (or `cameraMatrix`) 3×3 with fx ≈ fy, and `image_width` /
   // `image_height` (or `imageSize`). The pinhole model has one focal length: fx and fy are averaged
-  // (fails if they differ by more than 5%); lens distortion is not modelled (a warning names non-zero
-  // coefficients: undistort the frames first). Fails naming the file and the missing or bad entry.
+  // (fails if they differ by more than 5%); non-zero lens distortion coefficients are kept in
+  // distortion_coefficients (the pinhole model itself ignores them). Fails naming the file and the
+  // missing or bad entry.
   static CameraSpec FromCalibrationFile(const std::filesystem::path& path);
 };
 

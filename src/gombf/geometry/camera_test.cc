@@ -124,6 +124,7 @@ distortion_coefficients: !!opencv-matrix
 )");
   const CameraSpec spec = CameraSpec::FromCalibrationFile(path);
   EXPECT_EQ(spec.source, "webcam.yml");
+  EXPECT_FALSE(spec.has_distortion());  // all-zero coefficients
   ASSERT_TRUE(spec.focal_length_px.has_value());
   EXPECT_DOUBLE_EQ(*spec.focal_length_px, 1000.0);  // fx and fy averaged
   EXPECT_EQ(spec.reference_width, 1280);
@@ -139,10 +140,32 @@ distortion_coefficients: !!opencv-matrix
   "cameraMatrix": {"type_id": "opencv-matrix", "rows": 3, "cols": 3, "dt": "d",
                    "data": [800.0, 0.0, 330.0, 0.0, 800.0, 230.0, 0.0, 0.0, 1.0]}
 })");
-  const PinholeCamera vga = CameraSpec::FromCalibrationFile(json).ForImage(640, 480);
+  const CameraSpec other = CameraSpec::FromCalibrationFile(json);
+  EXPECT_FALSE(other.has_distortion());  // none given
+  const PinholeCamera vga = other.ForImage(640, 480);
   EXPECT_DOUBLE_EQ(vga.focal_length_px, 800.0);
   EXPECT_DOUBLE_EQ(vga.cx, 330.0);
   EXPECT_DOUBLE_EQ(vga.cy, 230.0);
+}
+
+TEST(CameraSpec, KeepsTheLensDistortionOfACalibration) {
+  const std::string matrix = R"(camera_matrix: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 600., 0., 320., 0., 600., 240., 0., 0., 1. ]
+)";
+  const auto lens = WriteFile("lens.yml", "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n" + matrix +
+                                              "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n"
+                                              "   dt: d\n   data: [ -0.25, 0.08, 0.001, -0.002, 0.01 ]\n");
+  const CameraSpec spec = CameraSpec::FromCalibrationFile(lens);
+  ASSERT_TRUE(spec.has_distortion());
+  EXPECT_EQ(spec.distortion_coefficients, (std::vector<double>{-0.25, 0.08, 0.001, -0.002, 0.01}));
+  const auto odd = WriteFile("odd.yml", "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n" + matrix +
+                                            "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 3\n"
+                                            "   dt: d\n   data: [ -0.25, 0.08, 0.001 ]\n");
+  const std::string message = ErrorMessageOf([&] { CameraSpec::FromCalibrationFile(odd); });
+  EXPECT_NE(message.find("odd.yml: 3 distortion coefficients"), std::string::npos) << message;
 }
 
 TEST(CameraSpec, BadCalibrationFilesAreRejectedNamingTheFileAndTheReason) {

@@ -2,6 +2,7 @@
 // unreadable file, a truncated video, a camera that cannot be opened, --show without a display, an
 // interrupt. Model and tracker are the procedural stand-ins (regression/procedural_faces.h), so the
 // test needs no shared data and runs in seconds.
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -202,6 +203,22 @@ nlohmann::json CameraOfRun(const std::filesystem::path& out) {
   return nlohmann::json::parse(in)["camera"];
 }
 
+// An OpenCV calibration file (the layout of OpenCV's calibration sample): image size, fx = fy = f,
+// principal point, and the distortion coefficients when given.
+std::filesystem::path WriteCalibration(const std::filesystem::path& path, int width, int height, double f, double cx,
+                                       double cy, const std::vector<double>& distortion = {}) {
+  std::ofstream out(path);
+  out << fmt::format("%YAML:1.0\n---\nimage_width: {}\nimage_height: {}\n"
+                     "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+                     "   data: [ {}, 0., {}, 0., {}, {}, 0., 0., 1. ]\n",
+                     width, height, f, cx, f, cy);
+  if (!distortion.empty())
+    out << fmt::format("distortion_coefficients: !!opencv-matrix\n   rows: {}\n   cols: 1\n   dt: d\n"
+                       "   data: [ {} ]\n",
+                       distortion.size(), fmt::join(distortion, ", "));
+  return path;
+}
+
 TEST(TrackCommand, TheUsersCameraIntrinsicsAreUsedAndRecorded) {
   const Files& f = SharedFiles();
   const auto folder = WriteProceduralVideoFolder("camera_video", 4);
@@ -223,10 +240,7 @@ TEST(TrackCommand, TheUsersCameraIntrinsicsAreUsedAndRecorded) {
   EXPECT_DOUBLE_EQ(given["cy"].get<double>(), 58.0);
 
   // A calibration at twice the frame size is scaled to the frames.
-  const auto calibration = f.dir / "calibration.yml";
-  std::ofstream(calibration) << "%YAML:1.0\n---\nimage_width: 320\nimage_height: 240\n"
-                                "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
-                                "   data: [ 520., 0., 162., 0., 520., 118., 0., 0., 1. ]\n";
+  const auto calibration = WriteCalibration(f.dir / "calibration.yml", 320, 240, 520, 162, 118);
   const auto calibrated = CameraOfRun(track("camera_calibrated", "--calibration " + calibration.string()));
   EXPECT_DOUBLE_EQ(calibrated["focal_length_px"].get<double>(), 260.0);
   EXPECT_DOUBLE_EQ(calibrated["cx"].get<double>(), 81.0);
@@ -234,12 +248,7 @@ TEST(TrackCommand, TheUsersCameraIntrinsicsAreUsedAndRecorded) {
 
   // A calibration with lens distortion: without --undistort a warning says so; with it the frames are
   // undistorted (summary.json names it) and tracking goes on with the same pinhole camera.
-  const auto lens = f.dir / "lens.yml";
-  std::ofstream(lens) << "%YAML:1.0\n---\nimage_width: 320\nimage_height: 240\n"
-                         "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
-                         "   data: [ 520., 0., 162., 0., 520., 118., 0., 0., 1. ]\n"
-                         "distortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 1\n   dt: d\n"
-                         "   data: [ -0.05, 0.01, 0., 0., 0. ]\n";
+  const auto lens = WriteCalibration(f.dir / "lens.yml", 320, 240, 520, 162, 118, {-0.05, 0.01, 0, 0, 0});
   const CliRun warned = RunCli(fmt::format("track {} {} --init-from-annotations --calibration {}", folder.string(),
                                            Common(f.dir / "lens_plain"), lens.string()));
   EXPECT_EQ(warned.status, 0) << warned.output;
@@ -269,10 +278,7 @@ TEST(TrackCommand, CameraOptionMistakesAreNamed) {
   expect_error("--calibration x.yml --focal 900", "leave out --focal");
   expect_error("--undistort", "--undistort needs --calibration");
   // 160x120 frames with a 4:3 calibration pass; a 16:9 one is the wrong camera.
-  const auto wide = f.dir / "wide.yml";
-  std::ofstream(wide) << "%YAML:1.0\n---\nimage_width: 1280\nimage_height: 720\n"
-                         "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
-                         "   data: [ 1000., 0., 640., 0., 1000., 360., 0., 0., 1. ]\n";
+  const auto wide = WriteCalibration(f.dir / "wide.yml", 1280, 720, 1000, 640, 360);
   expect_error("--calibration " + wide.string(), "another aspect ratio");
   expect_error("--calibration " + wide.string() + " --undistort", "has no non-zero distortion coefficients");
 }

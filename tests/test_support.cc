@@ -18,6 +18,9 @@ std::filesystem::path ScratchDir(const std::string& name) {
   // Under the running test's own folder: ctest runs tests as parallel processes, and two tests that
   // asked for the same name would otherwise empty each other's files.
   std::filesystem::path dir = std::filesystem::path(GOMBF_BINARY_DIR) / "test-scratch";
+  // ctest also re-runs whole test binaries with GOMBF_SIMD capped, alongside the same tests run one by
+  // one: each level gets its own folders.
+  if (const char* simd = std::getenv("GOMBF_SIMD"); simd && *simd) dir /= std::string("simd-") + simd;
   if (const ::testing::TestInfo* test = ::testing::UnitTest::GetInstance()->current_test_info())
     dir /= std::string(test->test_suite_name()) + "." + test->name();
   dir /= name;

@@ -137,15 +137,31 @@ void ApplyStageToPairs(const CascadeRegressor& cascade, int stage, PairSet& pair
   });
 }
 
+// Adds a stage's prediction from a pair's pixels at this stage to its motion: CascadeRegressor::ApplyStage
+// without the extraction, for pixels the trainer already has (the same floats added in the same order).
+void AddStagePrediction(const StageRegressor& stage, const uint8_t* pixels, Eigen::VectorXd& current,
+                        CascadeRegressor::Workspace& workspace) {
+  workspace.delta.assign(current.size(), 0.f);
+  stage.PredictAdd(pixels, workspace.delta.data());
+  for (Eigen::Index p = 0; p < current.size(); ++p) current[p] += workspace.delta[p];
+}
+
+// Moves every pair on by the stage just trained, from the pixels its training extracted (equal to
+// ApplyStageToPairs, which re-extracts them; --resume replays that way and must give the same bytes).
+void AdvancePairs(const StageRegressor& stage, const FeatureMatrix& pixels, PairSet& pairs, int threads) {
+  ForEachPair(pairs, threads, [&](int k, int, Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
+    AddStagePrediction(stage, pixels.row(k), current, workspace);
+    pairs.starts.motion.col(k) = current;
+  });
+}
+
 // The pairs' mean landmark error after `stage` (not yet in the cascade), from their pixels at this
-// stage: what ApplyStageToPairs and MeasurePairs would give with it, without re-extracting the pixels.
+// stage: what AdvancePairs and MeasurePairs would give with it, leaving the pairs as they are.
 double MeanLandmarkErrorAfterStage(const CascadeRegressor& cascade, const StageRegressor& stage,
                                    const FeatureMatrix& pixels, const PairSet& pairs, int threads) {
   std::vector<double> errors(pairs.starts.size());
   ForEachPair(pairs, threads, [&](int k, int image, Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
-    workspace.delta.assign(current.size(), 0.f);
-    stage.PredictAdd(pixels.row(k), workspace.delta.data());
-    for (Eigen::Index p = 0; p < current.size(); ++p) current[p] += workspace.delta[p];
+    AddStagePrediction(stage, pixels.row(k), current, workspace);
     errors[k] = PairLandmarkError(cascade, pairs, image, current, workspace);
   });
   return Mean(errors);
@@ -337,12 +353,13 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
                                             validation_pairs ? &stage_validation : nullptr);
     tracker.training.stage_ridge_lambdas.push_back(log.report.ridge_lambda);
     log.seconds_regressor = SecondsSince(start);
-    pixels = FeatureMatrix();
     targets.resize(0, 0);
     tracker.cascade.AddStage(std::move(stage));
     start = std::chrono::steady_clock::now();
-    ApplyStageToPairs(tracker.cascade, s, train_pairs, threads);
-    if (validation_pairs) ApplyStageToPairs(tracker.cascade, s, *validation_pairs, threads);
+    const StageRegressor& trained = tracker.cascade.stages().back().regressor;
+    AdvancePairs(trained, pixels, train_pairs, threads);
+    pixels = FeatureMatrix();
+    if (validation_pairs) AdvancePairs(trained, validation_pixels, *validation_pairs, threads);
     log.seconds_apply = SecondsSince(start);
     if (!trainer_options.checkpoint.empty()) WriteTrackerFile(trainer_options.checkpoint, tracker);
     report(log);

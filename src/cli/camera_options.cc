@@ -58,8 +58,9 @@ void AddCameraOptions(CLI::App* command, CameraArgs& args, bool with_undistort) 
   command->add_option("--principal-point", args.principal_point,
                       "Camera principal point X,Y in pixels of the input images (default: the image centre)");
   command->add_option("--calibration", args.calibration,
-                      "OpenCV camera calibration file (YAML/XML/JSON with camera_matrix and image_width/height; "
-                      "scaled to the input's size; lens distortion is not modelled)");
+                      fmt::format("OpenCV camera calibration file (YAML/XML/JSON with camera_matrix and "
+                                  "image_width/height; scaled to the input's size; lens distortion {})",
+                                  with_undistort ? "is removed with --undistort" : "is not removed: undistort first"));
 }
 
 }  // namespace gombf::cli

@@ -36,7 +36,9 @@ FaceDetector::FaceDetector(FaceDetectorOptions options) : options_(std::move(opt
               "face detector: {} is not a readable OpenCV cascade", file.string());
 }
 
-std::vector<cv::Rect> FaceDetector::Detect(const cv::Mat& image) {
+std::vector<cv::Rect> FaceDetector::Detect(const cv::Mat& image) { return Detect(image, cv::Size(), cv::Size()); }
+
+std::vector<cv::Rect> FaceDetector::Detect(const cv::Mat& image, cv::Size min_size, cv::Size max_size) {
   GOMBF_CHECK(!image.empty(), "face detector: empty image");
   cv::Mat gray;
   if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
@@ -48,8 +50,9 @@ std::vector<cv::Rect> FaceDetector::Detect(const cv::Mat& image) {
     gray = equalized;
   }
   std::vector<cv::Rect> faces;
-  classifier_.detectMultiScale(gray, faces, options_.scale_factor, options_.min_neighbors, 0,
-                               cv::Size(options_.min_size_px, options_.min_size_px));
+  min_size.width = std::max(min_size.width, options_.min_size_px);
+  min_size.height = std::max(min_size.height, options_.min_size_px);
+  classifier_.detectMultiScale(gray, faces, options_.scale_factor, options_.min_neighbors, 0, min_size, max_size);
   std::stable_sort(faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() > b.area(); });
   return faces;
 }

@@ -37,6 +37,8 @@ class FaceDetector {
 
   // All faces, largest first, in pixels of `image` (BGR or grey).
   std::vector<cv::Rect> Detect(const cv::Mat& image);
+  // The same within a size range (max_size empty: no upper bound; min_size below the option: the option).
+  std::vector<cv::Rect> Detect(const cv::Mat& image, cv::Size min_size, cv::Size max_size);
   // The largest face, if any.
   std::optional<cv::Rect> DetectLargest(const cv::Mat& image);
 

@@ -6,22 +6,32 @@ namespace gombf {
 
 FaceInitializer::FaceInitializer(const LandmarkFitter& fitter, const LandmarkDetector& landmark_detector,
                                  FaceDetectorOptions detector_options)
-    : fitter_(&fitter), landmark_detector_(&landmark_detector), face_detector_(std::move(detector_options)) {}
+    : FaceInitializer(fitter, landmark_detector, [&] {
+        FaceSearchOptions search;
+        search.detector = std::move(detector_options);
+        return search;
+      }()) {}
 
-std::optional<DetectedFace> FaceInitializer::Detect(const cv::Mat& image) {
-  const std::vector<cv::Rect> faces = face_detector_.Detect(image);
-  if (faces.empty()) return std::nullopt;
+FaceInitializer::FaceInitializer(const LandmarkFitter& fitter, const LandmarkDetector& landmark_detector,
+                                 FaceSearchOptions search_options)
+    : fitter_(&fitter), landmark_detector_(&landmark_detector), search_(landmark_detector, std::move(search_options)) {}
+
+std::optional<DetectedFace> FaceInitializer::Detect(const cv::Mat& image, const FaceSearchHint* hint) {
+  std::optional<FoundFace> found = search_.Find(image, hint);
+  if (!found) return std::nullopt;
   DetectedFace face;
-  face.faces_found = static_cast<int>(faces.size());
-  face.haar_box = faces.front();
-  face.dlib_box = DlibBoxFromHaarBox(cv::Rect2d(face.haar_box));
-  face.landmarks_px = landmark_detector_->Detect(image, face.dlib_box);
+  face.faces_found = found->faces_found;
+  face.haar_box = found->box.BoundingBox();
+  face.dlib_box = found->dlib_box;
+  face.landmarks_px = found->landmarks_px;
+  face.box = found->box;
   return face;
 }
 
 std::optional<FaceInitialization> FaceInitializer::TryInitialize(const cv::Mat& image, const PinholeCamera* camera,
-                                                                 const Eigen::VectorXd* identity) {
-  auto detection = Detect(image);
+                                                                 const Eigen::VectorXd* identity,
+                                                                 const FaceSearchHint* hint) {
+  auto detection = Detect(image, hint);
   if (!detection) return std::nullopt;
   const PinholeCamera used = camera ? *camera : PinholeCamera::Default(image.cols, image.rows);
   FaceInitialization init;
@@ -35,7 +45,7 @@ FaceInitialization FaceInitializer::Initialize(const cv::Mat& image, const std::
                                                const PinholeCamera* camera, const Eigen::VectorXd* identity) {
   auto init = TryInitialize(image, camera, identity);
   GOMBF_CHECK(init.has_value(), "no face found in {} (Haar cascade {}, min size {} px)", name_for_errors,
-              face_detector_.options().cascade.string(), face_detector_.options().min_size_px);
+              search_.options().detector.cascade.string(), search_.options().detector.min_size_px);
   return std::move(*init);
 }
 

@@ -1,0 +1,147 @@
+// Face search for (re-)initialisation: finds faces the upright Viola–Jones pass misses (rolled in-plane,
+// small), and among several faces the one that continues a track. dlib's 68 points are predicted in a
+// crop where the face is upright and rotated back.
+//
+// Search order (each pass runs only when the ones before it found nothing; fitting notes, "Face search"):
+//   (a) hint:     with a FaceSearchHint (the last tracked face), a square region of interest around the
+//                 face's expected position, rotated by the face's last roll so it is upright and scaled
+//                 so the face is `hint_face_px` wide (cv::warpAffine of the region only), searched for
+//                 boxes within a factor `hint_size_range` of the expected size.
+//   (b) upright:  the full frame, upright (the FaceDetector as configured): the paper's detector.
+//   (c) extras:   optionally dlib's HOG frontal detector and/or the profile cascade (and its mirror).
+//   (d) rotated:  the full frame rotated by each of `fallback_angles_deg` (nearest the hint's roll first),
+//                 down-scaled so faces of `fallback_min_face_px` meet the cascade's minimum size; the
+//                 first angle that finds a face ends the search.
+// Every box found in a rotated or scaled frame is mapped back to the original frame as a rotated
+// square (centre, side, roll). A face whose dlib landmarks are still rolled beyond `refine_roll_deg`
+// is predicted once more in a crop rotated by that roll.
+// Selection: with a hint, the face nearest the hint's expected box centre among those within
+// `continue_size_ratio` of its size; otherwise (or when none is) the largest.
+//
+// Conventions: box centres are in 0-based pixel-centre coordinates (what cv::warpAffine maps);
+// landmarks are in the .pts convention (top-left pixel centre (1, 1)), like LandmarkDetector's output.
+// Roll is the angle of the outer-eye line (point 37 → 46) in the image, x right, y down: positive
+// when the face's right-hand (image) eye is lower, i.e. the face is turned clockwise on the screen.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "gombf/core/landmarks.h"
+#include "gombf/fitting/face_detector.h"
+#include "gombf/fitting/landmark_detector.h"
+
+namespace gombf {
+
+// What the last tracked frame says about where the face is.
+struct FaceSearchHint {
+  Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();  // landmark box centre in the face's upright frame, .pts convention
+  double landmark_side_px = 0;  // larger side of the landmark box, measured in the face's upright frame
+  double eye_distance_px = 0;   // outer-eye-corner distance (points 37–46)
+  double roll_rad = 0;          // angle of the eye line (see the top of this file)
+
+  // From a face's 68 landmarks (.pts convention).
+  static FaceSearchHint FromLandmarks(const Landmarks2D& landmarks_px);
+  void Validate() const;  // fails naming the bad field
+};
+
+struct FaceSearchOptions {
+  FaceDetectorOptions detector;  // the frontal cascade, used by every Haar pass
+  // (a) the hint's region of interest
+  double hint_roi_scale = 2.4;     // ROI side / the expected Haar box side
+  double hint_face_px = 64;        // the expected Haar box side after scaling the ROI
+  double hint_size_range = 1.6;    // boxes from 1/range to range times the expected side
+  // (c) extra detectors in the upright full-frame pass, after the frontal cascade found nothing
+  bool hog = false;                // dlib's HOG frontal_face_detector (no upsampling: faces ≥ 80 px)
+  bool profile = false;            // haarcascade_profileface.xml on the frame and its mirror
+  std::filesystem::path profile_cascade = "haarcascade_profileface.xml";
+  // (d) rotated full-frame fallbacks (empty: none)
+  std::vector<double> fallback_angles_deg = {20, -20, 40, -40};
+  double fallback_min_face_px = 80;  // smallest face side (original pixels) the rotated passes find
+  // landmarks and selection
+  double refine_roll_deg = 10;       // landmarks rolled beyond this are re-predicted upright (0: never)
+  double continue_size_ratio = 1.6;  // a face continues the track when its size is within this factor
+
+  void Validate() const;  // fails naming the bad option
+  // The paper's detector alone: the upright full-frame Haar pass, no fallbacks, no refinement.
+  static FaceSearchOptions UprightOnly(FaceDetectorOptions detector = {});
+};
+
+enum class FaceSearchPass { kHint, kUpright, kHog, kProfile, kRotated };
+const char* FaceSearchPassName(FaceSearchPass pass);
+
+// A face box in the original frame: a square of `side` (the Haar convention, landmark_detector.h)
+// turned by `roll_rad` about `centre` (0-based pixel centres).
+struct FaceCandidate {
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  double side = 0;
+  double roll_rad = 0;
+  FaceSearchPass pass = FaceSearchPass::kUpright;
+  // The axis-aligned box around the turned square (integer pixels, clipped to nothing).
+  cv::Rect BoundingBox() const;
+};
+
+struct FoundFace {
+  FaceCandidate box;           // the chosen face
+  cv::Rect2d dlib_box;         // the predictor's box in the upright crop, mapped to the frame (axis-aligned, centre exact)
+  Landmarks2D landmarks_px;    // dlib's 68 points in the original frame, .pts convention
+  int faces_found = 0;         // candidates the successful pass returned
+  double landmark_roll_rad = 0;  // roll of the crop the final landmarks were predicted in
+};
+
+// A similarity frame: search pixel q = scale · R(−roll) · (p − centre) + origin, p in the original
+// frame (0-based pixel centres), R(a) the rotation by a in x-right, y-down axes.
+struct SearchFrame {
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  double roll_rad = 0;
+  double scale = 1;
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();
+  cv::Size size;
+
+  Eigen::Vector2d ToSearch(const Eigen::Vector2d& p) const;
+  Eigen::Vector2d ToOriginal(const Eigen::Vector2d& q) const;
+  // A box found in the search image, as a candidate in the original frame.
+  FaceCandidate CandidateFromBox(const cv::Rect& box, FaceSearchPass pass) const;
+  // The search image: the region of `image` this frame covers, down-scaled with area averaging when
+  // scale < 0.8, rotated and placed with cv::warpAffine (borders replicated).
+  cv::Mat Warp(const cv::Mat& image) const;
+};
+
+// Not thread-safe (the cascades keep scratch state): one FaceSearch per thread. The LandmarkDetector
+// is shared and must outlive it.
+class FaceSearch {
+ public:
+  FaceSearch(const LandmarkDetector& landmark_detector, FaceSearchOptions options = {});
+  ~FaceSearch();
+  FaceSearch(FaceSearch&&) noexcept;
+  FaceSearch& operator=(FaceSearch&&) noexcept;
+  const FaceSearchOptions& options() const { return options_; }
+
+  // Candidates of the first pass that finds any (empty: none); each names its pass.
+  std::vector<FaceCandidate> Candidates(const cv::Mat& image, const FaceSearchHint* hint = nullptr);
+  // The face that continues the hint's track (nearest the expected centre among those within
+  // `continue_size_ratio` of the expected size), else the largest; candidates must not be empty.
+  static const FaceCandidate& Choose(const std::vector<FaceCandidate>& candidates, const FaceSearchHint* hint,
+                                     double continue_size_ratio);
+  // dlib's landmarks for a candidate, predicted in its upright crop.
+  FoundFace Landmarks(const cv::Mat& image, const FaceCandidate& candidate) const;
+  // Candidates → Choose → Landmarks; nullopt when no pass finds a face. `image` is 8-bit BGR or grey.
+  std::optional<FoundFace> Find(const cv::Mat& image, const FaceSearchHint* hint = nullptr);
+
+ private:
+  struct Impl;
+  FaceSearchOptions options_;
+  const LandmarkDetector* landmark_detector_;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The Haar box a hint expects (centre and side, Haar convention, 0-based pixel centres, turned by its roll).
+FaceCandidate ExpectedBoxFromHint(const FaceSearchHint& hint);
+
+}  // namespace gombf

@@ -1,0 +1,195 @@
+#include "gombf/fitting/face_search.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <numbers>
+
+#include "gombf/core/error.h"
+#include "gombf/fitting/detail/test_faces.h"
+#include "gombf/fitting/initializer.h"
+#include "gombf/io/face_folder.h"
+#include "gombf/io/image_io.h"
+#include "test_support.h"
+
+namespace gombf {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180;
+
+// A HELEN face the upright Haar pass finds (the first of the folder's listing).
+detail::AnnotatedImage HelenFace(const std::filesystem::path& helen, int index = 0) {
+  const auto faces = LoadFaceAnnotations(ListFaceFolder(helen));
+  return {ReadImage(faces.at(index).image), faces.at(index).landmarks_px};
+}
+
+TEST(SearchFrame, MapsPointsAndBoxesBackKnownAnswer) {
+  // A frame turned by 30° and scaled by 0.5 about (200, 150): a box centred on the mapped point
+  // comes back centred on the point, with twice the side and the frame's roll.
+  SearchFrame frame;
+  frame.centre = {200, 150};
+  frame.roll_rad = 30 * kDeg;
+  frame.scale = 0.5;
+  frame.size = cv::Size(300, 300);
+  frame.origin = {149.5, 149.5};
+  const Eigen::Vector2d p(260, 190);
+  const Eigen::Vector2d q = frame.ToSearch(p);
+  // By hand: d = (60, 40); R(−30°)·d = (60 cos30 + 40 sin30, −60 sin30 + 40 cos30) = (71.96, 4.64).
+  EXPECT_NEAR(q.x(), 149.5 + 0.5 * (60 * std::cos(30 * kDeg) + 40 * std::sin(30 * kDeg)), 1e-9);
+  EXPECT_NEAR(q.y(), 149.5 + 0.5 * (-60 * std::sin(30 * kDeg) + 40 * std::cos(30 * kDeg)), 1e-9);
+  EXPECT_LT((frame.ToOriginal(q) - p).norm(), 1e-9);
+  const cv::Rect box(static_cast<int>(q.x()) - 20, static_cast<int>(q.y()) - 20, 41, 41);
+  const FaceCandidate c = frame.CandidateFromBox(box, FaceSearchPass::kRotated);
+  const Eigen::Vector2d box_centre_in_frame(box.x + 20, box.y + 20);
+  EXPECT_LT((c.centre - frame.ToOriginal(box_centre_in_frame)).norm(), 1e-9);
+  EXPECT_DOUBLE_EQ(c.side, 82);
+  EXPECT_DOUBLE_EQ(c.roll_rad, 30 * kDeg);
+
+  // The warped pixels agree: a bright dot at p appears at ToSearch(p), also through the down-scaling.
+  cv::Mat image(300, 400, CV_8UC1, cv::Scalar(0));
+  cv::circle(image, cv::Point(260, 190), 3, cv::Scalar(255), cv::FILLED);
+  for (double scale : {0.5, 1.0, 1.7}) {
+    frame.scale = scale;
+    const cv::Mat warped = frame.Warp(image);
+    ASSERT_EQ(warped.size(), frame.size);
+    cv::Mat blurred;
+    cv::GaussianBlur(warped, blurred, cv::Size(0, 0), 2.0);
+    cv::Point at;
+    cv::minMaxLoc(blurred, nullptr, nullptr, nullptr, &at);
+    const Eigen::Vector2d expected = frame.ToSearch(p);
+    EXPECT_NEAR(at.x, expected.x(), 1.0) << "scale " << scale;
+    EXPECT_NEAR(at.y, expected.y(), 1.0) << "scale " << scale;
+  }
+}
+
+TEST(FaceSearchHint, FromLandmarksIsTurnInvariant) {
+  Landmarks2D shape;
+  for (int i = 0; i < kNumLandmarks; ++i) shape.col(i) = Eigen::Vector2d(100 + 1.3 * i, 200 + 20 * std::sin(i));
+  shape.col(kLeftOuterEyeCorner) = Eigen::Vector2d(120, 180);
+  shape.col(kRightOuterEyeCorner) = Eigen::Vector2d(180, 180);
+  const FaceSearchHint upright = FaceSearchHint::FromLandmarks(shape);
+  EXPECT_NEAR(upright.roll_rad, 0, 1e-12);
+  EXPECT_NEAR(upright.eye_distance_px, 60, 1e-12);
+  const Eigen::Vector2d pivot(150, 190);
+  const double angle = 25 * kDeg;  // clockwise on the screen (y down): the roll grows by 25°
+  Eigen::Matrix2d r;
+  r << std::cos(angle), -std::sin(angle), std::sin(angle), std::cos(angle);
+  const Landmarks2D turned = (r * (shape.colwise() - pivot)).colwise() + pivot;
+  const FaceSearchHint hint = FaceSearchHint::FromLandmarks(turned);
+  EXPECT_NEAR(hint.roll_rad, angle, 1e-9);
+  EXPECT_NEAR(hint.landmark_side_px, upright.landmark_side_px, 1e-9);
+  EXPECT_LT((hint.centre_px - (r * (upright.centre_px - pivot) + pivot)).norm(), 1e-9);
+  FaceSearchHint bad = hint;
+  bad.landmark_side_px = 0;
+  EXPECT_THROW(bad.Validate(), Error);
+}
+
+TEST(FaceSearch, ChoosesTheFaceThatContinuesTheTrack) {
+  FaceSearchHint hint;
+  hint.centre_px = {101, 101 + kHaarAboveLandmarkBoxCentre * 100};  // expected Haar centre (100, 100), side 114
+  hint.landmark_side_px = 100;
+  hint.eye_distance_px = 60;
+  const FaceCandidate expected = ExpectedBoxFromHint(hint);
+  EXPECT_NEAR(expected.centre.x(), 100, 1e-9);
+  EXPECT_NEAR(expected.centre.y(), 100, 1e-9);
+  std::vector<FaceCandidate> candidates(3);
+  candidates[0].centre = {400, 300}, candidates[0].side = 300;  // the largest, far away
+  candidates[1].centre = {130, 90}, candidates[1].side = 110;   // near, similar size
+  candidates[2].centre = {105, 100}, candidates[2].side = 30;   // nearest, far too small
+  EXPECT_EQ(&FaceSearch::Choose(candidates, &hint, 1.6), &candidates[1]);
+  EXPECT_EQ(&FaceSearch::Choose(candidates, nullptr, 1.6), &candidates[0]);
+  candidates.erase(candidates.begin() + 1);
+  EXPECT_EQ(&FaceSearch::Choose(candidates, &hint, 1.6), &candidates[0]);  // none continues: the largest
+}
+
+TEST(FaceSearchOptions, ValidatesUpFront) {
+  FaceSearchOptions o;
+  EXPECT_NO_THROW(o.Validate());
+  o.fallback_angles_deg = {20, 0};
+  EXPECT_THROW(o.Validate(), Error);
+  o = {};
+  o.hint_face_px = 24;  // 24 / 1.6 < the cascade's 20 px
+  EXPECT_THROW(o.Validate(), Error);
+  o = {};
+  o.continue_size_ratio = 1;
+  EXPECT_THROW(o.Validate(), Error);
+  o = {};
+  o.profile = true;
+  o.profile_cascade = "no_such_cascade.xml";
+  EXPECT_THROW(o.Validate(), Error);
+  o = {};
+  o.fallback_min_face_px = 20;  // below the detector's 40 px minimum
+  EXPECT_THROW(o.Validate(), Error);
+}
+
+// Measured (docs/fitting.md): this face turned by 30° — upright Haar finds nothing; the search finds it
+// in the rotated pass with error 0.0?? (bound with margin below).
+TEST(FaceSearch, FindsAFaceTurnedBy30Degrees) {
+  GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
+  const detail::AnnotatedImage face = HelenFace(helen);
+  const LandmarkDetector landmarks;
+  for (double angle : {30.0, -30.0}) {
+    const detail::AnnotatedImage turned = detail::RotateAnnotated(face.image, face.landmarks_px, angle);
+    FaceSearch search(landmarks);
+    const std::optional<FoundFace> found = search.Find(turned.image);
+    ASSERT_TRUE(found.has_value()) << "angle " << angle;
+    const double error = NormalizedLandmarkError(found->landmarks_px, turned.landmarks_px);
+    EXPECT_LT(error, 0.08) << "angle " << angle;
+    EXPECT_NEAR(found->landmark_roll_rad, -angle * kDeg, 12 * kDeg) << "angle " << angle;
+  }
+}
+
+TEST(FaceSearch, HintedSearchFindsTheFaceNearTheHint) {
+  GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
+  const LandmarkDetector landmarks;
+  // Two faces in a 640×480 frame: a large one on the left and a small one (62 px eye distance),
+  // rolled by 25°, on the right. The hint (the small face's landmarks, moved and turned a little)
+  // must give the small one; without a hint the large one wins.
+  const detail::AnnotatedImage big = HelenFace(helen, 1);
+  const detail::AnnotatedImage small = HelenFace(helen, 2);
+  detail::AnnotatedImage frame = detail::EmbedAnnotated(big.image, big.landmarks_px, 110, {640, 480}, {0, 60});
+  const detail::AnnotatedImage turned_small = detail::RotateAnnotated(small.image, small.landmarks_px, -25);
+  const detail::AnnotatedImage right =
+      detail::EmbedAnnotated(turned_small.image, turned_small.landmarks_px, 62, {640, 480}, {400, 150});
+  const cv::Rect pasted(400, 150, static_cast<int>(turned_small.image.cols * 62 /
+                                                   OuterEyeCornerDistance(turned_small.landmarks_px)),
+                        static_cast<int>(turned_small.image.rows * 62 / OuterEyeCornerDistance(turned_small.landmarks_px)));
+  const cv::Rect inside = pasted & cv::Rect(0, 0, 640, 480);
+  right.image(inside).copyTo(frame.image(inside));
+
+  FaceSearchHint hint = FaceSearchHint::FromLandmarks(right.landmarks_px);
+  hint.centre_px += Eigen::Vector2d(6, -4);
+  hint.roll_rad -= 5 * kDeg;
+  FaceSearch search(landmarks);
+  const std::optional<FoundFace> near = search.Find(frame.image, &hint);
+  ASSERT_TRUE(near.has_value());
+  EXPECT_EQ(near->box.pass, FaceSearchPass::kHint);
+  EXPECT_LT(NormalizedLandmarkError(near->landmarks_px, right.landmarks_px), 0.08);
+
+  const std::optional<FoundFace> largest = search.Find(frame.image);
+  ASSERT_TRUE(largest.has_value());
+  EXPECT_GT(largest->box.side, near->box.side);
+  EXPECT_GT((largest->box.centre - near->box.centre).norm(), 100);
+}
+
+TEST(FaceInitializer, UprightFacesKeepThePapersPath) {
+  // No hint, upright face: the same box and landmarks as Haar + DlibBoxFromHaarBox + dlib directly.
+  GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
+  const detail::AnnotatedImage face = HelenFace(helen);
+  const LandmarkDetector landmarks;
+  FaceDetector detector;
+  const std::optional<cv::Rect> haar = detector.DetectLargest(face.image);
+  ASSERT_TRUE(haar.has_value());
+  const Landmarks2D direct = landmarks.Detect(face.image, DlibBoxFromHaarBox(cv::Rect2d(*haar)));
+  FaceSearch search(landmarks);
+  const std::optional<FoundFace> found = search.Find(face.image);
+  ASSERT_TRUE(found.has_value());
+  EXPECT_EQ(found->box.pass, FaceSearchPass::kUpright);
+  EXPECT_EQ(found->box.BoundingBox(), *haar);
+  EXPECT_LT((found->landmarks_px - direct).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+}  // namespace
+}  // namespace gombf

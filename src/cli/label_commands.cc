@@ -74,7 +74,7 @@ void AddFitOptions(CLI::App* command, FitArgs& args) {
 
 struct LabelArgs {
   std::string model, images, out, overlay, source_name, frames_dir;
-  bool detect = false, mat = false, quiet = false;
+  bool detect = false, mat = false, quiet = false, mirror = false;
   int threads = 0, limit = 0, sheet = 24, every = 1;
   uint64_t seed = 1;
   FitArgs fit;
@@ -125,6 +125,7 @@ void RunLabel(const LabelArgs& input) {
   options.seed = args.seed;
   options.progress = !args.quiet;
   options.camera = args.camera.Spec();
+  options.mirror = args.mirror;
   const LabelReport report = LabelImages(model, basis, args.images, options);
   GOMBF_CHECK(!report.set.samples.empty(), "label: no image in {} could be labelled ({} considered, {} skipped)",
               args.images, report.images_considered, report.skipped.size());
@@ -215,6 +216,8 @@ const CommandRegistration registration(40, [](CLI::App& app) {
   command->add_flag("--detect", label->detect,
                     "Landmarks from Haar + dlib instead of the .pts (also labels images without .pts; a .pts, where "
                     "present, measures the detector)");
+  command->add_flag("--mirror", label->mirror,
+                    "Also label every image flipped left-right (a second, mirrored sample per image)");
   command->add_flag("--mat", label->mat, "300W-3D / AFLW2000-3D .mat labels (pt3d_68): the 3D fit variant");
   command->add_option("--overlay", label->overlay, "Write an overlay per image and contact_sheet.jpg into this folder");
   command->add_option("--sheet", label->sheet, "Random faces on the overlay contact sheet");

@@ -20,6 +20,7 @@
 #include "gombf/model/model_file.h"
 #include "gombf/regression/cascade_trainer.h"
 #include "gombf/regression/tracker_file.h"
+#include "gombf/regression/training_views.h"
 
 namespace gombf::cli {
 
@@ -33,9 +34,22 @@ struct TrainArguments {
   double rotation_sigma_deg = CascadeOptions{}.rotation_sigma_deg,
          translation_sigma_cm = CascadeOptions{}.translation_sigma_cm,
          feature_radius = CascadeOptions{}.feature_radius, shrinkage = StageOptions{}.shrinkage;
+  double depth_sigma_fraction = CascadeOptions{}.translation_depth_sigma_fraction,
+         expression_start_pose_fraction = CascadeOptions{}.expression_start_pose_fraction;
+  int scale_copies = ScaledViewOptions{}.copies;
+  std::string train_eye_px = "40,100";
   uint64_t seed = 1;
-  bool resume = false;
+  bool resume = false, exclude_holdout = false, validation_holdout = false, no_scaled_views = false;
 };
+
+// The samples of `set` whose image is (or is not) in the fixed hold-out (io/training_set.h).
+TrainingSet HoldOutPart(const TrainingSet& set, bool held_out) {
+  TrainingSet part = set;
+  part.samples.clear();
+  for (const auto& sample : set.samples)
+    if (IsHeldOutImage(sample.image) == held_out) part.samples.push_back(sample);
+  return part;
+}
 
 std::string FormatNumber(double value) { return std::isfinite(value) ? fmt::format("{:.6g}", value) : ""; }
 
@@ -165,10 +179,39 @@ void RunTrain(const TrainArguments& args) {
   GOMBF_CHECK(training.model_fingerprint == model.Fingerprint(),
               "train: {} was labelled with face model {:016x}, but --model {} is {:016x}", args.data,
               training.model_fingerprint, args.model, model.Fingerprint());
+  GOMBF_CHECK(!(args.validation_holdout && !args.validation.empty()),
+              "train: give --validation FILE or --validation-holdout, not both");
+  std::optional<TrainingSet> validation;
+  if (!args.validation.empty()) validation = WithCommonPixelOrigin(ReadTrainingSet(args.validation));
+  if (args.validation_holdout) validation = HoldOutPart(training, true);
+  if (args.exclude_holdout || args.validation_holdout) {
+    const size_t before = training.samples.size();
+    training = HoldOutPart(training, false);
+    fmt::print("hold-out: {} of {} samples left out of training{}\n", before - training.samples.size(), before,
+               args.validation_holdout ? " (they are the validation set)" : "");
+  }
+  GOMBF_CHECK(training.samples.size() >= 2, "train: {} training samples left (at least 2 needed)", training.samples.size());
+  if (validation) {
+    GOMBF_CHECK(!validation->samples.empty(), "train: the validation set is empty");
+    if (validation->samples.front().pixel_origin != training.samples.front().pixel_origin)
+      for (auto& sample : validation->samples) sample = WithPixelOrigin(sample, training.samples.front().pixel_origin);
+  }
   if (args.max_images > 0 && static_cast<int>(training.samples.size()) > args.max_images)
     training.samples.resize(args.max_images);
-  std::optional<TrainingSet> validation;
-  if (!args.validation.empty()) validation = ReadTrainingSet(args.validation);
+  if (!args.no_scaled_views) {
+    ScaledViewOptions views;
+    views.copies = args.scale_copies;
+    const std::vector<double> range = ParsePositiveNumbers(args.train_eye_px, "train: --train-eye-px");
+    GOMBF_CHECK(range.size() == 2, "train: --train-eye-px wants MIN,MAX (got \"{}\")", args.train_eye_px);
+    views.min_eye_px = range[0];
+    views.max_eye_px = range[1];
+    views.seed = args.seed;
+    const size_t before = training.samples.size();
+    training = AddScaledViews(training, views);
+    fmt::print("scaled views: {} samples → {} (outer-eye distance {:g}–{:g} px, {} per sample)\n", before,
+               training.samples.size(), views.min_eye_px, views.max_eye_px,
+               views.copies == 0 ? "replacing each" : fmt::format("{} more", views.copies));
+  }
 
   CascadeOptions options;
   options.stage.kind = kind;
@@ -191,6 +234,8 @@ void RunTrain(const TrainArguments& args) {
   options.feature_radius = args.feature_radius;
   options.rotation_sigma_deg = args.rotation_sigma_deg;
   options.translation_sigma_cm = args.translation_sigma_cm;
+  options.translation_depth_sigma_fraction = args.depth_sigma_fraction;
+  options.expression_start_pose_fraction = args.expression_start_pose_fraction;
   const auto starts = SplitCommaList(args.starts);
   GOMBF_CHECK(starts.size() == 3, "train: --starts wants three counts E,R,T (got \"{}\")", args.starts);
   try {
@@ -283,6 +328,20 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   train->add_option("--starts", args->starts, "Starts per image: random expression, rotation, translation (E,R,T)");
   train->add_option("--rotation-sigma", args->rotation_sigma_deg, "σ of the rotation starts, degrees per Euler angle");
   train->add_option("--translation-sigma", args->translation_sigma_cm, "σ of the x/y translation starts, cm");
+  train->add_option("--depth-sigma", args->depth_sigma_fraction, "σ of the depth starts, a share of the depth");
+  train->add_option("--expression-start-pose", args->expression_start_pose_fraction,
+                    "Random-expression starts also get pose noise at this share of the σs (0: exact pose, the paper)");
+  train->add_flag("--exclude-holdout", args->exclude_holdout,
+                  "Leave the fixed hold-out faces (about one image in five, by file name) out of --data");
+  train->add_flag("--validation-holdout", args->validation_holdout,
+                  "Validate on the hold-out faces of --data (and train on the rest) instead of a --validation file");
+  train->add_option("--scale-copies", args->scale_copies,
+                    "Down-scaled views added per training image (0: each image replaced by one)")
+      ->capture_default_str();
+  train->add_option("--train-eye-px", args->train_eye_px,
+                    "MIN,MAX outer-eye distance of the down-scaled views, px (log-uniform; never enlarged)")
+      ->capture_default_str();
+  train->add_flag("--no-scaled-views", args->no_scaled_views, "Train on the images at their own size only");
   train->add_option("--feature-radius", args->feature_radius, "Feature sampling radius, outer-eye distances");
   train->add_option("--seed", args->seed, "Seed of every random choice (same seed: same file, any thread count)");
   train->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::NonNegativeNumber);

@@ -22,6 +22,17 @@ const std::array<int, kNumLandmarks>& MirroredLandmarkIndex() {
   return mirror;
 }
 
+Landmarks2D MirrorLandmarks(const Landmarks2D& landmarks, int image_width, double pixel_origin) {
+  const double flip = image_width - 1 + 2 * pixel_origin;
+  const auto& partner = MirroredLandmarkIndex();
+  Landmarks2D mirrored;
+  for (int i = 0; i < kNumLandmarks; ++i) {
+    mirrored(0, i) = flip - landmarks(0, partner[i]);
+    mirrored(1, i) = landmarks(1, partner[i]);
+  }
+  return mirrored;
+}
+
 std::span<const int> LandmarkIndices(LandmarkSubset subset) {
   static const std::vector<int> all = [] {
     std::vector<int> v(kNumLandmarks);

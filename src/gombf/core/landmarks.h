@@ -24,6 +24,9 @@ inline constexpr int kInnerMouthCornerRight = 64;  // point 65, left out of the 
 
 // Which point mirrors which under a left/right flip (iBUG order).
 const std::array<int, kNumLandmarks>& MirroredLandmarkIndex();
+// The landmarks of the image flipped left-right (width `image_width`, top-left pixel centre at
+// `pixel_origin`): x → (width − 1 + 2·origin) − x, and each point takes its mirror partner's place.
+Landmarks2D MirrorLandmarks(const Landmarks2D& landmarks, int image_width, double pixel_origin);
 
 enum class LandmarkSubset { k68, k66 };
 // Indices of the points the metric uses for a subset.

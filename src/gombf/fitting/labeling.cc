@@ -96,8 +96,21 @@ void CheckAnnotation(const Landmarks2D& landmarks, const cv::Mat& image) {
               high.y(), image.cols, image.rows);
 }
 
+// AFLW2000-3D's pt3d_68 (image x, y and depth) of the image flipped left-right.
+Landmarks3D MirrorPoints3D(const Landmarks3D& points, int image_width, double pixel_origin) {
+  const Landmarks2D mirrored_2d = MirrorLandmarks(points.topRows<2>(), image_width, pixel_origin);
+  const auto& partner = MirroredLandmarkIndex();
+  Landmarks3D mirrored;
+  for (int i = 0; i < kNumLandmarks; ++i) {
+    mirrored.col(i).head<2>() = mirrored_2d.col(i);
+    mirrored(2, i) = points(2, partner[i]);
+  }
+  return mirrored;
+}
+
 struct ItemResult {
   std::optional<TrainingSample> sample;
+  std::optional<TrainingSample> mirrored_sample;  // with LabelOptions::mirror
   std::string skip_reason;
   double fit_seconds = 0;
   bool annotated = false, face_found = false;
@@ -235,6 +248,31 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
       sample.landmarks_px = target;
       sample.fit_residual = fit.summary.residual_share;
       sample.source = source_name;
+      if (options.mirror) {
+        // The same face flipped left-right, in the same pixel convention: its camera is the mirrored one.
+        const double origin = sample.pixel_origin;
+        cv::Mat flipped;
+        cv::flip(image, flipped, 1);
+        const Landmarks2D mirrored_target = MirrorLandmarks(target, image.cols, origin);
+        PinholeCamera mirrored_camera = camera;
+        mirrored_camera.cx = (image.cols - 1 + 2 * origin) - camera.cx;
+        const LandmarkFit mirrored_fit = options.source == LabelSource::kMat
+                                             ? fitter.Fit3D(MirrorPoints3D(mat->pt3d_68, image.cols, origin),
+                                                            mirrored_target, mirrored_camera)
+                                             : fitter.Fit(mirrored_target, mirrored_camera);
+        TrainingSample mirrored = sample;
+        SetSampleCamera(mirrored_camera, mirrored);
+        mirrored.identity = mirrored_fit.identity;
+        mirrored.expression = mirrored_fit.motion.expression();
+        mirrored.rotation = mirrored_fit.motion.rotation();
+        mirrored.translation_cm = mirrored_fit.motion.translation_cm();
+        mirrored.displacement_px = mirrored_fit.motion.displacement_px();
+        mirrored.landmarks_px = mirrored_target;
+        mirrored.fit_residual = mirrored_fit.summary.residual_share;
+        mirrored.mirrored = true;
+        result.mirrored_sample = std::move(mirrored);
+        result.fit_seconds += mirrored_fit.summary.cpu_seconds;
+      }
       result.sample = std::move(sample);
       if (overlays) {
         cv::Mat overlay = DrawOverlay(image, model, wireframe, fit, target);
@@ -277,6 +315,7 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
       captions.push_back(fmt::format("{} {:.1f}%", items[i].image.stem().string(), 100 * result.sample->fit_residual));
     }
     report.set.samples.push_back(std::move(*result.sample));
+    if (result.mirrored_sample) report.set.samples.push_back(std::move(*result.mirrored_sample));
   }
   report.residual_share = Distribution::Of(residuals);
   report.fit_ms = Distribution::Of(times);

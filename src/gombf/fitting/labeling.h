@@ -38,6 +38,9 @@ struct LabelOptions {
   uint64_t seed = 1;                      // picks the contact-sheet faces
   bool progress = true;
   CameraSpec camera;                      // intrinsics; default: PinholeCamera::Default per image size
+  // Also label every image flipped left-right (a second sample with `mirrored` set, fitted to the
+  // mirrored annotation): twice the real training signal, and both head-turn directions alike.
+  bool mirror = false;
 
   void Validate() const;
 };
@@ -54,7 +57,8 @@ struct Distribution {
 };
 
 struct LabelReport {
-  TrainingSet set;                      // in listing order (independent of the thread count)
+  TrainingSet set;                      // in listing order (independent of the thread count); with
+                                        // mirror, each image's mirrored sample follows its own
   std::vector<SkippedImage> skipped;    // in listing order
   size_t images_considered = 0;
   Distribution residual_share;          // fit residual before D / outer-eye distance

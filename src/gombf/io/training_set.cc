@@ -86,6 +86,10 @@ void ValidateTrainingSet(const TrainingSet& set, const std::string& name) {
     CheckFinite(s.displacement_px.data(), s.displacement_px.size(), name, i, "displacement_px");
     CheckFinite(s.landmarks_px.data(), s.landmarks_px.size(), name, i, "landmarks_px");
     CheckFinite(s.fit_residual, name, i, "fit_residual");
+    GOMBF_CHECK(s.pixel_origin == 0 || s.pixel_origin == 1, "{}: sample {}: pixel origin {} (expected 0 or 1)", name, i,
+                s.pixel_origin);
+    GOMBF_CHECK(std::isfinite(s.image_scale) && s.image_scale > 0.01 && s.image_scale <= 16,
+                "{}: sample {}: image scale {} (expected 0.01..16)", name, i, s.image_scale);
   }
 }
 
@@ -126,6 +130,9 @@ std::vector<uint8_t> EncodeTrainingSet(const TrainingSet& set, const std::filesy
     PutDoubles(samples, s.landmarks_px.data(), s.landmarks_px.size());
     samples.Put<double>(s.fit_residual);
     samples.PutString(s.source);
+    samples.Put<double>(s.pixel_origin);
+    samples.Put<uint8_t>(s.mirrored ? 1 : 0);
+    samples.Put<double>(s.image_scale);
   }
   Container container{.magic = kTrainingSetMagic, .version = kTrainingSetVersion, .sections = {}};
   container.sections.push_back({kHeadTag, std::move(head.bytes())});
@@ -177,6 +184,17 @@ TrainingSet DecodeTrainingSet(std::span<const uint8_t> bytes, const std::filesys
     s.landmarks_px = GetFixed<Landmarks2D>(reader, name, i, "landmarks_px");
     s.fit_residual = reader.Get<double>();
     s.source = reader.GetString();
+    if (container.version >= 2) {
+      s.pixel_origin = reader.Get<double>();
+      const uint8_t mirrored = reader.Get<uint8_t>();
+      GOMBF_CHECK(mirrored <= 1, "{}: sample {}: corrupt mirror flag {}", name, i, mirrored);
+      s.mirrored = mirrored == 1;
+      s.image_scale = reader.Get<double>();
+    } else {
+      // Version 1 kept the labels' own convention without saying which: gombf label wrote .pts values
+      // (1-based), gombf synth its renderer's 0-based pixel centres.
+      s.pixel_origin = s.source.starts_with("synth") ? 0.0 : 1.0;
+    }
   }
   reader.ExpectEnd();
   ValidateTrainingSet(set, name);
@@ -189,6 +207,17 @@ void WriteTrainingSet(const std::filesystem::path& path, const TrainingSet& set)
   // Validate before writing: a NaN label would otherwise surface only when training reads the file.
   detail::ValidateTrainingSet(set, path.string());
   WriteFileAtomically(path, detail::EncodeTrainingSet(set, path.parent_path()));
+}
+
+TrainingSample WithPixelOrigin(const TrainingSample& sample, double pixel_origin) {
+  TrainingSample moved = sample;
+  const double shift = pixel_origin - sample.pixel_origin;
+  if (shift == 0) return moved;
+  moved.landmarks_px.array() += shift;
+  moved.cx += shift;
+  moved.cy += shift;
+  moved.pixel_origin = pixel_origin;
+  return moved;
 }
 
 TrainingSet ReadTrainingSet(const std::filesystem::path& path) {
@@ -223,7 +252,23 @@ TrainingSet ReadTrainingSets(const std::vector<std::filesystem::path>& paths) {
     all.samples.insert(all.samples.end(), std::make_move_iterator(next.samples.begin()),
                        std::make_move_iterator(next.samples.end()));
   }
-  return all;
+  return WithCommonPixelOrigin(std::move(all));
+}
+
+TrainingSet WithCommonPixelOrigin(TrainingSet set) {
+  size_t zero_based = 0;
+  for (const auto& sample : set.samples) zero_based += sample.pixel_origin == 0 ? 1 : 0;
+  const double origin = 2 * zero_based > set.samples.size() ? 0.0 : 1.0;
+  for (auto& sample : set.samples) sample = WithPixelOrigin(sample, origin);
+  return set;
+}
+
+bool IsHeldOutImage(const std::filesystem::path& image) {
+  const std::string name = image.filename().string();
+  // FNV-1a: stable across platforms and library versions (std::hash is not).
+  uint64_t hash = 0xcbf29ce484222325ull;
+  for (unsigned char c : name) hash = (hash ^ c) * 0x100000001b3ull;
+  return hash % 5 == 0;
 }
 
 }  // namespace gombf

@@ -62,12 +62,20 @@ void ExpectSameSets(const TrainingSet& a, const TrainingSet& b) {
     EXPECT_EQ(x.landmarks_px, y.landmarks_px);
     EXPECT_EQ(x.fit_residual, y.fit_residual);
     EXPECT_EQ(x.source, y.source);
+    EXPECT_EQ(x.pixel_origin, y.pixel_origin);
+    EXPECT_EQ(x.mirrored, y.mirrored);
+    EXPECT_EQ(x.image_scale, y.image_scale);
   }
 }
 
 TEST(TrainingSet, RoundTripIsExact) {
   const auto dir = testing::ScratchDir("training_set_round_trip");
-  const TrainingSet set = MakeSet(dir, 7);
+  TrainingSet set = MakeSet(dir, 7);
+  for (size_t i = 0; i < set.samples.size(); ++i) {
+    set.samples[i].pixel_origin = i % 2 ? 0.0 : 1.0;
+    set.samples[i].mirrored = i % 3 == 1;
+    set.samples[i].image_scale = i % 3 == 2 ? 0.375 : 1.0;
+  }
   const auto path = dir / "set.gds";
   WriteTrainingSet(path, set);
   ExpectSameSets(set, ReadTrainingSet(path));
@@ -150,6 +158,74 @@ TEST(TrainingSet, RejectsInconsistentSizes) {
   EXPECT_NE(expression.find("sample 2: expression has 2 coefficients but the set names 3 expressions"),
             std::string::npos)
       << expression;
+}
+
+// Moving a sample to another pixel origin shifts its 2D labels and principal point alike: the projected
+// model plus D still lands on the landmarks, and a round trip restores the sample.
+TEST(TrainingSet, PixelOriginShiftsLabelsAndPrincipalPoint) {
+  const TrainingSet set = MakeSet("/tmp", 1);
+  const TrainingSample& one_based = set.samples[0];
+  const TrainingSample zero_based = WithPixelOrigin(one_based, 0);
+  EXPECT_EQ(zero_based.pixel_origin, 0);
+  EXPECT_DOUBLE_EQ(zero_based.landmarks_px(0, 5), one_based.landmarks_px(0, 5) - 1);
+  EXPECT_DOUBLE_EQ(zero_based.cy, one_based.cy - 1);
+  EXPECT_EQ(zero_based.displacement_px, one_based.displacement_px);
+  EXPECT_EQ(zero_based.rotation, one_based.rotation);
+  const TrainingSample back = WithPixelOrigin(zero_based, 1);
+  EXPECT_LT((back.landmarks_px - one_based.landmarks_px).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+// Version 1 files did not store the origin: synthetic sources read as 0-based, the rest as .pts (1).
+TEST(TrainingSet, VersionOneOriginFollowsTheSource) {
+  const auto dir = testing::ScratchDir("training_set_v1_origin");
+  const TrainingSet set = MakeSet(dir, 4);
+  std::vector<uint8_t> bytes = detail::EncodeTrainingSet(set, dir);
+  Container container = DecodeContainer(bytes, kTrainingSetMagic, 1, kTrainingSetVersion, "v2");
+  // Version 1 records are version 2's without the three trailing fields (f64 origin, u8 mirrored, f64
+  // scale): copy each record up to them.
+  const std::vector<uint8_t> v2 = container.Section("SMPL", "v2").bytes;
+  std::vector<uint8_t> v1;
+  ByteReader reader(v2, "v2");
+  const auto position = [&] { return v2.size() - reader.Remaining(); };
+  for (size_t i = 0; i < set.samples.size(); ++i) {
+    const size_t start = position();
+    reader.Get<uint8_t>();
+    reader.GetString();
+    for (int k = 0; k < 3; ++k) reader.Get<double>();
+    reader.Get<int32_t>();
+    reader.Get<int32_t>();
+    for (int k = 0; k < 6; ++k) reader.GetVector<double>();
+    reader.Get<double>();
+    reader.GetString();
+    v1.insert(v1.end(), v2.begin() + start, v2.begin() + position());
+    reader.Get<double>();
+    reader.Get<uint8_t>();
+    reader.Get<double>();
+  }
+  EXPECT_EQ(reader.Remaining(), 0u);
+  for (auto& section : container.sections)
+    if (section.tag == "SMPL") section.bytes = v1;
+  container.version = 1;
+  const TrainingSet read = detail::DecodeTrainingSet(EncodeContainer(container), dir, "v1");
+  for (size_t i = 0; i < read.samples.size(); ++i)
+    EXPECT_EQ(read.samples[i].pixel_origin, read.samples[i].source.starts_with("synth") ? 0.0 : 1.0) << i;
+}
+
+TEST(TrainingSet, MixedOriginsMeetAtTheMajority) {
+  TrainingSet set = MakeSet("/tmp", 3);
+  set.samples[0].pixel_origin = 0;
+  const TrainingSet common = WithCommonPixelOrigin(set);
+  for (const auto& sample : common.samples) EXPECT_EQ(sample.pixel_origin, 1);
+  EXPECT_DOUBLE_EQ(common.samples[0].landmarks_px(1, 3), set.samples[0].landmarks_px(1, 3) + 1);
+  EXPECT_EQ(common.samples[1].landmarks_px, set.samples[1].landmarks_px);
+}
+
+// The hold-out is about a fifth of the images, decided by the file name alone.
+TEST(TrainingSet, HoldOutIsAFifthByFileName) {
+  int held = 0;
+  for (int i = 0; i < 2000; ++i) held += IsHeldOutImage(fmt::format("/data/faces/{}_{}.jpg", 1000 + 7 * i, i)) ? 1 : 0;
+  EXPECT_NEAR(held / 2000.0, 0.2, 0.03);
+  EXPECT_EQ(IsHeldOutImage("/a/b/123.jpg"), IsHeldOutImage("/elsewhere/123.jpg"));
 }
 
 TEST(TrainingSet, ReadTrainingSetsConcatenatesAndNamesTheMismatchingFile) {

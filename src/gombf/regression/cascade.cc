@@ -30,6 +30,9 @@ void CascadeOptions::Validate() const {
   GOMBF_CHECK(std::isfinite(translation_depth_sigma_fraction) && translation_depth_sigma_fraction >= 0 &&
                   translation_depth_sigma_fraction < 1,
               "cascade options: depth sigma fraction {} (expected 0..1)", translation_depth_sigma_fraction);
+  GOMBF_CHECK(std::isfinite(expression_start_pose_fraction) && expression_start_pose_fraction >= 0 &&
+                  expression_start_pose_fraction <= 2,
+              "cascade options: expression-start pose share {} (expected 0..2)", expression_start_pose_fraction);
   GOMBF_CHECK(threads >= 0, "cascade options: threads = {} (0 means all cores)", threads);
 }
 
@@ -54,6 +57,11 @@ void CascadeOptions::Serialize(ByteWriter& writer, uint32_t format_version) cons
   writer.Put<double>(translation_depth_sigma_fraction);
   writer.Put<uint64_t>(seed);
   if (format_version >= 2) writer.PutVector(stage.ridge_lambda_candidates);
+  if (format_version >= 3) {
+    writer.Put<uint8_t>(stage.global_refit ? 1 : 0);
+    writer.Put<uint8_t>(scale_free_targets ? 1 : 0);
+    writer.Put<double>(expression_start_pose_fraction);
+  }
 }
 
 CascadeOptions CascadeOptions::Deserialize(ByteReader& reader, uint32_t format_version) {
@@ -84,6 +92,15 @@ CascadeOptions CascadeOptions::Deserialize(ByteReader& reader, uint32_t format_v
     const uint64_t candidates = reader.Get<uint64_t>();
     GOMBF_CHECK(candidates <= 16, "{}: {} ridge λ candidates (at most 16)", reader.context(), candidates);
     for (uint64_t i = 0; i < candidates; ++i) options.stage.ridge_lambda_candidates.push_back(reader.Get<double>());
+  }
+  options.scale_free_targets = false;  // formats 1–2 regressed D in pixels and t_z in cm
+  options.expression_start_pose_fraction = 0;
+  if (format_version >= 3) {
+    const uint8_t refit = reader.Get<uint8_t>(), scale_free = reader.Get<uint8_t>();
+    GOMBF_CHECK(refit <= 1 && scale_free <= 1, "{}: corrupt flags {} {}", reader.context(), refit, scale_free);
+    options.stage.global_refit = refit == 1;
+    options.scale_free_targets = scale_free == 1;
+    options.expression_start_pose_fraction = reader.Get<double>();
   }
   try {
     options.Validate();
@@ -185,6 +202,47 @@ Landmarks2D CascadeRegressor::CurrentLandmarks(const PersonalizedLandmarkBasis& 
   return ProjectModelPoints(workspace.points_f.data(), basis, camera, motion_flat, workspace, selection);
 }
 
+namespace {
+// The face's scale for scale-free targets: pixels per cm at its depth, f / t_z (t_z kept away from 0 so
+// a degenerate state cannot divide by zero).
+constexpr double kMinDepthCm = 1.0;
+double PixelsPerCm(const PinholeCamera& camera, double depth_cm) {
+  return camera.focal_length_px / std::max(depth_cm, kMinDepthCm);
+}
+}  // namespace
+
+void CascadeRegressor::StageTarget(const Eigen::Ref<const Eigen::VectorXd>& truth,
+                                   const Eigen::Ref<const Eigen::VectorXd>& current, const PinholeCamera& camera,
+                                   float* target) const {
+  const MotionLayout motion_layout = layout();
+  for (Eigen::Index k = 0; k < truth.size(); ++k) target[k] = static_cast<float>(truth[k] - current[k]);
+  if (!options_.scale_free_targets) return;
+  const int depth = motion_layout.offset(Modality::kTranslation) + 2;
+  const double current_depth = std::max(current[depth], kMinDepthCm);
+  const double cm_per_pixel = 1.0 / PixelsPerCm(camera, current[depth]);
+  target[depth] = static_cast<float>((truth[depth] - current[depth]) / current_depth);
+  const int disp = motion_layout.offset(Modality::kDisplacement), length = motion_layout.length(Modality::kDisplacement);
+  for (int k = disp; k < disp + length; ++k) target[k] = static_cast<float>((truth[k] - current[k]) * cm_per_pixel);
+}
+
+void CascadeRegressor::AddStageOutput(const float* delta, const PinholeCamera& camera,
+                                      Eigen::Ref<Eigen::VectorXd> motion_flat) const {
+  const MotionLayout motion_layout = layout();
+  const int size = motion_layout.size();
+  if (!options_.scale_free_targets) {
+    for (int k = 0; k < size; ++k) motion_flat[k] += delta[k];
+    return;
+  }
+  const int depth = motion_layout.offset(Modality::kTranslation) + 2;
+  const int disp = motion_layout.offset(Modality::kDisplacement), length = motion_layout.length(Modality::kDisplacement);
+  // Both scales from the state before this stage, as StageTarget measured them.
+  const double pixels_per_cm = PixelsPerCm(camera, motion_flat[depth]);
+  const double current_depth = std::max(motion_flat[depth], kMinDepthCm);
+  for (int k = 0; k < disp; ++k) motion_flat[k] += k == depth ? delta[k] * current_depth : delta[k];
+  for (int k = disp; k < disp + length; ++k) motion_flat[k] += delta[k] * pixels_per_cm;
+  for (int k = disp + length; k < size; ++k) motion_flat[k] += delta[k];
+}
+
 void CascadeRegressor::ApplyStage(int stage, const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
                                   const PinholeCamera& camera, Eigen::VectorXd& motion_flat,
                                   Workspace& workspace) const {
@@ -195,7 +253,7 @@ void CascadeRegressor::ApplyStage(int stage, const cv::Mat& grey_image, const Pe
   s.features.Extract(grey_image, landmarks, workspace.pixels.data());
   workspace.delta.assign(motion_flat.size(), 0.f);
   s.regressor.PredictAdd(workspace.pixels.data(), workspace.delta.data());
-  for (Eigen::Index k = 0; k < motion_flat.size(); ++k) motion_flat[k] += workspace.delta[k];
+  AddStageOutput(workspace.delta.data(), camera, motion_flat);
 }
 
 MotionVector CascadeRegressor::Predict(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
@@ -248,7 +306,7 @@ void CascadeRegressor::RunStartsStageByStage(const cv::Mat& grey_image, const Pe
     stage.regressor.PredictAddBatch(workspace.batch_pixels.data(), count, workspace.batch_delta.data(),
                                     workspace.scratch);
     for (int k = 0; k < count; ++k)
-      for (int p = 0; p < P; ++p) results(p, begin + k) += workspace.batch_delta[static_cast<size_t>(k) * P + p];
+      AddStageOutput(workspace.batch_delta.data() + static_cast<size_t>(k) * P, camera, results.col(begin + k));
   }
   if (final_landmarks) {
     BatchModelPoints(results, begin, end, workspace);

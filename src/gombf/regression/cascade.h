@@ -46,6 +46,14 @@ struct CascadeOptions {
   // N(0, translation_depth_sigma_fraction · t_z), i.e. a relative change of the face's image scale.
   double translation_sigma_cm = 1.0;
   double translation_depth_sigma_fraction = 0.05;
+  // The random-expression starts also get pose noise (rotation, translation, depth) at this share of the
+  // σs above (tracker format 3; 0 in older files: exact pose, the paper). At run time the pose of a
+  // frame's start is never exact, so the ferns that refine expression learn to do it under pose error.
+  double expression_start_pose_fraction = 0.5;
+  // Targets in the face's own scale (tracker format 3): a stage predicts D in cm at the face's depth
+  // (pixels × t_z / f) and t_z as a relative change (Δt_z / t_z), so what a fern leaf learnt on a face
+  // 115 px wide applies unchanged to one 60 px wide. False: D in pixels and t_z in cm (formats 1–2).
+  bool scale_free_targets = true;
   uint64_t seed = 1;
   int threads = 0;           // 0: all cores; results do not depend on it
   void Validate() const;     // fails naming the bad option
@@ -53,7 +61,8 @@ struct CascadeOptions {
   int starts_per_image() const {
     return random_expression_starts + random_rotation_starts + random_translation_starts;
   }
-  // `format_version`: the .gmbf version being written / read (version 1 has no λ candidates).
+  // `format_version`: the .gmbf version being written / read (version 1 has no λ candidates; version 3
+  // added global_refit and scale_free_targets, which read as true and false from older files).
   void Serialize(ByteWriter& writer, uint32_t format_version) const;
   static CascadeOptions Deserialize(ByteReader& reader, uint32_t format_version);
 };
@@ -134,6 +143,15 @@ class CascadeRegressor {
                            LandmarkSelection* selection, Workspace* workspace = nullptr,
                            std::vector<MotionVector>* results_per_start = nullptr, int threads = 1,
                            std::vector<Landmarks2D>* landmarks_per_start = nullptr) const;
+
+  // A stage's regression target for a pair at `current` with truth `truth` (P values): P̂ − P, with
+  // D and t_z in the face's scale when options().scale_free_targets. For θ this is the difference of
+  // the Euler angles (not the relative rotation): starts are within a few σ_θ of the truth, far from
+  // the Euler singularity at ±90° pitch, where the two agree to first order.
+  void StageTarget(const Eigen::Ref<const Eigen::VectorXd>& truth, const Eigen::Ref<const Eigen::VectorXd>& current,
+                   const PinholeCamera& camera, float* target) const;
+  // Adds a stage's output (P floats, as StageTarget encodes it) to `motion_flat`.
+  void AddStageOutput(const float* delta, const PinholeCamera& camera, Eigen::Ref<Eigen::VectorXd> motion_flat) const;
 
   // Applies stage `stage` once in place: the building block of Predict, also used by the trainer.
   void ApplyStage(int stage, const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,

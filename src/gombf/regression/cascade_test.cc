@@ -247,28 +247,87 @@ TEST(Cascade, ChoosesTheRidgeLambdaOfEveryStageOnTheValidationPairs) {
 }
 
 TEST(TrackerFile, ReadsVersionOneFiles) {
-  // A version 1 file is a version 2 file without the λ candidates (OPTS) and the stages' λ (TRST).
+  // A version 1 file is a version 3 file without the λ candidates and the v3 flags (OPTS: u8 re-fit,
+  // u8 scale-free targets, f64 expression-start pose share) and without the stages' λ and the pixel
+  // origin (TRST).
   const Tracker& tracker = GombfTracker().tracker;
   const std::vector<uint8_t> bytes = EncodeTrackerFile(tracker);
-  Container container = DecodeContainer(bytes, kTrackerMagic, kTrackerVersion, kTrackerVersion, "v2.gmbf");
+  Container container = DecodeContainer(bytes, kTrackerMagic, kTrackerVersion, kTrackerVersion, "v3.gmbf");
   container.version = 1;
   for (ContainerSection& section : container.sections) {
-    if (section.tag == "OPTS") section.bytes.resize(section.bytes.size() - 8);  // the empty candidate list
+    if (section.tag == "OPTS") section.bytes.resize(section.bytes.size() - 8 - 10);
     if (section.tag == "TRST")
-      section.bytes.resize(section.bytes.size() - 8 - 8 * tracker.training.stage_ridge_lambdas.size());
+      section.bytes.resize(section.bytes.size() - 8 - 8 * tracker.training.stage_ridge_lambdas.size() - 8);
   }
   const Tracker old = DecodeTrackerFile(EncodeContainer(container), "v1.gmbf");
   EXPECT_TRUE(old.cascade.options().stage.ridge_lambda_candidates.empty());
   EXPECT_EQ(old.training.stage_ridge_lambdas,
             std::vector<double>(tracker.cascade.num_stages(), tracker.cascade.options().stage.ridge_lambda));
-  // Re-written, it is the version 2 file again, byte for byte.
-  EXPECT_EQ(EncodeTrackerFile(old), bytes);
-  container.version = 3;
+  // What older formats could not say reads as what they did: re-fitted, pixel targets, exact-pose
+  // expression starts, .pts pixel origin.
+  EXPECT_TRUE(old.cascade.options().stage.global_refit);
+  EXPECT_FALSE(old.cascade.options().scale_free_targets);
+  EXPECT_EQ(old.cascade.options().expression_start_pose_fraction, 0.0);
+  EXPECT_EQ(old.training.pixel_origin, 1.0);
+  // Re-written and read again, it keeps those meanings (now stored explicitly).
+  const Tracker again = DecodeTrackerFile(EncodeTrackerFile(old), "rewritten.gmbf");
+  EXPECT_FALSE(again.cascade.options().scale_free_targets);
+  EXPECT_EQ(again.training.stage_ridge_lambdas, old.training.stage_ridge_lambdas);
+  container.version = kTrackerVersion + 1;
   try {
     DecodeTrackerFile(EncodeContainer(container), "future.gmbf");
-    FAIL() << "accepted version 3";
+    FAIL() << "accepted a future version";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("future.gmbf"), std::string::npos) << e.what();
+  }
+}
+
+// Every option that changes what training produces survives a save and load (issue: global_refit was
+// not stored before format 3).
+TEST(TrackerFile, EveryCascadeOptionRoundTrips) {
+  CascadeOptions options;
+  options.stage.kind = RegressorKind::kGombf;
+  options.stage.ferns_per_modality = 7;
+  options.stage.ferns = 33;
+  options.stage.depth = 4;
+  options.stage.shrinkage = 123.5;
+  options.stage.ridge_lambda = 2.5;
+  options.stage.global_refit = false;
+  options.stage.leaf_precision = LeafPrecision::kInt8;
+  options.stages = 7;
+  options.num_features = 321;
+  options.feature_radius = 0.3;
+  options.random_expression_starts = 11;
+  options.random_rotation_starts = 5;
+  options.random_translation_starts = 6;
+  options.rotation_sigma_deg = 7.5;
+  options.translation_sigma_cm = 1.75;
+  options.translation_depth_sigma_fraction = 0.07;
+  options.expression_start_pose_fraction = 0.25;
+  options.scale_free_targets = false;
+  options.seed = 99;
+  ByteWriter writer;
+  options.Serialize(writer, kTrackerVersion);
+  ByteReader reader(writer.bytes(), "options");
+  const CascadeOptions read = CascadeOptions::Deserialize(reader, kTrackerVersion);
+  reader.ExpectEnd();
+  ByteWriter again;
+  read.Serialize(again, kTrackerVersion);
+  EXPECT_EQ(again.bytes(), writer.bytes());
+  EXPECT_FALSE(read.stage.global_refit);
+  EXPECT_FALSE(read.scale_free_targets);
+  EXPECT_EQ(read.expression_start_pose_fraction, 0.25);
+  EXPECT_EQ(read.stage.leaf_precision, LeafPrecision::kInt8);
+  EXPECT_EQ(read.translation_depth_sigma_fraction, 0.07);
+  EXPECT_EQ(read.seed, 99u);
+  // Each flag on its own changes the bytes (so --resume sees a change of it).
+  for (int flag = 0; flag < 2; ++flag) {
+    CascadeOptions changed = options;
+    if (flag == 0) changed.stage.global_refit = true;
+    else changed.scale_free_targets = true;
+    ByteWriter other;
+    changed.Serialize(other, kTrackerVersion);
+    EXPECT_NE(other.bytes(), writer.bytes()) << flag;
   }
 }
 

@@ -18,6 +18,7 @@
 #include "gombf/core/random.h"
 #include "gombf/model/landmark_basis.h"
 #include "gombf/regression/training_pairs.h"
+#include "gombf/regression/training_views.h"
 
 namespace gombf {
 
@@ -139,18 +140,19 @@ void ApplyStageToPairs(const CascadeRegressor& cascade, int stage, PairSet& pair
 
 // Adds a stage's prediction from a pair's pixels at this stage to its motion: CascadeRegressor::ApplyStage
 // without the extraction, for pixels the trainer already has (the same floats added in the same order).
-void AddStagePrediction(const StageRegressor& stage, const uint8_t* pixels, Eigen::VectorXd& current,
-                        CascadeRegressor::Workspace& workspace) {
+void AddStagePrediction(const CascadeRegressor& cascade, const StageRegressor& stage, const uint8_t* pixels,
+                        const PinholeCamera& camera, Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
   workspace.delta.assign(current.size(), 0.f);
   stage.PredictAdd(pixels, workspace.delta.data());
-  for (Eigen::Index p = 0; p < current.size(); ++p) current[p] += workspace.delta[p];
+  cascade.AddStageOutput(workspace.delta.data(), camera, current);
 }
 
 // Moves every pair on by the stage just trained, from the pixels its training extracted (equal to
 // ApplyStageToPairs, which re-extracts them; --resume replays that way and must give the same bytes).
-void AdvancePairs(const StageRegressor& stage, const FeatureMatrix& pixels, PairSet& pairs, int threads) {
-  ForEachPair(pairs, threads, [&](int k, int, Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
-    AddStagePrediction(stage, pixels.row(k), current, workspace);
+void AdvancePairs(const CascadeRegressor& cascade, const StageRegressor& stage, const FeatureMatrix& pixels,
+                  PairSet& pairs, int threads) {
+  ForEachPair(pairs, threads, [&](int k, int image, Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
+    AddStagePrediction(cascade, stage, pixels.row(k), pairs.cameras[image], current, workspace);
     pairs.starts.motion.col(k) = current;
   });
 }
@@ -161,7 +163,7 @@ double MeanLandmarkErrorAfterStage(const CascadeRegressor& cascade, const StageR
                                    const FeatureMatrix& pixels, const PairSet& pairs, int threads) {
   std::vector<double> errors(pairs.starts.size());
   ForEachPair(pairs, threads, [&](int k, int image, Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
-    AddStagePrediction(stage, pixels.row(k), current, workspace);
+    AddStagePrediction(cascade, stage, pixels.row(k), pairs.cameras[image], current, workspace);
     errors[k] = PairLandmarkError(cascade, pairs, image, current, workspace);
   });
   return Mean(errors);
@@ -179,7 +181,7 @@ void ExtractStageProblem(const CascadeRegressor& cascade, const ShapeIndexedFeat
     const Landmarks2D landmarks = cascade.CurrentLandmarks(pairs.bases[image], pairs.cameras[image], current, workspace);
     features.Extract(pairs.images->grey[image], landmarks, pixels.row(k));
     float target[kMaxStageOutputs];
-    StageTarget(pairs.truth.col(image), current, target);
+    cascade.StageTarget(pairs.truth.col(image), current, pairs.cameras[image], target);
     for (int p = 0; p < P; ++p) targets(k, p) = target[p];
     if (progress && (k & 255) == 0) progress->Advance(std::min(256, n - k));
   });
@@ -198,6 +200,7 @@ LabelledImages LoadGreyImages(const TrainingSet& set, bool show_progress) {
   for (size_t i = 0; i < set.samples.size(); ++i) {
     const TrainingSample& sample = set.samples[i];
     cv::Mat grey = cv::imread(sample.image.string(), cv::IMREAD_GRAYSCALE);
+    if (!grey.empty()) grey = SampleView(grey, sample);
     if (grey.empty()) {
       failures[i] = fmt::format("cannot read image {}", sample.image.string());
     } else if ((sample.width > 0 && grey.cols != sample.width) || (sample.height > 0 && grey.rows != sample.height)) {
@@ -227,6 +230,14 @@ uint64_t TrainingDataFingerprint(const TrainingSet& set) {
     w.PutMatrix(sample.translation_cm);
     w.PutMatrix(sample.displacement_px);
     w.PutMatrix(sample.landmarks_px);
+    // Views other than the file itself (format 2 of .gds); absent for plain samples, so fingerprints of
+    // older data stay what they were.
+    if (sample.mirrored || sample.image_scale != 1) {
+      w.Put<uint8_t>(sample.mirrored ? 1 : 0);
+      w.Put(sample.image_scale);
+      w.Put<int32_t>(sample.width);
+      w.Put<int32_t>(sample.height);
+    }
   }
   return Fingerprint64(w.bytes());
 }
@@ -257,6 +268,18 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
   const int m = model.num_expressions();
   const MotionLayout layout{m};
   const LandmarkBasis basis(model);
+  // One pixel convention for every pair (ReadTrainingSets brings mixed sets to one); the tracker's
+  // landmarks are then in it.
+  const double pixel_origin = set.samples.front().pixel_origin;
+  for (size_t i = 0; i < set.samples.size(); ++i)
+    GOMBF_CHECK(set.samples[i].pixel_origin == pixel_origin,
+                "cascade training: sample {} ({}) has pixel origin {}, sample 0 has {} (use WithCommonPixelOrigin)", i,
+                set.samples[i].image.string(), set.samples[i].pixel_origin, pixel_origin);
+  if (validation)
+    for (const auto& sample : validation->set->samples)
+      GOMBF_CHECK(sample.pixel_origin == pixel_origin,
+                  "cascade training: validation sample {} has pixel origin {}, the training set {}", sample.image.string(),
+                  sample.pixel_origin, pixel_origin);
 
   Tracker tracker;
   tracker.model_fingerprint = model_fingerprint;
@@ -266,6 +289,7 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
   tracker.training.training_data_fingerprint = TrainingDataFingerprint(set);
   tracker.training.training_images = static_cast<int>(set.samples.size());
   tracker.training.data_files = trainer_options.data_files;
+  tracker.training.pixel_origin = pixel_origin;
 
   if (resume) {
     CheckTrackerMatchesModel(*resume, model, "the checkpoint");
@@ -357,9 +381,9 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
     tracker.cascade.AddStage(std::move(stage));
     start = std::chrono::steady_clock::now();
     const StageRegressor& trained = tracker.cascade.stages().back().regressor;
-    AdvancePairs(trained, pixels, train_pairs, threads);
+    AdvancePairs(tracker.cascade, trained, pixels, train_pairs, threads);
     pixels = FeatureMatrix();
-    if (validation_pairs) AdvancePairs(trained, validation_pixels, *validation_pairs, threads);
+    if (validation_pairs) AdvancePairs(tracker.cascade, trained, validation_pixels, *validation_pairs, threads);
     log.seconds_apply = SecondsSince(start);
     if (!trainer_options.checkpoint.empty()) WriteTrackerFile(trainer_options.checkpoint, tracker);
     report(log);

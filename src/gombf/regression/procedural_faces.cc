@@ -188,6 +188,7 @@ ProceduralSet MakeProceduralSet(const FaceModel& model, int count, uint64_t seed
     LandmarkSelection selection{};
     sample.landmarks_px = ProjectLandmarks(personal, motion, camera, &selection, true);
     sample.source = source;
+    sample.pixel_origin = 0;  // the renderer's 0-based pixel centres
     sample.image = fmt::format("{}_{:05d}.png", source, i);
     result.grey.push_back(DrawProceduralFace(sample.landmarks_px, width, height, SeedForItem(seed, 0x9f0d, i)));
     result.set.samples.push_back(std::move(sample));

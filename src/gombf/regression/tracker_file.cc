@@ -71,6 +71,7 @@ std::vector<uint8_t> EncodeTrackerFile(const Tracker& tracker) {
                 "tracker: {} stage λ values for {} stages", tracker.training.stage_ridge_lambdas.size(),
                 cascade.num_stages());
     w.PutVector(tracker.training.stage_ridge_lambdas);
+    w.Put<double>(tracker.training.pixel_origin);
     container.sections.push_back(MakeSection("TRST", std::move(w)));
   }
   return EncodeContainer(container);
@@ -159,6 +160,11 @@ Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& nam
     } else {
       const bool refit = options.stage.kind == RegressorKind::kGombf && options.stage.global_refit;
       tracker.training.stage_ridge_lambdas.assign(stages, refit ? options.stage.ridge_lambda : 0.0);
+    }
+    if (container.version >= 3) {
+      tracker.training.pixel_origin = r.Get<double>();
+      GOMBF_CHECK(tracker.training.pixel_origin == 0 || tracker.training.pixel_origin == 1,
+                  "{} section TRST: pixel origin {} (expected 0 or 1)", name, tracker.training.pixel_origin);
     }
     r.ExpectEnd();
   }

@@ -1,5 +1,5 @@
 // The .gmbf tracker file: a trained cascade plus what the tracker needs at run time, in a gombf
-// container (core/binary_file.h), magic "GOMBFTRK", version 1. A file written after every training
+// container (core/binary_file.h), magic "GOMBFTRK", version 3. A file written after every training
 // stage is also the checkpoint that `gombf train --resume` continues from.
 //
 // Sections (in this order; every section must be present):
@@ -28,7 +28,10 @@ namespace gombf {
 inline constexpr char kTrackerMagic[] = "GOMBFTRK";
 // Version 2 added the ridge λ candidates (OPTS) and the λ of every stage (TRST); version 1 files are
 // still read (no candidates; every stage used the options' λ).
-inline constexpr uint32_t kTrackerVersion = 2;
+// Version 3 added CascadeOptions' global_refit and scale_free_targets (OPTS) and the labels' pixel
+// origin (TRST); older files read as "re-fitted" (the only kind they could hold when written with the
+// re-fit), pixel targets, and origin 1.
+inline constexpr uint32_t kTrackerVersion = 3;
 inline constexpr uint32_t kOldestTrackerVersion = 1;
 
 // What `--resume` needs beyond the stages: the pairs are re-generated from the options' seed and the
@@ -41,6 +44,9 @@ struct TrackerTrainingState {
   // Per trained stage, the relative ridge λ its global step used (chosen on validation data when the
   // options give candidates); 0 for ESR and stages without the global step.
   std::vector<double> stage_ridge_lambdas;
+  // The pixel origin of the training labels (io/training_set.h): the tracker's landmarks are in this
+  // convention (1: iBUG .pts, the top-left pixel centre at (1, 1); 0: gombf's synthetic labels).
+  double pixel_origin = 1;
 };
 
 struct Tracker {

@@ -60,6 +60,13 @@ TrainingStarts MakeTrainingStarts(const TrainingSet& set, const Eigen::MatrixXd&
         int other = UniformInt(rng, 0, pool_size - (pool_is_set ? 2 : 1));
         if (pool_is_set && other >= i) ++other;  // never the image's own δ
         start.expression() = expression_pool.col(other);
+        if (options.expression_start_pose_fraction > 0) {
+          const double share = options.expression_start_pose_fraction;
+          for (int k = 0; k < 3; ++k) start.rotation()[k] += share * sigma_theta * StandardNormal(rng);
+          for (int k = 0; k < 2; ++k) start.translation_cm()[k] += share * options.translation_sigma_cm * StandardNormal(rng);
+          start.translation_cm()[2] +=
+              share * options.translation_depth_sigma_fraction * truth.translation_cm()[2] * StandardNormal(rng);
+        }
       } else if (j < options.random_expression_starts + options.random_rotation_starts) {
         kind = StartKind::kRandomRotation;
         for (int k = 0; k < 3; ++k) start.rotation()[k] += sigma_theta * StandardNormal(rng);
@@ -77,8 +84,5 @@ TrainingStarts MakeTrainingStarts(const TrainingSet& set, const Eigen::MatrixXd&
   return starts;
 }
 
-void StageTarget(const Eigen::Ref<const Eigen::VectorXd>& truth, const Eigen::Ref<const Eigen::VectorXd>& current, float* target) {
-  for (Eigen::Index k = 0; k < truth.size(); ++k) target[k] = static_cast<float>(truth[k] - current[k]);
-}
 
 }  // namespace gombf

@@ -1,6 +1,7 @@
 // Guess-truth training pairs (paper IV.C.1): for every labelled image, starts that simulate the motion
 // between two video frames. Each start perturbs one part of the truth P̂ and sets D = 0:
-//   random expression   δ⁰ = δ̂ of another, randomly chosen training image    (30 per image)
+//   random expression   δ⁰ = δ̂ of another, randomly chosen training image    (30 per image), with
+//                       pose noise at CascadeOptions::expression_start_pose_fraction of the σs below
 //   random rotation     θ⁰ = θ̂ + N(0, σ_θ) per Euler angle                    (8 per image)
 //   random translation  t⁰ = t̂ + (N(0, σ_t), N(0, σ_t), N(0, f_z·t̂_z))        (8 per image)
 // Every start has its own random stream (SeedForItem(seed, stream, image·starts + j)), so the pairs do
@@ -40,11 +41,5 @@ TrainingStarts MakeTrainingStarts(const TrainingSet& set, const Eigen::MatrixXd&
 
 // Every training δ as one column (the tracker file's training expression set).
 Eigen::MatrixXd ExpressionPool(const TrainingSet& set);
-
-// The regression target of a stage: the increment still missing, ΔP̂ = P̂ − P. For θ this is the
-// difference of the Euler angles (not the relative rotation): starts are within a few σ_θ of the truth,
-// far from the Euler singularity at ±90° pitch, where the two agree to first order, and the cascade
-// adds its ΔP to the angles the same way at run time.
-void StageTarget(const Eigen::Ref<const Eigen::VectorXd>& truth, const Eigen::Ref<const Eigen::VectorXd>& current, float* target);
 
 }  // namespace gombf

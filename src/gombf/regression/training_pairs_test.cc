@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "gombf/core/random.h"
 #include "gombf/regression/procedural_faces.h"
 
 namespace gombf {
@@ -15,6 +16,7 @@ TEST(TrainingPairs, StartsPerturbOnePartEachAndAreSeeded) {
   CascadeOptions options;
   options.rotation_sigma_deg = 6;
   options.translation_sigma_cm = 1.5;
+  options.expression_start_pose_fraction = 0;  // the paper's starts: one part perturbed each
   const Eigen::MatrixXd pool = ExpressionPool(data.set);
   const TrainingStarts starts = MakeTrainingStarts(data.set, pool, true, options, 1);
   ASSERT_EQ(starts.size(), 20 * 46);
@@ -63,15 +65,86 @@ TEST(TrainingPairs, StartsPerturbOnePartEachAndAreSeeded) {
   EXPECT_NE(MakeTrainingStarts(data.set, pool, true, options, 1).motion, starts.motion);
 }
 
+// With expression_start_pose_fraction the random-expression starts carry pose noise at that share of the σs.
+TEST(TrainingPairs, ExpressionStartsCarryScaledPoseNoise) {
+  const FaceModel model = ProceduralFaceModel();
+  const ProceduralSet data = MakeProceduralSet(model, 40, 3, 96, 96);
+  CascadeOptions options;
+  options.rotation_sigma_deg = 6;
+  options.translation_sigma_cm = 1.5;
+  options.expression_start_pose_fraction = 0.5;
+  const Eigen::MatrixXd pool = ExpressionPool(data.set);
+  const TrainingStarts starts = MakeTrainingStarts(data.set, pool, true, options, 1);
+  double rotation_sq = 0, translation_sq = 0;
+  int count = 0;
+  for (int n = 0; n < starts.size(); ++n) {
+    if (starts.kind[n] != StartKind::kRandomExpression) continue;
+    const MotionVector truth = TruthMotion(data.set.samples[starts.image[n]]);
+    const MotionVector start(model.num_expressions(), starts.motion.col(n));
+    rotation_sq += (start.rotation() - truth.rotation()).squaredNorm();
+    translation_sq += (start.translation_cm() - truth.translation_cm()).head<2>().squaredNorm();
+    ++count;
+  }
+  ASSERT_EQ(count, 40 * 30);
+  EXPECT_NEAR(Degrees(std::sqrt(rotation_sq / (3 * count))), 3.0, 0.3);
+  EXPECT_NEAR(std::sqrt(translation_sq / (2 * count)), 0.75, 0.08);
+}
+
+// The target a stage learns, added back as a stage output, lands exactly on the truth, in both encodings.
 TEST(TrainingPairs, TargetIsTheRemainingIncrement) {
-  Eigen::VectorXd truth(3), current(3);
-  truth << 1, 2, 3;
-  current << 0.5, 2.5, 3;
-  float target[3];
-  StageTarget(truth, current, target);
-  EXPECT_FLOAT_EQ(target[0], 0.5f);
-  EXPECT_FLOAT_EQ(target[1], -0.5f);
-  EXPECT_FLOAT_EQ(target[2], 0.f);
+  const int m = 3;
+  const MotionLayout layout{m};
+  Rng rng(5);
+  Eigen::VectorXd truth(layout.size()), current(layout.size());
+  for (int k = 0; k < layout.size(); ++k) {
+    truth[k] = StandardNormal(rng);
+    current[k] = StandardNormal(rng);
+  }
+  const int depth = layout.offset(Modality::kTranslation) + 2;
+  truth[depth] = 60;
+  current[depth] = 55;
+  const PinholeCamera camera = PinholeCamera::Default(640, 480);
+  for (bool scale_free : {false, true}) {
+    CascadeOptions options;
+    options.scale_free_targets = scale_free;
+    const CascadeRegressor cascade(options, FeatureReference{}, m);
+    std::vector<float> target(layout.size());
+    cascade.StageTarget(truth, current, camera, target.data());
+    if (!scale_free) {
+      for (int k = 0; k < layout.size(); ++k) EXPECT_FLOAT_EQ(target[k], static_cast<float>(truth[k] - current[k]));
+    } else {
+      EXPECT_NEAR(target[depth], 5.0 / 55.0, 1e-6);  // relative depth change
+      const int d = layout.offset(Modality::kDisplacement);
+      EXPECT_NEAR(target[d], (truth[d] - current[d]) * 55.0 / camera.focal_length_px, 1e-6);  // px → cm at the face
+    }
+    Eigen::VectorXd moved = current;
+    cascade.AddStageOutput(target.data(), camera, moved);
+    EXPECT_LT((moved - truth).cwiseAbs().maxCoeff(), 1e-5) << "scale_free " << scale_free;
+  }
+}
+
+// Scale-free targets do not depend on the face's image size: the same face twice as far away (half the
+// pixels) with D halved in pixels has the same D and relative-depth targets.
+TEST(TrainingPairs, ScaleFreeTargetsIgnoreTheFaceSize) {
+  const int m = 2;
+  const MotionLayout layout{m};
+  CascadeOptions options;
+  const CascadeRegressor cascade(options, FeatureReference{}, m);
+  const PinholeCamera camera = PinholeCamera::Default(640, 480);
+  const int depth = layout.offset(Modality::kTranslation) + 2, d = layout.offset(Modality::kDisplacement);
+  Eigen::VectorXd truth = Eigen::VectorXd::Zero(layout.size()), current = truth;
+  truth[depth] = 52;
+  current[depth] = 50;
+  truth[d] = 4;  // px
+  Eigen::VectorXd far_truth = truth, far_current = current;
+  far_truth[depth] *= 2;
+  far_current[depth] *= 2;
+  far_truth[d] /= 2;
+  std::vector<float> near_target(layout.size()), far_target(layout.size());
+  cascade.StageTarget(truth, current, camera, near_target.data());
+  cascade.StageTarget(far_truth, far_current, camera, far_target.data());
+  EXPECT_FLOAT_EQ(near_target[depth], far_target[depth]);
+  EXPECT_FLOAT_EQ(near_target[d], far_target[d]);
 }
 
 }  // namespace

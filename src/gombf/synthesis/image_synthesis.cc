@@ -269,6 +269,7 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
                                            state.translation_cm, camera);
       sample.fit_residual = 0;
       sample.source = source_tag;
+      sample.pixel_origin = 0;  // the renderer's 0-based pixel centres
       done[i] = 1;
       if (progress) progress->Advance();
     } catch (const std::exception& e) {

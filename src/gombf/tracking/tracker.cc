@@ -4,9 +4,12 @@
 #include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 
 #include "gombf/core/error.h"
+#include "gombf/core/landmarks.h"
 
 namespace gombf {
 
@@ -16,6 +19,36 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
 }
 }  // namespace
 
+MotionVector MeanOfAgreeingStarts(const std::vector<MotionVector>& results, const std::vector<Landmarks2D>& landmarks,
+                                  double outlier_distance) {
+  GOMBF_CHECK(!results.empty() && results.size() == landmarks.size(), "tracker: {} start results for {} landmark sets",
+              results.size(), landmarks.size());
+  const int count = static_cast<int>(results.size());
+  // The coordinate-wise median shape: robust to a minority of starts that went astray.
+  Landmarks2D median;
+  std::vector<double> values(count);
+  for (int i = 0; i < kNumLandmarks; ++i)
+    for (int c = 0; c < 2; ++c) {
+      for (int k = 0; k < count; ++k) values[k] = landmarks[k](c, i);
+      std::nth_element(values.begin(), values.begin() + count / 2, values.end());
+      median(c, i) = values[count / 2];
+    }
+  const double eye = std::max(OuterEyeCornerDistance(median), 1e-6);
+  std::vector<double> distance(count);
+  for (int k = 0; k < count; ++k) distance[k] = (landmarks[k] - median).colwise().norm().mean() / eye;
+  values = distance;
+  std::nth_element(values.begin(), values.begin() + count / 2, values.end());
+  const double limit = std::max(outlier_distance, 3.0 * values[count / 2]);
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(results.front().flat().size());
+  int kept = 0;
+  for (int k = 0; k < count; ++k)
+    if (distance[k] <= limit) {
+      sum += results[k].flat();
+      ++kept;
+    }
+  return MotionVector(results.front().num_expressions(), sum / std::max(kept, 1));
+}
+
 void TrackerOptions::Validate() const {
   GOMBF_CHECK(starts >= 1 && starts <= 1000, "tracker: --starts must be in [1, 1000] (got {})", starts);
   GOMBF_CHECK(confidence_threshold >= 0 && confidence_threshold <= 1,
@@ -23,6 +56,10 @@ void TrackerOptions::Validate() const {
   GOMBF_CHECK(redetect_interval >= 1, "tracker: re-detection interval must be >= 1 frame (got {})", redetect_interval);
   GOMBF_CHECK(identity_frames >= 1, "tracker: identity frames must be >= 1 (got {})", identity_frames);
   GOMBF_CHECK(threads >= 0, "tracker: threads must be >= 0 (0: all cores; got {})", threads);
+  GOMBF_CHECK(std::isfinite(velocity_damping) && velocity_damping >= 0 && velocity_damping <= 1,
+              "tracker: velocity damping must be in [0, 1] (got {})", velocity_damping);
+  GOMBF_CHECK(std::isfinite(outlier_start_distance) && outlier_start_distance > 0,
+              "tracker: outlier start distance must be > 0 outer-eye distances (got {})", outlier_start_distance);
   failure.Validate();
   camera.Validate();
 }
@@ -51,6 +88,18 @@ FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, con
 
 FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained,
                          NumberedFrameInitializer initializer, TrackerOptions options, const LandmarkFitter* fitter)
+    : FaceTracker(model, basis, trained,
+                  initializer ? HintedFrameInitializer(
+                                    [initializer = std::move(initializer)](
+                                        const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
+                                        const Eigen::VectorXd* identity, int64_t frame, const FaceSearchHint*) {
+                                      return initializer(bgr, grey, camera, identity, frame);
+                                    })
+                              : HintedFrameInitializer(),
+                  std::move(options), fitter) {}
+
+FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained,
+                         HintedFrameInitializer initializer, TrackerOptions options, const LandmarkFitter* fitter)
     : model_(model),
       basis_(basis),
       trained_(trained),
@@ -123,6 +172,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
       if (appearance_.learning() && track_length_ <= 2 * options_.failure.appearance_learning_frames) {
         ++summary_.false_starts;
         appearance_.Reset();
+        last_landmarks_.reset();  // the track may have followed something else: no hint from it
         if (identity_from_current_track_) {
           has_identity_ = false;
           identity_final_ = false;
@@ -183,17 +233,28 @@ void FaceTracker::Regress(const cv::Mat& grey, FrameResult& result) {
   s.starts.resize(count);
   s.results.resize(count);
   s.landmarks.resize(count);
+  // Constant velocity (damped) from the last two tracked frames: the face keeps moving between frames,
+  // and a start where it will be is closer than one where it was.
+  Eigen::Vector3d predicted_rotation = previous_.rotation(), predicted_translation = previous_.translation_cm();
+  if (has_velocity_ && options_.velocity_damping > 0) {
+    predicted_rotation += options_.velocity_damping * (previous_.rotation() - before_previous_rotation_);
+    predicted_translation += options_.velocity_damping * (previous_.translation_cm() - before_previous_translation_);
+  }
   for (int k = 0; k < count; ++k) {
     MotionVector& start = s.starts[k];
     start = previous_;
     start.expression() = neighbours_->expressions().col(s.nearest[k]);
     start.displacement_px().setZero();
+    if (!options_.spread_starts_over_pose || k % 2 == 0) {
+      start.rotation() = predicted_rotation;
+      start.translation_cm() = predicted_translation;
+    }
   }
   const int threads = static_cast<int>(s.workspaces.size());
-  // The cascade runs the starts (in parallel when threads > 1) and averages them in start order, so
-  // the mean does not depend on the thread count; each start's result feeds the spread score.
-  const MotionVector mean = cascade.PredictMany(grey, *person_, camera_, s.starts, nullptr, &s.workspaces[0],
-                                                &s.results, threads, &s.landmarks);
+  // The cascade runs the starts (in parallel when threads > 1); each start's result feeds the spread
+  // score, and the starts that agree are averaged in start order (the same for any thread count).
+  cascade.PredictMany(grey, *person_, camera_, s.starts, nullptr, &s.workspaces[0], &s.results, threads, &s.landmarks);
+  const MotionVector mean = MeanOfAgreeingStarts(s.results, s.landmarks, options_.outlier_start_distance);
   result.motion = mean;
   result.landmarks_px =
       cascade.CurrentLandmarks(*person_, camera_, mean.flat(), s.mean_workspace, &result.selection);
@@ -220,7 +281,10 @@ void FaceTracker::ScoreAppearance(const cv::Mat& grey, FrameResult& result) {
 bool FaceTracker::Initialise(const cv::Mat& image, const cv::Mat& grey, FrameResult& result) {
   ++summary_.detection_attempts;
   const cv::Mat bgr = image.channels() == 3 ? image : cv::Mat();
-  std::optional<Initialization> found = initializer_(bgr, grey, camera_, has_identity_ ? &identity_ : nullptr, result.frame_number);
+  std::optional<FaceSearchHint> hint;
+  if (last_landmarks_ && last_landmarks_->allFinite()) hint = FaceSearchHint::FromLandmarks(*last_landmarks_);
+  std::optional<Initialization> found = initializer_(bgr, grey, camera_, has_identity_ ? &identity_ : nullptr,
+                                                     result.frame_number, hint ? &*hint : nullptr);
   if (!found) {
     if (result.failure_reason.empty()) result.failure_reason = "no face found";
     return false;
@@ -259,9 +323,16 @@ bool FaceTracker::Initialise(const cv::Mat& image, const cv::Mat& grey, FrameRes
 }
 
 void FaceTracker::Accept(const cv::Mat& grey, FrameResult& result) {
+  // A velocity needs two tracked frames in a row; an initialisation starts from rest.
+  has_velocity_ = result.source == ResultOrigin::kTracked;
+  if (has_velocity_) {
+    before_previous_rotation_ = previous_.rotation();
+    before_previous_translation_ = previous_.translation_cm();
+  }
   tracking_ = true;
   ++track_length_;
   previous_ = result.motion;
+  last_landmarks_ = result.landmarks_px;
   // Teach the mean face patch with frames the starts agree on (and the initializer's own frames).
   if (appearance_.learning() &&
       (result.source == ResultOrigin::kInitialised ||

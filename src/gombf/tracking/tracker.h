@@ -31,6 +31,7 @@
 #include <optional>
 #include <vector>
 
+#include "gombf/fitting/face_search.h"
 #include "gombf/fitting/landmark_fit.h"
 #include "gombf/geometry/camera.h"
 #include "gombf/model/face_model.h"
@@ -50,6 +51,15 @@ struct TrackerOptions {
   // OpenMP threads for the L starts; 0: all cores. 1 by default: on 2 cores the decoder thread takes the
   // other core, and a per-frame barrier across threads measured 2× slower on this (shared) machine.
   int threads = 1;
+  // Motion between frames (MotionPrediction in tracker.cc): the starts' θ and t continue the last two
+  // tracked frames' velocity, damped by this factor (0: start at the previous pose, the paper).
+  double velocity_damping = 0.8;
+  // Every other start begins at the previous pose instead of the predicted one, so a sudden stop or
+  // turn is covered too (0 disables).
+  bool spread_starts_over_pose = true;
+  // The frame's result is the mean of the starts that agree: a start whose landmarks lie further than
+  // this many outer-eye distances (and 3× the median spread) from the starts' median shape is left out.
+  double outlier_start_distance = 0.05;
   FailureDetectionOptions failure;
   CameraSpec camera;                   // intrinsics; default: PinholeCamera::Default for the frame size
   void Validate() const;               // fails naming the bad option
@@ -73,11 +83,25 @@ using FrameInitializer = std::function<std::optional<Initialization>(
 using NumberedFrameInitializer = std::function<std::optional<Initialization>(
     const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera, const Eigen::VectorXd* identity,
     int64_t frame_number)>;
+// The same, also given where the face was when the track was lost (the last accepted frame's
+// landmarks; null on the first detection and after a false start): the fitting layer's FaceInitializer
+// searches there first and prefers the face that continues the track (fitting/face_search.h).
+using HintedFrameInitializer = std::function<std::optional<Initialization>(
+    const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera, const Eigen::VectorXd* identity,
+    int64_t frame_number, const FaceSearchHint* hint)>;
+
+// The mean of the starts' results, leaving out starts whose landmarks lie further than
+// max(outlier_distance, 3 × the median distance) outer-eye distances from the starts' coordinate-wise
+// median shape (the median start always stays). Summed in start order.
+MotionVector MeanOfAgreeingStarts(const std::vector<MotionVector>& results, const std::vector<Landmarks2D>& landmarks,
+                                  double outlier_distance);
 
 class FaceTracker {
  public:
   // `model`, `basis` and `trained` must outlive the tracker. `fitter` (optional, may be null) is used
   // for the multi-frame identity fit when identity_frames > 1.
+  FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained,
+              HintedFrameInitializer initializer, TrackerOptions options = {}, const LandmarkFitter* fitter = nullptr);
   FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained,
               NumberedFrameInitializer initializer, TrackerOptions options = {}, const LandmarkFitter* fitter = nullptr);
   FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained, FrameInitializer initializer,
@@ -113,7 +137,7 @@ class FaceTracker {
   const FaceModel& model_;
   const LandmarkBasis& basis_;
   const Tracker& trained_;
-  NumberedFrameInitializer initializer_;
+  HintedFrameInitializer initializer_;
   TrackerOptions options_;
   const LandmarkFitter* fitter_;
 
@@ -133,6 +157,11 @@ class FaceTracker {
   int64_t track_length_ = 0;             // frames accepted since the current track's initialisation
   bool identity_from_current_track_ = false;
   MotionVector previous_;
+  std::optional<Landmarks2D> last_landmarks_;  // of the last accepted frame: the re-detection hint
+  // θ and t of the frame before previous_ when both were tracked in a row (the velocity's other end).
+  bool has_velocity_ = false;
+  Eigen::Vector3d before_previous_rotation_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d before_previous_translation_ = Eigen::Vector3d::Zero();
   int64_t frames_since_attempt_ = 0;
   bool attempted_ = false;
   AppearanceModel appearance_;

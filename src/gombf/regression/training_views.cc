@@ -1,0 +1,92 @@
+#include "gombf/regression/training_views.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+
+#include "gombf/core/error.h"
+#include "gombf/core/landmarks.h"
+#include "gombf/core/random.h"
+
+namespace gombf {
+
+namespace {
+constexpr uint64_t kScaledViewStream = 0x5ca1e;
+}  // namespace
+
+cv::Mat SampleView(const cv::Mat& file_image, const TrainingSample& sample) {
+  cv::Mat view = file_image;
+  if (sample.mirrored) {
+    view = cv::Mat();  // a new buffer: never flip the caller's image in place
+    cv::flip(file_image, view, 1);
+  }
+  const bool resized = sample.width > 0 && sample.height > 0 && (view.cols != sample.width || view.rows != sample.height);
+  if (!resized) return view;
+  const double scale_x = static_cast<double>(sample.width) / view.cols;
+  GOMBF_CHECK(std::abs(scale_x - sample.image_scale) <= 1.0 / view.cols + 1e-9,
+              "training image {}: the label is for a {}x{} view, the file is {}x{} (image scale {})",
+              sample.image.string(), sample.width, sample.height, view.cols, view.rows, sample.image_scale);
+  cv::Mat scaled;
+  cv::resize(view, scaled, cv::Size(sample.width, sample.height), 0, 0, scale_x < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+  return scaled;
+}
+
+TrainingSample ScaledSample(const TrainingSample& sample, double scale) {
+  GOMBF_CHECK(std::isfinite(scale) && scale > 0.01 && scale <= 16, "scaled view: scale {} (expected 0.01..16)", scale);
+  GOMBF_CHECK(sample.width > 0 && sample.height > 0, "scaled view of {}: the sample has no image size",
+              sample.image.string());
+  TrainingSample view = sample;
+  view.width = std::max(1, static_cast<int>(std::lround(sample.width * scale)));
+  view.height = std::max(1, static_cast<int>(std::lround(sample.height * scale)));
+  const double kx = static_cast<double>(view.width) / sample.width;
+  const double ky = static_cast<double>(view.height) / sample.height;
+  const double o = sample.pixel_origin;
+  const auto map_x = [&](double x) { return (x - o + 0.5) * kx - 0.5 + o; };
+  const auto map_y = [&](double y) { return (y - o + 0.5) * ky - 0.5 + o; };
+  for (int i = 0; i < kNumLandmarks; ++i) {
+    view.landmarks_px(0, i) = map_x(sample.landmarks_px(0, i));
+    view.landmarks_px(1, i) = map_y(sample.landmarks_px(1, i));
+    view.displacement_px(0, i) = sample.displacement_px(0, i) * kx;
+    view.displacement_px(1, i) = sample.displacement_px(1, i) * ky;
+  }
+  // Square pixels: one focal length; kx and ky differ by less than one pixel in the view's size.
+  view.focal_length_px = sample.focal_length_px * 0.5 * (kx + ky);
+  view.cx = map_x(sample.cx);
+  view.cy = map_y(sample.cy);
+  view.image_scale = sample.image_scale * kx;
+  return view;
+}
+
+void ScaledViewOptions::Validate() const {
+  GOMBF_CHECK(copies >= 0 && copies <= 16, "scaled views: --scale-copies {} (expected 0..16)", copies);
+  GOMBF_CHECK(std::isfinite(min_eye_px) && std::isfinite(max_eye_px) && min_eye_px >= 8 && max_eye_px >= min_eye_px &&
+                  max_eye_px <= 1000,
+              "scaled views: eye distance range {}..{} px (expected 8 <= min <= max <= 1000)", min_eye_px, max_eye_px);
+}
+
+TrainingSet AddScaledViews(const TrainingSet& set, const ScaledViewOptions& options) {
+  options.Validate();
+  TrainingSet out;
+  out.model_fingerprint = set.model_fingerprint;
+  out.expression_names = set.expression_names;
+  out.samples.reserve(set.samples.size() * (options.copies == 0 ? 1 : options.copies + 1));
+  const double log_min = std::log(options.min_eye_px), log_max = std::log(options.max_eye_px);
+  for (size_t i = 0; i < set.samples.size(); ++i) {
+    const TrainingSample& sample = set.samples[i];
+    if (options.copies > 0) out.samples.push_back(sample);
+    const double eye = OuterEyeCornerDistance(sample.landmarks_px);
+    for (int c = 0; c < std::max(options.copies, 1); ++c) {
+      Rng rng(SeedForItem(options.seed, kScaledViewStream, i * 17 + c));
+      const double wanted = std::exp(UniformDouble(rng, log_min, log_max));
+      const double scale = eye > 0 ? wanted / eye : 1.0;
+      if (scale >= 1.0) {
+        if (options.copies == 0) out.samples.push_back(sample);
+        continue;  // never enlarged: that adds no information
+      }
+      out.samples.push_back(ScaledSample(sample, scale));
+    }
+  }
+  return out;
+}
+
+}  // namespace gombf

@@ -294,7 +294,7 @@ DemoResult RunDemo(const DemoOptions& options) {
       fs::path pts = face.image;
       pts.replace_extension(".pts");
       const fs::path video = out / "test-videos" / face.image.stem();
-      WarpVideoOptions warp;
+      WarpVideoOptions warp = WarpVideoOptions::CropScale();  // the videos the documented figures used
       warp.frames = options.video_frames;
       warp.width = options.video_width;
       warp.height = options.video_height;

@@ -135,7 +135,7 @@ void PrepareSharedData(Context& ctx) {
   // afw pseudo-videos (exact landmarks by construction).
   const fs::path afw = ctx.options.faces_root / "afw";
   const fs::path pseudo_root = ctx.shared.root() / "test" / fmt::format("afw-pseudo-{}x{}", s.pseudo_videos, s.pseudo_frames);
-  WarpVideoOptions warp;
+  WarpVideoOptions warp = WarpVideoOptions::CropScale();  // the videos the documented figures used
   warp.frames = s.pseudo_frames;
   warp.width = s.video_width;
   warp.height = s.video_height;

@@ -3,11 +3,16 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <numbers>
 
 #include "error_message.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/core/random.h"
+#include "gombf/fitting/face_detector.h"
+#include "gombf/io/face_folder.h"
 #include "gombf/io/image_io.h"
 #include "gombf/io/pts.h"
 #include "gombf/io/video_folder.h"
@@ -32,6 +37,8 @@ Still MakeStill() {
   cv::normalize(still.image, still.image, 30, 220, cv::NORM_MINMAX);
   Rng rng(5);
   for (int i = 0; i < kNumLandmarks; ++i) still.points.col(i) << UniformDouble(rng, 60, 140), UniformDouble(rng, 50, 150);
+  still.points.col(kLeftOuterEyeCorner) << 70, 80;  // 60 px apart
+  still.points.col(kRightOuterEyeCorner) << 130, 80;
   return still;
 }
 
@@ -56,6 +63,9 @@ WarpVideoOptions TestOptions() {
   options.height = 240;
   options.max_rotation_deg = 30;
   options.min_period_frames = 6;  // move a lot within a short test video
+  options.mean_motion = 0;        // at the path's nominal rate
+  options.min_eye_distance_px = options.max_eye_distance_px = 58;  // about the source's 60 px
+  options.noise_sigma = 0;        // pixel checks below are exact up to interpolation
   options.png = true;
   options.seed = 9;
   return options;
@@ -73,10 +83,11 @@ TEST(WarpVideo, AnnotationsAreTheTransformedOriginal) {
   EXPECT_EQ(annotations.begin()->first, 1);
   double max_rotation = 0, max_shift = 0;
   for (const auto& frame : trajectory) {
-    // Recompute from the trajectory's parameters (not from frame_from_source): s R (p − o − c) + centre + t + o.
+    // Recompute from the trajectory's parameters (not from frame_from_source): s R (p − o − c) + centre + t + o,
+    // with s = the eye distance asked for / the source's (60 px) × the frame's relative scale.
     const Eigen::Vector2d low = (still.points.array() - 1.0).rowwise().minCoeff();
     const Eigen::Vector2d high = (still.points.array() - 1.0).rowwise().maxCoeff();
-    const double s = options.face_share * options.height / (high.y() - low.y()) * frame.scale;
+    const double s = options.min_eye_distance_px / 60.0 * frame.scale;
     Eigen::Matrix2d R;
     R << std::cos(frame.rotation_rad), -std::sin(frame.rotation_rad), std::sin(frame.rotation_rad),
         std::cos(frame.rotation_rad);
@@ -95,6 +106,93 @@ TEST(WarpVideo, AnnotationsAreTheTransformedOriginal) {
   // The face really moves.
   EXPECT_GT(max_rotation, 5 * std::numbers::pi / 180);
   EXPECT_GT(max_shift, 5.0);
+}
+
+TEST(WarpVideo, FaceShareWhenNoEyeDistance) {
+  const Still still = MakeStill();
+  WarpVideoOptions options = TestOptions();
+  options.min_eye_distance_px = options.max_eye_distance_px = 0;
+  options.face_share = 0.5;
+  const double box_height = still.points.row(1).maxCoeff() - still.points.row(1).minCoeff();
+  for (const auto& frame : MakeWarpTrajectory(still.points, options)) {
+    const Landmarks2D warped = WarpLandmarks(still.points, frame, options);
+    const double height = warped.row(1).maxCoeff() - warped.row(1).minCoeff();
+    if (std::abs(frame.rotation_rad) < 1e-9) EXPECT_NEAR(height, 0.5 * 240 * frame.scale, 1e-6);
+    EXPECT_NEAR(frame.eye_distance_px, 60.0 * 0.5 * 240 / box_height * frame.scale, 1e-9);
+  }
+}
+
+TEST(WarpVideo, EyeDistanceIsDrawnWithinTheRange) {
+  const Still still = MakeStill();
+  WarpVideoOptions options;  // the defaults: 55–85 px in 640×480
+  options.frames = 30;
+  double lowest = 1e9, highest = 0;
+  for (uint64_t seed = 1; seed <= 40; ++seed) {
+    options.seed = seed;
+    const auto trajectory = MakeWarpTrajectory(still.points, options);
+    const double drawn = trajectory.front().eye_distance_px / trajectory.front().scale;
+    EXPECT_GE(drawn, 55.0);
+    EXPECT_LE(drawn, 85.0);
+    lowest = std::min(lowest, drawn);
+    highest = std::max(highest, drawn);
+    for (const auto& frame : trajectory) {
+      // The recorded eye distance is the one of the written landmarks, and only the ±15% scale moves it.
+      EXPECT_NEAR(OuterEyeCornerDistance(WarpLandmarks(still.points, frame, options)), frame.eye_distance_px, 1e-9);
+      EXPECT_NEAR(frame.eye_distance_px / drawn, frame.scale, 1e-9);
+    }
+  }
+  EXPECT_LT(lowest, 60.0);  // uniform over the range, not a constant
+  EXPECT_GT(highest, 80.0);
+}
+
+// Mean over frames 2..N of the mean landmark motion / eye distance, measured on the landmarks alone.
+struct MotionStats {
+  double mean = 0, max = 0;
+};
+MotionStats MeasuredMotion(const Still& still, const std::vector<WarpFrameParameters>& trajectory,
+                           const WarpVideoOptions& options) {
+  MotionStats stats;
+  for (size_t i = 1; i < trajectory.size(); ++i) {
+    const Landmarks2D a = WarpLandmarks(still.points, trajectory[i - 1], options);
+    const Landmarks2D b = WarpLandmarks(still.points, trajectory[i], options);
+    const double motion = (b - a).colwise().norm().mean() / OuterEyeCornerDistance(b);
+    stats.mean += motion;
+    stats.max = std::max(stats.max, motion);
+  }
+  stats.mean /= static_cast<double>(trajectory.size() - 1);
+  return stats;
+}
+
+TEST(WarpVideo, LandmarkMotionHasTheRequestedMean) {
+  const Still still = MakeStill();
+  WarpVideoOptions options;
+  options.frames = 120;
+  double fast_peak = 0, gentle_peak = 0;
+  for (const char* preset : {"gentle", "fast"}) {
+    options.mean_motion = MotionPreset(preset);
+    for (uint64_t seed = 1; seed <= 12; ++seed) {
+      options.seed = seed;
+      const auto trajectory = MakeWarpTrajectory(still.points, options);
+      const MotionStats measured = MeasuredMotion(still, trajectory, options);
+      EXPECT_NEAR(measured.mean, options.mean_motion, 0.01 * options.mean_motion) << preset << " seed " << seed;
+      const WarpMotionStatistics recorded = MeasureWarpMotion(trajectory);
+      EXPECT_NEAR(recorded.mean, measured.mean, 1e-9);
+      EXPECT_NEAR(recorded.max, measured.max, 1e-9);
+      EXPECT_EQ(trajectory.front().path_time, 0.0);  // the first frame does not depend on the speed
+      (std::string(preset) == "fast" ? fast_peak : gentle_peak) =
+          std::max(std::string(preset) == "fast" ? fast_peak : gentle_peak, measured.max);
+    }
+  }
+  // Smooth sinusoids: peaks a few times the mean (fast: up to about 0.2 eye distances per frame).
+  EXPECT_GT(fast_peak, 0.12);
+  EXPECT_LT(fast_peak, 0.3);
+  EXPECT_LT(gentle_peak, 0.07);
+  // An explicit target, and the nominal rate when it is 0.
+  options.mean_motion = 0.05;
+  EXPECT_NEAR(MeasuredMotion(still, MakeWarpTrajectory(still.points, options), options).mean, 0.05, 5e-4);
+  options.mean_motion = 0;
+  const auto nominal = MakeWarpTrajectory(still.points, options);
+  EXPECT_EQ(nominal[7].path_time, 7.0);
 }
 
 TEST(WarpVideo, PixelsAtLandmarksMatchTheSource) {
@@ -138,17 +236,156 @@ TEST(WarpVideo, SameSeedSameFilesOtherSeedOtherPath) {
   EXPECT_NE(other[5].translation_px, MakeWarpTrajectory(still.points, TestOptions())[5].translation_px);
 }
 
-TEST(WarpVideo, NoBlackBordersWithReflection) {
+TEST(WarpVideo, NoBlackBorders) {
+  const Still still = MakeStill();
+  for (const WarpBorder border : {WarpBorder::kFlippedBlur, WarpBorder::kReflect, WarpBorder::kReplicate}) {
+    WarpVideoOptions options = TestOptions();
+    options.border = border;
+    options.min_eye_distance_px = options.max_eye_distance_px = 0;
+    options.face_share = 0.3;  // the 200 px photo cannot cover the frame: borders must be filled
+    for (const auto& frame : MakeWarpTrajectory(still.points, options)) {
+      const cv::Mat warped = WarpFrameImage(still.image, frame, options);
+      cv::Mat gray;
+      cv::cvtColor(warped, gray, cv::COLOR_BGR2GRAY);
+      double min_value = 0;
+      cv::minMaxLoc(gray, &min_value);
+      EXPECT_GT(min_value, 10.0) << WarpBorderName(border) << " frame " << frame.number;  // source in [30, 220] × gain ≥ 0.85
+    }
+  }
+}
+
+// Mean |gradient| of the frame where the photo does not reach (its warped footprint, grown by 2 px).
+double GradientOutsideThePhoto(const cv::Mat& frame_bgr, const cv::Mat& source, const WarpFrameParameters& frame) {
+  cv::Mat matrix(2, 3, CV_64F);
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 3; ++c) matrix.at<double>(r, c) = frame.frame_from_source(r, c);
+  cv::Mat footprint;
+  cv::warpAffine(cv::Mat(source.size(), CV_8U, cv::Scalar(255)), footprint, matrix, frame_bgr.size(), cv::INTER_NEAREST,
+                 cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::dilate(footprint, footprint, cv::Mat(), cv::Point(-1, -1), 3);
+  cv::Mat grey, dx, dy;
+  cv::cvtColor(frame_bgr, grey, cv::COLOR_BGR2GRAY);
+  cv::Sobel(grey, dx, CV_32F, 1, 0);
+  cv::Sobel(grey, dy, CV_32F, 0, 1);
+  cv::Mat magnitude = cv::abs(dx) + cv::abs(dy);
+  return cv::mean(magnitude, footprint == 0)[0];
+}
+
+TEST(WarpVideo, BackgroundIsAnUpsideDownBlurNotAReflection) {
+  Still still = MakeStill();
+  cv::randu(still.image, 0, 255);  // rich detail: a reflection shows it, the blurred background cannot
+  WarpVideoOptions options = TestOptions();
+  options.min_eye_distance_px = options.max_eye_distance_px = 30;
+  for (const auto& frame : MakeWarpTrajectory(still.points, options)) {
+    options.border = WarpBorder::kReflect;
+    const double reflected = GradientOutsideThePhoto(WarpFrameImage(still.image, frame, options), still.image, frame);
+    options.border = WarpBorder::kFlippedBlur;
+    const WarpBackground background = MakeWarpBackground(still.image, options);
+    const double blurred =
+        GradientOutsideThePhoto(WarpFrameImage(still.image, frame, options, &background), still.image, frame);
+    EXPECT_GT(reflected, 100.0) << frame.number;
+    EXPECT_LT(blurred, 0.05 * reflected) << frame.number;
+  }
+  // The background is the photo turned upside down: its top rows hold what the bottom of the photo holds.
+  cv::Mat top_dark(200, 200, CV_8UC3, cv::Scalar(200, 200, 200));
+  top_dark(cv::Rect(0, 0, 200, 100)).setTo(cv::Scalar(20, 20, 20));
+  options.border = WarpBorder::kFlippedBlur;
+  const cv::Mat background = MakeWarpBackground(top_dark, options).image;
+  EXPECT_GT(cv::mean(background.row(2))[0], 150.0);
+  EXPECT_LT(cv::mean(background.row(background.rows - 3))[0], 70.0);
+}
+
+TEST(WarpVideo, NoiseHasTheRequestedSigmaAndIsSeeded) {
   const Still still = MakeStill();
   WarpVideoOptions options = TestOptions();
-  options.face_share = 0.9;  // the 200 px photo cannot cover the frame: borders must be filled
-  for (const auto& frame : MakeWarpTrajectory(still.points, options)) {
-    const cv::Mat warped = WarpFrameImage(still.image, frame, options);
-    cv::Mat gray;
-    cv::cvtColor(warped, gray, cv::COLOR_BGR2GRAY);
-    double min_value = 0;
-    cv::minMaxLoc(gray, &min_value);
-    EXPECT_GT(min_value, 10.0) << frame.number;  // the source is in [30, 220] times a gain ≥ 0.85
+  const auto trajectory = MakeWarpTrajectory(still.points, options);
+  const cv::Mat clean = WarpFrameImage(still.image, trajectory[3], options);
+  options.noise_sigma = 3;
+  const cv::Mat noisy = WarpFrameImage(still.image, trajectory[3], options);
+  EXPECT_EQ(cv::norm(noisy, WarpFrameImage(still.image, trajectory[3], options), cv::NORM_INF), 0.0);
+  cv::Mat difference;
+  cv::subtract(noisy, clean, difference, cv::noArray(), CV_32F);
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(difference.reshape(1), mean, stddev);
+  EXPECT_NEAR(stddev[0], 3.0, 0.3);  // (+ the rounding of both images)
+  EXPECT_NEAR(mean[0], 0.0, 0.1);
+  EXPECT_GT(cv::norm(noisy, WarpFrameImage(still.image, trajectory[4], options), cv::NORM_L1), 0.0);
+}
+
+// On real faces: Haar (alt2, as the tracker's initializer uses it) finds no face in the flipped-blur
+// background, only in the photo: the annotated face (at most one detection on it) and, rarely, another
+// person or a false alarm the photo itself holds. The reflected border, for comparison, puts copies of
+// the face into the frame (counted, not required).
+struct HaarCounts {
+  int frames = 0, on_face = 0, in_background = 0, elsewhere_in_photo = 0, frames_with_two_on_face = 0;
+};
+HaarCounts CountHaarFaces(const FaceFolderListing& listing, WarpBorder border) {
+  FaceDetector detector;
+  WarpVideoOptions options;  // the defaults: webcam scale, noise, gentle motion
+  options.border = border;
+  options.frames = 60;
+  HaarCounts counts;
+  for (size_t k = 0; k < 8; ++k) {
+    const auto& face = listing.faces[k * listing.faces.size() / 8];
+    const cv::Mat source = ReadImage(face.image);
+    const Landmarks2D points = ReadPts(face.pts);
+    options.seed = 100 + k;
+    const auto trajectory = MakeWarpTrajectory(points, options);
+    const WarpBackground background = MakeWarpBackground(source, options);
+    for (size_t f = 0; f < trajectory.size(); f += 20) {
+      const cv::Mat image = WarpFrameImage(source, trajectory[f], options, &background);
+      const Landmarks2D truth = WarpLandmarks(points, trajectory[f], options);
+      const cv::Rect2d box(truth.row(0).minCoeff(), truth.row(1).minCoeff(),
+                           truth.row(0).maxCoeff() - truth.row(0).minCoeff(),
+                           truth.row(1).maxCoeff() - truth.row(1).minCoeff());
+      cv::Mat matrix(2, 3, CV_64F);
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 3; ++c) matrix.at<double>(r, c) = trajectory[f].frame_from_source(r, c);
+      cv::Mat footprint;
+      cv::warpAffine(cv::Mat(source.size(), CV_8U, cv::Scalar(255)), footprint, matrix, image.size(),
+                     cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+      ++counts.frames;
+      int on_face = 0;
+      for (const cv::Rect& d : detector.Detect(image)) {
+        const cv::Rect2d detection(d);
+        const cv::Point centre(d.x + d.width / 2, d.y + d.height / 2);
+        const bool inside = centre.x >= 0 && centre.y >= 0 && centre.x < image.cols && centre.y < image.rows &&
+                            footprint.at<uint8_t>(centre) > 0;
+        if ((detection & box).area() >= 0.25 * detection.area()) {
+          ++on_face;
+        } else if (!inside) {
+          ++counts.in_background;
+          if (border == WarpBorder::kFlippedBlur)
+            ADD_FAILURE() << face.image << " frame " << trajectory[f].number << ": a face in the background at " << d;
+        } else {
+          ++counts.elsewhere_in_photo;
+        }
+      }
+      counts.on_face += on_face;
+      counts.frames_with_two_on_face += on_face > 1;
+    }
+  }
+  return counts;
+}
+
+TEST(WarpVideo, HaarFindsNoFaceInTheBackgroundOfSharedFaces) {
+  for (const char* set : {"data/faces/helen-train", "data/faces/afw"}) {
+    GOMBF_REQUIRE_SHARED(faces, set);
+    const FaceFolderListing listing = ListFaceFolder(faces);
+    ASSERT_GE(listing.faces.size(), 8u);
+    const HaarCounts blurred = CountHaarFaces(listing, WarpBorder::kFlippedBlur);
+    // The reflected layout for comparison, on one set (Haar is slow).
+    const HaarCounts reflected =
+        std::string(set) == "data/faces/helen-train" ? CountHaarFaces(listing, WarpBorder::kReflect) : HaarCounts{};
+    std::printf("%s, Haar alt2 on %d webcam-scale frames of 8 faces: flipped-blur: %d on the face, %d in the "
+                "background, %d elsewhere in the photo, %d frames with two on the face; reflect: %d on the face, %d in "
+                "the background, %d elsewhere in the photo\n",
+                set, blurred.frames, blurred.on_face, blurred.in_background, blurred.elsewhere_in_photo,
+                blurred.frames_with_two_on_face, reflected.on_face, reflected.in_background,
+                reflected.elsewhere_in_photo);
+    EXPECT_EQ(blurred.in_background, 0) << set;
+    EXPECT_EQ(blurred.frames_with_two_on_face, 0) << set;
+    EXPECT_GT(blurred.on_face, blurred.frames / 3) << set;  // the real face stays detectable
   }
 }
 
@@ -173,6 +410,41 @@ TEST(WarpVideo, FolderOfFacesAndBadOptions) {
   EXPECT_NE(testing::ErrorMessageOf([&] { options.Validate(); }).find("--frames must be at least 1"), std::string::npos);
   EXPECT_NE(testing::ErrorMessageOf([] { ParseWarpBorder("black"); }).find("unknown border mode 'black'"),
             std::string::npos);
+  EXPECT_NE(testing::ErrorMessageOf([] { MotionPreset("slow"); }).find("unknown motion preset 'slow'"),
+            std::string::npos);
+  options = TestOptions();
+  options.min_eye_distance_px = 90;
+  options.max_eye_distance_px = 60;
+  EXPECT_NE(testing::ErrorMessageOf([&] { options.Validate(); }).find("--eye-distance 90,60"), std::string::npos);
+}
+
+TEST(WarpVideo, TrajectoryCsvAndSourceRecordMotionAndOptions) {
+  const auto dir = testing::ScratchDir("warp_video_records");
+  const Still still = MakeStill();
+  const auto image = WriteStill(dir, still, "face");
+  WarpVideoOptions options = TestOptions();
+  options.mean_motion = kFastMeanMotion;
+  options.noise_sigma = 2.5;
+  const auto trajectory = WriteWarpVideo(image, dir / "face.pts", dir / "video", options);
+  std::ifstream csv(dir / "video" / "trajectory.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header.substr(header.rfind(',') + 1), "motion_eye");
+  double sum = 0;
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    sum += std::stod(line.substr(line.rfind(',') + 1));
+    ++rows;
+  }
+  EXPECT_EQ(rows, 12);
+  EXPECT_NEAR(sum / 11, kFastMeanMotion, 1e-5);
+  const std::string source = [&] {
+    std::ifstream in(dir / "video" / "source.txt");
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
+  for (const char* field : {"seed: 9\n", "mean_motion: 0.09\n", "noise_sigma: 2.5\n", "eye_distance_px: 58,58\n",
+                            "border: flipped-blur\n", "measured_mean_motion: 0.09", "max_rotation_deg: 30\n"})
+    EXPECT_NE(source.find(field), std::string::npos) << field << " in\n" << source;
 }
 
 }  // namespace

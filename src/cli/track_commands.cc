@@ -5,6 +5,7 @@
 // to the end but no frame had a usable face (tracking.csv lists every frame with success = 0);
 // 130 interrupted (Ctrl-C: the current frame is finished and every file closed).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -14,6 +15,7 @@
 
 #include "cli/camera_options.h"
 #include "cli/command_registry.h"
+#include "cli/list_options.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
 #include "gombf/fitting/initializer.h"
@@ -223,41 +225,93 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
   });
 
   struct CompareArgs {
-    std::vector<std::string> videos;
-    std::string model, tracker, out;
-    int max_frames = -1;
+    std::vector<std::string> videos, trackers;
+    std::string model, out;
+    bool init_from_annotations = false, no_dlib = false;
+    DlibComparisonOptions comparison;
     TrackerOptions tracker_options;
   };
   auto compare = std::make_shared<CompareArgs>();
   CLI::App* vs = app.add_subcommand(
       "track-vs-dlib",
-      "Tracker and dlib's detector (Haar box, else the previous landmarks' box) on every frame of annotated "
-      "videos (300VW layout, e.g. gombf synth warp-video): per-frame landmark errors of both and a table");
+      "One or more trackers and dlib's detector (Haar box, else the previous landmarks' box) on the same frames of "
+      "annotated videos (300VW layout, e.g. gombf synth warp-video): per video and pooled median, mean, failure "
+      "share and AUC@0.08 (66 and 68 points), and the quality of each tracker's lost flag");
   vs->add_option("videos", compare->videos, "Video folders (imgs/ or vid.avi + annot/), or folders of them")
       ->required();
   vs->add_option("--model", compare->model, "Face model (.gfm)")->required();
-  vs->add_option("--tracker", compare->tracker, "Trained tracker (.gmbf)")->required();
-  vs->add_option("--out", compare->out, "Writes comparison.md and errors.csv here")->required();
-  vs->add_option("--max-frames", compare->max_frames, "Frames per video (−1: all)");
+  vs->add_option("--tracker", compare->trackers, "Trained tracker(s) (.gmbf): A.gmbf,B.gmbf or the option repeated")
+      ->required();
+  vs->add_option("--out", compare->out, "Writes comparison.md, comparison.json, pooled.csv and errors.csv here")->required();
+  vs->add_option("--max-frames", compare->comparison.max_frames, "Frames per video (−1: all)");
   vs->add_option("--starts", compare->tracker_options.starts, "L")->capture_default_str();
   vs->add_option("--threshold", compare->tracker_options.confidence_threshold, "Tracker confidence threshold")
       ->capture_default_str();
+  vs->add_option("--threads", compare->tracker_options.threads, "Threads for a tracker's L starts")
+      ->capture_default_str();
+  vs->add_flag("--init-from-annotations", compare->init_from_annotations,
+               "(Re-)initialise the trackers from each video's annot/NNNNNN.pts instead of the face detector, so the "
+               "errors measure the tracker alone (dlib keeps its Haar box)");
+  vs->add_option("--off-threshold", compare->comparison.off_threshold,
+                 "Error (eye distances) above which a frame is truly off, for the lost flag's precision and recall")
+      ->capture_default_str();
+  vs->add_option("--off-face-threshold", compare->comparison.off_face_threshold,
+                 "Error above which a frame reported tracked counts as off the face")
+      ->capture_default_str();
+  vs->add_flag("--no-dlib", compare->no_dlib, "Trackers only (no dlib column)");
   vs->callback([compare] {
     compare->tracker_options.Validate();
+    compare->comparison.run_dlib = !compare->no_dlib;
+    compare->comparison.Validate();
+    std::vector<std::string> tracker_paths;
+    for (const auto& item : compare->trackers)
+      for (const auto& path : SplitCommaList(item)) tracker_paths.push_back(path);
+    GOMBF_CHECK(!tracker_paths.empty(), "track-vs-dlib: give --tracker FILE.gmbf");
     std::vector<std::filesystem::path> folders;
     for (const auto& root : compare->videos)
       for (const VideoFolder& folder : ListVideoFolders(root)) folders.push_back(folder.root);
-    const TrackerResources resources(compare->model, compare->tracker);
-    const auto results = CompareWithDlib(
-        folders, [&] { return resources.MakeTracker(compare->tracker_options); }, *resources.landmark_detector,
-        compare->max_frames);
-    const std::string table = FormatDlibComparison(results);
-    std::filesystem::create_directories(compare->out);
-    WriteTextFileAtomically(std::filesystem::path(compare->out) / "comparison.md",
-                            fmt::format("# gombf tracker vs dlib per frame\n\ntracker {}, {} videos, L = {}; error = "
-                                        "66-point mean / outer-eye distance, failure = error > 0.08 or no result\n\n{}",
-                                        compare->tracker, results.size(), compare->tracker_options.starts, table));
-    WriteDlibComparisonCsv(std::filesystem::path(compare->out) / "errors.csv", results);
+    GOMBF_CHECK(!folders.empty(), "track-vs-dlib: no video folders in {}", fmt::join(compare->videos, ", "));
+    // One set of resources per tracker file; names are the file stems (made unique).
+    std::vector<std::unique_ptr<TrackerResources>> resources;
+    std::vector<TrackerUnderTest> trackers;
+    for (const auto& path : tracker_paths) {
+      resources.push_back(std::make_unique<TrackerResources>(compare->model, path));
+      std::string name = std::filesystem::path(path).stem().string();
+      for (const auto& other : trackers)
+        if (other.name == name) name += fmt::format("-{}", trackers.size() + 1);
+      const TrackerResources& r = *resources.back();
+      const TrackerOptions options = compare->tracker_options;
+      const bool from_annotations = compare->init_from_annotations;
+      trackers.push_back({name, [&r, options, from_annotations](const std::filesystem::path& root) {
+                            return r.MakeTracker(options, from_annotations ? LandmarkFolder(OpenVideoFolder(root))
+                                                                           : std::filesystem::path());
+                          }});
+    }
+    const auto results = CompareWithDlib(folders, trackers, *resources.front()->landmark_detector, compare->comparison);
+    const std::string table = FormatDlibComparison(results, compare->comparison);
+    const std::filesystem::path out = compare->out;
+    std::filesystem::create_directories(out);
+    int frames = 0;
+    for (const auto& v : results) frames += v.frames;
+    const std::string setup = fmt::format(
+        "trackers {}; {} videos, {} frames; L = {}, confidence threshold {}; trackers initialised from {}; dlib per "
+        "frame from the Haar box (else its previous landmarks' box). Error = mean point-to-point distance / outer-eye "
+        "distance (66 points without the inner mouth corners 61 and 65, and all 68); median over all frames (no "
+        "result = ∞); failure = error > {} or no result; AUC of the CED up to {}, normalised to [0, 1].",
+        fmt::join(tracker_paths, ", "), results.size(), frames, compare->tracker_options.starts,
+        compare->tracker_options.confidence_threshold,
+        compare->init_from_annotations ? "the annotations (annot/NNNNNN.pts)" : "the face detector (Haar + dlib + fit)",
+        compare->comparison.failure_threshold, compare->comparison.failure_threshold);
+    WriteTextFileAtomically(out / "comparison.md",
+                            fmt::format("# gombf trackers vs dlib per frame\n\n{}\n\n{}", setup, table));
+    nlohmann::json json = DlibComparisonJson(results, compare->comparison);
+    json["trackers"] = tracker_paths;
+    json["init_from_annotations"] = compare->init_from_annotations;
+    json["starts"] = compare->tracker_options.starts;
+    json["confidence_threshold"] = compare->tracker_options.confidence_threshold;
+    WriteTextFileAtomically(out / "comparison.json", json.dump(2) + "\n");
+    WriteTextFileAtomically(out / "pooled.csv", PooledComparisonCsv(results, compare->comparison));
+    WriteDlibComparisonCsv(out / "errors.csv", results);
     std::fputs(table.c_str(), stdout);
   });
 });

@@ -261,6 +261,46 @@ TEST(TrackCommand, TheUsersCameraIntrinsicsAreUsedAndRecorded) {
   EXPECT_EQ(summary["tracked"], 4);
 }
 
+// track-vs-dlib: several trackers (a comma list and a repeated option) and dlib on the same frames,
+// the trackers started from the annotations; every output file and the pooled JSON figures.
+TEST(TrackCommand, TrackVsDlibComparesTrackersOnTheSameFrames) {
+  const Files& f = SharedFiles();
+  const auto folder = WriteProceduralVideoFolder("vs_dlib_video", 8);
+  const auto out = f.dir / "vs_dlib";
+  const CliRun run = RunCli(fmt::format(
+      "track-vs-dlib {} --model {} --tracker {},{} --tracker {} --init-from-annotations --max-frames 6 --out {}",
+      folder.string(), f.model.string(), f.tracker.string(), f.tracker.string(), f.tracker.string(), out.string()));
+  ASSERT_EQ(run.status, 0) << run.output;
+  std::ifstream in(out / "comparison.json");
+  const nlohmann::json json = nlohmann::json::parse(in);
+  EXPECT_EQ(json["frames"].get<int>(), 6);
+  EXPECT_TRUE(json["init_from_annotations"].get<bool>());
+  const auto& pooled = json["pooled"];
+  ASSERT_EQ(pooled.size(), 4u);
+  EXPECT_EQ(pooled[0]["name"], "t");
+  EXPECT_EQ(pooled[1]["name"], "t-2");
+  EXPECT_EQ(pooled[2]["name"], "t-3");
+  EXPECT_EQ(pooled[3]["name"], "dlib");
+  EXPECT_EQ(pooled[0]["error_66"]["frames"].get<int>(), 6);
+  EXPECT_GE(pooled[0]["error_66"]["with_result"].get<int>(), 1);  // the first frame, from its annotation
+  EXPECT_EQ(pooled[0]["error_66"], pooled[1]["error_66"]);         // the same tracker on the same frames
+  EXPECT_TRUE(pooled[0].contains("lost_flag"));
+  EXPECT_FALSE(pooled[3].contains("lost_flag"));
+  for (const char* key : {"median", "mean", "failure_share", "auc"}) EXPECT_TRUE(pooled[0]["error_68"].contains(key));
+  const auto lines = ReadLines(out / "errors.csv");
+  ASSERT_EQ(lines.size(), 7u);
+  EXPECT_EQ(lines[0], "video,frame,t_66,t_68,t_state,t-2_66,t-2_68,t-2_state,t-3_66,t-3_68,t-3_state,dlib_66,dlib_68");
+  EXPECT_EQ(lines[1].substr(0, lines[1].find(',')), "vs_dlib_video");
+  const auto pooled_csv = ReadLines(out / "pooled.csv");
+  ASSERT_EQ(pooled_csv.size(), 5u);
+  EXPECT_EQ(pooled_csv[1].substr(0, 10), "t,tracker,");
+  EXPECT_EQ(Fields(pooled_csv[4]), Fields(pooled_csv[0]));
+  std::ifstream md(out / "comparison.md");
+  const std::string report((std::istreambuf_iterator<char>(md)), {});
+  EXPECT_NE(report.find("Failure detection"), std::string::npos);
+  EXPECT_NE(report.find("initialised from the annotations"), std::string::npos);
+}
+
 TEST(TrackCommand, CameraOptionMistakesAreNamed) {
   const Files& f = SharedFiles();
   const auto video = f.dir / "camera_short.avi";

@@ -9,10 +9,12 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/progress.h"
 #include "gombf/fitting/face_detector.h"
 #include "gombf/geometry/rotation.h"
 #include "gombf/io/video_folder.h"
@@ -249,110 +251,324 @@ std::string FormatErrorSummary(const ErrorSummary& s) {
       s.expression_mae_mean);
 }
 
+ErrorFigures SummariseErrorList(const std::vector<double>& errors, double failure_threshold) {
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  ErrorFigures f;
+  f.frames = static_cast<int>(errors.size());
+  std::vector<double> finite;
+  int failed = 0;
+  double auc = 0;
+  for (double e : errors) {
+    if (std::isfinite(e)) finite.push_back(e);
+    failed += !(e <= failure_threshold);
+    // ∫₀ᵀ CED(e) de / T = mean over frames of max(0, 1 − e/T) (evaluation/metrics.h AreaUnderCed).
+    auc += std::max(0.0, failure_threshold - e) / failure_threshold;
+  }
+  f.with_result = static_cast<int>(finite.size());
+  if (errors.empty()) {
+    f.mean = f.median = f.failure_share = f.auc = nan;
+    return f;
+  }
+  f.mean = finite.empty() ? nan : Mean(finite);
+  f.median = Median(errors);  // +inf for the frames without a result: they count as the worst
+  f.failure_share = static_cast<double>(failed) / f.frames;
+  f.auc = auc / f.frames;
+  return f;
+}
+
+void MethodFrames::Append(const MethodFrames& other) {
+  errors_66.insert(errors_66.end(), other.errors_66.begin(), other.errors_66.end());
+  errors_68.insert(errors_68.end(), other.errors_68.begin(), other.errors_68.end());
+  states.insert(states.end(), other.states.begin(), other.states.end());
+  held_errors_66.insert(held_errors_66.end(), other.held_errors_66.begin(), other.held_errors_66.end());
+  seconds += other.seconds;
+}
+
+void DlibComparisonOptions::Validate() const {
+  GOMBF_CHECK(max_frames == -1 || max_frames >= 1, "track-vs-dlib: --max-frames must be −1 or at least 1, got {}",
+              max_frames);
+  GOMBF_CHECK(failure_threshold > 0, "track-vs-dlib: failure threshold {} must be positive", failure_threshold);
+  GOMBF_CHECK(off_threshold > 0, "track-vs-dlib: --off-threshold {} must be positive", off_threshold);
+  GOMBF_CHECK(off_face_threshold > 0, "track-vs-dlib: --off-face-threshold {} must be positive", off_face_threshold);
+}
+
+LostFlagFigures EvaluateLostFlag(const MethodFrames& tracker, const DlibComparisonOptions& options) {
+  LostFlagFigures f;
+  const size_t n = tracker.states.size();
+  GOMBF_CHECK(tracker.errors_66.size() == n && tracker.held_errors_66.size() == n,
+              "lost flag: {} states, {} errors, {} held errors", n, tracker.errors_66.size(),
+              tracker.held_errors_66.size());
+  for (size_t i = 0; i < n; ++i) {
+    const TrackerFrameState state = tracker.states[i];
+    const bool success = state == TrackerFrameState::kTracked || state == TrackerFrameState::kInitialised ||
+                         state == TrackerFrameState::kReinitialised;
+    if (success && tracker.errors_66[i] > options.off_face_threshold) ++f.reported_off_face;
+    f.reinitialisations += state == TrackerFrameState::kReinitialised;
+    bool flagged = false, off = false;
+    if (state == TrackerFrameState::kTracked) {
+      off = tracker.errors_66[i] > options.off_threshold;
+    } else if (std::isfinite(tracker.held_errors_66[i])) {  // a decision frame
+      flagged = true;
+      off = tracker.held_errors_66[i] > options.off_threshold;
+    } else {
+      continue;
+    }
+    ++f.judged;
+    f.truly_off += off;
+    f.flagged += flagged;
+    f.flagged_off += flagged && off;
+  }
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  f.precision = f.flagged > 0 ? static_cast<double>(f.flagged_off) / f.flagged : nan;
+  f.recall = f.truly_off > 0 ? static_cast<double>(f.flagged_off) / f.truly_off : nan;
+  return f;
+}
+
 std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::path>& videos,
-                                             const std::function<std::unique_ptr<FaceTracker>()>& make_tracker,
-                                             const LandmarkDetector& dlib, int max_frames) {
+                                             const std::vector<TrackerUnderTest>& trackers,
+                                             const LandmarkDetector& dlib, const DlibComparisonOptions& options) {
+  options.Validate();
+  GOMBF_CHECK(!trackers.empty() || options.run_dlib, "track-vs-dlib: nothing to compare (no tracker, no dlib)");
   using Clock = std::chrono::steady_clock;
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   std::vector<VideoComparison> results;
   FaceDetector detector;
   for (const auto& path : videos) {
     const VideoFolder folder = OpenVideoFolder(path);
     const auto truth = ReadFrameLandmarks(LandmarkFolder(folder));
     auto source = OpenVideoFolderFrames(folder);
-    auto tracker = make_tracker();
     VideoComparison v;
     v.name = folder.name;
-    double tracker_seconds = 0, dlib_seconds = 0;
+    std::vector<std::unique_ptr<FaceTracker>> running;
+    std::vector<std::optional<Landmarks2D>> last_reported(trackers.size());
+    for (const auto& t : trackers) {
+      running.push_back(t.make(folder.root));
+      MethodFrames m;
+      m.name = t.name;
+      m.is_tracker = true;
+      v.methods.push_back(std::move(m));
+    }
+    if (options.run_dlib) {
+      MethodFrames m;
+      m.name = "dlib";
+      v.methods.push_back(std::move(m));
+    }
     std::optional<Landmarks2D> previous_dlib;
     Frame frame;
-    while ((max_frames < 0 || v.frames < max_frames) && source->Next(frame)) {
+    while ((options.max_frames < 0 || v.frames < options.max_frames) && source->Next(frame)) {
+      if (InterruptRequested()) break;
       const int64_t number = FrameNumber(frame);
       const auto t = truth.find(number);
       GOMBF_CHECK(t != truth.end(), "{}: frame {} has no annotation", folder.root.string(), number);
       ++v.frames;
-      const auto tracker_start = Clock::now();
-      const FrameResult result = tracker->Track(frame.image_bgr, frame.timestamp_ms);
-      const auto dlib_start = Clock::now();
-      cv::Mat grey;
-      cv::cvtColor(frame.image_bgr, grey, cv::COLOR_BGR2GRAY);
-      std::optional<cv::Rect2d> box;
-      if (auto haar = detector.DetectLargest(grey))
-        box = DlibBoxFromHaarBox(cv::Rect2d(*haar));
-      else if (previous_dlib)
-        box = DlibBoxFromLandmarks(*previous_dlib);
-      std::optional<Landmarks2D> dlib_landmarks;
-      if (box) dlib_landmarks = dlib.Detect(grey, *box);
-      const auto dlib_end = Clock::now();
-      tracker_seconds += std::chrono::duration<double>(dlib_start - tracker_start).count();
-      dlib_seconds += std::chrono::duration<double>(dlib_end - dlib_start).count();
-      previous_dlib = dlib_landmarks;
-      const double inf = std::numeric_limits<double>::infinity();
-      v.tracker_errors.push_back(result.success ? NormalizedLandmarkError(result.landmarks_px, t->second) : inf);
-      v.dlib_errors.push_back(dlib_landmarks ? NormalizedLandmarkError(*dlib_landmarks, t->second) : inf);
-      v.tracker_tracked += result.success;
-      v.dlib_found += dlib_landmarks.has_value();
-    }
-    auto stats = [](const std::vector<double>& errors, double& mean, double& median, double& failures) {
-      std::vector<double> finite;
-      int failed = 0;
-      for (double e : errors) {
-        if (std::isfinite(e)) finite.push_back(e);
-        failed += !(e <= kFailureThreshold);
+      v.frame_numbers.push_back(number);
+      for (size_t k = 0; k < trackers.size(); ++k) {
+        MethodFrames& m = v.methods[k];
+        const auto start = Clock::now();
+        const FrameResult result = running[k]->Track(frame.image_bgr, frame.timestamp_ms);
+        m.seconds += std::chrono::duration<double>(Clock::now() - start).count();
+        const bool had_result = last_reported[k].has_value();
+        const bool was_success_before = !m.states.empty() && (m.states.back() == TrackerFrameState::kTracked ||
+                                                              m.states.back() == TrackerFrameState::kInitialised ||
+                                                              m.states.back() == TrackerFrameState::kReinitialised);
+        TrackerFrameState state;
+        if (result.success)
+          state = result.source == ResultOrigin::kTracked ? TrackerFrameState::kTracked
+                  : had_result                           ? TrackerFrameState::kReinitialised
+                                                         : TrackerFrameState::kInitialised;
+        else
+          state = had_result ? TrackerFrameState::kLost : TrackerFrameState::kNotFound;
+        // A decision frame: the estimate of the frame before was dropped here.
+        const bool decision = state != TrackerFrameState::kTracked && state != TrackerFrameState::kInitialised &&
+                              was_success_before;
+        m.held_errors_66.push_back(decision ? NormalizedLandmarkError(*last_reported[k], t->second) : nan);
+        m.states.push_back(state);
+        m.errors_66.push_back(result.success ? NormalizedLandmarkError(result.landmarks_px, t->second) : inf);
+        m.errors_68.push_back(
+            result.success ? NormalizedLandmarkError(result.landmarks_px, t->second, LandmarkSubset::k68) : inf);
+        if (result.success) last_reported[k] = result.landmarks_px;
       }
-      mean = Mean(finite);
-      median = Median(finite);
-      failures = errors.empty() ? 0 : static_cast<double>(failed) / errors.size();
-    };
-    stats(v.tracker_errors, v.tracker_mean, v.tracker_median, v.tracker_failure_share);
-    stats(v.dlib_errors, v.dlib_mean, v.dlib_median, v.dlib_failure_share);
-    v.tracker_ms_per_frame = v.frames ? 1000.0 * tracker_seconds / v.frames : 0;
-    v.dlib_ms_per_frame = v.frames ? 1000.0 * dlib_seconds / v.frames : 0;
+      if (options.run_dlib) {
+        MethodFrames& m = v.methods.back();
+        const auto start = Clock::now();
+        cv::Mat grey;
+        cv::cvtColor(frame.image_bgr, grey, cv::COLOR_BGR2GRAY);
+        std::optional<cv::Rect2d> box;
+        if (auto haar = detector.DetectLargest(grey))
+          box = DlibBoxFromHaarBox(cv::Rect2d(*haar));
+        else if (previous_dlib)
+          box = DlibBoxFromLandmarks(*previous_dlib);
+        std::optional<Landmarks2D> dlib_landmarks;
+        if (box) dlib_landmarks = dlib.Detect(grey, *box);
+        m.seconds += std::chrono::duration<double>(Clock::now() - start).count();
+        previous_dlib = dlib_landmarks;
+        m.errors_66.push_back(dlib_landmarks ? NormalizedLandmarkError(*dlib_landmarks, t->second) : inf);
+        m.errors_68.push_back(dlib_landmarks ? NormalizedLandmarkError(*dlib_landmarks, t->second, LandmarkSubset::k68)
+                                             : inf);
+      }
+    }
     results.push_back(std::move(v));
+    if (InterruptRequested()) break;
   }
   return results;
 }
 
-std::string FormatDlibComparison(const std::vector<VideoComparison>& videos) {
-  std::string text =
-      "| video | frames | tracker: tracked | mean | median | failures | ms/frame | dlib: found | mean | median | "
-      "failures | ms/frame |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-  VideoComparison all;
-  double tracker_ms = 0, dlib_ms = 0;
+std::vector<MethodFrames> PoolComparison(const std::vector<VideoComparison>& videos) {
+  std::vector<MethodFrames> pooled;
   for (const auto& v : videos) {
-    text += fmt::format("| {} | {} | {} | {:.4f} | {:.4f} | {:.1f}% | {:.2f} | {} | {:.4f} | {:.4f} | {:.1f}% | {:.2f} |\n",
-                        v.name, v.frames, v.tracker_tracked, v.tracker_mean, v.tracker_median,
-                        100 * v.tracker_failure_share, v.tracker_ms_per_frame, v.dlib_found, v.dlib_mean, v.dlib_median,
-                        100 * v.dlib_failure_share, v.dlib_ms_per_frame);
-    all.frames += v.frames;
-    all.tracker_tracked += v.tracker_tracked;
-    all.dlib_found += v.dlib_found;
-    all.tracker_errors.insert(all.tracker_errors.end(), v.tracker_errors.begin(), v.tracker_errors.end());
-    all.dlib_errors.insert(all.dlib_errors.end(), v.dlib_errors.begin(), v.dlib_errors.end());
-    tracker_ms += v.tracker_ms_per_frame * v.frames;
-    dlib_ms += v.dlib_ms_per_frame * v.frames;
+    if (pooled.empty())
+      for (const auto& m : v.methods) {
+        MethodFrames empty;
+        empty.name = m.name;
+        empty.is_tracker = m.is_tracker;
+        pooled.push_back(std::move(empty));
+      }
+    GOMBF_CHECK(v.methods.size() == pooled.size(), "track-vs-dlib: video {} has {} methods, the first {}", v.name,
+                v.methods.size(), pooled.size());
+    for (size_t k = 0; k < pooled.size(); ++k) pooled[k].Append(v.methods[k]);
   }
-  auto pooled = [](const std::vector<double>& errors) {
-    std::vector<double> finite;
-    int failed = 0;
-    for (double e : errors) {
-      if (std::isfinite(e)) finite.push_back(e);
-      failed += !(e <= kFailureThreshold);
+  return pooled;
+}
+
+namespace {
+
+std::string Figure(double value, const char* format = "{:.4f}") {
+  if (std::isnan(value)) return "–";
+  if (std::isinf(value)) return "∞";
+  return fmt::format(fmt::runtime(format), value);
+}
+std::string Percent(double share) { return std::isnan(share) ? "–" : fmt::format("{:.1f}%", 100 * share); }
+
+nlohmann::json FiguresJson(const ErrorFigures& f) {
+  auto number = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  return {{"frames", f.frames},           {"with_result", f.with_result}, {"mean", number(f.mean)},
+          {"median", number(f.median)},   {"failure_share", number(f.failure_share)},
+          {"auc", number(f.auc)}};
+}
+
+nlohmann::json MethodJson(const MethodFrames& m, const DlibComparisonOptions& options) {
+  nlohmann::json j = {{"name", m.name},
+                      {"kind", m.is_tracker ? "tracker" : "dlib"},
+                      {"frames", m.errors_66.size()},
+                      {"ms_per_frame", m.ms_per_frame()},
+                      {"error_66", FiguresJson(SummariseErrorList(m.errors_66, options.failure_threshold))},
+                      {"error_68", FiguresJson(SummariseErrorList(m.errors_68, options.failure_threshold))}};
+  if (m.is_tracker) {
+    const LostFlagFigures f = EvaluateLostFlag(m, options);
+    auto number = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+    j["lost_flag"] = {{"judged", f.judged},       {"truly_off", f.truly_off},       {"flagged", f.flagged},
+                      {"flagged_off", f.flagged_off}, {"precision", number(f.precision)}, {"recall", number(f.recall)},
+                      {"reported_off_face", f.reported_off_face}, {"reinitialisations", f.reinitialisations}};
+  }
+  return j;
+}
+
+std::string ErrorRow(const std::string& label, const MethodFrames& m, const DlibComparisonOptions& options) {
+  const ErrorFigures a = SummariseErrorList(m.errors_66, options.failure_threshold);
+  const ErrorFigures b = SummariseErrorList(m.errors_68, options.failure_threshold);
+  return fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2f} |\n", label, a.frames,
+                     a.with_result, Figure(a.median), Figure(a.mean), Percent(a.failure_share), Figure(a.auc, "{:.3f}"),
+                     Figure(b.median), Figure(b.mean), Percent(b.failure_share), Figure(b.auc, "{:.3f}"),
+                     m.ms_per_frame());
+}
+
+constexpr const char* kErrorHeader =
+    "| {} | frames | with result | median | mean | failures | AUC@{} | median (68) | mean (68) | failures (68) | "
+    "AUC (68) | ms/frame |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+
+}  // namespace
+
+std::string FormatDlibComparison(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options) {
+  const auto pooled = PoolComparison(videos);
+  std::string text = fmt::format("## Pooled over {} videos\n\n", videos.size());
+  text += fmt::format(fmt::runtime(kErrorHeader), "method", options.failure_threshold);
+  for (const auto& m : pooled) text += ErrorRow(m.name, m, options);
+  bool any_tracker = false;
+  for (const auto& m : pooled) any_tracker |= m.is_tracker;
+  if (any_tracker) {
+    text += fmt::format(
+        "\n## Failure detection (truly off: error > {}; judged: tracked frames and the frames where the tracker "
+        "dropped its estimate)\n\n"
+        "| tracker | judged | truly off | flagged lost | precision | recall | re-initialisations | reported tracked "
+        "but off the face (> {}) |\n|---|---|---|---|---|---|---|---|\n",
+        options.off_threshold, options.off_face_threshold);
+    for (const auto& m : pooled) {
+      if (!m.is_tracker) continue;
+      const LostFlagFigures f = EvaluateLostFlag(m, options);
+      text += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} |\n", m.name, f.judged, f.truly_off, f.flagged,
+                          Figure(f.precision, "{:.3f}"), Figure(f.recall, "{:.3f}"), f.reinitialisations,
+                          f.reported_off_face);
     }
-    return std::array<double, 3>{Mean(finite), Median(finite), errors.empty() ? 0.0 : double(failed) / errors.size()};
-  };
-  const auto t = pooled(all.tracker_errors), d = pooled(all.dlib_errors);
-  text += fmt::format("| **all** | {} | {} | {:.4f} | {:.4f} | {:.1f}% | {:.2f} | {} | {:.4f} | {:.4f} | {:.1f}% | {:.2f} |\n",
-                      all.frames, all.tracker_tracked, t[0], t[1], 100 * t[2], all.frames ? tracker_ms / all.frames : 0,
-                      all.dlib_found, d[0], d[1], 100 * d[2], all.frames ? dlib_ms / all.frames : 0);
+  }
+  text += "\n## Per video\n\n";
+  text += fmt::format(fmt::runtime(kErrorHeader), "video / method", options.failure_threshold);
+  for (const auto& v : videos)
+    for (const auto& m : v.methods) text += ErrorRow(v.name + " / " + m.name, m, options);
+  return text;
+}
+
+nlohmann::json DlibComparisonJson(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options) {
+  nlohmann::json j;
+  j["videos"] = videos.size();
+  int frames = 0;
+  for (const auto& v : videos) frames += v.frames;
+  j["frames"] = frames;
+  j["failure_threshold"] = options.failure_threshold;
+  j["off_threshold"] = options.off_threshold;
+  j["off_face_threshold"] = options.off_face_threshold;
+  j["pooled"] = nlohmann::json::array();
+  for (const auto& m : PoolComparison(videos)) j["pooled"].push_back(MethodJson(m, options));
+  j["per_video"] = nlohmann::json::array();
+  for (const auto& v : videos) {
+    nlohmann::json video = {{"name", v.name}, {"frames", v.frames}, {"methods", nlohmann::json::array()}};
+    for (const auto& m : v.methods) video["methods"].push_back(MethodJson(m, options));
+    j["per_video"].push_back(std::move(video));
+  }
+  return j;
+}
+
+std::string PooledComparisonCsv(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options) {
+  auto number = [](double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : std::string(); };
+  std::string text =
+      "method,kind,frames,with_result,median_66,mean_66,failure_share_66,auc_66,median_68,mean_68,failure_share_68,"
+      "auc_68,ms_per_frame,lost_precision,lost_recall,truly_off,flagged,reported_off_face,reinitialisations\n";
+  for (const auto& m : PoolComparison(videos)) {
+    const ErrorFigures a = SummariseErrorList(m.errors_66, options.failure_threshold);
+    const ErrorFigures b = SummariseErrorList(m.errors_68, options.failure_threshold);
+    text += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{:.3f}", m.name, m.is_tracker ? "tracker" : "dlib",
+                        a.frames, a.with_result, number(a.median), number(a.mean), number(a.failure_share),
+                        number(a.auc), number(b.median), number(b.mean), number(b.failure_share), number(b.auc),
+                        m.ms_per_frame());
+    if (m.is_tracker) {
+      const LostFlagFigures f = EvaluateLostFlag(m, options);
+      text += fmt::format(",{},{},{},{},{},{}\n", number(f.precision), number(f.recall), f.truly_off, f.flagged,
+                          f.reported_off_face, f.reinitialisations);
+    } else {
+      text += ",,,,,,\n";
+    }
+  }
   return text;
 }
 
 void WriteDlibComparisonCsv(const std::filesystem::path& path, const std::vector<VideoComparison>& videos) {
-  std::string text = "video,frame,tracker_error,dlib_error\n";
+  std::string text = "video,frame";
+  if (!videos.empty())
+    for (const auto& m : videos.front().methods) {
+      text += fmt::format(",{}_66,{}_68", m.name, m.name);
+      if (m.is_tracker) text += fmt::format(",{}_state", m.name);
+    }
+  text += "\n";
   auto field = [](double e) { return std::isfinite(e) ? fmt::format("{:.5f}", e) : std::string(); };
   for (const auto& v : videos)
-    for (size_t f = 0; f < v.tracker_errors.size(); ++f)
-      text += fmt::format("{},{},{},{}\n", v.name, f + 1, field(v.tracker_errors[f]), field(v.dlib_errors[f]));
+    for (int f = 0; f < v.frames; ++f) {
+      text += fmt::format("{},{}", v.name, v.frame_numbers[f]);
+      for (const auto& m : v.methods) {
+        text += fmt::format(",{},{}", field(m.errors_66[f]), field(m.errors_68[f]));
+        if (m.is_tracker) text += fmt::format(",{}", static_cast<char>(m.states[f]));
+      }
+      text += "\n";
+    }
   WriteTextFileAtomically(path, text);
 }
 

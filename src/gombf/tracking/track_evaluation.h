@@ -2,16 +2,19 @@
 //  * CompareWithGroundTruth: a `gombf track` folder against a synthetic video (`gombf synth video`:
 //    annot/NNNNNN.pts + ground_truth.csv) — landmark error, rotation error (geodesic, degrees),
 //    translation error (cm) and expression error (mean |δ − δ̂| over the model's expressions) per frame.
-//  * CompareWithDlib: the tracker and dlib's detector (Haar box, or the previous frame's landmarks'
-//    box when Haar finds nothing, as in ../shared/NOTES.md) on every frame of annotated videos (the
-//    300VW layout, e.g. `gombf synth warp-video` pseudo-videos), in the same run: per-frame landmark
-//    errors of both and a per-video table.
+//  * CompareWithDlib: one or more trackers and dlib's detector (Haar box, or the previous frame's
+//    landmarks' box when Haar finds nothing, as in ../shared/NOTES.md) on every frame of annotated
+//    videos (the 300VW layout, e.g. `gombf synth warp-video` pseudo-videos), in the same run: per-frame
+//    landmark errors, per-video and pooled figures, and the quality of the trackers' lost flag.
 #pragma once
 
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "gombf/core/landmarks.h"
 #include "gombf/fitting/landmark_detector.h"
@@ -78,26 +81,93 @@ GroundTruthComparison CompareWithGroundTruth(const std::filesystem::path& track_
 void WriteFrameErrorsCsv(const std::filesystem::path& path, const std::vector<FrameErrors>& frames);
 std::string FormatErrorSummary(const ErrorSummary& summary);
 
-// Tracker against dlib on annotated videos.
+// Trackers against dlib on annotated videos, on the same frames in one run.
+//
+// Per method (each tracker, and dlib on every frame), per video and pooled over all frames, for the
+// 66-point and the 68-point error (core/landmarks.h), with the definitions of evaluation/metrics.h:
+// frames with a result, mean (over those), median (over all frames, "no result" = +inf), failure share
+// (error > failure_threshold or no result) and AUC of the CED up to failure_threshold, normalised to
+// [0, 1]. For a tracker also the quality of its "lost" decision (LostFlagFigures).
+struct ErrorFigures {
+  int frames = 0, with_result = 0;
+  double mean = 0, median = 0, failure_share = 0, auc = 0;  // NaN where undefined (no frames / no result)
+};
+ErrorFigures SummariseErrorList(const std::vector<double>& errors, double failure_threshold = 0.08);
+
+// What a tracker reported on a frame.
+enum class TrackerFrameState : char {
+  kTracked = 't',          // success, regressed from the previous frame
+  kInitialised = 'i',      // success from the initializer, before any earlier result in the video
+  kReinitialised = 'r',    // success from the initializer after an earlier result (the track was dropped)
+  kLost = 'l',             // success = 0 after an earlier result
+  kNotFound = 'n',         // success = 0 before any result
+};
+
+// Failure detection: does the tracker drop its estimate exactly when it is off? A frame is truly off
+// when the tracker's landmarks are more than `off_threshold` eye distances from the truth. Judged are
+// the tracked frames (flag not raised; off by their own error) and the decision frames, where the
+// tracker dropped the estimate it had on the frame before (a lost frame or a re-initialisation directly
+// after a frame with a result; flag raised). A dropped frame carries no landmarks, so it is judged by the
+// landmarks the tracker reported last (on the frame before, held over: what a client still shows).
+// Lost frames after the decision frame (waiting for the detector) are not judged.
+struct LostFlagFigures {
+  int judged = 0, truly_off = 0, flagged = 0, flagged_off = 0;
+  double precision = 0, recall = 0;  // flagged_off / flagged, flagged_off / truly_off; NaN when 0 / 0
+  int reported_off_face = 0;         // frames reported tracked (success = 1) with error > off_face_threshold
+  int reinitialisations = 0;         // frames in state kReinitialised
+};
+
+struct MethodFrames {  // one method on one video (or pooled)
+  std::string name;
+  bool is_tracker = false;
+  std::vector<double> errors_66, errors_68;  // per frame; +inf: no result
+  std::vector<TrackerFrameState> states;     // trackers only
+  std::vector<double> held_errors_66;        // trackers: error of the last reported landmarks at decision frames (NaN elsewhere)
+  double seconds = 0;                        // time in this method (wall)
+  double ms_per_frame() const { return errors_66.empty() ? 0.0 : 1000.0 * seconds / errors_66.size(); }
+  void Append(const MethodFrames& other);
+};
+
+struct DlibComparisonOptions {
+  int max_frames = -1;              // per video; −1: all
+  double failure_threshold = 0.08;  // failure share and AUC
+  double off_threshold = 0.2;       // "truly off" for the lost flag
+  double off_face_threshold = 0.5;  // "off the face" for frames reported tracked
+  bool run_dlib = true;
+  void Validate() const;
+};
+LostFlagFigures EvaluateLostFlag(const MethodFrames& tracker, const DlibComparisonOptions& options);
+
 struct VideoComparison {
   std::string name;
   int frames = 0;
-  int tracker_tracked = 0;        // frames with success = 1
-  int dlib_found = 0;             // frames where Haar (or the previous box) gave dlib a face
-  double tracker_mean = 0, tracker_median = 0, tracker_failure_share = 0;
-  double dlib_mean = 0, dlib_median = 0, dlib_failure_share = 0;
-  double tracker_ms_per_frame = 0, dlib_ms_per_frame = 0;
-  std::vector<double> tracker_errors, dlib_errors;  // per frame; untracked frames count as +inf
+  std::vector<int64_t> frame_numbers;  // 300VW numbers of the frames compared
+  std::vector<MethodFrames> methods;  // the trackers in the order given, then dlib
 };
 
-// Runs both on every frame of each video folder (imgs/ or vid.avi, with annot/). `make_tracker` builds a
-// fresh tracker per video (a new person). Errors use the 66-point metric; a frame without a result
-// counts as a failure (error +inf, excluded from the means, included in the failure share).
+struct TrackerUnderTest {
+  std::string name;
+  // A fresh tracker for a video (a new person); gets the video folder (for annotation initialisers).
+  std::function<std::unique_ptr<FaceTracker>(const std::filesystem::path& video_root)> make;
+};
+
+// Runs every tracker and dlib's detector (Haar box, else the previous dlib landmarks' box, as in
+// ../shared/NOTES.md) on every frame of each video folder (imgs/ or vid.avi, with annot/), one video at
+// a time, the methods one after the other on each frame.
 std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::path>& videos,
-                                             const std::function<std::unique_ptr<FaceTracker>()>& make_tracker,
-                                             const LandmarkDetector& dlib, int max_frames = -1);
-// Markdown table, one row per video and a mean row.
-std::string FormatDlibComparison(const std::vector<VideoComparison>& videos);
+                                             const std::vector<TrackerUnderTest>& trackers,
+                                             const LandmarkDetector& dlib, const DlibComparisonOptions& options = {});
+// The methods pooled over all videos (frames concatenated in video order).
+std::vector<MethodFrames> PoolComparison(const std::vector<VideoComparison>& videos);
+// Markdown: the pooled table (66 and 68 points), the lost-flag table, then one row per video and method.
+std::string FormatDlibComparison(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options = {});
+// The pooled figures (and per video) for scripts.
+nlohmann::json DlibComparisonJson(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options = {});
+// One line per method, pooled (for scripts without a JSON parser): method,kind,frames,with_result,
+// median_66,mean_66,failure_share_66,auc_66,median_68,mean_68,failure_share_68,auc_68,ms_per_frame,
+// lost_precision,lost_recall,truly_off,flagged,reported_off_face,reinitialisations (empty: undefined / dlib).
+std::string PooledComparisonCsv(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options = {});
+// video,frame, per method <name>_66,<name>_68 (empty: no result), per tracker <name>_state (t/i/r/l/n).
 void WriteDlibComparisonCsv(const std::filesystem::path& path, const std::vector<VideoComparison>& videos);
 
 }  // namespace gombf

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "gombf/core/error.h"
@@ -124,8 +125,8 @@ TEST(FaceSearchOptions, ValidatesUpFront) {
   EXPECT_THROW(o.Validate(), Error);
 }
 
-// Measured (docs/fitting.md): this face turned by 30° — upright Haar finds nothing; the search finds it
-// in the rotated pass with error 0.0?? (bound with margin below).
+// The first helen-train face turned by ±30°: found by the rotated pass, measured error 0.0253 (+30°) and
+// 0.0232 (−30°); the bound 0.06 leaves a margin of 2.4× (docs/fitting.md, "Face search").
 TEST(FaceSearch, FindsAFaceTurnedBy30Degrees) {
   GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
   const detail::AnnotatedImage face = HelenFace(helen);
@@ -136,7 +137,8 @@ TEST(FaceSearch, FindsAFaceTurnedBy30Degrees) {
     const std::optional<FoundFace> found = search.Find(turned.image);
     ASSERT_TRUE(found.has_value()) << "angle " << angle;
     const double error = NormalizedLandmarkError(found->landmarks_px, turned.landmarks_px);
-    EXPECT_LT(error, 0.08) << "angle " << angle;
+    std::printf("turned %+.0f°: pass %s, error %.4f\n", angle, FaceSearchPassName(found->box.pass), error);
+    EXPECT_LT(error, 0.06) << "angle " << angle;
     EXPECT_NEAR(found->landmark_roll_rad, -angle * kDeg, 12 * kDeg) << "angle " << angle;
   }
 }

@@ -378,11 +378,12 @@ TEST(WarpVideo, HaarFindsNoFaceInTheBackgroundOfSharedFaces) {
     const HaarCounts reflected =
         std::string(set) == "data/faces/helen-train" ? CountHaarFaces(listing, WarpBorder::kReflect) : HaarCounts{};
     std::printf("%s, Haar alt2 on %d webcam-scale frames of 8 faces: flipped-blur: %d on the face, %d in the "
-                "background, %d elsewhere in the photo, %d frames with two on the face; reflect: %d on the face, %d in "
-                "the background, %d elsewhere in the photo\n",
+                "background, %d elsewhere in the photo, %d frames with two on the face\n",
                 set, blurred.frames, blurred.on_face, blurred.in_background, blurred.elsewhere_in_photo,
-                blurred.frames_with_two_on_face, reflected.on_face, reflected.in_background,
-                reflected.elsewhere_in_photo);
+                blurred.frames_with_two_on_face);
+    if (reflected.frames > 0)
+      std::printf("  the same frames with --border reflect: %d on the face, %d in the background, %d elsewhere in the "
+                  "photo\n", reflected.on_face, reflected.in_background, reflected.elsewhere_in_photo);
     EXPECT_EQ(blurred.in_background, 0) << set;
     EXPECT_EQ(blurred.frames_with_two_on_face, 0) << set;
     EXPECT_GT(blurred.on_face, blurred.frames / 3) << set;  // the real face stays detectable

@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# The tracking benchmark (issue 11): trackers against dlib on held-out webcam-scale pseudo-videos.
+#
+#   scripts/bench_tracking.sh --tracker A.gmbf[,B.gmbf] [--tracker C.gmbf] [--model M.gfm]
+#                             [--faces 40] [--frames 120] [--speeds gentle,fast] [--init-from-annotations]
+#                             [--starts L] [--out DIR]
+#
+# (a) Builds the benchmark once into $GOMBF_CACHE_DIR/bench-tracking/: `--faces` afw faces
+#     (../shared/data/faces/afw, held out of training) spread over the sorted listing, each made into a
+#     640×480 pseudo-video of `--frames` frames by `gombf synth warp-video` at webcam scale (outer-eye
+#     distance 55–85 px, ±18° roll, ±15% scale, brightness, noise σ 3, JPEG 80, upside-down blurred
+#     background), once per speed: gentle (mean landmark motion 0.02 eye distances per frame, seed 101)
+#     and fast (0.09, peaks near 0.2, seed 202). The cache name holds the sizes and a hash of the
+#     warp-video sources, so a changed generator builds a new benchmark instead of reusing a stale one.
+# (b) Runs `gombf track-vs-dlib` with the trackers on each speed (out/bench-tracking/<speed>/:
+#     comparison.md, comparison.json, pooled.csv, errors.csv) and prints the pooled figures per speed:
+#     median, mean, failure share (> 0.08 or no result), AUC@0.08 (66 points) of each tracker and dlib, and
+#     the ratios tracker median / dlib median and tracker failure share / dlib failure share.
+# Quick run: --faces 4 --frames 30.
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+
+trackers=() model="" faces=40 frames=120 speeds="gentle,fast" init="" starts="" out=""
+while (($#)); do
+  case "$1" in
+    --tracker) trackers+=("$2"); shift 2 ;;
+    --model) model="$2"; shift 2 ;;
+    --faces) faces="$2"; shift 2 ;;
+    --frames) frames="$2"; shift 2 ;;
+    --speeds) speeds="$2"; shift 2 ;;
+    --init-from-annotations) init="--init-from-annotations"; shift ;;
+    --starts) starts="$2"; shift 2 ;;
+    --out) out="$2"; shift 2 ;;
+    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
+    *) log "unknown option $1"; exit 2 ;;
+  esac
+done
+((${#trackers[@]})) || { log "give --tracker T.gmbf (several: A.gmbf,B.gmbf or --tracker repeated)"; exit 2; }
+[[ "$faces" =~ ^[1-9][0-9]*$ && "$frames" =~ ^[1-9][0-9]*$ ]] || { log "--faces and --frames must be positive"; exit 2; }
+afw="$GOMBF_ROOT/../shared/data/faces/afw"
+[[ -d "$afw" ]] || { log "missing $afw (the shared data): the benchmark is built from it"; exit 2; }
+afw="$(cd "$afw" && pwd)"
+
+install_packages
+build gombf_cli >&2
+gombf="$GOMBF_BUILD_DIR/gombf"
+[[ -n "$model" ]] || model="$(face_model_file)"
+[[ -n "$out" ]] || out="$GOMBF_ROOT/out/bench-tracking"
+tracker_list="$(IFS=,; echo "${trackers[*]}")"
+mkdir -p "$out"
+
+seed_of() { case "$1" in gentle) echo 101 ;; fast) echo 202 ;; *) log "unknown speed $1 (gentle or fast)"; exit 2 ;; esac; }
+generator_hash="$(cat "$GOMBF_ROOT/src/gombf/synthesis/warp_video.cc" "$GOMBF_ROOT/src/gombf/synthesis/warp_video.h" \
+                  | sha256sum | cut -c1-10)"
+
+# (a) The benchmark videos, once per speed (built in a temporary folder, then renamed: never half-made).
+benchmark_dir() { echo "$GOMBF_CACHE_DIR/bench-tracking/afw-${faces}x${frames}-$1-$generator_hash"; }
+IFS=, read -r -a speed_list <<< "$speeds"
+for speed in "${speed_list[@]}"; do
+  dir="$(benchmark_dir "$speed")"
+  [[ -f "$dir/complete" ]] && continue
+  seed="$(seed_of "$speed")"
+  log "building the $speed benchmark: $faces afw faces x $frames frames -> $dir"
+  rm -rf "$dir.partial"
+  mkdir -p "$dir.partial"
+  "$gombf" synth warp-video --faces "$afw" --count "$faces" --frames "$frames" --width 640 --height 480 \
+    --motion "$speed" --seed "$seed" -o "$dir.partial/videos" >&2
+  echo "gombf synth warp-video --faces $afw --count $faces --frames $frames --width 640 --height 480 --motion $speed --seed $seed" \
+    > "$dir.partial/command.txt"
+  touch "$dir.partial/complete"
+  rm -rf "$dir"
+  mv "$dir.partial" "$dir"
+done
+
+# (b) track-vs-dlib on each speed; trackers run one video at a time, dlib on the same frames.
+extra=()
+[[ -n "$init" ]] && extra+=("$init")
+[[ -n "$starts" ]] && extra+=(--starts "$starts")
+for speed in "${speed_list[@]}"; do
+  log "track-vs-dlib on the $speed benchmark ($tracker_list)"
+  "$gombf" track-vs-dlib "$(benchmark_dir "$speed")/videos" --model "$model" --tracker "$tracker_list" \
+    --out "$out/$speed" "${extra[@]}" > "$out/$speed.log" 2>&1 || { cat "$out/$speed.log" >&2; exit 1; }
+done
+
+# The compact table, from each speed's pooled.csv (plain awk).
+echo "== tracking benchmark: $faces afw faces x $frames frames, 640x480, trackers initialised from ${init:+the annotations}${init:-the face detector} =="
+printf '%-7s %-22s %7s %7s %8s %7s %12s %12s\n' speed method median mean failures AUC@0.08 "med/dlib" "fail/dlib"
+for speed in "${speed_list[@]}"; do
+  awk -F, -v speed="$speed" '
+    NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
+    { name[NR] = $col["method"]; kind[NR] = $col["kind"]; med[NR] = $col["median_66"]; mean[NR] = $col["mean_66"]
+      fail[NR] = $col["failure_share_66"]; auc[NR] = $col["auc_66"]; if (kind[NR] == "dlib") d = NR; n = NR }
+    function show(v, f) { return v == "" ? "-" : sprintf(f, v) }
+    function ratio(a, b) { return (a == "" || b == "" || b == 0) ? "-" : sprintf("%.3f", a / b) }
+    END {
+      for (r = 2; r <= n; r++)
+        printf "%-7s %-22s %7s %7s %8s %7s %12s %12s\n", speed, name[r], show(med[r], "%.4f"), show(mean[r], "%.4f"),
+               show(fail[r] * 100, "%.1f%%"), show(auc[r], "%.3f"),
+               (kind[r] == "dlib" || !d) ? "" : ratio(med[r], med[d]), (kind[r] == "dlib" || !d) ? "" : ratio(fail[r], fail[d])
+    }' "$out/$speed/pooled.csv"
+done
+echo "(66-point error / outer-eye distance; median over all frames, no result = worst; reports: $out/<speed>/comparison.md)"

@@ -14,6 +14,7 @@
 #include "gombf/io/face_folder.h"
 #include "gombf/io/image_io.h"
 #include "gombf/io/pts.h"
+#include "gombf/io/training_set.h"
 #include "gombf/io/video_folder.h"
 
 namespace gombf {
@@ -274,9 +275,15 @@ WarpBackground MakeWarpBackground(const cv::Mat& source_bgr, const WarpVideoOpti
                                       std::min(small.height, enlarged.rows - y0)))
                         .clone();
   if (covered.size() != small) cv::resize(covered, covered, small, 0, 0, cv::INTER_LINEAR);
-  // σ = 5% of the frame diagonal (40 px at 640×480): no facial structure survives.
-  const double sigma = 0.05 * std::hypot(small.width, small.height);
+  // σ = 10% of the frame diagonal (80 px at 640×480), and the contrast halved around the mean colour:
+  // the upside-down face leaves no pattern Haar takes for a face. (With σ = 5% and full contrast, boxes
+  // larger than the photo, centred on it, were found on some afw faces; cutting the contrast to 30% made
+  // the photo's edge stand out and gave other false boxes. Rarely, a box about twice the face's size
+  // over the face and the background above it remains: 1 of 36 afw frames in the test.)
+  const double sigma = 0.10 * std::hypot(small.width, small.height);
   cv::GaussianBlur(covered, covered, cv::Size(0, 0), sigma, sigma, cv::BORDER_REFLECT_101);
+  const cv::Scalar mean_colour = cv::mean(covered);
+  cv::addWeighted(covered, 0.5, cv::Mat(covered.size(), covered.type(), mean_colour), 0.5, 0.0, covered);
   WarpBackground background;
   cv::resize(covered, background.image, cv::Size(options.width, options.height), 0, 0, cv::INTER_LINEAR);
   // Feather over 6% of the photo's smaller side, at least 2 px: far from the face on the shared crops
@@ -373,8 +380,13 @@ WarpFolderResult WriteWarpVideos(const std::filesystem::path& faces, const std::
                                  const WarpVideoOptions& options) {
   options.Validate();
   GOMBF_CHECK(count >= 0, "warp video: --count must be non-negative, got {}", count);
-  const FaceFolderListing listing = ListFaceFolder(faces);
+  FaceFolderListing listing = ListFaceFolder(faces);
   GOMBF_CHECK(!listing.faces.empty(), "{}: no annotated faces (image + .pts) in the folder", faces.string());
+  if (options.holdout_only) {
+    // Only faces of the fixed hold-out (io/training_set.h): a benchmark of faces no default training saw.
+    std::erase_if(listing.faces, [](const auto& face) { return !IsHeldOutImage(face.image); });
+    GOMBF_CHECK(!listing.faces.empty(), "{}: no face of the hold-out in the folder", faces.string());
+  }
   const size_t total = listing.faces.size();
   const size_t chosen = count == 0 ? total : std::min<size_t>(count, total);
   std::vector<size_t> indices(chosen);

@@ -334,6 +334,7 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   std::vector<VideoComparison> results;
   FaceDetector detector;
+  Progress progress("track-vs-dlib videos", videos.size());
   for (const auto& path : videos) {
     const VideoFolder folder = OpenVideoFolder(path);
     const auto truth = ReadFrameLandmarks(LandmarkFolder(folder));
@@ -409,8 +410,10 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
       }
     }
     results.push_back(std::move(v));
+    progress.Advance();
     if (InterruptRequested()) break;
   }
+  progress.Finish();
   return results;
 }
 

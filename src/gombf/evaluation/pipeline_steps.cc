@@ -376,10 +376,12 @@ TrackVideoResult TrackVideoStep(TrackingResources& resources, const Tracker& tra
   auto current = std::make_shared<FaceTracker*>(nullptr);
   const LandmarkFitter* fitter = resources.fitter.get();
   const InitializerKind kind = request.initializer;
-  FrameInitializer initializer = [=, &result](const cv::Mat&, const cv::Mat& grey, const PinholeCamera& camera,
-                                              const Eigen::VectorXd* identity) -> std::optional<Initialization> {
+  // Re-detections get the last tracked face as a hint (searched near first, fitting/face_search.h).
+  HintedFrameInitializer initializer = [=, &result](const cv::Mat&, const cv::Mat& grey, const PinholeCamera& camera,
+                                                    const Eigen::VectorXd* identity, int64_t,
+                                                    const FaceSearchHint* hint) -> std::optional<Initialization> {
     if (detector) {
-      if (std::optional<FaceInitialization> found = detector->TryInitialize(grey, &camera, identity)) {
+      if (std::optional<FaceInitialization> found = detector->TryInitialize(grey, &camera, identity, hint)) {
         ++result.detector_initialisations;
         return Initialization{.fit = std::move(found->fit),
                               .detected_px = found->detection.landmarks_px,

@@ -155,6 +155,37 @@ TEST(FaceTracker, AFalseStartOnTheBackgroundIsDiscardedAndTheRealFaceTracked) {
   EXPECT_EQ(tracker.identity_frames(), std::vector<int64_t>{first_real + 1});
 }
 
+TEST(FaceTracker, ReDetectionIsGivenTheLastTrackedFaceAsAHint) {
+  const Fixture& f = Shared();
+  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 30, 256, 192, 6);
+  const NumberedFrameInitializer truth = detail::GroundTruthInitializer(video, f.fitter);
+  std::vector<std::optional<FaceSearchHint>> hints;
+  const HintedFrameInitializer hinted = [&](const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
+                                            const Eigen::VectorXd* identity, int64_t frame,
+                                            const FaceSearchHint* hint) -> std::optional<Initialization> {
+    hints.push_back(hint ? std::optional<FaceSearchHint>(*hint) : std::nullopt);
+    return truth(bgr, grey, camera, identity, frame);
+  };
+  TrackerOptions options;
+  options.redetect_interval = 1;
+  FaceTracker tracker(f.model, f.basis, f.trained, hinted, options);
+  // 15 frames of the face, then frames without it (black) until the tracker has lost it.
+  std::vector<FrameResult> results;
+  for (int i = 0; i < 15; ++i) results.push_back(tracker.Track(video.frames_bgr[i], 40.0 * i));
+  const cv::Mat black(video.frames_bgr[0].size(), video.frames_bgr[0].type(), cv::Scalar(0));
+  for (int i = 15; i < 30 && hints.size() < 2; ++i) results.push_back(tracker.Track(black, 40.0 * i));
+  ASSERT_GE(hints.size(), 2u) << "the tracker never lost the face on black frames";
+  EXPECT_FALSE(hints[0].has_value());  // the first detection searches the whole frame
+  ASSERT_TRUE(hints[1].has_value());
+  // The hint describes the face of the last frame accepted before the one that lost it.
+  int last = static_cast<int>(results.size()) - 2;
+  while (last > 0 && !results[last].success) --last;
+  const FaceSearchHint expected = FaceSearchHint::FromLandmarks(results[last].landmarks_px);
+  EXPECT_LT((hints[1]->centre_px - expected.centre_px).norm(), 1e-9);
+  EXPECT_NEAR(hints[1]->eye_distance_px, expected.eye_distance_px, 1e-9);
+  EXPECT_NEAR(hints[1]->roll_rad, expected.roll_rad, 1e-12);
+}
+
 TEST(FaceTracker, OptionsAndInputsAreValidated) {
   const Fixture& f = Shared();
   TrackerOptions options;

@@ -14,6 +14,7 @@
 #include <map>
 
 #include "cli/camera_options.h"
+#include "cli/tracker_options.h"
 #include "cli/command_registry.h"
 #include "cli/list_options.h"
 #include "gombf/core/error.h"
@@ -49,11 +50,14 @@ struct TrackArgs {
 };
 
 // The fitting layer's initializer (Haar box, dlib landmarks, Eq. 10 fit; α fixed on re-initialisation).
-FrameInitializer MakeDetectorInitializer(const LandmarkFitter& fitter, const LandmarkDetector& landmarks) {
+// Re-detections get the last tracked face as a hint: searched near it first, turned upright by its roll
+// (fitting/face_search.h).
+HintedFrameInitializer MakeDetectorInitializer(const LandmarkFitter& fitter, const LandmarkDetector& landmarks) {
   auto initializer = std::make_shared<FaceInitializer>(fitter, landmarks);
   return [initializer](const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
-                       const Eigen::VectorXd* identity) -> std::optional<Initialization> {
-    std::optional<FaceInitialization> found = initializer->TryInitialize(grey, &camera, identity);
+                       const Eigen::VectorXd* identity, int64_t,
+                       const FaceSearchHint* hint) -> std::optional<Initialization> {
+    std::optional<FaceInitialization> found = initializer->TryInitialize(grey, &camera, identity, hint);
     if (!found) return std::nullopt;
     return Initialization{.fit = std::move(found->fit),
                           .detected_px = found->detection.landmarks_px,
@@ -187,15 +191,10 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   cmd->add_option("--obj-frame", args->obj_frame, "OBJ vertices in the 'camera' frame (posed) or the 'model' frame")
       ->check(CLI::IsMember({"camera", "model"}))->capture_default_str();
   cmd->add_flag("--show", args->show, "Show the overlay and the fps in a window (needs a display; q/Esc stops)");
-  cmd->add_option("--starts", args->tracker_options.starts, "L: starts per frame (nearest training expressions)")->capture_default_str();
+  AddTrackerOptions(cmd, args->tracker_options);
   cmd->add_option("--max-frames", args->max_frames, "Stop after N frames");
-  cmd->add_option("--threshold", args->tracker_options.confidence_threshold,
-                  "Confidence below which a frame fails and the face is re-detected")->capture_default_str();
-  cmd->add_option("--redetect-every", args->tracker_options.redetect_interval,
-                  "While lost, run the face detector at most every K frames")->capture_default_str();
   cmd->add_option("--identity-frames", args->tracker_options.identity_frames,
                   "Fit the identity jointly over the first N tracked frames (1: the first frame only)")->capture_default_str();
-  cmd->add_option("--threads", args->tracker_options.threads, "Threads for the L starts (0: all cores; 1 measured fastest on 2 cores)")->capture_default_str();
   AddCameraOptions(cmd, args->camera_args, true);
   cmd->add_flag("--no-pts", args->no_pts, "Do not write landmarks/NNNNNN.pts");
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
@@ -244,11 +243,7 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
       ->required();
   vs->add_option("--out", compare->out, "Writes comparison.md, comparison.json, pooled.csv and errors.csv here")->required();
   vs->add_option("--max-frames", compare->comparison.max_frames, "Frames per video (−1: all)");
-  vs->add_option("--starts", compare->tracker_options.starts, "L")->capture_default_str();
-  vs->add_option("--threshold", compare->tracker_options.confidence_threshold, "Tracker confidence threshold")
-      ->capture_default_str();
-  vs->add_option("--threads", compare->tracker_options.threads, "Threads for a tracker's L starts")
-      ->capture_default_str();
+  AddTrackerOptions(vs, compare->tracker_options);
   vs->add_flag("--init-from-annotations", compare->init_from_annotations,
                "(Re-)initialise the trackers from each video's annot/NNNNNN.pts instead of the face detector, so the "
                "errors measure the tracker alone (dlib keeps its Haar box)");

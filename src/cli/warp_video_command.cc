@@ -76,6 +76,9 @@ const CommandRegistration registration(45, [](CLI::App& app) {
   warp->add_flag("--png", options->png, "Write frames as PNG (lossless) instead of JPEG");
   warp->add_option("--jpeg-quality", options->jpeg_quality, "JPEG quality")->capture_default_str();
   warp->add_option("--seed", options->seed, "Random seed")->capture_default_str();
+  warp->add_flag("--holdout-only", options->holdout_only,
+                 "With --faces: only the faces of the fixed hold-out that `gombf train --exclude-holdout` leaves out")
+      ->needs(faces_option);
   warp->callback([=] {
     options->border = ParseWarpBorder(*border);
     const std::vector<std::string> eye = SplitCommaList(*eye_distance);

@@ -13,6 +13,20 @@ TEST(Landmarks, MirrorIsAnInvolution) {
   EXPECT_EQ(mirror[kChin], kChin);
 }
 
+// Flipping an image of width W moves a pixel centre x to W − 1 − x (0-based) or W + 1 − x (1-based),
+// and each point takes its partner's place; flipping twice restores the landmarks.
+TEST(Landmarks, MirrorLandmarksKnownAnswer) {
+  Landmarks2D points;
+  for (int i = 0; i < kNumLandmarks; ++i) points.col(i) << 10 + i, 100 + 2 * i;
+  const Landmarks2D zero_based = MirrorLandmarks(points, 200, 0);
+  EXPECT_DOUBLE_EQ(zero_based(0, 0), 199 - points(0, 16));
+  EXPECT_DOUBLE_EQ(zero_based(1, 0), points(1, 16));
+  EXPECT_DOUBLE_EQ(zero_based(0, kChin), 199 - points(0, kChin));
+  const Landmarks2D one_based = MirrorLandmarks(points, 200, 1);
+  EXPECT_DOUBLE_EQ(one_based(0, kLeftOuterEyeCorner), 201 - points(0, kRightOuterEyeCorner));
+  EXPECT_EQ(MirrorLandmarks(one_based, 200, 1), points);
+}
+
 TEST(Landmarks, SubsetsLeaveOutInnerMouthCorners) {
   EXPECT_EQ(LandmarkIndices(LandmarkSubset::k68).size(), 68u);
   const auto subset = LandmarkIndices(LandmarkSubset::k66);

@@ -75,6 +75,39 @@ TEST(Labeling, LabelsHumanAnnotationsAndSkipsBadFilesByName) {
   }
 }
 
+// --mirror: each image gets a second sample fitted to its mirrored annotation; the mirrored labels are
+// the flipped image's (x → W + 1 − x for .pts, partners swapped), and the head turns the other way.
+TEST(Labeling, MirrorAddsTheFlippedFace) {
+  GOMBF_REQUIRE_FACE_MODEL(model);
+  GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
+  const fs::path dir = testing::ScratchDir("label_mirror");
+  const auto listing = ListFaceFolder(helen);
+  for (int i = 0; i < 2; ++i) {
+    fs::copy_file(listing.faces[i].image, dir / listing.faces[i].image.filename());
+    fs::copy_file(listing.faces[i].pts, dir / listing.faces[i].pts.filename());
+  }
+  LabelOptions options;
+  options.progress = false;
+  options.mirror = true;
+  const LabelReport report = LabelImages(model, *testing::TestLandmarkBasis(), dir, options);
+  ASSERT_EQ(report.set.samples.size(), 4u);
+  for (int i = 0; i < 2; ++i) {
+    const TrainingSample& plain = report.set.samples[2 * i];
+    const TrainingSample& mirrored = report.set.samples[2 * i + 1];
+    EXPECT_FALSE(plain.mirrored);
+    EXPECT_TRUE(mirrored.mirrored);
+    EXPECT_EQ(mirrored.image, plain.image);
+    EXPECT_EQ(mirrored.pixel_origin, 1.0);
+    // Outer eye corners swap places: the subject's right corner (37) lands where the flipped left one was.
+    EXPECT_DOUBLE_EQ(mirrored.landmarks_px(0, kLeftOuterEyeCorner),
+                     plain.width + 1 - plain.landmarks_px(0, kRightOuterEyeCorner));
+    EXPECT_DOUBLE_EQ(mirrored.landmarks_px(1, kLeftOuterEyeCorner), plain.landmarks_px(1, kRightOuterEyeCorner));
+    EXPECT_NEAR(mirrored.rotation[0], -plain.rotation[0], 0.06);  // yaw, radians (±3.5°)
+    EXPECT_NEAR(mirrored.rotation[2], -plain.rotation[2], 0.06);  // roll
+    EXPECT_LT(mirrored.fit_residual, 0.06);
+  }
+}
+
 TEST(Labeling, DetectionModeReportsNoFaceAndMeasuresTheDetector) {
   GOMBF_REQUIRE_FACE_MODEL(model);
   GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");

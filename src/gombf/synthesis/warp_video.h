@@ -65,6 +65,9 @@ struct WarpVideoOptions {
   WarpBorder border = WarpBorder::kFlippedBlur;
   bool png = false;                   // imgs/ as PNG (lossless) instead of JPEG
   int jpeg_quality = 80;
+  // WriteWarpVideos: only faces in the fixed hold-out (IsHeldOutImage, io/training_set.h), which
+  // `gombf train --exclude-holdout` / `--validation-holdout` keep out of training.
+  bool holdout_only = false;
   uint64_t seed = 1;
   void Validate() const;
   // The defaults before webcam scale (face share 0.4, the nominal-rate path, ±20°, no noise, JPEG 95,

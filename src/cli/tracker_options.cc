@@ -1,0 +1,28 @@
+#include "cli/tracker_options.h"
+
+namespace gombf::cli {
+
+void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
+  command->add_option("--starts", options.starts, "L: starts per frame (nearest training expressions)")
+      ->capture_default_str();
+  command->add_option("--threshold", options.confidence_threshold,
+                      "Confidence below which a frame fails and the face is re-detected")
+      ->capture_default_str();
+  command->add_option("--redetect-every", options.redetect_interval,
+                      "While lost, run the face detector at most every K frames")
+      ->capture_default_str();
+  command->add_option("--threads", options.threads, "Threads for the L starts (0: all cores; 1 measured fastest on 2 cores)")
+      ->capture_default_str();
+  command->add_option("--velocity-damping", options.velocity_damping,
+                      "Starts continue the last two frames' head motion times this (0: start at the last pose)")
+      ->capture_default_str();
+  command->add_flag_callback(
+      "--no-pose-spread", [&options] { options.spread_starts_over_pose = false; },
+      "All starts at the predicted pose (default: every other start at the last pose instead)");
+  command->add_option("--outlier-start-distance", options.outlier_start_distance,
+                      "Starts whose landmarks lie further than this (outer-eye distances) from the starts' median "
+                      "shape are left out of the frame's mean")
+      ->capture_default_str();
+}
+
+}  // namespace gombf::cli

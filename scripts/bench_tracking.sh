@@ -2,11 +2,12 @@
 # The tracking benchmark (issue 11): trackers against dlib on held-out webcam-scale pseudo-videos.
 #
 #   scripts/bench_tracking.sh --tracker A.gmbf[,B.gmbf] [--tracker C.gmbf] [--model M.gfm]
-#                             [--faces 40] [--frames 120] [--speeds gentle,fast] [--init-from-annotations]
+#                             [--faces 0] [--frames 80] [--speeds gentle,fast] [--init-from-annotations]
 #                             [--starts L] [--out DIR]
 #
-# (a) Builds the benchmark once into $GOMBF_CACHE_DIR/bench-tracking/: `--faces` afw faces
-#     (../shared/data/faces/afw, held out of training) spread over the sorted listing, each made into a
+# (a) Builds the benchmark once into $GOMBF_CACHE_DIR/bench-tracking/: the afw faces of the fixed hold-out
+#     (../shared/data/faces/afw, `warp-video --holdout-only`: the 61 faces `gombf train --exclude-holdout`
+#     never sees; `--faces N` takes N of them spread over the sorted listing, 0 all), each made into a
 #     640×480 pseudo-video of `--frames` frames by `gombf synth warp-video` at webcam scale (outer-eye
 #     distance 55–85 px, ±18° roll, ±15% scale, brightness, noise σ 3, JPEG 80, upside-down blurred
 #     background), once per speed: gentle (mean landmark motion 0.02 eye distances per frame, seed 101)
@@ -19,7 +20,7 @@
 # Quick run: --faces 4 --frames 30.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
-trackers=() model="" faces=40 frames=120 speeds="gentle,fast" init="" starts="" out=""
+trackers=() model="" faces=0 frames=80 speeds="gentle,fast" init="" starts="" out=""
 while (($#)); do
   case "$1" in
     --tracker) trackers+=("$2"); shift 2 ;;
@@ -35,7 +36,7 @@ while (($#)); do
   esac
 done
 ((${#trackers[@]})) || { log "give --tracker T.gmbf (several: A.gmbf,B.gmbf or --tracker repeated)"; exit 2; }
-[[ "$faces" =~ ^[1-9][0-9]*$ && "$frames" =~ ^[1-9][0-9]*$ ]] || { log "--faces and --frames must be positive"; exit 2; }
+[[ "$faces" =~ ^[0-9]+$ && "$frames" =~ ^[1-9][0-9]*$ ]] || { log "--faces (0: all) and --frames (> 0) must be whole numbers"; exit 2; }
 afw="$GOMBF_ROOT/../shared/data/faces/afw"
 [[ -d "$afw" ]] || { log "missing $afw (the shared data): the benchmark is built from it"; exit 2; }
 afw="$(cd "$afw" && pwd)"
@@ -62,9 +63,9 @@ for speed in "${speed_list[@]}"; do
   log "building the $speed benchmark: $faces afw faces x $frames frames -> $dir"
   rm -rf "$dir.partial"
   mkdir -p "$dir.partial"
-  "$gombf" synth warp-video --faces "$afw" --count "$faces" --frames "$frames" --width 640 --height 480 \
+  "$gombf" synth warp-video --faces "$afw" --holdout-only --count "$faces" --frames "$frames" --width 640 --height 480 \
     --motion "$speed" --seed "$seed" -o "$dir.partial/videos" >&2
-  echo "gombf synth warp-video --faces $afw --count $faces --frames $frames --width 640 --height 480 --motion $speed --seed $seed" \
+  echo "gombf synth warp-video --faces $afw --holdout-only --count $faces --frames $frames --width 640 --height 480 --motion $speed --seed $seed" \
     > "$dir.partial/command.txt"
   touch "$dir.partial/complete"
   rm -rf "$dir"

@@ -16,9 +16,8 @@ void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
   command->add_option("--velocity-damping", options.velocity_damping,
                       "Starts continue the last two frames' head motion times this (0: start at the last pose)")
       ->capture_default_str();
-  command->add_flag_callback(
-      "--no-pose-spread", [&options] { options.spread_starts_over_pose = false; },
-      "All starts at the predicted pose (default: every other start at the last pose instead)");
+  command->add_flag("--pose-spread", options.spread_starts_over_pose,
+                    "Every other start at the last pose instead of the predicted one");
   command->add_option("--outlier-start-distance", options.outlier_start_distance,
                       "Starts whose landmarks lie further than this (outer-eye distances) from the starts' median "
                       "shape are left out of the frame's mean")

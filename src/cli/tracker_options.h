@@ -8,7 +8,7 @@
 
 namespace gombf::cli {
 
-// --starts, --threshold, --redetect-every, --threads, --velocity-damping, --no-pose-spread,
+// --starts, --threshold, --redetect-every, --threads, --velocity-damping, --pose-spread,
 // --outlier-start-distance. `options` must outlive the command's parsing.
 void AddTrackerOptions(CLI::App* command, TrackerOptions& options);
 

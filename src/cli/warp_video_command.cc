@@ -75,6 +75,10 @@ const CommandRegistration registration(45, [](CLI::App& app) {
                    "reflect (mirrors the face into the frame) or replicate")->capture_default_str();
   warp->add_flag("--png", options->png, "Write frames as PNG (lossless) instead of JPEG");
   warp->add_option("--jpeg-quality", options->jpeg_quality, "JPEG quality")->capture_default_str();
+  warp->add_option("--photo-extent", options->photo_extent,
+                   "Show the photo only in a feathered ellipse this many times the landmark box around the face (other "
+                   "faces of the crop stay out; 0: the whole crop)")
+      ->capture_default_str();
   warp->add_option("--seed", options->seed, "Random seed")->capture_default_str();
   warp->add_flag("--holdout-only", options->holdout_only,
                  "With --faces: only the faces of the fixed hold-out that `gombf train --exclude-holdout` leaves out")

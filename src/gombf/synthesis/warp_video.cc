@@ -132,6 +132,8 @@ void WarpVideoOptions::Validate() const {
   GOMBF_CHECK(mean_motion >= 0 && mean_motion <= 1, "warp video: --mean-motion {} must be in [0, 1] eye distances",
               mean_motion);
   GOMBF_CHECK(noise_sigma >= 0 && noise_sigma <= 64, "warp video: --noise-sigma {} must be in [0, 64]", noise_sigma);
+  GOMBF_CHECK(photo_extent == 0 || (photo_extent >= 1 && photo_extent <= 10),
+              "warp video: --photo-extent {} must be 0 (whole photo) or in [1, 10]", photo_extent);
   GOMBF_CHECK(jpeg_quality >= 1 && jpeg_quality <= 100, "warp video: JPEG quality {} must be in [1, 100]",
               jpeg_quality);
 }
@@ -152,11 +154,11 @@ std::string WarpVideoOptions::Describe() const {
   return fmt::format(
       "frames: {}\nwidth: {}\nheight: {}\neye_distance_px: {},{}\nface_share: {}{}\nmax_translation: {}\n"
       "max_rotation_deg: {}\nmax_scale_change: {}\nmax_brightness_change: {}\nmin_period_frames: {}\n"
-      "mean_motion: {}{}\nnoise_sigma: {}\npts_origin: {}\nborder: {}\nformat: {}\njpeg_quality: {}\nseed: {}\n",
+      "mean_motion: {}{}\nnoise_sigma: {}\nphoto_extent: {}\npts_origin: {}\nborder: {}\nformat: {}\njpeg_quality: {}\nseed: {}\n",
       frames, width, height, min_eye_distance_px, max_eye_distance_px, face_share,
       uses_eye_distance() ? " (not used: eye distance)" : "", max_translation, max_rotation_deg, max_scale_change,
       max_brightness_change, min_period_frames, mean_motion, mean_motion > 0 ? "" : " (nominal rate)", noise_sigma,
-      pts_origin, WarpBorderName(border), png ? "png" : "jpeg", jpeg_quality, seed);
+      photo_extent, pts_origin, WarpBorderName(border), png ? "png" : "jpeg", jpeg_quality, seed);
 }
 
 WarpMotionStatistics MeasureWarpMotion(const std::vector<WarpFrameParameters>& frames) {
@@ -257,7 +259,8 @@ std::vector<WarpFrameParameters> MakeWarpTrajectory(const Landmarks2D& source_la
   return frames;
 }
 
-WarpBackground MakeWarpBackground(const cv::Mat& source_bgr, const WarpVideoOptions& options) {
+WarpBackground MakeWarpBackground(const cv::Mat& source_bgr, const WarpVideoOptions& options,
+                                  const Landmarks2D* source_landmarks_pts) {
   if (options.border != WarpBorder::kFlippedBlur) return {};
   GOMBF_CHECK(!source_bgr.empty(), "warp video: empty source image");
   // Upside down: a detector for upright faces finds no face in it, even before the blur.
@@ -290,6 +293,21 @@ WarpBackground MakeWarpBackground(const cv::Mat& source_bgr, const WarpVideoOpti
   // (2× the landmark box), and no hard photo edge in the frame.
   background.feather_mask =
       FeatherMask(source_bgr.size(), std::max(2.0, 0.06 * std::min(source_bgr.cols, source_bgr.rows)));
+  if (source_landmarks_pts && options.photo_extent > 0) {
+    const Landmarks2D face = source_landmarks_pts->array() - options.pts_origin;
+    const Eigen::Vector2d low = face.rowwise().minCoeff(), high = face.rowwise().maxCoeff();
+    const Eigen::Vector2d half = 0.5 * options.photo_extent * (high - low);
+    const Eigen::Vector2d centre(0.5 * (low.x() + high.x()), 0.5 * (low.y() + high.y()) - 0.15 * (high.y() - low.y()));
+    const double feather = 0.25;  // of the radius: a soft edge, no outline Haar could take for a face
+    for (int y = 0; y < source_bgr.rows; ++y) {
+      float* row = background.feather_mask.ptr<float>(y);
+      for (int x = 0; x < source_bgr.cols; ++x) {
+        const double r = std::hypot((x - centre.x()) / half.x(), (y - centre.y()) / half.y());
+        const double u = std::clamp((1.0 - r) / feather, 0.0, 1.0);
+        row[x] *= static_cast<float>(u * u * (3.0 - 2.0 * u));
+      }
+    }
+  }
   return background;
 }
 
@@ -356,7 +374,7 @@ std::vector<WarpFrameParameters> WriteWarpVideo(const std::filesystem::path& ima
   const cv::Mat source = ReadImage(image);
   const Landmarks2D landmarks = ReadPts(pts);
   const auto trajectory = MakeWarpTrajectory(landmarks, options);
-  const WarpBackground background = MakeWarpBackground(source, options);
+  const WarpBackground background = MakeWarpBackground(source, options, &landmarks);
   const char* extension = options.png ? ".png" : ".jpg";
   for (const WarpFrameParameters& frame : trajectory) {
     WriteImage(out / kFrameImagesFolder / FrameFileName(frame.number, extension),

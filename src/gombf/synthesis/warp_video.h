@@ -61,6 +61,10 @@ struct WarpVideoOptions {
   // mean is exactly this. 0: the path at its nominal rate (min_period_frames decides the speed).
   double mean_motion = kGentleMeanMotion;
   double noise_sigma = 3.0;           // additive Gaussian noise, grey levels (0: none)
+  // With the flipped-blur background: the photo shows only an ellipse around the face, this many times the
+  // landmark box (centred 0.15 of its height above it, for the forehead), feathered; other people of a
+  // group photo's crop stay out of the frame, so the annotated face is the only one (0: the whole crop).
+  double photo_extent = 1.8;
   double pts_origin = 1.0;            // pixel-centre coordinate of the top-left pixel in the .pts files
   WarpBorder border = WarpBorder::kFlippedBlur;
   bool png = false;                   // imgs/ as PNG (lossless) instead of JPEG
@@ -106,7 +110,9 @@ struct WarpBackground {
   cv::Mat image;         // frame size, the source's type
   cv::Mat feather_mask;  // source size, CV_32F in [0, 1]
 };
-WarpBackground MakeWarpBackground(const cv::Mat& source_bgr, const WarpVideoOptions& options);
+// `source_landmarks_pts` (may be null): the face, for options.photo_extent.
+WarpBackground MakeWarpBackground(const cv::Mat& source_bgr, const WarpVideoOptions& options,
+                                  const Landmarks2D* source_landmarks_pts = nullptr);
 // One frame's image and landmarks (in the .pts convention of the source). `background`: the video's
 // MakeWarpBackground (computed here when null and needed). Noise is seeded by options.seed and the frame.
 cv::Mat WarpFrameImage(const cv::Mat& source_bgr, const WarpFrameParameters& frame, const WarpVideoOptions& options,

@@ -401,7 +401,9 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
         else if (previous_dlib)
           box = DlibBoxFromLandmarks(*previous_dlib);
         std::optional<Landmarks2D> dlib_landmarks;
-        if (box) dlib_landmarks = dlib.Detect(grey, *box);
+        // dlib's previous points may have collapsed (it always answers, even off the face): a box of
+        // a pixel or less is no face, not an error that ends the benchmark.
+        if (box && box->width > 1 && box->height > 1) dlib_landmarks = dlib.Detect(grey, *box);
         m.seconds += std::chrono::duration<double>(Clock::now() - start).count();
         previous_dlib = dlib_landmarks;
         m.errors_66.push_back(dlib_landmarks ? NormalizedLandmarkError(*dlib_landmarks, t->second) : inf);

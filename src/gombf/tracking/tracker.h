@@ -55,8 +55,8 @@ struct TrackerOptions {
   // tracked frames' velocity, damped by this factor (0: start at the previous pose, the paper).
   double velocity_damping = 0.8;
   // Every other start begins at the previous pose instead of the predicted one, so a sudden stop or
-  // turn is covered too (0 disables).
-  bool spread_starts_over_pose = true;
+  // turn is covered too (off by default: see docs/tracking.md for what it measured).
+  bool spread_starts_over_pose = false;
   // The frame's result is the mean of the starts that agree: a start whose landmarks lie further than
   // this many outer-eye distances (and 3× the median spread) from the starts' median shape is left out.
   double outlier_start_distance = 0.05;

@@ -186,6 +186,29 @@ TEST(FaceTracker, ReDetectionIsGivenTheLastTrackedFaceAsAHint) {
   EXPECT_NEAR(hints[1]->roll_rad, expected.roll_rad, 1e-12);
 }
 
+// The frame's result leaves out a start that went astray and averages the rest (known answer).
+TEST(FaceTracker, MeanOfAgreeingStartsLeavesOutAStrayStart) {
+  const int m = 2;
+  Landmarks2D shape;
+  for (int i = 0; i < kNumLandmarks; ++i) shape.col(i) << 100 + 2 * (i % 17), 100 + 3 * (i / 17);
+  shape.col(kLeftOuterEyeCorner) << 100, 120;
+  shape.col(kRightOuterEyeCorner) << 160, 120;  // 60 px between the eye corners
+  std::vector<MotionVector> results;
+  std::vector<Landmarks2D> landmarks;
+  for (int k = 0; k < 5; ++k) {
+    MotionVector motion(m);
+    motion.flat().setConstant(k == 4 ? 100.0 : k);
+    results.push_back(motion);
+    Landmarks2D moved = shape;
+    moved.row(0).array() += k == 4 ? 30.0 : 0.3 * k;  // the last start is half an eye distance away
+    landmarks.push_back(moved);
+  }
+  const MotionVector mean = MeanOfAgreeingStarts(results, landmarks, 0.05);
+  EXPECT_DOUBLE_EQ(mean.flat()[0], 1.5);  // (0 + 1 + 2 + 3) / 4
+  // A limit wider than the stray start keeps every start: the plain mean.
+  EXPECT_DOUBLE_EQ(MeanOfAgreeingStarts(results, landmarks, 1.0).flat()[0], (0 + 1 + 2 + 3 + 100) / 5.0);
+}
+
 TEST(FaceTracker, OptionsAndInputsAreValidated) {
   const Fixture& f = Shared();
   TrackerOptions options;
@@ -193,6 +216,12 @@ TEST(FaceTracker, OptionsAndInputsAreValidated) {
   EXPECT_THROW(options.Validate(), Error);
   options = {};
   options.confidence_threshold = 1.5;
+  EXPECT_THROW(options.Validate(), Error);
+  options = {};
+  options.velocity_damping = 1.5;
+  EXPECT_THROW(options.Validate(), Error);
+  options = {};
+  options.outlier_start_distance = 0;
   EXPECT_THROW(options.Validate(), Error);
   options = {};
   options.identity_frames = 3;  // needs a fitter

@@ -8,7 +8,9 @@
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -18,6 +20,7 @@
 #include "cli/command_registry.h"
 #include "cli/list_options.h"
 #include "gombf/core/error.h"
+#include "gombf/evaluation/plots.h"
 #include "gombf/core/progress.h"
 #include "gombf/fitting/initializer.h"
 #include "gombf/io/frame_source.h"
@@ -80,6 +83,33 @@ NumberedFrameInitializer MakeAnnotationInitializer(const LandmarkFitter& fitter,
     init.fit = identity ? fitter.FitWithIdentity(it->second, camera, *identity) : fitter.Fit(it->second, camera);
     return init;
   };
+}
+
+// The paper's Figs. 4–5 for a comparison: ced.png (the CED of every method over all frames, AUC and
+// failure share in the legend) and per_video.png (each method's median error per video).
+void WriteComparisonPlots(const std::filesystem::path& out, const std::vector<VideoComparison>& results) {
+  if (results.empty()) return;
+  std::vector<MethodErrors> pooled(results.front().methods.size());
+  std::vector<std::string> videos, methods;
+  std::vector<std::vector<double>> medians(pooled.size());
+  for (size_t m = 0; m < pooled.size(); ++m) {
+    pooled[m].name = results.front().methods[m].name;
+    methods.push_back(pooled[m].name);
+  }
+  for (const VideoComparison& video : results) {
+    videos.push_back(video.name);
+    for (size_t m = 0; m < pooled.size(); ++m) {
+      const auto& errors = video.methods[m].errors_66;
+      pooled[m].errors.insert(pooled[m].errors.end(), errors.begin(), errors.end());
+      std::vector<double> sorted = errors;
+      std::sort(sorted.begin(), sorted.end());
+      // Capped so a video lost throughout stays on the chart.
+      medians[m].push_back(sorted.empty() ? std::nan("") : std::min(sorted[sorted.size() / 2], 0.3));
+    }
+  }
+  PlotCed(out / "ced.png", pooled, "Tracking vs dlib per frame: CED over all frames (66 points)");
+  PlotPerVideo(out / "per_video.png", videos, methods, medians, "Median error per video (capped at 0.3)",
+               "median error / outer-eye distance");
 }
 
 // Everything a FaceTracker needs, loaded once (model, tracker file, fitter, dlib's predictor).
@@ -307,6 +337,7 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
     WriteTextFileAtomically(out / "comparison.json", json.dump(2) + "\n");
     WriteTextFileAtomically(out / "pooled.csv", PooledComparisonCsv(results, compare->comparison));
     WriteDlibComparisonCsv(out / "errors.csv", results);
+    WriteComparisonPlots(out, results);
     std::fputs(table.c_str(), stdout);
   });
 });

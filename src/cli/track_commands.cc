@@ -55,8 +55,7 @@ struct TrackArgs {
 // The fitting layer's initializer (Haar box, dlib landmarks, Eq. 10 fit; α fixed on re-initialisation).
 // Re-detections get the last tracked face as a hint: searched near it first, turned upright by its roll
 // (fitting/face_search.h).
-HintedFrameInitializer MakeDetectorInitializer(const LandmarkFitter& fitter, const LandmarkDetector& landmarks) {
-  auto initializer = std::make_shared<FaceInitializer>(fitter, landmarks);
+HintedFrameInitializer MakeDetectorInitializer(std::shared_ptr<FaceInitializer> initializer) {
   return [initializer](const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
                        const Eigen::VectorXd* identity, int64_t,
                        const FaceSearchHint* hint) -> std::optional<Initialization> {
@@ -130,11 +129,16 @@ struct TrackerResources {
   }
   std::unique_ptr<FaceTracker> MakeTracker(const TrackerOptions& options,
                                            const std::filesystem::path& init_annotations = {}) const {
-    if (!init_annotations.empty())
-      return std::make_unique<FaceTracker>(model, basis, trained, MakeAnnotationInitializer(*fitter, init_annotations),
-                                           options, fitter.get());
-    return std::make_unique<FaceTracker>(model, basis, trained, MakeDetectorInitializer(*fitter, *landmark_detector),
-                                         options, fitter.get());
+    // One face search serves the detector initializer and the track's face checks (verify_every).
+    auto search = std::make_shared<FaceInitializer>(*fitter, *landmark_detector);
+    std::unique_ptr<FaceTracker> tracker =
+        init_annotations.empty()
+            ? std::make_unique<FaceTracker>(model, basis, trained, MakeDetectorInitializer(search), options, fitter.get())
+            : std::make_unique<FaceTracker>(model, basis, trained, MakeAnnotationInitializer(*fitter, init_annotations),
+                                            options, fitter.get());
+    tracker->SetVerifier(
+        [search](const cv::Mat& grey, const FaceSearchHint& hint) { return search->FaceNearHint(grey, hint); });
+    return tracker;
   }
 };
 

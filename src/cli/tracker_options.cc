@@ -18,6 +18,12 @@ void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
       ->capture_default_str();
   command->add_flag("--pose-spread", options.spread_starts_over_pose,
                     "Every other start at the last pose instead of the predicted one");
+  command->add_option("--verify-every", options.verify_every,
+                      "Every N tracked frames, look for a face where the track is (0: never)")
+      ->capture_default_str();
+  command->add_option("--verify-misses", options.verify_misses,
+                      "Drop the track after this many checks in a row without a face")
+      ->capture_default_str();
   command->add_option("--outlier-start-distance", options.outlier_start_distance,
                       "Starts whose landmarks lie further than this (outer-eye distances) from the starts' median "
                       "shape are left out of the frame's mean")

@@ -218,6 +218,29 @@ FaceSearch::~FaceSearch() = default;
 FaceSearch::FaceSearch(FaceSearch&&) noexcept = default;
 FaceSearch& FaceSearch::operator=(FaceSearch&&) noexcept = default;
 
+std::vector<FaceCandidate> FaceSearch::HintCandidates(const cv::Mat& grey, const FaceSearchHint& hint) {
+  const FaceCandidate expected = ExpectedBoxFromHint(hint);
+  SearchFrame roi;
+  roi.centre = expected.centre;
+  roi.roll_rad = hint.roll_rad;
+  roi.scale = options_.hint_face_px / expected.side;
+  const int side = static_cast<int>(std::ceil(options_.hint_roi_scale * options_.hint_face_px));
+  roi.size = cv::Size(side, side);
+  roi.origin = Eigen::Vector2d::Constant(0.5 * (side - 1));
+  const int low = static_cast<int>(std::floor(options_.hint_face_px / options_.hint_size_range));
+  const int high = static_cast<int>(std::ceil(options_.hint_face_px * options_.hint_size_range));
+  std::vector<FaceCandidate> found;
+  for (const cv::Rect& box : impl_->frontal.Detect(roi.Warp(grey), cv::Size(low, low), cv::Size(high, high)))
+    found.push_back(roi.CandidateFromBox(box, FaceSearchPass::kHint));
+  return found;
+}
+
+bool FaceSearch::FaceNearHint(const cv::Mat& image, const FaceSearchHint& hint) {
+  GOMBF_CHECK(!image.empty() && image.depth() == CV_8U, "face search: expected a non-empty 8-bit image");
+  hint.Validate();
+  return !HintCandidates(Grey(image), hint).empty();
+}
+
 std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const FaceSearchHint* hint) {
   GOMBF_CHECK(!image.empty() && image.depth() == CV_8U, "face search: expected a non-empty 8-bit image");
   if (hint) hint->Validate();
@@ -229,17 +252,7 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
 
   // (a) the hint's region, upright, at the cascade's comfortable size
   if (hint) {
-    const FaceCandidate expected = ExpectedBoxFromHint(*hint);
-    SearchFrame roi;
-    roi.centre = expected.centre;
-    roi.roll_rad = hint->roll_rad;
-    roi.scale = options_.hint_face_px / expected.side;
-    const int side = static_cast<int>(std::ceil(options_.hint_roi_scale * options_.hint_face_px));
-    roi.size = cv::Size(side, side);
-    roi.origin = Eigen::Vector2d::Constant(0.5 * (side - 1));
-    const int low = static_cast<int>(std::floor(options_.hint_face_px / options_.hint_size_range));
-    const int high = static_cast<int>(std::ceil(options_.hint_face_px * options_.hint_size_range));
-    add(impl_->frontal.Detect(roi.Warp(grey), cv::Size(low, low), cv::Size(high, high)), roi, FaceSearchPass::kHint);
+    found = HintCandidates(grey, *hint);
     if (!found.empty()) return found;
   }
 

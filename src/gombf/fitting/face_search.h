@@ -123,6 +123,10 @@ class FaceSearch {
   FaceSearch& operator=(FaceSearch&&) noexcept;
   const FaceSearchOptions& options() const { return options_; }
 
+  // Whether the hint's pass alone finds a face where the hint expects it (its region turned upright, faces
+  // of the expected size): the tracker's check that a track still holds a face (≈ a fifth of a full-frame
+  // search).
+  bool FaceNearHint(const cv::Mat& image, const FaceSearchHint& hint);
   // Candidates of the first pass that finds any (empty: none); each names its pass.
   std::vector<FaceCandidate> Candidates(const cv::Mat& image, const FaceSearchHint* hint = nullptr);
   // The face that continues the hint's track (nearest the expected centre among those within
@@ -135,6 +139,7 @@ class FaceSearch {
   std::optional<FoundFace> Find(const cv::Mat& image, const FaceSearchHint* hint = nullptr);
 
  private:
+  std::vector<FaceCandidate> HintCandidates(const cv::Mat& grey, const FaceSearchHint& hint);
   struct Impl;
   FaceSearchOptions options_;
   const LandmarkDetector* landmark_detector_;

@@ -49,6 +49,8 @@ class FaceInitializer {
   std::optional<FaceInitialization> TryInitialize(const cv::Mat& image, const PinholeCamera* camera = nullptr,
                                                   const Eigen::VectorXd* identity = nullptr,
                                                   const FaceSearchHint* hint = nullptr);
+  // Whether the face search's hint pass finds a face where `hint` expects one (FaceSearch::FaceNearHint).
+  bool FaceNearHint(const cv::Mat& image, const FaceSearchHint& hint) { return search_.FaceNearHint(image, hint); }
   // Same, failing with "no face found in <name>" instead of nullopt.
   FaceInitialization Initialize(const cv::Mat& image, const std::string& name_for_errors,
                                 const PinholeCamera* camera = nullptr, const Eigen::VectorXd* identity = nullptr);

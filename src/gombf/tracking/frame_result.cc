@@ -40,6 +40,7 @@ nlohmann::json SummaryToJson(const TrackingSummary& s) {
            {{"decode", PartJson(s.decode)},
             {"regression", PartJson(s.regression)},
             {"init", PartJson(s.init)},
+            {"verification", PartJson(s.verification)},
             {"writing", PartJson(s.writing)},
             {"overlay", PartJson(s.overlay)},
             {"steady", PartJson(s.steady)}}}};
@@ -61,6 +62,7 @@ std::string FormatSummary(const TrackingSummary& s) {
   line("decode", s.decode);
   line("regression", s.regression);
   line("init", s.init);
+  line("verify", s.verification);
   line("writing", s.writing);
   line("overlay", s.overlay);
   line("steady", s.steady);

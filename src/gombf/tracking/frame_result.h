@@ -66,6 +66,8 @@ struct TrackingSummary {
   // confidence) on frames tracked from the previous frame; `init` is every initializer call.
   // `decode` runs on its own thread (overlapping the rest), so the parts do not add up to the wall time.
   PartTiming decode, regression, init, writing, overlay;
+  // The periodic face checks (TrackerOptions::verify_every), a part of `regression`'s time.
+  PartTiming verification;
   // Wall time of the frames that needed no initializer call, end of one frame to end of the next
   // (waiting for the decoder included): the real speed of the steady loop.
   PartTiming steady;

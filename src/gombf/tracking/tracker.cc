@@ -58,6 +58,10 @@ void TrackerOptions::Validate() const {
   GOMBF_CHECK(threads >= 0, "tracker: threads must be >= 0 (0: all cores; got {})", threads);
   GOMBF_CHECK(std::isfinite(velocity_damping) && velocity_damping >= 0 && velocity_damping <= 1,
               "tracker: velocity damping must be in [0, 1] (got {})", velocity_damping);
+  GOMBF_CHECK(verify_every >= 0 && verify_every <= 100000, "tracker: --verify-every must be in [0, 100000] (got {})",
+              verify_every);
+  GOMBF_CHECK(verify_misses >= 1 && verify_misses <= 1000, "tracker: --verify-misses must be in [1, 1000] (got {})",
+              verify_misses);
   GOMBF_CHECK(std::isfinite(outlier_start_distance) && outlier_start_distance > 0,
               "tracker: outlier start distance must be > 0 outer-eye distances (got {})", outlier_start_distance);
   failure.Validate();
@@ -158,14 +162,19 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
 
   if (tracking_) {
     Regress(grey, result);
-    if (result.confidence >= options_.confidence_threshold) {
+    const bool confident = result.confidence >= options_.confidence_threshold;
+    const bool verified = !confident || Verify(grey, result);
+    if (confident && verified) {
       result.success = true;
       result.source = ResultOrigin::kTracked;
       Accept(grey, result);
     } else {
-      result.failure_reason = result.parts.sane ? fmt::format("confidence {:.2f} below {:.2f}", result.confidence,
-                                                              options_.confidence_threshold)
-                                                : result.parts.insane_reason;
+      if (!verified)
+        result.failure_reason = fmt::format("no face found where the track is in {} checks in a row", verification_misses_);
+      else
+        result.failure_reason = result.parts.sane ? fmt::format("confidence {:.2f} below {:.2f}", result.confidence,
+                                                                options_.confidence_threshold)
+                                                  : result.parts.insane_reason;
       spdlog::debug("frame {}: lost ({})", result.frame_number, result.failure_reason);
       tracking_ = false;
       ++summary_.losses;
@@ -271,6 +280,19 @@ void FaceTracker::Regress(const cv::Mat& grey, FrameResult& result) {
   result.confidence_known = true;
 }
 
+bool FaceTracker::Verify(const cv::Mat& grey, const FrameResult& result) {
+  if (!verifier_ || options_.verify_every <= 0) return true;
+  if (++frames_since_verification_ < options_.verify_every) return true;
+  frames_since_verification_ = 0;
+  const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = ThreadCpuSeconds();
+  const bool found = verifier_(grey, FaceSearchHint::FromLandmarks(result.landmarks_px));
+  summary_.verification.Add(SecondsSince(start), ThreadCpuSeconds() - cpu_start);
+  verification_misses_ = found ? 0 : verification_misses_ + 1;
+  if (!found) spdlog::debug("frame {}: no face at the track ({} in a row)", result.frame_number, verification_misses_);
+  return verification_misses_ < options_.verify_misses;
+}
+
 void FaceTracker::ScoreAppearance(const cv::Mat& grey, FrameResult& result) {
   if (!appearance_.has_mean()) return;
   const cv::Mat patch = appearance_.CanonicalPatch(grey, result.landmarks_px);
@@ -328,6 +350,10 @@ void FaceTracker::Accept(const cv::Mat& grey, FrameResult& result) {
   if (has_velocity_) {
     before_previous_rotation_ = previous_.rotation();
     before_previous_translation_ = previous_.translation_cm();
+  }
+  if (result.source == ResultOrigin::kInitialised) {
+    frames_since_verification_ = 0;
+    verification_misses_ = 0;
   }
   tracking_ = true;
   ++track_length_;

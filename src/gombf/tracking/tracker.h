@@ -60,6 +60,12 @@ struct TrackerOptions {
   // The frame's result is the mean of the starts that agree: a start whose landmarks lie further than
   // this many outer-eye distances (and 3× the median spread) from the starts' median shape is left out.
   double outlier_start_distance = 0.05;
+  // Track verification (needs a FaceVerifier): every `verify_every` tracked frames (0: never) the face
+  // detector looks for a face where the track is; after `verify_misses` checks in a row without one the
+  // track is dropped as lost and the face re-detected. A track that settled on a false detection (a box on
+  // a cheek, on the background) keeps a high confidence, because its appearance model learnt that patch.
+  int verify_every = 0;
+  int verify_misses = 2;
   FailureDetectionOptions failure;
   CameraSpec camera;                   // intrinsics; default: PinholeCamera::Default for the frame size
   void Validate() const;               // fails naming the bad option
@@ -96,6 +102,9 @@ using HintedFrameInitializer = std::function<std::optional<Initialization>(
 MotionVector MeanOfAgreeingStarts(const std::vector<MotionVector>& results, const std::vector<Landmarks2D>& landmarks,
                                   double outlier_distance);
 
+// Whether a face is where the hint says (the CLI passes FaceInitializer::FaceNearHint).
+using FaceVerifier = std::function<bool(const cv::Mat& grey, const FaceSearchHint& hint)>;
+
 class FaceTracker {
  public:
   // `model`, `basis` and `trained` must outlive the tracker. `fitter` (optional, may be null) is used
@@ -107,6 +116,9 @@ class FaceTracker {
   FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained, FrameInitializer initializer,
               TrackerOptions options = {}, const LandmarkFitter* fitter = nullptr);
   ~FaceTracker();
+
+  // The check for TrackerOptions::verify_every (the tracker does not verify without one).
+  void SetVerifier(FaceVerifier verifier) { verifier_ = std::move(verifier); }
 
   // Tracks one frame (BGR, or grey). Frames must come in order; their size must not change.
   FrameResult Track(const cv::Mat& image, double timestamp_ms);
@@ -131,6 +143,9 @@ class FaceTracker {
   // Runs the initializer; true when a face was found and accepted.
   bool Initialise(const cv::Mat& image, const cv::Mat& grey, FrameResult& result);
   void ScoreAppearance(const cv::Mat& grey, FrameResult& result);
+  // The periodic face check (TrackerOptions::verify_every): false once verify_misses checks in a row found
+  // no face at the track.
+  bool Verify(const cv::Mat& grey, const FrameResult& result);
   void Accept(const cv::Mat& grey, FrameResult& result);
   void RefineIdentityIfDue();
 
@@ -156,6 +171,9 @@ class FaceTracker {
   bool tracking_ = false;
   int64_t track_length_ = 0;             // frames accepted since the current track's initialisation
   bool identity_from_current_track_ = false;
+  FaceVerifier verifier_;
+  int64_t frames_since_verification_ = 0;
+  int verification_misses_ = 0;
   MotionVector previous_;
   std::optional<Landmarks2D> last_landmarks_;  // of the last accepted frame: the re-detection hint
   // θ and t of the frame before previous_ when both were tracked in a row (the velocity's other end).

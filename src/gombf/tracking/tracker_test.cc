@@ -186,6 +186,43 @@ TEST(FaceTracker, ReDetectionIsGivenTheLastTrackedFaceAsAHint) {
   EXPECT_NEAR(hints[1]->roll_rad, expected.roll_rad, 1e-12);
 }
 
+// A track the face check never confirms is dropped after verify_misses checks of every verify_every
+// frames; one it always confirms is tracked as without checks.
+TEST(FaceTracker, ATrackWithoutAFaceAtItIsDroppedByTheFaceCheck) {
+  const Fixture& f = Shared();
+  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 24, 256, 192, 6);
+  const NumberedFrameInitializer truth = detail::GroundTruthInitializer(video, f.fitter);
+  TrackerOptions options;
+  options.verify_every = 4;
+  options.verify_misses = 2;
+  options.redetect_interval = 100;  // no second detection within the video
+  for (bool face_there : {false, true}) {
+    FaceTracker tracker(f.model, f.basis, f.trained, truth, options);
+    int checks = 0;
+    tracker.SetVerifier([&](const cv::Mat&, const FaceSearchHint& hint) {
+      ++checks;
+      EXPECT_GT(hint.eye_distance_px, 0);
+      return face_there;
+    });
+    std::vector<FrameResult> results;
+    for (int i = 0; i < 24; ++i) results.push_back(tracker.Track(video.frames_bgr[i], 40.0 * i));
+    // Checks on tracked frames 5, 9, 13, 17, 21 (every 4th since the last initialisation).
+    EXPECT_EQ(checks, 5);
+    EXPECT_EQ(tracker.summary().verification.frames, 5);
+    if (face_there) {
+      for (const auto& r : results) EXPECT_TRUE(r.success) << r.frame_number << ": " << r.failure_reason;
+      EXPECT_EQ(tracker.summary().losses, 0);
+    } else {
+      // The second miss (frame 9) drops the track; the face is re-detected on that very frame, and the
+      // checks start over: the next drop is at frame 17.
+      EXPECT_EQ(tracker.summary().losses, 2);
+      EXPECT_EQ(results[8].source, ResultOrigin::kInitialised);
+      EXPECT_EQ(results[16].source, ResultOrigin::kInitialised);
+      EXPECT_EQ(results[7].source, ResultOrigin::kTracked);
+    }
+  }
+}
+
 // The frame's result leaves out a start that went astray and averages the rest (known answer).
 TEST(FaceTracker, MeanOfAgreeingStartsLeavesOutAStrayStart) {
   const int m = 2;

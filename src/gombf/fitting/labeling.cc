@@ -96,6 +96,23 @@ void CheckAnnotation(const Landmarks2D& landmarks, const cv::Mat& image) {
               high.y(), image.cols, image.rows);
 }
 
+// The training sample of one fit: the image's camera, α, δ, θ, t, D, the target landmarks and residual.
+TrainingSample SampleFromFit(const LandmarkFit& fit, const PinholeCamera& camera, const Landmarks2D& target,
+                             const std::filesystem::path& image, const std::string& source) {
+  TrainingSample sample;
+  sample.image = image;
+  SetSampleCamera(camera, sample);
+  sample.identity = fit.identity;
+  sample.expression = fit.motion.expression();
+  sample.rotation = fit.motion.rotation();
+  sample.translation_cm = fit.motion.translation_cm();
+  sample.displacement_px = fit.motion.displacement_px();
+  sample.landmarks_px = target;
+  sample.fit_residual = fit.summary.residual_share;
+  sample.source = source;
+  return sample;
+}
+
 // AFLW2000-3D's pt3d_68 (image x, y and depth) of the image flipped left-right.
 Landmarks3D MirrorPoints3D(const Landmarks3D& points, int image_width, double pixel_origin) {
   const Landmarks2D mirrored_2d = MirrorLandmarks(points.topRows<2>(), image_width, pixel_origin);
@@ -237,22 +254,11 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
       const LandmarkFit fit = options.source == LabelSource::kMat ? fitter.Fit3D(mat->pt3d_68, target, camera)
                                                                   : fitter.Fit(target, camera);
       result.fit_seconds = fit.summary.cpu_seconds;
-      TrainingSample sample;
-      sample.image = std::filesystem::absolute(item.image).lexically_normal();
-      SetSampleCamera(camera, sample);
-      sample.identity = fit.identity;
-      sample.expression = fit.motion.expression();
-      sample.rotation = fit.motion.rotation();
-      sample.translation_cm = fit.motion.translation_cm();
-      sample.displacement_px = fit.motion.displacement_px();
-      sample.landmarks_px = target;
-      sample.fit_residual = fit.summary.residual_share;
-      sample.source = source_name;
+      const auto image_path = std::filesystem::absolute(item.image).lexically_normal();
+      TrainingSample sample = SampleFromFit(fit, camera, target, image_path, source_name);
       if (options.mirror) {
         // The same face flipped left-right, in the same pixel convention: its camera is the mirrored one.
         const double origin = sample.pixel_origin;
-        cv::Mat flipped;
-        cv::flip(image, flipped, 1);
         const Landmarks2D mirrored_target = MirrorLandmarks(target, image.cols, origin);
         PinholeCamera mirrored_camera = camera;
         mirrored_camera.cx = (image.cols - 1 + 2 * origin) - camera.cx;
@@ -260,17 +266,8 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
                                              ? fitter.Fit3D(MirrorPoints3D(mat->pt3d_68, image.cols, origin),
                                                             mirrored_target, mirrored_camera)
                                              : fitter.Fit(mirrored_target, mirrored_camera);
-        TrainingSample mirrored = sample;
-        SetSampleCamera(mirrored_camera, mirrored);
-        mirrored.identity = mirrored_fit.identity;
-        mirrored.expression = mirrored_fit.motion.expression();
-        mirrored.rotation = mirrored_fit.motion.rotation();
-        mirrored.translation_cm = mirrored_fit.motion.translation_cm();
-        mirrored.displacement_px = mirrored_fit.motion.displacement_px();
-        mirrored.landmarks_px = mirrored_target;
-        mirrored.fit_residual = mirrored_fit.summary.residual_share;
-        mirrored.mirrored = true;
-        result.mirrored_sample = std::move(mirrored);
+        result.mirrored_sample = SampleFromFit(mirrored_fit, mirrored_camera, mirrored_target, image_path, source_name);
+        result.mirrored_sample->mirrored = true;
         result.fit_seconds += mirrored_fit.summary.cpu_seconds;
       }
       result.sample = std::move(sample);

@@ -203,12 +203,9 @@ Landmarks2D CascadeRegressor::CurrentLandmarks(const PersonalizedLandmarkBasis& 
 }
 
 namespace {
-// The face's scale for scale-free targets: pixels per cm at its depth, f / t_z (t_z kept away from 0 so
-// a degenerate state cannot divide by zero).
+// Scale-free targets measure the face's scale by its depth t_z (pixels per cm at the face: f / t_z), kept
+// away from 0 so a degenerate state cannot divide by zero.
 constexpr double kMinDepthCm = 1.0;
-double PixelsPerCm(const PinholeCamera& camera, double depth_cm) {
-  return camera.focal_length_px / std::max(depth_cm, kMinDepthCm);
-}
 }  // namespace
 
 void CascadeRegressor::StageTarget(const Eigen::Ref<const Eigen::VectorXd>& truth,
@@ -219,7 +216,7 @@ void CascadeRegressor::StageTarget(const Eigen::Ref<const Eigen::VectorXd>& trut
   if (!options_.scale_free_targets) return;
   const int depth = motion_layout.offset(Modality::kTranslation) + 2;
   const double current_depth = std::max(current[depth], kMinDepthCm);
-  const double cm_per_pixel = 1.0 / PixelsPerCm(camera, current[depth]);
+  const double cm_per_pixel = current_depth / camera.focal_length_px;
   target[depth] = static_cast<float>((truth[depth] - current[depth]) / current_depth);
   const int disp = motion_layout.offset(Modality::kDisplacement), length = motion_layout.length(Modality::kDisplacement);
   for (int k = disp; k < disp + length; ++k) target[k] = static_cast<float>((truth[k] - current[k]) * cm_per_pixel);
@@ -236,8 +233,8 @@ void CascadeRegressor::AddStageOutput(const float* delta, const PinholeCamera& c
   const int depth = motion_layout.offset(Modality::kTranslation) + 2;
   const int disp = motion_layout.offset(Modality::kDisplacement), length = motion_layout.length(Modality::kDisplacement);
   // Both scales from the state before this stage, as StageTarget measured them.
-  const double pixels_per_cm = PixelsPerCm(camera, motion_flat[depth]);
   const double current_depth = std::max(motion_flat[depth], kMinDepthCm);
+  const double pixels_per_cm = camera.focal_length_px / current_depth;
   for (int k = 0; k < disp; ++k) motion_flat[k] += k == depth ? delta[k] * current_depth : delta[k];
   for (int k = disp; k < disp + length; ++k) motion_flat[k] += delta[k] * pixels_per_cm;
   for (int k = disp + length; k < size; ++k) motion_flat[k] += delta[k];

@@ -200,8 +200,16 @@ LabelledImages LoadGreyImages(const TrainingSet& set, bool show_progress) {
   for (size_t i = 0; i < set.samples.size(); ++i) {
     const TrainingSample& sample = set.samples[i];
     cv::Mat grey = cv::imread(sample.image.string(), cv::IMREAD_GRAYSCALE);
-    if (!grey.empty()) grey = SampleView(grey, sample);
-    if (grey.empty()) {
+    // An exception must not leave the OpenMP region: a view the file cannot give is recorded like an
+    // unreadable image and reported after the loop.
+    try {
+      if (!grey.empty()) grey = SampleView(grey, sample);
+    } catch (const std::exception& e) {
+      failures[i] = e.what();
+    }
+    if (!failures[i].empty()) {
+      grey = cv::Mat();
+    } else if (grey.empty()) {
       failures[i] = fmt::format("cannot read image {}", sample.image.string());
     } else if ((sample.width > 0 && grey.cols != sample.width) || (sample.height > 0 && grey.rows != sample.height)) {
       failures[i] = fmt::format("image {} is {}x{}, its label says {}x{}", sample.image.string(), grey.cols, grey.rows,

@@ -51,7 +51,8 @@ struct DetectBenchArgs {
 };
 
 // "haar" = the paper's upright pass only; "search" = the defaults; "+hog", "+profile" add detectors,
-// "+norefine" turns the roll refinement off, "+noangles" the rotated fallbacks.
+// "+norefine" turns the roll refinement off, "+noangles" the rotated fallbacks, "+noverify" the HOG
+// verification, "+verifyT" sets its threshold to T.
 FaceSearchOptions MethodOptions(const std::string& method) {
   if (method == "haar") return FaceSearchOptions::UprightOnly();
   GOMBF_CHECK(method.rfind("search", 0) == 0, "bench detect: unknown method '{}' (haar, search[+hog][+profile]"
@@ -64,6 +65,9 @@ FaceSearchOptions MethodOptions(const std::string& method) {
     else if (part == "profile") o.profile = true;
     else if (part == "norefine") o.refine_roll_deg = 0;
     else if (part == "noangles") o.fallback_angles_deg.clear();
+    else if (part == "noverify") o.verify = false;
+    else if (part.rfind("hogmin", 0) == 0 && part.size() > 6) o.hog = true, o.hog_min_face_px = std::stod(part.substr(6));
+    else if (part.rfind("verify", 0) == 0 && part.size() > 6) o.verify_threshold = std::stod(part.substr(6));
     else Fail("bench detect: unknown method part '+{}' in '{}'", part, method);
     at = next;
   }
@@ -261,7 +265,8 @@ const CommandRegistration registration(92, [](CLI::App& app) {
   detect->add_option("--aflw", args->aflw, "Folder of AFLW2000-3D .mat + images ('' to skip)");
   detect->add_option("--angles", args->angles, "Comma-separated in-plane turns in degrees");
   detect->add_option("--methods", args->methods,
-                     "Comma-separated: haar, search, search+hog, search+profile, search+norefine, search+noangles");
+                     "Comma-separated: haar, search, search+hog, search+profile, search+norefine, search+noangles, "
+                     "search+noverify, search+verifyT (HOG verification threshold T), search+hogminP (HOG on, faces from P px)");
   detect->add_option("--limit", args->limit, "Faces per folder (sampled evenly)");
   detect->add_option("--timing-faces", args->timing_faces, "640×480 frames for the timing (0: none)");
   detect->add_option("--threads", args->threads, "Threads for the rates (timing: one)");

@@ -30,4 +30,17 @@ void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
       ->capture_default_str();
 }
 
+void AddFaceSearchOptions(CLI::App* command, FaceSearchOptions& options) {
+  command->add_flag("--hog,!--no-hog", options.hog,
+                    "Face detection: when the Haar cascade finds no face, try dlib's HOG detector (frontal and "
+                    "half-profile) on the whole frame before the rotated passes")
+      ->capture_default_str();
+  command->add_flag("--verify-faces,!--no-verify-faces", options.verify,
+                    "Face detection: keep a Haar box only when dlib's HOG detector confirms a face there")
+      ->capture_default_str();
+  command->add_option("--verify-threshold", options.verify_threshold,
+                      "HOG score above which a Haar box is confirmed (dlib's own threshold: 0)")
+      ->capture_default_str();
+}
+
 }  // namespace gombf::cli

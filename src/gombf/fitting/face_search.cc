@@ -19,6 +19,7 @@ constexpr double kDegree = std::numbers::pi / 180.0;
 // dlib's HOG box relative to the Haar box (landmark_detector.h): 0.83 × its side, 0.07 sides lower.
 constexpr double kHogSideOverHaar = 0.83;
 constexpr double kHogBelowHaar = 0.07;
+constexpr double kHogWindowPx = 80;  // the smallest face dlib's HOG detector finds without enlarging
 
 Eigen::Matrix2d Rotation(double angle) {
   const double c = std::cos(angle), s = std::sin(angle);
@@ -98,6 +99,12 @@ void FaceSearchOptions::Validate() const {
   GOMBF_CHECK(std::isfinite(fallback_min_face_px) && fallback_min_face_px >= detector.min_size_px,
               "face search: fallback min face {} px must be at least the detector's min size {} px", fallback_min_face_px,
               detector.min_size_px);
+  GOMBF_CHECK(std::isfinite(hog_min_face_px) && hog_min_face_px >= 30 && hog_min_face_px <= 400,
+              "face search: HOG min face {} px must be in [30, 400]", hog_min_face_px);
+  GOMBF_CHECK(std::isfinite(verify_face_px) && verify_face_px >= 80 && verify_face_px <= 200,
+              "face search: verification face size {} px must be in [80, 200] (HOG's window is 80 px)", verify_face_px);
+  GOMBF_CHECK(std::isfinite(verify_threshold) && std::abs(verify_threshold) <= 2,
+              "face search: verification threshold {} must be in [-2, 2]", verify_threshold);
   GOMBF_CHECK(std::isfinite(refine_roll_deg) && refine_roll_deg >= 0 && refine_roll_deg < 90,
               "face search: refine roll {}° must be in [0, 90)", refine_roll_deg);
   GOMBF_CHECK(std::isfinite(continue_size_ratio) && continue_size_ratio > 1,
@@ -114,6 +121,7 @@ FaceSearchOptions FaceSearchOptions::UprightOnly(FaceDetectorOptions detector) {
   options.detector = std::move(detector);
   options.fallback_angles_deg.clear();
   options.refine_roll_deg = 0;
+  options.verify = false;
   return options;
 }
 
@@ -202,7 +210,7 @@ struct FaceSearch::Impl {
       p.cascade = o.profile_cascade;
       profile.emplace(p);
     }
-    if (o.hog) hog = dlib::get_frontal_face_detector();
+    if (o.hog || o.verify) hog = dlib::get_frontal_face_detector();
   }
   FaceDetector frontal;
   std::optional<FaceDetector> profile;
@@ -235,10 +243,45 @@ std::vector<FaceCandidate> FaceSearch::HintCandidates(const cv::Mat& grey, const
   return found;
 }
 
+double FaceSearch::VerificationScore(const cv::Mat& grey, const FaceCandidate& candidate) {
+  // The crop: the candidate upright at its centre, its Haar box scaled so HOG's box is verify_face_px wide,
+  // with room for HOG's pyramid to find a face up to twice that.
+  const double haar_side = options_.verify_face_px / kHogSideOverHaar;
+  SearchFrame crop;
+  crop.centre = candidate.centre;
+  crop.roll_rad = candidate.roll_rad;
+  crop.scale = haar_side / candidate.side;
+  const int side = static_cast<int>(std::ceil(2 * haar_side));
+  crop.size = cv::Size(side, side);
+  crop.origin = Eigen::Vector2d::Constant(0.5 * (side - 1));
+  const cv::Mat upright = crop.Warp(grey);
+  std::vector<std::pair<double, dlib::rectangle>> detections;
+  impl_->hog(dlib::cv_image<unsigned char>(upright), detections, options_.verify_threshold);
+  // Where HOG puts this face: its box is kHogSideOverHaar of the Haar side, kHogBelowHaar Haar sides lower.
+  const Eigen::Vector2d expected = crop.origin + Eigen::Vector2d(0, kHogBelowHaar * haar_side);
+  double best = -std::numeric_limits<double>::infinity();
+  for (const auto& [score, r] : detections) {
+    const Eigen::Vector2d centre(0.5 * (r.left() + r.right()), 0.5 * (r.top() + r.bottom()));
+    const double hog_side = static_cast<double>(std::max(r.width(), r.height()));
+    const double ratio = std::max(hog_side, options_.verify_face_px) / std::min(hog_side, options_.verify_face_px);
+    if ((centre - expected).norm() <= 0.35 * options_.verify_face_px && ratio <= 1.5) best = std::max(best, score);
+  }
+  return best;
+}
+
+std::vector<FaceCandidate> FaceSearch::Verified(const cv::Mat& grey, std::vector<FaceCandidate> candidates) {
+  if (!options_.verify) return candidates;
+  std::erase_if(candidates, [&](const FaceCandidate& c) {
+    return VerificationScore(grey, c) == -std::numeric_limits<double>::infinity();
+  });
+  return candidates;
+}
+
 bool FaceSearch::FaceNearHint(const cv::Mat& image, const FaceSearchHint& hint) {
   GOMBF_CHECK(!image.empty() && image.depth() == CV_8U, "face search: expected a non-empty 8-bit image");
   hint.Validate();
-  return !HintCandidates(Grey(image), hint).empty();
+  const cv::Mat grey = Grey(image);
+  return !Verified(grey, HintCandidates(grey, hint)).empty();
 }
 
 std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const FaceSearchHint* hint) {
@@ -252,7 +295,7 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
 
   // (a) the hint's region, upright, at the cascade's comfortable size
   if (hint) {
-    found = HintCandidates(grey, *hint);
+    found = Verified(grey, HintCandidates(grey, *hint));
     if (!found.empty()) return found;
   }
 
@@ -260,15 +303,23 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
   SearchFrame identity;
   identity.size = grey.size();
   add(impl_->frontal.Detect(grey), identity, FaceSearchPass::kUpright);
+  found = Verified(grey, std::move(found));
   if (!found.empty()) return found;
 
   // (c) extra detectors
   if (options_.hog) {
-    const dlib::cv_image<unsigned char> view(grey);
+    // Enlarged so faces of hog_min_face_px reach HOG's 80 px window; boxes are mapped back (0-based centres).
+    const double enlarge = std::max(1.0, kHogWindowPx / options_.hog_min_face_px);
+    cv::Mat search = grey;
+    if (enlarge > 1) cv::resize(grey, search, cv::Size(), enlarge, enlarge, cv::INTER_LINEAR);
+    const dlib::cv_image<unsigned char> view(search);
     for (const dlib::rectangle& r : impl_->hog(view)) {
       FaceCandidate c;
-      c.side = static_cast<double>(std::max(r.width(), r.height())) / kHogSideOverHaar;
-      c.centre = Eigen::Vector2d(0.5 * (r.left() + r.right()), 0.5 * (r.top() + r.bottom()) - kHogBelowHaar * c.side);
+      c.side = static_cast<double>(std::max(r.width(), r.height())) / kHogSideOverHaar / enlarge;
+      const Eigen::Vector2d centre =
+          (Eigen::Vector2d(0.5 * (r.left() + r.right()), 0.5 * (r.top() + r.bottom())) + Eigen::Vector2d::Constant(0.5)) /
+              enlarge - Eigen::Vector2d::Constant(0.5);
+      c.centre = centre - Eigen::Vector2d(0, kHogBelowHaar * c.side);
       c.pass = FaceSearchPass::kHog;
       found.push_back(c);
     }
@@ -302,6 +353,7 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
                           static_cast<int>(std::ceil(scale * (grey.cols * s + grey.rows * c))));
     frame.origin = Eigen::Vector2d(0.5 * (frame.size.width - 1), 0.5 * (frame.size.height - 1));
     add(impl_->frontal.Detect(frame.Warp(grey)), frame, FaceSearchPass::kRotated);
+    found = Verified(grey, std::move(found));
     if (!found.empty()) return found;
   }
   return found;

@@ -12,6 +12,8 @@
 //   (d) rotated:  the full frame rotated by each of `fallback_angles_deg` (nearest the hint's roll first),
 //                 down-scaled so faces of `fallback_min_face_px` meet the cascade's minimum size; the
 //                 first angle that finds a face ends the search.
+//   (v) verify:   every Haar box of passes (a), (b) and (d) is confirmed by dlib's HOG detector in the box's
+//                 own upright crop (`verify`); unconfirmed boxes are dropped before a pass counts as a find.
 // Every box found in a rotated or scaled frame is mapped back to the original frame as a rotated
 // square (centre, side, roll). A face whose dlib landmarks are still rolled beyond `refine_roll_deg`
 // is predicted once more in a crop rotated by that roll.
@@ -58,18 +60,26 @@ struct FaceSearchOptions {
   double hint_face_px = 64;        // the expected Haar box side after scaling the ROI
   double hint_size_range = 1.6;    // boxes from 1/range to range times the expected side
   // (c) extra detectors in the upright full-frame pass, after the frontal cascade found nothing
-  bool hog = false;                // dlib's HOG frontal_face_detector (no upsampling: faces ≥ 80 px)
+  bool hog = true;                 // dlib's HOG frontal_face_detector (frontal and half-profile)
+  double hog_min_face_px = 80;     // smallest HOG box found: the frame is enlarged by 80 / this (HOG's window is 80 px)
   bool profile = false;            // haarcascade_profileface.xml on the frame and its mirror
   std::filesystem::path profile_cascade = "haarcascade_profileface.xml";
   // (d) rotated full-frame fallbacks (empty: none)
   std::vector<double> fallback_angles_deg = {20, -20, 40, -40};
   double fallback_min_face_px = 80;  // smallest face side (original pixels) the rotated passes find
+  // (v) verification: every Haar box (every pass) is kept only when dlib's HOG detector, run in the box's
+  // own upright crop scaled so the face is `verify_face_px` wide, finds a face of about the same place and
+  // size there. Haar boxes on a cheek, a chin or a textured background pass the cascade but not HOG's five
+  // frontal and half-profile filters; a pass whose boxes all fail counts as finding nothing.
+  bool verify = true;
+  double verify_face_px = 100;       // the HOG box side in the verification crop (HOG's window is 80 px)
+  double verify_threshold = -0.3;    // HOG detection score above which a box is confirmed (dlib's own: 0)
   // landmarks and selection
   double refine_roll_deg = 10;       // landmarks rolled beyond this are re-predicted upright (0: never)
   double continue_size_ratio = 1.6;  // a face continues the track when its size is within this factor
 
   void Validate() const;  // fails naming the bad option
-  // The paper's detector alone: the upright full-frame Haar pass, no fallbacks, no refinement.
+  // The paper's detector alone: the upright full-frame Haar pass, no fallbacks, no refinement, no verification.
   static FaceSearchOptions UprightOnly(FaceDetectorOptions detector = {});
 };
 
@@ -123,6 +133,8 @@ class FaceSearch {
   FaceSearch& operator=(FaceSearch&&) noexcept;
   const FaceSearchOptions& options() const { return options_; }
 
+  // HOG's best score for a face at `candidate` (its upright crop; −∞: none of about its place and size).
+  double VerificationScore(const cv::Mat& grey, const FaceCandidate& candidate);
   // Whether the hint's pass alone finds a face where the hint expects it (its region turned upright, faces
   // of the expected size): the tracker's check that a track still holds a face (≈ a fifth of a full-frame
   // search).
@@ -140,6 +152,8 @@ class FaceSearch {
 
  private:
   std::vector<FaceCandidate> HintCandidates(const cv::Mat& grey, const FaceSearchHint& hint);
+  // The candidates HOG confirms (all of them when verification is off).
+  std::vector<FaceCandidate> Verified(const cv::Mat& grey, std::vector<FaceCandidate> candidates);
   struct Impl;
   FaceSearchOptions options_;
   const LandmarkDetector* landmark_detector_;

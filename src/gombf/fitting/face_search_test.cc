@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 
 #include "gombf/core/error.h"
@@ -123,6 +124,39 @@ TEST(FaceSearchOptions, ValidatesUpFront) {
   o = {};
   o.fallback_min_face_px = 20;  // below the detector's 40 px minimum
   EXPECT_THROW(o.Validate(), Error);
+  o = {};
+  o.verify_face_px = 60;  // below HOG's 80 px window
+  EXPECT_THROW(o.Validate(), Error);
+  o = {};
+  o.verify_threshold = std::nan("");
+  EXPECT_THROW(o.Validate(), Error);
+  o = {};
+  o.hog_min_face_px = 10;
+  EXPECT_THROW(o.Validate(), Error);
+}
+
+// HOG verification: the face's own Haar box is confirmed; boxes of a cheek-sized patch of the same face
+// (the false positives Haar gives on half-profile faces) and of a plain background are not.
+TEST(FaceSearch, VerificationKeepsFacesAndDropsPartsOfFaces) {
+  GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
+  const detail::AnnotatedImage face = HelenFace(helen);
+  const LandmarkDetector landmarks;
+  FaceSearch search(landmarks);
+  const cv::Mat grey = [&] {
+    cv::Mat g;
+    cv::cvtColor(face.image, g, cv::COLOR_BGR2GRAY);
+    return g;
+  }();
+  FaceCandidate truth = ExpectedBoxFromHint(FaceSearchHint::FromLandmarks(face.landmarks_px));
+  EXPECT_GT(search.VerificationScore(grey, truth), search.options().verify_threshold);
+  // A box a third of the face's size on its cheek (below the outer eye corner, landmark 46).
+  FaceCandidate cheek = truth;
+  cheek.side = truth.side / 3;
+  cheek.centre = face.landmarks_px.col(kRightOuterEyeCorner) - Eigen::Vector2d::Constant(kPtsPixelOrigin) +
+                 Eigen::Vector2d(-0.1 * truth.side, 0.25 * truth.side);
+  EXPECT_EQ(search.VerificationScore(grey, cheek), -std::numeric_limits<double>::infinity());
+  const cv::Mat flat(grey.size(), CV_8UC1, cv::Scalar(128));
+  EXPECT_EQ(search.VerificationScore(flat, truth), -std::numeric_limits<double>::infinity());
 }
 
 // The first helen-train face turned by ±30°: found by the rotated pass, measured error 0.0253 (+30°) and

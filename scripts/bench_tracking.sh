@@ -3,7 +3,7 @@
 #
 #   scripts/bench_tracking.sh --tracker A.gmbf[,B.gmbf] [--tracker C.gmbf] [--model M.gfm]
 #                             [--faces 0] [--frames 80] [--speeds gentle,fast] [--init-from-annotations]
-#                             [--starts L] [--out DIR]
+#                             [--starts L] [--dlib-predictor P.dat[,Q.dat]] [--out DIR]
 #
 # (a) Builds the benchmark once into $GOMBF_CACHE_DIR/bench-tracking/: the afw faces of the fixed hold-out
 #     (../shared/data/faces/afw, `warp-video --holdout-only`: the 61 faces `gombf train --exclude-holdout`
@@ -17,10 +17,13 @@
 #     comparison.md, comparison.json, pooled.csv, errors.csv) and prints the pooled figures per speed:
 #     median, mean, failure share (> 0.08 or no result), AUC@0.08 (66 points) of each tracker and dlib, and
 #     the ratios tracker median / dlib median and tracker failure share / dlib failure share.
+# --dlib-predictor P.dat (e.g. `gombf train-dlib`'s predictor trained without the hold-out): one more dlib
+#     per-frame column per file, named by its stem, and the ratios against the first of them ("fair").
+#     "dlib" stays the shipped model, which was trained on these very faces (iBUG 300-W holds all of AFW).
 # Quick run: --faces 4 --frames 30.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
-trackers=() model="" faces=0 frames=80 speeds="gentle,fast" init="" starts="" out=""
+trackers=() predictors=() model="" faces=0 frames=80 speeds="gentle,fast" init="" starts="" out=""
 while (($#)); do
   case "$1" in
     --tracker) trackers+=("$2"); shift 2 ;;
@@ -30,8 +33,9 @@ while (($#)); do
     --speeds) speeds="$2"; shift 2 ;;
     --init-from-annotations) init="--init-from-annotations"; shift ;;
     --starts) starts="$2"; shift 2 ;;
+    --dlib-predictor) predictors+=("$2"); shift 2 ;;
     --out) out="$2"; shift 2 ;;
-    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,24p' "$0"; exit 0 ;;
     *) log "unknown option $1"; exit 2 ;;
   esac
 done
@@ -76,6 +80,13 @@ done
 extra=()
 [[ -n "$init" ]] && extra+=("$init")
 [[ -n "$starts" ]] && extra+=(--starts "$starts")
+if ((${#predictors[@]})); then
+  for p in "${predictors[@]}"; do
+    IFS=, read -r -a items <<< "$p"
+    for item in "${items[@]}"; do [[ -f "$item" ]] || { log "--dlib-predictor: $item not found"; exit 2; }; done
+  done
+  extra+=(--dlib-predictor "$(IFS=,; echo "${predictors[*]}")")
+fi
 for speed in "${speed_list[@]}"; do
   log "track-vs-dlib on the $speed benchmark ($tracker_list)"
   "$gombf" track-vs-dlib "$(benchmark_dir "$speed")/videos" --model "$model" --tracker "$tracker_list" \
@@ -84,19 +95,34 @@ done
 
 # The compact table, from each speed's pooled.csv (plain awk).
 echo "== tracking benchmark: $faces afw faces x $frames frames, 640x480, trackers initialised from ${init:+the annotations}${init:-the face detector} =="
-printf '%-7s %-22s %7s %7s %8s %7s %12s %12s\n' speed method median mean failures AUC@0.08 "med/dlib" "fail/dlib"
+fair_header=()
+if ((${#predictors[@]})); then fair_header=("med/fair" "fail/fair"); fi
+printf '%-7s %-22s %7s %7s %8s %7s %12s %12s' speed method median mean failures AUC@0.08 "med/dlib" "fail/dlib"
+if ((${#fair_header[@]})); then printf ' %12s %12s' "${fair_header[@]}"; fi
+printf '\n'
 for speed in "${speed_list[@]}"; do
-  awk -F, -v speed="$speed" '
+  # d: the shipped model's column ("dlib"); f: the first other dlib column (--dlib-predictor), if any.
+  awk -F, -v speed="$speed" -v with_fair="${#fair_header[@]}" '
     NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
     { name[NR] = $col["method"]; kind[NR] = $col["kind"]; med[NR] = $col["median_66"]; mean[NR] = $col["mean_66"]
-      fail[NR] = $col["failure_share_66"]; auc[NR] = $col["auc_66"]; if (kind[NR] == "dlib") d = NR; n = NR }
+      fail[NR] = $col["failure_share_66"]; auc[NR] = $col["auc_66"]
+      if (kind[NR] == "dlib" && name[NR] == "dlib") d = NR
+      else if (kind[NR] == "dlib" && !f) f = NR
+      n = NR }
     function show(v, f) { return v == "" ? "-" : sprintf(f, v) }
     function ratio(a, b) { return (a == "" || b == "" || b == 0) ? "-" : sprintf("%.3f", a / b) }
     END {
-      for (r = 2; r <= n; r++)
-        printf "%-7s %-22s %7s %7s %8s %7s %12s %12s\n", speed, name[r], show(med[r], "%.4f"), show(mean[r], "%.4f"),
+      for (r = 2; r <= n; r++) {
+        printf "%-7s %-22s %7s %7s %8s %7s %12s %12s", speed, name[r], show(med[r], "%.4f"), show(mean[r], "%.4f"),
                show(fail[r] * 100, "%.1f%%"), show(auc[r], "%.3f"),
                (kind[r] == "dlib" || !d) ? "" : ratio(med[r], med[d]), (kind[r] == "dlib" || !d) ? "" : ratio(fail[r], fail[d])
+        if (with_fair > 0)
+          printf " %12s %12s", (kind[r] == "dlib" || !f) ? "" : ratio(med[r], med[f]), (kind[r] == "dlib" || !f) ? "" : ratio(fail[r], fail[f])
+        printf "\n"
+      }
     }' "$out/$speed/pooled.csv"
 done
 echo "(66-point error / outer-eye distance; median over all frames, no result = worst; reports: $out/<speed>/comparison.md)"
+if ((${#fair_header[@]})); then
+  echo "(dlib = the shipped model, trained on these faces; fair = the first --dlib-predictor: ${predictors[0]%%,*})"
+fi

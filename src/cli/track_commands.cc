@@ -258,7 +258,7 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
   });
 
   struct CompareArgs {
-    std::vector<std::string> videos, trackers;
+    std::vector<std::string> videos, trackers, dlib_predictors;
     std::string model, out;
     bool init_from_annotations = false, no_dlib = false;
     DlibComparisonOptions comparison;
@@ -287,7 +287,11 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
   vs->add_option("--off-face-threshold", compare->comparison.off_face_threshold,
                  "Error above which a frame reported tracked counts as off the face")
       ->capture_default_str();
-  vs->add_flag("--no-dlib", compare->no_dlib, "Trackers only (no dlib column)");
+  vs->add_flag("--no-dlib", compare->no_dlib, "No column for the shipped dlib model (--dlib-predictor columns stay)");
+  vs->add_option("--dlib-predictor", compare->dlib_predictors,
+                 "More dlib shape predictors (.dat, e.g. from gombf train-dlib), each its own per-frame column named by "
+                 "its file stem, on the same frames with the same Haar-box procedure: A.dat,B.dat or repeated (the "
+                 "trackers' initialiser keeps the shipped model)");
   vs->callback([compare] {
     compare->tracker_options.Validate();
     compare->comparison.run_dlib = !compare->no_dlib;
@@ -296,6 +300,17 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
     for (const auto& item : compare->trackers)
       for (const auto& path : SplitCommaList(item)) tracker_paths.push_back(path);
     GOMBF_CHECK(!tracker_paths.empty(), "track-vs-dlib: give --tracker FILE.gmbf");
+    // The extra dlib predictors load first: a missing or wrong file fails before the trackers load.
+    std::vector<std::string> predictor_paths;
+    for (const auto& item : compare->dlib_predictors)
+      for (const auto& path : SplitCommaList(item)) predictor_paths.push_back(path);
+    std::vector<std::unique_ptr<LandmarkDetector>> predictors;
+    std::vector<DlibPredictorUnderTest> extra_dlib;
+    for (const auto& path : predictor_paths) {
+      GOMBF_CHECK(std::filesystem::is_regular_file(path), "track-vs-dlib: --dlib-predictor {}: file not found", path);
+      predictors.push_back(std::make_unique<LandmarkDetector>(path));
+      extra_dlib.push_back({std::filesystem::path(path).stem().string(), predictors.back().get()});
+    }
     std::vector<std::filesystem::path> folders;
     for (const auto& root : compare->videos)
       for (const VideoFolder& folder : ListVideoFolders(root)) folders.push_back(folder.root);
@@ -316,25 +331,56 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
                                                                            : std::filesystem::path());
                           }});
     }
-    const auto results = CompareWithDlib(folders, trackers, *resources.front()->landmark_detector, compare->comparison);
+    // Column names are unique over trackers, "dlib" and the predictors.
+    for (size_t i = 0; i < extra_dlib.size(); ++i) {
+      auto taken = [&](const std::string& name) {
+        if (name == "dlib" && compare->comparison.run_dlib) return true;
+        for (const auto& t : trackers)
+          if (t.name == name) return true;
+        for (size_t j = 0; j < i; ++j)
+          if (extra_dlib[j].name == name) return true;
+        return false;
+      };
+      const std::string stem = extra_dlib[i].name;
+      for (int k = 2; taken(extra_dlib[i].name); ++k) extra_dlib[i].name = fmt::format("{}-{}", stem, k);
+    }
+    const auto results =
+        CompareWithDlib(folders, trackers, *resources.front()->landmark_detector, compare->comparison, extra_dlib);
     const std::string table = FormatDlibComparison(results, compare->comparison);
     const std::filesystem::path out = compare->out;
     std::filesystem::create_directories(out);
     int frames = 0;
     for (const auto& v : results) frames += v.frames;
+    // Which predictor each dlib column uses, and which one the trackers' initialiser uses.
+    std::vector<std::string> dlib_columns;
+    if (compare->comparison.run_dlib)
+      dlib_columns.push_back(fmt::format("\"dlib\" = the shipped model {} (trained by dlib's author on iBUG 300-W, "
+                                         "whose training part holds all of AFW and HELEN-train)",
+                                         DefaultShapePredictorPath().string()));
+    for (size_t i = 0; i < extra_dlib.size(); ++i)
+      dlib_columns.push_back(fmt::format("\"{}\" = {}", extra_dlib[i].name, predictor_paths[i]));
     const std::string setup = fmt::format(
         "trackers {}; {} videos, {} frames; L = {}, confidence threshold {}; trackers initialised from {}; dlib per "
-        "frame from the Haar box (else its previous landmarks' box). Error = mean point-to-point distance / outer-eye "
-        "distance (66 points without the inner mouth corners 61 and 65, and all 68); median over all frames (no "
-        "result = ∞); failure = error > {} or no result; AUC of the CED up to {}, normalised to [0, 1].",
+        "frame from the Haar box (else its previous landmarks' box){}{}. Error = mean point-to-point distance / "
+        "outer-eye distance (66 points without the inner mouth corners 61 and 65, and all 68); median over all frames "
+        "(no result = ∞); failure = error > {} or no result; AUC of the CED up to {}, normalised to [0, 1].",
         fmt::join(tracker_paths, ", "), results.size(), frames, compare->tracker_options.starts,
         compare->tracker_options.confidence_threshold,
-        compare->init_from_annotations ? "the annotations (annot/NNNNNN.pts)" : "the face detector (Haar + dlib + fit)",
-        compare->comparison.failure_threshold, compare->comparison.failure_threshold);
+        compare->init_from_annotations
+            ? "the annotations (annot/NNNNNN.pts)"
+            : fmt::format("the face detector (Haar + dlib with the shipped model {} + fit)",
+                          DefaultShapePredictorPath().string()),
+        dlib_columns.empty() ? "" : ": ", fmt::join(dlib_columns, "; "), compare->comparison.failure_threshold,
+        compare->comparison.failure_threshold);
     WriteTextFileAtomically(out / "comparison.md",
                             fmt::format("# gombf trackers vs dlib per frame\n\n{}\n\n{}", setup, table));
     nlohmann::json json = DlibComparisonJson(results, compare->comparison);
     json["trackers"] = tracker_paths;
+    json["dlib_predictors"] = nlohmann::json::array();
+    if (compare->comparison.run_dlib)
+      json["dlib_predictors"].push_back({{"name", "dlib"}, {"file", DefaultShapePredictorPath().string()}});
+    for (size_t i = 0; i < extra_dlib.size(); ++i)
+      json["dlib_predictors"].push_back({{"name", extra_dlib[i].name}, {"file", predictor_paths[i]}});
     json["init_from_annotations"] = compare->init_from_annotations;
     json["starts"] = compare->tracker_options.starts;
     json["confidence_threshold"] = compare->tracker_options.confidence_threshold;

@@ -19,6 +19,7 @@
 #include <sstream>
 #include <thread>
 
+#include "gombf/fitting/landmark_detector.h"
 #include "gombf/io/pts.h"
 #include "gombf/io/video_folder.h"
 #include "gombf/model/landmark_basis.h"
@@ -299,6 +300,60 @@ TEST(TrackCommand, TrackVsDlibComparesTrackersOnTheSameFrames) {
   const std::string report((std::istreambuf_iterator<char>(md)), {});
   EXPECT_NE(report.find("Failure detection"), std::string::npos);
   EXPECT_NE(report.find("initialised from the annotations"), std::string::npos);
+}
+
+// --dlib-predictor: one more dlib column per file, named by its stem (made unique), run with the same
+// Haar-box procedure: the shipped model given again must give the "dlib" column's errors exactly.
+TEST(TrackCommand, TrackVsDlibAddsAColumnPerDlibPredictor) {
+  if (!std::filesystem::exists(DefaultShapePredictorPath()))
+    GTEST_SKIP() << "missing " << DefaultShapePredictorPath();
+  const Files& f = SharedFiles();
+  const auto folder = WriteProceduralVideoFolder("vs_dlib_predictors", 5);
+  const auto out = f.dir / "vs_dlib_predictors_out";
+  const std::string shipped = DefaultShapePredictorPath().string();
+  const CliRun run = RunCli(fmt::format("track-vs-dlib {} --model {} --tracker {} --init-from-annotations "
+                                        "--dlib-predictor {},{} --out {}",
+                                        folder.string(), f.model.string(), f.tracker.string(), shipped, shipped,
+                                        out.string()));
+  ASSERT_EQ(run.status, 0) << run.output;
+  std::ifstream in(out / "comparison.json");
+  const nlohmann::json json = nlohmann::json::parse(in);
+  const auto& pooled = json["pooled"];
+  ASSERT_EQ(pooled.size(), 4u);
+  EXPECT_EQ(pooled[1]["name"], "dlib");
+  EXPECT_EQ(pooled[2]["name"], "shape_predictor_68_face_landmarks");
+  EXPECT_EQ(pooled[3]["name"], "shape_predictor_68_face_landmarks-2");
+  for (int m = 1; m < 4; ++m) EXPECT_EQ(pooled[m]["kind"], "dlib");
+  EXPECT_EQ(pooled[2]["error_66"], pooled[1]["error_66"]);
+  EXPECT_EQ(pooled[3]["error_68"], pooled[1]["error_68"]);
+  ASSERT_EQ(json["dlib_predictors"].size(), 3u);
+  EXPECT_EQ(json["dlib_predictors"][2]["file"], shipped);
+  const auto lines = ReadLines(out / "errors.csv");
+  ASSERT_EQ(lines.size(), 6u);
+  EXPECT_EQ(lines[0], "video,frame,t_66,t_68,t_state,dlib_66,dlib_68,shape_predictor_68_face_landmarks_66,"
+                      "shape_predictor_68_face_landmarks_68,shape_predictor_68_face_landmarks-2_66,"
+                      "shape_predictor_68_face_landmarks-2_68");
+  for (size_t r = 1; r < lines.size(); ++r) {
+    std::vector<std::string> fields;
+    std::stringstream row(lines[r]);
+    for (std::string field; std::getline(row, field, ',');) fields.push_back(field);
+    fields.resize(11);
+    EXPECT_EQ(fields[7], fields[5]) << lines[r];
+    EXPECT_EQ(fields[9], fields[5]) << lines[r];
+  }
+  EXPECT_EQ(ReadLines(out / "pooled.csv").size(), 5u);
+  std::ifstream md(out / "comparison.md");
+  const std::string report((std::istreambuf_iterator<char>(md)), {});
+  EXPECT_NE(report.find("\"shape_predictor_68_face_landmarks-2\" = " + shipped), std::string::npos) << report;
+  EXPECT_NE(report.find("\"dlib\" = the shipped model"), std::string::npos) << report;
+
+  const CliRun missing = RunCli(fmt::format("track-vs-dlib {} --model {} --tracker {} --dlib-predictor {} --out {}",
+                                            folder.string(), f.model.string(), f.tracker.string(),
+                                            (f.dir / "absent.dat").string(), out.string()));
+  EXPECT_EQ(missing.status, 1) << missing.output;
+  EXPECT_NE(missing.output.find("--dlib-predictor " + (f.dir / "absent.dat").string() + ": file not found"),
+            std::string::npos)
+      << missing.output;
 }
 
 TEST(TrackCommand, CameraOptionMistakesAreNamed) {

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "gombf/core/error.h"
+#include "gombf/fitting/detail/dlib_conversions.h"
 
 namespace gombf {
 
@@ -60,8 +61,7 @@ Landmarks2D LandmarkDetector::Detect(const cv::Mat& image, const cv::Rect2d& dli
               image.depth());
   GOMBF_CHECK(dlib_box.width > 1 && dlib_box.height > 1 && std::isfinite(dlib_box.x) && std::isfinite(dlib_box.y),
               "landmark detector: degenerate face box {}x{}", dlib_box.width, dlib_box.height);
-  const dlib::rectangle box(std::lround(dlib_box.x), std::lround(dlib_box.y),
-                            std::lround(dlib_box.x + dlib_box.width) - 1, std::lround(dlib_box.y + dlib_box.height) - 1);
+  const dlib::rectangle box = detail::DlibRectangle(dlib_box);
   dlib::full_object_detection shape;
   if (image.channels() == 3) {
     const dlib::cv_image<dlib::bgr_pixel> view(image);  // wraps the pixels, no copy
@@ -71,8 +71,7 @@ Landmarks2D LandmarkDetector::Detect(const cv::Mat& image, const cv::Rect2d& dli
     shape = impl_->predictor(view, box);
   }
   Landmarks2D landmarks;
-  for (int i = 0; i < kNumLandmarks; ++i)
-    landmarks.col(i) = Eigen::Vector2d(shape.part(i).x() + kPtsPixelOrigin, shape.part(i).y() + kPtsPixelOrigin);
+  for (int i = 0; i < kNumLandmarks; ++i) landmarks.col(i) = detail::PtsFromDlibPart(shape.part(i));
   return landmarks;
 }
 

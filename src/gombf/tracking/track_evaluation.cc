@@ -326,9 +326,23 @@ LostFlagFigures EvaluateLostFlag(const MethodFrames& tracker, const DlibComparis
 
 std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::path>& videos,
                                              const std::vector<TrackerUnderTest>& trackers,
-                                             const LandmarkDetector& dlib, const DlibComparisonOptions& options) {
+                                             const LandmarkDetector& dlib, const DlibComparisonOptions& options,
+                                             const std::vector<DlibPredictorUnderTest>& extra_dlib) {
   options.Validate();
-  GOMBF_CHECK(!trackers.empty() || options.run_dlib, "track-vs-dlib: nothing to compare (no tracker, no dlib)");
+  GOMBF_CHECK(!trackers.empty() || options.run_dlib || !extra_dlib.empty(),
+              "track-vs-dlib: nothing to compare (no tracker, no dlib)");
+  // The dlib columns in order: the shipped "dlib", then the extra predictors.
+  std::vector<DlibPredictorUnderTest> dlib_columns;
+  if (options.run_dlib) dlib_columns.push_back({"dlib", &dlib});
+  for (const auto& extra : extra_dlib) {
+    GOMBF_CHECK(extra.predictor != nullptr && !extra.name.empty(), "track-vs-dlib: extra dlib predictor without {}",
+                extra.predictor ? "a name" : "a predictor");
+    for (const auto& t : trackers)
+      GOMBF_CHECK(t.name != extra.name, "track-vs-dlib: two methods named {}", extra.name);
+    for (const auto& d : dlib_columns)
+      GOMBF_CHECK(d.name != extra.name, "track-vs-dlib: two methods named {}", extra.name);
+    dlib_columns.push_back(extra);
+  }
   using Clock = std::chrono::steady_clock;
   constexpr double inf = std::numeric_limits<double>::infinity();
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();
@@ -350,12 +364,12 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
       m.is_tracker = true;
       v.methods.push_back(std::move(m));
     }
-    if (options.run_dlib) {
+    for (const auto& column : dlib_columns) {
       MethodFrames m;
-      m.name = "dlib";
+      m.name = column.name;
       v.methods.push_back(std::move(m));
     }
-    std::optional<Landmarks2D> previous_dlib;
+    std::vector<std::optional<Landmarks2D>> previous_dlib(dlib_columns.size());
     Frame frame;
     while ((options.max_frames < 0 || v.frames < options.max_frames) && source->Next(frame)) {
       if (InterruptRequested()) break;
@@ -390,25 +404,31 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
             result.success ? NormalizedLandmarkError(result.landmarks_px, t->second, LandmarkSubset::k68) : inf);
         if (result.success) last_reported[k] = result.landmarks_px;
       }
-      if (options.run_dlib) {
-        MethodFrames& m = v.methods.back();
-        const auto start = Clock::now();
+      if (!dlib_columns.empty()) {
+        // One Haar pass per frame serves every dlib column; its time counts in each.
+        const auto haar_start = Clock::now();
         cv::Mat grey;
         cv::cvtColor(frame.image_bgr, grey, cv::COLOR_BGR2GRAY);
-        std::optional<cv::Rect2d> box;
-        if (auto haar = detector.DetectLargest(grey))
-          box = DlibBoxFromHaarBox(cv::Rect2d(*haar));
-        else if (previous_dlib)
-          box = DlibBoxFromLandmarks(*previous_dlib);
-        std::optional<Landmarks2D> dlib_landmarks;
-        // dlib's previous points may have collapsed (it always answers, even off the face): a box of
-        // a pixel or less is no face, not an error that ends the benchmark.
-        if (box && box->width > 1 && box->height > 1) dlib_landmarks = dlib.Detect(grey, *box);
-        m.seconds += std::chrono::duration<double>(Clock::now() - start).count();
-        previous_dlib = dlib_landmarks;
-        m.errors_66.push_back(dlib_landmarks ? NormalizedLandmarkError(*dlib_landmarks, t->second) : inf);
-        m.errors_68.push_back(dlib_landmarks ? NormalizedLandmarkError(*dlib_landmarks, t->second, LandmarkSubset::k68)
-                                             : inf);
+        const std::optional<cv::Rect> haar = detector.DetectLargest(grey);
+        const double haar_seconds = std::chrono::duration<double>(Clock::now() - haar_start).count();
+        for (size_t d = 0; d < dlib_columns.size(); ++d) {
+          MethodFrames& m = v.methods[trackers.size() + d];
+          const auto start = Clock::now();
+          std::optional<cv::Rect2d> box;
+          if (haar)
+            box = DlibBoxFromHaarBox(cv::Rect2d(*haar));
+          else if (previous_dlib[d])
+            box = DlibBoxFromLandmarks(*previous_dlib[d]);
+          std::optional<Landmarks2D> dlib_landmarks;
+          // dlib's previous points may have collapsed (it always answers, even off the face): a box of
+          // a pixel or less is no face, not an error that ends the benchmark.
+          if (box && box->width > 1 && box->height > 1) dlib_landmarks = dlib_columns[d].predictor->Detect(grey, *box);
+          m.seconds += haar_seconds + std::chrono::duration<double>(Clock::now() - start).count();
+          previous_dlib[d] = dlib_landmarks;
+          m.errors_66.push_back(dlib_landmarks ? NormalizedLandmarkError(*dlib_landmarks, t->second) : inf);
+          m.errors_68.push_back(
+              dlib_landmarks ? NormalizedLandmarkError(*dlib_landmarks, t->second, LandmarkSubset::k68) : inf);
+        }
       }
     }
     results.push_back(std::move(v));

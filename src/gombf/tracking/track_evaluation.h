@@ -142,7 +142,14 @@ struct VideoComparison {
   std::string name;
   int frames = 0;
   std::vector<int64_t> frame_numbers;  // 300VW numbers of the frames compared
-  std::vector<MethodFrames> methods;  // the trackers in the order given, then dlib
+  std::vector<MethodFrames> methods;  // the trackers in the order given, then dlib, then the extra dlib predictors
+};
+
+// A further dlib shape predictor run per frame beside the shipped one (its own column, e.g. one trained
+// without the benchmark's hold-out: fitting/shape_predictor_training.h), with the same Haar-box procedure.
+struct DlibPredictorUnderTest {
+  std::string name;
+  const LandmarkDetector* predictor = nullptr;
 };
 
 struct TrackerUnderTest {
@@ -153,10 +160,13 @@ struct TrackerUnderTest {
 
 // Runs every tracker and dlib's detector (Haar box, else the previous dlib landmarks' box, as in
 // ../shared/NOTES.md) on every frame of each video folder (imgs/ or vid.avi, with annot/), one video at
-// a time, the methods one after the other on each frame.
+// a time, the methods one after the other on each frame. The "dlib" column uses `dlib` (options.run_dlib);
+// each of `extra_dlib` adds a column of its name after it, from the same Haar box of the frame (detected
+// once) or, without one, its own previous landmarks' box; the Haar time counts in every dlib column.
 std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::path>& videos,
                                              const std::vector<TrackerUnderTest>& trackers,
-                                             const LandmarkDetector& dlib, const DlibComparisonOptions& options = {});
+                                             const LandmarkDetector& dlib, const DlibComparisonOptions& options = {},
+                                             const std::vector<DlibPredictorUnderTest>& extra_dlib = {});
 // The methods pooled over all videos (frames concatenated in video order).
 std::vector<MethodFrames> PoolComparison(const std::vector<VideoComparison>& videos);
 // Markdown: the pooled table (66 and 68 points), the lost-flag table, then one row per video and method.

@@ -49,6 +49,7 @@ struct TrackArgs {
   std::string obj_frame = "camera";
   int64_t max_frames = -1;
   TrackerOptions tracker_options;
+  FaceSearchOptions search_options;
   CameraArgs camera_args;
 };
 
@@ -127,10 +128,10 @@ struct TrackerResources {
     fitter = std::make_unique<LandmarkFitter>(model, basis);
     landmark_detector = std::make_unique<LandmarkDetector>();
   }
-  std::unique_ptr<FaceTracker> MakeTracker(const TrackerOptions& options,
+  std::unique_ptr<FaceTracker> MakeTracker(const TrackerOptions& options, const FaceSearchOptions& search_options,
                                            const std::filesystem::path& init_annotations = {}) const {
     // One face search serves the detector initializer and the track's face checks (verify_every).
-    auto search = std::make_shared<FaceInitializer>(*fitter, *landmark_detector);
+    auto search = std::make_shared<FaceInitializer>(*fitter, *landmark_detector, search_options);
     std::unique_ptr<FaceTracker> tracker =
         init_annotations.empty()
             ? std::make_unique<FaceTracker>(model, basis, trained, MakeDetectorInitializer(search), options, fitter.get())
@@ -160,6 +161,7 @@ int RunTrack(const TrackArgs& args) {
   TrackerOptions tracker_options = args.tracker_options;
   tracker_options.camera = args.camera_args.Spec();
   tracker_options.Validate();
+  args.search_options.Validate();
   if (args.show) CheckDisplayAvailable();  // before anything slow is loaded
 
   // The input first: a missing file or camera fails before seconds of model loading.
@@ -187,7 +189,7 @@ int RunTrack(const TrackArgs& args) {
                 "track: --init-from-annotations needs a video folder with annot/ as INPUT");
     init_annotations = LandmarkFolder(OpenVideoFolder(args.input));
   }
-  const std::unique_ptr<FaceTracker> tracker = resources.MakeTracker(tracker_options, init_annotations);
+  const std::unique_ptr<FaceTracker> tracker = resources.MakeTracker(tracker_options, args.search_options, init_annotations);
 
   session.input_description = source->Description();
   spdlog::info("tracking {} ({}×{}, {} frames announced) with {} ({} stages, L = {}); loaded in {:.2f} s",
@@ -226,6 +228,7 @@ const CommandRegistration registration(60, [](CLI::App& app) {
       ->check(CLI::IsMember({"camera", "model"}))->capture_default_str();
   cmd->add_flag("--show", args->show, "Show the overlay and the fps in a window (needs a display; q/Esc stops)");
   AddTrackerOptions(cmd, args->tracker_options);
+  AddFaceSearchOptions(cmd, args->search_options);
   cmd->add_option("--max-frames", args->max_frames, "Stop after N frames");
   cmd->add_option("--identity-frames", args->tracker_options.identity_frames,
                   "Fit the identity jointly over the first N tracked frames (1: the first frame only)")->capture_default_str();
@@ -263,6 +266,7 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
     bool init_from_annotations = false, no_dlib = false;
     DlibComparisonOptions comparison;
     TrackerOptions tracker_options;
+    FaceSearchOptions search_options;
   };
   auto compare = std::make_shared<CompareArgs>();
   CLI::App* vs = app.add_subcommand(
@@ -278,6 +282,7 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
   vs->add_option("--out", compare->out, "Writes comparison.md, comparison.json, pooled.csv and errors.csv here")->required();
   vs->add_option("--max-frames", compare->comparison.max_frames, "Frames per video (−1: all)");
   AddTrackerOptions(vs, compare->tracker_options);
+  AddFaceSearchOptions(vs, compare->search_options);
   vs->add_flag("--init-from-annotations", compare->init_from_annotations,
                "(Re-)initialise the trackers from each video's annot/NNNNNN.pts instead of the face detector, so the "
                "errors measure the tracker alone (dlib keeps its Haar box)");
@@ -294,6 +299,7 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
                  "trackers' initialiser keeps the shipped model)");
   vs->callback([compare] {
     compare->tracker_options.Validate();
+    compare->search_options.Validate();
     compare->comparison.run_dlib = !compare->no_dlib;
     compare->comparison.Validate();
     std::vector<std::string> tracker_paths;
@@ -325,9 +331,10 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
         if (other.name == name) name += fmt::format("-{}", trackers.size() + 1);
       const TrackerResources& r = *resources.back();
       const TrackerOptions options = compare->tracker_options;
+      const FaceSearchOptions search_options = compare->search_options;
       const bool from_annotations = compare->init_from_annotations;
-      trackers.push_back({name, [&r, options, from_annotations](const std::filesystem::path& root) {
-                            return r.MakeTracker(options, from_annotations ? LandmarkFolder(OpenVideoFolder(root))
+      trackers.push_back({name, [&r, options, search_options, from_annotations](const std::filesystem::path& root) {
+                            return r.MakeTracker(options, search_options, from_annotations ? LandmarkFolder(OpenVideoFolder(root))
                                                                            : std::filesystem::path());
                           }});
     }

@@ -11,6 +11,10 @@ void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
   command->add_option("--redetect-every", options.redetect_interval,
                       "While lost, run the face detector at most every K frames")
       ->capture_default_str();
+  command->add_option("--redetect-max-interval", options.redetect_max_interval,
+                      "While the face stays lost, each failed detection doubles the wait, up to this many frames "
+                      "(at most --redetect-every: no back-off)")
+      ->capture_default_str();
   command->add_option("--threads", options.threads, "Threads for the L starts (0: all cores; 1 measured fastest on 2 cores)")
       ->capture_default_str();
   command->add_option("--velocity-damping", options.velocity_damping,

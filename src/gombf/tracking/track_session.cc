@@ -165,7 +165,8 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
   nlohmann::json extra = {{"input", options.input_description}, {"tracker_file", options.tracker_file},
                           {"starts", tracker.options().starts},
                           {"confidence_threshold", tracker.options().confidence_threshold},
-                          {"redetect_interval", tracker.options().redetect_interval}};
+                          {"redetect_interval", tracker.options().redetect_interval},
+                          {"redetect_max_interval", tracker.options().redetect_max_interval}};
   if (source_error) {
     try {
       std::rethrow_exception(source_error);

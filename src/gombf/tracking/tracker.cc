@@ -54,6 +54,8 @@ void TrackerOptions::Validate() const {
   GOMBF_CHECK(confidence_threshold >= 0 && confidence_threshold <= 1,
               "tracker: confidence threshold must be in [0, 1] (got {})", confidence_threshold);
   GOMBF_CHECK(redetect_interval >= 1, "tracker: re-detection interval must be >= 1 frame (got {})", redetect_interval);
+  GOMBF_CHECK(redetect_max_interval >= 1 && redetect_max_interval <= 100000,
+              "tracker: re-detection max interval must be in [1, 100000] frames (got {})", redetect_max_interval);
   GOMBF_CHECK(identity_frames >= 1, "tracker: identity frames must be >= 1 (got {})", identity_frames);
   GOMBF_CHECK(threads >= 0, "tracker: threads must be >= 0 (0: all cores; got {})", threads);
   GOMBF_CHECK(std::isfinite(velocity_damping) && velocity_damping >= 0 && velocity_damping <= 1,
@@ -196,10 +198,14 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
     summary_.regression.Add(SecondsSince(start), ThreadCpuSeconds() - cpu_start);
   }
   if (!tracking_) {
-    const bool due = !attempted_ || frames_since_attempt_ >= options_.redetect_interval;
+    const bool due = !attempted_ || frames_since_attempt_ >= redetect_wait_;
     if (due) {
       const auto init_start = std::chrono::steady_clock::now();
       const double init_cpu_start = ThreadCpuSeconds();
+      // The first attempt after a loss waits K frames; every further one twice the last, up to the cap.
+      redetect_wait_ = attempted_ ? std::min(2 * redetect_wait_,
+                                             std::max(options_.redetect_interval, options_.redetect_max_interval))
+                                  : options_.redetect_interval;
       attempted_ = true;
       frames_since_attempt_ = 0;
       const bool was_identified = has_identity_;
@@ -219,7 +225,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
       summary_.init.Add(SecondsSince(init_start), ThreadCpuSeconds() - init_cpu_start);
     } else if (result.failure_reason.empty()) {
       result.failure_reason = fmt::format("lost (next face detection within {} frames)",
-                                          options_.redetect_interval - frames_since_attempt_);
+                                          redetect_wait_ - frames_since_attempt_);
     }
     ++frames_since_attempt_;
   }

@@ -8,7 +8,8 @@
 //     (failure_detection.h). Below the threshold the frame is reported failed (success = 0, no values)
 //     and the tracker is LOST.
 //   * LOST: the initializer (face detection + landmarks + Eq. 10 fit; ~40 ms) runs on the frame where
-//     the face was lost and then at most every `redetect_interval` frames until it finds a face; frames
+//     the face was lost and then every `redetect_interval` frames, the wait doubling after each failed
+//     attempt up to `redetect_max_interval`, until it finds a face; frames
 //     in between are reported failed without any work. A face it finds is checked like a tracked one
 //     (sanity; appearance once the video's mean face patch exists) before it is accepted.
 // The first frame is LOST: the first initialisation fixes α (identity) for the video, optionally
@@ -47,6 +48,10 @@ struct TrackerOptions {
   int starts = 20;                     // L (paper: 20)
   double confidence_threshold = 0.3;   // below: the frame fails and the tracker re-detects
   int redetect_interval = 5;           // K: while lost, run the initializer at most every K frames
+  // While the face stays lost, each failed detection doubles the wait, up to this many frames (≤ K: no
+  // back-off). A full-frame search that finds nothing costs ~20–40 webcam frames' tracking, so a camera
+  // without a face should not pay it five times a second; a face that comes back is found within this.
+  int redetect_max_interval = 20;
   int identity_frames = 1;             // 1: α from the first frame; N > 1: joint fit over N tracked frames
   // OpenMP threads for the L starts; 0: all cores. 1 by default: on 2 cores the decoder thread takes the
   // other core, and a per-frame barrier across threads measured 2× slower on this (shared) machine.
@@ -182,6 +187,7 @@ class FaceTracker {
   Eigen::Vector3d before_previous_translation_ = Eigen::Vector3d::Zero();
   int64_t frames_since_attempt_ = 0;
   bool attempted_ = false;
+  int redetect_wait_ = 0;  // frames until the next detection while lost (back-off)
   AppearanceModel appearance_;
   std::unique_ptr<Scratch> scratch_;
   TrackingSummary summary_;

@@ -76,6 +76,7 @@ TEST(FaceTracker, AFaceThatLeavesIsMarkedLostAndReinitialisedWhenItReturns) {
   const auto video = detail::MakeProceduralVideo(f.model, f.basis, 40, 192, 192, 4, hidden);
   TrackerOptions options;
   options.redetect_interval = 4;
+  options.redetect_max_interval = 4;  // no back-off: every 4 frames
   const TrackRun run = TrackVideo(video, options);
   for (int i = 0; i < 15; ++i) EXPECT_TRUE(run.results[i].success) << "frame " << i + 1;
   // The face is gone on frames 16–27: at most the first of them may still pass before the loss shows.
@@ -105,6 +106,7 @@ TEST(FaceTracker, AVideoWithoutAFaceHasNoTrackedFrame) {
   const auto video = detail::MakeProceduralVideo(f.model, f.basis, 20, 160, 120, 5, [](int) { return true; });
   TrackerOptions options;
   options.redetect_interval = 5;
+  options.redetect_max_interval = 5;  // no back-off
   const TrackRun run = TrackVideo(video, options);
   for (const auto& r : run.results) {
     EXPECT_FALSE(r.success);
@@ -113,6 +115,19 @@ TEST(FaceTracker, AVideoWithoutAFaceHasNoTrackedFrame) {
   }
   EXPECT_EQ(run.summary.tracked, 0);
   EXPECT_EQ(run.summary.detection_attempts, 4);  // frames 1, 6, 11, 16
+}
+
+TEST(FaceTracker, ReDetectionBacksOffWhileTheFaceStaysLost) {
+  const Fixture& f = Shared();
+  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 60, 160, 120, 5, [](int) { return true; });
+  TrackerOptions options;
+  options.redetect_interval = 5;
+  options.redetect_max_interval = 20;
+  const TrackRun run = TrackVideo(video, options);
+  EXPECT_EQ(run.summary.tracked, 0);
+  // Frames 1, 6 (wait 5), 16 (10), 36 (20), 56 (20).
+  EXPECT_EQ(run.summary.detection_attempts, 5);
+  EXPECT_NE(run.results[6].failure_reason.find("within 9 frames"), std::string::npos) << run.results[6].failure_reason;
 }
 
 TEST(FaceTracker, AFalseStartOnTheBackgroundIsDiscardedAndTheRealFaceTracked) {
@@ -196,6 +211,7 @@ TEST(FaceTracker, ATrackWithoutAFaceAtItIsDroppedByTheFaceCheck) {
   options.verify_every = 4;
   options.verify_misses = 2;
   options.redetect_interval = 100;  // no second detection within the video
+  options.redetect_max_interval = 100;
   for (bool face_there : {false, true}) {
     FaceTracker tracker(f.model, f.basis, f.trained, truth, options);
     int checks = 0;

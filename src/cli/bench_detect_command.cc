@@ -66,6 +66,8 @@ FaceSearchOptions MethodOptions(const std::string& method) {
     else if (part == "norefine") o.refine_roll_deg = 0;
     else if (part == "noangles") o.fallback_angles_deg.clear();
     else if (part == "noverify") o.verify = false;
+    else if (part == "nocoarse") o.coarse_scale = 1;
+    else if (part == "nohog") o.hog = false;
     else if (part.rfind("hogmin", 0) == 0 && part.size() > 6) o.hog = true, o.hog_min_face_px = std::stod(part.substr(6));
     else if (part.rfind("verify", 0) == 0 && part.size() > 6) o.verify_threshold = std::stod(part.substr(6));
     else Fail("bench detect: unknown method part '+{}' in '{}'", part, method);

@@ -99,6 +99,8 @@ void FaceSearchOptions::Validate() const {
   GOMBF_CHECK(std::isfinite(fallback_min_face_px) && fallback_min_face_px >= detector.min_size_px,
               "face search: fallback min face {} px must be at least the detector's min size {} px", fallback_min_face_px,
               detector.min_size_px);
+  GOMBF_CHECK(std::isfinite(coarse_scale) && coarse_scale >= 0.2 && coarse_scale <= 1,
+              "face search: coarse scale {} must be in [0.2, 1] (1: no coarse pass)", coarse_scale);
   GOMBF_CHECK(std::isfinite(hog_min_face_px) && hog_min_face_px >= 30 && hog_min_face_px <= 400,
               "face search: HOG min face {} px must be in [30, 400]", hog_min_face_px);
   GOMBF_CHECK(std::isfinite(verify_face_px) && verify_face_px >= 80 && verify_face_px <= 200,
@@ -122,6 +124,8 @@ FaceSearchOptions FaceSearchOptions::UprightOnly(FaceDetectorOptions detector) {
   options.fallback_angles_deg.clear();
   options.refine_roll_deg = 0;
   options.verify = false;
+  options.hog = false;
+  options.coarse_scale = 1;
   return options;
 }
 
@@ -299,10 +303,28 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
     if (!found.empty()) return found;
   }
 
-  // (b) the full frame, upright
+  // (b) the full frame, upright: down-scaled first (large faces at a fraction of the cost), then at full
+  // resolution only for the faces the coarse pass could not see
   SearchFrame identity;
   identity.size = grey.size();
-  add(impl_->frontal.Detect(grey), identity, FaceSearchPass::kUpright);
+  const int min_side = options_.detector.min_size_px;
+  if (options_.coarse_scale < 1) {
+    SearchFrame coarse;
+    coarse.scale = options_.coarse_scale;
+    coarse.centre = Eigen::Vector2d(0.5 * (grey.cols - 1), 0.5 * (grey.rows - 1));
+    coarse.size = cv::Size(static_cast<int>(std::ceil(coarse.scale * grey.cols)),
+                           static_cast<int>(std::ceil(coarse.scale * grey.rows)));
+    coarse.origin = Eigen::Vector2d(0.5 * (coarse.size.width - 1), 0.5 * (coarse.size.height - 1));
+    add(impl_->frontal.Detect(coarse.Warp(grey)), coarse, FaceSearchPass::kUpright);
+    found = Verified(grey, std::move(found));
+    if (!found.empty()) return found;
+    // Faces up to a little above the coarse pass's smallest (its boxes near the minimum are the unsure ones).
+    const int largest = static_cast<int>(std::ceil(1.25 * min_side / options_.coarse_scale));
+    add(impl_->frontal.Detect(grey, cv::Size(min_side, min_side), cv::Size(largest, largest)), identity,
+        FaceSearchPass::kUpright);
+  } else {
+    add(impl_->frontal.Detect(grey), identity, FaceSearchPass::kUpright);
+  }
   found = Verified(grey, std::move(found));
   if (!found.empty()) return found;
 

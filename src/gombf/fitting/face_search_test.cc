@@ -159,8 +159,9 @@ TEST(FaceSearch, VerificationKeepsFacesAndDropsPartsOfFaces) {
   EXPECT_EQ(search.VerificationScore(flat, truth), -std::numeric_limits<double>::infinity());
 }
 
-// The first helen-train face turned by ±30°: found by the rotated pass, measured error 0.0253 (+30°) and
-// 0.0232 (−30°); the bound 0.06 leaves a margin of 2.4× (docs/fitting.md, "Face search").
+// The first helen-train face turned by ±30°: found by the HOG pass (its filters include turned frontal
+// faces; before HOG was on, by the rotated pass), measured error 0.0241 (+30°) / 0.0247 (−30°),
+// earlier 0.0253 / 0.0232; the bound 0.06 leaves a margin of 2.4× (docs/fitting.md, "Face search").
 TEST(FaceSearch, FindsAFaceTurnedBy30Degrees) {
   GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
   const detail::AnnotatedImage face = HelenFace(helen);
@@ -211,7 +212,8 @@ TEST(FaceSearch, HintedSearchFindsTheFaceNearTheHint) {
 }
 
 TEST(FaceInitializer, UprightFacesKeepThePapersPath) {
-  // No hint, upright face: the same box and landmarks as Haar + DlibBoxFromHaarBox + dlib directly.
+  // No hint, upright face, one full-resolution pass (coarse_scale 1): the same box and landmarks as Haar +
+  // DlibBoxFromHaarBox + dlib directly.
   GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
   const detail::AnnotatedImage face = HelenFace(helen);
   const LandmarkDetector landmarks;
@@ -219,12 +221,43 @@ TEST(FaceInitializer, UprightFacesKeepThePapersPath) {
   const std::optional<cv::Rect> haar = detector.DetectLargest(face.image);
   ASSERT_TRUE(haar.has_value());
   const Landmarks2D direct = landmarks.Detect(face.image, DlibBoxFromHaarBox(cv::Rect2d(*haar)));
-  FaceSearch search(landmarks);
+  FaceSearchOptions full_resolution;
+  full_resolution.coarse_scale = 1;
+  FaceSearch search(landmarks, full_resolution);
   const std::optional<FoundFace> found = search.Find(face.image);
   ASSERT_TRUE(found.has_value());
   EXPECT_EQ(found->box.pass, FaceSearchPass::kUpright);
   EXPECT_EQ(found->box.BoundingBox(), *haar);
   EXPECT_LT((found->landmarks_px - direct).cwiseAbs().maxCoeff(), 1e-9);
+
+  // The default coarse pass (the frame at half size) finds the same face, its box within a few pixels and
+  // its landmarks about as accurate.
+  FaceSearch coarse(landmarks);
+  const std::optional<FoundFace> quick = coarse.Find(face.image);
+  ASSERT_TRUE(quick.has_value());
+  EXPECT_LT((quick->box.centre - found->box.centre).norm(), 0.05 * found->box.side);
+  EXPECT_NEAR(quick->box.side, found->box.side, 0.1 * found->box.side);
+  EXPECT_LT(NormalizedLandmarkError(quick->landmarks_px, face.landmarks_px),
+            NormalizedLandmarkError(found->landmarks_px, face.landmarks_px) + 0.01);
+}
+
+// A face too small for the coarse pass (Haar box below 2 × the 40 px minimum) is still found, at full
+// resolution.
+TEST(FaceSearch, SmallFacesAreFoundAtFullResolution) {
+  GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
+  const detail::AnnotatedImage face = HelenFace(helen);
+  const LandmarkDetector landmarks;
+  // Outer-eye distance 32 px: a Haar box of about 60 px, 30 px at half size (below the cascade's 40 px).
+  const detail::AnnotatedImage frame = detail::EmbedAnnotated(face.image, face.landmarks_px, 32, {640, 480}, {250, 180});
+  FaceSearchOptions no_hog;
+  no_hog.hog = false;  // so the Haar passes alone must find it
+  no_hog.verify = false;  // HOG's 80 px window cannot confirm a face this small
+  FaceSearch search(landmarks, no_hog);
+  const std::optional<FoundFace> found = search.Find(frame.image);
+  ASSERT_TRUE(found.has_value());
+  EXPECT_EQ(found->box.pass, FaceSearchPass::kUpright);
+  EXPECT_LT(found->box.side, 80);
+  EXPECT_LT(NormalizedLandmarkError(found->landmarks_px, frame.landmarks_px), 0.1);
 }
 
 }  // namespace

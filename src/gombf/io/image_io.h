@@ -10,8 +10,10 @@ namespace gombf {
 
 enum class ImageColor { kBgr, kGray, kUnchanged };
 
-// Fails naming the file when it is missing, is not a regular file, cannot be decoded, or decodes to
-// an empty image.
+// Fails naming the file when it is missing, is not a regular file, cannot be decoded, decodes to an
+// empty image, or is a truncated JPEG or PNG ("<file>: truncated JPEG (...)"): OpenCV decodes a JPEG cut
+// short with only a libjpeg warning, the missing rows grey, so the file's structure is checked first (the
+// JPEG's markers up to its end-of-image marker, the PNG's chunks up to IEND).
 cv::Mat ReadImage(const std::filesystem::path& path, ImageColor color = ImageColor::kBgr);
 
 // Encodes by the extension (.jpg/.jpeg/.png/.bmp/…) and writes atomically; creates missing folders.

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cli/command_registry.h"
+#include "cli/option_ranges.h"
 #include "cli/list_options.h"
 #include "gombf/core/cpu_time.h"
 #include "gombf/core/error.h"
@@ -188,21 +189,25 @@ const CommandRegistration registration(90, [](CLI::App& app) {
   auto o = std::make_shared<StageBenchOptions>();
   CLI::App* stage = group->add_subcommand(
       "stage", "Train one GoMBF and one ESR stage on a synthetic problem of the paper's size; time prediction");
-  stage->add_option("--samples", o->samples, "Training samples N (paper: 6,461 images × 46 = 297,000)");
-  stage->add_option("--test-samples", o->test_samples, "Held-out samples for accuracy and prediction timing");
-  stage->add_option("--features", o->features, "Pixels per sample M");
-  stage->add_option("--expressions", o->num_expressions, "Expressions in P (P = expressions + 142)");
-  stage->add_option("--depth", o->depth, "Fern depth F");
-  stage->add_option("--ferns", o->ferns, "ESR ferns K");
-  stage->add_option("--ferns-per-modality", o->ferns_per_modality, "GoMBF ferns per modality");
-  stage->add_option("--shrinkage", o->shrinkage, "Leaf shrinkage β");
-  stage->add_option("--ridge-lambda", o->ridge_lambda, "GoMBF λ relative to N / 2^F");
+  stage->add_option("--samples", o->samples, "Training samples N (paper: 6,461 images × 46 = 297,000)")
+      ->check(IntegerIn(1, 10000000));
+  stage->add_option("--test-samples", o->test_samples, "Held-out samples for accuracy and prediction timing")
+      ->check(IntegerIn(1, 1000000));
+  stage->add_option("--features", o->features, "Pixels per sample M")->check(IntegerIn(2, 65535));
+  stage->add_option("--expressions", o->num_expressions, "Expressions in P (P = expressions + 142)")
+      ->check(IntegerIn(0, 1000));
+  stage->add_option("--depth", o->depth, "Fern depth F")->check(IntegerIn(1, 12));
+  stage->add_option("--ferns", o->ferns, "ESR ferns K")->check(IntegerIn(1, 10000));
+  stage->add_option("--ferns-per-modality", o->ferns_per_modality, "GoMBF ferns per modality")->check(IntegerIn(1, 10000));
+  stage->add_option("--shrinkage", o->shrinkage, "Leaf shrinkage β")->check(NumberIn(0, 1e9));
+  stage->add_option("--ridge-lambda", o->ridge_lambda, "GoMBF λ relative to N / 2^F")->check(PositiveUpTo(1e9));
   stage->add_option("--lambda-candidates", o->lambda_candidates,
-                    "GoMBF: choose λ among these (comma-separated) on a validation problem of --test-samples");
+                    "GoMBF: choose λ among these (comma-separated) on a validation problem of --test-samples")
+      ->check(NumberListIn(0, 1e9, true));
   stage->add_option("--kinds", o->kinds, "Comma-separated kinds to train: gombf, esr");
-  stage->add_option("--repeats", o->repeats, "Training runs per kind (alternating)");
-  stage->add_option("--predict-rounds", o->predict_rounds, "Timing passes over the held-out samples");
-  stage->add_option("--threads", o->threads, "Worker threads (0: all cores)");
+  stage->add_option("--repeats", o->repeats, "Training runs per kind (alternating)")->check(IntegerIn(1, 1000));
+  stage->add_option("--predict-rounds", o->predict_rounds, "Timing passes over the held-out samples")->check(IntegerIn(1, 100000));
+  AddThreadsOption(stage, o->threads);
   stage->callback([o] { RunStageBench(*o); });
 });
 

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "cli/command_registry.h"
+#include "cli/option_ranges.h"
 #include "cli/list_options.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/core/cpu_time.h"
@@ -67,6 +68,7 @@ FaceSearchOptions MethodOptions(const std::string& method) {
     else if (part == "noangles") o.fallback_angles_deg.clear();
     else if (part == "noverify") o.verify = false;
     else if (part == "nocoarse") o.coarse_scale = 1;
+    else if (part == "coarse") o.coarse_scale = 0.5;
     else if (part == "nohog") o.hog = false;
     else if (part.rfind("hogmin", 0) == 0 && part.size() > 6) o.hog = true, o.hog_min_face_px = std::stod(part.substr(6));
     else if (part.rfind("verify", 0) == 0 && part.size() > 6) o.verify_threshold = std::stod(part.substr(6));
@@ -265,14 +267,18 @@ const CommandRegistration registration(92, [](CLI::App& app) {
       "detect", "Face detection for (re-)initialisation: rates, landmark errors per roll angle, ms per 640×480 frame");
   detect->add_option("--faces", args->faces, "Comma-separated annotated face folders (image + .pts)");
   detect->add_option("--aflw", args->aflw, "Folder of AFLW2000-3D .mat + images ('' to skip)");
-  detect->add_option("--angles", args->angles, "Comma-separated in-plane turns in degrees");
+  detect->add_option("--angles", args->angles, "Comma-separated in-plane turns in degrees")
+      ->check(NumberListIn(-180, 180));
   detect->add_option("--methods", args->methods,
                      "Comma-separated: haar, search, search+hog, search+profile, search+norefine, search+noangles, "
                      "search+noverify, search+verifyT (HOG verification threshold T), search+hogminP (HOG on, faces from P px)");
-  detect->add_option("--limit", args->limit, "Faces per folder (sampled evenly)");
-  detect->add_option("--timing-faces", args->timing_faces, "640×480 frames for the timing (0: none)");
-  detect->add_option("--threads", args->threads, "Threads for the rates (timing: one)");
-  detect->add_option("--correct-below", args->correct_below, "Error below which a found face counts as correct");
+  detect->add_option("--limit", args->limit, "Faces per folder (sampled evenly)")->check(IntegerIn(1, 1000000));
+  detect->add_option("--timing-faces", args->timing_faces, "640×480 frames for the timing (0: none)")
+      ->check(IntegerIn(0, 100000));
+  detect->add_option("--threads", args->threads, "Threads for the rates (timing: one)")
+      ->check(IntegerIn(1, kMaxThreads));
+  detect->add_option("--correct-below", args->correct_below, "Error below which a found face counts as correct")
+      ->check(PositiveUpTo(10));
   detect->add_option("--json", args->json, "Also write the figures as JSON");
   detect->callback([args] { RunDetectBench(*args); });
 });

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "cli/command_registry.h"
+#include "cli/option_ranges.h"
 #include "gombf/core/cpu_time.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
@@ -224,15 +225,19 @@ const CommandRegistration registration(91, [](CLI::App& app) {
   predict->add_option("--model", args->model, "Face model (.gfm) the tracker was trained with")->required();
   predict->add_option("--tracker", args->tracker, "Trained tracker (.gmbf)")->required();
   predict->add_option("--data", args->data, "Labelled images (.gds, e.g. from gombf label)")->required();
-  predict->add_option("--starts", args->starts, "L: starts per frame (the tracker's default is 20)");
-  predict->add_option("--threads", args->threads, "Comma-separated thread counts to time, e.g. 1,2");
-  predict->add_option("--images", args->max_images, "Use the first N images only (0: all)");
-  predict->add_option("--rounds", args->rounds, "Timing passes over the images");
+  predict->add_option("--starts", args->starts, "L: starts per frame (the tracker's default is 20)")
+      ->check(IntegerIn(1, 1000));
+  predict->add_option("--threads", args->threads, "Comma-separated thread counts to time, e.g. 1,2")
+      ->check(IntegerListIn(1, kMaxThreads));
+  predict->add_option("--images", args->max_images, "Use the first N images only (0: all)")->check(IntegerIn(0, 10000000));
+  predict->add_option("--rounds", args->rounds, "Timing passes over the images")->check(IntegerIn(1, 100000));
   predict->add_option("--rotation-sigma", args->rotation_sigma_deg,
-                      "σ (degrees) of the previous frame's rotation around the label");
+                      "σ (degrees) of the previous frame's rotation around the label")
+      ->check(NumberIn(0, 90));
   predict->add_option("--translation-sigma", args->translation_sigma_cm,
-                      "σ (cm) of the previous frame's translation around the label");
-  predict->add_option("--seed", args->seed, "Seed of the start perturbations");
+                      "σ (cm) of the previous frame's translation around the label")
+      ->check(NumberIn(0, 100));
+  predict->add_option("--seed", args->seed, "Seed of the start perturbations")->check(Seed());
   predict->add_option("--json", args->json, "Also write the figures as JSON");
   predict->callback([args] { RunPredictBench(*args); });
 });

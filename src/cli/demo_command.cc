@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "cli/command_registry.h"
+#include "cli/option_ranges.h"
 #include "gombf/core/error.h"
 #include "gombf/evaluation/demo_pipeline.h"
 
@@ -72,14 +73,16 @@ const CommandRegistration kRegistration(90, [](CLI::App& app) {
   demo->add_flag("--tiny", args->tiny, "Tiny sizes that run in seconds (a smoke test)");
   demo->add_option("--faces", args->faces, "A 300-W style folder of annotated faces: label and train on real data");
   demo->add_option("--video", args->videos, "Real clips to track (with --faces)");
-  demo->add_option("--threads", args->threads, "Worker threads (0: all cores)");
-  demo->add_option("--phong", args->phong, "SynData1 (phong) training images");
-  demo->add_option("--ibl", args->ibl, "SynData2 (ibl) training images");
-  demo->add_option("--stages", args->stages, "Cascade stages T");
-  demo->add_option("--ferns", args->ferns, "Ferns per modality K");
-  demo->add_option("--features", args->features, "Shape-indexed features M");
-  demo->add_option("--frames", args->frames, "Frames of the held-out test video (or pseudo-videos)");
-  demo->add_option("--max-faces", args->max_faces, "With --faces: label at most N faces (0: all)");
+  AddThreadsOption(demo, args->threads);
+  demo->add_option("--phong", args->phong, "SynData1 (phong) training images")->check(IntegerIn(0, 100000));
+  demo->add_option("--ibl", args->ibl, "SynData2 (ibl) training images")->check(IntegerIn(0, 100000));
+  demo->add_option("--stages", args->stages, "Cascade stages T")->check(IntegerIn(1, 1000));
+  demo->add_option("--ferns", args->ferns, "Ferns per modality K")->check(IntegerIn(1, 10000));
+  demo->add_option("--features", args->features, "Shape-indexed features M")->check(IntegerIn(2, 65535));
+  demo->add_option("--frames", args->frames, "Frames of the held-out test video (or pseudo-videos)")
+      ->check(IntegerIn(1, 100000));
+  demo->add_option("--max-faces", args->max_faces, "With --faces: label at most N faces (0: all)")
+      ->check(IntegerIn(0, 1000000));
   demo->callback([args] { Run(*args); });
 });
 

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "cli/command_registry.h"
+#include "cli/option_ranges.h"
 #include "gombf/core/error.h"
 #include "gombf/evaluation/video_evaluation.h"
 
@@ -50,7 +51,7 @@ const CommandRegistration registration(70, [](CLI::App& app) {
   eval->add_option("--out", *out,
                    "Write report.md, errors.csv, summary.csv, ced.png, ced_68.png and per_video.png here");
   eval->add_option("--threshold", *threshold, "Failure threshold and AUC limit (normalised error)")
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveUpTo(10));
   eval->callback([=] {
     const auto method_names = MethodNames(*predictions, *names);
     std::vector<MethodEvaluation> methods;

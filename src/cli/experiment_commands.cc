@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "cli/command_registry.h"
+#include "cli/option_ranges.h"
 #include "gombf/evaluation/experiments.h"
 
 namespace gombf::cli {
@@ -39,11 +40,12 @@ const CommandRegistration kRegistration(91, [](CLI::App& app) {
       ->check(CLI::IsMember({"tiny", "quick", "default"}))
       ->capture_default_str();
   cmd->add_flag("--fresh", args->fresh, "Redo every step (ignore the outputs of earlier runs)");
-  cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)");
-  cmd->add_option("--train-images", args->train_images, "Override: real training images");
-  cmd->add_option("--stages", args->stages, "Override: cascade stages T");
-  cmd->add_option("--ferns", args->ferns, "Override: ferns per modality K (ESR gets 4K)");
-  cmd->add_option("--features", args->features, "Override: shape-indexed features M");
+  AddThreadsOption(cmd, args->threads);
+  cmd->add_option("--train-images", args->train_images, "Override: real training images")->check(IntegerIn(1, 100000));
+  cmd->add_option("--stages", args->stages, "Override: cascade stages T")->check(IntegerIn(1, 1000));
+  cmd->add_option("--ferns", args->ferns, "Override: ferns per modality K (ESR gets 4K)")
+      ->check(IntegerIn(1, 10000));
+  cmd->add_option("--features", args->features, "Override: shape-indexed features M")->check(IntegerIn(2, 65535));
   cmd->callback([args] {
     ExperimentOptions options;
     options.name = args->name;

@@ -7,6 +7,7 @@
 
 #include "cli/camera_options.h"
 #include "cli/command_registry.h"
+#include "cli/option_ranges.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
@@ -58,18 +59,25 @@ struct FitArgs {
 };
 
 void AddFitOptions(CLI::App* command, FitArgs& args) {
-  command->add_option("--iterations", args.iterations, "Coordinate-descent rounds of the fit (paper: 3)");
-  command->add_option("--w1", args.w1, "Identity prior weight w1 on sum (alpha_i/sigma_i)^2 (paper: 10)");
-  command->add_option("--w2", args.w2, "Expression sparsity weight w2 on sum delta_j (paper: 1)");
+  command->add_option("--iterations", args.iterations, "Coordinate-descent rounds of the fit (paper: 3)")
+      ->check(IntegerIn(1, 100));
+  command->add_option("--w1", args.w1, "Identity prior weight w1 on sum (alpha_i/sigma_i)^2 (paper: 10)")
+      ->check(NumberIn(0, 1e6));
+  command->add_option("--w2", args.w2, "Expression sparsity weight w2 on sum delta_j (paper: 1)")
+      ->check(NumberIn(0, 1e6));
   command->add_option("--reference-eye-px", args.reference_eye_px,
-                      "Landmark term in pixels of a face with this outer-eye distance (0: image pixels)");
-  command->add_option("--points", args.points, "Landmarks fitted: 66 (no inner mouth corners, the paper) or 68");
-  command->add_option("--identities", args.identities, "Fit the first N identity modes (-1: all)");
-  command->add_option("--solver-tolerance", args.tolerance, "L-BFGS-B projected-gradient tolerance (preconditioned)");
+                      "Landmark term in pixels of a face with this outer-eye distance (0: image pixels)")
+      ->check(NumberIn(0, 10000));
+  command->add_option("--points", args.points, "Landmarks fitted: 66 (no inner mouth corners, the paper) or 68")
+      ->check(IntegerOneOf({66, 68}));
+  command->add_option("--identities", args.identities, "Fit the first N identity modes (-1: all)")
+      ->check(IntegerIn(-1, 10000));
+  command->add_option("--solver-tolerance", args.tolerance, "L-BFGS-B projected-gradient tolerance (preconditioned)")
+      ->check(PositiveUpTo(1));
   command->add_option("--cascade", args.cascade, "Haar cascade file or name in /usr/share/opencv4/haarcascades");
-  command->add_option("--scale-factor", args.scale_factor, "Haar pyramid step");
-  command->add_option("--neighbours", args.neighbours, "Haar min neighbours");
-  command->add_option("--min-face", args.min_size, "Smallest face side searched, px");
+  command->add_option("--scale-factor", args.scale_factor, "Haar pyramid step")->check(NumberIn(1.01, 1.99));
+  command->add_option("--neighbours", args.neighbours, "Haar min neighbours")->check(IntegerIn(0, 100));
+  command->add_option("--min-face", args.min_size, "Smallest face side searched, px")->check(IntegerIn(8, 100000));
 }
 
 struct LabelArgs {
@@ -210,7 +218,7 @@ const CommandRegistration registration(40, [](CLI::App& app) {
   command->add_option("--images", label->images,
                       "Folder of images (searched recursively), or a video file (frames labelled by detection)")
       ->required();
-  command->add_option("--every", label->every, "Video input: label every Nth frame");
+  command->add_option("--every", label->every, "Video input: label every Nth frame")->check(IntegerIn(1, 1000000));
   command->add_option("--frames-dir", label->frames_dir, "Video input: where the frames go (default: OUT.frames)");
   command->add_option("--out", label->out, "Output .gds training set")->required();
   command->add_flag("--detect", label->detect,
@@ -220,10 +228,11 @@ const CommandRegistration registration(40, [](CLI::App& app) {
                     "Also label every image flipped left-right (a second, mirrored sample per image)");
   command->add_flag("--mat", label->mat, "300W-3D / AFLW2000-3D .mat labels (pt3d_68): the 3D fit variant");
   command->add_option("--overlay", label->overlay, "Write an overlay per image and contact_sheet.jpg into this folder");
-  command->add_option("--sheet", label->sheet, "Random faces on the overlay contact sheet");
-  command->add_option("--seed", label->seed, "Seed for the contact sheet's choice of faces");
-  command->add_option("--threads", label->threads, "Worker threads (0: all cores)");
-  command->add_option("--limit", label->limit, "Label only the first N images (listing order)");
+  command->add_option("--sheet", label->sheet, "Random faces on the overlay contact sheet")->check(IntegerIn(1, 10000));
+  command->add_option("--seed", label->seed, "Seed for the contact sheet's choice of faces")->check(Seed());
+  AddThreadsOption(command, label->threads);
+  command->add_option("--limit", label->limit, "Label only the first N images (listing order; 0: all)")
+      ->check(IntegerIn(0, 100000000));
   command->add_option("--source", label->source_name, "Source name stored per sample (default: the folder name)");
   command->add_flag("-q,--quiet", label->quiet, "No progress bar");
   AddFitOptions(command, label->fit);

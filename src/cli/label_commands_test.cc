@@ -60,8 +60,9 @@ TEST(FitCommand, WritesJsonAndFailsClearlyOnBadInput) {
   EXPECT_DOUBLE_EQ(own_result["camera"]["cy"].get<double>(), 90.0);
   EXPECT_NEAR(own_result["translation_cm"][2].get<double>() / default_depth, 0.7, 0.05);
   const auto bad_camera = testing::RunGombf("fit " + face.image.string() + model_arg + " --principal-point 3");
-  EXPECT_EQ(bad_camera.status, 1);
-  EXPECT_NE(bad_camera.output.find("--principal-point must look like"), std::string::npos) << bad_camera.output;
+  EXPECT_NE(bad_camera.status, 0);  // refused while parsing (cli/option_ranges.h)
+  EXPECT_NE(bad_camera.output.find("--principal-point: '3' has 1 item(s), not 2"), std::string::npos)
+      << bad_camera.output;
 
   { std::ofstream(dir / "broken.jpg") << "not an image"; }
   const auto unreadable = testing::RunGombf("fit " + (dir / "broken.jpg").string() + model_arg);
@@ -106,6 +107,33 @@ TEST(LabelCommand, LabelsAFolderIntoATrainingSet) {
     EXPECT_DOUBLE_EQ(sample.cx, 0.5 * sample.width);
     EXPECT_DOUBLE_EQ(sample.cy, 0.5 * sample.height);
   }
+}
+
+// A truncated JPEG (OpenCV would decode it partly, with only a libjpeg warning) is skipped by name like an
+// unreadable image, and the other images are labelled.
+TEST(LabelCommand, SkipsATruncatedJpegByName) {
+  GOMBF_REQUIRE_FACE_MODEL(model);
+  GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
+  const fs::path dir = testing::ScratchDir("cli_label_truncated");
+  const fs::path images = dir / "images";
+  fs::create_directories(images);
+  const auto faces = ListFaceFolder(helen).faces;
+  ASSERT_GE(faces.size(), 2u);
+  for (int i = 0; i < 2; ++i) {
+    const std::string stem = i == 0 ? "a_whole" : "b_cut";
+    fs::copy_file(faces[i].image, images / (stem + ".jpg"));
+    fs::copy_file(faces[i].pts, images / (stem + ".pts"));
+  }
+  fs::resize_file(images / "b_cut.jpg", fs::file_size(images / "b_cut.jpg") / 2);
+  const auto run = testing::RunGombf("label --model " + ModelFile().string() + " --images " + images.string() +
+                                     " --out " + (dir / "set.gds").string() + " --threads 1 -q");
+  ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find("labelled: 1"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("skipped " + (images / "b_cut.jpg").string()), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("truncated JPEG"), std::string::npos) << run.output;
+  const TrainingSet set = ReadTrainingSet(dir / "set.gds");
+  ASSERT_EQ(set.samples.size(), 1u);
+  EXPECT_EQ(set.samples[0].image.filename(), "a_whole.jpg");
 }
 
 }  // namespace

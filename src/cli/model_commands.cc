@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "cli/command_registry.h"
+#include "cli/option_ranges.h"
 #include "cli/list_options.h"
 #include "gombf/model/ict_import.h"
 #include "gombf/model/model_file.h"
@@ -56,8 +57,8 @@ const CommandRegistration registration(20, [](CLI::App& app) {
   import->add_option("--parts", *parts,
                      fmt::format("Comma-separated ICT geometry names to keep (default \"{}\"; Face is always kept)",
                                  fmt::join(IctImportOptions{}.parts, ",")));
-  import->add_option("--identities", *identities, "Use the first N identity shapes (0..100)");
-  import->add_option("--threads", *threads, "Worker threads (0: all cores)");
+  import->add_option("--identities", *identities, "Use the first N identity shapes (0..100)")->check(IntegerIn(0, 100));
+  AddThreadsOption(import, *threads);
   import->callback([=] {
     IctImportOptions options;
     if (!parts->empty()) options.parts = SplitCommaList(*parts);

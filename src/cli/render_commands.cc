@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "cli/command_registry.h"
+#include "cli/option_ranges.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/geometry/rotation.h"
@@ -84,18 +85,23 @@ const CommandRegistration kRegistration(30, [](CLI::App& app) {
   render->add_option("--out", args->out, "Output image (.png or .jpg)")->required();
   render->add_option("--identity", args->identity, "Identity coefficients, e.g. \"0:1.5,3:-1\" (others 0)");
   render->add_option("--expression", args->expression, "Expression weights by name, e.g. jawOpen=0.8,eyeBlink_L=1");
-  render->add_option("--yaw", args->yaw, "Yaw in degrees (+: nose toward the image's right)");
-  render->add_option("--pitch", args->pitch, "Pitch in degrees (+: nose down)");
-  render->add_option("--roll", args->roll, "Roll in degrees (+: counter-clockwise in the image)");
+  render->add_option("--yaw", args->yaw, "Yaw in degrees (+: nose toward the image's right)")
+      ->check(NumberIn(-180, 180));
+  render->add_option("--pitch", args->pitch, "Pitch in degrees (+: nose down)")->check(NumberIn(-180, 180));
+  render->add_option("--roll", args->roll, "Roll in degrees (+: counter-clockwise in the image)")
+      ->check(NumberIn(-180, 180));
   render->add_option("--distance", args->distance,
-                     "Distance of the face centre from the camera, cm (default: the face spans 45% of the width)");
-  render->add_option("--translation", args->translation, "Model-origin translation x,y,z in cm (camera frame)");
-  render->add_option("--width", args->width, "Image width, px")->check(CLI::Range(16, 8192));
-  render->add_option("--height", args->height, "Image height, px")->check(CLI::Range(16, 8192));
-  render->add_option("--focal", args->focal, "Focal length, px (default: 1000 px at 640 px width, scaled)");
+                     "Distance of the face centre from the camera, cm (default: the face spans 45% of the width)")
+      ->check(NumberIn(1, 100000));
+  render->add_option("--translation", args->translation, "Model-origin translation x,y,z in cm (camera frame)")
+      ->check(NumberListIn(-100000, 100000, false, 3, 3));
+  render->add_option("--width", args->width, "Image width, px")->check(IntegerIn(16, 8192));
+  render->add_option("--height", args->height, "Image height, px")->check(IntegerIn(16, 8192));
+  render->add_option("--focal", args->focal, "Focal length, px (default: 1000 px at 640 px width, scaled)")
+      ->check(NumberIn(1, 100000));
   render->add_option("--light", args->light, "phong | phong:X,Y,Z (direction toward the light) | sh:ENV_IMAGE | unlit");
   render->add_option("--supersampling", args->supersampling, "Anti-aliasing samples per pixel side (1-4)")
-      ->check(CLI::Range(1, 4));
+      ->check(IntegerIn(1, 4));
   render->add_flag("--landmarks", args->landmarks, "Draw the 68 landmarks (contour re-selected for the pose)");
   render->add_flag("--indices", args->indices, "With --landmarks: number the points");
   render->add_flag("--wireframe", args->wireframe, "Draw the (decimated) face wireframe, visible edges only");

@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "cli/command_registry.h"
+#include "cli/option_ranges.h"
 #include "gombf/core/error.h"
 #include "gombf/model/model_file.h"
 #include "gombf/synthesis/image_synthesis.h"
@@ -78,16 +79,17 @@ const CommandRegistration kRegistration(40, [](CLI::App& app) {
   CLI::App* image_command = group->add_subcommand("images", "Synthetic labelled images (+ DIR/train.gds)");
   image_command->add_option("--model", images->model, "Face model (.gfm)")->required();
   image_command->add_option("--style", images->style, "phong (SynData1) | ibl (SynData2) | transfer (SynData3)");
-  image_command->add_option("--count", images->count, "Number of images")->check(CLI::PositiveNumber);
+  image_command->add_option("--count", images->count, "Number of images")->check(IntegerIn(1, 10000000));
   image_command->add_option("--out", images->out, "Output folder (images/ and train.gds)")->required();
-  image_command->add_option("--seed", images->seed, "Random seed (same seed: identical output)");
-  image_command->add_option("--size", images->size, "Image side, px (phong, ibl)");
+  image_command->add_option("--seed", images->seed, "Random seed (same seed: identical output)")->check(Seed());
+  image_command->add_option("--size", images->size, "Image side, px (phong, ibl)")->check(IntegerIn(32, 4096));
   image_command->add_option("--poses", images->poses, "Labelled .gds to draw poses and expressions from");
   image_command->add_option("--backgrounds", images->backgrounds, "ibl: folder of background photos");
   image_command->add_option("--env", images->env, "ibl: folder of equirectangular environment images");
   image_command->add_option("--source", images->source, "transfer: labelled .gds whose samples have images");
-  image_command->add_option("--threads", images->threads, "Worker threads (0: all cores)");
-  image_command->add_option("--supersampling", images->supersampling, "Anti-aliasing samples per pixel side (1-4)");
+  AddThreadsOption(image_command, images->threads);
+  image_command->add_option("--supersampling", images->supersampling, "Anti-aliasing samples per pixel side (1-4)")
+      ->check(IntegerIn(1, 4));
   image_command->add_option("--format", images->format, "jpg | png");
   image_command->callback([images] { RunSynthImages(*images); });
 
@@ -96,13 +98,13 @@ const CommandRegistration kRegistration(40, [](CLI::App& app) {
   video_command->add_option("--model", video->model, "Face model (.gfm)")->required();
   video_command->add_option("--out", video->out, "Output video folder")->required();
   video_command->add_option("--style", video->style, "phong | ibl");
-  video_command->add_option("--frames", video->frames, "Number of frames")->check(CLI::PositiveNumber);
-  video_command->add_option("--fps", video->fps, "Frames per second")->check(CLI::PositiveNumber);
-  video_command->add_option("--size", video->size, "WIDTHxHEIGHT");
-  video_command->add_option("--seed", video->seed, "Motion, lighting and background seed");
-  video_command->add_option("--identity-seed", video->identity_seed, "Identity and skin seed (held-out person)");
+  video_command->add_option("--frames", video->frames, "Number of frames")->check(IntegerIn(1, 10000000));
+  video_command->add_option("--fps", video->fps, "Frames per second")->check(NumberIn(1, 1000));
+  video_command->add_option("--size", video->size, "WIDTHxHEIGHT")->check(SizeIn(32, 4096));
+  video_command->add_option("--seed", video->seed, "Motion, lighting and background seed")->check(Seed());
+  video_command->add_option("--identity-seed", video->identity_seed, "Identity and skin seed (held-out person)")->check(Seed());
   video_command->add_option("--backgrounds", video->backgrounds, "ibl: folder of background photos");
-  video_command->add_option("--threads", video->threads, "Worker threads (0: all cores)");
+  AddThreadsOption(video_command, video->threads);
   video_command->callback([video] { RunSynthVideo(*video); });
 });
 

@@ -18,6 +18,7 @@
 #include "cli/camera_options.h"
 #include "cli/tracker_options.h"
 #include "cli/command_registry.h"
+#include "cli/option_ranges.h"
 #include "cli/list_options.h"
 #include "gombf/core/error.h"
 #include "gombf/evaluation/plots.h"
@@ -217,21 +218,26 @@ const CommandRegistration registration(60, [](CLI::App& app) {
       "Track a face in a video file, an image folder (name order) or a live camera; writes tracking.csv, "
       "landmarks/NNNNNN.pts, identity.json, summary.json (exit 3: no face in any frame)");
   cmd->add_option("input", args->input, "Video file, image folder, or 300VW video folder");
-  cmd->add_option("--camera", args->camera, "Live camera index instead of INPUT")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--camera-size", args->camera_size, "Camera frame size WxH")->capture_default_str();
+  cmd->add_option("--camera", args->camera, "Live camera index instead of INPUT")->check(IntegerIn(0, 99));
+  cmd->add_option("--camera-size", args->camera_size, "Camera frame size WxH")->capture_default_str()->check(SizeIn(32, 8192));
   cmd->add_option("--model", args->model, "Face model (.gfm)")->required();
   cmd->add_option("--tracker", args->tracker, "Trained tracker (.gmbf)")->required();
   cmd->add_option("--out", args->out, "Output folder")->required();
   cmd->add_flag("--overlay", args->overlay, "Write overlay.mp4: the video with the tracked mesh and landmarks");
-  cmd->add_option("--obj-every", args->obj_every, "Write meshes/NNNNNN.obj every N tracked frames (0: never)")->capture_default_str();
+  cmd->add_option("--obj-every", args->obj_every, "Write meshes/NNNNNN.obj every N tracked frames (0: never)")
+      ->capture_default_str()
+      ->check(IntegerIn(0, 1000000000));
   cmd->add_option("--obj-frame", args->obj_frame, "OBJ vertices in the 'camera' frame (posed) or the 'model' frame")
       ->check(CLI::IsMember({"camera", "model"}))->capture_default_str();
   cmd->add_flag("--show", args->show, "Show the overlay and the fps in a window (needs a display; q/Esc stops)");
   AddTrackerOptions(cmd, args->tracker_options);
   AddFaceSearchOptions(cmd, args->search_options);
-  cmd->add_option("--max-frames", args->max_frames, "Stop after N frames");
+  cmd->add_option("--max-frames", args->max_frames, "Stop after N frames (-1: all)")
+      ->check(IntegerInOr(-1, 1, 1000000000000LL));
   cmd->add_option("--identity-frames", args->tracker_options.identity_frames,
-                  "Fit the identity jointly over the first N tracked frames (1: the first frame only)")->capture_default_str();
+                  "Fit the identity jointly over the first N tracked frames (1: the first frame only)")
+      ->capture_default_str()
+      ->check(IntegerIn(1, 1000));
   AddCameraOptions(cmd, args->camera_args, true);
   cmd->add_flag("--no-pts", args->no_pts, "Do not write landmarks/NNNNNN.pts");
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
@@ -280,7 +286,8 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
   vs->add_option("--tracker", compare->trackers, "Trained tracker(s) (.gmbf): A.gmbf,B.gmbf or the option repeated")
       ->required();
   vs->add_option("--out", compare->out, "Writes comparison.md, comparison.json, pooled.csv and errors.csv here")->required();
-  vs->add_option("--max-frames", compare->comparison.max_frames, "Frames per video (−1: all)");
+  vs->add_option("--max-frames", compare->comparison.max_frames, "Frames per video (-1: all)")
+      ->check(IntegerInOr(-1, 1, 1000000000));
   AddTrackerOptions(vs, compare->tracker_options);
   AddFaceSearchOptions(vs, compare->search_options);
   vs->add_flag("--init-from-annotations", compare->init_from_annotations,
@@ -288,10 +295,12 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
                "errors measure the tracker alone (dlib keeps its Haar box)");
   vs->add_option("--off-threshold", compare->comparison.off_threshold,
                  "Error (eye distances) above which a frame is truly off, for the lost flag's precision and recall")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(PositiveUpTo(10));
   vs->add_option("--off-face-threshold", compare->comparison.off_face_threshold,
                  "Error above which a frame reported tracked counts as off the face")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(PositiveUpTo(10));
   vs->add_flag("--no-dlib", compare->no_dlib, "No column for the shipped dlib model (--dlib-predictor columns stay)");
   vs->add_option("--dlib-predictor", compare->dlib_predictors,
                  "More dlib shape predictors (.dat, e.g. from gombf train-dlib), each its own per-frame column named by "

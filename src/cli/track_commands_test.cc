@@ -362,13 +362,14 @@ TEST(TrackCommand, CameraOptionMistakesAreNamed) {
   WriteFacelessVideo(video, 3);
   const auto expect_error = [&](const std::string& options, const std::string& named) {
     const CliRun run = RunCli(fmt::format("track {} {} {}", video.string(), Common(f.dir / "camera_bad"), options));
-    EXPECT_EQ(run.status, 1) << options << "\n" << run.output;
+    EXPECT_NE(run.status, 0) << options << "\n" << run.output;  // 1, or CLI11's 105 for a value refused while parsing
     EXPECT_NE(run.output.find(named), std::string::npos) << options << "\n" << run.output;
   };
-  expect_error("--focal 0", "--focal must be a positive number of pixels, not '0'");
-  expect_error("--focal 9x", "not '9x'");
-  expect_error("--principal-point 320", "--principal-point must look like 320,240");
-  expect_error("--principal-point 1,2,3", "not '1,2,3'");
+  expect_error("--focal 0", "--focal: 0 is not in [1, 100000]");
+  expect_error("--focal 9x", "--focal: '9x' is not a number in [1, 100000]");
+  expect_error("--principal-point 320", "--principal-point: '320' has 1 item(s), not 2");
+  expect_error("--principal-point 1,2,3", "'1,2,3' has 3 item(s), not 2");
+  expect_error("--principal-point 1000,60", "principal point (1000, 60) lies outside the 160x120 image");
   expect_error("--calibration " + (f.dir / "absent.yml").string(), "absent.yml: no such file");
   expect_error("--calibration x.yml --focal 900", "leave out --focal");
   expect_error("--undistort", "--undistort needs --calibration");

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "cli/command_registry.h"
+#include "cli/option_ranges.h"
 #include "cli/list_options.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
@@ -316,42 +317,54 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   train->add_option("--validation", args->validation, "A .gds set to report the error on after every stage");
   train->add_option("--regressor", args->regressor, "gombf (modular ferns + global ridge) or esr (one boosted ferns)")
       ->check(CLI::IsMember({"gombf", "esr"}));
-  train->add_option("--stages", args->stages, "Cascade stages T")->check(CLI::Range(1, 1000));
-  train->add_option("--ferns", args->ferns, "Ferns per modality for gombf (default 80), in total for esr (default 320)");
-  train->add_option("--depth", args->depth, "Fern depth F (2^F leaves)")->check(CLI::Range(1, 12));
-  train->add_option("--features", args->features, "Shape-indexed feature points M per stage")->check(CLI::Range(2, 65535));
+  train->add_option("--stages", args->stages, "Cascade stages T")->check(IntegerIn(1, 1000));
+  train->add_option("--ferns", args->ferns, "Ferns per modality for gombf (default 80), in total for esr (default 320)")
+      ->check(IntegerIn(1, 10000));
+  train->add_option("--depth", args->depth, "Fern depth F (2^F leaves)")->check(IntegerIn(1, 12));
+  train->add_option("--features", args->features, "Shape-indexed feature points M per stage")
+      ->check(IntegerIn(2, 65535));
   train->add_option("--lambda", args->lambda,
                     "Relative ridge λ of the global leaf optimisation (gombf); a list such as 1,3,10,30 lets every "
                     "stage choose the one with the lowest --validation error")
-      ->capture_default_str();
-  train->add_option("--shrinkage", args->shrinkage, "Leaf shrinkage β (leaf = Σ residual / (|leaf| + β))");
-  train->add_option("--starts", args->starts, "Starts per image: random expression, rotation, translation (E,R,T)");
-  train->add_option("--rotation-sigma", args->rotation_sigma_deg, "σ of the rotation starts, degrees per Euler angle");
-  train->add_option("--translation-sigma", args->translation_sigma_cm, "σ of the x/y translation starts, cm");
-  train->add_option("--depth-sigma", args->depth_sigma_fraction, "σ of the depth starts, a share of the depth");
+      ->capture_default_str()
+      ->check(NumberListIn(0, 1e9, true));
+  train->add_option("--shrinkage", args->shrinkage, "Leaf shrinkage β (leaf = Σ residual / (|leaf| + β))")
+      ->check(NumberIn(0, 1e9));
+  train->add_option("--starts", args->starts, "Starts per image: random expression, rotation, translation (E,R,T)")
+      ->check(IntegerListIn(0, 10000, 3, 3));
+  train->add_option("--rotation-sigma", args->rotation_sigma_deg, "σ of the rotation starts, degrees per Euler angle")
+      ->check(NumberIn(0, 90));
+  train->add_option("--translation-sigma", args->translation_sigma_cm, "σ of the x/y translation starts, cm")->check(NumberIn(0, 100));
+  train->add_option("--depth-sigma", args->depth_sigma_fraction, "σ of the depth starts, a share of the depth")
+      ->check(NumberIn(0, 0.99));
   train->add_option("--expression-start-pose", args->expression_start_pose_fraction,
-                    "Random-expression starts also get pose noise at this share of the σs (0: exact pose, the paper)");
+                    "Random-expression starts also get pose noise at this share of the σs (0: exact pose, the paper)")
+      ->check(NumberIn(0, 2));
   train->add_flag("--exclude-holdout", args->exclude_holdout,
                   "Leave the fixed hold-out faces (about one image in five, by file name) out of --data");
   train->add_flag("--validation-holdout", args->validation_holdout,
                   "Validate on the hold-out faces of --data (and train on the rest) instead of a --validation file");
   train->add_option("--scale-copies", args->scale_copies,
                     "Down-scaled views added per training image (0: each image replaced by one)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(IntegerIn(0, 16));
   train->add_option("--train-eye-px", args->train_eye_px,
                     "MIN,MAX outer-eye distance of the down-scaled views, px (log-uniform; never enlarged)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(NumberListIn(8, 10000, false, 2, 2));
   train->add_flag("--no-scaled-views", args->no_scaled_views, "Train on the images at their own size only");
-  train->add_option("--feature-radius", args->feature_radius, "Feature sampling radius, outer-eye distances");
-  train->add_option("--seed", args->seed, "Seed of every random choice (same seed: same file, any thread count)");
-  train->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+  train->add_option("--feature-radius", args->feature_radius, "Feature sampling radius, outer-eye distances")
+      ->check(NumberIn(0, 10));
+  train->add_option("--seed", args->seed, "Seed of every random choice (same seed: same file, any thread count)")
+      ->check(Seed());
+  AddThreadsOption(train, args->threads);
   train->add_option("--out", args->out, "Output tracker (.gmbf), rewritten as a checkpoint after every stage")
       ->required();
   train->add_flag("--resume", args->resume, "Continue the checkpoint in --out (same data and options)");
   train->add_option("--log", args->log, "Per-stage CSV log (training and validation error, RMSE, timings)");
   train->add_option("--plot", args->plot, "PNG convergence plot (landmark error per stage)");
-  train->add_option("--max-images", args->max_images, "Use only the first N training images")
-      ->check(CLI::NonNegativeNumber);
+  train->add_option("--max-images", args->max_images, "Use only the first N training images (0: all)")
+      ->check(IntegerIn(0, 100000000));
   train->callback([args] { RunTrain(*args); });
 
   auto logs = std::make_shared<std::vector<std::string>>();

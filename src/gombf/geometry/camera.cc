@@ -65,6 +65,9 @@ PinholeCamera CameraSpec::ForImage(int width, int height) const {
   if (principal_point_px) {
     camera.cx = principal_point_px->x() * scale;
     camera.cy = principal_point_px->y() * scale;
+    GOMBF_CHECK(camera.cx >= 0 && camera.cx <= width && camera.cy >= 0 && camera.cy <= height,
+                "camera ({}): principal point ({}, {}) lies outside the {}x{} image", source, camera.cx, camera.cy,
+                width, height);
   }
   camera.Validate();
   return camera;

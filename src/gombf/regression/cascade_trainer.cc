@@ -16,6 +16,7 @@
 #include "gombf/core/landmarks.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
+#include "gombf/io/image_io.h"
 #include "gombf/model/landmark_basis.h"
 #include "gombf/regression/training_pairs.h"
 #include "gombf/regression/training_views.h"
@@ -199,11 +200,13 @@ LabelledImages LoadGreyImages(const TrainingSet& set, bool show_progress) {
 #pragma omp parallel for schedule(dynamic, 8)
   for (size_t i = 0; i < set.samples.size(); ++i) {
     const TrainingSample& sample = set.samples[i];
-    cv::Mat grey = cv::imread(sample.image.string(), cv::IMREAD_GRAYSCALE);
-    // An exception must not leave the OpenMP region: a view the file cannot give is recorded like an
-    // unreadable image and reported after the loop.
+    cv::Mat grey;
+    // An exception must not leave the OpenMP region: an unreadable or damaged image (ReadImage names a
+    // truncated JPEG or PNG, which cv::imread decodes partly with only a warning) and a view the file cannot
+    // give are recorded and reported after the loop.
     try {
-      if (!grey.empty()) grey = SampleView(grey, sample);
+      grey = ReadImage(sample.image, ImageColor::kGray);
+      grey = SampleView(grey, sample);
     } catch (const std::exception& e) {
       failures[i] = e.what();
     }

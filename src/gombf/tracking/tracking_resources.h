@@ -1,0 +1,51 @@
+// What `gombf track` loads before the first frame: the face model, its landmark sub-basis, the trained
+// tracker (checked against the model), the Eq. 10 fitter and dlib's shape predictor. The parts that do
+// not depend on each other load on their own threads (dlib's 100 MB predictor, the tracker file) while
+// the model loads on the caller's; the result is the same as loading them one after the other.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+
+#include "gombf/fitting/landmark_detector.h"
+#include "gombf/fitting/landmark_fit.h"
+#include "gombf/model/face_model.h"
+#include "gombf/model/landmark_basis.h"
+#include "gombf/model/model_file.h"
+#include "gombf/regression/tracker_file.h"
+
+namespace gombf {
+
+// Wall-clock milliseconds of each part (on its own thread when loaded in parallel) and of the whole.
+struct StartupTimes {
+  double model_ms = 0;              // ReadFaceModel
+  double basis_ms = 0;              // LandmarkBasis
+  double tracker_ms = 0;            // ReadTrackerFile
+  double model_check_ms = 0;        // CheckTrackerMatchesModel (the model's fingerprint)
+  double fitter_ms = 0;             // LandmarkFitter
+  double landmark_detector_ms = 0;  // dlib's shape predictor
+  double total_ms = 0;
+};
+
+struct TrackingLoadOptions {
+  bool parallel = true;  // false: one part after the other on the caller's thread (for the breakdown)
+  std::filesystem::path shape_predictor = DefaultShapePredictorPath();
+};
+
+// Not movable: the basis and the fitter point into the model.
+class TrackingResources {
+ public:
+  TrackingResources(const std::filesystem::path& model_path, const std::filesystem::path& tracker_path,
+                    const TrackingLoadOptions& options = {});
+  TrackingResources(const TrackingResources&) = delete;
+  TrackingResources& operator=(const TrackingResources&) = delete;
+
+  FaceModel model;
+  LandmarkBasis basis;
+  Tracker trained;
+  std::unique_ptr<LandmarkFitter> fitter;
+  std::unique_ptr<LandmarkDetector> landmark_detector;
+  StartupTimes times;
+};
+
+}  // namespace gombf

@@ -8,7 +8,7 @@
 //                 so the face is `hint_face_px` wide (cv::warpAffine of the region only), searched for
 //                 boxes within a factor `hint_size_range` of the expected size.
 //   (b) upright:  the full frame, upright (the FaceDetector as configured): the paper's detector; by
-//                 default first on the frame down-scaled by `coarse_scale` (large faces, cheaply), then at
+//                 option (`coarse_scale` < 1) first on the frame down-scaled (large faces, cheaply), then at
 //                 full resolution for faces too small for that.
 //   (c) extras:   optionally dlib's HOG frontal detector and/or the profile cascade (and its mirror).
 //   (d) rotated:  the full frame rotated by each of `fallback_angles_deg` (nearest the hint's roll first),
@@ -63,8 +63,10 @@ struct FaceSearchOptions {
   double hint_size_range = 1.6;    // boxes from 1/range to range times the expected side
   // (b) the upright full frame: first down-scaled by this (faces from min_size_px / coarse_scale original
   // pixels up, at a quarter of the cost for 0.5), then, when that finds no confirmed face, at full
-  // resolution for the smaller faces only (1: one full-resolution pass, the paper's).
-  double coarse_scale = 0.5;
+  // resolution for the smaller faces only (1: one full-resolution pass, the paper's). 0.5 measured 2.3×
+  // faster with the same found/correct shares on stills, but on the tracking benchmark it accepted one
+  // HOG-confirmed box much larger than the face (docs/fitting.md), so it is off by default.
+  double coarse_scale = 1;
   // (c) extra detectors in the upright full-frame pass, after the frontal cascade found nothing
   bool hog = true;                 // dlib's HOG frontal_face_detector (frontal and half-profile)
   double hog_min_face_px = 80;     // smallest HOG box found: the frame is enlarged by 80 / this (HOG's window is 80 px)

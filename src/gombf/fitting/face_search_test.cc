@@ -230,9 +230,11 @@ TEST(FaceInitializer, UprightFacesKeepThePapersPath) {
   EXPECT_EQ(found->box.BoundingBox(), *haar);
   EXPECT_LT((found->landmarks_px - direct).cwiseAbs().maxCoeff(), 1e-9);
 
-  // The default coarse pass (the frame at half size) finds the same face, its box within a few pixels and
-  // its landmarks about as accurate.
-  FaceSearch coarse(landmarks);
+  // The coarse pass (the frame at half size) finds the same face, its box within a few pixels and its
+  // landmarks about as accurate.
+  FaceSearchOptions half_size;
+  half_size.coarse_scale = 0.5;
+  FaceSearch coarse(landmarks, half_size);
   const std::optional<FoundFace> quick = coarse.Find(face.image);
   ASSERT_TRUE(quick.has_value());
   EXPECT_LT((quick->box.centre - found->box.centre).norm(), 0.05 * found->box.side);
@@ -241,8 +243,8 @@ TEST(FaceInitializer, UprightFacesKeepThePapersPath) {
             NormalizedLandmarkError(found->landmarks_px, face.landmarks_px) + 0.01);
 }
 
-// A face too small for the coarse pass (Haar box below 2 × the 40 px minimum) is still found, at full
-// resolution.
+// With the coarse pass on, a face too small for it (Haar box below 2 × the 40 px minimum) is still found,
+// at full resolution.
 TEST(FaceSearch, SmallFacesAreFoundAtFullResolution) {
   GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
   const detail::AnnotatedImage face = HelenFace(helen);
@@ -250,6 +252,7 @@ TEST(FaceSearch, SmallFacesAreFoundAtFullResolution) {
   // Outer-eye distance 32 px: a Haar box of about 60 px, 30 px at half size (below the cascade's 40 px).
   const detail::AnnotatedImage frame = detail::EmbedAnnotated(face.image, face.landmarks_px, 32, {640, 480}, {250, 180});
   FaceSearchOptions no_hog;
+  no_hog.coarse_scale = 0.5;
   no_hog.hog = false;  // so the Haar passes alone must find it
   no_hog.verify = false;  // HOG's 80 px window cannot confirm a face this small
   FaceSearch search(landmarks, no_hog);

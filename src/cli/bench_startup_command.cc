@@ -3,11 +3,16 @@
 // Eq. 10 fitter, dlib's shape predictor, the face search (Haar cascade, dlib's HOG detector) and the
 // FaceTracker itself. Each part is timed alone (one after the other); the total is timed as `track`
 // loads (tracking/tracking_resources.h: independent parts on their own threads). Medians over --runs
-// fresh loads (the files stay in the page cache after the first: this is the warm start).
+// fresh loads (the files stay in the page cache after the first: this is the warm start),
+// each in a fresh process.
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <fstream>
 #include <memory>
@@ -61,27 +66,49 @@ void RunStartupBench(const StartupBenchArgs& args) {
     std::vector<double> ms;
   };
   std::vector<Part> parts = {{"model", {}},   {"basis", {}},  {"tracker", {}},      {"model_check", {}},
-                             {"fitter", {}},  {"dlib_predictor", {}}, {"face_search", {}}, {"face_tracker", {}}};
+                             {"fitter", {}},  {"dlib_predictor", {}}, {"hog_detector", {}}, {"face_search", {}}, {"face_tracker", {}}};
+  // Every load runs in a fresh child process (fork), so what a process does once (dlib's HOG detector is
+  // decoded once per process) is paid by every run, as by every `gombf track`.
+  constexpr size_t kValues = 10;  // the parts and the total
+  auto load_in_child = [&](bool in_parallel) {
+    std::array<double, kValues> values{};
+    int fds[2];
+    GOMBF_CHECK(::pipe(fds) == 0, "bench startup: pipe failed");
+    const pid_t child = ::fork();
+    GOMBF_CHECK(child >= 0, "bench startup: fork failed");
+    if (child == 0) {
+      ::close(fds[0]);
+      int status = 0;
+      try {
+        const auto start = std::chrono::steady_clock::now();
+        const TrackingResources resources(args.model, args.tracker, {.parallel = in_parallel});
+        double search_ms = 0, tracker_ms = 0;
+        MakeTracker(resources, search_ms, tracker_ms);
+        const StartupTimes& t = resources.times;
+        values = {t.model_ms, t.basis_ms, t.tracker_ms, t.model_check_ms, t.fitter_ms, t.landmark_detector_ms,
+                  t.hog_detector_ms, search_ms, tracker_ms, MsSince(start)};
+      } catch (const std::exception& e) {
+        fmt::print(stderr, "{}\n", e.what());
+        status = 1;
+      }
+      const ssize_t written = ::write(fds[1], values.data(), sizeof(values));
+      ::_exit(status != 0 || written != static_cast<ssize_t>(sizeof(values)) ? 1 : 0);
+    }
+    ::close(fds[1]);
+    const ssize_t got = ::read(fds[0], values.data(), sizeof(values));
+    ::close(fds[0]);
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    GOMBF_CHECK(got == static_cast<ssize_t>(sizeof(values)) && WIFEXITED(status) && WEXITSTATUS(status) == 0,
+                "bench startup: the loading process failed");
+    return values;
+  };
   std::vector<double> sequential, parallel;
   for (int run = 0; run < args.runs; ++run) {
-    {
-      const auto start = std::chrono::steady_clock::now();
-      const TrackingResources resources(args.model, args.tracker, {.parallel = false});
-      double search_ms = 0, tracker_ms = 0;
-      MakeTracker(resources, search_ms, tracker_ms);
-      sequential.push_back(MsSince(start));
-      const StartupTimes& t = resources.times;
-      for (size_t p = 0; const double ms : {t.model_ms, t.basis_ms, t.tracker_ms, t.model_check_ms, t.fitter_ms,
-                                             t.landmark_detector_ms, search_ms, tracker_ms})
-        parts[p++].ms.push_back(ms);
-    }
-    {
-      const auto start = std::chrono::steady_clock::now();
-      const TrackingResources resources(args.model, args.tracker, {.parallel = true});
-      double search_ms = 0, tracker_ms = 0;
-      MakeTracker(resources, search_ms, tracker_ms);
-      parallel.push_back(MsSince(start));
-    }
+    const auto values = load_in_child(false);
+    for (size_t p = 0; p < parts.size(); ++p) parts[p].ms.push_back(values[p]);
+    sequential.push_back(values[kValues - 1]);
+    parallel.push_back(load_in_child(true)[kValues - 1]);
   }
   const std::string simd(SimdLevelName(HostSimdLevel()));
   fmt::print("start-up to ready-to-track, median of {} runs (warm page cache), SIMD {}, {} hardware threads\n",

@@ -10,6 +10,7 @@
 #include <numbers>
 
 #include "gombf/core/error.h"
+#include "gombf/fitting/detail/frontal_face_detector.h"
 
 namespace gombf {
 
@@ -214,7 +215,7 @@ struct FaceSearch::Impl {
       p.cascade = o.profile_cascade;
       profile.emplace(p);
     }
-    if (o.hog || o.verify) hog = dlib::get_frontal_face_detector();
+    if (o.hog || o.verify) hog = detail::SharedFrontalFaceDetector();  // decoded once per process
   }
   FaceDetector frontal;
   std::optional<FaceDetector> profile;

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <future>
 
+#include "gombf/fitting/detail/frontal_face_detector.h"
+
 namespace gombf {
 
 namespace {
@@ -33,6 +35,13 @@ TrackingResources::TrackingResources(const std::filesystem::path& model_path,
     return Timed(times.landmark_detector_ms,
                  [&] { return std::make_unique<LandmarkDetector>(options.shape_predictor); });
   });
+  // The face search's HOG detector (made later, per search options) copies this process-wide one.
+  std::future<int> hog = std::async(policy, [&] {
+    return Timed(times.hog_detector_ms, [] {
+      detail::SharedFrontalFaceDetector();
+      return 0;
+    });
+  });
   std::future<Tracker> tracker =
       std::async(policy, [&] { return Timed(times.tracker_ms, [&] { return ReadTrackerFile(tracker_path); }); });
   model = Timed(times.model_ms, [&] { return ReadFaceModel(model_path); });
@@ -47,6 +56,7 @@ TrackingResources::TrackingResources(const std::filesystem::path& model_path,
     spdlog::warn("{} is a checkpoint with {} of {} stages; tracking with what it has", tracker_path.string(),
                  trained.cascade.num_stages(), trained.training.stages_planned);
   landmark_detector = detector.get();
+  hog.get();
   times.total_ms = MsSince(start);
 }
 

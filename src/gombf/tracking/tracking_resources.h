@@ -1,5 +1,5 @@
 // What `gombf track` loads before the first frame: the face model, its landmark sub-basis, the trained
-// tracker (checked against the model), the Eq. 10 fitter and dlib's shape predictor. The parts that do
+// tracker (checked against the model), the Eq. 10 fitter, dlib's shape predictor and dlib's HOG face detector (for the face search). The parts that do
 // not depend on each other load on their own threads (dlib's 100 MB predictor, the tracker file) while
 // the model loads on the caller's; the result is the same as loading them one after the other.
 #pragma once
@@ -24,6 +24,7 @@ struct StartupTimes {
   double model_check_ms = 0;        // CheckTrackerMatchesModel (the model's fingerprint)
   double fitter_ms = 0;             // LandmarkFitter
   double landmark_detector_ms = 0;  // dlib's shape predictor
+  double hog_detector_ms = 0;       // dlib's HOG face detector, decoded for the face search (0 when done before)
   double total_ms = 0;
 };
 

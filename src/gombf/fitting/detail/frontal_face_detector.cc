@@ -1,0 +1,79 @@
+#include "gombf/fitting/detail/frontal_face_detector.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cstdlib>
+#include <optional>
+#include <sstream>
+
+#include <dlib/revision.h>
+
+#include "gombf/core/binary_file.h"
+
+namespace gombf::detail {
+
+namespace {
+
+constexpr char kMagic[] = "GOMBFHOG";
+constexpr uint32_t kVersion = 1;
+
+// $GOMBF_CACHE_DIR, else $XDG_CACHE_HOME/gombf, else ~/.cache/gombf (as scripts/common.sh); empty: no cache.
+std::filesystem::path CacheFile() {
+  std::filesystem::path dir;
+  if (const char* env = std::getenv("GOMBF_CACHE_DIR"); env && *env) dir = env;
+  else if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) dir = std::filesystem::path(xdg) / "gombf";
+  else if (const char* home = std::getenv("HOME"); home && *home) dir = std::filesystem::path(home) / ".cache/gombf";
+  else return {};
+  // dlib's version in the name: another dlib's built-in model is decoded anew.
+  return dir / ("dlib-frontal-face-detector-" + std::to_string(DLIB_MAJOR_VERSION) + "." +
+                std::to_string(DLIB_MINOR_VERSION) + ".ghog");
+}
+
+// dlib's own (uncompressed) serialisation of the decoded detector in a gombf container (magic, version,
+// CRC-32): a damaged cache file fails the checks and is replaced, never used.
+std::optional<dlib::frontal_face_detector> ReadCache(const std::filesystem::path& file) {
+  try {
+    const Container container = ReadContainer(file, kMagic, kVersion, kVersion);
+    const auto& bytes = container.Section("DLIB", file.string()).bytes;
+    std::istringstream in(std::string(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+    dlib::frontal_face_detector detector;
+    dlib::deserialize(detector, in);
+    return detector;
+  } catch (const std::exception& e) {
+    spdlog::warn("{}: not used, decoding dlib's face detector again: {}", file.string(), e.what());
+    return std::nullopt;
+  }
+}
+
+void WriteCache(const std::filesystem::path& file, const dlib::frontal_face_detector& detector) {
+  try {
+    std::ostringstream out;
+    dlib::serialize(detector, out);
+    const std::string bytes = out.str();
+    Container container;
+    container.magic = kMagic;
+    container.version = kVersion;
+    container.sections.push_back({"DLIB", std::vector<uint8_t>(bytes.begin(), bytes.end())});
+    WriteContainer(file, container);
+  } catch (const std::exception& e) {
+    spdlog::debug("{}: cannot cache dlib's face detector: {}", file.string(), e.what());
+  }
+}
+
+dlib::frontal_face_detector LoadDetector() {
+  const std::filesystem::path file = CacheFile();
+  if (!file.empty() && std::filesystem::exists(file))
+    if (auto cached = ReadCache(file)) return std::move(*cached);
+  dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
+  if (!file.empty()) WriteCache(file, detector);
+  return detector;
+}
+
+}  // namespace
+
+const dlib::frontal_face_detector& SharedFrontalFaceDetector() {
+  static const dlib::frontal_face_detector detector = LoadDetector();
+  return detector;
+}
+
+}  // namespace gombf::detail

@@ -32,6 +32,7 @@
 #include "gombf/tracking/track_evaluation.h"
 #include "gombf/tracking/track_session.h"
 #include "gombf/tracking/tracker.h"
+#include "gombf/tracking/tracking_resources.h"
 #include "gombf/tracking/undistorted_frames.h"
 
 namespace gombf::cli {
@@ -113,22 +114,10 @@ void WriteComparisonPlots(const std::filesystem::path& out, const std::vector<Vi
                "median error / outer-eye distance");
 }
 
-// Everything a FaceTracker needs, loaded once (model, tracker file, fitter, dlib's predictor).
-struct TrackerResources {
-  FaceModel model;
-  LandmarkBasis basis;
-  Tracker trained;
-  std::unique_ptr<LandmarkFitter> fitter;
-  std::unique_ptr<LandmarkDetector> landmark_detector;
-
-  TrackerResources(const std::string& model_path, const std::string& tracker_path)
-      : model(ReadFaceModel(model_path)), basis(model), trained(ReadTrackerFile(tracker_path, model)) {
-    if (!trained.complete())
-      spdlog::warn("{} is a checkpoint with {} of {} stages; tracking with what it has", tracker_path,
-                   trained.cascade.num_stages(), trained.training.stages_planned);
-    fitter = std::make_unique<LandmarkFitter>(model, basis);
-    landmark_detector = std::make_unique<LandmarkDetector>();
-  }
+// Everything a FaceTracker needs, loaded once (model, tracker file, fitter, dlib's predictor and HOG
+// detector; the independent parts in parallel: tracking/tracking_resources.h, `gombf bench startup`).
+struct TrackerResources : TrackingResources {
+  using TrackingResources::TrackingResources;
   std::unique_ptr<FaceTracker> MakeTracker(const TrackerOptions& options, const FaceSearchOptions& search_options,
                                            const std::filesystem::path& init_annotations = {}) const {
     // One face search serves the detector initializer and the track's face checks (verify_every).

@@ -37,6 +37,7 @@ struct TrainDlibArgs {
   std::vector<std::string> faces;
   std::string out;
   bool no_mirror = false, include_holdout = false, quiet = false;
+  std::string boxes = "haar";
   ShapePredictorTrainingOptions options;
 };
 
@@ -78,6 +79,7 @@ void RunTrainDlib(const TrainDlibArgs& args) {
   options.mirror = !args.no_mirror;
   options.exclude_holdout = !args.include_holdout;
   options.progress = !args.quiet;
+  options.boxes = args.boxes == "annotation" ? TrainingBoxSource::kAnnotation : TrainingBoxSource::kHaarElseAnnotation;
   ValidateWithFlagNames(options);
   GOMBF_CHECK(fs::path(args.out).extension() == ".dat", "train-dlib: --out {} should end in .dat (dlib's format)",
               args.out);
@@ -87,7 +89,8 @@ void RunTrainDlib(const TrainDlibArgs& args) {
 
 struct EvalDlibArgs {
   std::vector<std::string> faces, predictors;
-  std::string which = "holdout", json, csv;
+  std::string which = "holdout", box = "annotation", json, csv;
+  double eye_px = 0;
   int threads = 0;
 };
 
@@ -96,9 +99,15 @@ std::string Figure(double value) { return std::isfinite(value) ? fmt::format("{:
 void RunEvalDlib(const EvalDlibArgs& args) {
   const std::vector<fs::path> folders = FaceFolders(args.faces, "eval-dlib");
   GOMBF_CHECK(args.threads >= 0, "eval-dlib: --threads {} must be 0 (all cores) or positive", args.threads);
-  const HoldoutSelection selection = args.which == "holdout"    ? HoldoutSelection::kHoldoutOnly
-                                     : args.which == "training" ? HoldoutSelection::kTrainingOnly
-                                                                : HoldoutSelection::kAll;
+  StillEvaluationOptions still;
+  still.selection = args.which == "holdout"    ? HoldoutSelection::kHoldoutOnly
+                    : args.which == "training" ? HoldoutSelection::kTrainingOnly
+                                               : HoldoutSelection::kAll;
+  still.box = args.box == "haar" ? StillBox::kHaar : StillBox::kFromAnnotation;
+  still.eye_distance_px = args.eye_px;
+  still.threads = args.threads;
+  GOMBF_CHECK(args.eye_px == 0 || (args.eye_px >= 10 && args.eye_px <= 1000),
+              "eval-dlib: --eye-px {} must be 0 (as is) or in 10..1000", args.eye_px);
   std::vector<std::string> paths;
   for (const auto& item : args.predictors)
     for (const auto& path : SplitCommaList(item)) paths.push_back(path);
@@ -110,11 +119,15 @@ void RunEvalDlib(const EvalDlibArgs& args) {
     predictors.push_back(std::make_unique<LandmarkDetector>(path));
   }
   std::string table = fmt::format(
-      "# dlib shape predictors on stills ({} faces), box = DlibBoxFromLandmarks(annotation)\n\n"
+      "# dlib shape predictors on stills ({} faces{}), box = {}\n\n"
       "| predictor | folder | faces | mean (66) | median (66) | mean (68) | median (68) |\n"
       "|---|---|---|---|---|---|---|\n",
-      args.which == "holdout" ? "hold-out" : args.which == "training" ? "training-split" : "all");
-  nlohmann::json json = {{"selection", args.which}, {"predictors", nlohmann::json::array()}};
+      args.which == "holdout" ? "hold-out" : args.which == "training" ? "training-split" : "all",
+      args.eye_px > 0 ? fmt::format(", resized to an outer-eye distance of {} px", args.eye_px) : "",
+      args.box == "haar" ? "the Haar detection on the annotated face, DlibBoxFromHaarBox (faces Haar misses left out)"
+                         : "DlibBoxFromLandmarks(annotation)");
+  nlohmann::json json = {{"selection", args.which}, {"box", args.box}, {"eye_px", args.eye_px},
+                         {"predictors", nlohmann::json::array()}};
   std::string csv = "predictor,image,error_66,error_68\n";
   for (size_t p = 0; p < paths.size(); ++p) {
     const std::string name =
@@ -126,21 +139,26 @@ void RunEvalDlib(const EvalDlibArgs& args) {
       auto number = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
       nlohmann::json skipped = nlohmann::json::array();
       for (const auto& s : e.skipped) skipped.push_back({{"image", s.image.string()}, {"reason", s.reason}});
-      entry["folders"].push_back({{"folder", label}, {"faces", e.faces.size()}, {"mean_66", number(e.mean_66)},
+      entry["folders"].push_back({{"folder", label}, {"faces", e.faces.size()}, {"haar_misses", e.haar_misses},
+                                  {"mean_66", number(e.mean_66)},
                                   {"median_66", number(e.median_66)}, {"mean_68", number(e.mean_68)},
                                   {"median_68", number(e.median_68)}, {"skipped", skipped}});
+      if (e.haar_misses > 0)
+        std::fprintf(stderr, "eval-dlib: %s, %s: Haar found no face on %zu faces (left out)\n", name.c_str(),
+                     label.c_str(), e.haar_misses);
       for (const auto& s : e.skipped)
-        std::fprintf(stderr, "eval-dlib: skipped %s: %s\n", s.image.string().c_str(), s.reason.c_str());
+        if (s.reason.rfind("no Haar face", 0) != 0)
+          std::fprintf(stderr, "eval-dlib: skipped %s: %s\n", s.image.string().c_str(), s.reason.c_str());
     };
     if (!args.csv.empty()) {
-      const StillEvaluation e = EvaluateShapePredictorOnStills(*predictors[p], folders, selection, args.threads);
+      const StillEvaluation e = EvaluateShapePredictorOnStills(*predictors[p], folders, still);
       for (const auto& face : e.faces)
         csv += fmt::format("{},{},{:.6f},{:.6f}\n", name, face.image.string(), face.error_66, face.error_68);
     }
     for (const auto& folder : folders)
       add(folder.filename().empty() ? folder.parent_path().filename().string() : folder.filename().string(),
-          EvaluateShapePredictorOnStills(*predictors[p], {folder}, selection, args.threads));
-    if (folders.size() > 1) add("all", EvaluateShapePredictorOnStills(*predictors[p], folders, selection, args.threads));
+          EvaluateShapePredictorOnStills(*predictors[p], {folder}, still));
+    if (folders.size() > 1) add("all", EvaluateShapePredictorOnStills(*predictors[p], folders, still));
     json["predictors"].push_back(std::move(entry));
   }
   table += "\nError = mean point-to-point distance / outer-eye distance (points 37 and 46); 66 points leave out the "
@@ -161,6 +179,11 @@ const CommandRegistration registration(57, [](CLI::App& app) {
   cmd->add_flag("--no-mirror", train->no_mirror, "Do not add each face flipped left-right");
   cmd->add_flag("--include-holdout", train->include_holdout,
                 "Also train on the fixed hold-out (IsHeldOutImage: the faces the benchmark is made from)");
+  cmd->add_option("--boxes", train->boxes,
+                  "Training boxes: haar (the Haar detection on the face through DlibBoxFromHaarBox, as track-vs-dlib "
+                  "gives dlib, else the annotation's) or annotation (DlibBoxFromLandmarks for every face)")
+      ->check(CLI::IsMember({"haar", "annotation"}))
+      ->capture_default_str();
   ShapePredictorTrainingOptions& o = train->options;
   cmd->add_option("--cascade-depth", o.cascade_depth, "Cascade levels")->capture_default_str();
   cmd->add_option("--trees", o.num_trees_per_cascade_level, "Regression trees per cascade level")->capture_default_str();
@@ -190,6 +213,13 @@ const CommandRegistration registration(57, [](CLI::App& app) {
   ev->add_option("--faces-part", eval->which, "holdout (IsHeldOutImage), training (the rest) or all")
       ->check(CLI::IsMember({"holdout", "training", "all"}))
       ->capture_default_str();
+  ev->add_option("--box", eval->box,
+                 "annotation: DlibBoxFromLandmarks (the Haar convention, no detector scatter); haar: the Haar detection on "
+                 "the face, as track-vs-dlib on every frame")
+      ->check(CLI::IsMember({"annotation", "haar"}))
+      ->capture_default_str();
+  ev->add_option("--eye-px", eval->eye_px,
+                 "Resize each image so the outer-eye distance is this (e.g. 70: the benchmark's webcam scale; 0: as is)");
   ev->add_option("--threads", eval->threads, "Threads (0: all cores; the figures do not depend on it)");
   ev->add_option("--json", eval->json, "Also write the figures as JSON");
   ev->add_option("--csv", eval->csv, "Also write every face's errors (predictor,image,error_66,error_68)");

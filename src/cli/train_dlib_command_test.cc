@@ -60,6 +60,7 @@ TEST(TrainDlibCommand, TrainsAndEvaluatesATinyPredictor) {
   EXPECT_NE(run.output.find(fmt::format("held out (left out): {}\n", held_out)), std::string::npos) << run.output;
   EXPECT_NE(run.output.find(fmt::format("training samples: {}\n", 2 * (15 - held_out))), std::string::npos)
       << run.output;
+  EXPECT_NE(run.output.find(" from the Haar detection, "), std::string::npos) << run.output;
   ASSERT_TRUE(fs::is_regular_file(out));
 
   const fs::path json_path = dir / "eval.json", csv_path = dir / "eval.csv";

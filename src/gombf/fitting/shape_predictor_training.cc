@@ -5,6 +5,7 @@
 #include <dlib/opencv/cv_image.h>
 #include <dlib/serialize.h>
 #include <fmt/format.h>
+#include <omp.h>
 #include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
@@ -21,6 +22,7 @@
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
 #include "gombf/fitting/detail/dlib_conversions.h"
+#include "gombf/fitting/face_detector.h"
 #include "gombf/io/face_folder.h"
 #include "gombf/io/image_io.h"
 #include "gombf/io/pts.h"
@@ -139,10 +141,28 @@ std::vector<DecodedFace> DecodeFaces(const std::vector<ListedFace>& faces, int t
   return decoded;
 }
 
-dlib::full_object_detection DlibObject(const Landmarks2D& landmarks_pts) {
+dlib::full_object_detection DlibObject(const Landmarks2D& landmarks_pts, const cv::Rect2d& box) {
   std::vector<dlib::point> parts(kNumLandmarks);
   for (int i = 0; i < kNumLandmarks; ++i) parts[i] = detail::DlibPartFromPts(landmarks_pts.col(i));
-  return dlib::full_object_detection(detail::DlibRectangle(DlibBoxFromLandmarks(landmarks_pts)), parts);
+  return dlib::full_object_detection(detail::DlibRectangle(box), parts);
+}
+
+// The Haar detection on the annotated face: the one overlapping the annotation's Haar-convention box most,
+// with IoU at least 0.3 (a detection of someone else, or of nothing, does not count).
+std::optional<cv::Rect2d> HaarBoxOnFace(FaceDetector& detector, const cv::Mat& grey, const Landmarks2D& truth) {
+  const cv::Rect2d expected = HaarBoxFromLandmarks(truth);
+  double best = 0.3;
+  std::optional<cv::Rect2d> found;
+  for (const cv::Rect& haar : detector.Detect(grey)) {
+    const cv::Rect2d candidate(haar);
+    const double overlap = (candidate & expected).area();
+    const double iou = overlap / (candidate.area() + expected.area() - overlap);
+    if (iou >= best) {
+      best = iou;
+      found = candidate;
+    }
+  }
+  return found;
 }
 
 double Median(std::vector<double> values) {
@@ -209,17 +229,33 @@ ShapePredictorTrainingSummary TrainShapePredictor(const ShapePredictorTrainingOp
     ++summary.images_used;
     images.push_back(face.grey);
     truths.push_back(face.landmarks);
-    objects.push_back({DlibObject(face.landmarks)});
     if (options.mirror) {
       cv::Mat flipped;
       cv::flip(face.grey, flipped, 1);
-      const Landmarks2D mirrored = MirrorLandmarks(face.landmarks, face.grey.cols, kPtsPixelOrigin);
       images.push_back(flipped);
-      truths.push_back(mirrored);
-      objects.push_back({DlibObject(mirrored)});
+      truths.push_back(MirrorLandmarks(face.landmarks, face.grey.cols, kPtsPixelOrigin));
     }
   }
   summary.samples = images.size();
+  // Each sample's box (Haar on the mirrored image too: the cascade is not symmetric).
+  std::vector<cv::Rect2d> boxes(images.size());
+  std::vector<char> from_haar(images.size(), 0);
+  {
+    std::vector<std::unique_ptr<FaceDetector>> detectors;
+    if (options.boxes == TrainingBoxSource::kHaarElseAnnotation)
+      for (int t = 0; t < summary.threads; ++t) detectors.push_back(std::make_unique<FaceDetector>());
+#pragma omp parallel for schedule(dynamic) num_threads(summary.threads)
+    for (size_t i = 0; i < images.size(); ++i) {
+      std::optional<cv::Rect2d> haar;
+      if (!detectors.empty()) haar = HaarBoxOnFace(*detectors[omp_get_thread_num()], images[i], truths[i]);
+      boxes[i] = haar ? DlibBoxFromHaarBox(*haar) : DlibBoxFromLandmarks(truths[i]);
+      from_haar[i] = haar.has_value();
+    }
+  }
+  for (size_t i = 0; i < images.size(); ++i) {
+    objects.push_back({DlibObject(truths[i], boxes[i])});
+    (from_haar[i] ? summary.haar_boxes : summary.annotation_boxes) += 1;
+  }
   if (images.empty()) {
     std::string folders;
     for (const auto& folder : options.face_folders) folders += (folders.empty() ? "" : ", ") + folder.string();
@@ -245,11 +281,11 @@ ShapePredictorTrainingSummary TrainShapePredictor(const ShapePredictorTrainingOp
   if (options.progress) {
     trainer.be_verbose();
     spdlog::info(
-        "train-dlib: {} samples ({} images{}), {} held out, {} skipped; cascade {} × {} trees of depth {}, "
-        "oversampling {}, {} threads (dlib's trainer cannot stop between trees: Ctrl-C twice ends the run, nothing "
-        "is written)",
+        "train-dlib: {} samples ({} images{}), {} held out, {} skipped; boxes: {} from Haar, {} from the annotation; "
+        "cascade {} × {} trees of depth {}, oversampling {}, {} threads (dlib's trainer cannot stop between trees: "
+        "Ctrl-C twice ends the run, nothing is written)",
         summary.samples, summary.images_used, options.mirror ? ", each also mirrored" : "", summary.held_out_left_out,
-        summary.skipped.size(), options.cascade_depth, options.num_trees_per_cascade_level, options.tree_depth,
+        summary.skipped.size(), summary.haar_boxes, summary.annotation_boxes, options.cascade_depth, options.num_trees_per_cascade_level, options.tree_depth,
         options.oversampling_amount, summary.threads);
   }
   const auto train_start = Clock::now();
@@ -277,7 +313,7 @@ ShapePredictorTrainingSummary TrainShapePredictor(const ShapePredictorTrainingOp
     std::vector<double> errors(images.size());
 #pragma omp parallel for schedule(dynamic) num_threads(summary.threads)
     for (size_t i = 0; i < images.size(); ++i)
-      errors[i] = NormalizedLandmarkError(written.Detect(images[i], DlibBoxFromLandmarks(truths[i])), truths[i]);
+      errors[i] = NormalizedLandmarkError(written.Detect(images[i], boxes[i]), truths[i]);
     summary.training_error_mean = Mean(errors);
     summary.training_error_median = Median(errors);
   }
@@ -287,40 +323,78 @@ ShapePredictorTrainingSummary TrainShapePredictor(const ShapePredictorTrainingOp
 
 std::string FormatTrainingSummary(const ShapePredictorTrainingSummary& summary) {
   std::string text = fmt::format(
-      "faces listed: {}\nheld out (left out): {}\nskipped: {}\nimages used: {}\ntraining samples: {}\n",
-      summary.faces_listed, summary.held_out_left_out, summary.skipped.size(), summary.images_used, summary.samples);
+      "faces listed: {}\nheld out (left out): {}\nskipped: {}\nimages used: {}\ntraining samples: {}\n"
+      "boxes: {} from the Haar detection, {} from the annotation\n",
+      summary.faces_listed, summary.held_out_left_out, summary.skipped.size(), summary.images_used, summary.samples,
+      summary.haar_boxes, summary.annotation_boxes);
   for (const SkippedFace& skip : summary.skipped)
     text += fmt::format("  skipped {}: {}\n", skip.image.string(), skip.reason);
   if (std::isfinite(summary.training_error_mean))
-    text += fmt::format("training error (66 points, own training samples): mean {:.4f}, median {:.4f}\n",
+    text += fmt::format("training error (66 points, own training samples and boxes): mean {:.4f}, median {:.4f}\n",
                         summary.training_error_mean, summary.training_error_median);
   text += fmt::format("training time: {:.1f} s on {} threads (whole run {:.1f} s)\nwrote {}\n",
                       summary.training_seconds, summary.threads, summary.seconds, summary.output.string());
   return text;
 }
 
+void StillEvaluationOptions::Validate() const {
+  GOMBF_CHECK(threads >= 0, "shape predictor evaluation: threads {} must be 0 (all cores) or positive", threads);
+  GOMBF_CHECK(eye_distance_px == 0 || (eye_distance_px >= 10 && eye_distance_px <= 1000),
+              "shape predictor evaluation: eye distance {} px must be 0 (as is) or in 10..1000", eye_distance_px);
+}
+
 StillEvaluation EvaluateShapePredictorOnStills(const LandmarkDetector& predictor,
                                                const std::vector<std::filesystem::path>& face_folders,
-                                               HoldoutSelection selection, int threads) {
+                                               const StillEvaluationOptions& options) {
+  options.Validate();
   GOMBF_CHECK(!face_folders.empty(), "shape predictor evaluation: no face folder given");
-  GOMBF_CHECK(threads >= 0, "shape predictor evaluation: threads {} must be 0 (all cores) or positive", threads);
-  const std::vector<ListedFace> listed = SelectFaces(face_folders, selection, 0, nullptr, nullptr);
-  const int workers = ResolvedThreads(threads);
-  const std::vector<DecodedFace> decoded = DecodeFaces(listed, workers, "eval-dlib decode", false);
+  const std::vector<ListedFace> listed = SelectFaces(face_folders, options.selection, 0, nullptr, nullptr);
+  const int workers = ResolvedThreads(options.threads);
+  std::vector<DecodedFace> decoded = DecodeFaces(listed, workers, "eval-dlib decode", false);
+  std::vector<std::unique_ptr<FaceDetector>> detectors;  // one per thread (not thread-safe)
+  if (options.box == StillBox::kHaar)
+    for (int t = 0; t < workers; ++t) detectors.push_back(std::make_unique<FaceDetector>());
   StillEvaluation result;
   std::vector<std::optional<StillFaceError>> errors(decoded.size());
+  std::vector<char> haar_missed(decoded.size(), 0);
 #pragma omp parallel for schedule(dynamic) num_threads(workers)
   for (size_t i = 0; i < decoded.size(); ++i) {
-    const DecodedFace& face = decoded[i];
+    DecodedFace& face = decoded[i];
     if (!face.skip.empty()) continue;
-    const Landmarks2D predicted = predictor.Detect(face.grey, DlibBoxFromLandmarks(face.landmarks));
-    errors[i] = StillFaceError{face.image, NormalizedLandmarkError(predicted, face.landmarks),
-                               NormalizedLandmarkError(predicted, face.landmarks, LandmarkSubset::k68)};
+    cv::Mat grey = face.grey;
+    Landmarks2D truth = face.landmarks;
+    if (options.eye_distance_px > 0) {
+      const double s = options.eye_distance_px / OuterEyeCornerDistance(truth);
+      const cv::Size size(std::max(1, static_cast<int>(std::lround(grey.cols * s))),
+                          std::max(1, static_cast<int>(std::lround(grey.rows * s))));
+      cv::Mat resized;
+      cv::resize(grey, resized, size, 0, 0, s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+      // OpenCV maps pixel centres: x0' = (x0 + 0.5)·sx − 0.5 (0-based), here in the .pts convention.
+      const double sx = static_cast<double>(size.width) / grey.cols, sy = static_cast<double>(size.height) / grey.rows;
+      for (int k = 0; k < kNumLandmarks; ++k) {
+        truth(0, k) = (truth(0, k) - kPtsPixelOrigin + 0.5) * sx - 0.5 + kPtsPixelOrigin;
+        truth(1, k) = (truth(1, k) - kPtsPixelOrigin + 0.5) * sy - 0.5 + kPtsPixelOrigin;
+      }
+      grey = resized;
+    }
+    cv::Rect2d box = DlibBoxFromLandmarks(truth);
+    if (options.box == StillBox::kHaar) {
+      const std::optional<cv::Rect2d> found = HaarBoxOnFace(*detectors[omp_get_thread_num()], grey, truth);
+      if (!found) {
+        haar_missed[i] = 1;
+        continue;
+      }
+      box = DlibBoxFromHaarBox(*found);
+    }
+    const Landmarks2D predicted = predictor.Detect(grey, box);
+    errors[i] = StillFaceError{face.image, NormalizedLandmarkError(predicted, truth),
+                               NormalizedLandmarkError(predicted, truth, LandmarkSubset::k68)};
   }
   std::vector<double> e66, e68;
   for (size_t i = 0; i < decoded.size(); ++i) {
     if (!errors[i]) {
-      result.skipped.push_back({decoded[i].image, decoded[i].skip});
+      result.skipped.push_back({decoded[i].image, haar_missed[i] ? "no Haar face on the annotated face" : decoded[i].skip});
+      result.haar_misses += haar_missed[i];
       continue;
     }
     result.faces.push_back(*errors[i]);

@@ -8,9 +8,9 @@
 //
 // Samples: every annotated face of the folders (io/face_folder.h: image + .pts), optionally also
 // flipped left-right (cv::flip and MirrorLandmarks, partners swapped). The image is decoded as BGR and
-// turned grey with cv::cvtColor, as `gombf track-vs-dlib` feeds dlib. Each face's box is
-// DlibBoxFromLandmarks(annotation) (landmark_detector.h: the box the Haar detector would give, mapped to
-// dlib's convention), rounded as LandmarkDetector::Detect rounds it, so training and test boxes match.
+// turned grey with cv::cvtColor, as `gombf track-vs-dlib` feeds dlib. Each face's box is the one the
+// benchmark gives dlib at test time (TrainingBoxSource: by default the Haar detection on the face through
+// DlibBoxFromHaarBox, else DlibBoxFromLandmarks(annotation)), rounded as LandmarkDetector::Detect rounds it.
 // The .pts points (top-left pixel centre (1, 1)) become dlib's 0-based integer parts (x − 1, rounded);
 // LandmarkDetector adds the 1 back.
 //
@@ -28,8 +28,20 @@
 
 namespace gombf {
 
+// Where a training sample's face box comes from.
+enum class TrainingBoxSource {
+  // The Haar detection on the face (the detection overlapping the annotation's Haar-convention box most,
+  // IoU ≥ 0.3) through DlibBoxFromHaarBox — what track-vs-dlib gives dlib on a frame, with the detector's
+  // scatter — else (no detection on the face) DlibBoxFromLandmarks(annotation), the benchmark's fallback.
+  kHaarElseAnnotation,
+  // DlibBoxFromLandmarks(annotation) for every sample: the Haar convention without the scatter. A
+  // predictor trained so is fragile to real detector boxes (measured: docs/fitting.md).
+  kAnnotation,
+};
+
 struct ShapePredictorTrainingOptions {
   std::vector<std::filesystem::path> face_folders;
+  TrainingBoxSource boxes = TrainingBoxSource::kHaarElseAnnotation;
   bool exclude_holdout = true;  // leave out the fixed hold-out (IsHeldOutImage)
   bool mirror = true;           // also every face flipped left-right (twice the samples)
   // dlib::shape_predictor_trainer's parameters, at dlib's defaults (those of the shipped model).
@@ -64,6 +76,7 @@ struct ShapePredictorTrainingSummary {
   size_t images_used = 0;      // images in the training set
   size_t samples = 0;          // training samples: images_used, twice with mirror
   size_t held_out_left_out = 0;
+  size_t haar_boxes = 0, annotation_boxes = 0;  // samples boxed by each source (they sum to `samples`)
   std::vector<std::filesystem::path> held_out;  // the images left out as hold-out (listing order)
   std::vector<SkippedFace> skipped;             // unreadable image, bad annotation, … (listing order)
   // 66-point error of the written predictor on its own training samples (NaN when not evaluated).
@@ -82,22 +95,38 @@ std::string FormatTrainingSummary(const ShapePredictorTrainingSummary& summary);
 // Which faces of a folder an evaluation uses.
 enum class HoldoutSelection { kHoldoutOnly, kTrainingOnly, kAll };
 
+// The box a still is predicted from.
+enum class StillBox {
+  kFromAnnotation,  // DlibBoxFromLandmarks(annotation): the Haar convention without the detector's scatter
+  kHaar,            // the Haar detection that overlaps the annotation's Haar-convention box most (IoU ≥ 0.3),
+                    // through DlibBoxFromHaarBox, as track-vs-dlib does on every frame
+};
+
+struct StillEvaluationOptions {
+  HoldoutSelection selection = HoldoutSelection::kHoldoutOnly;
+  StillBox box = StillBox::kFromAnnotation;
+  // > 0: each image is first resized (cv::INTER_AREA, labels mapped exactly) so the annotation's outer-eye
+  // distance is this many pixels, e.g. 70 for the tracking benchmark's webcam scale.
+  double eye_distance_px = 0;
+  int threads = 0;  // 0: all cores; the result does not depend on it
+  void Validate() const;
+};
+
 struct StillFaceError {
   std::filesystem::path image;
   double error_66 = 0, error_68 = 0;  // core/landmarks.h NormalizedLandmarkError
 };
 struct StillEvaluation {
   std::vector<StillFaceError> faces;  // listing order, folders in the order given
-  std::vector<SkippedFace> skipped;
+  std::vector<SkippedFace> skipped;   // unusable faces, and with StillBox::kHaar the faces Haar does not find
+  size_t haar_misses = 0;             // of `skipped`: no Haar box on the face
   double mean_66 = 0, median_66 = 0, mean_68 = 0, median_68 = 0;  // NaN when no face
 };
 
-// The predictor on every selected still of the folders, from DlibBoxFromLandmarks(annotation) — the box
-// the benchmark's Haar convention gives for that face — on the grey image (cv::cvtColor of the BGR
-// decode, as in training and in track-vs-dlib). `threads` 0: all cores; the result does not depend on it.
+// The predictor on every selected still of the folders, on the grey image (cv::cvtColor of the BGR
+// decode, as in training and in track-vs-dlib), from the box `options.box` says.
 StillEvaluation EvaluateShapePredictorOnStills(const LandmarkDetector& predictor,
                                                const std::vector<std::filesystem::path>& face_folders,
-                                               HoldoutSelection selection = HoldoutSelection::kHoldoutOnly,
-                                               int threads = 0);
+                                               const StillEvaluationOptions& options = {});
 
 }  // namespace gombf

@@ -142,7 +142,10 @@ TEST(ShapePredictorTraining, TinyPredictorLearnsItsTrainingFaces) {
   const fs::path out = out_dir / "tiny.dat";
   ShapePredictorTrainingOptions options = TinyOptions(folder);
   options.exclude_holdout = false;
+  options.boxes = TrainingBoxSource::kAnnotation;  // the boxes the checks below predict from
   const ShapePredictorTrainingSummary summary = TrainShapePredictor(options, out);
+  EXPECT_EQ(summary.annotation_boxes, 48u);
+  EXPECT_EQ(summary.haar_boxes, 0u);
   EXPECT_EQ(summary.faces_listed, 24u);
   EXPECT_EQ(summary.images_used, 24u);
   EXPECT_EQ(summary.samples, 48u);
@@ -176,7 +179,7 @@ TEST(ShapePredictorTraining, TinyPredictorLearnsItsTrainingFaces) {
   EXPECT_GT(summary.training_seconds, 0);
 
   // The still evaluation agrees with the loop above.
-  const StillEvaluation still = EvaluateShapePredictorOnStills(predictor, {folder}, HoldoutSelection::kAll, 2);
+  const StillEvaluation still = EvaluateShapePredictorOnStills(predictor, {folder}, {.selection = HoldoutSelection::kAll, .threads = 2});
   ASSERT_EQ(still.faces.size(), 24u);
   EXPECT_NEAR(still.mean_66, trained, 0.003);  // the loop above decodes grey directly, the evaluation via BGR
 }
@@ -211,10 +214,14 @@ TEST(ShapePredictorTraining, MirrorHoldoutAndSkippedFaces) {
   EXPECT_NE(mirrored.skipped[1].reason.find("unreadable image"), std::string::npos) << mirrored.skipped[1].reason;
   EXPECT_EQ(mirrored.images_used, listed - expected_held_out.size() - 2);
   EXPECT_EQ(mirrored.samples, 2 * mirrored.images_used);
+  // Haar finds most of these frontal HELEN faces, plain and mirrored; the rest keep the annotation's box.
+  EXPECT_EQ(mirrored.haar_boxes + mirrored.annotation_boxes, mirrored.samples);
+  EXPECT_GE(mirrored.haar_boxes, mirrored.samples / 2);
   EXPECT_TRUE(std::isnan(mirrored.training_error_mean));
   EXPECT_NE(FormatTrainingSummary(mirrored).find("zz_broken"), std::string::npos);
 
   options.mirror = false;
+  options.boxes = TrainingBoxSource::kAnnotation;  // no Haar pass: faster, and the boxes were checked above
   const ShapePredictorTrainingSummary plain = TrainShapePredictor(options, out);
   EXPECT_EQ(plain.images_used, mirrored.images_used);
   EXPECT_EQ(plain.samples, plain.images_used);
@@ -225,11 +232,11 @@ TEST(ShapePredictorTraining, MirrorHoldoutAndSkippedFaces) {
   EXPECT_EQ(all.images_used, listed - 2);
 
   const LandmarkDetector predictor(out);
-  const StillEvaluation held = EvaluateShapePredictorOnStills(predictor, {folder}, HoldoutSelection::kHoldoutOnly, 1);
+  const StillEvaluation held = EvaluateShapePredictorOnStills(predictor, {folder}, {.selection = HoldoutSelection::kHoldoutOnly, .threads = 1});
   ASSERT_EQ(held.faces.size(), expected_held_out.size());
   for (size_t i = 0; i < held.faces.size(); ++i) EXPECT_EQ(held.faces[i].image, expected_held_out[i]);
   EXPECT_TRUE(held.skipped.empty());
-  const StillEvaluation rest = EvaluateShapePredictorOnStills(predictor, {folder}, HoldoutSelection::kTrainingOnly, 2);
+  const StillEvaluation rest = EvaluateShapePredictorOnStills(predictor, {folder}, {.selection = HoldoutSelection::kTrainingOnly, .threads = 2});
   EXPECT_EQ(rest.faces.size(), listed - expected_held_out.size() - 2);
   EXPECT_EQ(rest.skipped.size(), 2u);
 }
@@ -241,12 +248,27 @@ TEST(ShapePredictorTraining, EvaluatesTheShippedModelOnStills) {
   if (!fs::exists(DefaultShapePredictorPath())) GTEST_SKIP() << "missing " << DefaultShapePredictorPath();
   const fs::path folder = MakeFolder(helen, 20, "shipped_faces", false);
   const LandmarkDetector shipped;
-  const StillEvaluation all = EvaluateShapePredictorOnStills(shipped, {folder}, HoldoutSelection::kAll);
+  const StillEvaluation all = EvaluateShapePredictorOnStills(shipped, {folder}, {.selection = HoldoutSelection::kAll});
   ASSERT_EQ(all.faces.size(), 20u);
   EXPECT_LT(all.median_66, 0.05);
   EXPECT_LT(all.mean_66, 0.06);
   const StillEvaluation held = EvaluateShapePredictorOnStills(shipped, {folder});
   EXPECT_LT(held.faces.size(), all.faces.size());
+  // From the Haar detection (faces Haar misses are reported, not scored) and at webcam scale: still low.
+  const StillEvaluation haar =
+      EvaluateShapePredictorOnStills(shipped, {folder}, {.selection = HoldoutSelection::kAll, .box = StillBox::kHaar});
+  EXPECT_EQ(haar.faces.size() + haar.haar_misses, 20u);
+  EXPECT_EQ(haar.skipped.size(), haar.haar_misses);
+  EXPECT_GE(haar.faces.size(), 15u);
+  EXPECT_LT(haar.median_66, 0.05);
+  const StillEvaluation small = EvaluateShapePredictorOnStills(
+      shipped, {folder}, {.selection = HoldoutSelection::kAll, .eye_distance_px = 70});
+  ASSERT_EQ(small.faces.size(), 20u);
+  EXPECT_LT(small.median_66, 0.05);
+  EXPECT_EQ(testing::ErrorMessageOf([&] {
+              EvaluateShapePredictorOnStills(shipped, {folder}, {.eye_distance_px = 5});
+            }),
+            "shape predictor evaluation: eye distance 5 px must be 0 (as is) or in 10..1000");
 }
 
 }  // namespace

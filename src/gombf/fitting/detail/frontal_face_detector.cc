@@ -17,8 +17,10 @@ namespace {
 constexpr char kMagic[] = "GOMBFHOG";
 constexpr uint32_t kVersion = 1;
 
+}  // namespace
+
 // $GOMBF_CACHE_DIR, else $XDG_CACHE_HOME/gombf, else ~/.cache/gombf (as scripts/common.sh); empty: no cache.
-std::filesystem::path CacheFile() {
+std::filesystem::path FrontalFaceDetectorCacheFile() {
   std::filesystem::path dir;
   if (const char* env = std::getenv("GOMBF_CACHE_DIR"); env && *env) dir = env;
   else if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) dir = std::filesystem::path(xdg) / "gombf";
@@ -28,6 +30,8 @@ std::filesystem::path CacheFile() {
   return dir / ("dlib-frontal-face-detector-" + std::to_string(DLIB_MAJOR_VERSION) + "." +
                 std::to_string(DLIB_MINOR_VERSION) + ".ghog");
 }
+
+namespace {
 
 // dlib's own (uncompressed) serialisation of the decoded detector in a gombf container (magic, version,
 // CRC-32): a damaged cache file fails the checks and is replaced, never used.
@@ -60,8 +64,9 @@ void WriteCache(const std::filesystem::path& file, const dlib::frontal_face_dete
   }
 }
 
-dlib::frontal_face_detector LoadDetector() {
-  const std::filesystem::path file = CacheFile();
+}  // namespace
+
+dlib::frontal_face_detector LoadFrontalFaceDetector(const std::filesystem::path& file) {
   if (!file.empty() && std::filesystem::exists(file))
     if (auto cached = ReadCache(file)) return std::move(*cached);
   dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
@@ -69,10 +74,8 @@ dlib::frontal_face_detector LoadDetector() {
   return detector;
 }
 
-}  // namespace
-
 const dlib::frontal_face_detector& SharedFrontalFaceDetector() {
-  static const dlib::frontal_face_detector detector = LoadDetector();
+  static const dlib::frontal_face_detector detector = LoadFrontalFaceDetector(FrontalFaceDetectorCacheFile());
   return detector;
 }
 

@@ -12,6 +12,7 @@
 
 #include "cli/command_registry.h"
 #include "cli/list_options.h"
+#include "cli/option_ranges.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/fitting/shape_predictor_training.h"
@@ -185,20 +186,31 @@ const CommandRegistration registration(57, [](CLI::App& app) {
       ->check(CLI::IsMember({"haar", "annotation"}))
       ->capture_default_str();
   ShapePredictorTrainingOptions& o = train->options;
-  cmd->add_option("--cascade-depth", o.cascade_depth, "Cascade levels")->capture_default_str();
-  cmd->add_option("--trees", o.num_trees_per_cascade_level, "Regression trees per cascade level")->capture_default_str();
-  cmd->add_option("--tree-depth", o.tree_depth, "Depth of each tree")->capture_default_str();
-  cmd->add_option("--nu", o.nu, "Shrinkage (0, 1]")->capture_default_str();
+  cmd->add_option("--cascade-depth", o.cascade_depth, "Cascade levels")->check(IntegerIn(1, 100))->capture_default_str();
+  cmd->add_option("--trees", o.num_trees_per_cascade_level, "Regression trees per cascade level")
+      ->check(IntegerIn(1, 100000))
+      ->capture_default_str();
+  cmd->add_option("--tree-depth", o.tree_depth, "Depth of each tree")->check(IntegerIn(1, 12))->capture_default_str();
+  cmd->add_option("--nu", o.nu, "Shrinkage (0, 1]")->check(PositiveUpTo(1))->capture_default_str();
   cmd->add_option("--oversampling", o.oversampling_amount, "Random start shapes per training sample")
+      ->check(IntegerIn(1, 1000))
       ->capture_default_str();
-  cmd->add_option("--feature-pool", o.feature_pool_size, "Pixels sampled per cascade level")->capture_default_str();
-  cmd->add_option("--lambda", o.lambda, "Prior on the distance between a split's two pixels")->capture_default_str();
-  cmd->add_option("--test-splits", o.num_test_splits, "Random splits tried per node")->capture_default_str();
+  cmd->add_option("--feature-pool", o.feature_pool_size, "Pixels sampled per cascade level")
+      ->check(IntegerIn(2, 100000))
+      ->capture_default_str();
+  cmd->add_option("--lambda", o.lambda, "Prior on the distance between a split's two pixels")
+      ->check(PositiveUpTo(1e6))
+      ->capture_default_str();
+  cmd->add_option("--test-splits", o.num_test_splits, "Random splits tried per node")
+      ->check(IntegerIn(1, 100000))
+      ->capture_default_str();
   cmd->add_option("--padding", o.feature_pool_region_padding, "Feature pool region padding (> -0.5)")
+      ->check(NumberIn(-0.499, 100))
       ->capture_default_str();
-  cmd->add_option("--threads", o.threads, "Threads (0: all cores)")->capture_default_str();
-  cmd->add_option("--seed", o.seed, "dlib's random seed")->capture_default_str();
-  cmd->add_option("--limit", o.limit, "Per folder, only the first N faces (after the hold-out; 0: all)");
+  AddThreadsOption(cmd, o.threads, "Threads (0: all cores)");
+  cmd->add_option("--seed", o.seed, "dlib's random seed")->check(Seed())->capture_default_str();
+  cmd->add_option("--limit", o.limit, "Per folder, only the first N faces (after the hold-out; 0: all)")
+      ->check(IntegerIn(0, 100000000));
   cmd->add_flag("-q,--quiet", train->quiet, "No progress output");
   cmd->callback([train] { RunTrainDlib(*train); });
 
@@ -219,8 +231,9 @@ const CommandRegistration registration(57, [](CLI::App& app) {
       ->check(CLI::IsMember({"annotation", "haar"}))
       ->capture_default_str();
   ev->add_option("--eye-px", eval->eye_px,
-                 "Resize each image so the outer-eye distance is this (e.g. 70: the benchmark's webcam scale; 0: as is)");
-  ev->add_option("--threads", eval->threads, "Threads (0: all cores; the figures do not depend on it)");
+                 "Resize each image so the outer-eye distance is this (e.g. 70: the benchmark's webcam scale; 0: as is)")
+      ->check(NumberIn(0, 1000));
+  AddThreadsOption(ev, eval->threads, "Threads (0: all cores; the figures do not depend on it)");
   ev->add_option("--json", eval->json, "Also write the figures as JSON");
   ev->add_option("--csv", eval->csv, "Also write every face's errors (predictor,image,error_66,error_68)");
   ev->callback([eval] { RunEvalDlib(*eval); });

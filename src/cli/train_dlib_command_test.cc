@@ -26,12 +26,18 @@ TEST(TrainDlibCommand, BadInputsAreNamed) {
   const std::string out = (dir / "p.dat").string();
   expect_error(fmt::format("train-dlib --faces {} --out {}", (dir / "absent").string(), out),
                "train-dlib: --faces " + (dir / "absent").string() + ": not a folder");
-  expect_error(fmt::format("train-dlib --faces {} --out {} --tree-depth 0", dir.string(), out),
-               "train-dlib: --tree-depth 0 must be in 1..12");
-  expect_error(fmt::format("train-dlib --faces {} --out {} --nu 2", dir.string(), out),
-               "train-dlib: --nu 2 must be in (0, 1]");
-  expect_error(fmt::format("train-dlib --faces {} --out {} --oversampling 0", dir.string(), out),
-               "train-dlib: --oversampling 0 must be in 1..1000");
+  // Numeric options are range-checked while the command line is parsed (cli/option_ranges.h: exit 105).
+  const auto expect_range_error = [&](const std::string& options, const std::string& named) {
+    const testing::CliResult run =
+        testing::RunGombf(fmt::format("train-dlib --faces {} --out {} {}", dir.string(), out, options));
+    EXPECT_EQ(run.status, 105) << options << "\n" << run.output;
+    EXPECT_NE(run.output.find(named), std::string::npos) << options << "\n" << run.output;
+  };
+  expect_range_error("--tree-depth 0", "--tree-depth: 0 is not in [1, 12]");
+  expect_range_error("--nu 2", "--nu");
+  expect_range_error("--oversampling 0", "--oversampling: 0 is not in [1, 1000]");
+  expect_range_error("--threads 100000", "--threads");
+  expect_range_error("--trees 2.5", "--trees");
   expect_error(fmt::format("train-dlib --faces {} --out {}", dir.string(), (dir / "p.txt").string()),
                "should end in .dat");
   expect_error(fmt::format("train-dlib --faces {} --out {}", dir.string(), out), "no usable face in");

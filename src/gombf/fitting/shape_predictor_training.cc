@@ -198,7 +198,7 @@ void ShapePredictorTrainingOptions::Validate() const {
   GOMBF_CHECK(feature_pool_region_padding > -0.5 && std::isfinite(feature_pool_region_padding),
               "shape predictor training: feature_pool_region_padding {} must be above -0.5",
               feature_pool_region_padding);
-  CheckRange(threads, 0, 1024, "threads");
+  CheckRange(threads, 0, 256, "threads");
   GOMBF_CHECK(limit >= 0, "shape predictor training: limit {} must be 0 (all faces) or positive", limit);
 }
 

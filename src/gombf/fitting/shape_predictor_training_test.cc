@@ -122,7 +122,7 @@ TEST(ShapePredictorTraining, ValidateNamesTheOptionAndItsRange) {
             "shape predictor training: num_test_splits 0 must be in 1..100000");
   EXPECT_EQ(message([](auto& o) { o.feature_pool_region_padding = -0.5; }),
             "shape predictor training: feature_pool_region_padding -0.5 must be above -0.5");
-  EXPECT_EQ(message([](auto& o) { o.threads = -1; }), "shape predictor training: threads -1 must be in 0..1024");
+  EXPECT_EQ(message([](auto& o) { o.threads = -1; }), "shape predictor training: threads -1 must be in 0..256");
   // TrainShapePredictor validates before it reads anything.
   ShapePredictorTrainingOptions bad;
   bad.face_folders = {folder};

@@ -102,7 +102,8 @@ TEST(TrackCommand, AVideoWithoutAFaceMarksEveryFrameAndExitsWith3) {
   const auto video = f.dir / "noface.avi";
   WriteFacelessVideo(video, 30);
   const auto out = f.dir / "noface_out";
-  const CliRun run = RunCli(fmt::format("track {} {} --redetect-every 5", video.string(), Common(out)));
+  const CliRun run =
+      RunCli(fmt::format("track {} {} --redetect-every 5 --redetect-max-interval 5", video.string(), Common(out)));
   EXPECT_EQ(run.status, 3) << run.output;
   EXPECT_NE(run.output.find("no face was tracked in any of the 30 frames"), std::string::npos) << run.output;
   ExpectWellFormedCsv(out / "tracking.csv", 30);
@@ -112,7 +113,7 @@ TEST(TrackCommand, AVideoWithoutAFaceMarksEveryFrameAndExitsWith3) {
   const auto summary = nlohmann::json::parse(summary_file);
   EXPECT_EQ(summary["frames"], 30);
   EXPECT_EQ(summary["tracked"], 0);
-  EXPECT_EQ(summary["detection_attempts"], 6);  // frames 1, 6, …, 26: every 5 frames while lost
+  EXPECT_EQ(summary["detection_attempts"], 6);  // frames 1, 6, …, 26: every 5 frames while lost (no back-off)
   EXPECT_TRUE(std::filesystem::is_empty(out / "landmarks"));
   EXPECT_FALSE(std::filesystem::exists(out / "identity.json"));
 }
@@ -174,7 +175,7 @@ TEST(TrackCommand, OptionMistakesAreNamed) {
   EXPECT_EQ(both.status, 1) << both.output;
   EXPECT_NE(both.output.find("not both"), std::string::npos) << both.output;
   const CliRun starts = RunCli(fmt::format("track {} {} --starts 0", video.string(), Common(f.dir / "starts_out")));
-  EXPECT_EQ(starts.status, 1) << starts.output;
+  EXPECT_EQ(starts.status, 105) << starts.output;  // refused while parsing (cli/option_ranges.h)
   EXPECT_NE(starts.output.find("--starts"), std::string::npos) << starts.output;
   const CliRun model = RunCli(fmt::format("track {} --model {} --tracker {} --out {}", video.string(),
                                           (f.dir / "short.avi").string(), f.tracker.string(),

@@ -97,8 +97,9 @@ TEST(TrainCommand, TrainsLogsPlotsAndRefusesAnotherModel) {
   const CliRun bad_threads = RunCli(fmt::format("bench predict --model {} --tracker {} --data {} --threads 1,x",
                                                 (dir / "face.gfm").string(), (dir / "t.gmbf").string(),
                                                 validation_gds.string()));
-  EXPECT_EQ(bad_threads.status, 1) << bad_threads.output;
-  EXPECT_NE(bad_threads.output.find("'x' is not a thread count"), std::string::npos) << bad_threads.output;
+  EXPECT_EQ(bad_threads.status, 105) << bad_threads.output;  // refused while parsing (cli/option_ranges.h)
+  EXPECT_NE(bad_threads.output.find("--threads: in '1,x': 'x' is not an integer"), std::string::npos)
+      << bad_threads.output;
 
   const CliRun again = RunCli(common + " --resume");
   EXPECT_EQ(again.status, 0) << again.output;
@@ -163,12 +164,12 @@ TEST(TrainCommand, ChoosesLambdaOnTheValidationSetAndLogsIt) {
 
   const auto expect_error = [&](const std::string& options, const std::string& named) {
     const CliRun bad = RunCli(common + " " + options);
-    EXPECT_EQ(bad.status, 1) << options << "\n" << bad.output;
+    EXPECT_NE(bad.status, 0) << options << "\n" << bad.output;  // 1, or 105 for a parse-time range check
     EXPECT_NE(bad.output.find(named), std::string::npos) << options << "\n" << bad.output;
   };
   expect_error("--lambda 1,3", "give --validation");
-  expect_error("--lambda 1,x --validation " + validation_gds.string(), "'x' is not a positive number");
-  expect_error("--lambda 0", "'0' is not a positive number");
+  expect_error("--lambda 1,x --validation " + validation_gds.string(), "--lambda: in '1,x': 'x' is not a number");
+  expect_error("--lambda 0", "--lambda: in '0': 0 is not in (0,");
   expect_error("--regressor esr --lambda 1,3 --validation " + validation_gds.string(), "ESR has no ridge step");
 }
 

@@ -152,6 +152,29 @@ cv::Rect FaceCandidate::BoundingBox() const {
 
 // ---- search frames ----
 
+SearchFrame SearchFrame::Square(const Eigen::Vector2d& centre, double roll_rad, double scale, double side_px) {
+  SearchFrame frame;
+  frame.centre = centre;
+  frame.roll_rad = roll_rad;
+  frame.scale = scale;
+  const int side = static_cast<int>(std::ceil(side_px));
+  frame.size = cv::Size(side, side);
+  frame.origin = Eigen::Vector2d::Constant(0.5 * (side - 1));
+  return frame;
+}
+
+SearchFrame SearchFrame::WholeImage(cv::Size image, double roll_rad, double scale) {
+  SearchFrame frame;
+  frame.roll_rad = roll_rad;
+  frame.scale = scale;
+  frame.centre = Eigen::Vector2d(0.5 * (image.width - 1), 0.5 * (image.height - 1));
+  const double c = std::abs(std::cos(roll_rad)), s = std::abs(std::sin(roll_rad));
+  frame.size = cv::Size(static_cast<int>(std::ceil(scale * (image.width * c + image.height * s))),
+                        static_cast<int>(std::ceil(scale * (image.width * s + image.height * c))));
+  frame.origin = Eigen::Vector2d(0.5 * (frame.size.width - 1), 0.5 * (frame.size.height - 1));
+  return frame;
+}
+
 Eigen::Vector2d SearchFrame::ToSearch(const Eigen::Vector2d& p) const {
   return scale * (Rotation(-roll_rad) * (p - centre)) + origin;
 }
@@ -233,13 +256,8 @@ FaceSearch& FaceSearch::operator=(FaceSearch&&) noexcept = default;
 
 std::vector<FaceCandidate> FaceSearch::HintCandidates(const cv::Mat& grey, const FaceSearchHint& hint) {
   const FaceCandidate expected = ExpectedBoxFromHint(hint);
-  SearchFrame roi;
-  roi.centre = expected.centre;
-  roi.roll_rad = hint.roll_rad;
-  roi.scale = options_.hint_face_px / expected.side;
-  const int side = static_cast<int>(std::ceil(options_.hint_roi_scale * options_.hint_face_px));
-  roi.size = cv::Size(side, side);
-  roi.origin = Eigen::Vector2d::Constant(0.5 * (side - 1));
+  const SearchFrame roi = SearchFrame::Square(expected.centre, hint.roll_rad, options_.hint_face_px / expected.side,
+                                              options_.hint_roi_scale * options_.hint_face_px);
   const int low = static_cast<int>(std::floor(options_.hint_face_px / options_.hint_size_range));
   const int high = static_cast<int>(std::ceil(options_.hint_face_px * options_.hint_size_range));
   std::vector<FaceCandidate> found;
@@ -252,13 +270,8 @@ double FaceSearch::VerificationScore(const cv::Mat& grey, const FaceCandidate& c
   // The crop: the candidate upright at its centre, its Haar box scaled so HOG's box is verify_face_px wide,
   // with room for HOG's pyramid to find a face up to twice that.
   const double haar_side = options_.verify_face_px / kHogSideOverHaar;
-  SearchFrame crop;
-  crop.centre = candidate.centre;
-  crop.roll_rad = candidate.roll_rad;
-  crop.scale = haar_side / candidate.side;
-  const int side = static_cast<int>(std::ceil(2 * haar_side));
-  crop.size = cv::Size(side, side);
-  crop.origin = Eigen::Vector2d::Constant(0.5 * (side - 1));
+  const SearchFrame crop =
+      SearchFrame::Square(candidate.centre, candidate.roll_rad, haar_side / candidate.side, 2 * haar_side);
   const cv::Mat upright = crop.Warp(grey);
   std::vector<std::pair<double, dlib::rectangle>> detections;
   impl_->hog(dlib::cv_image<unsigned char>(upright), detections, options_.verify_threshold);
@@ -310,12 +323,7 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
   identity.size = grey.size();
   const int min_side = options_.detector.min_size_px;
   if (options_.coarse_scale < 1) {
-    SearchFrame coarse;
-    coarse.scale = options_.coarse_scale;
-    coarse.centre = Eigen::Vector2d(0.5 * (grey.cols - 1), 0.5 * (grey.rows - 1));
-    coarse.size = cv::Size(static_cast<int>(std::ceil(coarse.scale * grey.cols)),
-                           static_cast<int>(std::ceil(coarse.scale * grey.rows)));
-    coarse.origin = Eigen::Vector2d(0.5 * (coarse.size.width - 1), 0.5 * (coarse.size.height - 1));
+    const SearchFrame coarse = SearchFrame::WholeImage(grey.size(), 0, options_.coarse_scale);
     add(impl_->frontal.Detect(coarse.Warp(grey)), coarse, FaceSearchPass::kUpright);
     found = Verified(grey, std::move(found));
     if (!found.empty()) return found;
@@ -367,14 +375,7 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
   }
   const double scale = std::min(1.0, options_.detector.min_size_px / options_.fallback_min_face_px);
   for (double angle : angles) {
-    SearchFrame frame;
-    frame.roll_rad = angle * kDegree;
-    frame.scale = scale;
-    frame.centre = Eigen::Vector2d(0.5 * (grey.cols - 1), 0.5 * (grey.rows - 1));
-    const double c = std::abs(std::cos(frame.roll_rad)), s = std::abs(std::sin(frame.roll_rad));
-    frame.size = cv::Size(static_cast<int>(std::ceil(scale * (grey.cols * c + grey.rows * s))),
-                          static_cast<int>(std::ceil(scale * (grey.cols * s + grey.rows * c))));
-    frame.origin = Eigen::Vector2d(0.5 * (frame.size.width - 1), 0.5 * (frame.size.height - 1));
+    const SearchFrame frame = SearchFrame::WholeImage(grey.size(), angle * kDegree, scale);
     add(impl_->frontal.Detect(frame.Warp(grey)), frame, FaceSearchPass::kRotated);
     found = Verified(grey, std::move(found));
     if (!found.empty()) return found;
@@ -414,12 +415,7 @@ FoundFace FaceSearch::Landmarks(const cv::Mat& image, const FaceCandidate& candi
       face.landmark_roll_rad = 0;
       return;
     }
-    SearchFrame crop;
-    crop.centre = centre;
-    crop.roll_rad = roll;
-    const int side = static_cast<int>(std::ceil(crop_side));
-    crop.size = cv::Size(side, side);
-    crop.origin = Eigen::Vector2d::Constant(0.5 * (side - 1));
+    const SearchFrame crop = SearchFrame::Square(centre, roll, 1, crop_side);
     const cv::Mat upright = crop.Warp(image);
     cv::Rect2d box;
     if (crop_dlib_box) {

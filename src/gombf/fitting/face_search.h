@@ -122,6 +122,13 @@ struct SearchFrame {
   Eigen::Vector2d origin = Eigen::Vector2d::Zero();
   cv::Size size;
 
+  // A square search image of ceil(side_px) pixels whose centre shows `centre` (original frame), turned
+  // upright by `roll_rad` and scaled by `scale`: the hint ROI, the verification crop, dlib's crop.
+  static SearchFrame Square(const Eigen::Vector2d& centre, double roll_rad, double scale, double side_px);
+  // The whole image turned by `roll_rad` about its centre and scaled, in the smallest upright frame that
+  // holds it: the coarse and the rotated full-frame passes.
+  static SearchFrame WholeImage(cv::Size image, double roll_rad, double scale);
+
   Eigen::Vector2d ToSearch(const Eigen::Vector2d& p) const;
   Eigen::Vector2d ToOriginal(const Eigen::Vector2d& q) const;
   // A box found in the search image, as a candidate in the original frame.

@@ -10,9 +10,9 @@
 // x = −4.5 cm), and every ICT `_L` expression moves vertices with x > 0, i.e. on the subject's left
 // (displacement-weighted mean x between +1.25 cm, mouthLowerDown_L, and +4.7 cm, browOuterUp_L; every `_R`
 // mirrors it). ARKit's "Left" is also the subject's left, so `eyeBlink_L` → `eyeBlinkLeft` with no swap.
-// `jawLeft` and
-// `mouthLeft` (no suffix in ICT) move the mesh toward +x (mean x displacement +0.59 and +0.85 cm), the
-// subject's left, as ARKit's jawLeft / mouthLeft do (ARKit's face space has +x at the face's own left).
+// `jawLeft` and `mouthLeft` (no suffix in ICT) move the mesh toward +x (mean x displacement +0.59 and
+// +0.85 cm), the subject's left, as ARKit's jawLeft / mouthLeft do (ARKit's face space has +x at the
+// face's own left).
 // A mirrored display (a selfie view) is the receiver's business; the values are never swapped here.
 #pragma once
 

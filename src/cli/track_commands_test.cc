@@ -371,7 +371,7 @@ TEST(TrackCommand, CameraOptionMistakesAreNamed) {
   expect_error("--principal-point 320", "--principal-point: '320' has 1 item(s), not 2");
   expect_error("--principal-point 1,2,3", "'1,2,3' has 3 item(s), not 2");
   expect_error("--principal-point 1000,60", "principal point (1000, 60) lies outside the 160x120 image");
-  expect_error("--calibration " + (f.dir / "absent.yml").string(), "absent.yml: no such file");
+  expect_error("--calibration " + (f.dir / "absent.yml").string(), "absent.yml: camera calibration file does not exist");
   expect_error("--calibration x.yml --focal 900", "leave out --focal");
   expect_error("--undistort", "--undistort needs --calibration");
   // 160x120 frames with a 4:3 calibration pass; a 16:9 one is the wrong camera.

@@ -9,6 +9,8 @@
 
 #include <fstream>
 
+#include "gombf/core/readable_file.h"
+
 namespace gombf {
 
 void ByteWriter::PutString(std::string_view text) {
@@ -151,10 +153,14 @@ Container DecodeContainer(std::span<const uint8_t> bytes, std::string_view expec
 }
 
 std::vector<uint8_t> ReadFileBytes(const std::filesystem::path& path) {
+  // Type and permission first: a directory's or a pipe's size reads as -1 (std::bad_alloc before).
+  CheckReadableFile(path, "", /*allow_empty=*/true);
   std::ifstream in(path, std::ios::binary);
   GOMBF_CHECK(in.good(), "{}: cannot open file for reading", path.string());
   in.seekg(0, std::ios::end);
-  const auto size = static_cast<size_t>(in.tellg());
+  const std::streamoff end = in.tellg();
+  GOMBF_CHECK(end >= 0, "{}: cannot determine the file's size", path.string());
+  const auto size = static_cast<size_t>(end);
   in.seekg(0);
   std::vector<uint8_t> bytes(size);
   in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
@@ -163,6 +169,7 @@ std::vector<uint8_t> ReadFileBytes(const std::filesystem::path& path) {
 }
 
 MappedFile::MappedFile(const std::filesystem::path& path) {
+  CheckReadableFile(path, "", /*allow_empty=*/true);
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   GOMBF_CHECK(fd >= 0, "{}: cannot open file for reading", path.string());
   struct stat status {};
@@ -210,7 +217,7 @@ void WriteContainer(const std::filesystem::path& path, const Container& containe
 
 Container ReadContainer(const std::filesystem::path& path, std::string_view expected_magic, uint32_t min_version,
                         uint32_t max_version) {
-  GOMBF_CHECK(std::filesystem::exists(path), "{}: file does not exist", path.string());
+  CheckReadableFile(path);
   const auto bytes = ReadFileBytes(path);
   return DecodeContainer(bytes, expected_magic, min_version, max_version, path.string());
 }

@@ -3,8 +3,12 @@
 #include <opencv2/core.hpp>
 
 #include <cmath>
+#include <string_view>
 
+#include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/readable_file.h"
+#include "gombf/core/value_ranges.h"
 
 namespace gombf {
 
@@ -73,19 +77,24 @@ PinholeCamera CameraSpec::ForImage(int width, int height) const {
   return camera;
 }
 
-CameraSpec CameraSpec::FromCalibrationFile(const std::filesystem::path& path) {
-  GOMBF_CHECK(std::filesystem::is_regular_file(path), "camera calibration {}: no such file", path.string());
-  cv::FileStorage storage;
-  try {
-    storage.open(path.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
-    Fail("camera calibration {}: not an OpenCV YAML/XML/JSON file ({})", path.string(), e.err);
-  }
-  GOMBF_CHECK(storage.isOpened(), "camera calibration {}: not an OpenCV YAML/XML/JSON file", path.string());
+namespace {
+
+// The calibration in `storage`, whatever it was opened from; `name` (the file) starts every message.
+// Every value is checked against the rules of the matching command-line option (core/value_ranges.h).
+CameraSpec CalibrationFromStorage(cv::FileStorage& storage, const std::string& name) {
+  const std::string file = "camera calibration " + name;
   const auto node = [&](std::initializer_list<const char*> names) {
-    for (const char* name : names)
-      if (!storage[name].empty()) return storage[name];
+    for (const char* key : names)
+      if (!storage[key].empty()) return storage[key];
     return cv::FileNode();
+  };
+  // A number entry; its text is not cast to int unchecked (a huge value would overflow).
+  const auto number = [&](const cv::FileNode& entry, const char* field) {
+    GOMBF_CHECK(entry.isInt() || entry.isReal(), "{}: {} is not a number", file, field);
+    return static_cast<double>(entry);
+  };
+  const auto check_in = [&](double value, const char* field, const ValueRange& range) {
+    GOMBF_CHECK(range.Contains(value), "{}", OutOfRangeMessage(file, field, -1, value, range));
   };
   cv::Mat K;
   try {
@@ -93,51 +102,99 @@ CameraSpec CameraSpec::FromCalibrationFile(const std::filesystem::path& path) {
   } catch (const cv::Exception&) {
     K.release();
   }
-  GOMBF_CHECK(K.rows == 3 && K.cols == 3, "camera calibration {}: no 3×3 camera_matrix (or cameraMatrix)", path.string());
+  GOMBF_CHECK(K.rows == 3 && K.cols == 3 && K.channels() == 1, "{}: no 3×3 camera_matrix (or cameraMatrix)", file);
   K.convertTo(K, CV_64F);
+  for (int i = 0; i < 9; ++i)
+    GOMBF_CHECK(std::isfinite(K.at<double>(i / 3, i % 3)), "{}: camera_matrix[{}] = {} is not a finite number", file, i,
+                K.at<double>(i / 3, i % 3));
   const double fx = K.at<double>(0, 0), fy = K.at<double>(1, 1);
-  GOMBF_CHECK(std::isfinite(fx) && std::isfinite(fy) && fx > 0 && fy > 0,
-              "camera calibration {}: focal lengths fx = {}, fy = {} must be positive", path.string(), fx, fy);
+  check_in(fx, "camera_matrix fx", kFocalLengthPxRange);
+  check_in(fy, "camera_matrix fy", kFocalLengthPxRange);
   GOMBF_CHECK(std::abs(fx - fy) <= 0.05 * std::max(fx, fy),
-              "camera calibration {}: fx = {} and fy = {} differ by more than 5% (the pinhole model has square pixels)",
-              path.string(), fx, fy);
+              "{}: fx = {} and fy = {} differ by more than 5% (the pinhole model has square pixels)", file, fx, fy);
   CameraSpec spec;
-  spec.source = path.filename().string();
+  spec.source = std::filesystem::path(name).filename().string();
   spec.focal_length_px = 0.5 * (fx + fy);
   spec.principal_point_px = Eigen::Vector2d(K.at<double>(0, 2), K.at<double>(1, 2));
-  int width = 0, height = 0;
+  double width = 0, height = 0;
   if (const cv::FileNode size = node({"imageSize", "image_size"}); !size.empty() && size.isSeq() && size.size() == 2) {
-    width = static_cast<int>(size[0]);
-    height = static_cast<int>(size[1]);
+    width = number(size[0], "imageSize[0]");
+    height = number(size[1], "imageSize[1]");
   } else {
     const cv::FileNode w = node({"image_width"}), h = node({"image_height"});
-    if (!w.empty() && !h.empty()) {
-      width = static_cast<int>(w);
-      height = static_cast<int>(h);
-    }
+    GOMBF_CHECK(!w.empty() && !h.empty(), "{}: no image size (image_width and image_height, or imageSize)", file);
+    width = number(w, "image_width");
+    height = number(h, "image_height");
   }
-  GOMBF_CHECK(width > 0 && height > 0, "camera calibration {}: no image size (image_width and image_height, or imageSize)",
-              path.string());
-  spec.reference_width = width;
-  spec.reference_height = height;
+  check_in(width, "image width", kImageSidePxRange);
+  check_in(height, "image height", kImageSidePxRange);
+  GOMBF_CHECK(width == std::floor(width) && height == std::floor(height), "{}: image size {}x{} is not whole pixels",
+              file, width, height);
+  spec.reference_width = static_cast<int>(width);
+  spec.reference_height = static_cast<int>(height);
+  check_in(K.at<double>(0, 2), "camera_matrix cx", {0, width});
+  check_in(K.at<double>(1, 2), "camera_matrix cy", {0, height});
   cv::Mat distortion;
   try {
     node({"distortion_coefficients", "distCoeffs", "D"}) >> distortion;
   } catch (const cv::Exception&) {
     distortion.release();
   }
-  if (!distortion.empty() && cv::norm(distortion) > 1e-6) {
+  if (!distortion.empty()) {
+    GOMBF_CHECK(distortion.channels() == 1 && (distortion.rows == 1 || distortion.cols == 1),
+                "{}: distortion_coefficients is not a row or column of numbers", file);
     distortion.convertTo(distortion, CV_64F);
+    // Checked before the norm: a NaN coefficient made the norm NaN and the coefficients silently dropped.
+    for (size_t i = 0; i < distortion.total(); ++i)
+      GOMBF_CHECK(std::isfinite(distortion.ptr<double>()[i]), "{}: distortion_coefficients[{}] = {} is not a finite number",
+                  file, i, distortion.ptr<double>()[i]);
+  }
+  if (!distortion.empty() && cv::norm(distortion) > 1e-6) {
     GOMBF_CHECK(distortion.total() == 4 || distortion.total() == 5 || distortion.total() == 8 ||
                     distortion.total() == 12 || distortion.total() == 14,
-                "camera calibration {}: {} distortion coefficients (OpenCV uses 4, 5, 8, 12 or 14)", path.string(),
-                distortion.total());
-    GOMBF_CHECK(cv::checkRange(distortion), "camera calibration {}: distortion coefficients are not finite",
-                path.string());
+                "{}: {} distortion coefficients (OpenCV uses 4, 5, 8, 12 or 14)", file, distortion.total());
     spec.distortion_coefficients.assign(distortion.ptr<double>(), distortion.ptr<double>() + distortion.total());
   }
   spec.Validate();
   return spec;
+}
+
+// OpenCV's parser errors carry its source location and function ("... in function 'parseKey'"): the
+// message keeps only its reason ("Parsing error: Key must start with a letter or _").
+std::string OpenCvReason(const cv::Exception& e) {
+  std::string reason = e.err.empty() ? e.msg : e.err;
+  if (const size_t at = reason.find(" in function"); at != std::string::npos) reason.resize(at);
+  return reason;
+}
+
+}  // namespace
+
+CameraSpec CameraSpec::FromCalibrationFile(const std::filesystem::path& path) {
+  CheckReadableFile(path, "camera calibration file");
+  const std::vector<uint8_t> bytes = ReadFileBytes(path);
+  return FromCalibrationText(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()),
+                             path.string());
+}
+
+CameraSpec CameraSpec::FromCalibrationText(std::string_view text, const std::string& name) {
+  // cv::FileStorage reads YAML, XML or JSON from memory by their first characters; it needs a NUL-free
+  // text (it stops at the first NUL) and fails on an empty one with a raw message of its own.
+  GOMBF_CHECK(text.find('\0') == std::string_view::npos,
+              "camera calibration {}: not an OpenCV YAML/XML/JSON file (it holds binary data)", name);
+  GOMBF_CHECK(text.find_first_not_of(" \t\r\n") != std::string_view::npos,
+              "camera calibration {}: not an OpenCV YAML/XML/JSON file (it holds only white space)", name);
+  cv::FileStorage storage;
+  try {
+    storage.open(std::string(text), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  } catch (const cv::Exception& e) {
+    Fail("camera calibration {}: not an OpenCV YAML/XML/JSON file ({})", name, OpenCvReason(e));
+  }
+  GOMBF_CHECK(storage.isOpened(), "camera calibration {}: not an OpenCV YAML/XML/JSON file", name);
+  try {
+    return CalibrationFromStorage(storage, name);
+  } catch (const cv::Exception& e) {
+    Fail("camera calibration {}: unreadable entry ({})", name, OpenCvReason(e));
+  }
 }
 
 }  // namespace gombf

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace gombf {
@@ -62,6 +63,8 @@ struct CameraSpec {
   // distortion_coefficients (the pinhole model itself ignores them). Fails naming the file and the
   // missing or bad entry.
   static CameraSpec FromCalibrationFile(const std::filesystem::path& path);
+  // The same from the file's text (for tests and fuzzing); `name` stands for the file in messages.
+  static CameraSpec FromCalibrationText(std::string_view text, const std::string& name);
 };
 
 }  // namespace gombf

@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <fstream>
+#include <utility>
+#include <vector>
 
 #include "error_message.h"
 #include "gombf/geometry/sample_camera.h"
@@ -174,7 +178,7 @@ TEST(CameraSpec, BadCalibrationFilesAreRejectedNamingTheFileAndTheReason) {
     EXPECT_NE(message.find(path.filename().string()), std::string::npos) << message;
     EXPECT_NE(message.find(reason), std::string::npos) << message;
   };
-  expect_error(testing::ScratchDir("camera_missing") / "absent.yml", "no such file");
+  expect_error(testing::ScratchDir("camera_missing") / "absent.yml", "camera calibration file does not exist");
   expect_error(WriteFile("garbage.yml", "this is : not [ a calibration\n\x01\x02"), "not an OpenCV");
   expect_error(WriteFile("no_matrix.yml", "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n"),
                "no 3×3 camera_matrix");
@@ -198,6 +202,65 @@ camera_matrix: !!opencv-matrix
    data: [ 900., 0., 320., 0., 600., 240., 0., 0., 1. ]
 )"),
                "differ by more than 5%");
+}
+
+// Issue 13 class 5: every value of a calibration against the --focal / --principal-point rules, named with
+// the value and the range; a NaN distortion coefficient is refused (it used to make the coefficients' norm
+// NaN and be dropped silently).
+TEST(CameraSpec, CalibrationValuesOutsideTheOptionRangesAreRefused) {
+  const auto calibration = [](const std::string& size, const std::string& matrix, const std::string& extra = "") {
+    return "%YAML:1.0\n---\n" + size + "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ " +
+           matrix + " ]\n" + extra;
+  };
+  const std::string vga = "image_width: 640\nimage_height: 480\n";
+  const std::string good = "900., 0., 320., 0., 900., 240., 0., 0., 1.";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {calibration(vga, "0., 0., 320., 0., 0., 240., 0., 0., 1."), "camera_matrix fx = 0 is not in [1, 100000]"},
+      {calibration(vga, "-900., 0., 320., 0., -900., 240., 0., 0., 1."), "camera_matrix fx = -900 is not in [1, 100000]"},
+      {calibration(vga, "1e9, 0., 320., 0., 1e9, 240., 0., 0., 1."), "camera_matrix fx = 1000000000 is not in [1, 100000]"},
+      {calibration(vga, ".nan, 0., 320., 0., 900., 240., 0., 0., 1."), "camera_matrix[0] = -nan is not a finite number"},
+      {calibration(vga, "900., 0., 320., 0., 900., .inf, 0., 0., 1."), "camera_matrix[5] = inf is not a finite number"},
+      {calibration(vga, "900., 0., 5000., 0., 900., 240., 0., 0., 1."), "camera_matrix cx = 5000 is not in [0, 640]"},
+      {calibration(vga, "900., 0., 320., 0., 900., -10., 0., 0., 1."), "camera_matrix cy = -10 is not in [0, 480]"},
+      {calibration("image_width: 0\nimage_height: 480\n", good), "image width = 0 is not in [1, 100000]"},
+      {calibration("image_width: -640\nimage_height: 480\n", good), "image width = -640 is not in [1, 100000]"},
+      {calibration("image_width: 640\nimage_height: 1e12\n", good), "image height = 1000000000000 is not in [1, 100000]"},
+      {calibration("image_width: 640.5\nimage_height: 480\n", good), "image size 640.5x480 is not whole pixels"},
+      {calibration("image_width: wide\nimage_height: 480\n", good), "image_width is not a number"},
+      {calibration(vga, good, "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+                              "   data: [ .nan, 0., 0., 0., 0. ]\n"),
+       "distortion_coefficients[0] = -nan is not a finite number"},
+  };
+  const auto dir = testing::ScratchDir("camera_ranges");
+  for (const auto& [text, expected] : cases) {
+    const auto path = dir / "bad.yml";
+    { std::ofstream(path) << text; }
+    EXPECT_EQ(ErrorMessageOf([&] { CameraSpec::FromCalibrationFile(path); }), "camera calibration " + path.string() + ": " + expected);
+    EXPECT_EQ(ErrorMessageOf([&] { CameraSpec::FromCalibrationText(text, "t.yml"); }), "camera calibration t.yml: " + expected);
+  }
+}
+
+// Issue 13 class 6: a calibration path that is not a readable file says so (not OpenCV's "can't open");
+// a parse error names the file and OpenCV's reason without its source location.
+TEST(CameraSpec, CalibrationPathsThatAreNotFilesAndParseErrorsSayWhy) {
+  const auto dir = testing::ScratchDir("camera_paths");
+  std::filesystem::create_directories(dir / "folder.yml");
+  { std::ofstream(dir / "empty.yml"); }
+  ASSERT_EQ(mkfifo((dir / "pipe.yml").c_str(), 0600), 0);
+  const auto message = [](const std::filesystem::path& path) {
+    return ErrorMessageOf([&] { CameraSpec::FromCalibrationFile(path); });
+  };
+  EXPECT_EQ(message(dir / "folder.yml"), (dir / "folder.yml").string() + ": camera calibration file is a directory, not a file");
+  EXPECT_EQ(message(dir / "empty.yml"), (dir / "empty.yml").string() + ": camera calibration file is empty (0 bytes)");
+  EXPECT_EQ(message(dir / "pipe.yml"),
+            (dir / "pipe.yml").string() + ": camera calibration file is a named pipe (FIFO), not a regular file");
+  EXPECT_EQ(message("/dev/null"), "/dev/null: camera calibration file is a character device, not a regular file");
+  const std::string parse = ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\n---\n: [ 1, 2\n", "broken.yml"); });
+  EXPECT_EQ(parse.rfind("camera calibration broken.yml: not an OpenCV YAML/XML/JSON file (", 0), 0u) << parse;
+  EXPECT_EQ(parse.find(" in function"), std::string::npos) << parse;
+  EXPECT_EQ(parse.find(".cpp"), std::string::npos) << parse;
+  EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText(std::string("%YAML:1.0\n\0x", 12), "nul.yml"); }),
+            "camera calibration nul.yml: not an OpenCV YAML/XML/JSON file (it holds binary data)");
 }
 
 }  // namespace

@@ -3,10 +3,13 @@
 #include <matio.h>
 
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <memory>
 #include <string>
 
 #include "gombf/core/error.h"
+#include "gombf/core/readable_file.h"
 
 namespace gombf {
 
@@ -60,11 +63,29 @@ Eigen::MatrixXd ReadMatrix(mat_t* mat, const std::string& file, const char* name
   return values;
 }
 
+// AFLW2000-3D and 300W-3D ship MATLAB 5 files. Anything else is refused here, before matio sees it: its
+// MATLAB 4 reader would take any bytes for a header, and version 7.3 files are HDF5 (a large parser
+// for a format these data sets never use).
+void CheckMatlab5Header(const std::filesystem::path& path, const std::string& file) {
+  char header[128] = {};
+  std::ifstream in(path, std::ios::binary);
+  in.read(header, sizeof header);
+  GOMBF_CHECK(in.gcount() == sizeof header,
+              "{}: not a MATLAB 5 .mat file ({} bytes, shorter than the 128-byte MATLAB 5 header)", file, in.gcount());
+  const bool little = std::memcmp(header + 126, "IM", 2) == 0, big = std::memcmp(header + 126, "MI", 2) == 0;
+  GOMBF_CHECK(little || big, "{}: not a MATLAB 5 .mat file (no 'MI' endian mark at byte 126)", file);
+  const unsigned version = little ? (static_cast<uint8_t>(header[125]) << 8 | static_cast<uint8_t>(header[124]))
+                                  : (static_cast<uint8_t>(header[124]) << 8 | static_cast<uint8_t>(header[125]));
+  GOMBF_CHECK(version == 0x0100, "{}: MATLAB .mat version 0x{:04x} is not read (only MATLAB 5 files, version 0x0100{})",
+              file, version, version == 0x0200 ? "; this is a version 7.3 (HDF5) file: save it with -v7" : "");
+}
+
 }  // namespace
 
 AflwAnnotation ReadAflwMat(const std::filesystem::path& path) {
   const std::string file = path.string();
-  GOMBF_CHECK(std::filesystem::is_regular_file(path), "{}: .mat file does not exist", file);
+  CheckReadableFile(path, ".mat file");
+  CheckMatlab5Header(path, file);
   std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(file.c_str(), MAT_ACC_RDONLY));
   GOMBF_CHECK(mat != nullptr, "{}: cannot open as a MATLAB .mat file (damaged or not a .mat)", file);
   AflwAnnotation annotation;

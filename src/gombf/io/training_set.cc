@@ -4,6 +4,8 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/readable_file.h"
+#include "gombf/core/value_ranges.h"
 #include "gombf/io/detail/training_set_codec.h"
 
 namespace gombf {
@@ -35,16 +37,6 @@ void PutDoubles(ByteWriter& writer, const double* values, size_t count) {
   writer.PutArray(std::span<const double>(values, count));
 }
 
-void CheckFinite(const double* values, size_t count, const std::string& name, size_t sample, const char* field) {
-  for (size_t i = 0; i < count; ++i)
-    GOMBF_CHECK(std::isfinite(values[i]), "{}: sample {}: {}[{}] is not finite ({})", name, sample, field, i,
-                values[i]);
-}
-
-void CheckFinite(double value, const std::string& name, size_t sample, const char* field) {
-  GOMBF_CHECK(std::isfinite(value), "{}: sample {}: {} is not finite ({})", name, sample, field, value);
-}
-
 template <typename Fixed>
 Fixed GetFixed(ByteReader& reader, const std::string& name, size_t sample, const char* field) {
   const std::vector<double> values = reader.GetVector<double>();
@@ -68,28 +60,42 @@ void ValidateTrainingSet(const TrainingSet& set, const std::string& name) {
   const Eigen::Index identity_dim = set.samples.empty() ? 0 : set.samples.front().identity.size();
   for (size_t i = 0; i < set.samples.size(); ++i) {
     const TrainingSample& s = set.samples[i];
+    const std::string where = fmt::format("{}: sample {}", name, i);
+    // Every field against its range (core/value_ranges.h, the rules of the matching options):
+    // "x.gds: sample 2: focal_length_px = -5 is not in [1, 100000]".
+    const auto check_in = [&](double value, const char* field, long index, const ValueRange& range) {
+      GOMBF_CHECK(range.Contains(value), "{}", OutOfRangeMessage(where, field, index, value, range));
+    };
+    const auto check_all_in = [&](const double* values, Eigen::Index count, const char* field, const ValueRange& range) {
+      for (Eigen::Index k = 0; k < count; ++k) check_in(values[k], field, static_cast<long>(k), range);
+    };
     GOMBF_CHECK(s.identity.size() == identity_dim,
-                "{}: sample {}: identity has {} coefficients but sample 0 has {}", name, i, s.identity.size(),
-                identity_dim);
+                "{}: identity has {} coefficients but sample 0 has {}", where, s.identity.size(), identity_dim);
     GOMBF_CHECK(static_cast<size_t>(s.expression.size()) == expression_dim,
-                "{}: sample {}: expression has {} coefficients but the set names {} expressions", name, i,
-                s.expression.size(), expression_dim);
-    GOMBF_CHECK(s.width >= 0 && s.height >= 0, "{}: sample {}: negative image size {}x{}", name, i, s.width,
-                s.height);
-    CheckFinite(s.focal_length_px, name, i, "focal_length_px");
-    CheckFinite(s.cx, name, i, "cx");
-    CheckFinite(s.cy, name, i, "cy");
-    CheckFinite(s.identity.data(), s.identity.size(), name, i, "identity");
-    CheckFinite(s.expression.data(), s.expression.size(), name, i, "expression");
-    CheckFinite(s.rotation.data(), 3, name, i, "rotation");
-    CheckFinite(s.translation_cm.data(), 3, name, i, "translation_cm");
-    CheckFinite(s.displacement_px.data(), s.displacement_px.size(), name, i, "displacement_px");
-    CheckFinite(s.landmarks_px.data(), s.landmarks_px.size(), name, i, "landmarks_px");
-    CheckFinite(s.fit_residual, name, i, "fit_residual");
-    GOMBF_CHECK(s.pixel_origin == 0 || s.pixel_origin == 1, "{}: sample {}: pixel origin {} (expected 0 or 1)", name, i,
-                s.pixel_origin);
+                "{}: expression has {} coefficients but the set names {} expressions", where, s.expression.size(),
+                expression_dim);
+    check_in(s.width, "width", -1, kImageSidePxRange);
+    check_in(s.height, "height", -1, kImageSidePxRange);
+    check_in(s.focal_length_px, "focal_length_px", -1, kFocalLengthPxRange);
+    // The principal point lies inside the image (as --principal-point must); one pixel of slack for the
+    // 1-based pixel origin of .pts labels.
+    check_in(s.cx, "cx", -1, {-1, s.width + 1.0});
+    check_in(s.cy, "cy", -1, {-1, s.height + 1.0});
+    // α is in the model's units and the reader does not know the model: it refuses what is absurd for any
+    // model; the trainer checks every α_i against its model's own 10 σ_i (CheckIdentityWithinModel).
+    check_all_in(s.identity.data(), s.identity.size(), "identity", kIdentityCoefficientRange);
+    check_all_in(s.expression.data(), s.expression.size(), "expression", kExpressionWeightRange);
+    check_all_in(s.rotation.data(), 3, "rotation", kEulerAngleRadRange);
+    check_all_in(s.translation_cm.data(), 3, "translation_cm", kTranslationCmRange);
+    // The face is in front of the camera.
+    GOMBF_CHECK(s.translation_cm.z() > 0, "{}: translation_cm[2] = {} is not positive (the face must be in front of the camera)",
+                where, s.translation_cm.z());
+    check_all_in(s.displacement_px.data(), s.displacement_px.size(), "displacement_px", kLandmarkPxRange);
+    check_all_in(s.landmarks_px.data(), s.landmarks_px.size(), "landmarks_px", kLandmarkPxRange);
+    check_in(s.fit_residual, "fit_residual", -1, {0, 1e6});
+    GOMBF_CHECK(s.pixel_origin == 0 || s.pixel_origin == 1, "{}: pixel_origin = {} is not 0 or 1", where, s.pixel_origin);
     GOMBF_CHECK(std::isfinite(s.image_scale) && s.image_scale > 0.01 && s.image_scale <= 16,
-                "{}: sample {}: image scale {} (expected 0.01..16)", name, i, s.image_scale);
+                "{}: image_scale = {} is not in (0.01, 16]", where, s.image_scale);
   }
 }
 
@@ -221,7 +227,7 @@ TrainingSample WithPixelOrigin(const TrainingSample& sample, double pixel_origin
 }
 
 TrainingSet ReadTrainingSet(const std::filesystem::path& path) {
-  GOMBF_CHECK(std::filesystem::exists(path), "{}: training set does not exist", path.string());
+  CheckReadableFile(path, "training set");
   const auto bytes = ReadFileBytes(path);
   return detail::DecodeTrainingSet(bytes, path.parent_path(), path.string());
 }

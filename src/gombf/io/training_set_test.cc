@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cmath>
+#include <functional>
 #include <limits>
 
 #include "gombf/core/binary_file.h"
@@ -134,13 +137,79 @@ TEST(TrainingSet, RejectsNaNNamingSampleAndField) {
   WriteFileAtomically(dir / "nan.gds", detail::EncodeTrainingSet(set, dir));
   const std::string on_read = testing::ErrorMessageOf([&] { ReadTrainingSet(dir / "nan.gds"); });
   EXPECT_NE(on_read.find("nan.gds"), std::string::npos) << on_read;
-  EXPECT_NE(on_read.find("sample 2: translation_cm[1] is not finite"), std::string::npos) << on_read;
+  EXPECT_NE(on_read.find("sample 2: translation_cm[1] = nan is not in [-10000, 10000] (not a finite number)"),
+            std::string::npos)
+      << on_read;
 
   set = MakeSet(dir, 3);
   set.samples[1].landmarks_px(0, 5) = std::numeric_limits<double>::infinity();
   WriteFileAtomically(dir / "inf.gds", detail::EncodeTrainingSet(set, dir));
   EXPECT_NE(testing::ErrorMessageOf([&] { ReadTrainingSet(dir / "inf.gds"); }).find("sample 1: landmarks_px[10]"),
             std::string::npos);
+}
+
+// Issue 13 class 5: a value outside its range (the options' rules, core/value_ranges.h) is refused on read
+// and on write, naming the file, the sample, the field, the index and the value.
+TEST(TrainingSet, RejectsEveryFieldOutsideItsRange) {
+  const auto dir = testing::ScratchDir("training_set_ranges");
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  struct Case {
+    const char* expected;
+    std::function<void(TrainingSample&)> damage;
+  };
+  const std::vector<Case> cases = {
+      {"focal_length_px = 0 is not in [1, 100000]", [](TrainingSample& s) { s.focal_length_px = 0; }},
+      {"focal_length_px = -500 is not in [1, 100000]", [](TrainingSample& s) { s.focal_length_px = -500; }},
+      {"focal_length_px = 1000000000 is not in [1, 100000]", [](TrainingSample& s) { s.focal_length_px = 1e9; }},
+      {"focal_length_px = inf is not in", [&](TrainingSample& s) { s.focal_length_px = inf; }},
+      {"cx = 5000 is not in [-1, 641]", [](TrainingSample& s) { s.cx = 5000; }},
+      {"cy = -300 is not in [-1, 481]", [](TrainingSample& s) { s.cy = -300; }},
+      {"cy = nan is not in", [&](TrainingSample& s) { s.cy = nan; }},
+      {"width = 0 is not in [1, 100000]", [](TrainingSample& s) { s.width = 0; }},
+      {"height = -4 is not in [1, 100000]", [](TrainingSample& s) { s.height = -4; }},
+      {"width = 2000000 is not in [1, 100000]", [](TrainingSample& s) { s.width = 2000000; }},
+      {"identity[3] = 10000000 is not in [-1000, 1000]", [](TrainingSample& s) { s.identity[3] = 1e7; }},
+      {"identity[0] = -inf is not in", [&](TrainingSample& s) { s.identity[0] = -inf; }},
+      {"expression[1] = 1.5 is not in [0, 1]", [](TrainingSample& s) { s.expression[1] = 1.5; }},
+      {"expression[2] = -0.25 is not in [0, 1]", [](TrainingSample& s) { s.expression[2] = -0.25; }},
+      {"expression[0] = nan is not in [0, 1]", [&](TrainingSample& s) { s.expression[0] = nan; }},
+      {"rotation[0] = 100 is not in [-6.28", [](TrainingSample& s) { s.rotation[0] = 100; }},
+      {"rotation[2] = nan is not in", [&](TrainingSample& s) { s.rotation[2] = nan; }},
+      {"translation_cm[0] = 100000000 is not in [-10000, 10000]", [](TrainingSample& s) { s.translation_cm[0] = 1e8; }},
+      {"translation_cm[2] = -60 is not positive", [](TrainingSample& s) { s.translation_cm[2] = -60; }},
+      {"displacement_px[7] = 1000000000000 is not in [-1000000, 1000000]", [](TrainingSample& s) { s.displacement_px(1, 3) = 1e12; }},
+      {"landmarks_px[0] = nan is not in", [&](TrainingSample& s) { s.landmarks_px(0, 0) = nan; }},
+      {"fit_residual = -1 is not in [0, 1000000]", [](TrainingSample& s) { s.fit_residual = -1; }},
+      {"pixel_origin = 0.5 is not 0 or 1", [](TrainingSample& s) { s.pixel_origin = 0.5; }},
+      {"image_scale = 0 is not in (0.01, 16]", [](TrainingSample& s) { s.image_scale = 0; }},
+  };
+  for (const Case& c : cases) {
+    TrainingSet set = MakeSet(dir, 3);
+    c.damage(set.samples[2]);
+    const auto path = dir / "bad.gds";
+    WriteFileAtomically(path, detail::EncodeTrainingSet(set, dir));
+    const std::string on_read = testing::ErrorMessageOf([&] { ReadTrainingSet(path); });
+    EXPECT_NE(on_read.find(path.string() + ": sample 2: " + c.expected), std::string::npos) << on_read;
+    const std::string on_write = testing::ErrorMessageOf([&] { WriteTrainingSet(dir / "never.gds", set); });
+    EXPECT_NE(on_write.find(c.expected), std::string::npos) << on_write;
+    EXPECT_FALSE(std::filesystem::exists(dir / "never.gds"));
+  }
+}
+
+// Issue 13 class 6: a path that is not a readable .gds says why (not std::bad_alloc, not a hang).
+TEST(TrainingSet, PathsThatAreNotReadableFilesSayWhy) {
+  const auto dir = testing::ScratchDir("training_set_paths");
+  std::filesystem::create_directories(dir / "folder.gds");
+  WriteFileAtomically(dir / "empty.gds", std::span<const uint8_t>());
+  ASSERT_EQ(mkfifo((dir / "pipe.gds").c_str(), 0600), 0);
+  const auto message = [](const std::filesystem::path& path) {
+    return testing::ErrorMessageOf([&] { ReadTrainingSet(path); });
+  };
+  EXPECT_EQ(message(dir / "folder.gds"), (dir / "folder.gds").string() + ": training set is a directory, not a file");
+  EXPECT_EQ(message(dir / "empty.gds"), (dir / "empty.gds").string() + ": training set is empty (0 bytes)");
+  EXPECT_EQ(message(dir / "pipe.gds"), (dir / "pipe.gds").string() + ": training set is a named pipe (FIFO), not a regular file");
+  EXPECT_EQ(message("/dev/null"), "/dev/null: training set is a character device, not a regular file");
+  EXPECT_EQ(message(dir / "absent.gds"), (dir / "absent.gds").string() + ": training set does not exist");
 }
 
 TEST(TrainingSet, RejectsInconsistentSizes) {

@@ -88,6 +88,56 @@ TEST(FernTraining, BlockedCholeskyMatchesEigen) {
             "test matrix: the matrix is not positive definite (diagonal block 2 of 3)");
 }
 
+TEST(FernTraining, SinglePrecisionBlockedCholeskyMatchesEigen) {
+  // The ridge system is factorised in float: a well-conditioned SPD matrix solves to float accuracy.
+  const int n = 600;
+  Rng rng(15);
+  Eigen::MatrixXd a(n, n + 10);
+  for (int i = 0; i < a.size(); ++i) a.data()[i] = StandardNormal(rng);
+  const Eigen::MatrixXd spd = a * a.transpose() + n * Eigen::MatrixXd::Identity(n, n);
+  Eigen::MatrixXd rhs(n, 7);
+  for (int i = 0; i < rhs.size(); ++i) rhs.data()[i] = StandardNormal(rng);
+  const Eigen::MatrixXd expected = spd.llt().solve(rhs);
+  Eigen::MatrixXf factor = spd.cast<float>();
+  Eigen::MatrixXf x = rhs.cast<float>();
+  ParallelTasks(2, [&] {
+    BlockedCholesky(factor, "test matrix");
+    CholeskySolveInPlace(factor, x);
+  });
+  EXPECT_LT((x.cast<double>() - expected).cwiseAbs().maxCoeff(), 1e-4 * expected.cwiseAbs().maxCoeff());
+  Eigen::MatrixXf indefinite = spd.cast<float>();
+  indefinite(300, 300) = -1;
+  EXPECT_EQ(testing::ErrorMessageOf([&] { BlockedCholesky(indefinite, "test matrix"); }),
+            "test matrix: the matrix is not positive definite (diagonal block 2 of 3)");
+}
+
+TEST(FernTraining, RidgeSystemEqualsADirectCountForAnyThreadCount) {
+  // ΦᵀΦ counts and ΦᵀY sums against a direct computation; K = 7 is not a multiple of the four ferns
+  // counted per pass, N = 5,000 spans several ΦᵀY blocks.
+  const int N = 5000, K = 7, depth = 3, L = 8, P = 3;
+  Rng rng(16);
+  std::vector<uint8_t> leaf(static_cast<size_t>(K) * N);
+  for (auto& l : leaf) l = static_cast<uint8_t>(UniformInt(rng, 0, L - 1));
+  Eigen::MatrixXf targets(N, P);
+  for (int i = 0; i < targets.size(); ++i) targets.data()[i] = static_cast<float>(StandardNormal(rng));
+  Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(K * L, K * L);
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(K * L, P);
+  for (int n = 0; n < N; ++n)
+    for (int j = 0; j < K; ++j) {
+      const int row = j * L + leaf[static_cast<size_t>(j) * N + n];
+      for (int p = 0; p < P; ++p) rhs(row, p) += targets(n, p);
+      for (int k = 0; k <= j; ++k) gram(row, k * L + leaf[static_cast<size_t>(k) * N + n]) += 1;
+    }
+  RidgeSystem one, two;
+  ParallelTasks(1, [&] { one = BuildRidgeSystem(leaf, K, depth, targets); });
+  ParallelTasks(2, [&] { two = BuildRidgeSystem(leaf, K, depth, targets); });
+  for (int j = 0; j < K * L; ++j)
+    for (int k = 0; k <= j; ++k) ASSERT_EQ(one.gram(j, k), gram(j, k)) << j << ", " << k;
+  EXPECT_LT((one.rhs - rhs).cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_EQ(one.gram, two.gram);
+  EXPECT_EQ(one.rhs, two.rhs);
+}
+
 TEST(FernTraining, RidgeRefitOfOneFernIsTheShrunkLeafMean) {
   // With a single fern, ΦᵀΦ is diagonal (the leaf counts): the ridge solution is Σ y / (count + λ).
   const int N = 1000, depth = 3;

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <limits>
 #include <type_traits>
 
@@ -26,6 +27,13 @@ constexpr uint64_t kEsrStream = 0x45535200;
 
 double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// CPU seconds of the whole process, for the debug log (wall time on a shared machine says little).
+double ProcessCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
 int ResolveThreads(int threads) { return threads > 0 ? threads : std::max(1, omp_get_max_threads()); }
@@ -529,10 +537,13 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
   {
     fern_detail::PixelStatistics stats;
     const auto start = std::chrono::steady_clock::now();
+    const double cpu_start = ProcessCpuSeconds();
     auto ferns_start = start;
+    double cpu_ferns_start = cpu_start;
     fern_detail::ParallelTasks(threads, [&] {
       stats = fern_detail::ComputePixelStatistics(pixels);
       ferns_start = std::chrono::steady_clock::now();
+      cpu_ferns_start = ProcessCpuSeconds();
       for (size_t i = 0; i < modules.size(); ++i) {
 #pragma omp task default(shared) firstprivate(i)
         {
@@ -546,6 +557,8 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
     });
     local_report.seconds_statistics = std::chrono::duration<double>(ferns_start - start).count();
     local_report.seconds_ferns = SecondsSince(ferns_start);
+    spdlog::debug("stage {}: statistics {:.2f} s CPU, ferns {:.2f} s CPU", RegressorKindName(options.kind),
+                  cpu_ferns_start - cpu_start, ProcessCpuSeconds() - cpu_ferns_start);
   }
 
   StageRegressor stage;

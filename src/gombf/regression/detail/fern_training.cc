@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <exception>
 
 #include "gombf/core/error.h"
@@ -31,8 +32,25 @@ constexpr int kRhsBlock = 1024;
 constexpr int kRhsFernGroup = 8;
 constexpr int kCholeskyBlock = 256;
 constexpr int kSolveColumnBlocks = 4;
+// Relative ridge λ from which the ridge system is factorised in single precision.
+constexpr double kSinglePrecisionMinLambda = 0.01;
 
 int NumChunks(int count, int chunk) { return (count + chunk - 1) / chunk; }
+
+// CPU seconds of the whole process (all threads), for the debug log: on a shared machine the wall time
+// of a phase says little about its cost.
+double ProcessCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+double CpuSecondsSince(double& start) {
+  const double now = ProcessCpuSeconds();
+  const double seconds = now - start;
+  start = now;
+  return seconds;
+}
 
 double SecondsSince(std::chrono::steady_clock::time_point& start) {
   const auto now = std::chrono::steady_clock::now();
@@ -154,6 +172,132 @@ void FinalPassChunk(int begin, int end, int Q, float* __restrict residual, const
   }
 }
 
+// product −= XᵀX for the rows × M row-major block X (integer values 0..255, rows ≤ kMomentChunk), by
+// row panels of the lower triangle on the float kernel (AVX2 when available): every partial sum is an
+// integer below 2^24, so the result is exact whatever the kernel's order. Entries above the diagonal
+// outside the diagonal panels stay untouched.
+void NegatedLowerGram(const float* x, int rows, int M, Eigen::MatrixXf& product) {
+  constexpr int kPanel = 96;
+  for (int i0 = 0; i0 < M; i0 += kPanel) {
+    const int panel = std::min(kPanel, M - i0);
+    GemmSubtract(product.data() + i0, M, {x + i0, 1, M}, {x, M, 1}, panel, i0 + panel, rows);
+  }
+}
+
+// Row j of ΦᵀΦ's lower triangle: the leaf counts of fern j (its diagonal block) and the co-occurrence
+// histogram of fern j with every fern k < j. Four ferns k share one pass over fern j's leaves (one load
+// of its leaf per sample for four increments, and four independent histograms, so consecutive
+// increments rarely wait on one another; measured 15–20 % less CPU than one fern per pass with four
+// interleaved histograms, the increments themselves, ~1.5 cycles each, being the floor). Integer
+// counts: the result does not depend on the order.
+inline void CountFernRowBody(const uint8_t* __restrict all_leaves, int N, int depth,
+                                                            int j, Eigen::MatrixXf& gram) {
+  const int L = 1 << depth;
+  const int bins = L * L;
+  const uint8_t* __restrict lj = all_leaves + static_cast<size_t>(j) * N;
+  thread_local std::vector<uint32_t> histogram;
+  histogram.assign(static_cast<size_t>(4) * bins, 0u);
+  uint32_t* __restrict h = histogram.data();
+  {
+    uint32_t* __restrict counts = h;
+    for (int n = 0; n < N; ++n) ++counts[lj[n]];
+    for (int a = 0; a < L; ++a) gram(j * L + a, j * L + a) = static_cast<float>(counts[a]);
+    std::fill_n(counts, L, 0u);
+  }
+  for (int k0 = 0; k0 < j; k0 += 4) {
+    const int group = std::min(4, j - k0);
+    const uint8_t* __restrict l0 = all_leaves + static_cast<size_t>(k0) * N;
+    uint32_t* __restrict h0 = h;
+    uint32_t* __restrict h1 = h + bins;
+    uint32_t* __restrict h2 = h + 2 * bins;
+    uint32_t* __restrict h3 = h + 3 * bins;
+    if (group == 4) {
+      const uint8_t* __restrict l1 = l0 + N;
+      const uint8_t* __restrict l2 = l1 + N;
+      const uint8_t* __restrict l3 = l2 + N;
+      for (int n = 0; n < N; ++n) {
+        const unsigned code = static_cast<unsigned>(lj[n]) << depth;
+        ++h0[code | l0[n]];
+        ++h1[code | l1[n]];
+        ++h2[code | l2[n]];
+        ++h3[code | l3[n]];
+      }
+    } else {
+      for (int g = 0; g < group; ++g) {
+        const uint8_t* __restrict lk = l0 + static_cast<size_t>(g) * N;
+        uint32_t* __restrict hg = h + static_cast<size_t>(g) * bins;
+        for (int n = 0; n < N; ++n) ++hg[(static_cast<unsigned>(lj[n]) << depth) | lk[n]];
+      }
+    }
+    for (int g = 0; g < group; ++g) {
+      uint32_t* __restrict hg = h + static_cast<size_t>(g) * bins;
+      const int k = k0 + g;
+      for (int b = 0; b < L; ++b) {  // column k·L + b, rows j·L + a: contiguous in the column-major gram
+        float* __restrict column = &gram(j * L, k * L + b);
+        for (int a = 0; a < L; ++a) column[a] = static_cast<float>(hg[a * L + b]);
+      }
+      std::fill_n(hg, bins, 0u);
+    }
+  }
+}
+
+void CountFernRow(const uint8_t* all_leaves, int N, int depth, int j, Eigen::MatrixXf& gram) {
+  CountFernRowBody(all_leaves, N, depth, j, gram);
+}
+
+// s += y (always inlined, so it takes the vector width of the caller's target).
+inline __attribute__((always_inline)) void AddTargetRow(float* __restrict s, const float* __restrict y, int count) {
+  for (int p = 0; p < count; ++p) s[p] += y[p];
+}
+
+// ΦᵀY rows of fern group g (kRhsFernGroup ferns): per block of kRhsBlock samples the float sums of the
+// target rows over each leaf, added to double totals block by block. Additions only, in the same order on
+// every SIMD level, so the AVX2 build gives the same bits as the baseline one.
+inline __attribute__((always_inline)) void LeafTargetSumsBody(const uint8_t* __restrict all_leaves, int N, int K,
+                                                              int depth, int g, const RowMajorMatrixXf& target_rows,
+                                                              Eigen::MatrixXd& rhs) {
+  const int L = 1 << depth;
+  const int P = static_cast<int>(target_rows.cols());
+  const int first = g * kRhsFernGroup;
+  const int count = std::min(kRhsFernGroup, K - first);
+  std::vector<float> block_sum(static_cast<size_t>(count) * L * P);
+  std::vector<double> total(static_cast<size_t>(count) * L * P, 0.0);
+  const float* __restrict y = target_rows.data();
+  for (int begin = 0; begin < N; begin += kRhsBlock) {
+    const int end = std::min(N, begin + kRhsBlock);
+    std::fill(block_sum.begin(), block_sum.end(), 0.f);
+    for (int f = 0; f < count; ++f) {
+      const uint8_t* __restrict leaves = all_leaves + static_cast<size_t>(first + f) * N;
+      float* __restrict fern_sum = block_sum.data() + static_cast<size_t>(f) * L * P;
+      for (int n = begin; n < end; ++n)
+        AddTargetRow(fern_sum + static_cast<size_t>(leaves[n]) * P, y + static_cast<size_t>(n) * P, P);
+    }
+    double* __restrict t = total.data();
+    const float* __restrict b = block_sum.data();
+    for (size_t i = 0; i < total.size(); ++i) t[i] += b[i];
+  }
+  for (int f = 0; f < count; ++f)
+    for (int l = 0; l < L; ++l)
+      for (int p = 0; p < P; ++p) rhs((first + f) * L + l, p) = total[(static_cast<size_t>(f) * L + l) * P + p];
+}
+
+void LeafTargetSumsBaseline(const uint8_t* all_leaves, int N, int K, int depth, int g,
+                            const RowMajorMatrixXf& target_rows, Eigen::MatrixXd& rhs) {
+  LeafTargetSumsBody(all_leaves, N, K, depth, g, target_rows, rhs);
+}
+__attribute__((target("avx2"))) void LeafTargetSumsAvx2(const uint8_t* all_leaves, int N, int K, int depth, int g,
+                                                        const RowMajorMatrixXf& target_rows, Eigen::MatrixXd& rhs) {
+  LeafTargetSumsBody(all_leaves, N, K, depth, g, target_rows, rhs);
+}
+
+void LeafTargetSums(const uint8_t* all_leaves, int N, int K, int depth, int g, const RowMajorMatrixXf& target_rows,
+                    Eigen::MatrixXd& rhs) {
+  static const auto function = [] {
+    return HostSimdLevel() == SimdLevel::kBaseline ? LeafTargetSumsBaseline : LeafTargetSumsAvx2;
+  }();
+  function(all_leaves, N, K, depth, g, target_rows, rhs);
+}
+
 }  // namespace
 
 void ParallelTasks(int threads, const std::function<void()>& work) {
@@ -204,8 +348,8 @@ PixelStatistics ComputePixelStatistics(const FeatureMatrix& pixels) {
     auto used = block.topRows(rows);
     Eigen::MatrixXf& product = products[thread];
     product.setZero();
-    product.selfadjointView<Eigen::Lower>().rankUpdate(used.transpose());
-    moments[thread] += product.cast<double>();
+    NegatedLowerGram(block.data(), rows, M, product);  // −XᵀX on and below the diagonal blocks, exact
+    moments[thread] -= product.cast<double>();
     sums[thread] += used.colwise().sum().transpose().cast<double>();
     for (int m = 0; m < M; ++m) {
       uint8_t* column = by_feature + static_cast<size_t>(m) * N + begin;
@@ -296,7 +440,11 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
         for (int m = 0; m < M; ++m) x(r, m) = row[m];
       }
       Eigen::Map<const RowMajorMatrixXf> r_block(residual.data() + static_cast<size_t>(begin) * Q, rows, Q);
-      partial[c] = (x.transpose() * r_block).cast<double>();
+      Eigen::MatrixXf product = Eigen::MatrixXf::Zero(M, Q);  // −Xᵀ R, 256 samples per kernel call
+      for (int p0 = 0; p0 < rows; p0 += kMomentChunk)
+        GemmSubtract(product.data(), M, {x.data() + static_cast<size_t>(p0) * M, 1, M},
+                     {r_block.data() + static_cast<size_t>(p0) * Q, Q, 1}, M, Q, std::min(kMomentChunk, rows - p0));
+      partial[c] = -product.cast<double>();
       partial_total[c] = r_block.colwise().sum().transpose().cast<double>();
     }
     for (int c = 0; c < chunks; ++c) {
@@ -387,7 +535,12 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
   return out;
 }
 
-void BlockedCholesky(Eigen::MatrixXd& matrix, const char* what) {
+namespace {
+
+template <typename Matrix>
+void BlockedCholeskyImpl(Matrix& matrix, const char* what) {
+  using Scalar = typename Matrix::Scalar;
+  using Dense = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   const int n = static_cast<int>(matrix.rows());
   const long ld = matrix.outerStride();
   const int blocks = NumChunks(n, kCholeskyBlock);
@@ -396,19 +549,19 @@ void BlockedCholesky(Eigen::MatrixXd& matrix, const char* what) {
   std::vector<std::pair<int, int>> tiles;
   for (int j = 0; j < blocks; ++j) {
     const int j0 = start(j), bj = size(j);
-    Eigen::Ref<Eigen::MatrixXd> diagonal = matrix.block(j0, j0, bj, bj);
-    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(diagonal);  // in place, lower triangle
+    Eigen::Ref<Dense> diagonal = matrix.block(j0, j0, bj, bj);
+    Eigen::LLT<Eigen::Ref<Dense>, Eigen::Lower> llt(diagonal);  // in place, lower triangle
     GOMBF_CHECK(llt.info() == Eigen::Success, "{}: the matrix is not positive definite (diagonal block {} of {})",
                 what, j + 1, blocks);
     // Panel L_ij = A_ij · L_jj^{-T}, as a product with the explicit inverse so it runs on the fast kernel
     // (the diagonal blocks are well conditioned: their condition number is the square root of A_jj's).
-    Eigen::MatrixXd inverse_transpose = Eigen::MatrixXd::Identity(bj, bj);
-    matrix.block(j0, j0, bj, bj).triangularView<Eigen::Lower>().solveInPlace(inverse_transpose);
+    Dense inverse_transpose = Dense::Identity(bj, bj);
+    matrix.block(j0, j0, bj, bj).template triangularView<Eigen::Lower>().solveInPlace(inverse_transpose);
     inverse_transpose = (-inverse_transpose.transpose()).eval();  // −L_jj^{-T}: GemmSubtract subtracts
 #pragma omp taskloop grainsize(1) default(shared)
     for (int i = j + 1; i < blocks; ++i) {
       const int i0 = start(i), bi = size(i);
-      Eigen::MatrixXd panel = Eigen::MatrixXd::Zero(bi, bj);
+      Dense panel = Dense::Zero(bi, bj);
       GemmSubtract(panel.data(), bi, {&matrix(i0, j0), 1, ld}, {inverse_transpose.data(), 1, bj}, bi, bj, bj);
       matrix.block(i0, j0, bi, bj) = panel;
     }
@@ -426,7 +579,8 @@ void BlockedCholesky(Eigen::MatrixXd& matrix, const char* what) {
   }
 }
 
-void CholeskySolveInPlace(const Eigen::MatrixXd& factor, Eigen::MatrixXd& rhs) {
+template <typename Matrix>
+void CholeskySolveInPlaceImpl(const Matrix& factor, Matrix& rhs) {
   const int n = static_cast<int>(factor.rows());
   const long ld = factor.outerStride();
   const long ldr = rhs.outerStride();
@@ -445,17 +599,24 @@ void CholeskySolveInPlace(const Eigen::MatrixXd& factor, Eigen::MatrixXd& rhs) {
       for (int j = 0; j < i; ++j)
         GemmSubtract(&rhs(i0, c0), ldr, {&factor(i0, start(j)), 1, ld}, {&rhs(start(j), c0), 1, ldr}, bi, nc, size(j));
       auto x = rhs.block(i0, c0, bi, nc);
-      factor.block(i0, i0, bi, bi).triangularView<Eigen::Lower>().solveInPlace(x);
+      factor.block(i0, i0, bi, bi).template triangularView<Eigen::Lower>().solveInPlace(x);
     }
     for (int i = blocks - 1; i >= 0; --i) {  // Lᵀ X = Z
       const int i0 = start(i), bi = size(i);
       for (int j = i + 1; j < blocks; ++j)
         GemmSubtract(&rhs(i0, c0), ldr, {&factor(start(j), i0), ld, 1}, {&rhs(start(j), c0), 1, ldr}, bi, nc, size(j));
       auto x = rhs.block(i0, c0, bi, nc);
-      factor.block(i0, i0, bi, bi).triangularView<Eigen::Lower>().transpose().solveInPlace(x);
+      factor.block(i0, i0, bi, bi).template triangularView<Eigen::Lower>().transpose().solveInPlace(x);
     }
   }
 }
+
+}  // namespace
+
+void BlockedCholesky(Eigen::MatrixXd& matrix, const char* what) { BlockedCholeskyImpl(matrix, what); }
+void BlockedCholesky(Eigen::MatrixXf& matrix, const char* what) { BlockedCholeskyImpl(matrix, what); }
+void CholeskySolveInPlace(const Eigen::MatrixXd& factor, Eigen::MatrixXd& rhs) { CholeskySolveInPlaceImpl(factor, rhs); }
+void CholeskySolveInPlace(const Eigen::MatrixXf& factor, Eigen::MatrixXf& rhs) { CholeskySolveInPlaceImpl(factor, rhs); }
 
 RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
                              const Eigen::MatrixXf& targets) {
@@ -466,53 +627,21 @@ RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_
   const int D = K * L;
   GOMBF_CHECK(training_leaf.size() == static_cast<size_t>(K) * N, "global refit: {} leaf indices for {} ferns × {} samples",
               training_leaf.size(), K, N);
-  auto leaf_of = [&](int fern) { return training_leaf.data() + static_cast<size_t>(fern) * N; };
   auto clock = std::chrono::steady_clock::now();
+  double cpu_clock = ProcessCpuSeconds();
 
   // ΦᵀΦ, lower triangle: block (j, k) counts the samples in leaf a of fern j and leaf b of fern k. The
   // diagonal blocks are diagonal (a fern's leaves are exclusive). Integer counts: any order is exact.
   RidgeSystem system;
   system.num_samples = N;
   system.depth = depth;
-  system.gram = Eigen::MatrixXd::Zero(D, D);
-  Eigen::MatrixXd& gram = system.gram;
+  system.gram = Eigen::MatrixXf::Zero(D, D);
+  Eigen::MatrixXf& gram = system.gram;
 #pragma omp taskloop grainsize(1) default(shared)
-  for (int j = 0; j < K; ++j) {
-    const int samples = N;
-    const uint8_t* lj = leaf_of(j);
-    std::vector<uint16_t> code(N);
-    std::vector<uint32_t> histogram(4 * L * L);
-    std::vector<uint32_t> counts(L, 0);
-    for (int n = 0; n < N; ++n) {
-      code[n] = static_cast<uint16_t>(lj[n] << depth);
-      ++counts[lj[n]];
-    }
-    for (int a = 0; a < L; ++a) gram(j * L + a, j * L + a) = counts[a];
-    for (int k = 0; k < j; ++k) {
-      const uint8_t* lk = leaf_of(k);
-      std::fill(histogram.begin(), histogram.end(), 0u);
-      uint32_t* h0 = histogram.data();
-      uint32_t* h1 = h0 + L * L;
-      uint32_t* h2 = h1 + L * L;
-      uint32_t* h3 = h2 + L * L;
-      int n = 0;
-      // Four interleaved histograms keep consecutive increments of one bin from serialising.
-      for (; n + 4 <= samples; n += 4) {
-        ++h0[code[n] | lk[n]];
-        ++h1[code[n + 1] | lk[n + 1]];
-        ++h2[code[n + 2] | lk[n + 2]];
-        ++h3[code[n + 3] | lk[n + 3]];
-      }
-      for (; n < samples; ++n) ++h0[code[n] | lk[n]];
-      for (int a = 0; a < L; ++a)
-        for (int b = 0; b < L; ++b) {
-          const int bin = a * L + b;
-          gram(j * L + a, k * L + b) = static_cast<double>(h0[bin]) + h1[bin] + h2[bin] + h3[bin];
-        }
-    }
-  }
+  for (int j = 0; j < K; ++j) CountFernRow(training_leaf.data(), N, depth, j, gram);
 
   const double seconds_gram = SecondsSince(clock);
+  const double cpu_gram = CpuSecondsSince(cpu_clock);
   // ΦᵀY: per fern, the sum of the targets over each leaf. Samples row-major so a leaf adds whole rows;
   // float sums over blocks of kRhsBlock samples, then double, in a fixed order.
   const RowMajorMatrixXf target_rows = targets;
@@ -520,61 +649,74 @@ RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_
   Eigen::MatrixXd& rhs = system.rhs;
   const int groups = NumChunks(K, kRhsFernGroup);
 #pragma omp taskloop grainsize(1) default(shared)
-  for (int g = 0; g < groups; ++g) {
-    const int first = g * kRhsFernGroup;
-    const int count = std::min(kRhsFernGroup, K - first);
-    std::vector<float> block_sum(static_cast<size_t>(count) * L * P);
-    std::vector<double> total(static_cast<size_t>(count) * L * P, 0.0);
-    for (int begin = 0; begin < N; begin += kRhsBlock) {
-      const int end = std::min(N, begin + kRhsBlock);
-      std::fill(block_sum.begin(), block_sum.end(), 0.f);
-      for (int f = 0; f < count; ++f) {
-        const uint8_t* leaves = leaf_of(first + f);
-        float* fern_sum = block_sum.data() + static_cast<size_t>(f) * L * P;
-        for (int n = begin; n < end; ++n) {
-          AddRow(fern_sum + static_cast<size_t>(leaves[n]) * P, target_rows.row(n).data(), P);
-        }
-      }
-      for (size_t i = 0; i < total.size(); ++i) total[i] += block_sum[i];
-    }
-    for (int f = 0; f < count; ++f)
-      for (int l = 0; l < L; ++l)
-        for (int p = 0; p < P; ++p)
-          rhs((first + f) * L + l, p) = total[(static_cast<size_t>(f) * L + l) * P + p];
-  }
+  for (int g = 0; g < groups; ++g) LeafTargetSums(training_leaf.data(), N, K, depth, g, target_rows, rhs);
 
   const double seconds_rhs = SecondsSince(clock);
+  const double cpu_rhs = CpuSecondsSince(cpu_clock);
   system.target_squares = targets.cast<double>().colwise().squaredNorm().transpose();
-  spdlog::debug("ridge system of {} leaves × {} outputs: ΦᵀΦ {:.2f} s, ΦᵀY {:.2f} s", D, P, seconds_gram,
-                seconds_rhs);
+  spdlog::debug("ridge system of {} leaves × {} outputs: ΦᵀΦ {:.2f} s ({:.2f} s CPU), ΦᵀY {:.2f} s ({:.2f} s CPU)", D,
+                P, seconds_gram, cpu_gram, seconds_rhs, cpu_rhs);
   return system;
 }
 
 std::vector<float> SolveRidgeSystem(RidgeSystem& system, double ridge_lambda, bool keep_system,
                                     Eigen::VectorXd* residual_sum_squares) {
   auto clock = std::chrono::steady_clock::now();
+  double cpu_clock = ProcessCpuSeconds();
   const int D = static_cast<int>(system.gram.rows());
   const int P = static_cast<int>(system.rhs.cols());
-  Eigen::MatrixXd copy;
-  if (keep_system) copy = system.gram;
-  Eigen::MatrixXd& factor = keep_system ? copy : system.gram;
   // λ relative to the mean diagonal of ΦᵀΦ (the mean leaf population N / 2^F), so its strength does not
   // change with N or K.
   const double lambda = ridge_lambda * static_cast<double>(system.num_samples) / (1 << system.depth);
-  for (int i = 0; i < D; ++i) factor(i, i) += lambda;
-  BlockedCholesky(factor, "GoMBF global optimisation (ΦᵀΦ + λI)");
-  const double seconds_cholesky = SecondsSince(clock);
-  Eigen::MatrixXd solution = system.rhs;
-  CholeskySolveInPlace(factor, solution);
+  // Single precision: twice the flops per instruction and half the memory of double. Its errors are
+  // largest along the directions ΦᵀΦ nearly annihilates (e.g. a constant added to every leaf of one
+  // fern and subtracted from another's), which change no prediction; measured: training and held-out
+  // RMSE unchanged to 4 digits (docs/stage-regressor.md). The smallest pivots are about λ, so a very
+  // small ridge λ (relative < kSinglePrecisionMinLambda) is factorised in double as before.
+  const bool single = ridge_lambda >= kSinglePrecisionMinLambda;
+  Eigen::MatrixXf solution_float;
+  Eigen::MatrixXd solution_double;
+  double seconds_cholesky = 0, cpu_cholesky = 0;
+  if (single) {
+    Eigen::MatrixXf copy;
+    if (keep_system) copy = system.gram;
+    Eigen::MatrixXf& factor = keep_system ? copy : system.gram;
+    for (int i = 0; i < D; ++i) factor(i, i) = static_cast<float>(static_cast<double>(factor(i, i)) + lambda);
+    BlockedCholesky(factor, "GoMBF global optimisation (ΦᵀΦ + λI)");
+    seconds_cholesky = SecondsSince(clock);
+    cpu_cholesky = CpuSecondsSince(cpu_clock);
+    solution_float = system.rhs.cast<float>();
+    CholeskySolveInPlace(factor, solution_float);
+  } else {
+    Eigen::MatrixXd factor = system.gram.cast<double>();
+    if (!keep_system) system.gram = Eigen::MatrixXf();
+    for (int i = 0; i < D; ++i) factor(i, i) += lambda;
+    BlockedCholesky(factor, "GoMBF global optimisation (ΦᵀΦ + λI)");
+    seconds_cholesky = SecondsSince(clock);
+    cpu_cholesky = CpuSecondsSince(cpu_clock);
+    solution_double = system.rhs;
+    CholeskySolveInPlace(factor, solution_double);
+  }
+  const auto solution = [&](int i, int p) {
+    return single ? static_cast<double>(solution_float(i, p)) : solution_double(i, p);
+  };
   if (residual_sum_squares) {
     residual_sum_squares->resize(P);
-    for (int p = 0; p < P; ++p)
-      (*residual_sum_squares)[p] = std::max(0.0, system.target_squares[p] - solution.col(p).dot(system.rhs.col(p)) -
-                                                     lambda * solution.col(p).squaredNorm());
+    for (int p = 0; p < P; ++p) {
+      double dot = 0, squares = 0;
+      for (int i = 0; i < D; ++i) {
+        const double w = solution(i, p);
+        dot += w * system.rhs(i, p);
+        squares += w * w;
+      }
+      (*residual_sum_squares)[p] = std::max(0.0, system.target_squares[p] - dot - lambda * squares);
+    }
   }
   if (!keep_system) system = RidgeSystem();
-  spdlog::debug("ridge solve (λ = {}): Cholesky {:.2f} s, solve {:.2f} s", ridge_lambda, seconds_cholesky,
-                SecondsSince(clock));
+  const double seconds_solve = SecondsSince(clock);
+  spdlog::debug("ridge solve (λ = {}, {}, {} kernel): Cholesky {:.2f} s ({:.2f} s CPU), solve {:.2f} s ({:.2f} s CPU)",
+                ridge_lambda, single ? "float" : "double", single ? GemmKernelNameFloat() : GemmKernelName(),
+                seconds_cholesky, cpu_cholesky, seconds_solve, CpuSecondsSince(cpu_clock));
 
   std::vector<float> leaves(static_cast<size_t>(D) * P);
   for (int p = 0; p < P; ++p)

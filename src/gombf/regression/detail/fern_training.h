@@ -74,7 +74,7 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
 struct RidgeSystem {
   int num_samples = 0;
   int depth = 0;
-  Eigen::MatrixXd gram;            // ΦᵀΦ, lower triangle (D × D, D = K · 2^F)
+  Eigen::MatrixXf gram;            // ΦᵀΦ, lower triangle (D × D, D = K · 2^F); counts, exact below 2^24 samples
   Eigen::MatrixXd rhs;             // ΦᵀY (D × P)
   Eigen::VectorXd target_squares;  // ‖Y‖² per output
 };
@@ -95,7 +95,9 @@ std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, in
 // lower triangle is read), right-looking by blocks with the tile updates spread over tasks. Fails
 // naming `what` when A is not positive definite.
 void BlockedCholesky(Eigen::MatrixXd& matrix, const char* what);
+void BlockedCholesky(Eigen::MatrixXf& matrix, const char* what);
 // Solves L Lᵀ X = B in place for the factor of BlockedCholesky; columns in a fixed number of blocks.
 void CholeskySolveInPlace(const Eigen::MatrixXd& factor, Eigen::MatrixXd& rhs);
+void CholeskySolveInPlace(const Eigen::MatrixXf& factor, Eigen::MatrixXf& rhs);
 
 }  // namespace gombf::fern_detail

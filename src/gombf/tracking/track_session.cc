@@ -113,6 +113,7 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
       identity_written = true;
     }
     outputs.WriteFrame(result, tracker.identity());
+    for (FrameSink* sink : options.sinks) sink->Consume(result);
     const auto write_end = Clock::now();
     const double write_cpu_end = ThreadCpuSeconds();
     tracker.summary().writing.Add(SecondsBetween(write_start, write_end), write_cpu_end - write_cpu_start);
@@ -173,6 +174,9 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
     } catch (const std::exception& e) {
       extra["source_error"] = e.what();
     }
+  }
+  for (const FrameSink* sink : options.sinks) {
+    if (nlohmann::json report = sink->Summary(); !report.is_null()) extra["streams"].push_back(std::move(report));
   }
   outputs.WriteSummary(summary, extra);
   if (source_error) std::rethrow_exception(source_error);

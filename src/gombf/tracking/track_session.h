@@ -1,5 +1,6 @@
 // The whole `gombf track` loop: frames from a FrameSource (decoded on their own thread), the
-// FaceTracker, the outputs (track_outputs.h), the overlay video and the live window.
+// FaceTracker, the outputs (track_outputs.h), the frame sinks (frame_sink.h: the live streams), the overlay
+// video and the live window.
 //
 // Interruptible: InterruptRequested() (core/progress.h, SIGINT) is checked after every frame; the
 // frame in hand is finished and written, files are closed, the summary says "interrupted".
@@ -13,10 +14,12 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "gombf/io/frame_source.h"
 #include "gombf/model/face_model.h"
 #include "gombf/render/overlay.h"
+#include "gombf/tracking/frame_sink.h"
 #include "gombf/tracking/track_outputs.h"
 #include "gombf/tracking/tracker.h"
 
@@ -45,6 +48,9 @@ struct TrackSessionOptions {
   std::string tracker_file;     // recorded in identity.json and summary.json
   std::string input_description;
   bool quiet = false;           // no progress lines
+  // Live streams and other consumers (not owned): each gets every frame's result, the one the files get,
+  // right after the files are written; their Summary() goes into summary.json "streams".
+  std::vector<FrameSink*> sinks;
   void Validate() const;
 };
 

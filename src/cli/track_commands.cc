@@ -19,6 +19,7 @@
 #include "cli/tracker_options.h"
 #include "cli/command_registry.h"
 #include "cli/option_ranges.h"
+#include "cli/stream_options.h"
 #include "cli/list_options.h"
 #include "gombf/core/error.h"
 #include "gombf/evaluation/plots.h"
@@ -53,6 +54,7 @@ struct TrackArgs {
   TrackerOptions tracker_options;
   FaceSearchOptions search_options;
   CameraArgs camera_args;
+  StreamArgs streams;
 };
 
 // The fitting layer's initializer (Haar box, dlib landmarks, Eq. 10 fit; α fixed on re-initialisation).
@@ -153,6 +155,7 @@ int RunTrack(const TrackArgs& args) {
   tracker_options.Validate();
   args.search_options.Validate();
   if (args.show) CheckDisplayAvailable();  // before anything slow is loaded
+  CheckStreamDestinations(args.streams);    // so is a stream host that does not resolve
 
   // The input first: a missing file or camera fails before seconds of model loading.
   std::unique_ptr<FrameSource> source;
@@ -187,6 +190,8 @@ int RunTrack(const TrackArgs& args) {
                args.tracker, resources.trained.cascade.num_stages(), tracker_options.starts,
                std::chrono::duration<double>(std::chrono::steady_clock::now() - load_start).count());
 
+  const std::vector<std::unique_ptr<FrameSink>> streams = MakeStreams(args.streams, resources.model.expression_names);
+  for (const auto& stream : streams) session.sinks.push_back(stream.get());
   const TrackingSummary summary = RunTrackSession(*source, *tracker, resources.model, session);
   std::fputs(FormatSummary(summary).c_str(), stdout);
   std::fflush(stdout);
@@ -228,6 +233,7 @@ const CommandRegistration registration(60, [](CLI::App& app) {
       ->capture_default_str()
       ->check(IntegerIn(1, 1000));
   AddCameraOptions(cmd, args->camera_args, true);
+  AddStreamOptions(cmd, args->streams);
   cmd->add_flag("--no-pts", args->no_pts, "Do not write landmarks/NNNNNN.pts");
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
   cmd->add_flag("--init-from-annotations", args->init_from_annotations,

@@ -90,7 +90,7 @@ fi
 for speed in "${speed_list[@]}"; do
   log "track-vs-dlib on the $speed benchmark ($tracker_list)"
   "$gombf" track-vs-dlib "$(benchmark_dir "$speed")/videos" --model "$model" --tracker "$tracker_list" \
-    --out "$out/$speed" "${extra[@]}" > "$out/$speed.log" 2>&1 || { cat "$out/$speed.log" >&2; exit 1; }
+    --out "$out/$speed" --overwrite "${extra[@]}" > "$out/$speed.log" 2>&1 || { cat "$out/$speed.log" >&2; exit 1; }
 done
 
 # The compact table, from each speed's pooled.csv (plain awk).

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "cli/command_registry.h"
+#include "cli/output_options.h"
 #include "cli/option_ranges.h"
 #include "cli/list_options.h"
 #include "gombf/core/binary_file.h"
@@ -134,6 +135,7 @@ struct Face {
 };
 
 void RunDetectBench(const DetectBenchArgs& args) {
+  if (!args.json.empty()) CheckOutputFile(args.json, "--json", InputPaths({{args.faces, args.aflw}}));
   const std::vector<std::string> methods = SplitCommaList(args.methods);
   GOMBF_CHECK(!methods.empty(), "bench detect: --methods is empty");
   for (const auto& m : methods) MethodOptions(m).Validate();

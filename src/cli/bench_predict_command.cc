@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "cli/command_registry.h"
+#include "cli/output_options.h"
 #include "cli/option_ranges.h"
 #include "gombf/core/cpu_time.h"
 #include "gombf/core/error.h"
@@ -84,6 +85,7 @@ struct Frame {
 };
 
 void RunPredictBench(const PredictBenchArgs& args) {
+  if (!args.json.empty()) CheckOutputFile(args.json, "--json", {args.model, args.tracker, args.data});
   GOMBF_CHECK(args.starts >= 1 && args.starts <= 1000, "bench predict: --starts {} (expected 1..1000)", args.starts);
   GOMBF_CHECK(args.rounds >= 1, "bench predict: --rounds {} (expected >= 1)", args.rounds);
   GOMBF_CHECK(args.max_images >= 0, "bench predict: --images {} (expected >= 0; 0 = all)", args.max_images);

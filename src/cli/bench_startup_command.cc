@@ -20,6 +20,8 @@
 #include <vector>
 
 #include "cli/command_registry.h"
+#include "cli/output_options.h"
+#include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/core/simd_level.h"
 #include "gombf/fitting/initializer.h"
@@ -60,6 +62,7 @@ void MakeTracker(const TrackingResources& resources, double& search_ms, double& 
 }
 
 void RunStartupBench(const StartupBenchArgs& args) {
+  if (!args.json.empty()) CheckOutputFile(args.json, "--json", {args.model, args.tracker});
   GOMBF_CHECK(args.runs >= 1, "bench startup: --runs {} must be at least 1", args.runs);
   struct Part {
     const char* name;
@@ -128,7 +131,7 @@ void RunStartupBench(const StartupBenchArgs& args) {
   report["sequential_ms"] = Median(sequential);
   report["total_ms"] = Median(parallel);
   if (!args.json.empty()) {
-    std::ofstream(args.json) << report.dump(2) << "\n";
+    WriteTextFileAtomically(args.json, report.dump(2) + "\n");
     fmt::print("wrote {}\n", args.json);
   }
 }

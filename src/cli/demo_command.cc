@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "cli/command_registry.h"
+#include "cli/output_options.h"
 #include "cli/option_ranges.h"
 #include "gombf/core/error.h"
 #include "gombf/evaluation/demo_pipeline.h"
@@ -24,7 +25,7 @@ std::filesystem::path DefaultModelPath() {
 struct DemoArgs {
   std::string model, out = "out/demo", faces;
   std::vector<std::string> videos;
-  bool fresh = false, tiny = false;
+  bool fresh = false, tiny = false, overwrite = false;
   int threads = 0;
   // Size overrides (−1: the preset's value).
   int phong = -1, ibl = -1, stages = -1, ferns = -1, features = -1, frames = -1, max_faces = -1;
@@ -35,6 +36,7 @@ void Run(const DemoArgs& args) {
   options.model = args.model.empty() ? DefaultModelPath() : std::filesystem::path(args.model);
   options.out = args.out;
   options.fresh = args.fresh;
+  options.overwrite = args.overwrite;
   options.faces = args.faces;
   options.videos.assign(args.videos.begin(), args.videos.end());
   options.threads = args.threads;
@@ -68,7 +70,12 @@ const CommandRegistration kRegistration(90, [](CLI::App& app) {
       "End-to-end demo: render the model, synthesise training data, train a GoMBF-Cascade, track a held-out "
       "synthetic video and report the errors (re-runs skip finished stages)");
   demo->add_option("--model", args->model, "Face model (.gfm); default $GOMBF_MODEL or ~/.cache/gombf/ict-face-model.gfm");
-  demo->add_option("--out", args->out, "Output folder")->capture_default_str();
+  demo->add_option("--out", args->out,
+                   "Output folder: new, empty, or an earlier demo's (continued: finished stages are kept)")
+      ->capture_default_str();
+  AddOverwriteFlag(demo, args->overwrite)
+      ->description("Use a folder that holds other files: first delete what the demo writes there (files of other "
+                    "programs are kept) and run every stage again");
   demo->add_flag("--fresh", args->fresh, "Redo every stage (ignore the outputs of earlier runs)");
   demo->add_flag("--tiny", args->tiny, "Tiny sizes that run in seconds (a smoke test)");
   demo->add_option("--faces", args->faces, "A 300-W style folder of annotated faces: label and train on real data");

@@ -1,10 +1,12 @@
 // `gombf eval`: landmark accuracy of one or more prediction folders against 300VW-layout ground truth.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <set>
 
 #include "cli/command_registry.h"
 #include "cli/option_ranges.h"
+#include "cli/output_options.h"
 #include "gombf/core/error.h"
 #include "gombf/evaluation/video_evaluation.h"
 
@@ -40,6 +42,7 @@ const CommandRegistration registration(70, [](CLI::App& app) {
   auto truth = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
   auto threshold = std::make_shared<double>(kFailureThreshold);
+  auto overwrite = std::make_shared<bool>(false);
   CLI::App* eval = app.add_subcommand(
       "eval", "Landmark error of predictions against 300VW-layout ground truth (per frame, per video, CED, AUC)");
   eval->add_option("--pred", *predictions,
@@ -49,24 +52,33 @@ const CommandRegistration registration(70, [](CLI::App& app) {
   eval->add_option("--gt", *truth, "Ground truth: a video folder with annot/, or a folder of them")->required();
   eval->add_option("--name", *names, "Method name for each --pred, in order (default: the folder names)");
   eval->add_option("--out", *out,
-                   "Write report.md, errors.csv, summary.csv, ced.png, ced_68.png and per_video.png here");
+                   "Write report.md, errors.csv, summary.csv, ced.png, ced_68.png and per_video.png here (empty or "
+                   "new, or see --overwrite)");
+  AddOverwriteFlag(eval, *overwrite);
   eval->add_option("--threshold", *threshold, "Failure threshold and AUC limit (normalised error)")
       ->check(PositiveUpTo(10));
   eval->callback([=] {
     const auto method_names = MethodNames(*predictions, *names);
+    const OutputFolderLayout layout{{"report.md", "errors.csv", "summary.csv", "ced.png", "ced_68.png",
+                                     "per_video.png", "*.partial.*"}};
+    const auto inputs = InputPaths({*predictions, {*truth}});
+    if (!out->empty()) CheckOutputFolder(*out, "--out", *overwrite, layout, inputs);
     std::vector<MethodEvaluation> methods;
     for (size_t i = 0; i < predictions->size(); ++i)
       methods.push_back(EvaluatePredictions(*truth, (*predictions)[i], method_names[i], *threshold));
     fmt::print("{}", FormatEvaluationSummary(methods));
+    std::vector<std::string> unmatched;
     for (const auto& m : methods) {
-      if (m.overall_66.missing)
-        fmt::print("{}: {} of {} ground-truth frames have no prediction (counted as failures){}\n", m.name,
-                   m.overall_66.missing, m.overall_66.frames,
-                   m.missing_videos ? fmt::format("; {} videos have no prediction folder", m.missing_videos) : "");
-      if (m.unmatched_predictions)
-        fmt::print("{}: {} predicted frames have no ground truth (ignored)\n", m.name, m.unmatched_predictions);
+      fmt::print("{}", DescribeFrameAlignment(m));
+      if (m.matched_frames == 0) unmatched.push_back(m.name);
     }
+    // A score over no matched frame would only count failures: refuse it rather than report it.
+    GOMBF_CHECK(unmatched.empty(),
+                "eval: no frame of {} matches the ground truth {} (compare the NNNNNN.pts numbers of both); no "
+                "report written",
+                fmt::join(unmatched, ", "), *truth);
     if (!out->empty()) {
+      PrepareOutputFolder(*out, "--out", *overwrite, layout, inputs);
       WriteEvaluationReport(*out, *truth, methods);
       fmt::print("report: {}\n", (std::filesystem::path(*out) / "report.md").string());
     }

@@ -47,7 +47,9 @@ TEST(EvalCommand, WarpVideoThenEvaluateTwoMethods) {
                                       " --pred " + (dir / "gt").string() + " --name shifted --name truth --out " +
                                       (dir / "report").string());
   ASSERT_EQ(eval.status, 0) << eval.output;
-  EXPECT_NE(eval.output.find("shifted: 1 of 5 ground-truth frames have no prediction"), std::string::npos)
+  EXPECT_NE(eval.output.find("shifted: predictions and ground truth do not line up: 4 of 5 ground-truth frames "
+                             "matched, 1 missing"),
+            std::string::npos)
       << eval.output;
   for (const char* file : {"report.md", "errors.csv", "summary.csv", "ced.png", "per_video.png"})
     EXPECT_TRUE(std::filesystem::is_regular_file(dir / "report" / file)) << file;

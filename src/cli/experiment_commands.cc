@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "cli/command_registry.h"
+#include "cli/output_options.h"
 #include "cli/option_ranges.h"
 #include "gombf/evaluation/experiments.h"
 
@@ -12,7 +13,7 @@ namespace {
 struct ExperimentArgs {
   std::string name, model, out, cache, faces_root = "../shared/data/faces", real_labels, validation_labels,
       size = "default";
-  bool quick = false, fresh = false;
+  bool quick = false, fresh = false, overwrite = false;
   int threads = 0, train_images = 0, stages = 0, ferns = 0, features = 0;
 };
 
@@ -30,7 +31,11 @@ const CommandRegistration kRegistration(91, [](CLI::App& app) {
       ->required()
       ->check(CLI::IsMember(ExperimentNames()));
   cmd->add_option("--model", args->model, "Face model (.gfm); default $GOMBF_MODEL or ~/.cache/gombf/ict-face-model.gfm");
-  cmd->add_option("--out", args->out, "Output folder (default out/experiments/NAME)");
+  cmd->add_option("--out", args->out,
+                  "Output folder (default out/experiments/NAME): new, empty, or an earlier run's (continued)");
+  AddOverwriteFlag(cmd, args->overwrite)
+      ->description("Use a folder that holds other files: first delete what the experiment writes there (files of "
+                    "other programs and the shared cache are kept) and run every step again");
   cmd->add_option("--cache", args->cache, "Shared data folder (default OUT/../cache): labels, test videos, synthetic sets");
   cmd->add_option("--faces-root", args->faces_root, "Folder with helen-train/ and afw/ (300-W style)")->capture_default_str();
   cmd->add_option("--real-labels", args->real_labels, "helen-train labels (.gds); default: label FACES_ROOT/helen-train");
@@ -57,6 +62,7 @@ const CommandRegistration kRegistration(91, [](CLI::App& app) {
     options.validation_labels = args->validation_labels;
     options.size = ParseExperimentSize(args->quick ? "quick" : args->size);
     options.fresh = args->fresh;
+    options.overwrite = args->overwrite;
     options.threads = args->threads;
     options.train_images = args->train_images;
     options.stages = args->stages;

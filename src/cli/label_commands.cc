@@ -8,6 +8,7 @@
 #include "cli/camera_options.h"
 #include "cli/command_registry.h"
 #include "cli/option_ranges.h"
+#include "cli/output_options.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
@@ -82,7 +83,7 @@ void AddFitOptions(CLI::App* command, FitArgs& args) {
 
 struct LabelArgs {
   std::string model, images, out, overlay, source_name, frames_dir;
-  bool detect = false, mat = false, quiet = false, mirror = false;
+  bool detect = false, mat = false, quiet = false, mirror = false, overwrite = false;
   int threads = 0, limit = 0, sheet = 24, every = 1;
   uint64_t seed = 1;
   FitArgs fit;
@@ -97,6 +98,7 @@ std::filesystem::path ExtractVideoFrames(const LabelArgs& args) {
       args.frames_dir.empty() ? std::filesystem::path(args.out).replace_extension(".frames")
                               : std::filesystem::path(args.frames_dir);
   auto source = OpenVideoFile(args.images);
+  PrepareOutputFolder(dir, "--frames-dir", args.overwrite, {{"frame_*.jpg", "*.partial.*"}}, {args.images, args.model});
   Frame frame;
   int written = 0;
   while (source->Next(frame) && !InterruptRequested()) {
@@ -110,9 +112,22 @@ std::filesystem::path ExtractVideoFrames(const LabelArgs& args) {
   return dir;
 }
 
+// What `label --overlay DIR` writes: one .jpg per image and contact_sheet.jpg.
+const OutputFolderLayout kOverlayLayout{{"*.jpg", "*.partial.*"}};
+
 void RunLabel(const LabelArgs& input) {
   GOMBF_CHECK(!(input.detect && input.mat), "label: --detect and --mat exclude each other");
   LabelArgs args = input;
+  const auto inputs = InputPaths({{args.model, args.images, args.camera.calibration}});
+  CheckOutputFile(args.out, "--out", inputs);
+  if (!args.overlay.empty()) {
+    CheckOutputFolder(args.overlay, "--overlay", args.overwrite, kOverlayLayout, inputs);
+    // The image folder is searched recursively: overlays inside it would be labelled by the next run.
+    GOMBF_CHECK(!std::filesystem::is_directory(args.images) || !IsWithinFolder(args.overlay, args.images),
+                "--overlay {}: lies inside the --images folder {}, whose images are searched recursively; choose a "
+                "folder outside it",
+                args.overlay, args.images);
+  }
   if (std::filesystem::is_regular_file(args.images)) {
     GOMBF_CHECK(!args.mat, "label: --mat needs a folder of .mat files, {} is a file", args.images);
     if (args.source_name.empty()) args.source_name = std::filesystem::path(args.images).stem().string();
@@ -134,12 +149,16 @@ void RunLabel(const LabelArgs& input) {
   options.progress = !args.quiet;
   options.camera = args.camera.Spec();
   options.mirror = args.mirror;
+  if (!args.overlay.empty()) PrepareOutputFolder(args.overlay, "--overlay", args.overwrite, kOverlayLayout, inputs);
   const LabelReport report = LabelImages(model, basis, args.images, options);
   GOMBF_CHECK(!report.set.samples.empty(), "label: no image in {} could be labelled ({} considered, {} skipped)",
               args.images, report.images_considered, report.skipped.size());
-  WriteTrainingSet(args.out, report.set);
+  // Interrupted: the samples so far are kept, never under the final name (a set that looks finished).
+  const std::filesystem::path out = InterruptRequested() ? InterruptedOutputPath(args.out) : std::filesystem::path(args.out);
+  WriteTrainingSet(out, report.set);
   std::fputs(FormatLabelReport(report).c_str(), stdout);
-  fmt::print("wrote {} samples to {}\n", report.set.samples.size(), args.out);
+  fmt::print("wrote {} samples to {}{}\n", report.set.samples.size(), out.string(),
+             InterruptRequested() ? fmt::format(" (interrupted: {} was not written)", args.out) : "");
 }
 
 struct FitImageArgs {
@@ -149,6 +168,7 @@ struct FitImageArgs {
 };
 
 void RunFit(const FitImageArgs& args) {
+  if (!args.out.empty()) CheckOutputFile(args.out, "--out", InputPaths({{args.image, args.pts, args.model, args.camera.calibration}}));
   const CameraSpec camera_spec = args.camera.Spec();  // a bad option fails before the model loads
   const FaceModel model = ReadFaceModel(args.model);
   const LandmarkBasis basis(model);
@@ -199,7 +219,7 @@ void RunFit(const FitImageArgs& args) {
       {"fit_cpu_ms", 1e3 * fit.summary.cpu_seconds},
   };
   if (!args.out.empty()) {
-    WriteTextFileAtomically(args.out, result.dump(2) + "\n");
+    WriteTextFileAtomically(args.out, result.dump(2) + "\n");  // checked against the inputs above
     fmt::print("fit {}: yaw {:.1f} pitch {:.1f} roll {:.1f} deg, residual {:.2f} px ({:.2f}% of the outer-eye "
                "distance), {:.1f} ms -> {}\n",
                args.image, Degrees(fit.motion.rotation()[0]), Degrees(fit.motion.rotation()[1]),
@@ -220,14 +240,22 @@ const CommandRegistration registration(40, [](CLI::App& app) {
       ->required();
   command->add_option("--every", label->every, "Video input: label every Nth frame")->check(IntegerIn(1, 1000000));
   command->add_option("--frames-dir", label->frames_dir, "Video input: where the frames go (default: OUT.frames)");
-  command->add_option("--out", label->out, "Output .gds training set")->required();
+  command->add_option("--out", label->out,
+                      "Output .gds training set (written when labelling is complete; after Ctrl-C or SIGTERM the "
+                      "samples so far go to OUT.interrupted.gds)")
+      ->required();
   command->add_flag("--detect", label->detect,
                     "Landmarks from Haar + dlib instead of the .pts (also labels images without .pts; a .pts, where "
                     "present, measures the detector)");
   command->add_flag("--mirror", label->mirror,
                     "Also label every image flipped left-right (a second, mirrored sample per image)");
   command->add_flag("--mat", label->mat, "300W-3D / AFLW2000-3D .mat labels (pt3d_68): the 3D fit variant");
-  command->add_option("--overlay", label->overlay, "Write an overlay per image and contact_sheet.jpg into this folder");
+  command->add_option("--overlay", label->overlay,
+                      "Write an overlay per image and contact_sheet.jpg into this folder (empty or new, or see "
+                      "--overwrite; not inside --images)");
+  AddOverwriteFlag(command, label->overwrite)
+      ->description("With --overlay (or a video's --frames-dir): write into a non-empty folder, first deleting the "
+                    ".jpg files gombf writes there (other files are kept)");
   command->add_option("--sheet", label->sheet, "Random faces on the overlay contact sheet")->check(IntegerIn(1, 10000));
   command->add_option("--seed", label->seed, "Seed for the contact sheet's choice of faces")->check(Seed());
   AddThreadsOption(command, label->threads);

@@ -6,6 +6,7 @@
 
 #include "cli/command_registry.h"
 #include "cli/option_ranges.h"
+#include "cli/output_options.h"
 #include "cli/list_options.h"
 #include "gombf/model/ict_import.h"
 #include "gombf/model/model_file.h"
@@ -60,6 +61,7 @@ const CommandRegistration registration(20, [](CLI::App& app) {
   import->add_option("--identities", *identities, "Use the first N identity shapes (0..100)")->check(IntegerIn(0, 100));
   AddThreadsOption(import, *threads);
   import->callback([=] {
+    CheckOutputFile(*output, "--output", {*import_dir});
     IctImportOptions options;
     if (!parts->empty()) options.parts = SplitCommaList(*parts);
     options.max_identities = *identities;

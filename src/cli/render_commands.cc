@@ -7,6 +7,7 @@
 
 #include "cli/command_registry.h"
 #include "cli/option_ranges.h"
+#include "cli/output_options.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/geometry/rotation.h"
@@ -27,6 +28,7 @@ struct RenderArgs {
 };
 
 void RunRender(const RenderArgs& args) {
+  CheckOutputFile(args.out, "--out", {args.model});
   const FaceModel model = ReadFaceModel(args.model);
   PinholeCamera camera = PinholeCamera::Default(args.width, args.height);
   if (args.focal > 0) camera.focal_length_px = args.focal;

@@ -5,6 +5,7 @@
 
 #include "cli/command_registry.h"
 #include "cli/option_ranges.h"
+#include "cli/output_options.h"
 #include "gombf/core/error.h"
 #include "gombf/model/model_file.h"
 #include "gombf/synthesis/image_synthesis.h"
@@ -17,9 +18,12 @@ struct SynthImagesArgs {
   std::string model, style = "phong", out, poses, backgrounds, env, source, format = "jpg";
   int count = 100, size = 450, threads = 0, supersampling = 2;
   uint64_t seed = 1;
+  bool overwrite = false;
 };
 
 void RunSynthImages(const SynthImagesArgs& args) {
+  const auto inputs = InputPaths({{args.model, args.poses, args.backgrounds, args.env, args.source}});
+  CheckOutputFolder(args.out, "--out", args.overwrite, SynthImagesOutputLayout(), inputs);
   const FaceModel model = ReadFaceModel(args.model);
   ImageSynthesisOptions options;
   options.style = ParseSynthStyle(args.style);
@@ -35,6 +39,7 @@ void RunSynthImages(const SynthImagesArgs& args) {
   options.supersampling = args.supersampling;
   GOMBF_CHECK(args.format == "jpg" || args.format == "png", "--format '{}' must be jpg or png", args.format);
   options.image_extension = "." + args.format;
+  PrepareOutputFolder(args.out, "--out", args.overwrite, SynthImagesOutputLayout(), inputs);
   const ImageSynthesisReport report = SynthesizeImages(model, options);
   spdlog::info("synth {}: {} images in {:.1f} s ({:.1f} images/s) -> {}", args.style, report.images, report.seconds,
                report.images_per_second, report.training_set.string());
@@ -45,9 +50,12 @@ struct SynthVideoArgs {
   int frames = 250, threads = 0;
   double fps = 25;
   uint64_t seed = 1, identity_seed = 1000;
+  bool overwrite = false;
 };
 
 void RunSynthVideo(const SynthVideoArgs& args) {
+  const auto inputs = InputPaths({{args.model, args.backgrounds}});
+  CheckOutputFolder(args.out, "--out", args.overwrite, SynthVideoOutputLayout(), inputs);
   const FaceModel model = ReadFaceModel(args.model);
   VideoSynthesisOptions options;
   options.style = ParseSynthStyle(args.style);
@@ -67,6 +75,7 @@ void RunSynthVideo(const SynthVideoArgs& args) {
   options.out_dir = args.out;
   options.backgrounds = args.backgrounds;
   options.threads = args.threads;
+  PrepareOutputFolder(args.out, "--out", args.overwrite, SynthVideoOutputLayout(), inputs);
   const VideoSynthesisReport report = SynthesizeVideo(model, options);
   spdlog::info("synth video: {} frames in {:.1f} s ({:.1f} frames/s) -> {}", report.frames, report.seconds,
                report.frames_per_second, args.out);
@@ -80,7 +89,9 @@ const CommandRegistration kRegistration(40, [](CLI::App& app) {
   image_command->add_option("--model", images->model, "Face model (.gfm)")->required();
   image_command->add_option("--style", images->style, "phong (SynData1) | ibl (SynData2) | transfer (SynData3)");
   image_command->add_option("--count", images->count, "Number of images")->check(IntegerIn(1, 10000000));
-  image_command->add_option("--out", images->out, "Output folder (images/ and train.gds)")->required();
+  image_command->add_option("--out", images->out, "Output folder (images/ and train.gds; empty or new, or see --overwrite)")
+      ->required();
+  AddOverwriteFlag(image_command, images->overwrite);
   image_command->add_option("--seed", images->seed, "Random seed (same seed: identical output)")->check(Seed());
   image_command->add_option("--size", images->size, "Image side, px (phong, ibl)")->check(IntegerIn(32, 4096));
   image_command->add_option("--poses", images->poses, "Labelled .gds to draw poses and expressions from");
@@ -96,7 +107,8 @@ const CommandRegistration kRegistration(40, [](CLI::App& app) {
   auto video = std::make_shared<SynthVideoArgs>();
   CLI::App* video_command = group->add_subcommand("video", "A synthetic talking-head video with ground truth (300VW layout)");
   video_command->add_option("--model", video->model, "Face model (.gfm)")->required();
-  video_command->add_option("--out", video->out, "Output video folder")->required();
+  video_command->add_option("--out", video->out, "Output video folder (empty or new, or see --overwrite)")->required();
+  AddOverwriteFlag(video_command, video->overwrite);
   video_command->add_option("--style", video->style, "phong | ibl");
   video_command->add_option("--frames", video->frames, "Number of frames")->check(IntegerIn(1, 10000000));
   video_command->add_option("--fps", video->fps, "Frames per second")->check(NumberIn(1, 1000));

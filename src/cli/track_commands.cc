@@ -21,6 +21,7 @@
 #include "cli/option_ranges.h"
 #include "cli/stream_options.h"
 #include "cli/list_options.h"
+#include "cli/output_options.h"
 #include "gombf/core/error.h"
 #include "gombf/evaluation/plots.h"
 #include "gombf/core/progress.h"
@@ -48,6 +49,7 @@ struct TrackArgs {
   std::string camera_size = "640x480";
   std::string model, tracker, out;
   bool overlay = false, show = false, no_pts = false, quiet = false, init_from_annotations = false;
+  bool overwrite = false;
   int obj_every = 0;
   std::string obj_frame = "camera";
   int64_t max_frames = -1;
@@ -155,6 +157,8 @@ int RunTrack(const TrackArgs& args) {
   tracker_options.Validate();
   args.search_options.Validate();
   if (args.show) CheckDisplayAvailable();  // before anything slow is loaded
+  const auto inputs = InputPaths({{args.input, args.model, args.tracker, args.camera_args.calibration}});
+  CheckOutputFolder(args.out, "--out", args.overwrite, TrackOutputLayout(), inputs);
   CheckStreamDestinations(args.streams);    // so is a stream host that does not resolve
 
   // The input first: a missing file or camera fails before seconds of model loading.
@@ -192,6 +196,7 @@ int RunTrack(const TrackArgs& args) {
 
   const std::vector<std::unique_ptr<FrameSink>> streams = MakeStreams(args.streams, resources.model.expression_names);
   for (const auto& stream : streams) session.sinks.push_back(stream.get());
+  PrepareOutputFolder(args.out, "--out", args.overwrite, TrackOutputLayout(), inputs);
   const TrackingSummary summary = RunTrackSession(*source, *tracker, resources.model, session);
   std::fputs(FormatSummary(summary).c_str(), stdout);
   std::fflush(stdout);
@@ -216,7 +221,8 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   cmd->add_option("--camera-size", args->camera_size, "Camera frame size WxH")->capture_default_str()->check(SizeIn(32, 8192));
   cmd->add_option("--model", args->model, "Face model (.gfm)")->required();
   cmd->add_option("--tracker", args->tracker, "Trained tracker (.gmbf)")->required();
-  cmd->add_option("--out", args->out, "Output folder")->required();
+  cmd->add_option("--out", args->out, "Output folder (empty or new, or see --overwrite)")->required();
+  AddOverwriteFlag(cmd, args->overwrite);
   cmd->add_flag("--overlay", args->overlay, "Write overlay.mp4: the video with the tracked mesh and landmarks");
   cmd->add_option("--obj-every", args->obj_every, "Write meshes/NNNNNN.obj every N tracked frames (0: never)")
       ->capture_default_str()
@@ -256,6 +262,10 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
   cmd->add_option("--truth", args->truth, "The synthetic video folder (annot/, ground_truth.csv)")->required();
   cmd->add_option("--csv", args->csv, "Write the per-frame errors here");
   cmd->callback([args] {
+    if (!args->csv.empty())
+      CheckOutputFile(args->csv, "--csv",
+                      {args->track, args->truth, std::filesystem::path(args->track) / "tracking.csv",
+                       std::filesystem::path(args->truth) / "ground_truth.csv"});
     const GroundTruthComparison comparison = CompareWithGroundTruth(args->track, args->truth);
     std::fputs(FormatErrorSummary(comparison.summary).c_str(), stdout);
     if (!args->csv.empty()) WriteFrameErrorsCsv(args->csv, comparison.frames);
@@ -264,7 +274,7 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
   struct CompareArgs {
     std::vector<std::string> videos, trackers, dlib_predictors;
     std::string model, out;
-    bool init_from_annotations = false, no_dlib = false;
+    bool init_from_annotations = false, no_dlib = false, overwrite = false;
     DlibComparisonOptions comparison;
     TrackerOptions tracker_options;
     FaceSearchOptions search_options;
@@ -280,7 +290,11 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
   vs->add_option("--model", compare->model, "Face model (.gfm)")->required();
   vs->add_option("--tracker", compare->trackers, "Trained tracker(s) (.gmbf): A.gmbf,B.gmbf or the option repeated")
       ->required();
-  vs->add_option("--out", compare->out, "Writes comparison.md, comparison.json, pooled.csv and errors.csv here")->required();
+  vs->add_option("--out", compare->out,
+                 "Writes comparison.md, comparison.json, pooled.csv, errors.csv, ced.png and per_video.png here (empty or "
+                 "new, or see --overwrite)")
+      ->required();
+  AddOverwriteFlag(vs, compare->overwrite);
   vs->add_option("--max-frames", compare->comparison.max_frames, "Frames per video (-1: all)")
       ->check(IntegerInOr(-1, 1, 1000000000));
   AddTrackerOptions(vs, compare->tracker_options);
@@ -306,6 +320,10 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
     compare->search_options.Validate();
     compare->comparison.run_dlib = !compare->no_dlib;
     compare->comparison.Validate();
+    const OutputFolderLayout layout{{"comparison.md", "comparison.json", "pooled.csv", "errors.csv", "ced.png",
+                                     "per_video.png", "*.partial.*"}};
+    const auto inputs = InputPaths({compare->videos, {compare->model}, compare->trackers, compare->dlib_predictors});
+    CheckOutputFolder(compare->out, "--out", compare->overwrite, layout, inputs);
     std::vector<std::string> tracker_paths;
     for (const auto& item : compare->trackers)
       for (const auto& path : SplitCommaList(item)) tracker_paths.push_back(path);
@@ -359,7 +377,7 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
         CompareWithDlib(folders, trackers, *resources.front()->landmark_detector, compare->comparison, extra_dlib);
     const std::string table = FormatDlibComparison(results, compare->comparison);
     const std::filesystem::path out = compare->out;
-    std::filesystem::create_directories(out);
+    PrepareOutputFolder(out, "--out", compare->overwrite, layout, inputs);
     int frames = 0;
     for (const auto& v : results) frames += v.frames;
     // Which predictor each dlib column uses, and which one the trackers' initialiser uses.

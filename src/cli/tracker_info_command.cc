@@ -9,6 +9,7 @@
 #include <string>
 
 #include "cli/command_registry.h"
+#include "cli/output_options.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/regression/tracker_file.h"
 
@@ -105,6 +106,7 @@ const CommandRegistration registration(56, [](CLI::App& app) {
   info->add_option("tracker", args->tracker, "A .gmbf tracker (or checkpoint)")->required();
   info->add_option("--json", args->json, "Also write the description as JSON to this file");
   info->callback([args] {
+    if (!args->json.empty()) CheckOutputFile(args->json, "--json", {args->tracker});
     const Tracker tracker = ReadTrackerFile(args->tracker);
     const nlohmann::json description = Describe(args->tracker, tracker);
     PrintDescription(description);

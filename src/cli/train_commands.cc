@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "cli/command_registry.h"
+#include "cli/output_options.h"
 #include "cli/option_ranges.h"
 #include "cli/list_options.h"
 #include "gombf/core/binary_file.h"
@@ -148,6 +149,7 @@ LoggedCurve ReadLogCsv(const std::filesystem::path& path) {
 }
 
 void PlotLogs(const std::vector<std::string>& logs, std::vector<std::string> labels, const std::string& png) {
+  CheckOutputFile(png, "--out", InputPaths({logs}));
   GOMBF_CHECK(labels.empty() || labels.size() == logs.size(), "train-plot: {} labels for {} logs", labels.size(),
               logs.size());
   LinePlot plot;
@@ -170,6 +172,15 @@ void PlotLogs(const std::vector<std::string>& logs, std::vector<std::string> lab
 }
 
 void RunTrain(const TrainArguments& args) {
+  // --out is rewritten after every stage (a checkpoint that --resume continues, so it may exist), but
+  // never one of the inputs; --log and --plot differ from the inputs and from each other.
+  const auto inputs = InputPaths({{args.model, args.data, args.validation}});
+  CheckOutputFile(args.out, "--out", inputs);
+  auto inputs_and_out = inputs;
+  inputs_and_out.emplace_back(args.out);
+  if (!args.log.empty()) CheckOutputFile(args.log, "--log", inputs_and_out);
+  inputs_and_out.emplace_back(args.log);
+  if (!args.plot.empty()) CheckOutputFile(args.plot, "--plot", inputs_and_out);
   const RegressorKind kind = ParseRegressorKind(args.regressor);
   if (args.threads > 0) omp_set_num_threads(args.threads);
   const FaceModel model = ReadFaceModel(args.model);

@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "cli/command_registry.h"
+#include "cli/output_options.h"
 #include "cli/list_options.h"
 #include "cli/option_ranges.h"
 #include "gombf/core/binary_file.h"
@@ -75,6 +76,7 @@ void ValidateWithFlagNames(const ShapePredictorTrainingOptions& options) {
 }
 
 void RunTrainDlib(const TrainDlibArgs& args) {
+  CheckOutputFile(args.out, "--out", InputPaths({args.faces}));
   ShapePredictorTrainingOptions options = args.options;
   options.face_folders = FaceFolders(args.faces, "train-dlib");
   options.mirror = !args.no_mirror;
@@ -98,6 +100,9 @@ struct EvalDlibArgs {
 std::string Figure(double value) { return std::isfinite(value) ? fmt::format("{:.4f}", value) : "–"; }
 
 void RunEvalDlib(const EvalDlibArgs& args) {
+  const auto inputs = InputPaths({args.faces, args.predictors});
+  if (!args.json.empty()) CheckOutputFile(args.json, "--json", inputs);
+  if (!args.csv.empty()) CheckOutputFile(args.csv, "--csv", InputPaths({args.faces, args.predictors, {args.json}}));
   const std::vector<fs::path> folders = FaceFolders(args.faces, "eval-dlib");
   GOMBF_CHECK(args.threads >= 0, "eval-dlib: --threads {} must be 0 (all cores) or positive", args.threads);
   StillEvaluationOptions still;

@@ -4,6 +4,7 @@
 #include "cli/command_registry.h"
 #include "cli/option_ranges.h"
 #include "cli/list_options.h"
+#include "cli/output_options.h"
 #include "gombf/core/error.h"
 #include "gombf/synthesis/warp_video.h"
 
@@ -18,6 +19,7 @@ const CommandRegistration registration(45, [](CLI::App& app) {
   auto faces = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
   auto count = std::make_shared<int>(0);
+  auto overwrite = std::make_shared<bool>(false);
   auto border = std::make_shared<std::string>("flipped-blur");
   auto eye_distance = std::make_shared<std::string>("55,85");
   auto motion = std::make_shared<std::string>("gentle");
@@ -35,8 +37,10 @@ const CommandRegistration registration(45, [](CLI::App& app) {
       ->needs(faces_option)
       ->check(IntegerIn(0, 100000000));
   warp->add_option("-o,--out", *out,
-                   "Output video folder (--image) or folder of video folders named after the faces (--faces)")
+                   "Output video folder (--image) or folder of video folders named after the faces (--faces); empty "
+                   "or new, or see --overwrite")
       ->required();
+  AddOverwriteFlag(warp, *overwrite);
   warp->add_option("--frames", options->frames, "Frames per video")->capture_default_str()->check(IntegerIn(1, 1000000));
   warp->add_option("--width", options->width, "Frame width")->capture_default_str()->check(IntegerIn(16, 8192));
   warp->add_option("--height", options->height, "Frame height")->capture_default_str()->check(IntegerIn(16, 8192));
@@ -123,10 +127,12 @@ const CommandRegistration registration(45, [](CLI::App& app) {
     if (!image->empty()) {
       std::filesystem::path pts_path = *pts;
       if (pts_path.empty()) pts_path = std::filesystem::path(*image).replace_extension(".pts");
+      PrepareOutputFolder(*out, "--out", *overwrite, WarpVideoOutputLayout(), {*image, pts_path});
       WriteWarpVideo(*image, pts_path, *out, *options);
       fmt::print("wrote {} frames to {}\n", options->frames, *out);
       return;
     }
+    PrepareOutputFolder(*out, "--out", *overwrite, WarpVideosOutputLayout(), {*faces});
     const WarpFolderResult result = WriteWarpVideos(*faces, *out, *count, *options);
     fmt::print("wrote {} videos of {} frames to {}\n", result.videos.size(), options->frames, *out);
     if (!result.skipped_images.empty())

@@ -26,7 +26,12 @@ std::string FormatSeconds(double seconds) {
 }  // namespace
 
 bool InterruptRequested() { return g_interrupted.load(std::memory_order_relaxed); }
-void InstallInterruptHandler() { std::signal(SIGINT, OnInterrupt); }
+// SIGTERM (kill, timeout, service managers) is a request to stop like Ctrl-C: finish the unit of work,
+// close and rename the outputs, write the summary.
+void InstallInterruptHandler() {
+  std::signal(SIGINT, OnInterrupt);
+  std::signal(SIGTERM, OnInterrupt);
+}
 
 Progress::Progress(std::string label, size_t total)
     : label_(std::move(label)), total_(total), start_(std::chrono::steady_clock::now()), last_print_(start_),

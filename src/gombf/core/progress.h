@@ -30,7 +30,8 @@ class Progress {
   int last_logged_decile_ = -1;
 };
 
-// Set by SIGINT: long loops check it between finished units of work and stop cleanly.
+// Set by SIGINT or SIGTERM: long loops check it between finished units of work and stop cleanly (a second
+// signal ends the process at once, exit 130).
 bool InterruptRequested();
 void InstallInterruptHandler();
 

@@ -1,4 +1,5 @@
 #include "gombf/evaluation/demo_pipeline.h"
+#include "gombf/tracking/track_outputs.h"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -203,11 +204,21 @@ CascadeOptions DemoCascadeOptions(const DemoOptions& options) {
 
 }  // namespace
 
+OutputFolderLayout DemoOutputLayout() {
+  OutputFolderLayout layout{{".stages/", "gallery/", "train-*/", "labels/", "test-videos/", "test-video/", "tracks/",
+                             "clips/", "tracker.gmbf*", "*.png", "report.md", "errors.csv"}};
+  for (const std::string& entry : TrackOutputLayout().entries) layout.entries.push_back(entry);
+  return layout;
+}
+
 DemoResult RunDemo(const DemoOptions& options) {
   options.Validate();
   const auto demo_start = std::chrono::steady_clock::now();
   const fs::path out = options.out;
-  fs::create_directories(out);
+  std::vector<fs::path> inputs = {options.model, options.faces};
+  inputs.insert(inputs.end(), options.videos.begin(), options.videos.end());
+  // With overwrite, .stages/ is gone too, so every stage runs again.
+  PreparePipelineFolder(out, "--out", options.overwrite, DemoOutputLayout(), inputs);
   StageCache cache(out, options.fresh);
   DemoResult result;
   const bool real = !options.faces.empty();

@@ -19,12 +19,17 @@
 #include <string>
 #include <vector>
 
+#include "gombf/core/output_paths.h"
+
 namespace gombf {
 
 struct DemoOptions {
   std::filesystem::path model;           // .gfm
   std::filesystem::path out = "out/demo";
   bool fresh = false;
+  // `out` may be empty, an earlier demo (continued) or, with overwrite, anything: gombf's entries
+  // (DemoOutputLayout) are deleted first and every stage runs again.
+  bool overwrite = false;
   std::filesystem::path faces;           // optional: a 300-W style folder (real training data)
   std::vector<std::filesystem::path> videos;  // optional: real clips to track (with `faces`)
   int threads = 0;
@@ -65,5 +70,7 @@ struct DemoResult {
 };
 
 DemoResult RunDemo(const DemoOptions& options);
+// What the demo writes into its folder (what overwrite deletes).
+OutputFolderLayout DemoOutputLayout();
 
 }  // namespace gombf

@@ -761,6 +761,11 @@ fs::path RunExperiment(const ExperimentOptions& given) {
   ExperimentOptions options = given;
   options.Validate();
   if (options.out.empty()) options.out = fs::path("out/experiments") / options.name;
+  const OutputFolderLayout layout{
+      {".stages/", "models/", "tracks/", "sets/", "report.md", "*.png", "*.csv", "*.json", "*.partial.*"}};
+  // With overwrite, .stages/ is gone too, so every step of OUT runs again.
+  PreparePipelineFolder(options.out, "--out", options.overwrite, layout,
+                        {options.model, options.faces_root, options.real_labels, options.validation_labels, options.cache});
   const fs::path cache = !options.cache.empty() ? options.cache
                                                 : (options.out.has_parent_path() ? options.out.parent_path() : fs::path("."));
   const fs::path cache_dir = options.cache.empty() ? cache / "cache" : cache;

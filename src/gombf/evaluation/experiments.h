@@ -35,6 +35,9 @@ struct ExperimentOptions {
   std::filesystem::path validation_labels;  // afw .gds; default: label faces_root/afw into the cache
   ExperimentSize size = ExperimentSize::kDefault;
   bool fresh = false;
+  // As for the demo: an earlier run in `out` is continued; other contents are refused unless overwrite
+  // (ExperimentOutputLayout's entries deleted first, every step run again; the shared cache is kept).
+  bool overwrite = false;
   int threads = 0;
   // Overrides of the size's values (0: keep), e.g. the paper's K = 80 and M = 600.
   int train_images = 0, stages = 0, ferns_per_modality = 0, features = 0;

@@ -79,6 +79,19 @@ void WriteTrainingLog(const fs::path& tracker_file, const std::vector<StageLog>&
 
 }  // namespace
 
+bool PreparePipelineFolder(const fs::path& out, std::string_view option, bool overwrite,
+                           const OutputFolderLayout& layout, const std::vector<fs::path>& inputs) {
+  std::error_code error;
+  if (!overwrite && fs::is_directory(out / ".stages", error)) {
+    for (const fs::path& input : inputs)
+      GOMBF_CHECK(input.empty() || !SameFile(out, input), "{} {}: is the same folder as the input {}", option,
+                  out.string(), input.string());
+    return true;  // an earlier run of the pipeline: continued
+  }
+  PrepareOutputFolder(out, option, overwrite, layout, inputs);
+  return false;
+}
+
 void ThrowIfInterrupted(const std::string& where) {
   if (InterruptRequested()) Fail("interrupted during {} (finished stages are kept; run again to continue)", where);
 }

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "gombf/core/output_paths.h"
 #include "gombf/fitting/landmark_detector.h"
 #include "gombf/fitting/landmark_fit.h"
 #include "gombf/model/face_model.h"
@@ -47,6 +48,14 @@ class StageCache {
   std::filesystem::path root_;
   bool fresh_;
 };
+
+// The output policy (core/output_paths.h) for a resumable pipeline's folder (the demo, the experiments):
+// a folder holding .stages/ is an earlier run and is continued (finished stages are kept; a stage that
+// runs again first clears what it writes); any other non-empty folder is refused unless `overwrite`,
+// which deletes what `layout` owns first (.stages/ included, so every stage runs again). Returns true
+// when an earlier run is continued.
+bool PreparePipelineFolder(const std::filesystem::path& out, std::string_view option, bool overwrite,
+                           const OutputFolderLayout& layout, const std::vector<std::filesystem::path>& inputs);
 
 // Throws gombf::Error("interrupted") when Ctrl-C was pressed.
 void ThrowIfInterrupted(const std::string& where);

@@ -63,6 +63,43 @@ std::vector<double> MethodEvaluation::Errors68() const {
   return errors;
 }
 
+namespace {
+// "3 (12, 40-45)": the count and the first runs of consecutive numbers.
+std::string FrameList(const std::vector<int64_t>& frames) {
+  if (frames.empty()) return "none";
+  std::string runs;
+  constexpr int kRunsShown = 4;
+  int shown = 0;
+  for (size_t i = 0; i < frames.size() && shown < kRunsShown; ++shown) {
+    size_t j = i;
+    while (j + 1 < frames.size() && frames[j + 1] == frames[j] + 1) ++j;
+    runs += (shown ? ", " : "") + (j == i ? fmt::format("{}", frames[i]) : fmt::format("{}-{}", frames[i], frames[j]));
+    i = j + 1;
+    if (shown + 1 == kRunsShown && i < frames.size()) runs += ", …";
+  }
+  return fmt::format("{} ({})", frames.size(), runs);
+}
+
+// The shift s in [-kMaxShift, kMaxShift] under which the most predicted frames f have ground truth at
+// f + s, when it matches at least half the predictions and twice as many as no shift.
+int64_t LikelyFrameShift(const std::map<int64_t, Landmarks2D>& truth, const std::map<int64_t, Landmarks2D>& predicted) {
+  constexpr int64_t kMaxShift = 10;
+  auto matches = [&](int64_t shift) {
+    size_t count = 0;
+    for (const auto& [number, points] : predicted) count += truth.count(number + shift);
+    return count;
+  };
+  const size_t unshifted = matches(0);
+  int64_t best = 0;
+  size_t best_count = unshifted;
+  for (int64_t shift = -kMaxShift; shift <= kMaxShift; ++shift)
+    if (shift != 0)
+      if (const size_t count = matches(shift); count > best_count) best = shift, best_count = count;
+  if (best == 0 || 2 * best_count < predicted.size() || best_count < 2 * unshifted + 1) return 0;
+  return best;
+}
+}  // namespace
+
 MethodEvaluation EvaluatePredictions(const std::filesystem::path& ground_truth,
                                      const std::filesystem::path& predictions, const std::string& name,
                                      double threshold) {
@@ -85,26 +122,61 @@ MethodEvaluation EvaluatePredictions(const std::filesystem::path& ground_truth,
     else
       ++method.missing_videos;
     std::vector<double> errors_66, errors_68;
+    VideoEvaluation video{.video = truth.name};
     for (const auto& [number, truth_points] : truth_frames) {
       FrameEvaluation frame{.video = truth.name, .frame = number, .predicted = false, .error = MissingFrameError()};
       if (const auto it = predicted.find(number); it != predicted.end()) {
         frame.predicted = true;
+        ++method.matched_frames;
         try {
           frame.error = ComputeFrameError(it->second, truth_points);
         } catch (const Error& e) {
           Fail("{} frame {}: {}", truth.annotations.string(), number, e.what());
         }
       }
+      if (!frame.predicted) video.missing_frames.push_back(number);
       errors_66.push_back(frame.error.error_66);
       errors_68.push_back(frame.error.error_68);
       method.frames.push_back(frame);
     }
-    for (const auto& [number, points] : predicted) method.unmatched_predictions += !truth_frames.count(number);
-    method.videos.push_back({truth.name, SummariseErrors(errors_66, threshold), SummariseErrors(errors_68, threshold)});
+    for (const auto& [number, points] : predicted)
+      if (!truth_frames.count(number)) video.extra_frames.push_back(number);
+    method.unmatched_predictions += video.extra_frames.size();
+    video.likely_shift = LikelyFrameShift(truth_frames, predicted);
+    video.stats_66 = SummariseErrors(errors_66, threshold);
+    video.stats_68 = SummariseErrors(errors_68, threshold);
+    method.videos.push_back(std::move(video));
   }
   method.overall_66 = SummariseErrors(method.Errors66(), threshold);
   method.overall_68 = SummariseErrors(method.Errors68(), threshold);
   return method;
+}
+
+std::string DescribeFrameAlignment(const MethodEvaluation& method) {
+  const size_t truth_frames = method.frames.size();
+  if (method.matched_frames == truth_frames && method.unmatched_predictions == 0) return "";
+  std::string text = fmt::format(
+      "{}: predictions and ground truth do not line up: {} of {} ground-truth frames matched, {} missing (counted "
+      "as failures), {} predicted frames without ground truth (ignored){}\n",
+      method.name, method.matched_frames, truth_frames, truth_frames - method.matched_frames,
+      method.unmatched_predictions,
+      method.missing_videos ? fmt::format("; {} videos have no prediction folder", method.missing_videos) : "");
+  constexpr size_t kVideosShown = 5;
+  size_t shown = 0;
+  for (const VideoEvaluation& video : method.videos) {
+    if (video.missing_frames.empty() && video.extra_frames.empty()) continue;
+    if (++shown > kVideosShown) {
+      text += "  … (errors.csv lists every frame)\n";
+      break;
+    }
+    text += fmt::format("  {}: missing {}; extra {}{}\n", video.video, FrameList(video.missing_frames),
+                        FrameList(video.extra_frames),
+                        video.likely_shift ? fmt::format("; the predictions look shifted: prediction frame f matches "
+                                                         "ground-truth frame f{:+d} (numbered from another start?)",
+                                                         video.likely_shift)
+                                           : "");
+  }
+  return text;
 }
 
 std::string FormatEvaluationSummary(const std::vector<MethodEvaluation>& methods) {
@@ -178,6 +250,9 @@ void WriteEvaluationReport(const std::filesystem::path& out, const std::filesyst
   for (const auto& m : methods)
     report += fmt::format("| {} | `{}` | {} | {} |\n", m.name, m.predictions.string(), m.missing_videos,
                           m.unmatched_predictions);
+  for (const auto& m : methods)
+    if (const std::string alignment = DescribeFrameAlignment(m); !alignment.empty())
+      report += "\n```\n" + alignment + "```\n";
   report += "\n![CED, 66 points](ced.png)\n\n![CED, 68 points](ced_68.png)\n\n![Per video](per_video.png)\n\n";
   report += "## Per video (66 points)\n\n";
   for (const auto& m : methods) {

@@ -26,6 +26,11 @@ struct FrameEvaluation {
 struct VideoEvaluation {
   std::string video;
   ErrorStatistics stats_66, stats_68;
+  std::vector<int64_t> missing_frames;  // ground-truth frames without a prediction
+  std::vector<int64_t> extra_frames;    // predicted frames without ground truth
+  // When predictions and ground truth are offset (e.g. numbered from another start): the shift s such
+  // that prediction frame f + s has ground truth and matches clearly more frames than s = 0; 0 if none.
+  int64_t likely_shift = 0;
 };
 
 struct MethodEvaluation {
@@ -36,6 +41,7 @@ struct MethodEvaluation {
   ErrorStatistics overall_66, overall_68;
   size_t missing_videos = 0;            // ground-truth videos without any prediction folder
   size_t unmatched_predictions = 0;     // predicted frames that have no ground truth
+  size_t matched_frames = 0;            // ground-truth frames with a prediction
   std::vector<double> Errors66() const;
   std::vector<double> Errors68() const;
 };
@@ -53,6 +59,11 @@ MethodEvaluation EvaluatePredictions(const std::filesystem::path& ground_truth,
 //   per_video.png         mean error (66 points, predicted frames) per video and method
 void WriteEvaluationReport(const std::filesystem::path& out, const std::filesystem::path& ground_truth,
                            const std::vector<MethodEvaluation>& methods);
+
+// How the method's frames line up with the ground truth, as lines for the terminal: matched, missing and
+// extra counts, the first missing and extra frame numbers per video, a likely numbering shift. Empty
+// when every ground-truth frame has a prediction and no prediction is extra.
+std::string DescribeFrameAlignment(const MethodEvaluation& method);
 
 // The overall table as plain text (for the terminal).
 std::string FormatEvaluationSummary(const std::vector<MethodEvaluation>& methods);

@@ -130,5 +130,41 @@ TEST(VideoEvaluation, The300VWSampleAgainstItselfIsPerfect) {
   EXPECT_EQ(m.videos.size(), 2u);
 }
 
+// Issue 13 class 3: predictions numbered from another start (a gap shifted every later frame) are
+// reported as not lining up, with the counts, the frame numbers and the likely shift.
+TEST(VideoEvaluation, PredictionsThatDoNotLineUpAreDescribed) {
+  const auto dir = testing::ScratchDir("video_evaluation_alignment");
+  for (int frame = 1; frame <= 10; ++frame) WritePts(dir / "gt" / "v" / "annot" / FrameFileName(frame, ".pts"), Truth(frame));
+  // Frames 1-5 correct, then a gap in the input numbered the rest one too low: 6..9 hold frames 7..10.
+  for (int frame = 1; frame <= 5; ++frame) WriteFramePrediction(dir / "pred" / "v", frame, Truth(frame));
+  for (int frame = 7; frame <= 10; ++frame) WriteFramePrediction(dir / "pred" / "v", frame - 1, Truth(frame));
+  const MethodEvaluation gap = EvaluatePredictions(dir / "gt", dir / "pred", "gap");
+  EXPECT_EQ(gap.matched_frames, 9u);
+  ASSERT_EQ(gap.videos.size(), 1u);
+  EXPECT_EQ(gap.videos[0].missing_frames, std::vector<int64_t>{10});
+  EXPECT_TRUE(gap.videos[0].extra_frames.empty());
+  const std::string gap_text = DescribeFrameAlignment(gap);
+  EXPECT_NE(gap_text.find("9 of 10 ground-truth frames matched, 1 missing"), std::string::npos) << gap_text;
+
+  // Every prediction 3 frames late (numbered 4..13 for 1..10): 7 match, and the shift is named.
+  for (int frame = 1; frame <= 10; ++frame) WriteFramePrediction(dir / "late" / "v", frame + 3, Truth(frame));
+  const MethodEvaluation late = EvaluatePredictions(dir / "gt", dir / "late", "late");
+  EXPECT_EQ(late.matched_frames, 7u);
+  EXPECT_EQ(late.videos[0].missing_frames, (std::vector<int64_t>{1, 2, 3}));
+  EXPECT_EQ(late.videos[0].extra_frames, (std::vector<int64_t>{11, 12, 13}));
+  EXPECT_EQ(late.videos[0].likely_shift, -3);
+  const std::string late_text = DescribeFrameAlignment(late);
+  EXPECT_NE(late_text.find("missing 3 (1-3); extra 3 (11-13)"), std::string::npos) << late_text;
+  EXPECT_NE(late_text.find("ground-truth frame f-3"), std::string::npos) << late_text;
+
+  // Nothing in common: no frame matched.
+  for (int frame = 101; frame <= 105; ++frame) WriteFramePrediction(dir / "far" / "v", frame, Truth(1));
+  const MethodEvaluation far = EvaluatePredictions(dir / "gt", dir / "far", "far");
+  EXPECT_EQ(far.matched_frames, 0u);
+  EXPECT_EQ(far.unmatched_predictions, 5u);
+  // Aligned predictions say nothing.
+  EXPECT_EQ(DescribeFrameAlignment(EvaluatePredictions(dir / "gt", dir / "gt", "truth")), "");
+}
+
 }  // namespace
 }  // namespace gombf

@@ -11,6 +11,7 @@
 #include "gombf/core/error.h"
 #include "gombf/io/image_io.h"
 
+#include "gombf/io/video_folder.h"
 namespace gombf {
 
 namespace {
@@ -106,6 +107,7 @@ class ImageFolderSource final : public FrameSource {
       if (entry.is_regular_file() && HasImageExtension(entry.path())) files_.push_back(entry.path());
     std::sort(files_.begin(), files_.end(),
               [](const auto& a, const auto& b) { return a.filename().string() < b.filename().string(); });
+    NumberByFileName();
     GOMBF_CHECK(!files_.empty(), "{}: no images (.jpg/.jpeg/.png/.bmp) in the folder", folder.string());
     first_ = ReadImage(files_.front());
     size_ = first_.size();
@@ -115,6 +117,7 @@ class ImageFolderSource final : public FrameSource {
     if (next_ >= files_.size()) return false;
     cv::Mat image = next_ == 0 && !first_.empty() ? std::move(first_) : ReadImage(files_[next_]);
     first_.release();
+    frame.number = numbers_.empty() ? frame.index + 1 : numbers_[next_];
     frame.index = static_cast<int64_t>(next_);
     frame.timestamp_ms = static_cast<double>(next_) * 1000.0 / fps_;
     frame.image_bgr = ToBgr(image);
@@ -127,7 +130,30 @@ class ImageFolderSource final : public FrameSource {
   cv::Size FrameSize() const override { return size_; }
   std::string Description() const override { return "image folder " + folder_.string(); }
 
+  // All names numeric (the 300VW layout): frames in number order, each numbered by its name. Otherwise
+  // (any other name) numbered by position.
+  void NumberByFileName() {
+    std::vector<std::pair<int64_t, std::filesystem::path>> numbered;
+    for (const auto& file : files_) {
+      const auto number = FrameNumberFromFileName(file);
+      if (!number) return;
+      numbered.emplace_back(*number, file);
+    }
+    std::stable_sort(numbered.begin(), numbered.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (size_t i = 0; i + 1 < numbered.size(); ++i)
+      GOMBF_CHECK(numbered[i].first != numbered[i + 1].first, "{}: two images for frame {}: {} and {}",
+                  folder_.string(), numbered[i].first, numbered[i].second.filename().string(),
+                  numbered[i + 1].second.filename().string());
+    files_.clear();
+    for (auto& [number, file] : numbered) {
+      numbers_.push_back(number);
+      files_.push_back(std::move(file));
+    }
+  }
+
  private:
+  std::vector<int64_t> numbers_;  // per file when numbered by name, else empty
   std::filesystem::path folder_;
   double fps_;
   std::vector<std::filesystem::path> files_;

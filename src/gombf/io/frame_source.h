@@ -20,6 +20,9 @@ namespace gombf {
 
 struct Frame {
   int64_t index = 0;          // 0-based position in the source
+  // The frame's own number, what its outputs are named by: from the file name in an image folder whose
+  // image names are all numbers (imgs/000123.jpg → 123), else index + 1. 0: not set (index + 1).
+  int64_t number = 0;
   double timestamp_ms = 0;    // index / fps for files and folders; wall time since open for cameras
   cv::Mat image_bgr;          // CV_8UC3
   std::filesystem::path file;  // the image file (folder sources); empty for videos and cameras
@@ -40,8 +43,9 @@ class FrameSource {
 };
 
 std::unique_ptr<FrameSource> OpenVideoFile(const std::filesystem::path& path);
-// The images directly inside `folder` (.jpg/.jpeg/.png/.bmp), sorted by file name. `fps` sets the
-// timestamps.
+// The images directly inside `folder` (.jpg/.jpeg/.png/.bmp), sorted by file name. When every name is a
+// number (000123.jpg) they are sorted and numbered by it (Frame::number), so a gap in the numbering
+// stays a gap in the outputs; two files with the same number are refused. `fps` sets the timestamps.
 std::unique_ptr<FrameSource> OpenImageFolder(const std::filesystem::path& folder, double fps = 30.0);
 
 struct CameraOptions {

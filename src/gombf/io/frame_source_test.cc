@@ -1,5 +1,6 @@
 #include "gombf/io/frame_source.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -121,6 +122,31 @@ TEST(FrameSource, SpecSelectsTheKindOfSource) {
   // Camera 97 does not exist on any test machine.
   EXPECT_NE(testing::ErrorMessageOf([] { OpenFrameSource("97"); }).find("camera 97: cannot be opened"),
             std::string::npos);
+}
+
+// Issue 13 class 3: a folder of numbered images (the 300VW layout) keeps each frame's own number, in
+// number order, gaps included; other names are numbered by position; two files for one number fail.
+TEST(FrameSource, ImageFolderFramesAreNumberedByTheirNames) {
+  const auto dir = testing::ScratchDir("frame_source_numbers");
+  for (int number : {3, 4, 10, 123}) WriteImage(dir / "numbered" / fmt::format("{:06d}.jpg", number), TestFrame(number % 20));
+  WriteImage(dir / "numbered" / "9.jpg", TestFrame(9));  // unpadded: sorted by number, not by name
+  auto source = OpenImageFolder(dir / "numbered");
+  std::vector<int64_t> numbers;
+  Frame frame;
+  while (source->Next(frame)) numbers.push_back(frame.number);
+  EXPECT_EQ(numbers, (std::vector<int64_t>{3, 4, 9, 10, 123}));
+
+  WriteImage(dir / "named" / "b.jpg", TestFrame(1));
+  WriteImage(dir / "named" / "000005.jpg", TestFrame(2));
+  auto named = OpenImageFolder(dir / "named");
+  numbers.clear();
+  while (named->Next(frame)) numbers.push_back(frame.number);
+  EXPECT_EQ(numbers, (std::vector<int64_t>{1, 2}));  // not all numbers: by position
+
+  WriteImage(dir / "twice" / "000007.jpg", TestFrame(1));
+  WriteImage(dir / "twice" / "7.png", TestFrame(2));
+  const std::string message = testing::ErrorMessageOf([&] { OpenImageFolder(dir / "twice"); });
+  EXPECT_NE(message.find("two images for frame 7: 000007.jpg and 7.png"), std::string::npos) << message;
 }
 
 }  // namespace

@@ -58,7 +58,13 @@ std::filesystem::path TemporaryPng(const std::filesystem::path& png) {
 
 void Render(const std::filesystem::path& png, const std::string& body, int width, int height, const std::string& what) {
   GOMBF_CHECK(width >= 64 && height >= 64, "{}: plot size {}x{} is too small", png.string(), width, height);
-  if (png.has_parent_path()) std::filesystem::create_directories(png.parent_path());
+  std::error_code error;
+  GOMBF_CHECK(!std::filesystem::is_directory(png, error), "{}: is a folder, so the plot cannot be written",
+              png.string());
+  if (png.has_parent_path()) {
+    std::filesystem::create_directories(png.parent_path(), error);
+    GOMBF_CHECK(!error, "{}: cannot create its folder ({})", png.string(), error.message());
+  }
   const auto temp = TemporaryPng(png);
   const std::string script = TerminalLines(width, height) + "set output " + Quoted(temp.string()) + "\n" + body +
                              "unset output\n";
@@ -71,7 +77,12 @@ void Render(const std::filesystem::path& png, const std::string& body, int width
   }
   GOMBF_CHECK(std::filesystem::is_regular_file(temp) && std::filesystem::file_size(temp) > 0,
               "{}: gnuplot wrote no image", png.string());
-  std::filesystem::rename(temp, png);
+  std::filesystem::rename(temp, png, error);
+  if (error) {
+    std::error_code ignored;
+    std::filesystem::remove(temp, ignored);
+    Fail("{}: cannot be written ({})", png.string(), error.message());
+  }
 }
 
 std::string RangeLine(const char* axis, const std::optional<std::pair<double, double>>& range) {

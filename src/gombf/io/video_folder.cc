@@ -98,6 +98,7 @@ std::unique_ptr<FrameSource> OpenVideoFolderFrames(const VideoFolder& video) {
 }
 
 int64_t FrameNumber(const Frame& frame) {
+  if (frame.number > 0) return frame.number;
   if (!frame.file.empty())
     if (const auto number = FrameNumberFromFileName(frame.file)) return *number;
   return frame.index + 1;

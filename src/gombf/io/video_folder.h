@@ -58,8 +58,8 @@ std::filesystem::path LandmarkFolder(const VideoFolder& video);
 
 // The frames of a video folder: vid.avi if present, else imgs/. Fails when it has neither.
 std::unique_ptr<FrameSource> OpenVideoFolderFrames(const VideoFolder& video);
-// The 300VW number of a frame: from the file name for image folders (imgs/000731.jpg → 731), else
-// index + 1.
+// The 300VW number of a frame: Frame::number (from the file name for image folders whose names are all
+// numbers: imgs/000731.jpg → 731), else index + 1.
 int64_t FrameNumber(const Frame& frame);
 
 // Writes <video_out>/landmarks/NNNNNN.pts (atomically; creates the folders).

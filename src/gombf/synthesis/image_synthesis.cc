@@ -147,6 +147,10 @@ void ImageSynthesisOptions::Validate() const {
               "--backgrounds and --env apply to --style ibl only");
 }
 
+OutputFolderLayout SynthImagesOutputLayout() {
+  return {{"images/", "train.gds", "train.interrupted.gds", "contact-sheet.png", "*.partial.*"}};
+}
+
 ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthesisOptions& options) {
   options.Validate();
   const auto start = std::chrono::steady_clock::now();
@@ -173,6 +177,7 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
   const std::vector<PhongLight> phong_table = PhongLightTable(SeedForItem(options.seed, kPhongTable));
 
   const std::filesystem::path image_dir = options.out_dir / "images";
+  ClearOwnedOutputs(options.out_dir, SynthImagesOutputLayout());  // no image of an earlier, larger set stays
   std::filesystem::create_directories(image_dir);
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   RenderOptions render_options;
@@ -286,6 +291,8 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
     if (done[i]) set.samples.push_back(std::move(samples[i]));
   ImageSynthesisReport report;
   report.training_set = options.out_dir / "train.gds";
+  // Interrupted: the images so far are kept, but never under the name of a finished set.
+  if (InterruptRequested()) report.training_set = InterruptedOutputPath(report.training_set);
   WriteTrainingSet(report.training_set, set);
   report.images = static_cast<int>(set.samples.size());
   // A contact sheet of up to 24 images spread over the set, with their landmark labels drawn: a quick

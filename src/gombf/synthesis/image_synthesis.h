@@ -17,6 +17,7 @@
 #include <string>
 #include <string_view>
 
+#include "gombf/core/output_paths.h"
 #include "gombf/io/training_set.h"
 #include "gombf/model/face_model.h"
 
@@ -55,5 +56,8 @@ struct ImageSynthesisReport {
 // Writes out_dir/images/NNNNNN.<ext>, out_dir/train.gds and out_dir/contact-sheet.png. Stops cleanly on Ctrl-C (the set then holds
 // the images finished so far).
 ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthesisOptions& options);
+// What SynthesizeImages writes into out_dir (images/, train.gds, contact-sheet.png; after an interrupt
+// the images so far go to train.interrupted.gds instead of train.gds).
+OutputFolderLayout SynthImagesOutputLayout();
 
 }  // namespace gombf

@@ -150,6 +150,11 @@ std::vector<FaceState> SampleVideoTrajectory(const FaceModel& model, const Pinho
   return states;
 }
 
+OutputFolderLayout SynthVideoOutputLayout() {
+  return {{"imgs/", "annot/", "preview.mp4", "preview.partial.mp4", "ground_truth.csv", "identity.json",
+           "*.partial.*"}};
+}
+
 VideoSynthesisReport SynthesizeVideo(const FaceModel& model, const VideoSynthesisOptions& options) {
   options.Validate();
   const auto start = std::chrono::steady_clock::now();
@@ -179,6 +184,7 @@ VideoSynthesisReport SynthesizeVideo(const FaceModel& model, const VideoSynthesi
   }
   const std::filesystem::path images_dir = options.out_dir / kFrameImagesFolder;
   const std::filesystem::path annot_dir = options.out_dir / kAnnotationFolder;
+  ClearOwnedOutputs(options.out_dir, SynthVideoOutputLayout());  // no frame of an earlier, longer video stays
   std::filesystem::create_directories(images_dir);
   std::filesystem::create_directories(annot_dir);
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
@@ -188,7 +194,8 @@ VideoSynthesisReport SynthesizeVideo(const FaceModel& model, const VideoSynthesi
   std::vector<std::unique_ptr<FaceRenderer>> renderers;
   for (int k = 0; k < threads; ++k) renderers.push_back(std::make_unique<FaceRenderer>(model, render_options));
   std::unique_ptr<cv::VideoWriter> preview;
-  const std::filesystem::path preview_file = options.out_dir / "preview.mp4";
+  // Written under a temporary name and renamed once closed: a killed run leaves no unplayable preview.mp4.
+  const std::filesystem::path preview_file = options.out_dir / "preview.partial.mp4";
   if (options.write_preview) {
     preview = std::make_unique<cv::VideoWriter>(preview_file.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'),
                                                 options.fps, cv::Size(options.width, options.height));
@@ -238,7 +245,10 @@ VideoSynthesisReport SynthesizeVideo(const FaceModel& model, const VideoSynthesi
     finished = last;
   }
   progress.Finish();
-  if (preview) preview->release();
+  if (preview) {
+    preview->release();
+    std::filesystem::rename(preview_file, options.out_dir / "preview.mp4");
+  }
   // Ground truth for the frames written.
   std::string csv = "frame,yaw_deg,pitch_deg,roll_deg,tx_cm,ty_cm,tz_cm,focal_px,cx,cy,width,height";
   for (const auto& name : model.expression_names) csv += "," + name;
@@ -260,6 +270,7 @@ VideoSynthesisReport SynthesizeVideo(const FaceModel& model, const VideoSynthesi
   info["seed"] = options.seed;
   info["style"] = std::string(SynthStyleName(options.style));
   info["frames"] = finished;
+  info["complete"] = finished == options.frames;  // false after an interrupt: the frames so far
   info["fps"] = options.fps;
   info["camera"] = {{"focal_length_px", camera.focal_length_px}, {"cx", camera.cx}, {"cy", camera.cy},
                     {"width", camera.width}, {"height", camera.height}};

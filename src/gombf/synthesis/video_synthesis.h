@@ -50,5 +50,7 @@ std::vector<FaceState> SampleVideoTrajectory(const FaceModel& model, const Pinho
                                              const VideoSynthesisOptions& options);
 
 VideoSynthesisReport SynthesizeVideo(const FaceModel& model, const VideoSynthesisOptions& options);
+// What SynthesizeVideo writes into out_dir (imgs/, annot/, preview.mp4, ground_truth.csv, identity.json).
+OutputFolderLayout SynthVideoOutputLayout();
 
 }  // namespace gombf

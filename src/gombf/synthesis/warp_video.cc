@@ -376,6 +376,7 @@ std::vector<WarpFrameParameters> WriteWarpVideo(const std::filesystem::path& ima
   const auto trajectory = MakeWarpTrajectory(landmarks, options);
   const WarpBackground background = MakeWarpBackground(source, options, &landmarks);
   const char* extension = options.png ? ".png" : ".jpg";
+  ClearOwnedOutputs(out, WarpVideoOutputLayout());  // no frame of an earlier, longer video stays
   for (const WarpFrameParameters& frame : trajectory) {
     WriteImage(out / kFrameImagesFolder / FrameFileName(frame.number, extension),
                WarpFrameImage(source, frame, options, &background), options.jpeg_quality);
@@ -392,6 +393,21 @@ std::vector<WarpFrameParameters> WriteWarpVideo(const std::filesystem::path& ima
                   std::filesystem::absolute(image).string(), std::filesystem::absolute(pts).string(),
                   options.Describe(), eye_at_scale_1, time_scale, motion.mean, motion.max));
   return trajectory;
+}
+
+OutputFolderLayout WarpVideoOutputLayout() {
+  return {{std::string(kFrameImagesFolder) + "/", std::string(kAnnotationFolder) + "/", "trajectory.csv", "source.txt",
+           "*.partial.*"}};
+}
+
+OutputFolderLayout WarpVideosOutputLayout() {
+  OutputFolderLayout layout;
+  layout.owns_child = [](const std::filesystem::path& child) {
+    std::error_code error;
+    return std::filesystem::is_regular_file(child / "source.txt", error) &&
+           std::filesystem::is_regular_file(child / "trajectory.csv", error);
+  };
+  return layout;
 }
 
 WarpFolderResult WriteWarpVideos(const std::filesystem::path& faces, const std::filesystem::path& out_root, int count,
@@ -421,6 +437,7 @@ WarpFolderResult WriteWarpVideos(const std::filesystem::path& faces, const std::
       if (c == '/') c = '_';
     folders[k] = out_root / folder;
   }
+  ClearOwnedOutputs(out_root, WarpVideosOutputLayout());  // no video of an earlier, larger run stays
   Progress progress("warp videos", chosen);
   std::vector<std::string> errors(chosen);
   std::vector<char> written(chosen, 0);

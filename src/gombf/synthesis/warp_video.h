@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "gombf/core/landmarks.h"
+#include "gombf/core/output_paths.h"
 
 namespace gombf {
 
@@ -132,6 +133,12 @@ struct WarpFolderResult {
 // over the sorted listing (0: all). Each video's seed derives from options.seed and the face's index
 // in the listing, so a face's video does not depend on `count` or the thread count. Video folders
 // are named after the image's path inside `faces` ('/' → '_', extension dropped).
+// What WriteWarpVideo writes into its video folder (imgs/, annot/, trajectory.csv, source.txt).
+OutputFolderLayout WarpVideoOutputLayout();
+// What WriteWarpVideos writes into its root: the video folders (recognised by their source.txt and
+// trajectory.csv, as their names come from the faces).
+OutputFolderLayout WarpVideosOutputLayout();
+
 WarpFolderResult WriteWarpVideos(const std::filesystem::path& faces, const std::filesystem::path& out_root, int count,
                                  const WarpVideoOptions& options);
 

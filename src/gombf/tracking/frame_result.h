@@ -18,7 +18,7 @@ enum class ResultOrigin { kNone, kTracked, kInitialised };
 std::string_view ResultOriginName(ResultOrigin source);  // "none", "tracked", "initialised"
 
 struct FrameResult {
-  int64_t frame_number = 0;   // 1-based, in input order (matches landmarks/NNNNNN.pts)
+  int64_t frame_number = 0;   // the frame's own number (FrameNumber: file name, else 1-based order); = landmarks/NNNNNN.pts
   double timestamp_ms = 0;    // the source's timestamp (video position, camera clock, or index / fps)
   bool success = false;       // false: no usable face; motion and landmarks are then meaningless
   ResultOrigin source = ResultOrigin::kNone;  // how the values were obtained

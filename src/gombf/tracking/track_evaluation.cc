@@ -381,7 +381,7 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
       for (size_t k = 0; k < trackers.size(); ++k) {
         MethodFrames& m = v.methods[k];
         const auto start = Clock::now();
-        const FrameResult result = running[k]->Track(frame.image_bgr, frame.timestamp_ms);
+        const FrameResult result = running[k]->Track(frame.image_bgr, frame.timestamp_ms, number);
         m.seconds += std::chrono::duration<double>(Clock::now() - start).count();
         const bool had_result = last_reported[k].has_value();
         const bool was_success_before = !m.states.empty() && (m.states.back() == TrackerFrameState::kTracked ||

@@ -96,10 +96,17 @@ std::filesystem::path PreparedDir(const std::filesystem::path& dir) {
 }
 }  // namespace
 
+OutputFolderLayout TrackOutputLayout() {
+  return {{"tracking.csv", "landmarks/", "meshes/", "identity.json", "summary.json", kOverlayVideoName,
+           kOverlayVideoTemporaryName, "*.partial.*"}};
+}
+
 TrackOutputs::TrackOutputs(TrackOutputOptions options, const FaceModel& model)
     : options_((options.Validate(), std::move(options))),
       model_(model),
-      csv_(PreparedDir(options_.dir) / "tracking.csv", model.expression_names) {
+      csv_((ClearOwnedOutputs(options_.dir, TrackOutputLayout()), PreparedDir(options_.dir)) / "tracking.csv",
+           model.expression_names) {
+  // (An earlier run's frames are deleted first, so the folder never mixes two runs.)
   if (options_.write_pts) PreparedDir(options_.dir / "landmarks");
   if (options_.obj_every > 0) PreparedDir(options_.dir / "meshes");
 }

@@ -1,11 +1,13 @@
 // What `gombf track --out DIR` writes, frame by frame:
 //
 //   tracking.csv        one row per frame read (see TrackingCsvWriter for the columns)
-//   landmarks/NNNNNN.pts  the 68 landmarks of every tracked frame (300VW layout: numbers from 000001 in
-//                        input order; frames without a face have no file)
+//   landmarks/NNNNNN.pts  the 68 landmarks of every tracked frame (300VW layout: the frame's own number,
+//                        FrameNumber; frames without a face have no file)
 //   meshes/NNNNNN.obj   with obj_every = N > 0: the full kept mesh of every N-th tracked frame
 //   identity.json       α, camera, model fingerprint (written once the identity is known)
-//   summary.json        the TrackingSummary (written at the end)
+//   summary.json        the TrackingSummary (written at the end; "complete" says whether the whole input
+//                        was tracked, "outputs" what each file holds)
+//   overlay.mp4         with --overlay (written as overlay.partial.mp4, renamed when closed)
 //
 // The CSV is streamed, not written atomically: each row is formatted whole, written with one call and
 // flushed, so the file is well-formed up to the last frame read even when the run is interrupted or
@@ -17,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "gombf/core/output_paths.h"
 #include "gombf/geometry/camera.h"
 #include "gombf/model/face_model.h"
 #include "gombf/tracking/frame_result.h"
@@ -24,7 +27,7 @@
 namespace gombf {
 
 // tracking.csv columns, in order:
-//   frame            1-based frame number (= the .pts file number)
+//   frame            the frame's own number (= the .pts file number)
 //   timestamp_ms     the source's timestamp
 //   success          1 tracked, 0 no usable face
 //   confidence       [0, 1]; for failed frames the rejected candidate's confidence, empty if none
@@ -63,6 +66,13 @@ struct TrackOutputOptions {
   MeshFrame obj_frame = MeshFrame::kCamera;
   void Validate() const;
 };
+
+// Everything a track run writes into its folder (what `gombf track --overwrite` clears first).
+OutputFolderLayout TrackOutputLayout();
+// overlay.mp4 is written as this name and renamed when the video is complete (also after an
+// interrupt): a killed run never leaves an unplayable overlay.mp4.
+inline constexpr char kOverlayVideoName[] = "overlay.mp4";
+inline constexpr char kOverlayVideoTemporaryName[] = "overlay.partial.mp4";
 
 // The per-run writer: CSV, .pts, .obj, identity.json and summary.json in one folder.
 class TrackOutputs {

@@ -11,6 +11,7 @@
 
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
+#include "gombf/io/video_folder.h"
 #include "gombf/tracking/frame_prefetcher.h"
 
 namespace gombf {
@@ -103,7 +104,7 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
     }
     if (!got) break;
     const int64_t attempts_before = tracker.summary().detection_attempts;
-    const FrameResult result = tracker.Track(frame.image_bgr, frame.timestamp_ms);
+    const FrameResult result = tracker.Track(frame.image_bgr, frame.timestamp_ms, FrameNumber(frame));
     const bool initialiser_ran = tracker.summary().detection_attempts != attempts_before;
 
     const auto write_start = Clock::now();
@@ -123,7 +124,7 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
       overlay->Draw(drawn, result, tracker.identity(), tracker.camera(), options.show ? recent_fps : -1);
       if (options.overlay_video) {
         if (!overlay_writer.isOpened()) {
-          const auto path = options.outputs.dir / "overlay.mp4";
+          const auto path = options.outputs.dir / kOverlayVideoTemporaryName;  // renamed once closed
           const double fps = source.FramesPerSecond() > 0 ? source.FramesPerSecond() : 25.0;
           overlay_writer.open(path.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, drawn.size());
           GOMBF_CHECK(overlay_writer.isOpened(), "track: cannot write {} (no mp4v encoder?)", path.string());
@@ -158,7 +159,13 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
   summary.decode.seconds = prefetcher.decode_seconds();
   summary.decode.cpu_seconds = prefetcher.decode_cpu_seconds();
   summary.decode.frames = prefetcher.decoded_frames();
-  if (overlay_writer.isOpened()) overlay_writer.release();
+  bool overlay_complete = false;
+  if (overlay_writer.isOpened()) {
+    overlay_writer.release();  // writes the mp4 index: the file is playable from here on
+    std::filesystem::rename(options.outputs.dir / kOverlayVideoTemporaryName,
+                            options.outputs.dir / kOverlayVideoName);
+    overlay_complete = true;
+  }
   if (options.show) cv::destroyWindow(window);
   if (!identity_written && tracker.has_identity())
     outputs.WriteIdentity(tracker.identity(), tracker.camera(), options.tracker_file, tracker.identity_frames());
@@ -178,6 +185,15 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
   for (const FrameSink* sink : options.sinks) {
     if (nlohmann::json report = sink->Summary(); !report.is_null()) extra["streams"].push_back(std::move(report));
   }
+  // What the folder holds: the whole input (or --max-frames) only when neither a stop nor a broken
+  // source cut the run short; every file named here is closed and under its final name.
+  const bool complete = !summary.interrupted && !source_error;
+  extra["complete"] = complete;
+  nlohmann::json files = {{"tracking.csv", {{"rows", summary.frames}, {"complete", complete}}}};
+  if (options.outputs.write_pts) files["landmarks"] = {{"files", summary.tracked}, {"complete", complete}};
+  files["identity.json"] = {{"written", tracker.has_identity()}};
+  if (options.overlay_video) files[kOverlayVideoName] = {{"written", overlay_complete}, {"complete", complete && overlay_complete}};
+  extra["outputs"] = files;
   outputs.WriteSummary(summary, extra);
   if (source_error) std::rethrow_exception(source_error);
   return summary;

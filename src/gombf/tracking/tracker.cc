@@ -139,7 +139,7 @@ void FaceTracker::SetIdentity(const Eigen::VectorXd& identity) {
   neighbours_ = std::make_unique<ExpressionNeighbourIndex>(*person_, trained_.training_expressions);
 }
 
-FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
+FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_t frame_number) {
   GOMBF_CHECK(!image.empty() && image.depth() == CV_8U && (image.channels() == 3 || image.channels() == 1),
               "tracker: frame {} is not an 8-bit BGR or grey image", frame_number_ + 1);
   if (!has_camera_) {
@@ -150,7 +150,8 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms) {
               "tracker: frame {} is {}×{}, the video started at {}×{}", frame_number_ + 1, image.cols, image.rows,
               camera_.width, camera_.height);
   FrameResult result;
-  result.frame_number = ++frame_number_;
+  frame_number_ = frame_number > 0 ? frame_number : frame_number_ + 1;
+  result.frame_number = frame_number_;
   result.timestamp_ms = timestamp_ms;
   ++summary_.frames;
 

@@ -126,7 +126,9 @@ class FaceTracker {
   void SetVerifier(FaceVerifier verifier) { verifier_ = std::move(verifier); }
 
   // Tracks one frame (BGR, or grey). Frames must come in order; their size must not change.
-  FrameResult Track(const cv::Mat& image, double timestamp_ms);
+  // `frame_number` is the frame's own number (FrameNumber: from its file name in a 300VW folder), which
+  // the result, the initializer and identity_frames() use; 0: the previous number + 1.
+  FrameResult Track(const cv::Mat& image, double timestamp_ms, int64_t frame_number = 0);
 
   const TrackerOptions& options() const { return options_; }
   const TrackingSummary& summary() const { return summary_; }

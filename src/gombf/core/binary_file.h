@@ -87,7 +87,8 @@ class ByteReader {
     GOMBF_CHECK(count <= Remaining() / std::max<size_t>(sizeof(T), 1), "{}: array of {} elements does not fit in the {} bytes left",
                 context_, count, Remaining());
     std::vector<T> values(count);
-    std::memcpy(values.data(), bytes_.data() + offset_, count * sizeof(T));
+    // memcpy from/to the null data() of an empty array is undefined behaviour (found by training_set_fuzz).
+    if (count > 0) std::memcpy(values.data(), bytes_.data() + offset_, count * sizeof(T));
     offset_ += count * sizeof(T);
     return values;
   }
@@ -98,7 +99,7 @@ class ByteReader {
     GOMBF_CHECK(rows < (1ull << 32) && cols < (1ull << 32) && rows * cols <= Remaining() / sizeof(Scalar),
                 "{}: matrix of {}x{} does not fit in the {} bytes left", context_, rows, cols, Remaining());
     Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> matrix(rows, cols);
-    std::memcpy(matrix.data(), bytes_.data() + offset_, rows * cols * sizeof(Scalar));
+    if (rows * cols > 0) std::memcpy(matrix.data(), bytes_.data() + offset_, rows * cols * sizeof(Scalar));
     offset_ += rows * cols * sizeof(Scalar);
     return matrix;
   }

@@ -74,6 +74,22 @@ TEST(BinaryFile, WrongMagicAndVersionAreNamed) {
   }
 }
 
+// Found by training_set_fuzz under UBSan: an empty array or matrix was read with memcpy from a null
+// data() (undefined behaviour even for 0 bytes). Reading them back must work and be empty.
+TEST(BinaryFile, EmptyArraysAndMatricesReadBack) {
+  ByteWriter writer;
+  writer.PutVector(std::vector<double>{});
+  writer.PutMatrix(Eigen::MatrixXf(0, 7));
+  writer.PutVector(std::vector<uint16_t>{});
+  ByteReader reader(writer.bytes(), "empty");
+  EXPECT_TRUE(reader.GetVector<double>().empty());
+  const Eigen::MatrixXf matrix = reader.GetMatrix<float>();
+  EXPECT_EQ(matrix.rows(), 0);
+  EXPECT_EQ(matrix.cols(), 7);
+  EXPECT_TRUE(reader.GetVector<uint16_t>().empty());
+  EXPECT_TRUE(reader.AtEnd());
+}
+
 TEST(BinaryFile, AtomicWriteLeavesNoPartialFile) {
   const auto dir = testing::ScratchDir("binary_file");
   WriteContainer(dir / "a.tst", MakeContainer());

@@ -188,12 +188,19 @@ CameraSpec CameraSpec::FromCalibrationText(std::string_view text, const std::str
     storage.open(std::string(text), cv::FileStorage::READ | cv::FileStorage::MEMORY);
   } catch (const cv::Exception& e) {
     Fail("camera calibration {}: not an OpenCV YAML/XML/JSON file ({})", name, OpenCvReason(e));
+  } catch (const std::exception& e) {
+    // OpenCV's parser also throws std::length_error and the like on hostile text (found by calibration_fuzz).
+    Fail("camera calibration {}: not an OpenCV YAML/XML/JSON file ({})", name, e.what());
   }
   GOMBF_CHECK(storage.isOpened(), "camera calibration {}: not an OpenCV YAML/XML/JSON file", name);
   try {
     return CalibrationFromStorage(storage, name);
+  } catch (const Error&) {
+    throw;
   } catch (const cv::Exception& e) {
     Fail("camera calibration {}: unreadable entry ({})", name, OpenCvReason(e));
+  } catch (const std::exception& e) {
+    Fail("camera calibration {}: unreadable entry ({})", name, e.what());
   }
 }
 

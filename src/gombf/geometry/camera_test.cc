@@ -259,6 +259,10 @@ TEST(CameraSpec, CalibrationPathsThatAreNotFilesAndParseErrorsSayWhy) {
   EXPECT_EQ(parse.rfind("camera calibration broken.yml: not an OpenCV YAML/XML/JSON file (", 0), 0u) << parse;
   EXPECT_EQ(parse.find(" in function"), std::string::npos) << parse;
   EXPECT_EQ(parse.find(".cpp"), std::string::npos) << parse;
+  // Found by calibration_fuzz: OpenCV's parser threw std::length_error here, which escaped as a raw
+  // "basic_string::_M_create" naming no file.
+  const std::string fuzzed = ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1000., 0., 320., 0., 1000., 240., 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 1\n   dt: d\n   :[ad  ta0.1, -0.05, 0., 0., 0. ]\n", "fuzzed.yml"); });
+  EXPECT_EQ(fuzzed.rfind("camera calibration fuzzed.yml: ", 0), 0u) << fuzzed;
   EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText(std::string("%YAML:1.0\n\0x", 12), "nul.yml"); }),
             "camera calibration nul.yml: not an OpenCV YAML/XML/JSON file (it holds binary data)");
 }

@@ -4,6 +4,7 @@
 #include <matio.h>
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
 
 #include "error_message.h"
@@ -87,6 +88,45 @@ TEST(AflwMat, MissingOrMisShapedVariablesAreNamed) {
   EXPECT_NE(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "text.mat"); }).find("text.mat"), std::string::npos);
   EXPECT_EQ(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "absent.mat"); }),
             (dir / "absent.mat").string() + ": .mat file does not exist");
+}
+
+// Found by aflw_mat_fuzz: matio trusted a matrix's declared dimensions (a 3 KB file made it allocate 3.7 GB).
+// The structure is now walked before matio opens the file; a damaged size is named with its byte offset.
+TEST(AflwMat, DeclaredSizesThatDoNotFitTheFileAreRefusedBeforeMatio) {
+  const auto dir = testing::ScratchDir("aflw_mat_sizes");
+  WriteMat(dir / "good.mat", {{"pt3d_68", 3, 68}, {"pt2d", 2, 21}, {"Pose_Para", 1, 7}, {"Shape_Para", 199, 1},
+                              {"Exp_Para", 29, 1}});
+  std::vector<uint8_t> bytes = ReadFileBytes(dir / "good.mat");
+  // The first variable: tag at 128, array flags at 136, dimensions tag at 152, values 3 and 68 at 160.
+  ASSERT_EQ(bytes[160], 3);
+  ASSERT_EQ(bytes[164], 68);
+  std::vector<uint8_t> huge = bytes;
+  const int32_t big = 1000000000;
+  std::memcpy(huge.data() + 164, &big, 4);
+  WriteFileAtomically(dir / "huge.mat", huge);
+  EXPECT_EQ(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "huge.mat"); }),
+            (dir / "huge.mat").string() + ": damaged .mat file (matrix at byte 136 declares 3000000000 values in 1688 bytes)");
+  std::vector<uint8_t> negative = bytes;
+  const int32_t minus = -5;
+  std::memcpy(negative.data() + 160, &minus, 4);
+  WriteFileAtomically(dir / "negative.mat", negative);
+  EXPECT_EQ(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "negative.mat"); }),
+            (dir / "negative.mat").string() + ": damaged .mat file (matrix at byte 136: dimension 0 is -5)");
+  std::vector<uint8_t> long_element = bytes;
+  const uint32_t too_long = 1u << 30;
+  std::memcpy(long_element.data() + 132, &too_long, 4);
+  WriteFileAtomically(dir / "long.mat", long_element);
+  EXPECT_NE(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "long.mat"); }).find("data element at byte 128 declares 1073741824 bytes"),
+            std::string::npos);
+  std::vector<uint8_t> v73 = bytes;
+  v73[125] = 0x02;
+  v73[124] = 0x00;
+  WriteFileAtomically(dir / "v73.mat", v73);
+  EXPECT_EQ(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "v73.mat"); }),
+            (dir / "v73.mat").string() +
+                ": MATLAB .mat version 0x0200 is not read (only MATLAB 5 files, version 0x0100; this is a version 7.3 "
+                "(HDF5) file: save it with -v7)");
+  EXPECT_EQ(ReadAflwMat(dir / "good.mat").pt3d_68.cols(), 68);
 }
 
 }  // namespace

@@ -3,14 +3,14 @@
 #include <algorithm>
 
 #include "gombf/core/error.h"
+#include "gombf/core/readable_file.h"
 #include "gombf/io/image_io.h"
 #include "gombf/io/pts.h"
 
 namespace gombf {
 
 FaceFolderListing ListFaceFolder(const std::filesystem::path& root) {
-  GOMBF_CHECK(std::filesystem::is_directory(root), "{}: face folder does not exist or is not a folder",
-              root.string());
+  CheckReadableFolder(root, "face folder");
   FaceFolderListing listing;
   listing.root = root;
   std::vector<std::filesystem::path> images;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "gombf/core/error.h"
+#include "gombf/core/readable_file.h"
 #include "gombf/io/image_io.h"
 
 #include "gombf/io/video_folder.h"
@@ -30,8 +31,7 @@ cv::Mat ToBgr(const cv::Mat& image) {
 class VideoFileSource final : public FrameSource {
  public:
   explicit VideoFileSource(const std::filesystem::path& path) : path_(path) {
-    GOMBF_CHECK(std::filesystem::exists(path), "{}: video does not exist", path.string());
-    GOMBF_CHECK(std::filesystem::is_regular_file(path), "{}: not a regular file (expected a video)", path.string());
+    CheckReadableFile(path, "video");
     // ffmpeg only: it reads every common container, and OpenCV's other backends (GStreamer, image
     // sequences) would misread a damaged file and flood the log while failing.
     capture_.open(path.string(), cv::CAP_FFMPEG);
@@ -100,8 +100,7 @@ class VideoFileSource final : public FrameSource {
 class ImageFolderSource final : public FrameSource {
  public:
   ImageFolderSource(const std::filesystem::path& folder, double fps) : folder_(folder), fps_(fps) {
-    GOMBF_CHECK(std::filesystem::is_directory(folder), "{}: image folder does not exist or is not a folder",
-                folder.string());
+    CheckReadableFolder(folder, "image folder");
     GOMBF_CHECK(fps > 0, "{}: frame rate must be positive, got {}", folder.string(), fps);
     for (const auto& entry : std::filesystem::directory_iterator(folder))
       if (entry.is_regular_file() && HasImageExtension(entry.path())) files_.push_back(entry.path());

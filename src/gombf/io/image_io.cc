@@ -10,6 +10,7 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/readable_file.h"
 
 namespace gombf {
 
@@ -79,10 +80,9 @@ std::string PngTruncation(const std::vector<uint8_t>& b) {
 }  // namespace
 
 cv::Mat ReadImage(const std::filesystem::path& path, ImageColor color) {
-  GOMBF_CHECK(std::filesystem::exists(path), "{}: image does not exist", path.string());
-  GOMBF_CHECK(std::filesystem::is_regular_file(path), "{}: not a regular file (expected an image)", path.string());
+  CheckReadableFile(path, "image");
   const std::vector<uint8_t> bytes = ReadFileBytes(path);
-  GOMBF_CHECK(!bytes.empty(), "{}: image file is empty (0 bytes)", path.string());
+  GOMBF_CHECK(!bytes.empty(), "{}: image is empty (0 bytes)", path.string());
   const int flags = color == ImageColor::kBgr    ? cv::IMREAD_COLOR
                     : color == ImageColor::kGray ? cv::IMREAD_GRAYSCALE
                                                  : cv::IMREAD_UNCHANGED;

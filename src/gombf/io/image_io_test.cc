@@ -30,11 +30,11 @@ TEST(ImageIo, ErrorsSayWhatIsWrong) {
             (dir / "missing.jpg").string() + ": image does not exist");
   WriteTextFileAtomically(dir / "empty.jpg", "");
   EXPECT_EQ(testing::ErrorMessageOf([&] { ReadImage(dir / "empty.jpg"); }),
-            (dir / "empty.jpg").string() + ": image file is empty (0 bytes)");
+            (dir / "empty.jpg").string() + ": image is empty (0 bytes)");
   WriteTextFileAtomically(dir / "text.jpg", "not really a jpeg");
   EXPECT_NE(testing::ErrorMessageOf([&] { ReadImage(dir / "text.jpg"); }).find("text.jpg: cannot decode image"),
             std::string::npos);
-  EXPECT_NE(testing::ErrorMessageOf([&] { ReadImage(dir); }).find("not a regular file"), std::string::npos);
+  EXPECT_EQ(testing::ErrorMessageOf([&] { ReadImage(dir); }), dir.string() + ": image is a directory, not a file");
   EXPECT_NE(testing::ErrorMessageOf([&] { WriteImage(dir / "x.png", cv::Mat()); }).find("empty image"),
             std::string::npos);
   EXPECT_TRUE(HasImageExtension("a/B.JPG"));

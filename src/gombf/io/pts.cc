@@ -8,6 +8,7 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/readable_file.h"
 
 namespace gombf {
 
@@ -142,7 +143,7 @@ Landmarks2D ParsePts(std::string_view text, const std::string& name) {
 }
 
 Landmarks2D ReadPts(const std::filesystem::path& path) {
-  GOMBF_CHECK(std::filesystem::is_regular_file(path), "{}: .pts file does not exist", path.string());
+  CheckReadableFile(path, ".pts file");
   const auto bytes = ReadFileBytes(path);
   return ParsePts(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), path.string());
 }

@@ -37,8 +37,17 @@ if(GOMBF_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "GOMBF_BUILD_FUZZERS needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer -g)
-  add_link_options(-fsanitize=address)
+  # UndefinedBehaviorSanitizer too, every finding fatal, so libFuzzer stops at it like at a crash.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+# The test suite under AddressSanitizer + UndefinedBehaviorSanitizer (scripts/sanitize.sh, own build dir):
+# every library, test and the CLI instrumented; any UB finding aborts the test that hit it.
+option(GOMBF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(GOMBF_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 # One library, one folder per layer (see ARCHITECTURE.md). Each layer is a static component that links
@@ -171,8 +180,8 @@ if(GOMBF_BUILD_FUZZERS)
     endif()
     add_executable(${name} ${src})
     target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address)
-    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address)
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_libraries(${name} PRIVATE ${fuzz_layers})
     list(APPEND GOMBF_FUZZ_TARGETS ${name})
   endforeach()

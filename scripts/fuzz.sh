@@ -4,7 +4,12 @@
 #
 #   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     default 60 s, every target
 #
-# Seeds: a target may write its own with `<target> --make-corpus=DIR` (model_file_fuzz does: a tiny
+# Environment: GOMBF_FUZZ_RUNS=N stops each target after N executions (whichever of time and runs comes
+# first; e.g. 10000000 with a generous time), GOMBF_FUZZ_NO_BUILD=1 uses the binaries as built, and
+# GOMBF_FUZZ_MAX_LEN overrides each target's input size limit (default: per target, a little above its
+# largest seed, so mutations stay fast). Everything runs under nice.
+#
+# Seeds: a target may write its own with `<target> --make-corpus=DIR` (every target here does, e.g. model_file_fuzz: a tiny
 # valid .gfm and damaged variants); files under fuzz/seeds/<target>/ are added too. The corpus
 # grows in build/fuzz/corpus/<target>; crash reproducers land in build/fuzz/crashes/<target>/.
 # Exit status: 0 when no target crashed, 1 otherwise.
@@ -20,14 +25,32 @@ if ((${#targets[@]} == 0)); then
 fi
 ((${#targets[@]})) || { log "no fuzz/*_fuzz.cc targets"; exit 1; }
 
-if [[ ! -f "$FUZZ_DIR/CMakeCache.txt" ]]; then
+if [[ -n "${GOMBF_FUZZ_NO_BUILD:-}" ]]; then
+  :
+elif [[ ! -f "$FUZZ_DIR/CMakeCache.txt" ]]; then
   cmake -S "$GOMBF_ROOT" -B "$FUZZ_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
-    -DGOMBF_BUILD_FUZZERS=ON -DGOMBF_BUILD_TESTS=OFF -DGOMBF_BUILD_BENCHMARKS=OFF >/dev/null
+    -DGOMBF_BUILD_FUZZERS=ON -DGOMBF_BUILD_TESTS=OFF -DGOMBF_BUILD_BENCHMARKS=OFF -DGOMBF_BUILD_PYTHON=OFF >/dev/null
 else
   cmake "$FUZZ_DIR" >/dev/null  # picks up fuzz targets added since the last run
 fi
-log "building ${targets[*]} in $FUZZ_DIR"
-cmake --build "$FUZZ_DIR" -j "$GOMBF_JOBS" --target "${targets[@]}"
+if [[ -z "${GOMBF_FUZZ_NO_BUILD:-}" ]]; then
+  log "building ${targets[*]} in $FUZZ_DIR"
+  nice cmake --build "$FUZZ_DIR" -j "$GOMBF_JOBS" --target "${targets[@]}"
+fi
+
+# Input size limit per target: above its seeds (the tracker seed is ~9 KB), small enough to stay fast.
+max_len_of() {
+  case "$1" in
+    tracker_file_fuzz) echo 16384 ;;
+    training_set_fuzz) echo 8192 ;;
+    aflw_mat_fuzz) echo 8192 ;;
+    calibration_fuzz) echo 2048 ;;
+    pts_fuzz) echo 4096 ;;
+    *) echo 65536 ;;
+  esac
+}
+runs_flag=()
+[[ -n "${GOMBF_FUZZ_RUNS:-}" ]] && runs_flag=(-runs="$GOMBF_FUZZ_RUNS")
 
 status=0
 summary=()
@@ -41,9 +64,10 @@ for target in "${targets[@]}"; do
   log "fuzzing $target for ${seconds}s ($(ls "$corpus" | wc -l) seed files)"
   fuzz_log="$FUZZ_DIR/$target.log"
   set +e
-  ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 OMP_NUM_THREADS=1 \
-    "$FUZZ_DIR/$target" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 -max_len=65536 \
-    -artifact_prefix="$crashes/" -print_final_stats=1 "$corpus" >"$fuzz_log" 2>&1
+  ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 UBSAN_OPTIONS=print_stacktrace=1 OMP_NUM_THREADS=1 \
+    nice -n 10 "$FUZZ_DIR/$target" -max_total_time="$seconds" "${runs_flag[@]}" -rss_limit_mb=2048 -timeout=10 \
+    -max_len="${GOMBF_FUZZ_MAX_LEN:-$(max_len_of "$target")}" -artifact_prefix="$crashes/" -print_final_stats=1 \
+    "$corpus" >"$fuzz_log" 2>&1
   rc=$?
   set -e
   execs=$(grep -Eo 'stat::number_of_executed_units: *[0-9]+' "$fuzz_log" | grep -Eo '[0-9]+$' || echo "?")

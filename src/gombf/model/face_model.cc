@@ -4,6 +4,7 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/value_ranges.h"
 
 namespace gombf {
 
@@ -58,8 +59,20 @@ void FaceModel::Validate() const {
               identity_stddev.size(), num_identities());
   GOMBF_CHECK(static_cast<int>(expression_names.size()) == num_expressions(),
               "face model: {} expression names for {} expressions", expression_names.size(), num_expressions());
-  GOMBF_CHECK(neutral_vertices.allFinite() && identity_basis.allFinite() && expression_basis.allFinite(),
-              "face model: non-finite vertex coordinates");
+  // The first non-finite value by name and index, e.g. "face model: identity_basis[12, 3] = nan is not finite".
+  const auto check_finite = [](const auto& matrix, const char* field) {
+    if (matrix.allFinite()) return;
+    for (Eigen::Index c = 0; c < matrix.cols(); ++c)
+      for (Eigen::Index r = 0; r < matrix.rows(); ++r)
+        GOMBF_CHECK(std::isfinite(matrix(r, c)), "face model: {}[{}, {}] = {} is not finite", field, r, c, matrix(r, c));
+  };
+  check_finite(neutral_vertices, "neutral_vertices");
+  check_finite(identity_basis, "identity_basis");
+  check_finite(expression_basis, "expression_basis");
+  check_finite(uvs, "uvs");
+  for (Eigen::Index i = 0; i < identity_stddev.size(); ++i)
+    GOMBF_CHECK(std::isfinite(identity_stddev(i)) && identity_stddev(i) > 0,
+                "face model: identity_stddev[{}] = {} is not a finite positive number", i, identity_stddev(i));
   GOMBF_CHECK(triangles.size() == 0 || (triangles.minCoeff() >= 0 && triangles.maxCoeff() < V),
               "face model: triangle vertex id out of range [0, {})", V);
   GOMBF_CHECK(triangle_uvs.cols() == 0 || triangle_uvs.cols() == triangles.cols(),
@@ -77,6 +90,16 @@ void FaceModel::Validate() const {
     for (int v : line.vertex_ids)
       GOMBF_CHECK(v >= 0 && v < V, "face model: contour line {} has vertex id {} outside [0, {})",
                   line.landmark + 1, v, V);
+  }
+}
+
+void CheckIdentityWithinModel(const Eigen::VectorXd& identity, const FaceModel& model, const std::string& where) {
+  GOMBF_CHECK(identity.size() <= model.num_identities(), "{}: {} identity coefficients, the face model has {}", where,
+              identity.size(), model.num_identities());
+  for (Eigen::Index i = 0; i < identity.size(); ++i) {
+    const double limit = kMaxIdentitySigmas * model.identity_stddev(i);
+    GOMBF_CHECK(std::abs(identity(i)) <= limit, "{}: identity[{}] = {} is not in [{}, {}] ({} standard deviations of the model)",
+                where, i, identity(i), -limit, limit, kMaxIdentitySigmas);
   }
 }
 

@@ -65,4 +65,9 @@ struct FaceModel {
   void Validate() const;
 };
 
+// Fails naming `where` and the coefficient unless every α_i is within kMaxIdentitySigmas (10) standard
+// deviations of the model's identity mode i (core/value_ranges.h): the check a .gds reader cannot make
+// without the model.
+void CheckIdentityWithinModel(const Eigen::VectorXd& identity, const FaceModel& model, const std::string& where);
+
 }  // namespace gombf

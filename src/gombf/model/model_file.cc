@@ -2,6 +2,7 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/readable_file.h"
 
 // GCC 12 reports a false -Wstringop-overflow inside the inlined vector insert of ByteWriter::Put.
 #if defined(__GNUC__) && !defined(__clang__)
@@ -185,7 +186,7 @@ void WriteFaceModel(const std::filesystem::path& path, const FaceModel& model) {
 }
 
 FaceModel ReadFaceModel(const std::filesystem::path& path) {
-  GOMBF_CHECK(std::filesystem::exists(path), "{}: face model file does not exist", path.string());
+  CheckReadableFile(path, "face model file");
   const MappedFile file(path);
   return DecodeFaceModel(file.bytes(), path.string());
 }

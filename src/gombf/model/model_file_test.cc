@@ -4,6 +4,10 @@
 
 #include <chrono>
 #include <ctime>
+#include <functional>
+#include <limits>
+#include <utility>
+#include <vector>
 
 #include "gombf/core/cpu_time.h"
 #include "gombf/core/binary_file.h"
@@ -13,6 +17,15 @@
 
 namespace gombf {
 namespace {
+
+std::string ErrorOf(const std::function<void()>& action) {
+  try {
+    action();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
 
 void ExpectSameModel(const FaceModel& a, const FaceModel& b) {
   EXPECT_EQ(a.neutral_vertices, b.neutral_vertices);
@@ -171,6 +184,57 @@ TEST(ModelFile, InconsistentContentIsRejected) {
   FaceModel model = TinyFaceModel();
   model.identity_basis(0, 0) = std::numeric_limits<float>::quiet_NaN();
   EXPECT_THROW(EncodeFaceModel(model), Error);
+}
+
+// Issue 13 class 5: the values behind the shapes — a NaN or non-positive identity σ (the fit's prior divides
+// by it), a NaN UV or basis entry — are refused naming the field, the index and the value.
+TEST(ModelFile, NonFiniteOrNonPositiveValuesAreNamedWithTheirIndex) {
+  const auto good = EncodeFaceModel(TinyFaceModel());
+  const auto decode_error = [](const Container& container) {
+    try {
+      DecodeFaceModel(EncodeContainer(container), "bad.gfm");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const auto with_section = [&](const std::string& tag, ByteWriter&& writer) {
+    Container container = DecodeContainer(good, kFaceModelMagic, 1, 1, "tiny");
+    for (auto& section : container.sections)
+      if (section.tag == tag) section.bytes = std::move(writer.bytes());
+    return container;
+  };
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (const auto& [sigma, shown] : std::vector<std::pair<float, std::string>>{{nan, "nan"}, {0.0f, "0"}, {-1.0f, "-1"}}) {
+    ByteWriter w;
+    w.PutVector(std::vector<float>{1.0f, sigma});
+    EXPECT_EQ(decode_error(with_section("IDSD", std::move(w))),
+              "bad.gfm: face model: identity_stddev[1] = " + shown + " is not a finite positive number");
+  }
+  {
+    ByteWriter w;
+    Eigen::Matrix2Xf uvs = Eigen::Matrix2Xf::Zero(2, 1);
+    uvs(1, 0) = std::numeric_limits<float>::infinity();
+    w.PutMatrix(uvs);
+    EXPECT_EQ(decode_error(with_section("UVCO", std::move(w))), "bad.gfm: face model: uvs[1, 0] = inf is not finite");
+  }
+  {
+    ByteWriter w;
+    Eigen::MatrixXf basis = Eigen::MatrixXf::Constant(12, 2, 0.25f);
+    basis(7, 1) = nan;
+    w.PutMatrix(basis);
+    EXPECT_EQ(decode_error(with_section("IDBS", std::move(w))), "bad.gfm: face model: identity_basis[7, 1] = nan is not finite");
+  }
+}
+
+TEST(ModelFile, IdentityCoefficientsBeyondTenSigmaAreRefusedWithTheModel) {
+  FaceModel model = TinyFaceModel();
+  model.identity_stddev << 1.0f, 0.5f;
+  EXPECT_EQ(ErrorOf([&] { CheckIdentityWithinModel(Eigen::Vector2d(9.5, -4.9), model, "s"); }), "");
+  EXPECT_EQ(ErrorOf([&] { CheckIdentityWithinModel(Eigen::Vector2d(0, -5.5), model, "x.gds sample 3"); }),
+            "x.gds sample 3: identity[1] = -5.5 is not in [-5, 5] (10 standard deviations of the model)");
+  EXPECT_EQ(ErrorOf([&] { CheckIdentityWithinModel(Eigen::Vector3d(0, 0, 0), model, "s"); }),
+            "s: 3 identity coefficients, the face model has 2");
 }
 
 TEST(ModelFile, MissingFileIsNamed) {

@@ -18,7 +18,6 @@ class MemoryFrames : public FrameSource {
   bool Next(Frame& frame) override {
     if (next_ >= frames_.size()) return false;
     frame.index = static_cast<int64_t>(next_);
-    frame.number = 0;
     frame.timestamp_ms = 40.0 * next_;
     frame.image_bgr = frames_[next_].clone();
     ++next_;

@@ -14,6 +14,7 @@ option(GOMBF_NATIVE "Tune for this CPU (-march=native)" OFF)
 option(GOMBF_BUILD_TESTS "Build tests" ON)
 option(GOMBF_BUILD_BENCHMARKS "Build Google Benchmark targets" ON)
 option(GOMBF_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+option(GOMBF_BUILD_PYTHON "Build the gombf Python module (pybind11; src/python)" ON)
 
 include(GNUInstallDirs)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -158,6 +159,11 @@ if(GOMBF_BUILD_BENCHMARKS)
     target_include_directories(gombf_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
     target_link_libraries(gombf_bench PRIVATE gombf benchmark::benchmark benchmark::benchmark_main)
   endif()
+endif()
+
+# Not in sanitizer or fuzzer builds: an instrumented module cannot be loaded by an uninstrumented python3.
+if(GOMBF_BUILD_PYTHON AND NOT GOMBF_SANITIZE AND NOT GOMBF_BUILD_FUZZERS)
+  add_subdirectory(src/python)
 endif()
 
 if(GOMBF_BUILD_FUZZERS)

@@ -59,21 +59,6 @@ struct TrackArgs {
   StreamArgs streams;
 };
 
-// The fitting layer's initializer (Haar box, dlib landmarks, Eq. 10 fit; α fixed on re-initialisation).
-// Re-detections get the last tracked face as a hint: searched near it first, turned upright by its roll
-// (fitting/face_search.h).
-HintedFrameInitializer MakeDetectorInitializer(std::shared_ptr<FaceInitializer> initializer) {
-  return [initializer](const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
-                       const Eigen::VectorXd* identity, int64_t,
-                       const FaceSearchHint* hint) -> std::optional<Initialization> {
-    std::optional<FaceInitialization> found = initializer->TryInitialize(grey, &camera, identity, hint);
-    if (!found) return std::nullopt;
-    return Initialization{.fit = std::move(found->fit),
-                          .detected_px = found->detection.landmarks_px,
-                          .face_box = found->detection.haar_box};
-  };
-}
-
 // For evaluation: initialise from the video folder's own annotations (annot/NNNNNN.pts of the frame)
 // instead of the face detector, so an error measures the tracker alone. Frames without an annotation
 // count as "no face found".
@@ -124,13 +109,12 @@ struct TrackerResources : TrackingResources {
   using TrackingResources::TrackingResources;
   std::unique_ptr<FaceTracker> MakeTracker(const TrackerOptions& options, const FaceSearchOptions& search_options,
                                            const std::filesystem::path& init_annotations = {}) const {
-    // One face search serves the detector initializer and the track's face checks (verify_every).
+    if (init_annotations.empty()) return TrackingResources::MakeTracker(options, search_options);
+    auto tracker = std::make_unique<FaceTracker>(model, basis, trained,
+                                                 MakeAnnotationInitializer(*fitter, init_annotations), options,
+                                                 fitter.get());
+    // The face search serves only the track's face checks (verify_every) here.
     auto search = std::make_shared<FaceInitializer>(*fitter, *landmark_detector, search_options);
-    std::unique_ptr<FaceTracker> tracker =
-        init_annotations.empty()
-            ? std::make_unique<FaceTracker>(model, basis, trained, MakeDetectorInitializer(search), options, fitter.get())
-            : std::make_unique<FaceTracker>(model, basis, trained, MakeAnnotationInitializer(*fitter, init_annotations),
-                                            options, fitter.get());
     tracker->SetVerifier(
         [search](const cv::Mat& grey, const FaceSearchHint& hint) { return search->FaceNearHint(grey, hint); });
     return tracker;

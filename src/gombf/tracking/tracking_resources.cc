@@ -25,29 +25,66 @@ auto Timed(double& ms, F&& f) {
 
 }  // namespace
 
-TrackingResources::TrackingResources(const std::filesystem::path& model_path,
-                                     const std::filesystem::path& tracker_path, const TrackingLoadOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
-  const auto policy = options.parallel ? std::launch::async : std::launch::deferred;
-  // The futures are waited for before any exception leaves the constructor (a std::async future's
-  // destructor blocks), so no thread outlives a failed load.
-  std::future<std::unique_ptr<LandmarkDetector>> detector = std::async(policy, [&] {
-    return Timed(times.landmark_detector_ms,
-                 [&] { return std::make_unique<LandmarkDetector>(options.shape_predictor); });
-  });
-  // The face search's HOG detector (made later, per search options) copies this process-wide one.
-  std::future<int> hog = std::async(policy, [&] {
-    return Timed(times.hog_detector_ms, [] {
-      detail::SharedFrontalFaceDetector();
-      return 0;
+HintedFrameInitializer MakeDetectorInitializer(std::shared_ptr<FaceInitializer> initializer) {
+  return [initializer](const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
+                       const Eigen::VectorXd* identity, int64_t,
+                       const FaceSearchHint* hint) -> std::optional<Initialization> {
+    std::optional<FaceInitialization> found = initializer->TryInitialize(grey, &camera, identity, hint);
+    if (!found) return std::nullopt;
+    return Initialization{.fit = std::move(found->fit),
+                          .detected_px = found->detection.landmarks_px,
+                          .face_box = found->detection.haar_box};
+  };
+}
+
+// The parts that do not need the model, started before it loads. A std::async future's destructor
+// blocks, so no thread outlives a failed load, whichever part throws.
+struct TrackingResources::ParallelLoads {
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+  std::future<std::unique_ptr<LandmarkDetector>> detector;
+  std::future<int> hog;
+  std::future<Tracker> tracker;
+
+  ParallelLoads(const std::filesystem::path& tracker_path, const TrackingLoadOptions& options, StartupTimes& times) {
+    const auto policy = options.parallel ? std::launch::async : std::launch::deferred;
+    detector = std::async(policy, [&times, &options] {
+      return Timed(times.landmark_detector_ms,
+                   [&] { return std::make_unique<LandmarkDetector>(options.shape_predictor); });
     });
-  });
-  std::future<Tracker> tracker =
-      std::async(policy, [&] { return Timed(times.tracker_ms, [&] { return ReadTrackerFile(tracker_path); }); });
-  model = Timed(times.model_ms, [&] { return ReadFaceModel(model_path); });
+    // The face search's HOG detector (made later, per search options) copies this process-wide one.
+    hog = std::async(policy, [&times] {
+      return Timed(times.hog_detector_ms, [] {
+        detail::SharedFrontalFaceDetector();
+        return 0;
+      });
+    });
+    tracker = std::async(policy, [&times, &tracker_path] {
+      return Timed(times.tracker_ms, [&] { return ReadTrackerFile(tracker_path); });
+    });
+  }
+};
+
+TrackingResources::TrackingResources(const std::filesystem::path& model_path,
+                                     const std::filesystem::path& tracker_path, const TrackingLoadOptions& options)
+    : TrackingResources(nullptr, &model_path, tracker_path, options) {}
+
+TrackingResources::TrackingResources(std::shared_ptr<const FaceModel> model,
+                                     const std::filesystem::path& tracker_path, const TrackingLoadOptions& options)
+    : TrackingResources(std::move(model), nullptr, tracker_path, options) {}
+
+// `model_path` is read when `loaded_model` is null. The loads in `loads_` run while the model is read on
+// this thread; every future is waited for before the constructor returns.
+TrackingResources::TrackingResources(std::shared_ptr<const FaceModel> loaded_model,
+                                     const std::filesystem::path* model_path,
+                                     const std::filesystem::path& tracker_path, const TrackingLoadOptions& options)
+    : loads_(std::make_unique<ParallelLoads>(tracker_path, options, times)),
+      model_storage_(loaded_model ? std::move(loaded_model) : Timed(times.model_ms, [&] {
+        return std::make_shared<const FaceModel>(ReadFaceModel(*model_path));
+      })),
+      model(*model_storage_) {
   basis = Timed(times.basis_ms, [&] { return LandmarkBasis(model); });
   fitter = Timed(times.fitter_ms, [&] { return std::make_unique<LandmarkFitter>(model, basis); });
-  trained = tracker.get();
+  trained = loads_->tracker.get();
   Timed(times.model_check_ms, [&] {
     CheckTrackerMatchesModel(trained, model, tracker_path.string());
     return 0;
@@ -55,9 +92,22 @@ TrackingResources::TrackingResources(const std::filesystem::path& model_path,
   if (!trained.complete())
     spdlog::warn("{} is a checkpoint with {} of {} stages; tracking with what it has", tracker_path.string(),
                  trained.cascade.num_stages(), trained.training.stages_planned);
-  landmark_detector = detector.get();
-  hog.get();
-  times.total_ms = MsSince(start);
+  landmark_detector = loads_->detector.get();
+  loads_->hog.get();
+  times.total_ms = MsSince(loads_->start);
+  loads_.reset();
+}
+
+TrackingResources::~TrackingResources() = default;
+
+std::unique_ptr<FaceTracker> TrackingResources::MakeTracker(const TrackerOptions& options,
+                                                            const FaceSearchOptions& search_options) const {
+  auto search = std::make_shared<FaceInitializer>(*fitter, *landmark_detector, search_options);
+  auto tracker =
+      std::make_unique<FaceTracker>(model, basis, trained, MakeDetectorInitializer(search), options, fitter.get());
+  tracker->SetVerifier(
+      [search](const cv::Mat& grey, const FaceSearchHint& hint) { return search->FaceNearHint(grey, hint); });
+  return tracker;
 }
 
 }  // namespace gombf

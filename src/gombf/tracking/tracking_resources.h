@@ -7,18 +7,21 @@
 #include <filesystem>
 #include <memory>
 
+#include "gombf/fitting/face_search.h"
+#include "gombf/fitting/initializer.h"
 #include "gombf/fitting/landmark_detector.h"
 #include "gombf/fitting/landmark_fit.h"
 #include "gombf/model/face_model.h"
 #include "gombf/model/landmark_basis.h"
 #include "gombf/model/model_file.h"
 #include "gombf/regression/tracker_file.h"
+#include "gombf/tracking/tracker.h"
 
 namespace gombf {
 
 // Wall-clock milliseconds of each part (on its own thread when loaded in parallel) and of the whole.
 struct StartupTimes {
-  double model_ms = 0;              // ReadFaceModel
+  double model_ms = 0;              // ReadFaceModel (0 when the model was given loaded)
   double basis_ms = 0;              // LandmarkBasis
   double tracker_ms = 0;            // ReadTrackerFile
   double model_check_ms = 0;        // CheckTrackerMatchesModel (the model's fingerprint)
@@ -33,20 +36,47 @@ struct TrackingLoadOptions {
   std::filesystem::path shape_predictor = DefaultShapePredictorPath();
 };
 
+// The fitting layer's initializer as a FaceTracker takes it (face search, dlib landmarks, Eq. 10 fit; α
+// kept on re-initialisation). Re-detections get the last tracked face as a hint: searched near it
+// first, turned upright by its roll (fitting/face_search.h).
+HintedFrameInitializer MakeDetectorInitializer(std::shared_ptr<FaceInitializer> initializer);
+
 // Not movable: the basis and the fitter point into the model.
 class TrackingResources {
  public:
   TrackingResources(const std::filesystem::path& model_path, const std::filesystem::path& tracker_path,
                     const TrackingLoadOptions& options = {});
+  // Around a model loaded before, which several resources may share (the Python module's trackers of
+  // one gombf.FaceModel): everything else loads as above.
+  TrackingResources(std::shared_ptr<const FaceModel> model, const std::filesystem::path& tracker_path,
+                    const TrackingLoadOptions& options = {});
+  ~TrackingResources();
   TrackingResources(const TrackingResources&) = delete;
   TrackingResources& operator=(const TrackingResources&) = delete;
 
-  FaceModel model;
+  // The tracker `gombf track` runs: initialised (and re-initialised) by its own face search, which also
+  // serves the track's face checks (TrackerOptions::verify_every). Each tracker has its own search, so
+  // trackers of one TrackingResources may run on different threads as long as each stays on one.
+  std::unique_ptr<FaceTracker> MakeTracker(const TrackerOptions& options,
+                                           const FaceSearchOptions& search_options = {}) const;
+
+  const std::shared_ptr<const FaceModel>& shared_model() const { return model_storage_; }
+
+  StartupTimes times;  // first: the parallel loads started before the model write into it
+
+ private:
+  struct ParallelLoads;
+  TrackingResources(std::shared_ptr<const FaceModel> model, const std::filesystem::path* model_path,
+                    const std::filesystem::path& tracker_path, const TrackingLoadOptions& options);
+  std::unique_ptr<ParallelLoads> loads_;  // running while the model loads; done when construction ends
+  std::shared_ptr<const FaceModel> model_storage_;
+
+ public:
+  const FaceModel& model;
   LandmarkBasis basis;
   Tracker trained;
   std::unique_ptr<LandmarkFitter> fitter;
   std::unique_ptr<LandmarkDetector> landmark_detector;
-  StartupTimes times;
 };
 
 }  // namespace gombf

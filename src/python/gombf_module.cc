@@ -1,5 +1,5 @@
-// The `gombf` Python module (pybind11): the library's face model, tracker, and frame sources for
-// Python scripts. A thin layer: loading goes through TrackingResources and
+// The `gombf` Python module (pybind11): the library's face model, tracker, frame sources and output
+// smoothing for Python scripts. A thin layer: loading goes through TrackingResources and
 // TrackingResources::MakeTracker (what `gombf track` runs), blendshape names through
 // ArkitBlendshapeMap; this file only converts between NumPy / Python values and the library's types,
 // checks what Python hands in, and releases the GIL around everything slow (loading, tracking, decoding,
@@ -34,6 +34,7 @@
 #include "gombf/model/arkit_blendshapes.h"
 #include "gombf/model/face_model.h"
 #include "gombf/model/model_file.h"
+#include "gombf/tracking/output_smoothing.h"
 #include "gombf/tracking/tracker.h"
 #include "gombf/tracking/tracking_resources.h"
 
@@ -194,12 +195,13 @@ std::filesystem::path PathOption(const std::string& key, const py::handle& value
 struct TrackerSetup {
   TrackerOptions tracker;
   TrackingLoadOptions load;
+  std::optional<OutputSmoothingOptions> smoothing;  // set: results are smoothed (OutputSmoother)
 };
 
 using OptionSetter = std::function<void(TrackerSetup&, const std::string&, const py::handle&)>;
 
 // One entry per keyword of gombf.FaceTracker: the TrackerOptions fields (tracking/tracker.h) under their
-// own names, the camera (CameraSpec), dlib's shape predictor file.
+// own names, the camera (CameraSpec), dlib's shape predictor file, and the output smoothing.
 const std::map<std::string, OptionSetter>& OptionSetters() {
   static const std::map<std::string, OptionSetter> setters = [] {
     std::map<std::string, OptionSetter> s;
@@ -240,6 +242,13 @@ const std::map<std::string, OptionSetter>& OptionSetters() {
     s["shape_predictor"] = [](TrackerSetup& o, const std::string& k, const py::handle& v) {
       o.load.shape_predictor = PathOption(k, v);
     };
+    s["smooth"] = [](TrackerSetup& o, const std::string& k, const py::handle& v) {
+      if (BoolOption(k, v)) {
+        if (!o.smoothing) o.smoothing.emplace();
+      } else {
+        o.smoothing.reset();
+      }
+    };
     return s;
   }();
   return setters;
@@ -268,6 +277,7 @@ TrackerSetup ParseTrackerOptions(const py::kwargs& kwargs) {
     for (const std::string& key : keys)
       if (key != "calibration_file") setters.at(key)(setup, key, kwargs[py::str(key)]);
     setup.tracker.Validate();
+    if (setup.smoothing) setup.smoothing->Validate();
   } catch (const Error& e) {
     throw py::value_error(e.what());
   }
@@ -334,6 +344,7 @@ class PyFaceTracker {
     resources_ = std::make_unique<TrackingResources>(model_->model, tracker_path_, setup_.load);
     tracker_ = resources_->MakeTracker(setup_.tracker);
     arkit_ = std::make_shared<const ArkitMapping>(*model_->model);
+    if (setup_.smoothing) smoother_.emplace(*setup_.smoothing);
   }
 
   PyTrackResult Track(const py::handle& image_object, double timestamp_ms) {
@@ -347,6 +358,7 @@ class PyFaceTracker {
       std::lock_guard<std::mutex> lock(mutex_);
       try {
         result.frame = tracker_->Track(image, timestamp_ms);
+        if (smoother_) result.frame = smoother_->Apply(result.frame, timestamp_ms);
       } catch (const Error& e) {
         throw py::value_error(e.what());  // the frame (its size, its timestamp) is what was wrong
       }
@@ -375,6 +387,7 @@ class PyFaceTracker {
     d["outlier_start_distance"] = o.outlier_start_distance;
     d["verify_every"] = o.verify_every;
     d["verify_misses"] = o.verify_misses;
+    d["smooth"] = setup_.smoothing.has_value();
     return d;
   }
   py::dict Summary() {
@@ -404,6 +417,7 @@ class PyFaceTracker {
   std::unique_ptr<TrackingResources> resources_;
   std::unique_ptr<FaceTracker> tracker_;
   std::shared_ptr<const ArkitMapping> arkit_;
+  std::optional<OutputSmoother> smoother_;
   std::mutex mutex_;
 };
 
@@ -522,7 +536,8 @@ PYBIND11_MODULE(gombf, m) {
            "FaceTracker(model, tracker_path, **options). Options (tracking/tracker.h TrackerOptions): starts, "
            "confidence_threshold, redetect_interval, redetect_max_interval, identity_frames, threads, "
            "velocity_damping, spread_starts_over_pose, outlier_start_distance, verify_every, verify_misses; the "
-           "camera: focal_length_px, principal_point_px=(x, y), calibration_file; shape_predictor (dlib's .dat).")
+           "camera: focal_length_px, principal_point_px=(x, y), calibration_file; shape_predictor (dlib's .dat); "
+           "smooth=True (One Euro filtering of the outputs).")
       .def("track", &PyFaceTracker::Track, py::arg("image"), py::arg("timestamp_ms"),
            "Tracks one frame (H×W×3 uint8 BGR or H×W uint8 grey; every frame the same size, in order). "
            "The GIL is released while the frame is tracked.")

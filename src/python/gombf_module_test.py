@@ -264,7 +264,7 @@ def test_options_reach_the_tracker(model, tracker_path):
     options = tracker.options
     assert options["starts"] == 5 and options["confidence_threshold"] == 0.25
     assert options["velocity_damping"] == 0.5 and options["redetect_interval"] == 3
-    assert options["spread_starts_over_pose"] is True
+    assert options["spread_starts_over_pose"] is True and options["smooth"] is False
     assert tracker.stages == 2 and tracker.pixel_origin in (0.0, 1.0)
     assert tracker.model is model and tracker.tracker_path == tracker_path
 
@@ -335,3 +335,17 @@ def test_bad_images_raise_with_a_clear_message(shared_tracker):
     with pytest.raises(TypeError):
         track(np.zeros((240, 320, 3), np.uint8), "now")
 
+
+def test_smoothed_results(model, tracker_path, video_frames):
+    """smooth=True: the One Euro filter (tracking/output_smoothing.h); the first frame of a track passes through."""
+    raw_tracker = gombf.FaceTracker(model, tracker_path)
+    smooth_tracker = gombf.FaceTracker(model, tracker_path, smooth=True)
+    assert smooth_tracker.options["smooth"] is True
+    raw = [raw_tracker.track(image, t) for image, t in video_frames]
+    smooth = [smooth_tracker.track(image, t) for image, t in video_frames]
+    assert [r.success for r in raw] == [s.success for s in smooth]
+    np.testing.assert_array_equal(raw[0].landmarks, smooth[0].landmarks)
+    later = [(r, s) for r, s in zip(raw[1:], smooth[1:]) if r.success]
+    assert later and any(not np.array_equal(r.landmarks, s.landmarks) for r, s in later)
+    with pytest.raises(ValueError, match="timestamp"):
+        smooth_tracker.track(video_frames[0][0], 0.0)  # back in time

@@ -2,7 +2,9 @@
 // images, run as the tracker runs it (L starts from the L training expressions nearest the face's
 // expression, the pose of a "previous frame" perturbed from the label, D = 0; averaged). Reports the
 // time per frame for each thread count (wall and thread CPU), the vector instruction set used, and the
-// landmark error before and after the cascade.
+// landmark error before and after the cascade, and — as the baseline measured in the same run — the
+// time and error of dlib's shape predictor aligning the same faces (from the box the tracker's
+// initialisation gives it, one thread).
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -23,6 +25,7 @@
 #include "gombf/core/random.h"
 #include "gombf/core/simd_level.h"
 #include "gombf/core/binary_file.h"
+#include "gombf/fitting/landmark_detector.h"
 #include "gombf/io/training_set.h"
 #include "gombf/model/model_file.h"
 #include "gombf/regression/cascade_trainer.h"
@@ -35,6 +38,8 @@ namespace {
 
 struct PredictBenchArgs {
   std::string model, tracker, data, threads = "1,2", json;
+  std::string dlib_predictor = DefaultShapePredictorPath().string();
+  bool dlib_baseline = true;
   int starts = 20;
   int max_images = 0;
   int rounds = 3;
@@ -171,6 +176,7 @@ void RunPredictBench(const PredictBenchArgs& args) {
   }
 
   std::vector<double> end_errors(count), end_errors_68(count);
+  double cascade_one_thread_cpu_ms = -1;  // the cascade's side of the dlib ratio
   for (int threads : thread_counts) {
     CascadeRegressor::Workspace workspace;
     std::vector<double> wall_ms, cpu_ms;
@@ -198,13 +204,44 @@ void RunPredictBench(const PredictBenchArgs& args) {
     progress.Finish();
     fmt::print("  {} thread{}: wall per frame median {:.3f} ms, p90 {:.3f} ms, mean {:.3f} ms", threads,
                threads > 1 ? "s" : " ", Percentile(wall_ms, 0.5), Percentile(wall_ms, 0.9), Mean(wall_ms));
-    if (threads == 1) fmt::print("; thread CPU median {:.3f} ms", Percentile(cpu_ms, 0.5));
+    if (threads == 1) {
+      cascade_one_thread_cpu_ms = Percentile(cpu_ms, 0.5);
+      fmt::print("; thread CPU median {:.3f} ms", cascade_one_thread_cpu_ms);
+    }
     fmt::print("\n");
     report["timing"].push_back({{"threads", threads},
                                 {"wall_ms_median", Percentile(wall_ms, 0.5)},
                                 {"wall_ms_p90", Percentile(wall_ms, 0.9)},
                                 {"wall_ms_mean", Mean(wall_ms)},
                                 {"thread_cpu_ms_median", threads == 1 ? Percentile(cpu_ms, 0.5) : 0.0}});
+  }
+  if (args.dlib_baseline) {
+    // dlib aligns each face from the box the tracker's initialisation would give it (the Haar
+    // convention made from the label, then DlibBoxFromHaarBox), in the same grey image, one thread.
+    const LandmarkDetector dlib(args.dlib_predictor);
+    std::vector<double> cpu_ms, errors(count);
+    for (int i = 0; i < count; ++i) {
+      const cv::Rect2d box = DlibBoxFromLandmarks(set.samples[i].landmarks_px);
+      errors[i] = NormalizedLandmarkError(dlib.Detect(images.grey[i], box), set.samples[i].landmarks_px);
+      for (int round = 0; round < args.rounds; ++round) {
+        const double cpu_start = ThreadCpuSeconds();
+        dlib.Detect(images.grey[i], box);
+        cpu_ms.push_back(1e3 * (ThreadCpuSeconds() - cpu_start));
+      }
+    }
+    const double dlib_ms = Percentile(cpu_ms, 0.5);
+    fmt::print("  dlib's shape predictor on the same images (one thread, from the initialisation's box): thread CPU "
+               "median {:.3f} ms, error mean {:.4f}, median {:.4f}",
+               dlib_ms, Mean(errors), Percentile(errors, 0.5));
+    report["dlib"] = {{"predictor", args.dlib_predictor},
+                      {"thread_cpu_ms_median", dlib_ms},
+                      {"error_mean", Mean(errors)},
+                      {"error_median", Percentile(errors, 0.5)}};
+    if (cascade_one_thread_cpu_ms > 0) {
+      fmt::print("; cascade / dlib (thread CPU, one thread) = {:.2f}", cascade_one_thread_cpu_ms / dlib_ms);
+      report["dlib"]["cascade_over_dlib"] = cascade_one_thread_cpu_ms / dlib_ms;
+    }
+    fmt::print("\n");
   }
   fmt::print("  landmark error (66 points / outer-eye distance): starts mean {:.4f}; after the cascade mean {:.4f}, "
              "median {:.4f} (68 points: mean {:.4f})\n",
@@ -241,6 +278,9 @@ const CommandRegistration registration(91, [](CLI::App& app) {
       ->check(NumberIn(0, 100));
   predict->add_option("--seed", args->seed, "Seed of the start perturbations")->check(Seed());
   predict->add_option("--json", args->json, "Also write the figures as JSON");
+  predict->add_option("--dlib-predictor", args->dlib_predictor,
+                      "dlib shape predictor timed on the same faces as the baseline");
+  predict->add_flag("!--no-dlib", args->dlib_baseline, "Do not time dlib's shape predictor");
   predict->callback([args] { RunPredictBench(*args); });
 });
 

@@ -2,13 +2,13 @@
 
 #include <dlib/image_processing/shape_predictor.h>
 #include <dlib/opencv/cv_image.h>
-#include <dlib/serialize.h>
 
 #include <algorithm>
 #include <cmath>
 
 #include "gombf/core/error.h"
 #include "gombf/fitting/detail/dlib_conversions.h"
+#include "gombf/fitting/detail/shape_predictor_cache.h"
 
 namespace gombf {
 
@@ -42,7 +42,11 @@ LandmarkDetector::LandmarkDetector(const std::filesystem::path& model) : impl_(s
   GOMBF_CHECK(std::filesystem::is_regular_file(model),
               "landmark detector: {} not found (Debian package libdlib-data)", model.string());
   try {
-    dlib::deserialize(model.string()) >> impl_->predictor;
+    // Large predictors (Debian's is 99 MB, 0.7 s to decode) are kept decoded in the cache folder;
+    // small ones decode in milliseconds and are not worth a cache file each.
+    constexpr uintmax_t kSmallestCachedBytes = 16u << 20;
+    const bool cached = std::filesystem::file_size(model) >= kSmallestCachedBytes;
+    impl_->predictor = detail::LoadShapePredictor(model, cached ? detail::ShapePredictorCacheFile(model) : "");
   } catch (const std::exception& e) {
     Fail("landmark detector: {} is not a dlib shape predictor: {}", model.string(), e.what());
   }

@@ -82,7 +82,8 @@ void WriteTrackerFile(const std::filesystem::path& path, const Tracker& tracker)
 }
 
 Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& name) {
-  const Container container = DecodeContainer(bytes, kTrackerMagic, kOldestTrackerVersion, kTrackerVersion, name);
+  // Section views into `bytes` (no copy of the 40 MB): each section is decoded straight from the file.
+  const ContainerView container = DecodeContainerView(bytes, kTrackerMagic, kOldestTrackerVersion, kTrackerVersion, name);
   Tracker tracker;
   {
     ByteReader r(container.Section("HEAD", name).bytes, name + " section HEAD");
@@ -172,7 +173,8 @@ Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& nam
 }
 
 Tracker ReadTrackerFile(const std::filesystem::path& path) {
-  return DecodeTrackerFile(ReadFileBytes(path), path.string());
+  const MappedFile file(path);
+  return DecodeTrackerFile(file.bytes(), path.string());
 }
 
 void CheckTrackerMatchesModel(const Tracker& tracker, const FaceModel& model, const std::string& name) {

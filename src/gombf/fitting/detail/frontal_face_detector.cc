@@ -2,13 +2,13 @@
 
 #include <spdlog/spdlog.h>
 
-#include <cstdlib>
 #include <optional>
 #include <sstream>
 
 #include <dlib/revision.h>
 
 #include "gombf/core/binary_file.h"
+#include "gombf/fitting/detail/cache_directory.h"
 
 namespace gombf::detail {
 
@@ -19,13 +19,9 @@ constexpr uint32_t kVersion = 1;
 
 }  // namespace
 
-// $GOMBF_CACHE_DIR, else $XDG_CACHE_HOME/gombf, else ~/.cache/gombf (as scripts/common.sh); empty: no cache.
 std::filesystem::path FrontalFaceDetectorCacheFile() {
-  std::filesystem::path dir;
-  if (const char* env = std::getenv("GOMBF_CACHE_DIR"); env && *env) dir = env;
-  else if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) dir = std::filesystem::path(xdg) / "gombf";
-  else if (const char* home = std::getenv("HOME"); home && *home) dir = std::filesystem::path(home) / ".cache/gombf";
-  else return {};
+  const std::filesystem::path dir = GombfCacheDirectory();
+  if (dir.empty()) return {};
   // dlib's version in the name: another dlib's built-in model is decoded anew.
   return dir / ("dlib-frontal-face-detector-" + std::to_string(DLIB_MAJOR_VERSION) + "." +
                 std::to_string(DLIB_MINOR_VERSION) + ".ghog");

@@ -1,0 +1,126 @@
+#include "gombf/fitting/detail/shape_predictor_cache.h"
+
+#include <dlib/serialize.h>
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "gombf/core/binary_file.h"
+#include "gombf/core/random.h"
+#include "gombf/fitting/landmark_detector.h"
+#include "test_support.h"
+
+namespace gombf {
+namespace {
+
+using detail::BuildShapePredictor;
+using detail::LoadShapePredictor;
+using detail::ParseDlibShapePredictor;
+using detail::ShapePredictorArrays;
+
+std::string Serialised(const dlib::shape_predictor& predictor) {
+  std::ostringstream out;
+  dlib::serialize(predictor, out);
+  return out.str();
+}
+
+std::vector<uint8_t> Bytes(const std::string& text) { return {text.begin(), text.end()}; }
+
+// A small predictor made with dlib's own constructor: 5 parts, 3 cascades of 4 depth-2 trees, 7
+// feature pixels per cascade, random values (an infinity and a NaN among them, which dlib's float
+// encoding has special cases for).
+dlib::shape_predictor SmallPredictor(uint64_t seed) {
+  Rng rng(seed);
+  const int parts = 5, cascades = 3, trees = 4, splits = 3, features = 7;
+  dlib::matrix<float, 0, 1> initial(2 * parts);
+  for (long i = 0; i < initial.size(); ++i) initial(i) = static_cast<float>(UniformDouble(rng, 0, 1));
+  std::vector<std::vector<dlib::impl::regression_tree>> forests(cascades, std::vector<dlib::impl::regression_tree>(trees));
+  for (auto& forest : forests)
+    for (auto& tree : forest) {
+      for (int s = 0; s < splits; ++s)
+        tree.splits.push_back({static_cast<unsigned long>(UniformInt(rng, 0, features - 1)),
+                               static_cast<unsigned long>(UniformInt(rng, 0, features - 1)),
+                               static_cast<float>(UniformDouble(rng, -50, 50))});
+      for (int l = 0; l <= splits; ++l) {
+        dlib::matrix<float, 0, 1> leaf(2 * parts);
+        for (long i = 0; i < leaf.size(); ++i) leaf(i) = static_cast<float>(UniformDouble(rng, -0.1, 0.1));
+        tree.leaf_values.push_back(leaf);
+      }
+    }
+  forests[0][0].leaf_values[0](0) = std::numeric_limits<float>::infinity();
+  forests[0][0].leaf_values[0](1) = std::numeric_limits<float>::quiet_NaN();
+  std::vector<std::vector<dlib::vector<float, 2>>> pixels(cascades);
+  for (auto& cascade : pixels)
+    for (int f = 0; f < features; ++f)
+      cascade.emplace_back(static_cast<float>(UniformDouble(rng, -0.5, 1.5)), static_cast<float>(UniformDouble(rng, -0.5, 1.5)));
+  return dlib::shape_predictor(initial, forests, pixels);
+}
+
+TEST(ShapePredictorCache, ParsedArraysRebuildThePredictorByteForByte) {
+  const dlib::shape_predictor original = SmallPredictor(7);
+  const std::string bytes = Serialised(original);
+  const ShapePredictorArrays arrays = ParseDlibShapePredictor(Bytes(bytes));
+  EXPECT_EQ(arrays.sizes, (detail::ShapePredictorSizes{5, 3, 4, 3, 7}));
+  EXPECT_EQ(arrays.leaf_values.size(), 3u * 4 * 4 * 10);
+  EXPECT_TRUE(std::isinf(arrays.leaf_values[0]));
+  EXPECT_TRUE(std::isnan(arrays.leaf_values[1]));
+  EXPECT_EQ(Serialised(BuildShapePredictor(arrays.View())), bytes);
+}
+
+TEST(ShapePredictorCache, RefusesWhatIsNotAShapePredictor) {
+  const std::string bytes = Serialised(SmallPredictor(8));
+  for (size_t cut : {size_t{0}, size_t{1}, bytes.size() / 2, bytes.size() - 1}) {
+    const std::vector<uint8_t> truncated(bytes.begin(), bytes.begin() + static_cast<long>(cut));
+    EXPECT_THROW(ParseDlibShapePredictor(truncated), Error) << "cut at " << cut;
+  }
+  std::vector<uint8_t> trailing = Bytes(bytes);
+  trailing.push_back(0x01);
+  EXPECT_THROW(ParseDlibShapePredictor(trailing), Error);
+  std::vector<uint8_t> wrong_version = Bytes(bytes);
+  wrong_version[1] = 2;  // the leading int 1 is control byte 0x01, then 0x01
+  EXPECT_THROW(ParseDlibShapePredictor(wrong_version), Error);
+}
+
+TEST(ShapePredictorCache, SecondLoadReadsTheCacheAndGivesTheSamePredictor) {
+  const std::filesystem::path dir = testing::ScratchDir("shape_predictor_cache");
+  const std::filesystem::path file = dir / "predictor.dat", cache = dir / "cache" / "predictor.gsp";
+  const std::string bytes = Serialised(SmallPredictor(9));
+  std::ofstream(file, std::ios::binary) << bytes;
+
+  EXPECT_EQ(Serialised(LoadShapePredictor(file, cache)), bytes);
+  ASSERT_TRUE(std::filesystem::exists(cache));
+  const auto written = std::filesystem::last_write_time(cache);
+  EXPECT_EQ(Serialised(LoadShapePredictor(file, cache)), bytes);
+  EXPECT_EQ(std::filesystem::last_write_time(cache), written) << "a valid cache is read, not rewritten";
+
+  // A damaged cache fails its checksum: the file is decoded again and the cache replaced.
+  std::vector<uint8_t> damaged = ReadFileBytes(cache);
+  damaged[damaged.size() / 2] ^= 0x40;
+  WriteFileAtomically(cache, damaged);
+  EXPECT_EQ(Serialised(LoadShapePredictor(file, cache)), bytes);
+  EXPECT_EQ(ReadFileBytes(cache).size(), damaged.size());
+  EXPECT_NO_THROW(DecodeContainer(ReadFileBytes(cache), "GOMBFSPR", 1, 1, cache.string()));
+
+  // Another predictor under the same name (new size and time) is not answered from the old cache.
+  const std::string other = Serialised(SmallPredictor(10));
+  std::filesystem::remove(file);
+  std::ofstream(file, std::ios::binary) << other;
+  std::filesystem::last_write_time(file, written + std::chrono::seconds(5));
+  EXPECT_EQ(Serialised(LoadShapePredictor(file, cache)), other);
+}
+
+TEST(ShapePredictorCache, DebiansPredictorRebuildsByteForByte) {
+  const std::filesystem::path file = DefaultShapePredictorPath();
+  if (!std::filesystem::exists(file)) GTEST_SKIP() << "missing " << file.string() << " (Debian package libdlib-data)";
+  const std::vector<uint8_t> bytes = ReadFileBytes(file);
+  const ShapePredictorArrays arrays = ParseDlibShapePredictor(bytes);
+  EXPECT_EQ(arrays.sizes.parts, 68u);
+  const std::string rebuilt = Serialised(BuildShapePredictor(arrays.View()));
+  ASSERT_EQ(rebuilt.size(), bytes.size());
+  EXPECT_EQ(std::memcmp(bytes.data(), rebuilt.data(), bytes.size()), 0);
+}
+
+}  // namespace
+}  // namespace gombf

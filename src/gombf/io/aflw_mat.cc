@@ -120,6 +120,14 @@ struct MatWalker {
     // Every value takes at least one byte (MATLAB stores doubles as int8 when it can).
     GOMBF_CHECK(values <= static_cast<double>(size), "{}: damaged .mat file (matrix at byte {} declares {} values in {} bytes)",
                 file, offset, values, size);
+    // The rest (name, real and imaginary data, cells, fields) are sub-elements, each of which must fit:
+    // matio allocates what a tag declares (an 842 MB name length in a 2.5 KB file, found by aflw_mat_fuzz).
+    size_t at = (after_flags + dims.header + dims.bytes + 7) / 8 * 8;
+    while (at < size) {
+      const Tag tag = ReadTag(p + at, size - at, "matrix sub-element", offset + at);
+      if (tag.type == kMiMatrix) CheckMatrix(p + at + tag.header, tag.bytes, offset + at + tag.header);
+      at = (at + tag.header + tag.bytes + 7) / 8 * 8;
+    }
   }
   void CheckElements(const uint8_t* p, size_t size, size_t base, bool inside_compressed) const {
     size_t at = 0;

@@ -118,6 +118,16 @@ TEST(AflwMat, DeclaredSizesThatDoNotFitTheFileAreRefusedBeforeMatio) {
   WriteFileAtomically(dir / "long.mat", long_element);
   EXPECT_NE(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "long.mat"); }).find("data element at byte 128 declares 1073741824 bytes"),
             std::string::npos);
+  // The name's length (tag at 168: miINT8, 7 bytes "pt3d_68") declared as 842 MB: matio allocated it.
+  std::vector<uint8_t> long_name = bytes;
+  ASSERT_EQ(long_name[168], 1);
+  ASSERT_EQ(long_name[172], 7);
+  const uint32_t huge_name = 842676537;
+  std::memcpy(long_name.data() + 172, &huge_name, 4);
+  WriteFileAtomically(dir / "name.mat", long_name);
+  EXPECT_NE(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "name.mat"); }).find("matrix sub-element at byte 168 declares 842676537 bytes"),
+            std::string::npos)
+      << testing::ErrorMessageOf([&] { ReadAflwMat(dir / "name.mat"); });
   std::vector<uint8_t> v73 = bytes;
   v73[125] = 0x02;
   v73[124] = 0x00;

@@ -31,6 +31,7 @@
 #include "gombf/regression/tracker_file.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/io/video_folder.h"
+#include "gombf/tracking/neutral_calibration.h"
 #include "gombf/tracking/track_evaluation.h"
 #include "gombf/tracking/track_session.h"
 #include "gombf/tracking/tracker.h"
@@ -57,6 +58,10 @@ struct TrackArgs {
   FaceSearchOptions search_options;
   CameraArgs camera_args;
   StreamArgs streams;
+  bool smooth = false;
+  OutputSmoothingOptions smoothing;
+  int neutral_frames = 0;
+  std::string neutral_file, neutral_save;
 };
 
 // For evaluation: initialise from the video folder's own annotations (annot/NNNNNN.pts of the frame)
@@ -135,6 +140,11 @@ int RunTrack(const TrackArgs& args) {
   session.max_frames = args.max_frames;
   session.tracker_file = args.tracker;
   session.quiet = args.quiet;
+  if (args.smooth) session.smoothing = args.smoothing;
+  session.neutral_frames = args.neutral_frames;
+  session.neutral_save = args.neutral_save;
+  // A bad rest-face file fails before anything slow is loaded; its names are checked against the model below.
+  if (!args.neutral_file.empty()) session.neutral = ReadNeutralFaceFile(args.neutral_file);
   session.Validate();
   TrackerOptions tracker_options = args.tracker_options;
   tracker_options.camera = args.camera_args.Spec();
@@ -171,6 +181,7 @@ int RunTrack(const TrackArgs& args) {
     init_annotations = LandmarkFolder(OpenVideoFolder(args.input));
   }
   const std::unique_ptr<FaceTracker> tracker = resources.MakeTracker(tracker_options, args.search_options, init_annotations);
+  if (session.neutral) session.neutral->CheckNames(resources.model.expression_names, args.neutral_file);
 
   session.input_description = source->Description();
   spdlog::info("tracking {} ({}×{}, {} frames announced) with {} ({} stages, L = {}); loaded in {:.2f} s",
@@ -224,6 +235,18 @@ const CommandRegistration registration(60, [](CLI::App& app) {
       ->check(IntegerIn(1, 1000));
   AddCameraOptions(cmd, args->camera_args, true);
   AddStreamOptions(cmd, args->streams);
+  AddSmoothingOptions(cmd, args->smooth, args->smoothing);
+  CLI::Option* neutral_frames =
+      cmd->add_option("--neutral-frames", args->neutral_frames,
+                      "Record the rest face over the first N frames with a face (look relaxed at the camera) and report "
+                      "blendshapes relative to it, rescaled to still reach 1 (0: no calibration)")
+          ->capture_default_str()
+          ->check(IntegerIn(0, 1000000));
+  cmd->add_option("--neutral-save", args->neutral_save, "Write the rest face recorded by --neutral-frames to FILE (JSON)")
+      ->needs(neutral_frames);
+  cmd->add_option("--neutral", args->neutral_file,
+                  "Report blendshapes relative to the rest face in FILE (from --neutral-save)")
+      ->excludes(neutral_frames);
   cmd->add_flag("--no-pts", args->no_pts, "Do not write landmarks/NNNNNN.pts");
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
   cmd->add_flag("--init-from-annotations", args->init_from_annotations,
@@ -259,6 +282,9 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
     std::vector<std::string> videos, trackers, dlib_predictors;
     std::string model, out;
     bool init_from_annotations = false, no_dlib = false, overwrite = false;
+    bool smooth = false;
+    OutputSmoothingOptions smoothing;
+    std::vector<std::string> smoothing_variants;
     DlibComparisonOptions comparison;
     TrackerOptions tracker_options;
     FaceSearchOptions search_options;
@@ -294,6 +320,14 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
                  "Error above which a frame reported tracked counts as off the face")
       ->capture_default_str()
       ->check(PositiveUpTo(10));
+  AddSmoothingOptions(vs, compare->smooth, compare->smoothing)
+      ->description("Also score each tracker's results smoothed (column <tracker>+smoothed: the One Euro filter of "
+                    "gombf track --smooth on the same run's results; the tracker never sees it)");
+  vs->add_option("--smooth-variant", compare->smoothing_variants,
+                 "Also score each tracker smoothed with these parameters (repeatable; column <tracker>+SPEC): "
+                 "GROUP=MIN_CUTOFF,BETA[,D_CUTOFF][;GROUP=...], groups expression|rotation|translation|landmarks, the "
+                 "others as the --smooth-* flags")
+      ->check(SmoothingVariantSpec());
   vs->add_flag("--no-dlib", compare->no_dlib, "No column for the shipped dlib model (--dlib-predictor columns stay)");
   vs->add_option("--dlib-predictor", compare->dlib_predictors,
                  "More dlib shape predictors (.dat, e.g. from gombf train-dlib), each its own per-frame column named by "
@@ -303,6 +337,12 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
     compare->tracker_options.Validate();
     compare->search_options.Validate();
     compare->comparison.run_dlib = !compare->no_dlib;
+    if (compare->smooth) compare->comparison.smoothing.push_back({"smoothed", compare->smoothing});
+    for (const std::string& spec : compare->smoothing_variants) {
+      std::string name = spec;
+      std::replace(name.begin(), name.end(), ',', ':');
+      compare->comparison.smoothing.push_back({name, ParseSmoothingVariant(spec, compare->smoothing)});
+    }
     compare->comparison.Validate();
     const OutputFolderLayout layout{{"comparison.md", "comparison.json", "pooled.csv", "errors.csv", "ced.png",
                                      "per_video.png", "*.partial.*"}};

@@ -2,6 +2,13 @@
 
 #include "cli/option_ranges.h"
 
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <sstream>
+
+#include "gombf/core/error.h"
+
 namespace gombf::cli {
 
 void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
@@ -57,6 +64,93 @@ void AddFaceSearchOptions(CLI::App* command, FaceSearchOptions& options) {
                       "HOG score above which a Haar box is confirmed (dlib's own threshold: 0)")
       ->capture_default_str()
       ->check(NumberIn(-2, 2));
+}
+
+CLI::Option* AddSmoothingOptions(CLI::App* command, bool& smooth, OutputSmoothingOptions& options) {
+  CLI::Option* flag = command->add_flag(
+      "--smooth", smooth,
+      "Smooth the outputs over time (One Euro filter per channel: blendshapes, rotation, translation, landmarks; "
+      "reset at every (re-)initialisation); off by default, as the paper does no post-processing");
+  struct Group {
+    const char* name;
+    const char* speed_unit;
+    OneEuroParameters* parameters;
+  };
+  const Group groups[] = {{"expression", "blendshape weight units", &options.expression},
+                          {"rotation", "radians", &options.rotation},
+                          {"translation", "cm", &options.translation},
+                          {"landmarks", "outer-eye distances", &options.landmarks}};
+  for (const Group& g : groups) {
+    command
+        ->add_option(fmt::format("--smooth-{}-min-cutoff", g.name), g.parameters->min_cutoff_hz,
+                     fmt::format("With --smooth: {} cutoff (Hz) when still; lower = steadier, more lag", g.name))
+        ->capture_default_str()
+        ->check(PositiveUpTo(1000))
+        ->needs(flag);
+    command
+        ->add_option(fmt::format("--smooth-{}-beta", g.name), g.parameters->beta,
+                     fmt::format("With --smooth: {} cutoff increase (Hz) per {} per second of speed; higher = less lag "
+                                 "when moving",
+                                 g.name, g.speed_unit))
+        ->capture_default_str()
+        ->check(NumberIn(0, 1e6))
+        ->needs(flag);
+    command
+        ->add_option(fmt::format("--smooth-{}-d-cutoff", g.name), g.parameters->derivative_cutoff_hz,
+                     fmt::format("With --smooth: cutoff (Hz) of the {} speed estimate", g.name))
+        ->capture_default_str()
+        ->check(PositiveUpTo(1000))
+        ->needs(flag);
+  }
+  return flag;
+}
+
+OutputSmoothingOptions ParseSmoothingVariant(const std::string& spec, const OutputSmoothingOptions& base) {
+  OutputSmoothingOptions options = base;
+  GOMBF_CHECK(!spec.empty(), "smoothing variant: empty (give GROUP=MIN_CUTOFF,BETA[,D_CUTOFF][;GROUP=...])");
+  std::stringstream groups(spec);
+  for (std::string item; std::getline(groups, item, ';');) {
+    const size_t equals = item.find('=');
+    GOMBF_CHECK(equals != std::string::npos, "smoothing variant '{}': '{}' is not GROUP=MIN_CUTOFF,BETA[,D_CUTOFF]",
+                spec, item);
+    const std::string group = item.substr(0, equals);
+    OneEuroParameters* parameters = group == "expression"    ? &options.expression
+                                    : group == "rotation"    ? &options.rotation
+                                    : group == "translation" ? &options.translation
+                                    : group == "landmarks"   ? &options.landmarks
+                                                             : nullptr;
+    GOMBF_CHECK(parameters, "smoothing variant '{}': unknown group '{}' (expression, rotation, translation, landmarks)",
+                spec, group);
+    std::vector<double> values;
+    std::stringstream numbers(item.substr(equals + 1));
+    for (std::string number; std::getline(numbers, number, ',');) {
+      char* end = nullptr;
+      const double value = std::strtod(number.c_str(), &end);
+      GOMBF_CHECK(!number.empty() && end == number.c_str() + number.size(), "smoothing variant '{}': '{}' is not a number",
+                  spec, number);
+      values.push_back(value);
+    }
+    GOMBF_CHECK(values.size() == 2 || values.size() == 3,
+                "smoothing variant '{}': {} needs MIN_CUTOFF,BETA[,D_CUTOFF], got {} value(s)", spec, group, values.size());
+    parameters->min_cutoff_hz = values[0];
+    parameters->beta = values[1];
+    if (values.size() == 3) parameters->derivative_cutoff_hz = values[2];
+  }
+  options.Validate();
+  return options;
+}
+
+CLI::Validator SmoothingVariantSpec() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        try {
+          ParseSmoothingVariant(value, {});
+        } catch (const Error& e) {
+          return e.what();
+        }
+        return {};
+      },
+      "GROUP=MIN_CUTOFF,BETA[,D_CUTOFF][;...]");
 }
 
 }  // namespace gombf::cli

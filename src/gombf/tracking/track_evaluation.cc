@@ -282,7 +282,80 @@ void MethodFrames::Append(const MethodFrames& other) {
   states.insert(states.end(), other.states.begin(), other.states.end());
   held_errors_66.insert(held_errors_66.end(), other.held_errors_66.begin(), other.held_errors_66.end());
   seconds += other.seconds;
+  shake_66.insert(shake_66.end(), other.shake_66.begin(), other.shake_66.end());
+  residual_jitter.insert(residual_jitter.end(), other.residual_jitter.begin(), other.residual_jitter.end());
+  if (smoothed_from.empty()) smoothed_from = other.smoothed_from;
+  lag_cost_sum.resize(std::max(lag_cost_sum.size(), other.lag_cost_sum.size()), 0.0);
+  lag_cost_count.resize(std::max(lag_cost_count.size(), other.lag_cost_count.size()), 0.0);
+  for (size_t k = 0; k < other.lag_cost_sum.size(); ++k) lag_cost_sum[k] += other.lag_cost_sum[k];
+  for (size_t k = 0; k < other.lag_cost_count.size(); ++k) lag_cost_count[k] += other.lag_cost_count[k];
 }
+
+std::vector<double> SecondDifferences(const std::vector<double>& series) {
+  std::vector<double> terms;
+  for (size_t t = 1; t + 1 < series.size(); ++t)
+    if (std::isfinite(series[t - 1]) && std::isfinite(series[t]) && std::isfinite(series[t + 1]))
+      terms.push_back(std::abs(series[t - 1] - 2 * series[t] + series[t + 1]));
+  return terms;
+}
+
+double LagAtLeastCost(const std::vector<double>& sum, const std::vector<double>& count) {
+  std::vector<double> cost(sum.size(), std::numeric_limits<double>::infinity());
+  for (size_t i = 0; i < sum.size() && i < count.size(); ++i)
+    if (count[i] > 0) cost[i] = sum[i] / count[i];
+  if (cost.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const size_t best = std::min_element(cost.begin(), cost.end()) - cost.begin();
+  if (!std::isfinite(cost[best])) return std::numeric_limits<double>::quiet_NaN();
+  double lag = static_cast<double>(best);
+  if (best > 0 && best + 1 < cost.size() && std::isfinite(cost[best - 1]) && std::isfinite(cost[best + 1])) {
+    // The vertex of the parabola through the minimum and its neighbours.
+    const double a = cost[best - 1], b = cost[best], c = cost[best + 1];
+    const double curvature = a - 2 * b + c;
+    if (curvature > 0) lag += 0.5 * (a - c) / curvature;
+  }
+  return lag - kMaxLagFrames;
+}
+
+namespace {
+
+// Fills `m`'s shake and residual jitter from one video's reported landmarks (nullopt: no result).
+void AddSmoothness(MethodFrames& m, const std::vector<std::optional<Landmarks2D>>& reported,
+                   const std::vector<const Landmarks2D*>& truth) {
+  std::vector<double> errors(reported.size(), std::numeric_limits<double>::quiet_NaN());
+  for (size_t t = 0; t < reported.size(); ++t)
+    if (reported[t]) errors[t] = NormalizedLandmarkError(*reported[t], *truth[t]);
+  for (double term : SecondDifferences(errors)) m.shake_66.push_back(term);
+  const auto points = LandmarkIndices(LandmarkSubset::k66);
+  for (size_t t = 1; t + 1 < reported.size(); ++t) {
+    if (!reported[t - 1] || !reported[t] || !reported[t + 1]) continue;
+    const Landmarks2D second = (*reported[t - 1] - *truth[t - 1]) - 2 * (*reported[t] - *truth[t]) +
+                               (*reported[t + 1] - *truth[t + 1]);
+    double sum = 0;
+    for (int i : points) sum += second.col(i).norm();
+    m.residual_jitter.push_back(sum / points.size() / OuterEyeCornerDistance(*truth[t]));
+  }
+}
+
+// Adds one video's lag costs (the reported centroid at t against the true one at t − k) to `m`.
+void AddLagCost(MethodFrames& m, const std::vector<std::optional<Landmarks2D>>& reported,
+                const std::vector<const Landmarks2D*>& truth) {
+  m.lag_cost_sum.resize(2 * kMaxLagFrames + 1, 0.0);
+  m.lag_cost_count.resize(2 * kMaxLagFrames + 1, 0.0);
+  const int n = static_cast<int>(reported.size());
+  for (int t = 0; t < n; ++t) {
+    if (!reported[t]) continue;
+    const Eigen::Vector2d centroid = reported[t]->rowwise().mean();
+    for (int k = -kMaxLagFrames; k <= kMaxLagFrames; ++k) {
+      if (t - k < 0 || t - k >= n) continue;
+      // Over the outer-eye distance, so faces of every size weigh alike.
+      const double eye = OuterEyeCornerDistance(*truth[t - k]);
+      m.lag_cost_sum[k + kMaxLagFrames] += (centroid - truth[t - k]->rowwise().mean()).squaredNorm() / (eye * eye);
+      m.lag_cost_count[k + kMaxLagFrames] += 1;
+    }
+  }
+}
+
+}  // namespace
 
 void DlibComparisonOptions::Validate() const {
   GOMBF_CHECK(max_frames == -1 || max_frames >= 1, "track-vs-dlib: --max-frames must be −1 or at least 1, got {}",
@@ -356,7 +429,12 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
     VideoComparison v;
     v.name = folder.name;
     std::vector<std::unique_ptr<FaceTracker>> running;
-    std::vector<std::optional<Landmarks2D>> last_reported(trackers.size());
+    const size_t variants = options.smoothing.size();
+    const size_t tracker_columns = trackers.size() * (1 + variants);
+    std::vector<std::optional<Landmarks2D>> last_reported(tracker_columns);
+    // Every method's landmarks per frame (nullopt: no result) and the truth, for the smoothness figures.
+    std::vector<std::vector<std::optional<Landmarks2D>>> reported;
+    std::vector<const Landmarks2D*> truth_per_frame;
     for (const auto& t : trackers) {
       running.push_back(t.make(folder.root));
       MethodFrames m;
@@ -364,12 +442,25 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
       m.is_tracker = true;
       v.methods.push_back(std::move(m));
     }
+    // Column trackers.size() + k·variants + s: tracker k smoothed with variant s (OutputSmoother on its
+    // results; the tracker never sees it).
+    std::vector<OutputSmoother> smoothers;
+    for (size_t k = 0; k < trackers.size(); ++k)
+      for (const auto& variant : options.smoothing) {
+        smoothers.emplace_back(variant.options);
+        MethodFrames m;
+        m.name = trackers[k].name + "+" + variant.name;
+        m.is_tracker = true;
+        m.smoothed_from = trackers[k].name;
+        v.methods.push_back(std::move(m));
+      }
     for (const auto& column : dlib_columns) {
       MethodFrames m;
       m.name = column.name;
       v.methods.push_back(std::move(m));
     }
     std::vector<std::optional<Landmarks2D>> previous_dlib(dlib_columns.size());
+    reported.resize(v.methods.size());
     Frame frame;
     while ((options.max_frames < 0 || v.frames < options.max_frames) && source->Next(frame)) {
       if (InterruptRequested()) break;
@@ -378,11 +469,10 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
       GOMBF_CHECK(t != truth.end(), "{}: frame {} has no annotation", folder.root.string(), number);
       ++v.frames;
       v.frame_numbers.push_back(number);
-      for (size_t k = 0; k < trackers.size(); ++k) {
+      truth_per_frame.push_back(&t->second);
+      // One tracker column's bookkeeping for this frame's result.
+      auto record = [&](size_t k, const FrameResult& result) {
         MethodFrames& m = v.methods[k];
-        const auto start = Clock::now();
-        const FrameResult result = running[k]->Track(frame.image_bgr, frame.timestamp_ms, number);
-        m.seconds += std::chrono::duration<double>(Clock::now() - start).count();
         const bool had_result = last_reported[k].has_value();
         const bool was_success_before = !m.states.empty() && (m.states.back() == TrackerFrameState::kTracked ||
                                                               m.states.back() == TrackerFrameState::kInitialised ||
@@ -403,6 +493,23 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
         m.errors_68.push_back(
             result.success ? NormalizedLandmarkError(result.landmarks_px, t->second, LandmarkSubset::k68) : inf);
         if (result.success) last_reported[k] = result.landmarks_px;
+        reported[k].push_back(result.success ? std::optional<Landmarks2D>(result.landmarks_px) : std::nullopt);
+      };
+      for (size_t k = 0; k < trackers.size(); ++k) {
+        const auto start = Clock::now();
+        const FrameResult result = running[k]->Track(frame.image_bgr, frame.timestamp_ms, number);
+        const double track_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+        v.methods[k].seconds += track_seconds;
+        record(k, result);
+        for (size_t s = 0; s < variants; ++s) {
+          const size_t column = trackers.size() + k * variants + s;
+          const auto smoothing_start = Clock::now();
+          const FrameResult smoothed = smoothers[k * variants + s].Apply(result, frame.timestamp_ms);
+          // The smoothed column's time: the tracker's plus the filter's.
+          v.methods[column].seconds +=
+              track_seconds + std::chrono::duration<double>(Clock::now() - smoothing_start).count();
+          record(column, smoothed);
+        }
       }
       if (!dlib_columns.empty()) {
         // One Haar pass per frame serves every dlib column; its time counts in each.
@@ -412,7 +519,7 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
         const std::optional<cv::Rect> haar = detector.DetectLargest(grey);
         const double haar_seconds = std::chrono::duration<double>(Clock::now() - haar_start).count();
         for (size_t d = 0; d < dlib_columns.size(); ++d) {
-          MethodFrames& m = v.methods[trackers.size() + d];
+          MethodFrames& m = v.methods[tracker_columns + d];
           const auto start = Clock::now();
           std::optional<cv::Rect2d> box;
           if (haar)
@@ -425,12 +532,16 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
           if (box && box->width > 1 && box->height > 1) dlib_landmarks = dlib_columns[d].predictor->Detect(grey, *box);
           m.seconds += haar_seconds + std::chrono::duration<double>(Clock::now() - start).count();
           previous_dlib[d] = dlib_landmarks;
+          reported[tracker_columns + d].push_back(dlib_landmarks);
           m.errors_66.push_back(dlib_landmarks ? NormalizedLandmarkError(*dlib_landmarks, t->second) : inf);
           m.errors_68.push_back(
               dlib_landmarks ? NormalizedLandmarkError(*dlib_landmarks, t->second, LandmarkSubset::k68) : inf);
         }
       }
     }
+    for (size_t k = 0; k < v.methods.size() && k < reported.size(); ++k)
+      AddSmoothness(v.methods[k], reported[k], truth_per_frame);
+    for (size_t k = 0; k < tracker_columns; ++k) AddLagCost(v.methods[k], reported[k], truth_per_frame);
     results.push_back(std::move(v));
     progress.Advance();
     if (InterruptRequested()) break;
@@ -472,6 +583,15 @@ nlohmann::json FiguresJson(const ErrorFigures& f) {
           {"auc", number(f.auc)}};
 }
 
+double MeanOrNan(const std::vector<double>& values) {
+  return values.empty() ? std::numeric_limits<double>::quiet_NaN() : Mean(values);
+}
+
+// A tracker column's lag behind the truth (frames); NaN for dlib (per frame: no lag).
+double LagFrames(const MethodFrames& m) {
+  return m.is_tracker ? LagAtLeastCost(m.lag_cost_sum, m.lag_cost_count) : std::numeric_limits<double>::quiet_NaN();
+}
+
 nlohmann::json MethodJson(const MethodFrames& m, const DlibComparisonOptions& options) {
   nlohmann::json j = {{"name", m.name},
                       {"kind", m.is_tracker ? "tracker" : "dlib"},
@@ -479,6 +599,11 @@ nlohmann::json MethodJson(const MethodFrames& m, const DlibComparisonOptions& op
                       {"ms_per_frame", m.ms_per_frame()},
                       {"error_66", FiguresJson(SummariseErrorList(m.errors_66, options.failure_threshold))},
                       {"error_68", FiguresJson(SummariseErrorList(m.errors_68, options.failure_threshold))}};
+  auto finite_or_null = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  j["shake_66"] = finite_or_null(MeanOrNan(m.shake_66));
+  j["residual_jitter"] = finite_or_null(MeanOrNan(m.residual_jitter));
+  if (m.is_tracker) j["lag_frames"] = finite_or_null(LagFrames(m));
+  if (!m.smoothed_from.empty()) j["smoothed_from"] = m.smoothed_from;
   if (m.is_tracker) {
     const LostFlagFigures f = EvaluateLostFlag(m, options);
     auto number = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
@@ -526,6 +651,17 @@ std::string FormatDlibComparison(const std::vector<VideoComparison>& videos, con
                           f.reported_off_face);
     }
   }
+  text +=
+      "\n## Smoothness\n\nShake: mean |e(t−1) − 2e(t) + e(t+1)| of the 66-point error e over three frames in a row "
+      "with results (within a video). Residual jitter: the mean over the 66 points of the same second difference of "
+      "each landmark's offset from the truth, over the outer-eye distance. Lag (trackers): the shift k (frames, "
+      "fractional) at which the reported landmark centroid at t is closest to the true centroid at t − k (mean "
+      "squared distance over the outer-eye distance); a smoothed column's added lag is its lag minus its raw "
+      "tracker's.\n\n| method | shake | residual jitter | lag behind the truth (frames) |\n|---|---|---|---|\n";
+  for (const auto& m : pooled)
+    text += fmt::format("| {} | {} | {} | {} |\n", m.name, Figure(MeanOrNan(m.shake_66), "{:.5f}"),
+                        Figure(MeanOrNan(m.residual_jitter), "{:.5f}"),
+                        m.is_tracker ? Figure(LagFrames(m), "{:.2f}") : std::string());
   text += "\n## Per video\n\n";
   text += fmt::format(fmt::runtime(kErrorHeader), "video / method", options.failure_threshold);
   for (const auto& v : videos)
@@ -557,7 +693,8 @@ std::string PooledComparisonCsv(const std::vector<VideoComparison>& videos, cons
   auto number = [](double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : std::string(); };
   std::string text =
       "method,kind,frames,with_result,median_66,mean_66,failure_share_66,auc_66,median_68,mean_68,failure_share_68,"
-      "auc_68,ms_per_frame,lost_precision,lost_recall,truly_off,flagged,reported_off_face,reinitialisations\n";
+      "auc_68,ms_per_frame,lost_precision,lost_recall,truly_off,flagged,reported_off_face,reinitialisations,shake_66,"
+      "residual_jitter,lag_frames\n";
   for (const auto& m : PoolComparison(videos)) {
     const ErrorFigures a = SummariseErrorList(m.errors_66, options.failure_threshold);
     const ErrorFigures b = SummariseErrorList(m.errors_68, options.failure_threshold);
@@ -567,11 +704,13 @@ std::string PooledComparisonCsv(const std::vector<VideoComparison>& videos, cons
                         m.ms_per_frame());
     if (m.is_tracker) {
       const LostFlagFigures f = EvaluateLostFlag(m, options);
-      text += fmt::format(",{},{},{},{},{},{}\n", number(f.precision), number(f.recall), f.truly_off, f.flagged,
+      text += fmt::format(",{},{},{},{},{},{}", number(f.precision), number(f.recall), f.truly_off, f.flagged,
                           f.reported_off_face, f.reinitialisations);
     } else {
-      text += ",,,,,,\n";
+      text += ",,,,,,";
     }
+    text += fmt::format(",{},{},{}\n", number(MeanOrNan(m.shake_66)), number(MeanOrNan(m.residual_jitter)),
+                        number(LagFrames(m)));
   }
   return text;
 }

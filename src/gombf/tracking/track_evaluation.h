@@ -19,6 +19,7 @@
 #include "gombf/core/landmarks.h"
 #include "gombf/fitting/landmark_detector.h"
 #include "gombf/model/face_model.h"
+#include "gombf/tracking/output_smoothing.h"
 #include "gombf/tracking/tracker.h"
 
 namespace gombf {
@@ -124,12 +125,38 @@ struct MethodFrames {  // one method on one video (or pooled)
   std::vector<TrackerFrameState> states;     // trackers only
   std::vector<double> held_errors_66;        // trackers: error of the last reported landmarks at decision frames (NaN elsewhere)
   double seconds = 0;                        // time in this method (wall)
+  // Smoothness, one term per three frames in a row with results, within a video: shake |e(t−1) − 2e(t) +
+  // e(t+1)| of the 66-point error, and the residual jitter, the mean over the 66 points of the same second
+  // difference of the landmark's offset from the truth (over the truth's outer-eye distance).
+  std::vector<double> shake_66, residual_jitter;
+  // A smoothed column (DlibComparisonOptions::smoothing): the tracker column it smooths.
+  std::string smoothed_from;
+  // Lag behind the truth (trackers): for k = −kMaxLagFrames..kMaxLagFrames, the summed squared distance of
+  // the reported landmark centroid at frame t from the true centroid at t − k, and the number of such
+  // pairs (within a video); the k of the least mean is the lag (LagAtLeastCost).
+  std::vector<double> lag_cost_sum, lag_cost_count;
   double ms_per_frame() const { return errors_66.empty() ? 0.0 : 1000.0 * seconds / errors_66.size(); }
   void Append(const MethodFrames& other);
 };
 
+// A smoothed copy of every tracker's results in the same run (post-processing: OutputSmoother, so the
+// tracker runs once), a column "<tracker>+<name>" after the trackers.
+struct SmoothingVariant {
+  std::string name;
+  OutputSmoothingOptions options;
+};
+
+inline constexpr int kMaxLagFrames = 10;
+
+// The terms |x(t−1) − 2x(t) + x(t+1)| over the triples of consecutive values that are all finite.
+std::vector<double> SecondDifferences(const std::vector<double>& series);
+// The lag (frames, fractional: parabola through the minimum and its neighbours) of the least mean cost
+// sum[i] / count[i] over lags i − kMaxLagFrames; NaN when nothing was counted.
+double LagAtLeastCost(const std::vector<double>& sum, const std::vector<double>& count);
+
 struct DlibComparisonOptions {
   int max_frames = -1;              // per video; −1: all
+  std::vector<SmoothingVariant> smoothing;
   double failure_threshold = 0.08;  // failure share and AUC
   double off_threshold = 0.2;       // "truly off" for the lost flag
   double off_face_threshold = 0.5;  // "off the face" for frames reported tracked
@@ -142,7 +169,9 @@ struct VideoComparison {
   std::string name;
   int frames = 0;
   std::vector<int64_t> frame_numbers;  // 300VW numbers of the frames compared
-  std::vector<MethodFrames> methods;  // the trackers in the order given, then dlib, then the extra dlib predictors
+  // The trackers in the order given, then their smoothed copies (per tracker, per variant), then dlib, then
+  // the extra dlib predictors.
+  std::vector<MethodFrames> methods;
 };
 
 // A further dlib shape predictor run per frame beside the shipped one (its own column, e.g. one trained
@@ -175,7 +204,8 @@ std::string FormatDlibComparison(const std::vector<VideoComparison>& videos, con
 nlohmann::json DlibComparisonJson(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options = {});
 // One line per method, pooled (for scripts without a JSON parser): method,kind,frames,with_result,
 // median_66,mean_66,failure_share_66,auc_66,median_68,mean_68,failure_share_68,auc_68,ms_per_frame,
-// lost_precision,lost_recall,truly_off,flagged,reported_off_face,reinitialisations (empty: undefined / dlib).
+// lost_precision,lost_recall,truly_off,flagged,reported_off_face,reinitialisations (empty: undefined / dlib),
+// shake_66,residual_jitter,lag_frames (trackers: behind the truth, LagAtLeastCost).
 std::string PooledComparisonCsv(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options = {});
 // video,frame, per method <name>_66,<name>_68 (empty: no result), per tracker <name>_state (t/i/r/l/n).
 void WriteDlibComparisonCsv(const std::filesystem::path& path, const std::vector<VideoComparison>& videos);

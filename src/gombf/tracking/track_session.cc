@@ -59,6 +59,11 @@ void TrackSessionOptions::Validate() const {
   outputs.Validate();
   GOMBF_CHECK(max_frames == -1 || max_frames > 0, "track: --max-frames must be positive (got {})", max_frames);
   GOMBF_CHECK(prefetch_frames >= 1, "track: prefetch must be >= 1 frame (got {})", prefetch_frames);
+  if (smoothing) smoothing->Validate();
+  GOMBF_CHECK(neutral_frames >= 0, "track: --neutral-frames must be at least 0 (got {})", neutral_frames);
+  GOMBF_CHECK(!(neutral_frames > 0 && neutral), "track: give --neutral-frames N (record) or --neutral FILE (read), not both");
+  GOMBF_CHECK(neutral_save.empty() || neutral_frames > 0, "track: --neutral-save needs --neutral-frames N (what to record)");
+  if (neutral) neutral->Validate("track: --neutral");
 }
 
 void CheckDisplayAvailable() {
@@ -86,6 +91,24 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
   std::optional<Progress> progress;
   if (!options.quiet && expected > 0) progress.emplace("tracking", static_cast<size_t>(expected));
 
+  // Post-processing (smoothing, then the rest-face calibration) of what every output gets.
+  std::optional<OutputSmoother> smoother;
+  if (options.smoothing) smoother.emplace(*options.smoothing);
+  std::optional<NeutralCalibration> calibration;
+  if (options.neutral) {
+    options.neutral->CheckNames(model.expression_names, "track: --neutral");
+    calibration.emplace(*options.neutral);
+  } else if (options.neutral_frames > 0) {
+    calibration.emplace(model.expression_names, options.neutral_frames);
+  }
+  bool neutral_saved = false;
+  auto save_neutral = [&] {
+    if (neutral_saved || options.neutral_save.empty() || !calibration || calibration->frames_recorded() == 0) return;
+    WriteNeutralFaceFile(options.neutral_save, calibration->neutral());
+    neutral_saved = true;
+    spdlog::info("rest face of {} frames written to {}", calibration->frames_recorded(), options.neutral_save.string());
+  };
+
   FramePrefetcher prefetcher(source, options.prefetch_frames);
   bool identity_written = false;
   std::exception_ptr source_error;
@@ -104,8 +127,13 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
     }
     if (!got) break;
     const int64_t attempts_before = tracker.summary().detection_attempts;
-    const FrameResult result = tracker.Track(frame.image_bgr, frame.timestamp_ms, FrameNumber(frame));
+    FrameResult result = tracker.Track(frame.image_bgr, frame.timestamp_ms, FrameNumber(frame));
     const bool initialiser_ran = tracker.summary().detection_attempts != attempts_before;
+    if (smoother) result = smoother->Apply(result, frame.timestamp_ms);
+    if (calibration) {
+      result = calibration->Apply(result);
+      if (!calibration->recording()) save_neutral();
+    }
 
     const auto write_start = Clock::now();
     const double write_cpu_start = ThreadCpuSeconds();
@@ -170,11 +198,28 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
   if (!identity_written && tracker.has_identity())
     outputs.WriteIdentity(tracker.identity(), tracker.camera(), options.tracker_file, tracker.identity_frames());
   outputs.Close();
+  if (calibration && calibration->recording() && !options.neutral_save.empty()) {
+    if (calibration->frames_recorded() > 0)
+      spdlog::warn("the rest face was recorded over {} frames with a face, not the {} asked for",
+                   calibration->frames_recorded(), calibration->frames_to_record());
+    else
+      spdlog::warn("no frame with a face: no rest face recorded, {} not written", options.neutral_save.string());
+    save_neutral();
+  }
   nlohmann::json extra = {{"input", options.input_description}, {"tracker_file", options.tracker_file},
                           {"starts", tracker.options().starts},
                           {"confidence_threshold", tracker.options().confidence_threshold},
                           {"redetect_interval", tracker.options().redetect_interval},
                           {"redetect_max_interval", tracker.options().redetect_max_interval}};
+  extra["smoothing"] = options.smoothing ? options.smoothing->ToJson() : nlohmann::json();
+  if (calibration) {
+    extra["neutral"] = {{"source", options.neutral ? "file" : "recorded"},
+                        {"frames_to_record", calibration->frames_to_record()},
+                        {"frames_recorded", calibration->frames_recorded()},
+                        {"saved_to", neutral_saved ? options.neutral_save.string() : std::string()}};
+  } else {
+    extra["neutral"] = nullptr;
+  }
   if (source_error) {
     try {
       std::rethrow_exception(source_error);

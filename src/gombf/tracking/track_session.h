@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,8 @@
 #include "gombf/model/face_model.h"
 #include "gombf/render/overlay.h"
 #include "gombf/tracking/frame_sink.h"
+#include "gombf/tracking/neutral_calibration.h"
+#include "gombf/tracking/output_smoothing.h"
 #include "gombf/tracking/track_outputs.h"
 #include "gombf/tracking/tracker.h"
 
@@ -51,6 +54,12 @@ struct TrackSessionOptions {
   // Live streams and other consumers (not owned): each gets every frame's result, the one the files get,
   // right after the files are written; their Summary() goes into summary.json "streams".
   std::vector<FrameSink*> sinks;
+  // Post-processing of each frame's result before every output (CSV, .pts, meshes, overlay, sinks), in
+  // this order; the tracker's own state never sees it. None by default (the paper).
+  std::optional<OutputSmoothingOptions> smoothing;  // One Euro filter per channel (output_smoothing.h)
+  int neutral_frames = 0;                 // > 0: record the rest face over the first N frames with a face
+  std::optional<NeutralFace> neutral;     // a rest face read from a file (not with neutral_frames)
+  std::filesystem::path neutral_save;     // write the recorded rest face here (needs neutral_frames)
   void Validate() const;
 };
 

@@ -183,6 +183,21 @@ CameraSpec CameraSpec::FromCalibrationText(std::string_view text, const std::str
               "camera calibration {}: not an OpenCV YAML/XML/JSON file (it holds binary data)", name);
   GOMBF_CHECK(text.find_first_not_of(" \t\r\n") != std::string_view::npos,
               "camera calibration {}: not an OpenCV YAML/XML/JSON file (it holds only white space)", name);
+  // OpenCV 4.6's parsers crash (null dereference, found by calibration_fuzz) on some malformed texts, e.g.
+  // an XML declaration cut by binary bytes. Calibration files are ASCII text, as OpenCV writes them: other
+  // bytes, and an XML declaration that does not close before the next tag, are refused before OpenCV parses.
+  for (size_t i = 0; i < text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    GOMBF_CHECK((c >= 0x20 && c < 0x7f) || c == '\t' || c == '\r' || c == '\n',
+                "camera calibration {}: not an OpenCV YAML/XML/JSON file (byte {} is 0x{:02x}: calibration files are ASCII "
+                "text)",
+                name, i, c);
+  }
+  if (const size_t start = text.find_first_not_of(" \t\r\n"); text.substr(start, 5) == "<?xml") {
+    const size_t close = text.find("?>", start), next_tag = text.find('<', start + 1);
+    GOMBF_CHECK(close != std::string_view::npos && (next_tag == std::string_view::npos || close < next_tag),
+                "camera calibration {}: not an OpenCV XML file (the <?xml declaration is not closed by ?>)", name);
+  }
   cv::FileStorage storage;
   try {
     storage.open(std::string(text), cv::FileStorage::READ | cv::FileStorage::MEMORY);

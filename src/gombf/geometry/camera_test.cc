@@ -263,6 +263,12 @@ TEST(CameraSpec, CalibrationPathsThatAreNotFilesAndParseErrorsSayWhy) {
   // "basic_string::_M_create" naming no file.
   const std::string fuzzed = ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1000., 0., 320., 0., 1000., 240., 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 1\n   dt: d\n   :[ad  ta0.1, -0.05, 0., 0., 0. ]\n", "fuzzed.yml"); });
   EXPECT_EQ(fuzzed.rfind("camera calibration fuzzed.yml: ", 0), 0u) << fuzzed;
+  // Found by calibration_fuzz: OpenCV's XML parser dereferenced a null pointer on this cut declaration.
+  const std::string xml("<?xml n=\r\r\r\r\r\r\r\r\"0.0\xfe\xff\xff\r\r\r\r\xff<opencv\r\r\r\r_storage >4ima", 53);
+  EXPECT_EQ(ErrorMessageOf([&] { CameraSpec::FromCalibrationText(xml, "x.xml"); }),
+            "camera calibration x.xml: not an OpenCV YAML/XML/JSON file (byte 20 is 0xfe: calibration files are ASCII text)");
+  EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("<?xml version=\"1.0\"\n<opencv_storage>", "y.xml"); }),
+            "camera calibration y.xml: not an OpenCV XML file (the <?xml declaration is not closed by ?>)");
   EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText(std::string("%YAML:1.0\n\0x", 12), "nul.yml"); }),
             "camera calibration nul.yml: not an OpenCV YAML/XML/JSON file (it holds binary data)");
 }

@@ -149,7 +149,7 @@ TEST(FernTraining, RidgeRefitOfOneFernIsTheShrunkLeafMean) {
     targets(n, 0) = static_cast<float>(leaf[n] + StandardNormal(rng));
     targets(n, 1) = static_cast<float>(-2.0 * leaf[n]);
   }
-  const double ridge = 0.2;
+  for (const double ridge : {0.2, 0.005}) {  // factorised in float, and in double (relative λ < 0.01)
   const std::vector<float> w = GlobalLeafRefit(leaf, 1, depth, targets, ridge);
   const double lambda = ridge * N / 8;
   for (int l = 0; l < 8; ++l) {
@@ -163,6 +163,7 @@ TEST(FernTraining, RidgeRefitOfOneFernIsTheShrunkLeafMean) {
       }
     EXPECT_NEAR(w[l * 2 + 0], sum0 / (count + lambda), 1e-4);
     EXPECT_NEAR(w[l * 2 + 1], sum1 / (count + lambda), 1e-4);
+  }
   }
 }
 

@@ -81,7 +81,7 @@ std::string FrameList(const std::vector<int64_t>& frames) {
 }
 
 // The shift s in [-kMaxShift, kMaxShift] under which the most predicted frames f have ground truth at
-// f + s, when it matches at least half the predictions and twice as many as no shift.
+// f + s, when it matches more than no shift and at least 90% of the predictions.
 int64_t LikelyFrameShift(const std::map<int64_t, Landmarks2D>& truth, const std::map<int64_t, Landmarks2D>& predicted) {
   constexpr int64_t kMaxShift = 10;
   auto matches = [&](int64_t shift) {
@@ -95,7 +95,7 @@ int64_t LikelyFrameShift(const std::map<int64_t, Landmarks2D>& truth, const std:
   for (int64_t shift = -kMaxShift; shift <= kMaxShift; ++shift)
     if (shift != 0)
       if (const size_t count = matches(shift); count > best_count) best = shift, best_count = count;
-  if (best == 0 || 2 * best_count < predicted.size() || best_count < 2 * unshifted + 1) return 0;
+  if (best == 0 || best_count <= unshifted || 10 * best_count < 9 * predicted.size()) return 0;
   return best;
 }
 }  // namespace

@@ -29,7 +29,7 @@ struct VideoEvaluation {
   std::vector<int64_t> missing_frames;  // ground-truth frames without a prediction
   std::vector<int64_t> extra_frames;    // predicted frames without ground truth
   // When predictions and ground truth are offset (e.g. numbered from another start): the shift s such
-  // that prediction frame f + s has ground truth and matches clearly more frames than s = 0; 0 if none.
+  // that prediction frame f + s has ground truth for at least 90% of the predictions, more than s = 0; 0 if none.
   int64_t likely_shift = 0;
 };
 

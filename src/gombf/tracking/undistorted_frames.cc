@@ -19,6 +19,7 @@ class UndistortedFrameSource : public FrameSource {
   bool Next(Frame& frame) override {
     if (!source_->Next(distorted_)) return false;
     frame.index = distorted_.index;
+    frame.number = distorted_.number;
     frame.timestamp_ms = distorted_.timestamp_ms;
     frame.file = distorted_.file;
     GOMBF_CHECK(distorted_.image_bgr.size() == source_->FrameSize(),

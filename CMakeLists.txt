@@ -106,6 +106,8 @@ if(GOMBF_BUILD_TESTS)
   # One test binary per layer, from the co-located *_test.cc files. Layers from `model` up also get
   # tests/model_fixture.cc (the shared ICT model, imported once).
   set(with_model_fixture OFF)
+  # The layer order for core/layering_test.cc, which checks it against ARCHITECTURE.md.
+  string(REPLACE ";" "," GOMBF_LAYER_ORDER "${GOMBF_LAYERS}")
   foreach(layer ${GOMBF_LAYERS})
     if(layer STREQUAL "model")
       set(with_model_fixture ON)
@@ -120,7 +122,8 @@ if(GOMBF_BUILD_TESTS)
       target_include_directories(gombf_${layer}_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
       target_link_libraries(gombf_${layer}_test PRIVATE gombf_${layer} GTest::gtest GTest::gtest_main)
       target_compile_definitions(gombf_${layer}_test PRIVATE
-        GOMBF_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}" GOMBF_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+        GOMBF_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}" GOMBF_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}"
+        GOMBF_LAYER_ORDER="${GOMBF_LAYER_ORDER}")
       gtest_discover_tests(gombf_${layer}_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
     endif()
   endforeach()

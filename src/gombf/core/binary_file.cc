@@ -194,17 +194,34 @@ MappedFile::~MappedFile() {
 }
 
 void WriteFileAtomically(const std::filesystem::path& path, std::span<const uint8_t> bytes) {
-  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+  std::error_code error;
+  // Checked first so a folder in the way leaves no temporary file and no raw filesystem message.
+  GOMBF_CHECK(!std::filesystem::is_directory(path, error), "{}: is a folder, so the file cannot be written",
+              path.string());
+  if (path.has_parent_path()) {
+    std::filesystem::create_directories(path.parent_path(), error);
+    GOMBF_CHECK(!error, "{}: cannot create its folder {} ({})", path.string(), path.parent_path().string(),
+                error.message());
+  }
   // Unique per process: two processes may write the same file (parallel tests); the rename decides.
   const std::filesystem::path temp = path.string() + ".partial." + std::to_string(getpid());
   {
     std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    GOMBF_CHECK(out.good(), "{}: cannot open file for writing", temp.string());
+    GOMBF_CHECK(out.good(), "{}: cannot open the file for writing", path.string());
     out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
     out.flush();
-    GOMBF_CHECK(out.good(), "{}: write failed (disk full?)", temp.string());
+    if (!out.good()) {
+      out.close();
+      std::filesystem::remove(temp, error);
+      Fail("{}: write failed (disk full?)", path.string());
+    }
   }
-  std::filesystem::rename(temp, path);
+  std::filesystem::rename(temp, path, error);
+  if (error) {
+    std::error_code ignored;
+    std::filesystem::remove(temp, ignored);
+    Fail("{}: cannot be written ({})", path.string(), error.message());
+  }
 }
 
 void WriteTextFileAtomically(const std::filesystem::path& path, std::string_view text) {

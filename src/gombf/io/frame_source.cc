@@ -11,8 +11,8 @@
 #include "gombf/core/error.h"
 #include "gombf/core/readable_file.h"
 #include "gombf/io/image_io.h"
-
 #include "gombf/io/video_folder.h"
+
 namespace gombf {
 
 namespace {
@@ -106,8 +106,8 @@ class ImageFolderSource final : public FrameSource {
       if (entry.is_regular_file() && HasImageExtension(entry.path())) files_.push_back(entry.path());
     std::sort(files_.begin(), files_.end(),
               [](const auto& a, const auto& b) { return a.filename().string() < b.filename().string(); });
-    NumberByFileName();
     GOMBF_CHECK(!files_.empty(), "{}: no images (.jpg/.jpeg/.png/.bmp) in the folder", folder.string());
+    NumberByFileName();
     first_ = ReadImage(files_.front());
     size_ = first_.size();
   }
@@ -116,8 +116,8 @@ class ImageFolderSource final : public FrameSource {
     if (next_ >= files_.size()) return false;
     cv::Mat image = next_ == 0 && !first_.empty() ? std::move(first_) : ReadImage(files_[next_]);
     first_.release();
-    frame.number = numbers_.empty() ? frame.index + 1 : numbers_[next_];
     frame.index = static_cast<int64_t>(next_);
+    frame.number = numbers_.empty() ? frame.index + 1 : numbers_[next_];
     frame.timestamp_ms = static_cast<double>(next_) * 1000.0 / fps_;
     frame.image_bgr = ToBgr(image);
     frame.file = files_[next_];
@@ -129,6 +129,7 @@ class ImageFolderSource final : public FrameSource {
   cv::Size FrameSize() const override { return size_; }
   std::string Description() const override { return "image folder " + folder_.string(); }
 
+ private:
   // All names numeric (the 300VW layout): frames in number order, each numbered by its name. Otherwise
   // (any other name) numbered by position.
   void NumberByFileName() {
@@ -151,9 +152,8 @@ class ImageFolderSource final : public FrameSource {
     }
   }
 
- private:
-  std::vector<int64_t> numbers_;  // per file when numbered by name, else empty
   std::filesystem::path folder_;
+  std::vector<int64_t> numbers_;  // per file when numbered by name, else empty
   double fps_;
   std::vector<std::filesystem::path> files_;
   size_t next_ = 0;

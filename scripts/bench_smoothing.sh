@@ -10,7 +10,8 @@
 #     jitter and lag per variant, so the defaults can be chosen on ONE speed.
 # (b) Both speeds with the shipped defaults (--smooth): raw vs smoothed median error (66 points), shake
 #     = mean |e(t−1) − 2e(t) + e(t+1)| of the per-frame error, residual jitter, and the lag of the smoothed
-#     landmarks behind the raw ones (peak of the centroid-velocity cross-correlation), with the changes.
+#     landmarks behind the truth (the shift k at which the reported centroid at t is nearest the true one at
+#     t − k; the added lag is smoothed minus raw), with the changes.
 # (c) Real clips without ground truth (GRID .mpg): `gombf track` raw and with --smooth; the mean
 #     frame-to-frame second difference |x(t−1) − 2x(t) + x(t+1)| of the blendshapes δ (mean over the
 #     expressions) and of yaw, pitch, roll (degrees), over frames tracked three in a row.
@@ -64,11 +65,12 @@ header() {
 if [[ "$tune" != none ]]; then
   variants=()
   for min_cutoff in 0.5 1 2 4; do
-    for beta in 0 0.5 2 8; do variants+=(--smooth-variant "landmarks=$min_cutoff,$beta"); done
+    for beta in 0 2 8 16 32; do variants+=(--smooth-variant "landmarks=$min_cutoff,$beta,1"); done
+    variants+=(--smooth-variant "landmarks=$min_cutoff,16,4")  # a faster speed estimate
   done
   log "tuning on the $tune pseudo-videos: ${#variants[@]} / 2 landmark variants (one tracker run)"
   "$gombf" track-vs-dlib "$(videos_of "$tune")" --model "$model" --tracker "$tracker" --no-dlib --smooth \
-    "${variants[@]}" --out "$out/tune-$tune" > "$out/tune-$tune.log" 2>&1 || { cat "$out/tune-$tune.log" >&2; exit 1; }
+    "${variants[@]}" --out "$out/tune-$tune" --overwrite > "$out/tune-$tune.log" 2>&1 || { cat "$out/tune-$tune.log" >&2; exit 1; }
   echo "== (a) tuning on $tune: landmark One Euro parameters (min_cutoff Hz, beta per eye distance/s) =="
   header
   table "$tune" "$out/tune-$tune/pooled.csv"
@@ -84,12 +86,12 @@ for speed in gentle fast; do
   else
     log "track-vs-dlib on the $speed pseudo-videos, raw and --smooth"
     "$gombf" track-vs-dlib "$(videos_of "$speed")" --model "$model" --tracker "$tracker" --no-dlib --smooth \
-      --out "$out/$speed" > "$out/$speed.log" 2>&1 || { cat "$out/$speed.log" >&2; exit 1; }
+      --out "$out/$speed" --overwrite > "$out/$speed.log" 2>&1 || { cat "$out/$speed.log" >&2; exit 1; }
     cp "$out/$speed/pooled.csv" "$out/$speed.csv"
   fi
   table "$speed" "$out/$speed.csv"
 done
-echo "(66-point error / outer-eye distance, median over all frames; shake and residual jitter over three tracked frames in a row; lag of the smoothed landmark centroid behind the raw, frames at 30 fps)"
+echo "(66-point error / outer-eye distance, median over all frames; shake and residual jitter over three tracked frames in a row; lag of the landmark centroid behind the truth, frames at 30 fps)"
 
 # (c) Real clips: second differences of δ and θ, raw vs smoothed.
 second_difference() {  # tracking.csv -> "delta yaw pitch roll"
@@ -116,7 +118,7 @@ if [[ -n "${clips// /}" ]]; then
     name="$(basename "$clip" .mpg)"
     for run in raw smooth; do
       flag=""; [[ "$run" == smooth ]] && flag="--smooth"
-      "$gombf" track "$clip" --model "$model" --tracker "$tracker" --out "$out/clips/$name-$run" --quiet --no-pts $flag \
+      "$gombf" track "$clip" --model "$model" --tracker "$tracker" --out "$out/clips/$name-$run" --quiet --no-pts --overwrite $flag \
         > "$out/clips/$name-$run.log" 2>&1 || { cat "$out/clips/$name-$run.log" >&2; exit 1; }
       read -r d yaw pitch roll < <(second_difference "$out/clips/$name-$run/tracking.csv")
       printf '%-12s %-8s %9s %8s %8s %8s\n' "$name" "$run" "$d" "$yaw" "$pitch" "$roll"

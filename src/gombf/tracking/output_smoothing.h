@@ -83,14 +83,16 @@ class RotationOneEuroFilter {
   Eigen::Vector3d angular_velocity_ = Eigen::Vector3d::Zero();  // rad/s, in the filtered rotation's own axes
 };
 
-// The parameters of each channel group. Defaults: tuned on the gentle pseudo-video benchmark, confirmed
-// on the fast one (README "Smoothing and calibration"); the non-landmark groups use the landmarks'
-// cutoffs with β converted to their units (see output_smoothing.cc).
+// The parameters of each channel group. The landmarks' were tuned on the gentle pseudo-video benchmark
+// only (the largest shake reduction with the median error up by at most 2%) and checked on the fast one
+// (README "Smoothing and calibration"). The other groups have no ground truth there: they take the same
+// cutoffs with β converted to their units — a head turn of 1 rad moves the landmarks about one outer-eye
+// distance, which is about 9 cm of translation, and a full expression (Δδ = 1) about half of one.
 struct OutputSmoothingOptions {
-  OneEuroParameters expression{.min_cutoff_hz = 1.0, .beta = 1.0, .derivative_cutoff_hz = 1.0};
-  OneEuroParameters rotation{.min_cutoff_hz = 1.0, .beta = 2.0, .derivative_cutoff_hz = 1.0};
-  OneEuroParameters translation{.min_cutoff_hz = 1.0, .beta = 0.2, .derivative_cutoff_hz = 1.0};
-  OneEuroParameters landmarks{.min_cutoff_hz = 1.0, .beta = 2.0, .derivative_cutoff_hz = 1.0};
+  OneEuroParameters expression{.min_cutoff_hz = 0.5, .beta = 8.0, .derivative_cutoff_hz = 1.0};
+  OneEuroParameters rotation{.min_cutoff_hz = 0.5, .beta = 16.0, .derivative_cutoff_hz = 1.0};
+  OneEuroParameters translation{.min_cutoff_hz = 0.5, .beta = 1.8, .derivative_cutoff_hz = 1.0};
+  OneEuroParameters landmarks{.min_cutoff_hz = 0.5, .beta = 16.0, .derivative_cutoff_hz = 1.0};
   void Validate() const;  // fails naming the group and the parameter
   nlohmann::json ToJson() const;  // {"expression": {...}, "rotation": ..., "translation": ..., "landmarks": ...}
 };

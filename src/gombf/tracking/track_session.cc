@@ -227,9 +227,6 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
       extra["source_error"] = e.what();
     }
   }
-  for (const FrameSink* sink : options.sinks) {
-    if (nlohmann::json report = sink->Summary(); !report.is_null()) extra["streams"].push_back(std::move(report));
-  }
   // What the folder holds: the whole input (or --max-frames) only when neither a stop nor a broken
   // source cut the run short; every file named here is closed and under its final name.
   const bool complete = !summary.interrupted && !source_error;
@@ -239,6 +236,9 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
   files["identity.json"] = {{"written", tracker.has_identity()}};
   if (options.overlay_video) files[kOverlayVideoName] = {{"written", overlay_complete}, {"complete", complete && overlay_complete}};
   extra["outputs"] = files;
+  for (const FrameSink* sink : options.sinks) {
+    if (nlohmann::json report = sink->Summary(); !report.is_null()) extra["streams"].push_back(std::move(report));
+  }
   outputs.WriteSummary(summary, extra);
   if (source_error) std::rethrow_exception(source_error);
   return summary;

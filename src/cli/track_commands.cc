@@ -151,9 +151,9 @@ int RunTrack(const TrackArgs& args) {
   tracker_options.Validate();
   args.search_options.Validate();
   if (args.show) CheckDisplayAvailable();  // before anything slow is loaded
+  CheckStreamDestinations(args.streams);    // so is a stream host that does not resolve
   const auto inputs = InputPaths({{args.input, args.model, args.tracker, args.camera_args.calibration}});
   CheckOutputFolder(args.out, "--out", args.overwrite, TrackOutputLayout(), inputs);
-  CheckStreamDestinations(args.streams);    // so is a stream host that does not resolve
 
   // The input first: a missing file or camera fails before seconds of model loading.
   std::unique_ptr<FrameSource> source;

@@ -8,6 +8,7 @@
 
 #include "cli/option_ranges.h"
 #include "gombf/core/error.h"
+#include "gombf/core/value_ranges.h"
 
 namespace gombf::cli {
 
@@ -56,11 +57,11 @@ void AddCameraOptions(CLI::App* command, CameraArgs& args, bool with_undistort) 
                       "in the undistorted frames)");
   command->add_option("--focal", args.focal_length_px,
                       "Camera focal length in pixels of the input images (default: 1000 px at 640 px width, scaled)")
-      ->check(NumberIn(1, 100000));
+      ->check(NumberIn(kFocalLengthPxRange.lo, kFocalLengthPxRange.hi));  // the rule .gds and calibration files follow too
   command->add_option("--principal-point", args.principal_point,
                       "Camera principal point X,Y in pixels of the input images, inside the image (default: the image "
                       "centre)")
-      ->check(NumberListIn(0, 100000, false, 2, 2));
+      ->check(NumberListIn(kPrincipalPointPxRange.lo, kPrincipalPointPxRange.hi, false, 2, 2));
   command->add_option("--calibration", args.calibration,
                       fmt::format("OpenCV camera calibration file (YAML/XML/JSON with camera_matrix and "
                                   "image_width/height; scaled to the input's size; lens distortion {})",

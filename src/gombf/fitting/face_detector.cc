@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "gombf/core/error.h"
+#include "gombf/core/readable_file.h"
 
 namespace gombf {
 
@@ -15,9 +16,11 @@ std::filesystem::path FaceDetectorOptions::ResolvedCascade() const {
   GOMBF_CHECK(!cascade.empty(), "face detector: no cascade file given");
   std::filesystem::path path = cascade;
   if (!std::filesystem::exists(path) && !cascade.has_parent_path()) path = DefaultHaarCascadeDir() / cascade;
-  GOMBF_CHECK(std::filesystem::is_regular_file(path),
+  GOMBF_CHECK(std::filesystem::exists(path),
               "face detector: cascade {} not found (as given, nor in {}; Debian package opencv-data)",
               cascade.string(), DefaultHaarCascadeDir().string());
+  // A directory, a pipe or an unreadable file said "not a readable OpenCV cascade" (or hung, for a pipe).
+  CheckReadableFile(path, "Haar cascade file");
   return path;
 }
 

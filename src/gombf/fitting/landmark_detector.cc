@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "gombf/core/error.h"
+#include "gombf/core/readable_file.h"
 #include "gombf/fitting/detail/dlib_conversions.h"
 #include "gombf/fitting/detail/shape_predictor_cache.h"
 
@@ -39,8 +40,9 @@ struct LandmarkDetector::Impl {
 };
 
 LandmarkDetector::LandmarkDetector(const std::filesystem::path& model) : impl_(std::make_unique<Impl>()) {
-  GOMBF_CHECK(std::filesystem::is_regular_file(model),
-              "landmark detector: {} not found (Debian package libdlib-data)", model.string());
+  GOMBF_CHECK(std::filesystem::exists(model), "landmark detector: {} not found (Debian package libdlib-data)",
+              model.string());
+  CheckReadableFile(model, "dlib shape predictor");
   try {
     // Large predictors (Debian's is 99 MB, 0.7 s to decode) are kept decoded in the cache folder;
     // small ones decode in milliseconds and are not worth a cache file each.

@@ -14,6 +14,7 @@
 
 #include "gombf/core/cpu_time.h"
 #include "gombf/core/error.h"
+#include "gombf/core/value_ranges.h"
 #include "gombf/geometry/contour.h"
 #include "gombf/geometry/rotation.h"
 
@@ -58,6 +59,21 @@ double MeanReprojectionErrorPx(const Pose& pose, const Eigen::Matrix3Xd& object_
 Pose SolvePose(const Eigen::Matrix3Xd& object_cm, const Eigen::Matrix2Xd& image_px, const PinholeCamera& camera,
                const Pose* guess) {
   const int K = static_cast<int>(object_cm.cols());
+  // Inputs no pose can explain are named here, not reported as solvePnP's failure (a 1×1 image, an
+  // annotation of another image, an absurd focal length all used to read "solvePnP found no pose").
+  GOMBF_CHECK(image_px.allFinite(), "landmark fit: the {} landmarks are not all finite numbers", K);
+  GOMBF_CHECK(kFocalLengthPxRange.Contains(camera.focal_length_px),
+              "landmark fit: the camera's focal length {} px (for the {}×{} image) is not in {}", camera.focal_length_px,
+              camera.width, camera.height, kFocalLengthPxRange.ToString());
+  const Eigen::Vector2d low = image_px.rowwise().minCoeff(), high = image_px.rowwise().maxCoeff();
+  const Eigen::Vector2d middle = 0.5 * (low + high);
+  GOMBF_CHECK(middle.x() >= -0.5 * camera.width && middle.x() <= 1.5 * camera.width && middle.y() >= -0.5 * camera.height &&
+                  middle.y() <= 1.5 * camera.height,
+              "landmark fit: the landmarks (x {:.1f}..{:.1f}, y {:.1f}..{:.1f} px) lie outside the {}×{} image: the "
+              "landmarks belong to another image, or the image is too small",
+              low.x(), high.x(), low.y(), high.y(), camera.width, camera.height);
+  GOMBF_CHECK((high - low).maxCoeff() >= 2, "landmark fit: the {} landmarks span {:.2f} px: too small a face for a pose", K,
+              (high - low).maxCoeff());
   cv::Mat object(K, 3, CV_64F), image(K, 2, CV_64F);
   for (int k = 0; k < K; ++k) {
     for (int c = 0; c < 3; ++c) object.at<double>(k, c) = object_cm(c, k);
@@ -124,7 +140,11 @@ Pose SolvePose(const Eigen::Matrix3Xd& object_cm, const Eigen::Matrix2Xd& image_
       best = pose;
     }
   }
-  GOMBF_CHECK(best.has_value(), "landmark fit: solvePnP found no pose in front of the camera for {} points", K);
+  // The depth the frontal start implied says whether the camera is the likely culprit.
+  GOMBF_CHECK(best.has_value(),
+              "landmark fit: solvePnP found no pose in front of the camera for {} points with focal length {} px on the "
+              "{}×{} image (the landmarks' spread puts the face {:.0f} cm away: check the focal length)",
+              K, camera.focal_length_px, camera.width, camera.height, starts.back().t_cm.z());
   return *best;
 }
 

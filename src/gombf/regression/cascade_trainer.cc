@@ -272,6 +272,16 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
                 "cascade training: the validation set was labelled with face model {:016x}, the given model is {:016x}",
                 validation->set->model_fingerprint, model_fingerprint);
   }
+  // α against the model's own σ (the .gds reader could only refuse absurd values).
+  const auto check_identities = [&](const TrainingSet& labels, const char* kind) {
+    for (size_t i = 0; i < labels.samples.size(); ++i)
+      CheckIdentityWithinModel(labels.samples[i].identity, model,
+                               fmt::format("cascade training: {} sample {} ({})", kind, i,
+                                           labels.samples[i].image.empty() ? labels.samples[i].source
+                                                                           : labels.samples[i].image.string()));
+  };
+  check_identities(set, "training");
+  if (validation) check_identities(*validation->set, "validation");
   GOMBF_CHECK(options.stage.ridge_lambda_candidates.empty() || validation,
               "cascade training: choosing the ridge λ among {} candidates needs validation data (--validation)",
               options.stage.ridge_lambda_candidates.size());

@@ -132,7 +132,10 @@ void FeatureReference::Serialize(ByteWriter& writer) const {
 FeatureReference FeatureReference::Deserialize(ByteReader& reader) {
   FeatureReference reference;
   reference.mean_landmarks = reader.GetMatrix<double>(2, kNumLandmarks, "mean landmarks");
-  GOMBF_CHECK(reference.mean_landmarks.allFinite(), "{}: mean landmarks are not finite", reader.context());
+  // Normalised coordinates (outer-eye distances about the centroid): a few units; 1000 is absurd.
+  for (int i = 0; i < reference.mean_landmarks.size(); ++i)
+    GOMBF_CHECK(std::abs(reference.mean_landmarks.data()[i]) <= 1000, "{}: mean landmarks[{}] = {} is not in [-1000, 1000]",
+                reader.context(), i, reference.mean_landmarks.data()[i]);
   reference.triangles = reader.GetVector<std::array<uint8_t, 3>>();
   GOMBF_CHECK(!reference.triangles.empty(), "{}: no Delaunay triangles", reader.context());
   for (const auto& t : reference.triangles)

@@ -4,6 +4,8 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/readable_file.h"
+#include "gombf/core/value_ranges.h"
 
 namespace gombf {
 
@@ -135,8 +137,13 @@ Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& nam
   {
     ByteReader r(container.Section("TEXP", name).bytes, name + " section TEXP");
     tracker.training_expressions = r.GetMatrix<double>(m, -1, "training expression set");
-    GOMBF_CHECK(tracker.training_expressions.cols() > 0 && tracker.training_expressions.allFinite(),
-                "{} section TEXP: the training expression set is empty or not finite", name);
+    GOMBF_CHECK(tracker.training_expressions.cols() > 0, "{} section TEXP: the training expression set is empty", name);
+    // The training δ, like a .gds sample's expression (core/value_ranges.h).
+    for (Eigen::Index c = 0; c < tracker.training_expressions.cols(); ++c)
+      for (Eigen::Index r = 0; r < m; ++r)
+        GOMBF_CHECK(kExpressionWeightRange.Contains(tracker.training_expressions(r, c)),
+                    "{} section TEXP: training expression {} of image {} = {} is not in {}", name, r, c,
+                    tracker.training_expressions(r, c), kExpressionWeightRange.ToString());
     r.ExpectEnd();
   }
   {
@@ -144,6 +151,8 @@ Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& nam
     tracker.training.stages_planned = r.Get<int32_t>();
     tracker.training.training_data_fingerprint = r.Get<uint64_t>();
     tracker.training.training_images = r.Get<int32_t>();
+    GOMBF_CHECK(tracker.training.training_images >= 0, "{} section TRST: {} training images", name,
+                tracker.training.training_images);
     const uint32_t files = r.Get<uint32_t>();
     GOMBF_CHECK(files <= 100000, "{} section TRST: {} data files", name, files);
     for (uint32_t i = 0; i < files; ++i) tracker.training.data_files.push_back(r.GetString());
@@ -173,6 +182,7 @@ Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& nam
 }
 
 Tracker ReadTrackerFile(const std::filesystem::path& path) {
+  CheckReadableFile(path, "tracker file");
   const MappedFile file(path);
   return DecodeTrackerFile(file.bytes(), path.string());
 }

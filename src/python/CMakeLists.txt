@@ -31,6 +31,7 @@ set(GOMBF_PYTHON_OUTPUT_DIR ${PROJECT_BINARY_DIR}/python)
 set_target_properties(gombf_python PROPERTIES OUTPUT_NAME gombf LIBRARY_OUTPUT_DIRECTORY ${GOMBF_PYTHON_OUTPUT_DIR})
 target_compile_options(gombf_python PRIVATE ${GOMBF_WARNINGS})
 target_link_libraries(gombf_python PRIVATE gombf)
+target_compile_definitions(gombf_python PRIVATE GOMBF_PYTHON_EXECUTABLE="${Python3_EXECUTABLE}")
 
 # Installed into lib/pythonX.Y/dist-packages (Debian's python3 searches /usr/local/lib/pythonX.Y/dist-packages,
 # the default prefix) or site-packages (other Pythons), relative to CMAKE_INSTALL_PREFIX; set

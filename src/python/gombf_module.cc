@@ -459,6 +459,18 @@ PYBIND11_MODULE(gombf, m) {
   using namespace gombf;
   using namespace gombf::python;
   m.doc() = "gombf: real-time 3D face tracking (GoMBF-Cascade) with ARKit blendshapes";
+  // Every image goes in and out as a NumPy array: without numpy, fail at the import with what to do, not at
+  // the first frame.
+  try {
+    py::module_::import("numpy");
+  } catch (py::error_already_set& e) {
+    if (!e.matches(PyExc_ImportError)) throw;
+    throw py::import_error(fmt::format(
+        "gombf needs numpy, which this Python ({}) cannot import. The module was built for {}: run that "
+        "interpreter, or install numpy into this one (for another Python version also rebuild gombf with "
+        "-DPython3_EXECUTABLE=this interpreter)",
+        py::module_::import("sys").attr("executable").cast<std::string>(), GOMBF_PYTHON_EXECUTABLE));
+  }
   m.attr("__version__") = GOMBF_VERSION;
   static py::exception<Error> error(m, "Error", PyExc_RuntimeError);
   py::register_exception_translator([](std::exception_ptr p) {

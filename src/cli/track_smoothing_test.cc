@@ -16,6 +16,7 @@
 #include "gombf/regression/tracker_file.h"
 #include "gombf/tracking/detail/procedural_video.h"
 #include "gombf/tracking/neutral_calibration.h"
+#include "gombf/tracking/output_smoothing.h"
 #include "cli_run.h"
 #include "test_support.h"
 

@@ -188,5 +188,32 @@ TEST(LandmarkFit, RejectsBadOptionsAndLandmarks) {
   }
 }
 
+// Issue 13 class 6: inputs no pose can explain are named, not reported as "solvePnP found no pose".
+TEST(LandmarkFit, ImpossibleCamerasAndLandmarksAreNamedBeforePnP) {
+  GOMBF_REQUIRE_FACE_MODEL(model);
+  const LandmarkBasis& basis = *testing::TestLandmarkBasis();
+  const LandmarkFitter fitter(model, basis);
+  const PinholeCamera vga = PinholeCamera::Default(640, 480);
+  const Landmarks2D landmarks = MakeFace(model, basis, vga, 3, 70).landmarks_px;
+  const auto message = [&](const PinholeCamera& camera) {
+    try {
+      fitter.Fit(landmarks, camera);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("fitted");
+  };
+  // The annotation of a 640×480 photo on a 1×1 image (default camera f = 1.5625 px).
+  const std::string tiny = message(PinholeCamera::Default(1, 1));
+  EXPECT_NE(tiny.find("lie outside the 1×1 image: the landmarks belong to another image, or the image is too small"),
+            std::string::npos) << tiny;
+  PinholeCamera absurd = vga;
+  absurd.focal_length_px = 1e7;
+  EXPECT_EQ(message(absurd), "landmark fit: the camera's focal length 10000000 px (for the 640×480 image) is not in [1, 100000]");
+  absurd.focal_length_px = 0.01;
+  EXPECT_EQ(message(absurd), "landmark fit: the camera's focal length 0.01 px (for the 640×480 image) is not in [1, 100000]");
+  EXPECT_EQ(message(vga), "fitted");
+}
+
 }  // namespace
 }  // namespace gombf

@@ -1,0 +1,54 @@
+// Issue 13 class 5: the values inside a .gmbf, beyond its sizes and checksums: the training expressions
+// (the L-nearest starts) must be weights in [0, 1], the training image count non-negative. Each message
+// names the file, the section, the entry and the value.
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "gombf/core/binary_file.h"
+#include "gombf/core/error.h"
+#include "gombf/regression/cascade_trainer.h"
+#include "gombf/regression/procedural_faces.h"
+#include "gombf/regression/tracker_file.h"
+#include "error_message.h"
+
+namespace gombf {
+namespace {
+
+const Tracker& TinyTracker() {
+  static const Tracker tracker = [] {
+    const FaceModel model = ProceduralFaceModel();
+    const ProceduralSet train = MakeProceduralSet(model, 12, 3, 64, 64, "values");
+    CascadeTrainerOptions options;
+    options.cascade.stage.ferns_per_modality = 1;
+    options.cascade.stage.ferns = 3;
+    options.cascade.stage.depth = 2;
+    options.cascade.stages = 1;
+    options.cascade.num_features = 12;
+    options.cascade.random_expression_starts = 2;
+    options.cascade.random_rotation_starts = 1;
+    options.cascade.random_translation_starts = 1;
+    options.cascade.threads = 1;
+    const LabelledImages images{&train.set, train.grey};
+    return TrainCascade(model, images, nullptr, options);
+  }();
+  return tracker;
+}
+
+TEST(TrackerFileValues, TrainingExpressionsOutsideZeroToOneAreRefused) {
+  for (const double bad : {1.5, -0.1, std::numeric_limits<double>::quiet_NaN()}) {
+    Tracker tracker = TinyTracker();
+    tracker.training_expressions(2, 4) = bad;
+    const std::string message =
+        testing::ErrorMessageOf([&] { DecodeTrackerFile(EncodeTrackerFile(tracker), "t.gmbf"); });
+    EXPECT_EQ(message, fmt::format("t.gmbf section TEXP: training expression 2 of image 4 = {} is not in [0, 1]", bad));
+  }
+  Tracker tracker = TinyTracker();
+  tracker.training.training_images = -3;
+  EXPECT_EQ(testing::ErrorMessageOf([&] { DecodeTrackerFile(EncodeTrackerFile(tracker), "t.gmbf"); }),
+            "t.gmbf section TRST: -3 training images");
+  EXPECT_EQ(testing::ErrorMessageOf([&] { DecodeTrackerFile(EncodeTrackerFile(TinyTracker()), "t.gmbf"); }), "(no error)");
+}
+
+}  // namespace
+}  // namespace gombf

@@ -363,13 +363,16 @@ TEST(OutputPolicy, AnInterruptedLabelLeavesNoGdsUnderTheFinalName) {
   const fs::path out = f.dir / "label" / "set.gds";
   fs::create_directories(out.parent_path());
   const fs::path log = f.dir / "label" / "log.txt";
-  // 400 annotated images labelled one at a time: SIGTERM arrives while most are still to do.
+  // 1,200 annotated images (each of 400 frames three times) labelled one at a time, 5–10 s on one idle
+  // core: the first progress line comes after about 2 s, so SIGTERM arrives while most are still to do.
   const fs::path faces = f.dir / "label" / "faces";
   fs::create_directories(faces);
-  for (int n = 1; n <= 400; ++n) {
-    fs::copy_file(LongVideoFolder() / "imgs" / FrameFileName(n, ".png"), faces / FrameFileName(n, ".png"));
-    fs::copy_file(LongVideoFolder() / "annot" / FrameFileName(n, ".pts"), faces / FrameFileName(n, ".pts"));
-  }
+  for (int copy = 0; copy < 3; ++copy)
+    for (int n = 1; n <= 400; ++n) {
+      const int number = copy * 400 + n;
+      fs::copy_file(LongVideoFolder() / "imgs" / FrameFileName(n, ".png"), faces / FrameFileName(number, ".png"));
+      fs::copy_file(LongVideoFolder() / "annot" / FrameFileName(n, ".pts"), faces / FrameFileName(number, ".pts"));
+    }
   const pid_t child =
       Start("label --model " + f.model.string() + " --images " + faces.string() + " --out " + out.string() + " --threads 1",
             log);

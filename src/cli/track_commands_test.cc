@@ -350,7 +350,7 @@ TEST(TrackCommand, TrackVsDlibAddsAColumnPerDlibPredictor) {
 
   const CliRun missing = RunCli(fmt::format("track-vs-dlib {} --model {} --tracker {} --dlib-predictor {} --out {}",
                                             folder.string(), f.model.string(), f.tracker.string(),
-                                            (f.dir / "absent.dat").string(), out.string()));
+                                            (f.dir / "absent.dat").string(), (f.dir / "vs_dlib_absent_out").string()));
   EXPECT_EQ(missing.status, 1) << missing.output;
   EXPECT_NE(missing.output.find("--dlib-predictor " + (f.dir / "absent.dat").string() + ": file not found"),
             std::string::npos)

@@ -3,7 +3,7 @@
 // Two kinds (paper IV.A–B): ESR (one boosted ferns over the whole P) and GoMBF (one boosted ferns per
 // modality, all leaves re-fitted together by ridge regression, Eq. 8).
 //
-// Algorithm choices (details and measurements in ARCHITECTURE.md / notes/ferns.md):
+// Algorithm choices (details and measurements in docs/stage-regressor.md):
 //  - node test: x[a] − x[b] > threshold on 8-bit pixels; (a, b) maximises |Pearson correlation| of
 //    x_a − x_b with a Gaussian random projection of the residual, from the stage's pixel covariance and
 //    cov(x_i, residual) kept up to date analytically (no per-level pass over the samples);

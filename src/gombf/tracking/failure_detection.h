@@ -13,7 +13,7 @@
 //      an eye distance too small to track or larger than the image, a head turned beyond ±90°.
 //
 // confidence = 0 if (c) fails, else min(score_a, score_b), each score a linear ramp between a "bad"
-// and a "good" value (options below, calibrated on the shared clips; see notes/tracking.md).
+// and a "good" value (options below, calibrated on the shared clips; see docs/tracking.md).
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -10,6 +10,7 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/readable_file.h"
 
 namespace gombf {
 
@@ -104,6 +105,7 @@ void WriteNeutralFaceFile(const std::filesystem::path& path, const NeutralFace& 
 
 NeutralFace ReadNeutralFaceFile(const std::filesystem::path& path) {
   const std::string name = path.string();
+  CheckReadableFile(path, "neutral face file");  // a directory, FIFO, device or unreadable file, by name
   std::ifstream in(path, std::ios::binary);
   GOMBF_CHECK(in.good(), "{}: cannot open the neutral face file", name);
   std::stringstream buffer;

@@ -123,7 +123,10 @@ TEST(NeutralCalibration, BadFilesAreNamedWithTheField) {
     EXPECT_EQ(message.substr(0, c.message.size()), c.message) << c.text;
   }
   EXPECT_EQ(ErrorMessageOf([&] { ReadNeutralFaceFile(dir / "missing.json"); }),
-            (dir / "missing.json").string() + ": cannot open the neutral face file");
+            (dir / "missing.json").string() + ": neutral face file does not exist");
+  std::filesystem::create_directories(dir / "folder.json");
+  EXPECT_EQ(ErrorMessageOf([&] { ReadNeutralFaceFile(dir / "folder.json"); }),
+            (dir / "folder.json").string() + ": neutral face file is a directory, not a file");
 }
 
 TEST(NeutralCalibration, RefusesBadArguments) {

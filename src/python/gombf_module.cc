@@ -27,6 +27,8 @@
 #include <numbers>
 #include <optional>
 #include <string>
+#include <type_traits>
+#include <variant>
 #include <vector>
 
 #include "gombf/core/error.h"
@@ -200,30 +202,43 @@ struct TrackerSetup {
 
 using OptionSetter = std::function<void(TrackerSetup&, const std::string&, const py::handle&)>;
 
-// One entry per keyword of gombf.FaceTracker: the TrackerOptions fields (tracking/tracker.h) under their
-// own names, the camera (CameraSpec), dlib's shape predictor file, and the output smoothing.
+// The TrackerOptions fields (tracking/tracker.h) gombf.FaceTracker takes by their own names: one table
+// for the keyword parsing and for FaceTracker.options().
+using TrackerField = std::variant<int TrackerOptions::*, double TrackerOptions::*, bool TrackerOptions::*>;
+const std::vector<std::pair<std::string, TrackerField>>& TrackerFields() {
+  static const std::vector<std::pair<std::string, TrackerField>> fields = {
+      {"starts", &TrackerOptions::starts},
+      {"confidence_threshold", &TrackerOptions::confidence_threshold},
+      {"redetect_interval", &TrackerOptions::redetect_interval},
+      {"redetect_max_interval", &TrackerOptions::redetect_max_interval},
+      {"identity_frames", &TrackerOptions::identity_frames},
+      {"threads", &TrackerOptions::threads},
+      {"velocity_damping", &TrackerOptions::velocity_damping},
+      {"spread_starts_over_pose", &TrackerOptions::spread_starts_over_pose},
+      {"outlier_start_distance", &TrackerOptions::outlier_start_distance},
+      {"verify_every", &TrackerOptions::verify_every},
+      {"verify_misses", &TrackerOptions::verify_misses},
+  };
+  return fields;
+}
+
+// One entry per keyword of gombf.FaceTracker: the TrackerFields, the camera (CameraSpec), dlib's shape
+// predictor file, and the output smoothing.
 const std::map<std::string, OptionSetter>& OptionSetters() {
   static const std::map<std::string, OptionSetter> setters = [] {
     std::map<std::string, OptionSetter> s;
-    auto int_field = [](int TrackerOptions::*field) {
-      return [field](TrackerSetup& o, const std::string& k, const py::handle& v) { o.tracker.*field = IntOption(k, v); };
-    };
-    auto float_field = [](double TrackerOptions::*field) {
-      return [field](TrackerSetup& o, const std::string& k, const py::handle& v) { o.tracker.*field = FloatOption(k, v); };
-    };
-    s["starts"] = int_field(&TrackerOptions::starts);
-    s["confidence_threshold"] = float_field(&TrackerOptions::confidence_threshold);
-    s["redetect_interval"] = int_field(&TrackerOptions::redetect_interval);
-    s["redetect_max_interval"] = int_field(&TrackerOptions::redetect_max_interval);
-    s["identity_frames"] = int_field(&TrackerOptions::identity_frames);
-    s["threads"] = int_field(&TrackerOptions::threads);
-    s["velocity_damping"] = float_field(&TrackerOptions::velocity_damping);
-    s["spread_starts_over_pose"] = [](TrackerSetup& o, const std::string& k, const py::handle& v) {
-      o.tracker.spread_starts_over_pose = BoolOption(k, v);
-    };
-    s["outlier_start_distance"] = float_field(&TrackerOptions::outlier_start_distance);
-    s["verify_every"] = int_field(&TrackerOptions::verify_every);
-    s["verify_misses"] = int_field(&TrackerOptions::verify_misses);
+    for (const auto& [name, field] : TrackerFields()) {
+      s[name] = [field](TrackerSetup& o, const std::string& k, const py::handle& v) {
+        std::visit(
+            [&](auto member) {
+              using Value = std::remove_reference_t<decltype(o.tracker.*member)>;
+              if constexpr (std::is_same_v<Value, bool>) o.tracker.*member = BoolOption(k, v);
+              else if constexpr (std::is_same_v<Value, int>) o.tracker.*member = IntOption(k, v);
+              else o.tracker.*member = FloatOption(k, v);
+            },
+            field);
+      };
+    }
     s["focal_length_px"] = [](TrackerSetup& o, const std::string& k, const py::handle& v) {
       o.tracker.camera.focal_length_px = FloatOption(k, v);
       o.tracker.camera.source = fmt::format("focal_length_px={}", *o.tracker.camera.focal_length_px);
@@ -374,19 +389,9 @@ class PyFaceTracker {
   double pixel_origin() const { return resources_->trained.training.pixel_origin; }
   int stages() const { return resources_->trained.cascade.num_stages(); }
   py::dict options() const {
-    const TrackerOptions& o = setup_.tracker;
     py::dict d;
-    d["starts"] = o.starts;
-    d["confidence_threshold"] = o.confidence_threshold;
-    d["redetect_interval"] = o.redetect_interval;
-    d["redetect_max_interval"] = o.redetect_max_interval;
-    d["identity_frames"] = o.identity_frames;
-    d["threads"] = o.threads;
-    d["velocity_damping"] = o.velocity_damping;
-    d["spread_starts_over_pose"] = o.spread_starts_over_pose;
-    d["outlier_start_distance"] = o.outlier_start_distance;
-    d["verify_every"] = o.verify_every;
-    d["verify_misses"] = o.verify_misses;
+    for (const auto& [name, field] : TrackerFields())
+      std::visit([&](auto member) { d[py::str(name)] = setup_.tracker.*member; }, field);
     d["smooth"] = setup_.smoothing.has_value();
     return d;
   }

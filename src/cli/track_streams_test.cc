@@ -21,6 +21,7 @@
 #include "gombf/tracking/detail/procedural_video.h"
 #include "test_support.h"
 #include "udp_test_receiver.h"
+#include "arkit_test_names.h"
 
 namespace gombf {
 namespace {
@@ -36,9 +37,7 @@ FaceModel IctNamedProceduralModel() {
   FaceModel model = ProceduralFaceModel();
   const Eigen::MatrixXf four = model.expression_basis;
   const std::vector<std::string> moving = {"jawOpen", "mouthSmile_L", "browInnerUp_L", "eyeBlink_L"};
-  model.expression_names.clear();
-  for (const ArkitSource& row : ArkitSourceTable())
-    for (int k = 0; k < row.count; ++k) model.expression_names.emplace_back(row.model_names[k]);
+  model.expression_names = testing::IctNamesInArkitTableOrder();
   model.expression_basis.setZero(four.rows(), static_cast<Eigen::Index>(model.expression_names.size()));
   for (size_t e = 0; e < model.expression_names.size(); ++e) {
     const auto it = std::find(moving.begin(), moving.end(), model.expression_names[e]);

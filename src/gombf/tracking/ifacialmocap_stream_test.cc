@@ -9,24 +9,16 @@
 #include "error_message.h"
 #include "gombf/geometry/rotation.h"
 #include "udp_test_receiver.h"
+#include "arkit_test_names.h"
 
 namespace gombf {
 namespace {
 
 using testing::ErrorMessageOf;
+using testing::IctIndexInArkitTableOrder;
+using testing::IctNamesInArkitTableOrder;
 using testing::UdpTestReceiver;
 
-std::vector<std::string> IctNames() {
-  std::vector<std::string> names;
-  for (const ArkitSource& row : ArkitSourceTable())
-    for (int k = 0; k < row.count; ++k) names.emplace_back(row.model_names[k]);
-  return names;
-}
-
-int IctIndex(const std::string& name) {
-  const auto names = IctNames();
-  return static_cast<int>(std::find(names.begin(), names.end(), name) - names.begin());
-}
 
 std::vector<std::string> Split(const std::string& text, char separator) {
   std::vector<std::string> parts;
@@ -41,12 +33,12 @@ FrameResult TrackedFrame() {
   frame.source = ResultOrigin::kTracked;
   frame.timestamp_ms = 80;
   frame.motion = MotionVector(53);
-  frame.motion.expression()[IctIndex("jawOpen")] = 0.424;      // 42
-  frame.motion.expression()[IctIndex("eyeBlink_L")] = 0.996;   // 100
-  frame.motion.expression()[IctIndex("mouthSmile_R")] = 1.4;   // clamped: 100
-  frame.motion.expression()[IctIndex("mouthFrown_L")] = -0.2;  // clamped: 0
-  frame.motion.expression()[IctIndex("browInnerUp_L")] = 0.3;  // browInnerUp = mean: 20
-  frame.motion.expression()[IctIndex("browInnerUp_R")] = 0.1;
+  frame.motion.expression()[IctIndexInArkitTableOrder("jawOpen")] = 0.424;      // 42
+  frame.motion.expression()[IctIndexInArkitTableOrder("eyeBlink_L")] = 0.996;   // 100
+  frame.motion.expression()[IctIndexInArkitTableOrder("mouthSmile_R")] = 1.4;   // clamped: 100
+  frame.motion.expression()[IctIndexInArkitTableOrder("mouthFrown_L")] = -0.2;  // clamped: 0
+  frame.motion.expression()[IctIndexInArkitTableOrder("browInnerUp_L")] = 0.3;  // browInnerUp = mean: 20
+  frame.motion.expression()[IctIndexInArkitTableOrder("browInnerUp_R")] = 0.1;
   frame.motion.rotation() << Radians(10), Radians(-5), Radians(2);  // yaw, pitch, roll
   frame.motion.translation_cm() << 1, -2, 55;
   return frame;
@@ -81,7 +73,7 @@ TEST(IFacialMocapStream, NamesAreTheAppsNames) {
 
 TEST(IFacialMocapStream, TheDatagramHasTheAppsFormat) {
   UdpTestReceiver receiver;
-  IFacialMocapStream stream({.destination = receiver.destination()}, IctNames());
+  IFacialMocapStream stream({.destination = receiver.destination()}, IctNamesInArkitTableOrder());
   const std::string text = stream.EncodeFrame(TrackedFrame());
   // The head: pitch −5°, yaw 10°, roll 2°; position (1, −2, 55) cm in camera axes → (0.01, 0.02, −0.55) m.
   const std::string tail = "=head#-5.0000,10.0000,2.0000,0.01000,0.02000,-0.55000|rightEye#0,0,0|leftEye#0,0,0|";
@@ -125,7 +117,7 @@ TEST(IFacialMocapStream, TheDatagramHasTheAppsFormat) {
   lost.success = false;
   stream.Consume(lost);
   FrameResult second = TrackedFrame();
-  second.motion.expression()[IctIndex("jawOpen")] = 0.05;
+  second.motion.expression()[IctIndexInArkitTableOrder("jawOpen")] = 0.05;
   stream.Consume(second);
   const auto received = receiver.ReceiveAll();
   ASSERT_EQ(received.size(), 2u);
@@ -139,7 +131,7 @@ TEST(IFacialMocapStream, TheDatagramHasTheAppsFormat) {
 
 TEST(IFacialMocapStream, BadDestinationsAreNamed) {
   EXPECT_EQ(ParseUdpDestination("10.0.0.2", kIFacialMocapDefaultPort, "--ifacialmocap").port, 49983);
-  EXPECT_EQ(ErrorMessageOf([] { IFacialMocapStream stream({.destination = "10.0.0.2:70000"}, IctNames()); }),
+  EXPECT_EQ(ErrorMessageOf([] { IFacialMocapStream stream({.destination = "10.0.0.2:70000"}, IctNamesInArkitTableOrder()); }),
             "--ifacialmocap: '10.0.0.2:70000' is not HOST[:PORT] (port 70000 is not in [1, 65535])");
 }
 

@@ -10,6 +10,7 @@
 #include "gombf/geometry/rotation.h"
 #include "gombf/tracking/detail/osc_encoding.h"
 #include "udp_test_receiver.h"
+#include "arkit_test_names.h"
 
 namespace gombf {
 namespace {
@@ -18,23 +19,13 @@ using testing::DecodeOscBundle;
 using testing::ErrorMessageOf;
 using testing::OscBundleDecoded;
 using testing::OscDecoded;
+using testing::IctIndexInArkitTableOrder;
+using testing::IctNamesInArkitTableOrder;
 using testing::UdpTestReceiver;
 using Bytes = std::vector<uint8_t>;
 
 Bytes BytesOf(std::string_view text) { return Bytes(text.begin(), text.end()); }
 
-// ICT's 53 expression names, in the table's order (a model lists them in any order).
-std::vector<std::string> IctNames() {
-  std::vector<std::string> names;
-  for (const ArkitSource& row : ArkitSourceTable())
-    for (int k = 0; k < row.count; ++k) names.emplace_back(row.model_names[k]);
-  return names;
-}
-
-int IctIndex(const std::string& name) {
-  const auto names = IctNames();
-  return static_cast<int>(std::find(names.begin(), names.end(), name) - names.begin());
-}
 
 FrameResult Frame(double timestamp_ms, bool success = true) {
   FrameResult frame;
@@ -51,12 +42,12 @@ FrameResult Frame(double timestamp_ms, bool success = true) {
 FrameResult ExactFrame() {
   FrameResult frame = Frame(1500);
   auto delta = frame.motion.expression();
-  delta[IctIndex("jawOpen")] = 0.5;
-  delta[IctIndex("eyeBlink_L")] = 0.25;
-  delta[IctIndex("eyeBlink_R")] = 1.5;        // clamped to 1
-  delta[IctIndex("cheekPuff_L")] = 0.5;       // cheekPuff = mean 0.375
-  delta[IctIndex("cheekPuff_R")] = 0.25;
-  delta[IctIndex("mouthSmile_L")] = -0.25;    // clamped to 0
+  delta[IctIndexInArkitTableOrder("jawOpen")] = 0.5;
+  delta[IctIndexInArkitTableOrder("eyeBlink_L")] = 0.25;
+  delta[IctIndexInArkitTableOrder("eyeBlink_R")] = 1.5;        // clamped to 1
+  delta[IctIndexInArkitTableOrder("cheekPuff_L")] = 0.5;       // cheekPuff = mean 0.375
+  delta[IctIndexInArkitTableOrder("cheekPuff_R")] = 0.25;
+  delta[IctIndexInArkitTableOrder("mouthSmile_L")] = -0.25;    // clamped to 0
   return frame;
 }
 
@@ -158,7 +149,7 @@ TEST(OscEncoding, BundlesKeepTheOrderAndTheLimit) {
 
 TEST(VmcStream, AFrameIsTwoBundlesWithTheExpectedBytes) {
   UdpTestReceiver receiver;
-  VmcStream stream({.destination = receiver.destination()}, IctNames());
+  VmcStream stream({.destination = receiver.destination()}, IctNamesInArkitTableOrder());
   const FrameResult frame = ExactFrame();
   std::vector<ExpectedMessage> expected;
   const auto names = ArkitBlendshapeNames();
@@ -196,7 +187,7 @@ TEST(VmcStream, ReceivedFramesAreWellFormed) {
   std::uniform_real_distribution<double> weight(-0.3, 1.3), angle(-0.6, 0.6), offset(-10, 10);
   for (const int limit : {1472, 1500, 256}) {
     UdpTestReceiver receiver;
-    VmcStream stream({.destination = receiver.destination(), .max_bundle_bytes = limit}, IctNames());
+    VmcStream stream({.destination = receiver.destination(), .max_bundle_bytes = limit}, IctNamesInArkitTableOrder());
     for (int f = 0; f < 20; ++f) {
       FrameResult frame = Frame(40.0 * f);
       for (int e = 0; e < 53; ++e) frame.motion.expression()[e] = weight(rng);
@@ -244,7 +235,7 @@ TEST(VmcStream, ReceivedFramesAreWellFormed) {
 
 TEST(VmcStream, ALostFrameSendsOnlyOkZeroAndTheTime) {
   UdpTestReceiver receiver;
-  VmcStream stream({.destination = receiver.destination()}, IctNames());
+  VmcStream stream({.destination = receiver.destination()}, IctNamesInArkitTableOrder());
   stream.Consume(ExactFrame());
   ASSERT_EQ(receiver.ReceiveAll().size(), 2u);
   FrameResult lost = ExactFrame();  // values left in a failed frame must not be sent
@@ -323,11 +314,11 @@ TEST(VmcStream, DestinationsAreParsedOrRefusedByName) {
     EXPECT_EQ(ErrorMessageOf([&] { ParseUdpDestination(text, 39539, "--vmc"); }),
               fmt::format("--vmc: '{}' is not HOST[:PORT] ({})", text, reason));
   EXPECT_EQ(ErrorMessageOf([] {
-              VmcStream stream({.destination = "127.0.0.1", .max_bundle_bytes = 100}, IctNames());
+              VmcStream stream({.destination = "127.0.0.1", .max_bundle_bytes = 100}, IctNamesInArkitTableOrder());
             }),
             "VMC stream: max_bundle_bytes 100 is not in [256, 65507]");
   const std::string unresolved = ErrorMessageOf([] {
-    VmcStream stream({.destination = "no-such-host.invalid:39539"}, IctNames());
+    VmcStream stream({.destination = "no-such-host.invalid:39539"}, IctNamesInArkitTableOrder());
   });
   EXPECT_EQ(unresolved.rfind("--vmc: cannot resolve host 'no-such-host.invalid' (", 0), 0u) << unresolved;
   CheckUdpDestinationResolves(plain, "--vmc");
@@ -345,7 +336,7 @@ TEST(VmcStream, NothingListeningIsNotAnError) {
     UdpTestReceiver closed;  // a port that was free a moment ago, now closed
     port = closed.port();
   }
-  VmcStream stream({.destination = fmt::format("127.0.0.1:{}", port)}, IctNames());
+  VmcStream stream({.destination = fmt::format("127.0.0.1:{}", port)}, IctNamesInArkitTableOrder());
   for (int f = 0; f < 5; ++f) stream.Consume(ExactFrame());
   EXPECT_EQ(stream.Summary()["send_errors"], 0);
   EXPECT_EQ(stream.Summary()["datagrams"], 10);

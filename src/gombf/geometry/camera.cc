@@ -2,6 +2,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <string_view>
 
@@ -197,6 +198,19 @@ CameraSpec CameraSpec::FromCalibrationText(std::string_view text, const std::str
     const size_t close = text.find("?>", start), next_tag = text.find('<', start + 1);
     GOMBF_CHECK(close != std::string_view::npos && (next_tag == std::string_view::npos || close < next_tag),
                 "camera calibration {}: not an OpenCV XML file (the <?xml declaration is not closed by ?>)", name);
+  }
+  // OpenCV 4.6's YAML parser loops forever on some entries without a key (found by calibration_fuzz:
+  // "%YAML:1.0\n s: 3\n: !-\n\n"). OpenCV never writes a keyless entry, so one is refused first.
+  if (const size_t start = text.find_first_not_of(" \t\r\n"); text[start] != '<' && text[start] != '{') {
+    size_t line_number = 1;
+    for (size_t line_start = 0; line_start < text.size(); ++line_number) {
+      const size_t line_end = std::min(text.find('\n', line_start), text.size());
+      const std::string_view line = text.substr(line_start, line_end - line_start);
+      const size_t first = line.find_first_not_of(" \t\r");
+      GOMBF_CHECK(first == std::string_view::npos || line[first] != ':',
+                  "camera calibration {}: not an OpenCV YAML file (line {} is an entry without a key)", name, line_number);
+      line_start = line_end + 1;
+    }
   }
   cv::FileStorage storage;
   try {

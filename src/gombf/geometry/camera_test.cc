@@ -255,7 +255,7 @@ TEST(CameraSpec, CalibrationPathsThatAreNotFilesAndParseErrorsSayWhy) {
   EXPECT_EQ(message(dir / "pipe.yml"),
             (dir / "pipe.yml").string() + ": camera calibration file is a named pipe (FIFO), not a regular file");
   EXPECT_EQ(message("/dev/null"), "/dev/null: camera calibration file is a character device, not a regular file");
-  const std::string parse = ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\n---\n: [ 1, 2\n", "broken.yml"); });
+  const std::string parse = ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\n---\nx: [ 1, 2\n", "broken.yml"); });
   EXPECT_EQ(parse.rfind("camera calibration broken.yml: not an OpenCV YAML/XML/JSON file (", 0), 0u) << parse;
   EXPECT_EQ(parse.find(" in function"), std::string::npos) << parse;
   EXPECT_EQ(parse.find(".cpp"), std::string::npos) << parse;
@@ -269,6 +269,11 @@ TEST(CameraSpec, CalibrationPathsThatAreNotFilesAndParseErrorsSayWhy) {
             "camera calibration x.xml: not an OpenCV YAML/XML/JSON file (byte 20 is 0xfe: calibration files are ASCII text)");
   EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("<?xml version=\"1.0\"\n<opencv_storage>", "y.xml"); }),
             "camera calibration y.xml: not an OpenCV XML file (the <?xml declaration is not closed by ?>)");
+  // Found by calibration_fuzz: OpenCV's YAML parser never returned on these keyless entries.
+  EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\n s: 3\n: !-\n\n", "loop.yml"); }),
+            "camera calibration loop.yml: not an OpenCV YAML file (line 3 is an entry without a key)");
+  EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\nrows: 3\n   : !-mx\n\n", "loop2.yml"); }),
+            "camera calibration loop2.yml: not an OpenCV YAML file (line 3 is an entry without a key)");
   EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText(std::string("%YAML:1.0\n\0x", 12), "nul.yml"); }),
             "camera calibration nul.yml: not an OpenCV YAML/XML/JSON file (it holds binary data)");
 }

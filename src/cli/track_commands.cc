@@ -325,8 +325,8 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
                     "gombf track --smooth on the same run's results; the tracker never sees it)");
   vs->add_option("--smooth-variant", compare->smoothing_variants,
                  "Also score each tracker smoothed with these parameters (repeatable; column <tracker>+SPEC): "
-                 "GROUP=MIN_CUTOFF,BETA[,D_CUTOFF][;GROUP=...], groups expression|rotation|translation|landmarks, the "
-                 "others as the --smooth-* flags")
+                 "GROUP=MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]][;GROUP=...], groups "
+                 "expression|rotation|translation|landmarks|face_motion, PREDICT 0|1, the others as the --smooth-* flags")
       ->check(SmoothingVariantSpec());
   vs->add_flag("--no-dlib", compare->no_dlib, "No column for the shipped dlib model (--dlib-predictor columns stay)");
   vs->add_option("--dlib-predictor", compare->dlib_predictors,

@@ -74,6 +74,7 @@ TEST(TrackSmoothingOptions, OutOfRangeValuesAreRefusedWhileParsing) {
       {"--smooth --smooth-rotation-min-cutoff 0", "--smooth-rotation-min-cutoff: 0 is not in (0, 1000]"},
       {"--smooth --smooth-expression-d-cutoff nan", "--smooth-expression-d-cutoff: nan is not a finite number in (0, 1000]"},
       {"--smooth --smooth-translation-beta x", "--smooth-translation-beta: 'x' is not a number in [0, 1000000]"},
+      {"--smooth --smooth-face-motion-d-cutoff 2000", "--smooth-face-motion-d-cutoff: 2000 is not in (0, 1000]"},
       {"--neutral-frames -1", "--neutral-frames: -1 is not in [0, 1000000]"},
   };
   for (const Case& c : cases) {
@@ -154,15 +155,16 @@ TEST(TrackSmoothing, TrackVsDlibScoresTheSmoothedResultsOfTheSameRun) {
   const auto out = f.dir / "vs_dlib";
   const auto run = RunGombf(fmt::format(
       "track-vs-dlib {} --model {} --tracker {} --init-from-annotations --no-dlib --smooth --smooth-variant "
-      "'landmarks=0.5,0' --out {}",
+      "'landmarks=0.5,0' --smooth-variant 'face_motion=2,16,16,0' --out {}",
       f.video.string(), f.model.string(), f.tracker.string(), out.string()));
   ASSERT_EQ(run.status, 0) << run.output;
   const nlohmann::json json = ReadJson(out / "comparison.json");
   const auto& pooled = json["pooled"];
-  ASSERT_EQ(pooled.size(), 3u);
+  ASSERT_EQ(pooled.size(), 4u);
   EXPECT_EQ(pooled[0]["name"], "t");
   EXPECT_EQ(pooled[1]["name"], "t+smoothed");
   EXPECT_EQ(pooled[2]["name"], "t+landmarks=0.5:0");
+  EXPECT_EQ(pooled[3]["name"], "t+face_motion=2:16:16:0");
   EXPECT_EQ(pooled[1]["smoothed_from"], "t");
   EXPECT_FALSE(pooled[0].contains("smoothed_from"));
   EXPECT_EQ(pooled[0]["error_66"]["with_result"], pooled[1]["error_66"]["with_result"]);  // same frames
@@ -170,9 +172,33 @@ TEST(TrackSmoothing, TrackVsDlibScoresTheSmoothedResultsOfTheSameRun) {
   const auto bad = RunGombf(fmt::format("track-vs-dlib {} --model {} --tracker {} --smooth-variant 'landmarks=1' --out {}",
                                         f.video.string(), f.model.string(), f.tracker.string(), out.string()));
   EXPECT_EQ(bad.status, 105) << bad.output;
-  EXPECT_NE(bad.output.find("smoothing variant 'landmarks=1': landmarks needs MIN_CUTOFF,BETA[,D_CUTOFF], got 1 value(s)"),
+  EXPECT_NE(bad.output.find(
+                "smoothing variant 'landmarks=1': landmarks needs MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]], got 1 value(s)"),
             std::string::npos)
       << bad.output;
+}
+
+TEST(TrackSmoothing, BadSmoothingVariantsAreRefusedWhileParsing) {
+  const Files& f = SharedFiles();
+  struct Case {
+    std::string spec, message;
+  };
+  const std::vector<Case> cases = {
+      {"face_motion=1,2,3,2", "smoothing variant 'face_motion=1,2,3,2': face_motion PREDICT must be 0 or 1, got 2"},
+      {"eyes=1,2", "smoothing variant 'eyes=1,2': unknown group 'eyes' (expression, rotation, translation, landmarks, "
+                   "face_motion)"},
+      {"landmarks=1,2,3,1,5",
+       "smoothing variant 'landmarks=1,2,3,1,5': landmarks needs MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]], got 5 value(s)"},
+      {"face_motion=0,2", "smoothing: face_motion min_cutoff 0 Hz is not in (0, 1000]"},
+      {"landmarks=1,x", "smoothing variant 'landmarks=1,x': 'x' is not a number"},
+  };
+  for (const Case& c : cases) {
+    const auto run = RunGombf(fmt::format("track-vs-dlib {} --model {} --tracker {} --smooth-variant '{}' --out {}",
+                                          f.video.string(), f.model.string(), f.tracker.string(), c.spec,
+                                          (f.dir / "bad_variant").string()));
+    EXPECT_EQ(run.status, 105) << c.spec << "\n" << run.output;
+    EXPECT_NE(run.output.find(c.message), std::string::npos) << c.spec << "\n" << run.output;
+  }
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <sstream>
 
@@ -66,40 +67,48 @@ void AddFaceSearchOptions(CLI::App* command, FaceSearchOptions& options) {
       ->check(NumberIn(-2, 2));
 }
 
+namespace {
+// A group name as a flag spells it: face_motion -> face-motion.
+std::string FlagName(std::string_view group_name) {
+  std::string name(group_name);
+  std::ranges::replace(name, '_', '-');
+  return name;
+}
+}  // namespace
+
 CLI::Option* AddSmoothingOptions(CLI::App* command, bool& smooth, OutputSmoothingOptions& options) {
   CLI::Option* flag = command->add_flag(
       "--smooth", smooth,
       "Smooth the outputs over time (One Euro filter per channel: blendshapes, rotation, translation, landmarks; "
       "reset at every (re-)initialisation); off by default, as the paper does no post-processing");
-  struct Group {
-    const char* name;
-    const char* speed_unit;
-    OneEuroParameters* parameters;
-  };
-  const Group groups[] = {{"expression", "blendshape weight units", &options.expression},
-                          {"rotation", "radians", &options.rotation},
-                          {"translation", "cm", &options.translation},
-                          {"landmarks", "outer-eye distances", &options.landmarks}};
-  for (const Group& g : groups) {
+  for (const SmoothingGroup& group : kSmoothingGroups) {
+    const std::string name = FlagName(group.name);
+    OneEuroParameters& parameters = options.*group.parameters;
     command
-        ->add_option(fmt::format("--smooth-{}-min-cutoff", g.name), g.parameters->min_cutoff_hz,
-                     fmt::format("With --smooth: {} cutoff (Hz) when still; lower = steadier, more lag", g.name))
+        ->add_option(fmt::format("--smooth-{}-min-cutoff", name), parameters.min_cutoff_hz,
+                     fmt::format("With --smooth: {} cutoff (Hz) when still; lower = steadier, more lag", group.name))
         ->capture_default_str()
         ->check(PositiveUpTo(1000))
         ->needs(flag);
     command
-        ->add_option(fmt::format("--smooth-{}-beta", g.name), g.parameters->beta,
+        ->add_option(fmt::format("--smooth-{}-beta", name), parameters.beta,
                      fmt::format("With --smooth: {} cutoff increase (Hz) per {} per second of speed; higher = less lag "
                                  "when moving",
-                                 g.name, g.speed_unit))
+                                 group.name, group.speed_unit))
         ->capture_default_str()
         ->check(NumberIn(0, 1e6))
         ->needs(flag);
     command
-        ->add_option(fmt::format("--smooth-{}-d-cutoff", g.name), g.parameters->derivative_cutoff_hz,
-                     fmt::format("With --smooth: cutoff (Hz) of the {} speed estimate", g.name))
+        ->add_option(fmt::format("--smooth-{}-d-cutoff", name), parameters.derivative_cutoff_hz,
+                     fmt::format("With --smooth: cutoff (Hz) of the {} speed estimate", group.name))
         ->capture_default_str()
         ->check(PositiveUpTo(1000))
+        ->needs(flag);
+    command
+        ->add_option(fmt::format("--smooth-{}-predict", name), parameters.predict,
+                     fmt::format("With --smooth: filter the {} around a constant-velocity prediction (true/false)",
+                                 group.name))
+        ->capture_default_str()
         ->needs(flag);
   }
   return flag;
@@ -107,20 +116,18 @@ CLI::Option* AddSmoothingOptions(CLI::App* command, bool& smooth, OutputSmoothin
 
 OutputSmoothingOptions ParseSmoothingVariant(const std::string& spec, const OutputSmoothingOptions& base) {
   OutputSmoothingOptions options = base;
-  GOMBF_CHECK(!spec.empty(), "smoothing variant: empty (give GROUP=MIN_CUTOFF,BETA[,D_CUTOFF][;GROUP=...])");
+  GOMBF_CHECK(!spec.empty(), "smoothing variant: empty (give GROUP=MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]][;GROUP=...])");
   std::stringstream groups(spec);
   for (std::string item; std::getline(groups, item, ';');) {
     const size_t equals = item.find('=');
-    GOMBF_CHECK(equals != std::string::npos, "smoothing variant '{}': '{}' is not GROUP=MIN_CUTOFF,BETA[,D_CUTOFF]",
+    GOMBF_CHECK(equals != std::string::npos, "smoothing variant '{}': '{}' is not GROUP=MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]]",
                 spec, item);
     const std::string group = item.substr(0, equals);
-    OneEuroParameters* parameters = group == "expression"    ? &options.expression
-                                    : group == "rotation"    ? &options.rotation
-                                    : group == "translation" ? &options.translation
-                                    : group == "landmarks"   ? &options.landmarks
-                                                             : nullptr;
-    GOMBF_CHECK(parameters, "smoothing variant '{}': unknown group '{}' (expression, rotation, translation, landmarks)",
+    const auto named = std::ranges::find(kSmoothingGroups, group, &SmoothingGroup::name);
+    GOMBF_CHECK(named != kSmoothingGroups.end(),
+                "smoothing variant '{}': unknown group '{}' (expression, rotation, translation, landmarks, face_motion)",
                 spec, group);
+    OneEuroParameters* parameters = &(options.*named->parameters);
     std::vector<double> values;
     std::stringstream numbers(item.substr(equals + 1));
     for (std::string number; std::getline(numbers, number, ',');) {
@@ -130,11 +137,15 @@ OutputSmoothingOptions ParseSmoothingVariant(const std::string& spec, const Outp
                   spec, number);
       values.push_back(value);
     }
-    GOMBF_CHECK(values.size() == 2 || values.size() == 3,
-                "smoothing variant '{}': {} needs MIN_CUTOFF,BETA[,D_CUTOFF], got {} value(s)", spec, group, values.size());
+    GOMBF_CHECK(values.size() >= 2 && values.size() <= 4,
+                "smoothing variant '{}': {} needs MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]], got {} value(s)", spec, group,
+                values.size());
+    GOMBF_CHECK(values.size() < 4 || values[3] == 0 || values[3] == 1,
+                "smoothing variant '{}': {} PREDICT must be 0 or 1, got {}", spec, group, values[3]);
     parameters->min_cutoff_hz = values[0];
     parameters->beta = values[1];
-    if (values.size() == 3) parameters->derivative_cutoff_hz = values[2];
+    if (values.size() >= 3) parameters->derivative_cutoff_hz = values[2];
+    if (values.size() == 4) parameters->predict = values[3] == 1;
   }
   options.Validate();
   return options;
@@ -150,7 +161,7 @@ CLI::Validator SmoothingVariantSpec() {
         }
         return {};
       },
-      "GROUP=MIN_CUTOFF,BETA[,D_CUTOFF][;...]");
+      "GROUP=MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]][;...]");
 }
 
 }  // namespace gombf::cli

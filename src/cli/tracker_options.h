@@ -18,13 +18,15 @@ void AddTrackerOptions(CLI::App* command, TrackerOptions& options);
 // --verify-threshold), bound onto FaceSearchOptions (fitting/face_search.h).
 void AddFaceSearchOptions(CLI::App* command, FaceSearchOptions& options);
 
-// --smooth (off by default) and its One Euro parameters per channel group, --smooth-{expression,rotation,
-// translation,landmarks}-{min-cutoff,beta,d-cutoff}, bound onto `options` (tracking/output_smoothing.h);
+// --smooth (off by default) and its One Euro parameters per channel group (kSmoothingGroups),
+// --smooth-{expression,rotation,translation,landmarks,face-motion}-{min-cutoff,beta,d-cutoff,predict}, bound
+// onto `options` (tracking/output_smoothing.h);
 // a parameter without --smooth is refused (CLI11's "requires"). Returns the --smooth option.
 CLI::Option* AddSmoothingOptions(CLI::App* command, bool& smooth, OutputSmoothingOptions& options);
 
-// One smoothing variant for `track-vs-dlib --smooth-variant`: "GROUP=MIN_CUTOFF,BETA[,D_CUTOFF][;GROUP=...]"
-// with GROUP one of expression, rotation, translation, landmarks; the groups not named keep `base`.
+// One smoothing variant for `track-vs-dlib --smooth-variant`:
+// "GROUP=MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]][;GROUP=...]" with GROUP one of expression, rotation,
+// translation, landmarks, face_motion and PREDICT 0 or 1; the groups and values not named keep `base`.
 // Named after the spec (commas as ':'). Fails (gombf::Error) naming the spec and what is wrong.
 OutputSmoothingOptions ParseSmoothingVariant(const std::string& spec, const OutputSmoothingOptions& base);
 // The same check as a CLI11 validator (exit 105 at parse time).

@@ -38,7 +38,7 @@ void OneEuroParameters::Validate(std::string_view channel) const {
 }
 
 nlohmann::json OneEuroParameters::ToJson() const {
-  return {{"min_cutoff_hz", min_cutoff_hz}, {"beta", beta}, {"d_cutoff_hz", derivative_cutoff_hz}};
+  return {{"min_cutoff_hz", min_cutoff_hz}, {"beta", beta}, {"d_cutoff_hz", derivative_cutoff_hz}, {"predict", predict}};
 }
 
 double OneEuroAlpha(double cutoff_hz, double dt_seconds) {
@@ -69,12 +69,71 @@ Eigen::VectorXd OneEuroFilter::Filter(const Eigen::VectorXd& x, double dt_second
   for (int g = 0; g < x.size(); g += group_size_) {
     auto value = value_.segment(g, group_size_);
     auto velocity = velocity_.segment(g, group_size_);
+    if (parameters_.predict) {
+      const Eigen::VectorXd prediction = value + velocity * dt_seconds;
+      const Eigen::VectorXd surprise = x.segment(g, group_size_) - prediction;
+      const double cutoff = parameters_.min_cutoff_hz + parameters_.beta * surprise.norm() / dt_seconds / speed_unit;
+      const Eigen::VectorXd updated = prediction + OneEuroAlpha(cutoff, dt_seconds) * surprise;
+      velocity += derivative_alpha * ((updated - value) / dt_seconds - velocity);
+      value = updated;
+      continue;
+    }
     const Eigen::VectorXd step = x.segment(g, group_size_) - value;
     velocity += derivative_alpha * (step / dt_seconds - velocity);
     const double cutoff = parameters_.min_cutoff_hz + parameters_.beta * velocity.norm() / speed_unit;
     value += OneEuroAlpha(cutoff, dt_seconds) * step;
   }
   return value_;
+}
+
+LandmarkOneEuroFilter::LandmarkOneEuroFilter(OneEuroParameters shape, OneEuroParameters motion)
+    : shape_(shape, 2), motion_(motion, 4) {}
+
+void LandmarkOneEuroFilter::Reset() {
+  has_state_ = false;
+  shape_.Reset();
+  motion_.Reset();
+}
+
+namespace {
+// RMS distance of centred points from their centroid (at least 1e-9 px, so a degenerate face divides safely).
+double RmsRadius(const Landmarks2D& centred) { return std::max(std::sqrt(centred.colwise().squaredNorm().mean()), 1e-9); }
+Eigen::Matrix2d PlaneRotation(double angle) { return Eigen::Rotation2Dd(angle).toRotationMatrix(); }
+}  // namespace
+
+Landmarks2D LandmarkOneEuroFilter::Filter(const Landmarks2D& points, double dt_seconds, double eye_distance_px) {
+  GOMBF_CHECK(points.allFinite(), "LandmarkOneEuroFilter: the landmarks are not finite");
+  GOMBF_CHECK(std::isfinite(eye_distance_px) && eye_distance_px > 0,
+              "LandmarkOneEuroFilter: eye distance {} px must be positive", eye_distance_px);
+  const Eigen::Vector2d centroid = points.rowwise().mean();
+  const Landmarks2D centred = points.colwise() - centroid;
+  const double scale = RmsRadius(centred);
+  if (!has_state_) {
+    reference_centred_ = centred;
+    reference_scale_ = scale;
+    previous_angle_ = 0;
+  }
+  // Procrustes angle from the reference to this frame, unwrapped to the nearest turn of the last one.
+  const double cross = (reference_centred_.row(0).array() * centred.row(1).array() -
+                        reference_centred_.row(1).array() * centred.row(0).array()).sum();
+  const double dot = (reference_centred_.array() * centred.array()).sum();
+  double angle = std::atan2(cross, dot);
+  angle = previous_angle_ + std::remainder(angle - previous_angle_, 2 * std::numbers::pi);
+  previous_angle_ = angle;
+  const double s0 = reference_scale_;
+  const Landmarks2D shape = PlaneRotation(-angle) * centred * (s0 / scale);
+  const Eigen::Vector4d motion(centroid.x(), centroid.y(), s0 * angle, s0 * std::log(scale / s0));
+  const bool first = !has_state_;
+  has_state_ = true;
+  // The shape is at the reference scale: its speed unit is the eye distance at that scale.
+  const Eigen::VectorXd shape_out =
+      shape_.Filter(Eigen::Map<const Eigen::VectorXd>(shape.data(), shape.size()), dt_seconds, eye_distance_px * s0 / scale);
+  const Eigen::VectorXd motion_out = motion_.Filter(motion, dt_seconds, eye_distance_px);
+  if (first) return points;
+  const Landmarks2D filtered_shape = Eigen::Map<const Landmarks2D>(shape_out.data());
+  const double filtered_scale = s0 * std::exp(motion_out[3] / s0);
+  return (PlaneRotation(motion_out[2] / s0) * filtered_shape * (filtered_scale / s0)).colwise() +
+         Eigen::Vector2d(motion_out[0], motion_out[1]);
 }
 
 RotationOneEuroFilter::RotationOneEuroFilter(OneEuroParameters parameters) : parameters_(parameters) {
@@ -91,33 +150,38 @@ Eigen::Matrix3d RotationOneEuroFilter::Filter(const Eigen::Matrix3d& rotation, d
   }
   GOMBF_CHECK(std::isfinite(dt_seconds) && dt_seconds > 0, "RotationOneEuroFilter: time step {} s must be positive",
               dt_seconds);
-  // The step from the filtered rotation to the new sample, in the filtered rotation's own axes: the
-  // shortest way round, so ±180° in any Euler angle is no discontinuity.
-  const Eigen::Vector3d step = LogMap(value_.transpose() * rotation);
-  angular_velocity_ += OneEuroAlpha(parameters_.derivative_cutoff_hz, dt_seconds) * (step / dt_seconds - angular_velocity_);
-  const double cutoff = parameters_.min_cutoff_hz + parameters_.beta * angular_velocity_.norm();
-  const Eigen::Matrix3d move = ExpMap(OneEuroAlpha(cutoff, dt_seconds) * step);
-  value_ = value_ * move;
+  const double derivative_alpha = OneEuroAlpha(parameters_.derivative_cutoff_hz, dt_seconds);
+  Eigen::Matrix3d updated;
+  if (parameters_.predict) {
+    // The surprise: the step from the rotation predicted by the angular velocity to the sample.
+    const Eigen::Matrix3d prediction = value_ * ExpMap(angular_velocity_ * dt_seconds);
+    const Eigen::Vector3d surprise = LogMap(prediction.transpose() * rotation);
+    const double cutoff = parameters_.min_cutoff_hz + parameters_.beta * surprise.norm() / dt_seconds;
+    updated = prediction * ExpMap(OneEuroAlpha(cutoff, dt_seconds) * surprise);
+    angular_velocity_ += derivative_alpha * (LogMap(value_.transpose() * updated) / dt_seconds - angular_velocity_);
+  } else {
+    // The step from the filtered rotation to the new sample, in the filtered rotation's own axes: the
+    // shortest way round, so ±180° in any Euler angle is no discontinuity.
+    const Eigen::Vector3d step = LogMap(value_.transpose() * rotation);
+    angular_velocity_ += derivative_alpha * (step / dt_seconds - angular_velocity_);
+    const double cutoff = parameters_.min_cutoff_hz + parameters_.beta * angular_velocity_.norm();
+    updated = value_ * ExpMap(OneEuroAlpha(cutoff, dt_seconds) * step);
+  }
+  const Eigen::Matrix3d move = value_.transpose() * updated;
   // Re-orthonormalise against drift over long runs, and carry the velocity into the new axes.
-  const Eigen::Quaterniond q(value_);
-  value_ = q.normalized().toRotationMatrix();
+  value_ = Eigen::Quaterniond(updated).normalized().toRotationMatrix();
   angular_velocity_ = move.transpose() * angular_velocity_;
   return value_;
 }
 
 void OutputSmoothingOptions::Validate() const {
-  expression.Validate("expression");
-  rotation.Validate("rotation");
-  translation.Validate("translation");
-  landmarks.Validate("landmarks");
+  for (const SmoothingGroup& group : kSmoothingGroups) (this->*group.parameters).Validate(group.name);
 }
 
 nlohmann::json OutputSmoothingOptions::ToJson() const {
-  return {{"filter", "one-euro"},
-          {"expression", expression.ToJson()},
-          {"rotation", rotation.ToJson()},
-          {"translation", translation.ToJson()},
-          {"landmarks", landmarks.ToJson()}};
+  nlohmann::json json = {{"filter", "one-euro"}};
+  for (const SmoothingGroup& group : kSmoothingGroups) json[std::string(group.name)] = (this->*group.parameters).ToJson();
+  return json;
 }
 
 namespace {
@@ -131,8 +195,8 @@ OutputSmoother::OutputSmoother(OutputSmoothingOptions options)
     : options_(Validated(options)),
       expression_(options_.expression, 1),
       translation_(options_.translation, 3),
-      landmarks_(options_.landmarks, 2),
       displacement_(options_.landmarks, 2),
+      landmarks_(options_.landmarks, options_.face_motion),
       rotation_(options_.rotation) {}
 
 void OutputSmoother::Reset() {
@@ -168,10 +232,7 @@ FrameResult OutputSmoother::Apply(const FrameResult& raw, double timestamp_ms) {
   out.motion.translation_cm() = translation_.Filter(raw.motion.translation_cm(), dt_seconds);
   const Eigen::Matrix3d rotation = rotation_.Filter(RotationFromEuler(raw.motion.euler()), dt_seconds);
   out.motion.rotation() = EulerFromRotation(rotation).AsVector();
-  const Eigen::VectorXd landmarks =
-      landmarks_.Filter(Eigen::Map<const Eigen::VectorXd>(raw.landmarks_px.data(), raw.landmarks_px.size()), dt_seconds,
-                        eye_distance_px);
-  out.landmarks_px = Eigen::Map<const Landmarks2D>(landmarks.data());
+  out.landmarks_px = landmarks_.Filter(raw.landmarks_px, dt_seconds, eye_distance_px);
   const Eigen::VectorXd displacement = displacement_.Filter(
       Eigen::Map<const Eigen::VectorXd>(raw.motion.displacement_px().data(), 2 * kNumLandmarks), dt_seconds,
       eye_distance_px);

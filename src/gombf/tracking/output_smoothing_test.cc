@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -105,6 +108,120 @@ TEST(OneEuroFilter, PointSpeedIsDirectionFree) {
     const Eigen::VectorXd d = diagonal.Filter(Eigen::Vector2d(s, s) / std::sqrt(2.0), 1.0 / 30);
     EXPECT_NEAR(a.norm(), d.norm(), 1e-9);
   }
+}
+
+// Lag (in samples) and the residual of alternating ±`noise` jitter, of a filter on a ramp of 60 units/s.
+struct RampResult {
+  double lag = 0, jitter = 0;
+};
+RampResult FilterRamp(const OneEuroParameters& p, double noise) {
+  OneEuroFilter filter(p);
+  const double dt = 1.0 / 30, speed = 60;
+  RampResult result;
+  for (int n = 0; n < 150; ++n) {
+    const double truth = speed * n * dt, jitter = (n % 2 ? noise : -noise);
+    const double y = filter.Filter(Eigen::VectorXd::Constant(1, truth + jitter), dt)[0];
+    if (n >= 100) result.jitter = std::max(result.jitter, std::abs(y - truth));
+    if (n == 149) result.lag = (truth - y) / (speed * dt);
+  }
+  return result;
+}
+
+TEST(OneEuroFilter, PredictionFollowsARampWithoutLagAndStillCutsJitter) {
+  OneEuroParameters plain{.min_cutoff_hz = 1, .beta = 0.01, .derivative_cutoff_hz = 4};
+  OneEuroParameters predicting = plain;
+  predicting.predict = true;
+  // Without jitter: the plain filter lags the ramp by samples, the predicting one not at all once its
+  // speed estimate has settled.
+  EXPECT_GT(FilterRamp(plain, 0).lag, 1.0);
+  EXPECT_NEAR(FilterRamp(predicting, 0).lag, 0, 1e-6);
+  // With ±1 jitter around the ramp: the predicting filter's output stays within a fraction of it.
+  const RampResult jittery = FilterRamp(predicting, 1.0);
+  EXPECT_LT(jittery.jitter, 0.5);
+  EXPECT_NEAR(jittery.lag, 0, 0.3);
+}
+
+TEST(OneEuroFilter, PredictionConvergesAfterAStepAndPassesAConstant) {
+  OneEuroFilter filter({.min_cutoff_hz = 2, .beta = 1, .derivative_cutoff_hz = 16, .predict = true});
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(2), one = Eigen::VectorXd::Ones(2);
+  for (int n = 0; n < 10; ++n) EXPECT_EQ(filter.Filter(zero, 1.0 / 30), zero);
+  Eigen::VectorXd y;
+  for (int n = 0; n < 90; ++n) y = filter.Filter(one, 1.0 / 30);
+  EXPECT_NEAR(y[0], 1, 1e-3);  // the overshoot of the prediction dies away
+  EXPECT_NEAR(y[1], 1, 1e-3);
+}
+
+TEST(RotationOneEuroFilter, PredictionFollowsASteadyTurnWithoutLag) {
+  // Yaw turning 3° per frame for 150 frames: the plain filter trails by degrees, the predicting one not
+  // once its angular velocity has settled.
+  const OneEuroParameters plain{.min_cutoff_hz = 1, .beta = 0.01, .derivative_cutoff_hz = 4};
+  OneEuroParameters predicting = plain;
+  predicting.predict = true;
+  RotationOneEuroFilter a(plain), b(predicting);
+  double lag_a = 0, lag_b = 0;
+  for (int n = 0; n < 150; ++n) {
+    const Eigen::Matrix3d raw = RotationFromEuler({Radians(3.0 * n), Radians(10.0), 0});
+    lag_a = Degrees(RotationAngleBetween(a.Filter(raw, 1.0 / 30), raw));
+    lag_b = Degrees(RotationAngleBetween(b.Filter(raw, 1.0 / 30), raw));
+  }
+  EXPECT_GT(lag_a, 3.0);
+  EXPECT_LT(lag_b, 0.01);
+}
+
+// The 68 points of a fixed face shape moved by a 2D similarity: centre, angle (rad), scale.
+Landmarks2D MovedShape(const Eigen::Vector2d& centre, double angle, double scale) {
+  Landmarks2D points;
+  for (int i = 0; i < kNumLandmarks; ++i)
+    points.col(i) = Eigen::Vector2d(30 * std::cos(0.37 * i) + (i % 5), 40 * std::sin(0.23 * i) - (i % 3));
+  return (Eigen::Rotation2Dd(angle).toRotationMatrix() * points * scale).colwise() + centre;
+}
+
+TEST(LandmarkOneEuroFilter, FollowsASteadilyMovingFaceAndCutsTheShapeJitter) {
+  const OutputSmoothingOptions defaults;
+  LandmarkOneEuroFilter filter(defaults.landmarks, defaults.face_motion);
+  const double dt = 1.0 / 30;
+  double steady_error = 0, jitter_in = 0, jitter_out = 0;
+  for (int n = 0; n < 120; ++n) {
+    // 6 px, 1.5° and 0.5% per frame (a fast head), the shape itself never changes.
+    const Landmarks2D truth = MovedShape({200 + 6.0 * n, 240 - 2.0 * n}, Radians(1.5 * n), 1 + 0.005 * n);
+    Landmarks2D raw = truth;
+    // From frame 60 on, ±1 px of alternating jitter on every point (the tracker's shape noise).
+    if (n >= 60)
+      for (int i = 0; i < kNumLandmarks; ++i) raw.col(i) += Eigen::Vector2d(i % 2 ? 1 : -1, i % 3 ? -1 : 1) * (n % 2 ? 1 : -1);
+    const Landmarks2D out = filter.Filter(raw, dt, 60);
+    if (n == 0) EXPECT_EQ(out, raw);  // the first sample passes through
+    const double error = (out - truth).colwise().norm().mean();
+    if (n >= 40 && n < 60) steady_error = std::max(steady_error, error);
+    if (n >= 90) {
+      jitter_in += (raw - truth).colwise().norm().mean();
+      jitter_out += error;
+    }
+  }
+  EXPECT_LT(steady_error, 0.05);  // no lag behind steady motion (px)
+  EXPECT_LT(jitter_out, 0.5 * jitter_in);
+}
+
+TEST(LandmarkOneEuroFilter, AFaceSpinningPastHalfATurnStaysContinuous) {
+  // 10° per frame for 60 frames (600°): the unwrapped angle never jumps by a turn.
+  const OutputSmoothingOptions defaults;
+  LandmarkOneEuroFilter filter(defaults.landmarks, defaults.face_motion);
+  double worst = 0;
+  for (int n = 0; n < 60; ++n) {
+    const Landmarks2D truth = MovedShape({320, 240}, Radians(10.0 * n), 1.0);
+    const Landmarks2D out = filter.Filter(truth, 1.0 / 30, 60);
+    if (n >= 10) worst = std::max(worst, (out - truth).colwise().norm().maxCoeff());
+  }
+  EXPECT_LT(worst, 0.5);
+}
+
+TEST(LandmarkOneEuroFilter, RefusesNonFiniteInput) {
+  const OutputSmoothingOptions defaults;
+  LandmarkOneEuroFilter filter(defaults.landmarks, defaults.face_motion);
+  Landmarks2D points = MovedShape({320, 240}, 0, 1);
+  points(1, 7) = std::nan("");
+  EXPECT_EQ(ErrorMessageOf([&] { filter.Filter(points, 1.0 / 30, 60); }), "LandmarkOneEuroFilter: the landmarks are not finite");
+  EXPECT_EQ(ErrorMessageOf([&] { filter.Filter(MovedShape({320, 240}, 0, 1), 1.0 / 30, 0); }),
+            "LandmarkOneEuroFilter: eye distance 0 px must be positive");
 }
 
 TEST(RotationOneEuroFilter, YawAcrossPlusMinus180StaysContinuous) {
@@ -217,6 +334,25 @@ TEST(OutputSmootherOptions, ValidateNamesTheGroupAndParameter) {
   options = {};
   options.expression.derivative_cutoff_hz = std::nan("");
   EXPECT_EQ(ErrorMessageOf([&] { options.Validate(); }), "smoothing: expression d_cutoff nan Hz is not in (0, 1000]");
+  options = {};
+  options.face_motion.beta = 2e6;
+  EXPECT_EQ(ErrorMessageOf([&] { options.Validate(); }), "smoothing: face_motion beta 2000000 is not in [0, 1e+06]");
+}
+
+TEST(OutputSmootherOptions, JsonNamesEveryGroupAndParameter) {
+  const OutputSmoothingOptions defaults;
+  const nlohmann::json json = defaults.ToJson();
+  EXPECT_EQ(json["filter"], "one-euro");
+  for (const SmoothingGroup& group : kSmoothingGroups) {
+    const OneEuroParameters& p = defaults.*group.parameters;
+    const nlohmann::json& g = json.at(std::string(group.name));
+    EXPECT_EQ(g["min_cutoff_hz"], p.min_cutoff_hz) << group.name;
+    EXPECT_EQ(g["beta"], p.beta) << group.name;
+    EXPECT_EQ(g["d_cutoff_hz"], p.derivative_cutoff_hz) << group.name;
+    EXPECT_EQ(g["predict"], p.predict) << group.name;
+  }
+  EXPECT_EQ(json["face_motion"]["predict"], true);
+  EXPECT_EQ(json["landmarks"]["predict"], false);
 }
 
 TEST(OutputSmoother, LandmarkSpeedIsInEyeDistances) {

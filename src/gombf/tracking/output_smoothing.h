@@ -121,7 +121,7 @@ class RotationOneEuroFilter {
 
 // The parameters of each channel group. face_motion was tuned on the tracking benchmark's afw pseudo-videos,
 // both speeds (the rule: the largest shake reduction on the worse of the two speeds with the median error
-// up by at most 1% on each), and checked on pseudo-videos of held-out helen faces (README "Smoothing and
+// up by at most 2% on each), and checked on pseudo-videos of held-out helen faces (README "Smoothing and
 // calibration"). Those faces never change shape, so they cannot tune the shape filter (landmarks): it keeps
 // the parameters tuned before the split, as do rotation, translation and expression, which have no ground
 // truth there; those three take the landmarks' cutoffs with β converted to their units — a head turn of 1 rad moves the

@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -257,12 +258,39 @@ const std::map<std::string, OptionSetter>& OptionSetters() {
     s["shape_predictor"] = [](TrackerSetup& o, const std::string& k, const py::handle& v) {
       o.load.shape_predictor = PathOption(k, v);
     };
+    // smooth=True (the defaults), False, or {group: {parameter: value}} for the groups to change, e.g.
+    // {"face_motion": {"beta": 8}, "landmarks": {"min_cutoff_hz": 1}} (the names of kSmoothingGroups and
+    // OneEuroParameters::ToJson).
     s["smooth"] = [](TrackerSetup& o, const std::string& k, const py::handle& v) {
-      if (BoolOption(k, v)) {
-        if (!o.smoothing) o.smoothing.emplace();
-      } else {
-        o.smoothing.reset();
+      if (!py::isinstance<py::dict>(v)) {
+        if (BoolOption(k, v)) o.smoothing.emplace();
+        else o.smoothing.reset();
+        return;
       }
+      OutputSmoothingOptions options;
+      for (const auto& [group_key, parameters] : py::reinterpret_borrow<py::dict>(v)) {
+        const std::string group = py::str(group_key);
+        const auto named = std::ranges::find(kSmoothingGroups, group, &SmoothingGroup::name);
+        if (named == kSmoothingGroups.end())
+          throw py::type_error(fmt::format("gombf.FaceTracker: smooth: unknown group '{}' (expression, rotation, "
+                                           "translation, landmarks, face_motion)", group));
+        if (!py::isinstance<py::dict>(parameters))
+          throw py::type_error(fmt::format("gombf.FaceTracker: smooth['{}'] must be a dict of parameters, not {}", group,
+                                           TypeName(parameters)));
+        OneEuroParameters& p = options.*named->parameters;
+        for (const auto& [parameter_key, value] : py::reinterpret_borrow<py::dict>(parameters)) {
+          const std::string parameter = py::str(parameter_key);
+          const std::string name = fmt::format("smooth['{}']['{}']", group, parameter);
+          if (parameter == "min_cutoff_hz") p.min_cutoff_hz = FloatOption(name, value);
+          else if (parameter == "beta") p.beta = FloatOption(name, value);
+          else if (parameter == "d_cutoff_hz") p.derivative_cutoff_hz = FloatOption(name, value);
+          else if (parameter == "predict") p.predict = BoolOption(name, value);
+          else
+            throw py::type_error(fmt::format("gombf.FaceTracker: smooth['{}']: unknown parameter '{}' (min_cutoff_hz, "
+                                             "beta, d_cutoff_hz, predict)", group, parameter));
+        }
+      }
+      o.smoothing = options;
     };
     return s;
   }();
@@ -393,6 +421,9 @@ class PyFaceTracker {
     for (const auto& [name, field] : TrackerFields())
       std::visit([&](auto member) { d[py::str(name)] = setup_.tracker.*member; }, field);
     d["smooth"] = setup_.smoothing.has_value();
+    // The parameters in use, {group: {min_cutoff_hz, beta, d_cutoff_hz, predict}}, or None.
+    d["smoothing"] = setup_.smoothing ? py::module_::import("json").attr("loads")(setup_.smoothing->ToJson().dump())
+                                      : py::object(py::none());
     return d;
   }
   py::dict Summary() {
@@ -554,7 +585,8 @@ PYBIND11_MODULE(gombf, m) {
            "confidence_threshold, redetect_interval, redetect_max_interval, identity_frames, threads, "
            "velocity_damping, spread_starts_over_pose, outlier_start_distance, verify_every, verify_misses; the "
            "camera: focal_length_px, principal_point_px=(x, y), calibration_file; shape_predictor (dlib's .dat); "
-           "smooth=True (One Euro filtering of the outputs).")
+           "smooth=True (One Euro filtering of the outputs), or smooth={group: {parameter: value}} to change groups "
+           "(expression, rotation, translation, landmarks, face_motion; min_cutoff_hz, beta, d_cutoff_hz, predict).")
       .def("track", &PyFaceTracker::Track, py::arg("image"), py::arg("timestamp_ms"),
            "Tracks one frame (H×W×3 uint8 BGR or H×W uint8 grey; every frame the same size, in order). "
            "The GIL is released while the frame is tracked.")

@@ -349,3 +349,23 @@ def test_smoothed_results(model, tracker_path, video_frames):
     assert later and any(not np.array_equal(r.landmarks, s.landmarks) for r, s in later)
     with pytest.raises(ValueError, match="timestamp"):
         smooth_tracker.track(video_frames[0][0], 0.0)  # back in time
+
+
+def test_smoothing_parameters_per_group(model, tracker_path):
+    """smooth={group: {parameter: value}} changes those groups and keeps the defaults of the rest."""
+    tracker = gombf.FaceTracker(model, tracker_path, smooth={"face_motion": {"beta": 8, "predict": False},
+                                                              "landmarks": {"min_cutoff_hz": 1.5}})
+    smoothing = tracker.options["smoothing"]
+    assert tracker.options["smooth"] is True
+    assert smoothing["face_motion"]["beta"] == 8 and smoothing["face_motion"]["predict"] is False
+    assert smoothing["face_motion"]["d_cutoff_hz"] == 16  # the default, kept
+    assert smoothing["landmarks"]["min_cutoff_hz"] == 1.5
+    assert gombf.FaceTracker(model, tracker_path).options["smoothing"] is None
+    with pytest.raises(TypeError, match=r"smooth: unknown group 'eyes'"):
+        gombf.FaceTracker(model, tracker_path, smooth={"eyes": {"beta": 1}})
+    with pytest.raises(TypeError, match=r"smooth\['landmarks'\]: unknown parameter 'cutoff'"):
+        gombf.FaceTracker(model, tracker_path, smooth={"landmarks": {"cutoff": 1}})
+    with pytest.raises(TypeError, match=r"smooth\['rotation'\]\['beta'\] must be a number"):
+        gombf.FaceTracker(model, tracker_path, smooth={"rotation": {"beta": "fast"}})
+    with pytest.raises(ValueError, match=r"smoothing: translation min_cutoff 0 Hz is not in \(0, 1000\]"):
+        gombf.FaceTracker(model, tracker_path, smooth={"translation": {"min_cutoff_hz": 0}})

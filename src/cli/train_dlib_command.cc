@@ -16,6 +16,7 @@
 #include "cli/option_ranges.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/markdown_table.h"
 #include "gombf/fitting/shape_predictor_training.h"
 
 namespace gombf::cli {
@@ -124,10 +125,8 @@ void RunEvalDlib(const EvalDlibArgs& args) {
     GOMBF_CHECK(fs::is_regular_file(path), "eval-dlib: --predictor {}: file not found", path);
     predictors.push_back(std::make_unique<LandmarkDetector>(path));
   }
-  std::string table = fmt::format(
-      "# dlib shape predictors on stills ({} faces{}), box = {}\n\n"
-      "| predictor | folder | faces | mean (66) | median (66) | mean (68) | median (68) |\n"
-      "|---|---|---|---|---|---|---|\n",
+  const std::string title = fmt::format(
+      "# dlib shape predictors on stills ({} faces{}), box = {}\n\n",
       args.which == "holdout" ? "hold-out" : args.which == "training" ? "training-split" : "all",
       args.eye_px > 0 ? fmt::format(", resized to an outer-eye distance of {} px", args.eye_px) : "",
       args.box == "haar" ? "the Haar detection on the annotated face, DlibBoxFromHaarBox (faces Haar misses left out)"
@@ -135,13 +134,14 @@ void RunEvalDlib(const EvalDlibArgs& args) {
   nlohmann::json json = {{"selection", args.which}, {"box", args.box}, {"eye_px", args.eye_px},
                          {"predictors", nlohmann::json::array()}};
   std::string csv = "predictor,image,error_66,error_68\n";
+  std::vector<std::vector<std::string>> rows;
   for (size_t p = 0; p < paths.size(); ++p) {
     const std::string name =
         fs::path(paths[p]) == DefaultShapePredictorPath() ? "dlib (shipped)" : fs::path(paths[p]).stem().string();
     nlohmann::json entry = {{"name", name}, {"file", paths[p]}, {"folders", nlohmann::json::array()}};
     auto add = [&](const std::string& label, const StillEvaluation& e) {
-      table += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", name, label, e.faces.size(), Figure(e.mean_66),
-                           Figure(e.median_66), Figure(e.mean_68), Figure(e.median_68));
+      rows.push_back({name, label, std::to_string(e.faces.size()), Figure(e.mean_66), Figure(e.median_66),
+                      Figure(e.mean_68), Figure(e.median_68)});
       auto number = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
       nlohmann::json skipped = nlohmann::json::array();
       for (const auto& s : e.skipped) skipped.push_back({{"image", s.image.string()}, {"reason", s.reason}});
@@ -167,8 +167,12 @@ void RunEvalDlib(const EvalDlibArgs& args) {
     if (folders.size() > 1) add("all", EvaluateShapePredictorOnStills(*predictors[p], folders, still));
     json["predictors"].push_back(std::move(entry));
   }
-  table += "\nError = mean point-to-point distance / outer-eye distance (points 37 and 46); 66 points leave out the "
-           "inner mouth corners 61 and 65.\n";
+  const std::string table =
+      title +
+      MarkdownTable({"predictor", "folder", "faces", "mean (66)", "median (66)", "mean (68)", "median (68)"}, rows,
+                    MarkdownAlignment::kLeft) +
+      "\nError = mean point-to-point distance / outer-eye distance (points 37 and 46); 66 points leave out the inner "
+      "mouth corners 61 and 65.\n";
   std::fputs(table.c_str(), stdout);
   if (!args.json.empty()) WriteTextFileAtomically(args.json, json.dump(2) + "\n");
   if (!args.csv.empty()) WriteTextFileAtomically(args.csv, csv);

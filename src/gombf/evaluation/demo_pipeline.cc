@@ -9,9 +9,11 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <sstream>
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/markdown_table.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
 #include "gombf/evaluation/metrics.h"
@@ -225,14 +227,13 @@ DemoResult RunDemo(const DemoOptions& options) {
   int step = 0;
   const int steps = real ? 6 + (options.videos.empty() ? 0 : 1) : 6;
   auto announce = [&](const std::string& what) {
-    fmt::print("demo stage {}/{}: {}\n", ++step, steps, what);
-    std::fflush(stdout);
+    spdlog::info("demo stage {}/{}: {}", ++step, steps, what);
   };
 
   const FaceModel model = ReadFaceModel(options.model);
   const LandmarkBasis basis(model);
-  fmt::print("demo: face model {} ({} vertices, {} identities, {} expressions) -> {}\n", options.model.string(),
-             model.num_vertices(), model.num_identities(), model.num_expressions(), out.string());
+  spdlog::info("demo: face model {} ({} vertices, {} identities, {} expressions) -> {}", options.model.string(),
+               model.num_vertices(), model.num_identities(), model.num_expressions(), out.string());
 
   // 1. Gallery.
   announce("render the face model in several expressions and poses");
@@ -280,7 +281,8 @@ DemoResult RunDemo(const DemoOptions& options) {
                 label.threads = options.threads;
                 label.limit = options.max_real_images;
                 const LabelReport report = LabelImages(model, basis, options.faces, label);
-                fmt::print("{}", FormatLabelReport(report));
+                std::istringstream lines(FormatLabelReport(report));
+                for (std::string line; std::getline(lines, line);) spdlog::info("{}", line);
                 GOMBF_CHECK(report.set.samples.size() >= 2, "demo: only {} faces in {} could be labelled",
                             report.set.samples.size(), options.faces.string());
                 fs::create_directories(labels.parent_path());
@@ -384,11 +386,11 @@ DemoResult RunDemo(const DemoOptions& options) {
                           {dir / "tracking.csv", dir / "summary.json", dir / "overlay.mp4"},
                           [&] { entry.result = TrackVideoStep(resources, trained, request); });
     if (entry.ran)
-      fmt::print("    {}: {} of {} frames tracked, {:.1f} ms per tracked frame (regression), {} detector / {} "
-                 "annotation initialisations\n",
-                 test_videos[i].filename().string(), entry.result.summary.tracked, entry.result.summary.frames,
-                 entry.result.summary.regression.ms_per_frame(), entry.result.detector_initialisations,
-                 entry.result.annotation_initialisations);
+      spdlog::info("    {}: {} of {} frames tracked, {:.1f} ms per tracked frame (regression), {} detector / {} "
+                   "annotation initialisations",
+                   test_videos[i].filename().string(), entry.result.summary.tracked, entry.result.summary.frames,
+                   entry.result.summary.regression.ms_per_frame(), entry.result.detector_initialisations,
+                   entry.result.annotation_initialisations);
     tracked.push_back(entry);
   }
   result.tracking_csv = out / "tracking.csv";
@@ -412,9 +414,9 @@ DemoResult RunDemo(const DemoOptions& options) {
       request.tracker.threads = options.threads;
       request.overlay_video = true;
       const TrackVideoResult clip_result = TrackVideoStep(resources, trained, request);
-      fmt::print("    {}: {} of {} frames tracked, {:.1f} ms per frame (regression) -> {}\n", clip.string(),
-                 clip_result.summary.tracked, clip_result.summary.frames, clip_result.summary.regression.ms_per_frame(),
-                 (dir / "overlay.mp4").string());
+      spdlog::info("    {}: {} of {} frames tracked, {:.1f} ms per frame (regression) -> {}", clip.string(),
+                   clip_result.summary.tracked, clip_result.summary.frames,
+                   clip_result.summary.regression.ms_per_frame(), (dir / "overlay.mp4").string());
       clips.push_back({clip, clip_result.summary});
       ThrowIfInterrupted("tracking the clips");
     }

@@ -128,20 +128,17 @@ bool StageCache::Run(const std::string& name, const std::string& parameters, con
       }
     }
     if (ok) {
-      fmt::print("  [{}] done earlier, kept ({})\n", name, outputs.empty() ? root_.string() : outputs[0].string());
-      std::fflush(stdout);
+      spdlog::info("  [{}] done earlier, kept ({})", name, outputs.empty() ? root_.string() : outputs[0].string());
       return false;
     }
   }
   fs::remove(StampPath(name));
   const auto start = std::chrono::steady_clock::now();
-  fmt::print("  [{}] running\n", name);
-  std::fflush(stdout);
+  spdlog::info("  [{}] running", name);
   work();
   ThrowIfInterrupted(name);
   WriteTextFileAtomically(StampPath(name), parameters);
-  fmt::print("  [{}] finished in {:.1f} s\n", name, Seconds(start));
-  std::fflush(stdout);
+  spdlog::info("  [{}] finished in {:.1f} s", name, Seconds(start));
   return true;
 }
 
@@ -249,7 +246,7 @@ TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request
             Tracker previous = ReadTrackerFile(request.out, model);
             if (!previous.complete() && previous.training.training_data_fingerprint == TrainingDataFingerprint(training) &&
                 previous.training.stages_planned == request.options.stages) {
-              fmt::print("    resuming {} after stage {}\n", request.out.string(), previous.cascade.num_stages());
+              spdlog::info("    resuming {} after stage {}", request.out.string(), previous.cascade.num_stages());
               checkpoint = std::move(previous);
             }
           } catch (const std::exception&) {
@@ -285,8 +282,7 @@ TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request
           if (log.seconds_regressor > 0)
             line += fmt::format(" ({:.1f} s regressor, {:.1f} s features+apply)", log.seconds_regressor,
                                 log.seconds_features + log.seconds_apply);
-          fmt::print("{}\n", line);
-          std::fflush(stdout);
+          spdlog::info("{}", line);
         };
         fs::create_directories(request.out.parent_path());
         const Tracker tracker = TrainCascade(model, images, validation_images ? &*validation_images : nullptr, trainer,
@@ -433,26 +429,6 @@ TrackVideoResult TrackVideoStep(TrackingResources& resources, const Tracker& tra
 
 std::vector<double> LandmarkErrorsAgainstAnnotation(const fs::path& video, const fs::path& track_dir) {
   return EvaluatePredictions(video, track_dir, track_dir.filename().string()).Errors66();
-}
-
-std::string FormatValue(double value, int decimals) {
-  if (std::isnan(value)) return "–";
-  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  return fmt::format("{:.{}f}", value, decimals);
-}
-
-std::string MarkdownTable(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
-  std::string text = "|";
-  for (const auto& h : header) text += " " + h + " |";
-  text += "\n|";
-  for (size_t i = 0; i < header.size(); ++i) text += i == 0 ? "---|" : "---:|";
-  text += "\n";
-  for (const auto& row : rows) {
-    text += "|";
-    for (const auto& cell : row) text += " " + cell + " |";
-    text += "\n";
-  }
-  return text;
 }
 
 }  // namespace gombf

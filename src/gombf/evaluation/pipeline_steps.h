@@ -135,8 +135,4 @@ TrackVideoResult TrackVideoStep(TrackingResources& resources, const Tracker& tra
 std::vector<double> LandmarkErrorsAgainstAnnotation(const std::filesystem::path& video,
                                                     const std::filesystem::path& track_dir);
 
-// Formatting helpers for report tables.
-std::string FormatValue(double value, int decimals = 4);  // "–" for NaN, "inf" for +inf
-std::string MarkdownTable(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows);
-
 }  // namespace gombf

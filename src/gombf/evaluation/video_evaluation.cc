@@ -8,6 +8,7 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/markdown_table.h"
 #include "gombf/evaluation/plots.h"
 #include "gombf/io/video_folder.h"
 
@@ -25,12 +26,6 @@ std::filesystem::path PredictionVideoFolder(const std::filesystem::path& predict
   return predictions / truth.name;
 }
 
-std::string Cell(double value, int decimals = 4) {
-  if (std::isnan(value)) return "–";
-  if (std::isinf(value)) return "inf";
-  return fmt::format("{:.{}f}", value, decimals);
-}
-
 std::string CsvNumber(double value) {
   if (std::isnan(value)) return "";
   if (std::isinf(value)) return "inf";
@@ -44,9 +39,14 @@ std::string SummaryRow(const std::string& method, const std::string& video, cons
                      CsvNumber(s68.mean), CsvNumber(s68.median), CsvNumber(s68.auc), CsvNumber(s68.failure_share));
 }
 
-std::string MarkdownStatsRow(const std::string& label, const ErrorStatistics& s) {
-  return fmt::format("| {} | {} | {} | {} | {} | {} | {:.1f}% |\n", label, s.frames, s.missing, Cell(s.mean),
-                     Cell(s.median), Cell(s.auc), 100.0 * s.failure_share);
+// The columns of StatsRow, the first one named `label` (method or video).
+std::vector<std::string> StatsHeader(const std::string& label, double threshold) {
+  return {label, "frames", "missing", "mean", "median", fmt::format("AUC@{}", threshold), "failures"};
+}
+
+std::vector<std::string> StatsRow(const std::string& label, const ErrorStatistics& s) {
+  return {label, std::to_string(s.frames), std::to_string(s.missing), FormatValue(s.mean), FormatValue(s.median),
+          FormatValue(s.auc), fmt::format("{:.1f}%", 100.0 * s.failure_share)};
 }
 
 }  // namespace
@@ -184,8 +184,9 @@ std::string FormatEvaluationSummary(const std::vector<MethodEvaluation>& methods
                                  "mean66", "median66", "AUC66", "fail66", "mean68");
   for (const auto& m : methods)
     text += fmt::format("{:<24} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8.1f}% {:>9}\n", m.name, m.overall_66.frames,
-                        m.overall_66.missing, Cell(m.overall_66.mean), Cell(m.overall_66.median),
-                        Cell(m.overall_66.auc), 100.0 * m.overall_66.failure_share, Cell(m.overall_68.mean));
+                        m.overall_66.missing, FormatValue(m.overall_66.mean),
+                        FormatValue(m.overall_66.median), FormatValue(m.overall_66.auc),
+                        100.0 * m.overall_66.failure_share, FormatValue(m.overall_68.mean));
   return text;
 }
 
@@ -239,28 +240,28 @@ void WriteEvaluationReport(const std::filesystem::path& out, const std::filesyst
                         ground_truth.string(), videos.size(), methods.front().frames.size(), threshold, threshold,
                         threshold);
   for (const auto& [label, pick] : {std::pair{"66 points", 66}, std::pair{"68 points", 68}}) {
-    report += fmt::format("## Overall ({})\n\n| method | frames | missing | mean | median | AUC@{} | failures |\n"
-                          "|---|---|---|---|---|---|---|\n",
-                          label, threshold);
-    for (const auto& m : methods) report += MarkdownStatsRow(m.name, pick == 66 ? m.overall_66 : m.overall_68);
-    report += "\n";
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& m : methods) rows.push_back(StatsRow(m.name, pick == 66 ? m.overall_66 : m.overall_68));
+    report += fmt::format("## Overall ({})\n\n", label) +
+              MarkdownTable(StatsHeader("method", threshold), rows, MarkdownAlignment::kLeft) + "\n";
   }
-  report += "## Predictions\n\n| method | folder | videos without predictions | predicted frames without ground truth |\n"
-            "|---|---|---|---|\n";
+  std::vector<std::vector<std::string>> predictions;
   for (const auto& m : methods)
-    report += fmt::format("| {} | `{}` | {} | {} |\n", m.name, m.predictions.string(), m.missing_videos,
-                          m.unmatched_predictions);
+    predictions.push_back({m.name, fmt::format("`{}`", m.predictions.string()), std::to_string(m.missing_videos),
+                           std::to_string(m.unmatched_predictions)});
+  report += "## Predictions\n\n" +
+            MarkdownTable({"method", "folder", "videos without predictions", "predicted frames without ground truth"},
+                          predictions, MarkdownAlignment::kLeft);
   for (const auto& m : methods)
     if (const std::string alignment = DescribeFrameAlignment(m); !alignment.empty())
       report += "\n```\n" + alignment + "```\n";
   report += "\n![CED, 66 points](ced.png)\n\n![CED, 68 points](ced_68.png)\n\n![Per video](per_video.png)\n\n";
   report += "## Per video (66 points)\n\n";
   for (const auto& m : methods) {
-    report += fmt::format("### {}\n\n| video | frames | missing | mean | median | AUC@{} | failures |\n"
-                          "|---|---|---|---|---|---|---|\n",
-                          m.name, threshold);
-    for (const auto& v : m.videos) report += MarkdownStatsRow(v.video, v.stats_66);
-    report += "\n";
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& v : m.videos) rows.push_back(StatsRow(v.video, v.stats_66));
+    report += fmt::format("### {}\n\n", m.name) +
+              MarkdownTable(StatsHeader("video", threshold), rows, MarkdownAlignment::kLeft) + "\n";
   }
   report += "Per-frame errors: `errors.csv`; all statistics for both subsets: `summary.csv`.\n";
   WriteTextFileAtomically(out / "report.md", report);

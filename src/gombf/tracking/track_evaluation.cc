@@ -14,6 +14,7 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/markdown_table.h"
 #include "gombf/core/progress.h"
 #include "gombf/fitting/face_detector.h"
 #include "gombf/geometry/rotation.h"
@@ -614,42 +615,54 @@ nlohmann::json MethodJson(const MethodFrames& m, const DlibComparisonOptions& op
   return j;
 }
 
-std::string ErrorRow(const std::string& label, const MethodFrames& m, const DlibComparisonOptions& options) {
-  const ErrorFigures a = SummariseErrorList(m.errors_66, options.failure_threshold);
-  const ErrorFigures b = SummariseErrorList(m.errors_68, options.failure_threshold);
-  return fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2f} |\n", label, a.frames,
-                     a.with_result, Figure(a.median), Figure(a.mean), Percent(a.failure_share), Figure(a.auc, "{:.3f}"),
-                     Figure(b.median), Figure(b.mean), Percent(b.failure_share), Figure(b.auc, "{:.3f}"),
-                     m.ms_per_frame());
+// The columns of ErrorRow, the first one named `label`.
+std::vector<std::string> ErrorHeader(const std::string& label, const DlibComparisonOptions& options) {
+  return {label, "frames", "with result", "median", "mean", "failures", fmt::format("AUC@{}", options.failure_threshold),
+          "median (68)", "mean (68)", "failures (68)", "AUC (68)", "ms/frame"};
 }
 
-constexpr const char* kErrorHeader =
-    "| {} | frames | with result | median | mean | failures | AUC@{} | median (68) | mean (68) | failures (68) | "
-    "AUC (68) | ms/frame |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+std::vector<std::string> ErrorRow(const std::string& label, const MethodFrames& m, const DlibComparisonOptions& options) {
+  const ErrorFigures a = SummariseErrorList(m.errors_66, options.failure_threshold);
+  const ErrorFigures b = SummariseErrorList(m.errors_68, options.failure_threshold);
+  return {label,
+          std::to_string(a.frames),
+          std::to_string(a.with_result),
+          Figure(a.median),
+          Figure(a.mean),
+          Percent(a.failure_share),
+          Figure(a.auc, "{:.3f}"),
+          Figure(b.median),
+          Figure(b.mean),
+          Percent(b.failure_share),
+          Figure(b.auc, "{:.3f}"),
+          fmt::format("{:.2f}", m.ms_per_frame())};
+}
 
 }  // namespace
 
 std::string FormatDlibComparison(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options) {
   const auto pooled = PoolComparison(videos);
-  std::string text = fmt::format("## Pooled over {} videos\n\n", videos.size());
-  text += fmt::format(fmt::runtime(kErrorHeader), "method", options.failure_threshold);
-  for (const auto& m : pooled) text += ErrorRow(m.name, m, options);
+  std::vector<std::vector<std::string>> pooled_rows;
+  for (const auto& m : pooled) pooled_rows.push_back(ErrorRow(m.name, m, options));
+  std::string text = fmt::format("## Pooled over {} videos\n\n", videos.size()) +
+                     MarkdownTable(ErrorHeader("method", options), pooled_rows, MarkdownAlignment::kLeft);
   bool any_tracker = false;
   for (const auto& m : pooled) any_tracker |= m.is_tracker;
   if (any_tracker) {
-    text += fmt::format(
-        "\n## Failure detection (truly off: error > {}; judged: tracked frames and the frames where the tracker "
-        "dropped its estimate)\n\n"
-        "| tracker | judged | truly off | flagged lost | precision | recall | re-initialisations | reported tracked "
-        "but off the face (> {}) |\n|---|---|---|---|---|---|---|---|\n",
-        options.off_threshold, options.off_face_threshold);
+    std::vector<std::vector<std::string>> rows;
     for (const auto& m : pooled) {
       if (!m.is_tracker) continue;
       const LostFlagFigures f = EvaluateLostFlag(m, options);
-      text += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} |\n", m.name, f.judged, f.truly_off, f.flagged,
-                          Figure(f.precision, "{:.3f}"), Figure(f.recall, "{:.3f}"), f.reinitialisations,
-                          f.reported_off_face);
+      rows.push_back({m.name, std::to_string(f.judged), std::to_string(f.truly_off), std::to_string(f.flagged),
+                      Figure(f.precision, "{:.3f}"), Figure(f.recall, "{:.3f}"), std::to_string(f.reinitialisations),
+                      std::to_string(f.reported_off_face)});
     }
+    text += fmt::format("\n## Failure detection (truly off: error > {}; judged: tracked frames and the frames where the "
+                        "tracker dropped its estimate)\n\n",
+                        options.off_threshold) +
+            MarkdownTable({"tracker", "judged", "truly off", "flagged lost", "precision", "recall", "re-initialisations",
+                           fmt::format("reported tracked but off the face (> {})", options.off_face_threshold)},
+                          rows, MarkdownAlignment::kLeft);
   }
   text +=
       "\n## Smoothness\n\nShake: mean |e(t−1) − 2e(t) + e(t+1)| of the 66-point error e over three frames in a row "
@@ -657,15 +670,17 @@ std::string FormatDlibComparison(const std::vector<VideoComparison>& videos, con
       "each landmark's offset from the truth, over the outer-eye distance. Lag (trackers): the shift k (frames, "
       "fractional) at which the reported landmark centroid at t is closest to the true centroid at t − k (mean "
       "squared distance over the outer-eye distance); a smoothed column's added lag is its lag minus its raw "
-      "tracker's.\n\n| method | shake | residual jitter | lag behind the truth (frames) |\n|---|---|---|---|\n";
+      "tracker's.\n\n";
+  std::vector<std::vector<std::string>> smoothness;
   for (const auto& m : pooled)
-    text += fmt::format("| {} | {} | {} | {} |\n", m.name, Figure(MeanOrNan(m.shake_66), "{:.5f}"),
-                        Figure(MeanOrNan(m.residual_jitter), "{:.5f}"),
-                        m.is_tracker ? Figure(LagFrames(m), "{:.2f}") : std::string());
-  text += "\n## Per video\n\n";
-  text += fmt::format(fmt::runtime(kErrorHeader), "video / method", options.failure_threshold);
+    smoothness.push_back({m.name, Figure(MeanOrNan(m.shake_66), "{:.5f}"), Figure(MeanOrNan(m.residual_jitter), "{:.5f}"),
+                          m.is_tracker ? Figure(LagFrames(m), "{:.2f}") : std::string()});
+  text += MarkdownTable({"method", "shake", "residual jitter", "lag behind the truth (frames)"}, smoothness,
+                        MarkdownAlignment::kLeft);
+  std::vector<std::vector<std::string>> per_video;
   for (const auto& v : videos)
-    for (const auto& m : v.methods) text += ErrorRow(v.name + " / " + m.name, m, options);
+    for (const auto& m : v.methods) per_video.push_back(ErrorRow(v.name + " / " + m.name, m, options));
+  text += "\n## Per video\n\n" + MarkdownTable(ErrorHeader("video / method", options), per_video, MarkdownAlignment::kLeft);
   return text;
 }
 

@@ -41,8 +41,8 @@ namespace {
 namespace fs = std::filesystem;
 
 struct DetectBenchArgs {
-  std::string faces = "../shared/data/faces/afw,../shared/data/faces/helen-train";
-  std::string aflw = "../shared/data/aflw2000-sample";
+  std::string faces;  // required
+  std::string aflw;   // optional
   std::string angles = "0,10,-10,20,-20,30,-30,40,-40";
   std::string methods = "haar,search";
   int limit = 100;          // faces per folder
@@ -267,8 +267,10 @@ const CommandRegistration registration(92, [](CLI::App& app) {
   auto args = std::make_shared<DetectBenchArgs>();
   CLI::App* detect = group->add_subcommand(
       "detect", "Face detection for (re-)initialisation: rates, landmark errors per roll angle, ms per 640×480 frame");
-  detect->add_option("--faces", args->faces, "Comma-separated annotated face folders (image + .pts)");
-  detect->add_option("--aflw", args->aflw, "Folder of AFLW2000-3D .mat + images ('' to skip)");
+  detect->add_option("--faces", args->faces,
+                     "Comma-separated annotated face folders (image + .pts), e.g. the 300-W afw and helen-train")
+      ->required();
+  detect->add_option("--aflw", args->aflw, "Folder of AFLW2000-3D .mat + images (default: none, the part is skipped)");
   detect->add_option("--angles", args->angles, "Comma-separated in-plane turns in degrees")
       ->check(NumberListIn(-180, 180));
   detect->add_option("--methods", args->methods,

@@ -11,8 +11,7 @@ namespace gombf::cli {
 namespace {
 
 struct ExperimentArgs {
-  std::string name, model, out, cache, faces_root = "../shared/data/faces", real_labels, validation_labels,
-      size = "default";
+  std::string name, model, out, cache, faces_root, real_labels, validation_labels, size = "default";
   bool quick = false, fresh = false, overwrite = false;
   int threads = 0, train_images = 0, stages = 0, ferns = 0, features = 0;
 };
@@ -37,7 +36,9 @@ const CommandRegistration kRegistration(91, [](CLI::App& app) {
       ->description("Use a folder that holds other files: first delete what the experiment writes there (files of "
                     "other programs and the shared cache are kept) and run every step again");
   cmd->add_option("--cache", args->cache, "Shared data folder (default OUT/../cache): labels, test videos, synthetic sets");
-  cmd->add_option("--faces-root", args->faces_root, "Folder with helen-train/ and afw/ (300-W style)")->capture_default_str();
+  cmd->add_option("--faces-root", args->faces_root,
+                  "Folder with helen-train/ and afw/ (300-W style): the labels (unless given) and the afw test videos")
+      ->required();
   cmd->add_option("--real-labels", args->real_labels, "helen-train labels (.gds); default: label FACES_ROOT/helen-train");
   cmd->add_option("--validation-labels", args->validation_labels, "afw labels (.gds); default: label FACES_ROOT/afw");
   cmd->add_flag("--quick", args->quick, "The quick size (a few minutes): same as --size quick");

@@ -66,6 +66,7 @@ void ExperimentOptions::Validate() const {
   GOMBF_CHECK(FindExperiment(name) != nullptr, "experiment '{}' is unknown; the experiments are {}", name,
               DescribeExperiments());
   GOMBF_CHECK(!model.empty() && fs::exists(model), "experiment: face model '{}' not found", model.string());
+  GOMBF_CHECK(!faces_root.empty(), "experiment: give the face folders' root (--faces-root: helen-train/ and afw/)");
   GOMBF_CHECK(real_labels.empty() || fs::exists(real_labels), "experiment: --real-labels {} does not exist",
               real_labels.string());
   GOMBF_CHECK(validation_labels.empty() || fs::exists(validation_labels),

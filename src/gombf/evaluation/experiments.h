@@ -30,7 +30,7 @@ struct ExperimentOptions {
   std::filesystem::path model;            // .gfm
   std::filesystem::path out;              // default out/experiments/NAME
   std::filesystem::path cache;            // default OUT/../cache
-  std::filesystem::path faces_root = "../shared/data/faces";  // helen-train/ and afw/ (300-W style)
+  std::filesystem::path faces_root;       // required: helen-train/ and afw/ (300-W style)
   std::filesystem::path real_labels;      // helen-train .gds; default: label faces_root/helen-train into the cache
   std::filesystem::path validation_labels;  // afw .gds; default: label faces_root/afw into the cache
   ExperimentSize size = ExperimentSize::kDefault;

@@ -59,7 +59,9 @@ for target in "${targets[@]}"; do
   crashes="$FUZZ_DIR/crashes/$target"
   mkdir -p "$corpus" "$crashes"
   # A target without --make-corpus ignores the flag (libFuzzer skips "--" flags) and runs nothing.
-  "$FUZZ_DIR/$target" --make-corpus="$corpus" -runs=0 >/dev/null 2>&1 || true
+  # One OpenMP thread: tracker_file_fuzz trains a tiny tracker for its seeds, and libOMP's spinning workers
+  # under ASan on a busy machine made that take tens of minutes instead of seconds.
+  OMP_NUM_THREADS=1 timeout 600 "$FUZZ_DIR/$target" --make-corpus="$corpus" -runs=0 >/dev/null 2>&1 || true
   if [[ -d "$GOMBF_ROOT/fuzz/seeds/$target" ]]; then cp -n "$GOMBF_ROOT/fuzz/seeds/$target"/* "$corpus"/ 2>/dev/null || true; fi
   log "fuzzing $target for ${seconds}s ($(ls "$corpus" | wc -l) seed files)"
   fuzz_log="$FUZZ_DIR/$target.log"

@@ -97,12 +97,26 @@ CameraSpec CalibrationFromStorage(cv::FileStorage& storage, const std::string& n
   const auto check_in = [&](double value, const char* field, const ValueRange& range) {
     GOMBF_CHECK(range.Contains(value), "{}", OutOfRangeMessage(file, field, -1, value, range));
   };
-  cv::Mat K;
-  try {
-    node({"camera_matrix", "cameraMatrix", "K"}) >> K;
-  } catch (const cv::Exception&) {
-    K.release();
-  }
+  // OpenCV allocates rows × cols before it reads a matrix's data, so a declared size like "rows: ~5" (read
+  // as a huge count) allocated gigabytes (found by calibration_fuzz): the declared sides are checked first.
+  const auto matrix = [&](std::initializer_list<const char*> names, const char* field, int max_side) {
+    const cv::FileNode entry = node(names);
+    cv::Mat value;
+    if (entry.empty()) return value;
+    if (entry.isMap())
+      for (const char* side : {"rows", "cols"}) {
+        const cv::FileNode count = entry[side];
+        GOMBF_CHECK(!count.empty() && count.isInt() && static_cast<int>(count) >= 1 && static_cast<int>(count) <= max_side,
+                    "{}: {} {} is not a whole number in [1, {}]", file, field, side, max_side);
+      }
+    try {
+      entry >> value;
+    } catch (const cv::Exception&) {
+      value.release();
+    }
+    return value;
+  };
+  cv::Mat K = matrix({"camera_matrix", "cameraMatrix", "K"}, "camera_matrix", 3);
   GOMBF_CHECK(K.rows == 3 && K.cols == 3 && K.channels() == 1, "{}: no 3×3 camera_matrix (or cameraMatrix)", file);
   K.convertTo(K, CV_64F);
   for (int i = 0; i < 9; ++i)
@@ -135,12 +149,7 @@ CameraSpec CalibrationFromStorage(cv::FileStorage& storage, const std::string& n
   spec.reference_height = static_cast<int>(height);
   check_in(K.at<double>(0, 2), "camera_matrix cx", {0, width});
   check_in(K.at<double>(1, 2), "camera_matrix cy", {0, height});
-  cv::Mat distortion;
-  try {
-    node({"distortion_coefficients", "distCoeffs", "D"}) >> distortion;
-  } catch (const cv::Exception&) {
-    distortion.release();
-  }
+  cv::Mat distortion = matrix({"distortion_coefficients", "distCoeffs", "D"}, "distortion_coefficients", 14);
   if (!distortion.empty()) {
     GOMBF_CHECK(distortion.channels() == 1 && (distortion.rows == 1 || distortion.cols == 1),
                 "{}: distortion_coefficients is not a row or column of numbers", file);

@@ -269,6 +269,17 @@ TEST(CameraSpec, CalibrationPathsThatAreNotFilesAndParseErrorsSayWhy) {
             "camera calibration x.xml: not an OpenCV YAML/XML/JSON file (byte 20 is 0xfe: calibration files are ASCII text)");
   EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("<?xml version=\"1.0\"\n<opencv_storage>", "y.xml"); }),
             "camera calibration y.xml: not an OpenCV XML file (the <?xml declaration is not closed by ?>)");
+  // Found by calibration_fuzz: "rows: ~5" made OpenCV allocate a matrix of billions of elements.
+  const std::string huge =
+      "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n"
+      "   dt: d\n   data: [ 1000., 0., 320., 0., 1000., 240., 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n"
+      "   rows: ~5\n   cols: 1\n   dt: d\n   data: [ 0.1, -0.05, 0., 0., 0. ]\n";
+  EXPECT_EQ(ErrorMessageOf([&] { CameraSpec::FromCalibrationText(huge, "huge.yml"); }),
+            "camera calibration huge.yml: distortion_coefficients rows is not a whole number in [1, 14]");
+  std::string big_k = huge;
+  big_k.replace(big_k.find("rows: 3"), 7, "rows: 300000");
+  EXPECT_EQ(ErrorMessageOf([&] { CameraSpec::FromCalibrationText(big_k, "big.yml"); }),
+            "camera calibration big.yml: camera_matrix rows is not a whole number in [1, 3]");
   // Found by calibration_fuzz: OpenCV's YAML parser never returned on these keyless entries.
   EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\n s: 3\n: !-\n\n", "loop.yml"); }),
             "camera calibration loop.yml: not an OpenCV YAML file (line 3 is an entry without a key)");

@@ -10,7 +10,9 @@
 # largest seed, so mutations stay fast). Everything runs under nice.
 #
 # Seeds: a target may write its own with `<target> --make-corpus=DIR` (every target here does, e.g. model_file_fuzz: a tiny
-# valid .gfm and damaged variants); files under fuzz/seeds/<target>/ are added too. The corpus
+# valid .gfm and damaged variants), run when its corpus is empty; files under fuzz/seeds/<target>/ and
+# $GOMBF_FUZZ_SEEDS_<target> (a folder) are added too. tracker_file_fuzz's own seed training is slow under the
+# sanitizers (minutes); the tiny trackers of the CLI tests (build/release/test-scratch/**/*.gmbf) serve too. The corpus
 # grows in build/fuzz/corpus/<target>; crash reproducers land in build/fuzz/crashes/<target>/.
 # Exit status: 0 when no target crashed, 1 otherwise.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
@@ -38,10 +40,11 @@ if [[ -z "${GOMBF_FUZZ_NO_BUILD:-}" ]]; then
   nice cmake --build "$FUZZ_DIR" -j "$GOMBF_JOBS" --target "${targets[@]}"
 fi
 
-# Input size limit per target: above its seeds (the tracker seed is ~9 KB), small enough to stay fast.
+# Input size limit per target: above its seeds (the tiny trackers the CLI tests train are ~48 KB), small
+# enough to stay fast.
 max_len_of() {
   case "$1" in
-    tracker_file_fuzz) echo 16384 ;;
+    tracker_file_fuzz) echo 65536 ;;
     training_set_fuzz) echo 8192 ;;
     aflw_mat_fuzz) echo 8192 ;;
     calibration_fuzz) echo 2048 ;;
@@ -61,8 +64,13 @@ for target in "${targets[@]}"; do
   # A target without --make-corpus ignores the flag (libFuzzer skips "--" flags) and runs nothing.
   # One OpenMP thread: tracker_file_fuzz trains a tiny tracker for its seeds, and libOMP's spinning workers
   # under ASan on a busy machine made that take tens of minutes instead of seconds.
-  OMP_NUM_THREADS=1 timeout 600 "$FUZZ_DIR/$target" --make-corpus="$corpus" -runs=0 >/dev/null 2>&1 || true
+  # Only for an empty corpus: the seeds are still there from an earlier run otherwise.
+  if [[ -z "$(ls -A "$corpus")" ]]; then
+    OMP_NUM_THREADS=1 timeout 600 "$FUZZ_DIR/$target" --make-corpus="$corpus" -runs=0 >/dev/null 2>&1 || true
+  fi
   if [[ -d "$GOMBF_ROOT/fuzz/seeds/$target" ]]; then cp -n "$GOMBF_ROOT/fuzz/seeds/$target"/* "$corpus"/ 2>/dev/null || true; fi
+  extra_seeds="GOMBF_FUZZ_SEEDS_$target"
+  if [[ -n "${!extra_seeds:-}" && -d "${!extra_seeds}" ]]; then cp -n "${!extra_seeds}"/* "$corpus"/ 2>/dev/null || true; fi
   log "fuzzing $target for ${seconds}s ($(ls "$corpus" | wc -l) seed files)"
   fuzz_log="$FUZZ_DIR/$target.log"
   set +e

@@ -118,7 +118,7 @@ std::string RunAblations(ExperimentContext& ctx) {
                               ? (refit->stats.auc <= base_score.stats.auc ? "Agrees." : "Does not agree.")
                               : "Partly: the two measures disagree.");
   if (const ModelScore* i8 = find("leaf precision", "int8"))
-    report += fmt::format("- Quantised leaves (not in the paper; the speed plan in ../shared/NOTES.md): int8 changes the "
+    report += fmt::format("- Quantised leaves (not in the paper; docs/stage-regressor.md, leaf precision): int8 changes the "
                           "video AUC from {} to {} at {} vs {} ms per frame.\n",
                           FormatValue(base_score.stats.auc, 3), FormatValue(i8->stats.auc, 3),
                           FormatValue(i8->ms_per_frame, 2), FormatValue(base_score.ms_per_frame, 2));

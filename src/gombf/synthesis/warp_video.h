@@ -5,7 +5,7 @@
 // annot/NNNNNN.pts, frames from 000001) plus trajectory.csv with each frame's transform and landmark
 // motion, and source.txt with every option and the seed.
 //
-// Webcam scale by default (../shared/NOTES.md): the outer-eye distance (points 37–46) at scale 1 is
+// Webcam scale by default (the sizes the project brief gives for 640×480 webcams): the outer-eye distance (points 37–46) at scale 1 is
 // drawn per video in [55, 85] px of a 640×480 frame, and the path's time axis is rescaled so that the
 // mean per-frame landmark motion is exactly `mean_motion` outer-eye distances (gentle 0.02 ≈ 300VW;
 // fast 0.09). The frame beyond the photo is the same photo turned upside down, enlarged to cover the

@@ -8,9 +8,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <optional>
-#include <thread>
 
 #include "cli/list_options.h"
+#include "gombf/core/thread_count.h"
 
 namespace gombf::cli {
 
@@ -175,8 +175,7 @@ CLI::Option* AddThreadsOption(CLI::App* command, int& threads, const std::string
 }
 
 int ResolveThreads(int requested) {
-  const int hardware = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  return std::clamp(requested > 0 ? requested : hardware, 1, kMaxThreads);
+  return std::clamp(ResolveThreadCount(requested), 1, kMaxThreads);
 }
 
 }  // namespace gombf::cli

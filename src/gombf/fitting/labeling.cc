@@ -14,6 +14,7 @@
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
+#include "gombf/core/thread_count.h"
 #include "gombf/fitting/landmark_detector.h"
 #include "gombf/geometry/sample_camera.h"
 #include "gombf/io/aflw_mat.h"
@@ -169,7 +170,7 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
   std::vector<LabelItem> items = ListItems(images_dir, options.source);
   if (options.limit > 0 && static_cast<int>(items.size()) > options.limit) items.resize(options.limit);
   const int N = static_cast<int>(items.size());
-  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  const int threads = ResolveThreadCount(options.threads);
 
   std::unique_ptr<LandmarkDetector> landmark_detector;
   std::vector<std::unique_ptr<FaceDetector>> face_detectors(threads);

@@ -16,11 +16,11 @@
 #include <memory>
 #include <optional>
 #include <sstream>
-#include <thread>
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
+#include "gombf/core/thread_count.h"
 #include "gombf/fitting/detail/dlib_conversions.h"
 #include "gombf/fitting/face_detector.h"
 #include "gombf/io/face_folder.h"
@@ -41,10 +41,6 @@ void CheckRange(T value, T low, T high, const char* name) {
               high);
 }
 
-int ResolvedThreads(int threads) {
-  if (threads > 0) return threads;
-  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-}
 
 // A face of a folder, chosen for training or evaluation, with its annotation read.
 struct ListedFace {
@@ -209,7 +205,7 @@ ShapePredictorTrainingSummary TrainShapePredictor(const ShapePredictorTrainingOp
   const auto start = Clock::now();
   ShapePredictorTrainingSummary summary;
   summary.output = output;
-  summary.threads = ResolvedThreads(options.threads);
+  summary.threads = ResolveThreadCount(options.threads);
 
   const std::vector<ListedFace> listed =
       SelectFaces(options.face_folders, options.exclude_holdout ? HoldoutSelection::kTrainingOnly : HoldoutSelection::kAll,
@@ -349,7 +345,7 @@ StillEvaluation EvaluateShapePredictorOnStills(const LandmarkDetector& predictor
   options.Validate();
   GOMBF_CHECK(!face_folders.empty(), "shape predictor evaluation: no face folder given");
   const std::vector<ListedFace> listed = SelectFaces(face_folders, options.selection, 0, nullptr, nullptr);
-  const int workers = ResolvedThreads(options.threads);
+  const int workers = ResolveThreadCount(options.threads);
   std::vector<DecodedFace> decoded = DecodeFaces(listed, workers, "eval-dlib decode", false);
   std::vector<std::unique_ptr<FaceDetector>> detectors;  // one per thread (not thread-safe)
   if (options.box == StillBox::kHaar)

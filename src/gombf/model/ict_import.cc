@@ -13,6 +13,7 @@
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
+#include "gombf/core/thread_count.h"
 #include "gombf/model/detail/contour_lines.h"
 #include "gombf/model/detail/obj_reader.h"
 
@@ -190,7 +191,7 @@ FaceModel ImportIctModel(const std::filesystem::path& dir, const IctImportOption
   model.identity_basis.resize(3 * V, m_id);
   model.expression_basis.resize(3 * V, m_exp);
   std::vector<std::string> errors(shape_paths.size());
-  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  const int threads = ResolveThreadCount(options.threads);
   Progress progress("ICT import", shape_paths.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
   for (size_t f = 0; f < shape_paths.size(); ++f) {

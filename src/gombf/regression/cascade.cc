@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "gombf/core/error.h"
+#include "gombf/core/thread_count.h"
 #include "gombf/geometry/contour.h"
 #include "gombf/geometry/rotation.h"
 #include "gombf/regression/detail/vector_kernels.h"
@@ -326,7 +327,7 @@ MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const Pers
   Workspace local;
   Workspace& work = workspace ? *workspace : local;
   const int count = static_cast<int>(starts.size());
-  const int workers = std::max(1, std::min(threads > 0 ? threads : omp_get_max_threads(), count));
+  const int workers = std::max(1, std::min(ResolveThreadCount(threads), count));
   work.results.resize(layout().size(), count);
   for (int k = 0; k < count; ++k) work.results.col(k) = starts[k].flat();
   if (static_cast<int>(work.per_thread.size()) < workers) work.per_thread.resize(workers);

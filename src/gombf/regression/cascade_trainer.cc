@@ -16,6 +16,7 @@
 #include "gombf/core/landmarks.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
+#include "gombf/core/thread_count.h"
 #include "gombf/io/image_io.h"
 #include "gombf/model/landmark_basis.h"
 #include "gombf/regression/training_pairs.h"
@@ -35,7 +36,6 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-int ThreadCount(int requested) { return requested > 0 ? requested : omp_get_max_threads(); }
 
 // The pairs of one labelled set and the per-image data prediction needs.
 struct PairSet {
@@ -285,7 +285,7 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
   GOMBF_CHECK(options.stage.ridge_lambda_candidates.empty() || validation,
               "cascade training: choosing the ridge λ among {} candidates needs validation data (--validation)",
               options.stage.ridge_lambda_candidates.size());
-  const int threads = ThreadCount(options.threads);
+  const int threads = ResolveThreadCount(options.threads);
   const int m = model.num_expressions();
   const MotionLayout layout{m};
   const LandmarkBasis basis(model);

@@ -14,6 +14,7 @@
 
 #include "gombf/core/error.h"
 #include "gombf/core/simd_level.h"
+#include "gombf/core/thread_count.h"
 #include "gombf/regression/detail/fern_training.h"
 
 namespace gombf {
@@ -36,7 +37,6 @@ double ProcessCpuSeconds() {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-int ResolveThreads(int threads) { return threads > 0 ? threads : std::max(1, omp_get_max_threads()); }
 
 // Σ over leaves of one fern's row into an accumulator, for each leaf representation.
 template <typename Leaf, typename Accumulator>
@@ -436,7 +436,7 @@ Eigen::MatrixXf StageRegressor::PredictAll(const FeatureMatrix& pixels, int thre
   const int N = pixels.num_samples;
   const int P = output_size_;
   Eigen::MatrixXf predictions(N, P);
-#pragma omp parallel for schedule(static) num_threads(ResolveThreads(threads))
+#pragma omp parallel for schedule(static) num_threads(ResolveThreadCount(threads))
   for (int n = 0; n < N; ++n) {
     float delta[kMaxStageOutputs];
     std::fill_n(delta, P, 0.f);
@@ -518,7 +518,7 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
               "stage training: choosing the ridge λ among {} candidates needs validation samples",
               options.ridge_lambda_candidates.size());
 
-  const int threads = ResolveThreads(options.threads);
+  const int threads = ResolveThreadCount(options.threads);
   std::vector<ModuleSpec> modules;
   if (options.kind == RegressorKind::kEsr) {
     modules.push_back({0, P, options.ferns, kEsrStream});

@@ -10,6 +10,7 @@
 
 #include "gombf/core/error.h"
 #include "gombf/core/random.h"
+#include "gombf/core/thread_count.h"
 
 namespace gombf {
 
@@ -69,7 +70,7 @@ SyntheticFernProblem MakeSyntheticFernProblem(const SyntheticFernProblemOptions&
 
   problem.pixels = FeatureMatrix(N, M);
   problem.targets.resize(N, P);
-  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  const int threads = ResolveThreadCount(options.threads);
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int n = 0; n < N; ++n) {
     Rng sample_rng(SeedForItem(options.sample_seed, 0x5049, static_cast<uint64_t>(n)));

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "gombf/core/error.h"
+#include "gombf/core/thread_count.h"
 #include "gombf/geometry/rotation.h"
 
 namespace gombf {
@@ -134,7 +135,7 @@ const RenderMesh& FaceRenderer::Pose(const FaceRenderRequest& request) {
               request.albedo ? request.albedo->cols() : 0, V);
   const Eigen::Map<const Eigen::VectorXf> neutral(model_.neutral_vertices.data(), rows);
   const Eigen::Index chunks = (rows + kShapeChunk - 1) / kShapeChunk;
-  const int threads = rasterizer_.options().threads > 0 ? rasterizer_.options().threads : omp_get_max_threads();
+  const int threads = ResolveThreadCount(rasterizer_.options().threads);
   // The identity part changes rarely (once per person): keep it.
   if (identity_shape_.size() != rows || cached_identity_.size() != request.identity.size() ||
       cached_identity_ != request.identity) {

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "gombf/core/error.h"
+#include "gombf/core/thread_count.h"
 
 namespace gombf {
 
@@ -23,7 +24,7 @@ constexpr double kGuardBandSamples = double(1 << 21);
 int64_t CeilShift(int64_t value) { return -((-value) >> kSubBits); }  // ceil(value / 256)
 int64_t FloorShift(int64_t value) { return value >> kSubBits; }       // floor(value / 256)
 
-int ThreadCount(const RenderOptions& options) { return options.threads > 0 ? options.threads : omp_get_max_threads(); }
+int ThreadCount(const RenderOptions& options) { return ResolveThreadCount(options.threads); }
 
 }  // namespace
 

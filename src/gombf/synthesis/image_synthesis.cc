@@ -10,6 +10,7 @@
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
+#include "gombf/core/thread_count.h"
 #include "gombf/geometry/sample_camera.h"
 #include "gombf/io/image_io.h"
 #include "gombf/model/landmark_basis.h"
@@ -179,7 +180,7 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
   const std::filesystem::path image_dir = options.out_dir / "images";
   ClearOwnedOutputs(options.out_dir, SynthImagesOutputLayout());  // no image of an earlier, larger set stays
   std::filesystem::create_directories(image_dir);
-  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  const int threads = ResolveThreadCount(options.threads);
   RenderOptions render_options;
   render_options.threads = 1;  // parallel over images instead
   render_options.supersampling = options.supersampling;

@@ -13,6 +13,7 @@
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
+#include "gombf/core/thread_count.h"
 #include "gombf/io/image_io.h"
 #include "gombf/io/pts.h"
 #include "gombf/io/video_folder.h"
@@ -187,7 +188,7 @@ VideoSynthesisReport SynthesizeVideo(const FaceModel& model, const VideoSynthesi
   ClearOwnedOutputs(options.out_dir, SynthVideoOutputLayout());  // no frame of an earlier, longer video stays
   std::filesystem::create_directories(images_dir);
   std::filesystem::create_directories(annot_dir);
-  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  const int threads = ResolveThreadCount(options.threads);
   RenderOptions render_options;
   render_options.threads = 1;
   render_options.supersampling = options.supersampling;

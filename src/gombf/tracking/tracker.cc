@@ -10,6 +10,7 @@
 
 #include "gombf/core/error.h"
 #include "gombf/core/landmarks.h"
+#include "gombf/core/thread_count.h"
 
 namespace gombf {
 
@@ -125,7 +126,7 @@ FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, con
               trained_.training_expressions.rows(), trained_.training_expressions.cols(), basis_.num_expressions());
   GOMBF_CHECK(options_.identity_frames == 1 || fitter_ != nullptr,
               "tracker: identity_frames = {} needs a landmark fitter for the joint identity fit", options_.identity_frames);
-  const int threads = options_.threads > 0 ? options_.threads : omp_get_max_threads();
+  const int threads = ResolveThreadCount(options_.threads);
   scratch_->workspaces.resize(std::max(1, threads));
 }
 

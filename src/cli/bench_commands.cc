@@ -6,7 +6,6 @@
 
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -16,6 +15,7 @@
 #include "cli/list_options.h"
 #include "gombf/core/cpu_time.h"
 #include "gombf/core/error.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/regression/stage_regressor.h"
 #include "gombf/regression/synthetic_fern_problem.h"
 
@@ -39,10 +39,6 @@ struct StageBenchOptions {
   std::string kinds = "gombf,esr";
   int predict_rounds = 20;
 };
-
-double Seconds(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 // Per-modality RMSE / RMS(target) on a sample set, and the plain RMSE over all outputs.
 struct HeldOutError {
@@ -70,7 +66,7 @@ std::pair<double, double> MicrosecondsPerPrediction(const StageRegressor& stage,
   std::vector<double> wall, cpu;
   float sink = 0;
   for (int r = 0; r < rounds; ++r) {
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch clock;
     const double cpu_start = ThreadCpuSeconds();
     for (int n = 0; n < pixels.num_samples; ++n) {
       std::fill(delta.begin(), delta.end(), 0.f);
@@ -78,7 +74,7 @@ std::pair<double, double> MicrosecondsPerPrediction(const StageRegressor& stage,
       sink += delta[n % delta.size()];
     }
     cpu.push_back((ThreadCpuSeconds() - cpu_start) * 1e6 / pixels.num_samples);
-    wall.push_back(Seconds(start) * 1e6 / pixels.num_samples);
+    wall.push_back(clock.WallSeconds() * 1e6 / pixels.num_samples);
   }
   if (!std::isfinite(sink)) fmt::print("(non-finite prediction)\n");
   std::sort(wall.begin(), wall.end());
@@ -96,13 +92,13 @@ void RunStageBench(const StageBenchOptions& o) {
   problem_options.features = o.features;
   problem_options.num_expressions = o.num_expressions;
   problem_options.threads = o.threads;
-  auto start = std::chrono::steady_clock::now();
+  Stopwatch clock;
   const SyntheticFernProblem train = MakeSyntheticFernProblem(problem_options);
   problem_options.samples = o.test_samples;
   problem_options.sample_seed = 1000;
   const SyntheticFernProblem test = MakeSyntheticFernProblem(problem_options);
   fmt::print("synthetic stage problem: N = {} (+{} held out), M = {}, P = {}, F = {}; generated in {:.1f} s\n", o.samples,
-             o.test_samples, o.features, train.layout.size(), o.depth, Seconds(start));
+             o.test_samples, o.features, train.layout.size(), o.depth, clock.WallSeconds());
   const std::vector<double> candidates = o.lambda_candidates.empty()
                                              ? std::vector<double>()
                                              : ParsePositiveNumbers(o.lambda_candidates, "bench stage: --lambda-candidates");
@@ -129,11 +125,11 @@ void RunStageBench(const StageBenchOptions& o) {
       options.leaf_precision = LeafPrecision::kFloat32;
       options.threads = o.threads;
       StageTrainingReport report;
-      start = std::chrono::steady_clock::now();
+      clock.Restart();
       const double cpu_start = ProcessCpuSeconds();
       stages[i] = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 1, &report,
                                         options.ridge_lambda_candidates.empty() ? nullptr : &stage_validation);
-      const double total = Seconds(start);
+      const double total = clock.WallSeconds();
       const double cpu = ProcessCpuSeconds() - cpu_start;
       cpu_seconds[i].push_back(cpu);
       seconds[i].push_back(total);

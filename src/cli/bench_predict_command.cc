@@ -10,7 +10,6 @@
 
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -25,6 +24,7 @@
 #include "gombf/core/random.h"
 #include "gombf/core/simd_level.h"
 #include "gombf/core/binary_file.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/fitting/landmark_detector.h"
 #include "gombf/io/training_set.h"
 #include "gombf/model/model_file.h"
@@ -192,12 +192,12 @@ void RunPredictBench(const PredictBenchArgs& args) {
       end_errors[i] = NormalizedLandmarkError(landmarks, set.samples[i].landmarks_px);
       end_errors_68[i] = NormalizedLandmarkError(landmarks, set.samples[i].landmarks_px, LandmarkSubset::k68);
       for (int round = 0; round < args.rounds; ++round) {
-        const auto wall_start = std::chrono::steady_clock::now();
+        const Stopwatch wall_clock;
         const double cpu_start = ThreadCpuSeconds();
         cascade.PredictMany(images.grey[i], *frame.basis, frame.camera, frame.starts, nullptr, &workspace, nullptr,
                             threads);
         cpu_ms.push_back(1e3 * (ThreadCpuSeconds() - cpu_start));
-        wall_ms.push_back(1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count());
+        wall_ms.push_back(1e3 * wall_clock.WallSeconds());
         progress.Advance();
       }
     }

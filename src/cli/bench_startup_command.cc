@@ -13,7 +13,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <fstream>
 #include <memory>
 #include <thread>
@@ -24,6 +23,7 @@
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/core/simd_level.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/fitting/initializer.h"
 #include "gombf/tracking/tracker.h"
 #include "gombf/tracking/tracking_resources.h"
@@ -42,23 +42,19 @@ double Median(std::vector<double> values) {
   return values.empty() ? 0 : values[values.size() / 2];
 }
 
-double MsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
-
 // The face search and the tracker on top of loaded resources, as `track` makes them.
 void MakeTracker(const TrackingResources& resources, double& search_ms, double& tracker_ms) {
-  auto start = std::chrono::steady_clock::now();
+  Stopwatch clock;
   auto search = std::make_shared<FaceInitializer>(*resources.fitter, *resources.landmark_detector, FaceSearchOptions{});
-  search_ms = MsSince(start);
-  start = std::chrono::steady_clock::now();
+  search_ms = clock.WallMilliseconds();
+  clock.Restart();
   FaceTracker tracker(resources.model, resources.basis, resources.trained,
                       HintedFrameInitializer([search](const cv::Mat&, const cv::Mat&, const PinholeCamera&,
                                                       const Eigen::VectorXd*, int64_t, const FaceSearchHint*) {
                         return std::optional<Initialization>();
                       }),
                       TrackerOptions{}, resources.fitter.get());
-  tracker_ms = MsSince(start);
+  tracker_ms = clock.WallMilliseconds();
 }
 
 void RunStartupBench(const StartupBenchArgs& args) {
@@ -83,13 +79,13 @@ void RunStartupBench(const StartupBenchArgs& args) {
       ::close(fds[0]);
       int status = 0;
       try {
-        const auto start = std::chrono::steady_clock::now();
+        const Stopwatch clock;
         const TrackingResources resources(args.model, args.tracker, {.parallel = in_parallel});
         double search_ms = 0, tracker_ms = 0;
         MakeTracker(resources, search_ms, tracker_ms);
         const StartupTimes& t = resources.times;
         values = {t.model_ms, t.basis_ms, t.tracker_ms, t.model_check_ms, t.fitter_ms, t.landmark_detector_ms,
-                  t.hog_detector_ms, search_ms, tracker_ms, MsSince(start)};
+                  t.hog_detector_ms, search_ms, tracker_ms, clock.WallMilliseconds()};
       } catch (const std::exception& e) {
         fmt::print(stderr, "{}\n", e.what());
         status = 1;

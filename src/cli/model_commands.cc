@@ -2,12 +2,12 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
-#include <chrono>
 
 #include "cli/command_registry.h"
 #include "cli/option_ranges.h"
 #include "cli/output_options.h"
 #include "cli/list_options.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/model/ict_import.h"
 #include "gombf/model/model_file.h"
 
@@ -66,9 +66,9 @@ const CommandRegistration registration(20, [](CLI::App& app) {
     if (!parts->empty()) options.parts = SplitCommaList(*parts);
     options.max_identities = *identities;
     options.threads = *threads;
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch clock;
     const FaceModel model = ImportIctModel(*import_dir, options);
-    const double import_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double import_s = clock.WallSeconds();
     WriteFaceModel(*output, model);
     fmt::print("imported {} vertices, {} triangles, {} identities, {} expressions in {:.2f} s -> {} (fingerprint {:016x})\n",
                model.num_vertices(), model.num_triangles(), model.num_identities(), model.num_expressions(), import_s,
@@ -79,9 +79,9 @@ const CommandRegistration registration(20, [](CLI::App& app) {
   CLI::App* info = group->add_subcommand("info", "Print a .gfm face model's contents");
   info->add_option("file", *info_file, "A .gfm file")->required();
   info->callback([=] {
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch clock;
     const FaceModel model = ReadFaceModel(*info_file);
-    const double load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    const double load_ms = clock.WallMilliseconds();
     PrintModelInfo(*info_file, model, load_ms);
   });
 });

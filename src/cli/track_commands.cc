@@ -9,7 +9,6 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -30,6 +29,7 @@
 #include "gombf/model/model_file.h"
 #include "gombf/regression/tracker_file.h"
 #include "gombf/core/binary_file.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/io/video_folder.h"
 #include "gombf/tracking/neutral_calibration.h"
 #include "gombf/tracking/track_evaluation.h"
@@ -172,7 +172,7 @@ int RunTrack(const TrackArgs& args) {
   if (const cv::Size size = source->FrameSize(); size.width > 0 && size.height > 0)
     tracker_options.camera.ForImage(size.width, size.height);
   if (args.camera_args.undistort) source = UndistortFrames(std::move(source), tracker_options.camera);
-  const auto load_start = std::chrono::steady_clock::now();
+  const Stopwatch load_clock;
   const TrackerResources resources(args.model, args.tracker);
   std::filesystem::path init_annotations;
   if (args.init_from_annotations) {
@@ -187,7 +187,7 @@ int RunTrack(const TrackArgs& args) {
   spdlog::info("tracking {} ({}×{}, {} frames announced) with {} ({} stages, L = {}); loaded in {:.2f} s",
                source->Description(), source->FrameSize().width, source->FrameSize().height, source->FrameCount(),
                args.tracker, resources.trained.cascade.num_stages(), tracker_options.starts,
-               std::chrono::duration<double>(std::chrono::steady_clock::now() - load_start).count());
+               load_clock.WallSeconds());
 
   const std::vector<std::unique_ptr<FrameSink>> streams = MakeStreams(args.streams, resources.model.expression_names);
   for (const auto& stream : streams) session.sinks.push_back(stream.get());

@@ -5,7 +5,6 @@
 #include <omp.h>
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -17,6 +16,7 @@
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/io/plot.h"
 #include "gombf/io/training_set.h"
 #include "gombf/model/model_file.h"
@@ -303,10 +303,10 @@ void RunTrain(const TrainArguments& args) {
     std::fflush(stdout);
     if (!args.log.empty()) WriteTextFileAtomically(args.log, CsvLog(logs));
   };
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   const Tracker tracker = TrainCascade(model, training_images, validation_images ? &*validation_images : nullptr,
                                        trainer, checkpoint ? &*checkpoint : nullptr);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds = clock.WallSeconds();
   if (!args.plot.empty()) WriteConvergencePlot(args.plot, logs, args.regressor);
   if (!options.stage.ridge_lambda_candidates.empty())
     fmt::print("ridge λ per stage, chosen on {} from {}: {}\n", args.validation, args.lambda,

@@ -5,7 +5,6 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -16,6 +15,7 @@
 #include "gombf/core/markdown_table.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/evaluation/metrics.h"
 #include "gombf/evaluation/pipeline_steps.h"
 #include "gombf/evaluation/plots.h"
@@ -215,7 +215,7 @@ OutputFolderLayout DemoOutputLayout() {
 
 DemoResult RunDemo(const DemoOptions& options) {
   options.Validate();
-  const auto demo_start = std::chrono::steady_clock::now();
+  const Stopwatch demo_clock;
   const fs::path out = options.out;
   std::vector<fs::path> inputs = {options.model, options.faces};
   inputs.insert(inputs.end(), options.videos.begin(), options.videos.end());
@@ -534,7 +534,7 @@ DemoResult RunDemo(const DemoOptions& options) {
     report += MarkdownTable({"clip", "frames", "tracked", "losses", "ms per frame (regression)", "overlay"}, clip_rows);
     report += "\n";
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - demo_start).count();
+  const double seconds = demo_clock.WallSeconds();
   report += fmt::format(
       "## Files\n\n- `overlay.mp4`: the held-out video with the tracked mesh and landmarks\n- `tracking.csv`: per-frame "
       "pose, expression and landmarks (columns in tracking/track_outputs.h)\n- `errors.csv`: per-frame errors\n- "

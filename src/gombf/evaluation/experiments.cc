@@ -4,10 +4,10 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <chrono>
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/evaluation/detail/experiment_preparation.h"
 
 namespace gombf {
@@ -85,11 +85,11 @@ fs::path RunExperiment(const ExperimentOptions& given) {
   const fs::path cache = !options.cache.empty() ? options.cache
                                                 : (options.out.has_parent_path() ? options.out.parent_path() : fs::path("."));
   const fs::path cache_dir = options.cache.empty() ? cache / "cache" : cache;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   detail::ExperimentContext ctx(options, cache_dir);
   detail::PrepareSharedData(ctx);
   const std::string report = FindExperiment(options.name)->run(ctx);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds = clock.WallSeconds();
   const fs::path file = options.out / "report.md";
   WriteTextFileAtomically(file, report + fmt::format("\n_This run took {:.0f} s (stages finished in earlier runs were "
                                                      "kept)._\n",

@@ -5,7 +5,6 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -15,6 +14,7 @@
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/evaluation/video_evaluation.h"
 #include "gombf/fitting/initializer.h"
 #include "gombf/io/frame_source.h"
@@ -33,10 +33,6 @@ std::string ReadWholeFile(const fs::path& path) {
   std::stringstream text;
   text << in.rdbuf();
   return text.str();
-}
-
-double Seconds(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 nlohmann::json ErrorsToJson(const PairErrors& errors) {
@@ -133,12 +129,12 @@ bool StageCache::Run(const std::string& name, const std::string& parameters, con
     }
   }
   fs::remove(StampPath(name));
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   spdlog::info("  [{}] running", name);
   work();
   ThrowIfInterrupted(name);
   WriteTextFileAtomically(StampPath(name), parameters);
-  spdlog::info("  [{}] finished in {:.1f} s", name, Seconds(start));
+  spdlog::info("  [{}] finished in {:.1f} s", name, clock.WallSeconds());
   return true;
 }
 
@@ -264,7 +260,7 @@ TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request
           } catch (const std::exception&) {
           }
         }
-        const auto start = std::chrono::steady_clock::now();
+        const Stopwatch clock;
         const int images_used = static_cast<int>(training.samples.size());
         CascadeTrainerOptions trainer;
         trainer.cascade = request.options;
@@ -275,7 +271,7 @@ TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request
           std::erase_if(logs, [&](const StageLog& old) { return old.stage == log.stage; });
           logs.push_back(log);
           std::sort(logs.begin(), logs.end(), [](const StageLog& a, const StageLog& b) { return a.stage < b.stage; });
-          WriteTrainingLog(request.out, logs, seconds_before + Seconds(start), images_used);
+          WriteTrainingLog(request.out, logs, seconds_before + clock.WallSeconds(), images_used);
           std::string line = fmt::format("    {} stage {:2d}/{}: train error {:.4f}", request.name, log.stage,
                                          request.options.stages, log.training.landmark_error_mean);
           if (log.validation) line += fmt::format(", validation {:.4f}", log.validation->landmark_error_mean);
@@ -288,7 +284,7 @@ TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request
         const Tracker tracker = TrainCascade(model, images, validation_images ? &*validation_images : nullptr, trainer,
                                              checkpoint ? &*checkpoint : nullptr);
         ThrowIfInterrupted(stage_name);
-        WriteTrainingLog(request.out, logs, seconds_before + Seconds(start), images_used);
+        WriteTrainingLog(request.out, logs, seconds_before + clock.WallSeconds(), images_used);
       },
       valid);
   return ReadTrainingRun(request.out, model, request.name);

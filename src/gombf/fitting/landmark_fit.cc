@@ -6,7 +6,6 @@
 #include <opencv2/core.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <ctime>
 #include <cmath>
 #include <limits>
@@ -14,6 +13,7 @@
 
 #include "gombf/core/cpu_time.h"
 #include "gombf/core/error.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/core/value_ranges.h"
 #include "gombf/geometry/contour.h"
 #include "gombf/geometry/rotation.h"
@@ -437,10 +437,6 @@ void ValidateTarget2D(const Landmarks2D& landmarks, std::string_view what) {
               what);
 }
 
-double ElapsedSeconds(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
 }  // namespace
 
 void FitOptions::Validate(const LandmarkBasis& basis) const {
@@ -487,7 +483,7 @@ struct Fit2DProblem {
 
   JointFit Solve(std::span<const Landmarks2D> targets, const PinholeCamera& camera, Eigen::VectorXd identity,
                  std::span<const MotionVector* const> initial) const {
-    const auto start_time = std::chrono::steady_clock::now();
+    const Stopwatch clock;
     const double start_cpu = ThreadCpuSeconds();
     camera.Validate();
     GOMBF_CHECK(!targets.empty(), "landmark fit: no frames to fit");
@@ -606,7 +602,7 @@ struct Fit2DProblem {
     for (const auto& fit : result.frames) result.summary.energy += fit.summary.energy;
     result.summary.residual_px = residual_sum / F;
     result.summary.residual_share = share_sum / F;
-    result.summary.seconds = ElapsedSeconds(start_time);
+    result.summary.seconds = clock.WallSeconds();
     result.summary.cpu_seconds = ThreadCpuSeconds() - start_cpu;
     for (auto& fit : result.frames) {
       fit.summary.solver_iterations = solver_iterations;
@@ -649,7 +645,7 @@ JointFit LandmarkFitter::FitJointly(std::span<const Landmarks2D> frames_px, cons
 
 LandmarkFit LandmarkFitter::Fit3D(const Landmarks3D& landmarks_world, const Landmarks2D& landmarks_px,
                                   const PinholeCamera& camera) const {
-  const auto start_time = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   const double start_cpu = ThreadCpuSeconds();
   camera.Validate();
   GOMBF_CHECK(landmarks_world.allFinite(), "landmark fit 3D: the 3D landmarks have non-finite coordinates");
@@ -774,7 +770,7 @@ LandmarkFit LandmarkFitter::Fit3D(const Landmarks3D& landmarks_world, const Land
   fit.summary.energy = landmark_energy +
                        options_.identity_weight * identity.head(n_id).cwiseAbs2().cwiseProduct(inverse_variance).sum() +
                        options_.expression_weight * expression.sum();
-  fit.summary.seconds = ElapsedSeconds(start_time);
+  fit.summary.seconds = clock.WallSeconds();
   fit.summary.cpu_seconds = ThreadCpuSeconds() - start_cpu;
   return fit;
 }

@@ -10,7 +10,6 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -20,6 +19,7 @@
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/core/thread_count.h"
 #include "gombf/fitting/detail/dlib_conversions.h"
 #include "gombf/fitting/face_detector.h"
@@ -31,8 +31,6 @@
 namespace gombf {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 template <typename T>
@@ -202,7 +200,7 @@ ShapePredictorTrainingSummary TrainShapePredictor(const ShapePredictorTrainingOp
                                                   const std::filesystem::path& output) {
   options.Validate();
   GOMBF_CHECK(!output.empty(), "shape predictor training: no output file given");
-  const auto start = Clock::now();
+  const Stopwatch clock;
   ShapePredictorTrainingSummary summary;
   summary.output = output;
   summary.threads = ResolveThreadCount(options.threads);
@@ -284,14 +282,14 @@ ShapePredictorTrainingSummary TrainShapePredictor(const ShapePredictorTrainingOp
         summary.skipped.size(), summary.haar_boxes, summary.annotation_boxes, options.cascade_depth, options.num_trees_per_cascade_level, options.tree_depth,
         options.oversampling_amount, summary.threads);
   }
-  const auto train_start = Clock::now();
+  const Stopwatch train_clock;
   dlib::shape_predictor predictor;
   try {
     predictor = trainer.train(views, objects);
   } catch (const std::exception& e) {
     Fail("shape predictor training: dlib's trainer failed: {}", e.what());
   }
-  summary.training_seconds = std::chrono::duration<double>(Clock::now() - train_start).count();
+  summary.training_seconds = train_clock.WallSeconds();
   GOMBF_CHECK(!InterruptRequested(), "shape predictor training: interrupted; {} was not written", output.string());
 
   std::ostringstream bytes;
@@ -313,7 +311,7 @@ ShapePredictorTrainingSummary TrainShapePredictor(const ShapePredictorTrainingOp
     summary.training_error_mean = Mean(errors);
     summary.training_error_median = Median(errors);
   }
-  summary.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  summary.seconds = clock.WallSeconds();
   return summary;
 }
 

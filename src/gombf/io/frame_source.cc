@@ -5,11 +5,11 @@
 
 #include <algorithm>
 #include <charconv>
-#include <chrono>
 #include <vector>
 
 #include "gombf/core/error.h"
 #include "gombf/core/readable_file.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/io/image_io.h"
 #include "gombf/io/video_folder.h"
 
@@ -180,7 +180,7 @@ class CameraSource final : public FrameSource {
     const bool ok = capture_.read(pending_);
     GOMBF_CHECK(ok && !pending_.empty(), "camera {}: opened but delivers no frames", index);
     size_ = pending_.size();
-    start_ = std::chrono::steady_clock::now();
+    clock_.Restart();
   }
 
   bool Next(Frame& frame) override {
@@ -193,8 +193,7 @@ class CameraSource final : public FrameSource {
                   read_);
     }
     frame.index = read_;
-    frame.timestamp_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
+    frame.timestamp_ms = clock_.WallMilliseconds();
     frame.image_bgr = ToBgr(image);
     frame.file.clear();
     ++read_;
@@ -212,7 +211,7 @@ class CameraSource final : public FrameSource {
   int64_t read_ = 0;
   double fps_ = 30.0;
   cv::Size size_;
-  std::chrono::steady_clock::time_point start_;
+  Stopwatch clock_;
 };
 
 }  // namespace

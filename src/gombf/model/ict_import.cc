@@ -7,12 +7,12 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
-#include <chrono>
 #include <set>
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/core/thread_count.h"
 #include "gombf/model/detail/contour_lines.h"
 #include "gombf/model/detail/obj_reader.h"
@@ -127,7 +127,7 @@ void IctImportOptions::Validate() const {
 }
 
 FaceModel ImportIctModel(const std::filesystem::path& dir, const IctImportOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   options.Validate();
   const std::filesystem::path model_dir = ResolveModelDir(dir);
   const VertexIndices indices = ReadVertexIndices(model_dir / "vertex_indices.json");
@@ -232,7 +232,7 @@ FaceModel ImportIctModel(const std::filesystem::path& dir, const IctImportOption
                                          m_id, m_exp);
   model.Validate();
   spdlog::debug("ICT import: {} files in {:.2f} s", shape_paths.size() + 1,
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+                clock.WallSeconds());
   return model;
 }
 

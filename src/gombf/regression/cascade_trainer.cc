@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <memory>
 
@@ -16,6 +15,7 @@
 #include "gombf/core/landmarks.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/core/thread_count.h"
 #include "gombf/io/image_io.h"
 #include "gombf/model/landmark_basis.h"
@@ -32,9 +32,6 @@ constexpr uint64_t kStreamValidationStarts = 0x7102;
 constexpr uint64_t kStreamStageFeatures = 0x7103;
 constexpr uint64_t kStreamStageRegressor = 0x7104;
 
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 
 // The pairs of one labelled set and the per-image data prediction needs.
@@ -365,7 +362,7 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
     if (trainer_options.should_stop && trainer_options.should_stop()) break;
     StageLog log;
     log.stage = s + 1;
-    auto start = std::chrono::steady_clock::now();
+    Stopwatch clock;
     CascadeRegressor::Stage stage;
     stage.features = ShapeIndexedFeatures::Sample(tracker.cascade.reference(), options.num_features,
                                                   options.feature_radius,
@@ -391,21 +388,21 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
       stage_validation.score = [&](const StageRegressor& candidate) {
         return MeanLandmarkErrorAfterStage(tracker.cascade, candidate, validation_pixels, *validation_pairs, threads);
       };
-    log.seconds_features = SecondsSince(start);
-    start = std::chrono::steady_clock::now();
+    log.seconds_features = clock.WallSeconds();
+    clock.Restart();
     stage.regressor = StageRegressor::Train(pixels, targets, layout, stage_options,
                                             SeedForItem(options.seed, kStreamStageRegressor, s), &log.report,
                                             validation_pairs ? &stage_validation : nullptr);
     tracker.training.stage_ridge_lambdas.push_back(log.report.ridge_lambda);
-    log.seconds_regressor = SecondsSince(start);
+    log.seconds_regressor = clock.WallSeconds();
     targets.resize(0, 0);
     tracker.cascade.AddStage(std::move(stage));
-    start = std::chrono::steady_clock::now();
+    clock.Restart();
     const StageRegressor& trained = tracker.cascade.stages().back().regressor;
     AdvancePairs(tracker.cascade, trained, pixels, train_pairs, threads);
     pixels = FeatureMatrix();
     if (validation_pairs) AdvancePairs(tracker.cascade, trained, validation_pixels, *validation_pairs, threads);
-    log.seconds_apply = SecondsSince(start);
+    log.seconds_apply = clock.WallSeconds();
     if (!trainer_options.checkpoint.empty()) WriteTrackerFile(trainer_options.checkpoint, tracker);
     report(log);
   }

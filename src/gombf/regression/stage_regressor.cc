@@ -5,15 +5,14 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstring>
-#include <ctime>
 #include <limits>
 #include <type_traits>
 
 #include "gombf/core/error.h"
 #include "gombf/core/simd_level.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/core/thread_count.h"
 #include "gombf/regression/detail/fern_training.h"
 
@@ -26,16 +25,6 @@ constexpr uint32_t kStageVersion = 1;
 // Randomness streams of the boosted ferns: ESR's one, then one per modality (stream 1 + modality).
 constexpr uint64_t kEsrStream = 0x45535200;
 
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-// CPU seconds of the whole process, for the debug log (wall time on a shared machine says little).
-double ProcessCpuSeconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
 
 
 // Σ over leaves of one fern's row into an accumulator, for each leaf representation.
@@ -536,14 +525,12 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
   std::vector<fern_detail::BoostedFerns> trained(modules.size());
   {
     fern_detail::PixelStatistics stats;
-    const auto start = std::chrono::steady_clock::now();
-    const double cpu_start = ProcessCpuSeconds();
-    auto ferns_start = start;
-    double cpu_ferns_start = cpu_start;
+    // Process CPU time for the debug log: wall time on a shared machine says little.
+    Stopwatch clock;
+    TimeSpan statistics_time;
     fern_detail::ParallelTasks(threads, [&] {
       stats = fern_detail::ComputePixelStatistics(pixels);
-      ferns_start = std::chrono::steady_clock::now();
-      cpu_ferns_start = ProcessCpuSeconds();
+      statistics_time = clock.Lap();
       for (size_t i = 0; i < modules.size(); ++i) {
 #pragma omp task default(shared) firstprivate(i)
         {
@@ -555,10 +542,11 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
       }
 #pragma omp taskwait
     });
-    local_report.seconds_statistics = std::chrono::duration<double>(ferns_start - start).count();
-    local_report.seconds_ferns = SecondsSince(ferns_start);
+    const TimeSpan ferns_time = clock.Elapsed();
+    local_report.seconds_statistics = statistics_time.wall_seconds;
+    local_report.seconds_ferns = ferns_time.wall_seconds;
     spdlog::debug("stage {}: statistics {:.2f} s CPU, ferns {:.2f} s CPU", RegressorKindName(options.kind),
-                  cpu_ferns_start - cpu_start, ProcessCpuSeconds() - cpu_ferns_start);
+                  statistics_time.cpu_seconds, ferns_time.cpu_seconds);
   }
 
   StageRegressor stage;
@@ -599,7 +587,7 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
 
   Eigen::VectorXd sum_squares_after = sum_squares;  // ESR and unrefined GoMBF: the ferns' own residual
   if (options.kind == RegressorKind::kGombf && options.global_refit) {
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch clock;
     std::vector<uint8_t> training_leaf;
     training_leaf.reserve(static_cast<size_t>(K) * N);
     for (auto& module : trained) {
@@ -648,7 +636,7 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
       spdlog::debug("stage: validation score per ridge λ {}: {} → λ = {}", fmt::join(candidates, ", "),
                     fmt::join(local_report.validation_score_per_lambda, ", "), local_report.ridge_lambda);
     }
-    local_report.seconds_global = SecondsSince(start);
+    local_report.seconds_global = clock.WallSeconds();
   }
   local_report.validation_error = validation ? validation_error(leaves) : 0.0;
   trained.clear();

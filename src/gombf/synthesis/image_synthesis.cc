@@ -3,13 +3,13 @@
 #include <omp.h>
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <memory>
 #include <optional>
 
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/core/thread_count.h"
 #include "gombf/geometry/sample_camera.h"
 #include "gombf/io/image_io.h"
@@ -154,7 +154,7 @@ OutputFolderLayout SynthImagesOutputLayout() {
 
 ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthesisOptions& options) {
   options.Validate();
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   const LandmarkBasis basis(model);
   const PoseSet poses = LoadPoseSet(options.poses, model);
   const std::vector<std::filesystem::path> backgrounds =
@@ -315,7 +315,7 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
     report.contact_sheet = options.out_dir / "contact-sheet.png";
     WriteImage(report.contact_sheet, ContactSheet(shown, captions, 6, 225, 225));
   }
-  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.seconds = clock.WallSeconds();
   report.images_per_second = report.images / std::max(report.seconds, 1e-9);
   return report;
 }

@@ -5,7 +5,6 @@
 #include <opencv2/videoio.hpp>
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <cmath>
 #include <memory>
 
@@ -13,6 +12,7 @@
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/core/thread_count.h"
 #include "gombf/io/image_io.h"
 #include "gombf/io/pts.h"
@@ -158,7 +158,7 @@ OutputFolderLayout SynthVideoOutputLayout() {
 
 VideoSynthesisReport SynthesizeVideo(const FaceModel& model, const VideoSynthesisOptions& options) {
   options.Validate();
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   const PinholeCamera camera = PinholeCamera::Default(options.width, options.height);
   const std::vector<FaceState> states = SampleVideoTrajectory(model, camera, options);
   const LandmarkBasis basis(model);
@@ -281,7 +281,7 @@ VideoSynthesisReport SynthesizeVideo(const FaceModel& model, const VideoSynthesi
   WriteTextFileAtomically(options.out_dir / "identity.json", info.dump(2) + "\n");
   VideoSynthesisReport report;
   report.frames = finished;
-  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.seconds = clock.WallSeconds();
   report.frames_per_second = finished / std::max(report.seconds, 1e-9);
   return report;
 }

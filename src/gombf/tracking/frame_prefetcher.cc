@@ -1,8 +1,8 @@
 #include "gombf/tracking/frame_prefetcher.h"
 
-#include <chrono>
 
 #include "gombf/core/error.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/tracking/frame_result.h"
 
 namespace gombf {
@@ -32,14 +32,14 @@ void FramePrefetcher::Run() {
     Frame frame;
     bool got = false;
     std::exception_ptr error;
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch clock;
     const double cpu_start = ThreadCpuSeconds();
     try {
       got = source_.Next(frame);
     } catch (...) {
       error = std::current_exception();
     }
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds = clock.WallSeconds();
     const double cpu_seconds = ThreadCpuSeconds() - cpu_start;
     {
       std::lock_guard lock(mutex_);

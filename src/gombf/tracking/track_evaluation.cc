@@ -4,7 +4,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -16,6 +15,7 @@
 #include "gombf/core/error.h"
 #include "gombf/core/markdown_table.h"
 #include "gombf/core/progress.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/fitting/face_detector.h"
 #include "gombf/geometry/rotation.h"
 #include "gombf/io/video_folder.h"
@@ -417,7 +417,6 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
       GOMBF_CHECK(d.name != extra.name, "track-vs-dlib: two methods named {}", extra.name);
     dlib_columns.push_back(extra);
   }
-  using Clock = std::chrono::steady_clock;
   constexpr double inf = std::numeric_limits<double>::infinity();
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   std::vector<VideoComparison> results;
@@ -497,31 +496,31 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
         reported[k].push_back(result.success ? std::optional<Landmarks2D>(result.landmarks_px) : std::nullopt);
       };
       for (size_t k = 0; k < trackers.size(); ++k) {
-        const auto start = Clock::now();
+        const Stopwatch clock;
         const FrameResult result = running[k]->Track(frame.image_bgr, frame.timestamp_ms, number);
-        const double track_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+        const double track_seconds = clock.WallSeconds();
         v.methods[k].seconds += track_seconds;
         record(k, result);
         for (size_t s = 0; s < variants; ++s) {
           const size_t column = trackers.size() + k * variants + s;
-          const auto smoothing_start = Clock::now();
+          const Stopwatch smoothing_clock;
           const FrameResult smoothed = smoothers[k * variants + s].Apply(result, frame.timestamp_ms);
           // The smoothed column's time: the tracker's plus the filter's.
           v.methods[column].seconds +=
-              track_seconds + std::chrono::duration<double>(Clock::now() - smoothing_start).count();
+              track_seconds + smoothing_clock.WallSeconds();
           record(column, smoothed);
         }
       }
       if (!dlib_columns.empty()) {
         // One Haar pass per frame serves every dlib column; its time counts in each.
-        const auto haar_start = Clock::now();
+        const Stopwatch haar_clock;
         cv::Mat grey;
         cv::cvtColor(frame.image_bgr, grey, cv::COLOR_BGR2GRAY);
         const std::optional<cv::Rect> haar = detector.DetectLargest(grey);
-        const double haar_seconds = std::chrono::duration<double>(Clock::now() - haar_start).count();
+        const double haar_seconds = haar_clock.WallSeconds();
         for (size_t d = 0; d < dlib_columns.size(); ++d) {
           MethodFrames& m = v.methods[tracker_columns + d];
-          const auto start = Clock::now();
+          const Stopwatch clock;
           std::optional<cv::Rect2d> box;
           if (haar)
             box = DlibBoxFromHaarBox(cv::Rect2d(*haar));
@@ -531,7 +530,7 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
           // dlib's previous points may have collapsed (it always answers, even off the face): a box of
           // a pixel or less is no face, not an error that ends the benchmark.
           if (box && box->width > 1 && box->height > 1) dlib_landmarks = dlib_columns[d].predictor->Detect(grey, *box);
-          m.seconds += haar_seconds + std::chrono::duration<double>(Clock::now() - start).count();
+          m.seconds += haar_seconds + clock.WallSeconds();
           previous_dlib[d] = dlib_landmarks;
           reported[tracker_columns + d].push_back(dlib_landmarks);
           m.errors_66.push_back(dlib_landmarks ? NormalizedLandmarkError(*dlib_landmarks, t->second) : inf);

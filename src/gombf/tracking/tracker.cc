@@ -5,20 +5,14 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 #include "gombf/core/error.h"
 #include "gombf/core/landmarks.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/core/thread_count.h"
 
 namespace gombf {
-
-namespace {
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-}  // namespace
 
 MotionVector MeanOfAgreeingStarts(const std::vector<MotionVector>& results, const std::vector<Landmarks2D>& landmarks,
                                   double outlier_distance) {
@@ -156,8 +150,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
   result.timestamp_ms = timestamp_ms;
   ++summary_.frames;
 
-  const auto start = std::chrono::steady_clock::now();
-  const double cpu_start = ThreadCpuSeconds();
+  const Stopwatch clock(CpuClock::kThread);
   cv::Mat grey;
   if (image.channels() == 3)
     cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
@@ -197,13 +190,12 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
       }
       attempted_ = false;  // re-detect on this very frame
     }
-    summary_.regression.Add(SecondsSince(start), ThreadCpuSeconds() - cpu_start);
+    summary_.regression.Add(clock.WallSeconds(), clock.CpuSeconds());
   }
   if (!tracking_) {
     const bool due = !attempted_ || frames_since_attempt_ >= redetect_wait_;
     if (due) {
-      const auto init_start = std::chrono::steady_clock::now();
-      const double init_cpu_start = ThreadCpuSeconds();
+      const Stopwatch init_clock(CpuClock::kThread);
       // The first attempt after a loss waits K frames; every further one twice the last, up to the cap.
       redetect_wait_ = attempted_ ? std::min(2 * redetect_wait_,
                                              std::max(options_.redetect_interval, options_.redetect_max_interval))
@@ -224,7 +216,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
       } else if (!result.confidence_known) {
         result = candidate;  // keep the initializer's reason (and a rejected candidate's confidence)
       }
-      summary_.init.Add(SecondsSince(init_start), ThreadCpuSeconds() - init_cpu_start);
+      summary_.init.Add(init_clock.WallSeconds(), init_clock.CpuSeconds());
     } else if (result.failure_reason.empty()) {
       result.failure_reason = fmt::format("lost (next face detection within {} frames)",
                                           redetect_wait_ - frames_since_attempt_);
@@ -292,10 +284,9 @@ bool FaceTracker::Verify(const cv::Mat& grey, const FrameResult& result) {
   if (!verifier_ || options_.verify_every <= 0) return true;
   if (++frames_since_verification_ < options_.verify_every) return true;
   frames_since_verification_ = 0;
-  const auto start = std::chrono::steady_clock::now();
-  const double cpu_start = ThreadCpuSeconds();
+  const Stopwatch clock(CpuClock::kThread);
   const bool found = verifier_(grey, FaceSearchHint::FromLandmarks(result.landmarks_px));
-  summary_.verification.Add(SecondsSince(start), ThreadCpuSeconds() - cpu_start);
+  summary_.verification.Add(clock.WallSeconds(), clock.CpuSeconds());
   verification_misses_ = found ? 0 : verification_misses_ + 1;
   if (!found) spdlog::debug("frame {}: no face at the track ({} in a row)", result.frame_number, verification_misses_);
   return verification_misses_ < options_.verify_misses;

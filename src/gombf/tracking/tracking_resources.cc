@@ -2,24 +2,20 @@
 
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <future>
 
+#include "gombf/core/stopwatch.h"
 #include "gombf/fitting/detail/frontal_face_detector.h"
 
 namespace gombf {
 
 namespace {
 
-double MsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
-
 template <typename F>
 auto Timed(double& ms, F&& f) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   auto result = f();
-  ms = MsSince(start);
+  ms = clock.WallMilliseconds();
   return result;
 }
 
@@ -40,7 +36,7 @@ HintedFrameInitializer MakeDetectorInitializer(std::shared_ptr<FaceInitializer> 
 // The parts that do not need the model, started before it loads. A std::async future's destructor
 // blocks, so no thread outlives a failed load, whichever part throws.
 struct TrackingResources::ParallelLoads {
-  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+  Stopwatch clock;  // started with the loads
   std::future<std::unique_ptr<LandmarkDetector>> detector;
   std::future<int> hog;
   std::future<Tracker> tracker;
@@ -94,7 +90,7 @@ TrackingResources::TrackingResources(std::shared_ptr<const FaceModel> loaded_mod
                  trained.cascade.num_stages(), trained.training.stages_planned);
   landmark_detector = loads_->detector.get();
   loads_->hog.get();
-  times.total_ms = MsSince(loads_->start);
+  times.total_ms = loads_->clock.WallMilliseconds();
   loads_.reset();
 }
 

@@ -8,14 +8,13 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <ctime>
 #include <exception>
 
 #include "gombf/core/error.h"
 #include "gombf/core/simd_level.h"
 #include "gombf/core/random.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/regression/detail/dense_kernels.h"
 
 namespace gombf::fern_detail {
@@ -36,28 +35,6 @@ constexpr int kSolveColumnBlocks = 4;
 constexpr double kSinglePrecisionMinLambda = 0.01;
 
 int NumChunks(int count, int chunk) { return (count + chunk - 1) / chunk; }
-
-// CPU seconds of the whole process (all threads), for the debug log: on a shared machine the wall time
-// of a phase says little about its cost.
-double ProcessCpuSeconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
-
-double CpuSecondsSince(double& start) {
-  const double now = ProcessCpuSeconds();
-  const double seconds = now - start;
-  start = now;
-  return seconds;
-}
-
-double SecondsSince(std::chrono::steady_clock::time_point& start) {
-  const auto now = std::chrono::steady_clock::now();
-  const double seconds = std::chrono::duration<double>(now - start).count();
-  start = now;
-  return seconds;
-}
 
 using RowMajorMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
@@ -627,8 +604,8 @@ RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_
   const int D = K * L;
   GOMBF_CHECK(training_leaf.size() == static_cast<size_t>(K) * N, "global refit: {} leaf indices for {} ferns × {} samples",
               training_leaf.size(), K, N);
-  auto clock = std::chrono::steady_clock::now();
-  double cpu_clock = ProcessCpuSeconds();
+  // Wall and process CPU time for the debug log: on a shared machine the wall time says little.
+  Stopwatch clock;
 
   // ΦᵀΦ, lower triangle: block (j, k) counts the samples in leaf a of fern j and leaf b of fern k. The
   // diagonal blocks are diagonal (a fern's leaves are exclusive). Integer counts: any order is exact.
@@ -640,8 +617,7 @@ RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_
 #pragma omp taskloop grainsize(1) default(shared)
   for (int j = 0; j < K; ++j) CountFernRow(training_leaf.data(), N, depth, j, gram);
 
-  const double seconds_gram = SecondsSince(clock);
-  const double cpu_gram = CpuSecondsSince(cpu_clock);
+  const TimeSpan gram_time = clock.Lap();
   // ΦᵀY: per fern, the sum of the targets over each leaf. Samples row-major so a leaf adds whole rows;
   // float sums over blocks of kRhsBlock samples, then double, in a fixed order.
   const RowMajorMatrixXf target_rows = targets;
@@ -651,18 +627,16 @@ RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_
 #pragma omp taskloop grainsize(1) default(shared)
   for (int g = 0; g < groups; ++g) LeafTargetSums(training_leaf.data(), N, K, depth, g, target_rows, rhs);
 
-  const double seconds_rhs = SecondsSince(clock);
-  const double cpu_rhs = CpuSecondsSince(cpu_clock);
+  const TimeSpan rhs_time = clock.Lap();
   system.target_squares = targets.cast<double>().colwise().squaredNorm().transpose();
   spdlog::debug("ridge system of {} leaves × {} outputs: ΦᵀΦ {:.2f} s ({:.2f} s CPU), ΦᵀY {:.2f} s ({:.2f} s CPU)", D,
-                P, seconds_gram, cpu_gram, seconds_rhs, cpu_rhs);
+                P, gram_time.wall_seconds, gram_time.cpu_seconds, rhs_time.wall_seconds, rhs_time.cpu_seconds);
   return system;
 }
 
 std::vector<float> SolveRidgeSystem(RidgeSystem& system, double ridge_lambda, bool keep_system,
                                     Eigen::VectorXd* residual_sum_squares) {
-  auto clock = std::chrono::steady_clock::now();
-  double cpu_clock = ProcessCpuSeconds();
+  Stopwatch clock;
   const int D = static_cast<int>(system.gram.rows());
   const int P = static_cast<int>(system.rhs.cols());
   // λ relative to the mean diagonal of ΦᵀΦ (the mean leaf population N / 2^F), so its strength does not
@@ -676,15 +650,14 @@ std::vector<float> SolveRidgeSystem(RidgeSystem& system, double ridge_lambda, bo
   const bool single = ridge_lambda >= kSinglePrecisionMinLambda;
   Eigen::MatrixXf solution_float;
   Eigen::MatrixXd solution_double;
-  double seconds_cholesky = 0, cpu_cholesky = 0;
+  TimeSpan cholesky_time;
   if (single) {
     Eigen::MatrixXf copy;
     if (keep_system) copy = system.gram;
     Eigen::MatrixXf& factor = keep_system ? copy : system.gram;
     for (int i = 0; i < D; ++i) factor(i, i) = static_cast<float>(static_cast<double>(factor(i, i)) + lambda);
     BlockedCholesky(factor, "GoMBF global optimisation (ΦᵀΦ + λI)");
-    seconds_cholesky = SecondsSince(clock);
-    cpu_cholesky = CpuSecondsSince(cpu_clock);
+    cholesky_time = clock.Lap();
     solution_float = system.rhs.cast<float>();
     CholeskySolveInPlace(factor, solution_float);
   } else {
@@ -692,8 +665,7 @@ std::vector<float> SolveRidgeSystem(RidgeSystem& system, double ridge_lambda, bo
     if (!keep_system) system.gram = Eigen::MatrixXf();
     for (int i = 0; i < D; ++i) factor(i, i) += lambda;
     BlockedCholesky(factor, "GoMBF global optimisation (ΦᵀΦ + λI)");
-    seconds_cholesky = SecondsSince(clock);
-    cpu_cholesky = CpuSecondsSince(cpu_clock);
+    cholesky_time = clock.Lap();
     solution_double = system.rhs;
     CholeskySolveInPlace(factor, solution_double);
   }
@@ -713,10 +685,10 @@ std::vector<float> SolveRidgeSystem(RidgeSystem& system, double ridge_lambda, bo
     }
   }
   if (!keep_system) system = RidgeSystem();
-  const double seconds_solve = SecondsSince(clock);
+  const TimeSpan solve_time = clock.Elapsed();
   spdlog::debug("ridge solve (λ = {}, {}, {} kernel): Cholesky {:.2f} s ({:.2f} s CPU), solve {:.2f} s ({:.2f} s CPU)",
                 ridge_lambda, single ? "float" : "double", single ? GemmKernelNameFloat() : GemmKernelName(),
-                seconds_cholesky, cpu_cholesky, seconds_solve, CpuSecondsSince(cpu_clock));
+                cholesky_time.wall_seconds, cholesky_time.cpu_seconds, solve_time.wall_seconds, solve_time.cpu_seconds);
 
   std::vector<float> leaves(static_cast<size_t>(D) * P);
   for (int p = 0; p < P; ++p)

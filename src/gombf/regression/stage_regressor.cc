@@ -161,7 +161,10 @@ inline __attribute__((always_inline)) void BatchLeafIndices(const StageRegressor
         std::memcpy(&b, feature_major + static_cast<size_t>(test.feature_b) * stride + n0, sizeof(b));
         const WordLanes difference = __builtin_convertvector(a, WordLanes) - __builtin_convertvector(b, WordLanes);
         const WordLanes threshold = WordLanes{} + test.threshold;
-        leaf |= (difference > threshold) & static_cast<int16_t>(1 << f);  // comparison lanes are 0 or −1
+        // A named int16_t: with UBSan's shift check GCC sees the cast expression as int and refuses it
+        // as a vector operand ("conversion ... involves truncation").
+        const int16_t bit = static_cast<int16_t>(1 << f);
+        leaf |= (difference > threshold) & bit;  // comparison lanes are 0 or −1
       }
       const ByteLanes leaf_bytes = __builtin_convertvector(leaf, ByteLanes);
       std::memcpy(leaf_of + static_cast<size_t>(k) * count + n0, &leaf_bytes, width);

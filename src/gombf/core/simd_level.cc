@@ -1,3 +1,4 @@
+#include "gombf/core/enum_names.h"
 #include "gombf/core/simd_level.h"
 
 #include <cstdlib>
@@ -7,14 +8,12 @@
 
 namespace gombf {
 
-std::string_view SimdLevelName(SimdLevel level) {
-  switch (level) {
-    case SimdLevel::kBaseline: return "baseline";
-    case SimdLevel::kAvx2: return "avx2";
-    case SimdLevel::kAvx512: return "avx512";
-  }
-  return "unknown";
-}
+namespace {
+constexpr std::array<EnumName<SimdLevel>, 3> kSimdLevelNames{
+    {{SimdLevel::kBaseline, "baseline"}, {SimdLevel::kAvx2, "avx2"}, {SimdLevel::kAvx512, "avx512"}}};
+}  // namespace
+
+std::string_view SimdLevelName(SimdLevel level) { return NameOf(kSimdLevelNames, level); }
 
 bool CpuSupports(SimdLevel level) {
   __builtin_cpu_init();
@@ -35,12 +34,7 @@ SimdLevel DetectHostSimdLevel() {
                     : CpuSupports(SimdLevel::kAvx2) ? SimdLevel::kAvx2
                                                     : SimdLevel::kBaseline;
   if (const char* cap = std::getenv("GOMBF_SIMD"); cap && *cap) {
-    const std::string name(cap);
-    SimdLevel requested;
-    if (name == "baseline") requested = SimdLevel::kBaseline;
-    else if (name == "avx2") requested = SimdLevel::kAvx2;
-    else if (name == "avx512") requested = SimdLevel::kAvx512;
-    else Fail("GOMBF_SIMD = '{}' (expected baseline, avx2 or avx512)", name);
+    const SimdLevel requested = ValueNamed(kSimdLevelNames, cap, "GOMBF_SIMD level");
     if (static_cast<int>(requested) < static_cast<int>(level)) level = requested;
   }
   return level;

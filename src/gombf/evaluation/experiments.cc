@@ -6,6 +6,7 @@
 #include <algorithm>
 
 #include "gombf/core/binary_file.h"
+#include "gombf/core/enum_names.h"
 #include "gombf/core/error.h"
 #include "gombf/core/stopwatch.h"
 #include "gombf/evaluation/detail/experiment_preparation.h"
@@ -39,11 +40,13 @@ const Experiment* FindExperiment(const std::string& name) {
 
 }  // namespace
 
+namespace {
+constexpr std::array<EnumName<ExperimentSize>, 3> kExperimentSizeNames{
+    {{ExperimentSize::kTiny, "tiny"}, {ExperimentSize::kQuick, "quick"}, {ExperimentSize::kDefault, "default"}}};
+}  // namespace
+
 ExperimentSize ParseExperimentSize(const std::string& name) {
-  if (name == "tiny") return ExperimentSize::kTiny;
-  if (name == "quick") return ExperimentSize::kQuick;
-  if (name == "default") return ExperimentSize::kDefault;
-  Fail("experiment size '{}' must be tiny, quick or default", name);
+  return ValueNamed(kExperimentSizeNames, name, "experiment size");
 }
 
 const std::vector<std::string>& ExperimentNames() {

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "gombf/core/binary_file.h"
+#include "gombf/core/enum_names.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/stopwatch.h"
@@ -313,14 +314,14 @@ Tracker TrackerWithLeafPrecision(const Tracker& tracker, LeafPrecision precision
   return copy;
 }
 
-std::string_view InitializerKindName(InitializerKind kind) {
-  switch (kind) {
-    case InitializerKind::kDetector: return "detector (Haar + dlib + fit)";
-    case InitializerKind::kAnnotation: return "annotation (fit to the frame's ground-truth landmarks)";
-    case InitializerKind::kDetectorOrAnnotation: return "detector, else the annotation";
-  }
-  return "?";
-}
+namespace {
+constexpr std::array<EnumName<InitializerKind>, 3> kInitializerKindNames{
+    {{InitializerKind::kDetector, "detector (Haar + dlib + fit)"},
+     {InitializerKind::kAnnotation, "annotation (fit to the frame's ground-truth landmarks)"},
+     {InitializerKind::kDetectorOrAnnotation, "detector, else the annotation"}}};
+}  // namespace
+
+std::string_view InitializerKindName(InitializerKind kind) { return NameOf(kInitializerKindNames, kind); }
 
 TrackingResources::TrackingResources(const FaceModel& model_in, const LandmarkBasis& basis_in)
     : model(model_in), basis(basis_in), fitter(std::make_unique<LandmarkFitter>(model_in, basis_in)) {}

@@ -9,6 +9,7 @@
 #include <limits>
 #include <numbers>
 
+#include "gombf/core/enum_names.h"
 #include "gombf/core/error.h"
 #include "gombf/fitting/detail/frontal_face_detector.h"
 
@@ -130,16 +131,16 @@ FaceSearchOptions FaceSearchOptions::UprightOnly(FaceDetectorOptions detector) {
   return options;
 }
 
-const char* FaceSearchPassName(FaceSearchPass pass) {
-  switch (pass) {
-    case FaceSearchPass::kHint: return "hint";
-    case FaceSearchPass::kUpright: return "upright";
-    case FaceSearchPass::kHog: return "hog";
-    case FaceSearchPass::kProfile: return "profile";
-    case FaceSearchPass::kRotated: return "rotated";
-  }
-  return "?";
-}
+namespace {
+constexpr std::array<EnumName<FaceSearchPass>, 5> kFaceSearchPassNames{{{FaceSearchPass::kHint, "hint"},
+                                                                        {FaceSearchPass::kUpright, "upright"},
+                                                                        {FaceSearchPass::kHog, "hog"},
+                                                                        {FaceSearchPass::kProfile, "profile"},
+                                                                        {FaceSearchPass::kRotated, "rotated"}}};
+}  // namespace
+
+// The names are literals, so the view's data is NUL-terminated.
+const char* FaceSearchPassName(FaceSearchPass pass) { return NameOf(kFaceSearchPassNames, pass).data(); }
 
 cv::Rect FaceCandidate::BoundingBox() const {
   const double half = 0.5 * side * (std::abs(std::cos(roll_rad)) + std::abs(std::sin(roll_rad)));

@@ -1,18 +1,18 @@
 #include "gombf/geometry/motion_vector.h"
 
+#include "gombf/core/enum_names.h"
 #include "gombf/core/error.h"
 
 namespace gombf {
 
-std::string_view ModalityName(Modality modality) {
-  switch (modality) {
-    case Modality::kExpression: return "expression";
-    case Modality::kRotation: return "rotation";
-    case Modality::kTranslation: return "translation";
-    case Modality::kDisplacement: return "displacement";
-  }
-  return "?";
-}
+namespace {
+constexpr std::array<EnumName<Modality>, 4> kModalityNames{{{Modality::kExpression, "expression"},
+                                                            {Modality::kRotation, "rotation"},
+                                                            {Modality::kTranslation, "translation"},
+                                                            {Modality::kDisplacement, "displacement"}}};
+}  // namespace
+
+std::string_view ModalityName(Modality modality) { return NameOf(kModalityNames, modality); }
 
 int MotionLayout::offset(Modality modality) const {
   switch (modality) {

@@ -10,6 +10,7 @@
 #include <limits>
 #include <type_traits>
 
+#include "gombf/core/enum_names.h"
 #include "gombf/core/error.h"
 #include "gombf/core/simd_level.h"
 #include "gombf/core/stopwatch.h"
@@ -271,35 +272,18 @@ double RelativeValidationError(const std::vector<float>& leaves, const std::vect
 
 }  // namespace
 
-std::string_view RegressorKindName(RegressorKind kind) {
-  switch (kind) {
-    case RegressorKind::kGombf: return "gombf";
-    case RegressorKind::kEsr: return "esr";
-  }
-  return "unknown";
-}
+namespace {
+constexpr std::array<EnumName<RegressorKind>, 2> kRegressorKindNames{
+    {{RegressorKind::kGombf, "gombf"}, {RegressorKind::kEsr, "esr"}}};
+constexpr std::array<EnumName<LeafPrecision>, 3> kLeafPrecisionNames{
+    {{LeafPrecision::kFloat32, "float32"}, {LeafPrecision::kInt16, "int16"}, {LeafPrecision::kInt8, "int8"}}};
+}  // namespace
 
-RegressorKind ParseRegressorKind(std::string_view name) {
-  if (name == "gombf") return RegressorKind::kGombf;
-  if (name == "esr") return RegressorKind::kEsr;
-  Fail("unknown regressor kind '{}' (expected gombf or esr)", name);
-}
+std::string_view RegressorKindName(RegressorKind kind) { return NameOf(kRegressorKindNames, kind); }
+RegressorKind ParseRegressorKind(std::string_view name) { return ValueNamed(kRegressorKindNames, name, "regressor kind"); }
 
-std::string_view LeafPrecisionName(LeafPrecision precision) {
-  switch (precision) {
-    case LeafPrecision::kFloat32: return "float32";
-    case LeafPrecision::kInt16: return "int16";
-    case LeafPrecision::kInt8: return "int8";
-  }
-  return "unknown";
-}
-
-LeafPrecision ParseLeafPrecision(std::string_view name) {
-  if (name == "float32") return LeafPrecision::kFloat32;
-  if (name == "int16") return LeafPrecision::kInt16;
-  if (name == "int8") return LeafPrecision::kInt8;
-  Fail("unknown leaf precision '{}' (expected float32, int16 or int8)", name);
-}
+std::string_view LeafPrecisionName(LeafPrecision precision) { return NameOf(kLeafPrecisionNames, precision); }
+LeafPrecision ParseLeafPrecision(std::string_view name) { return ValueNamed(kLeafPrecisionNames, name, "leaf precision"); }
 
 void StageOptions::Validate() const {
   GOMBF_CHECK(kind == RegressorKind::kGombf || kind == RegressorKind::kEsr, "stage options: unknown regressor kind {}",

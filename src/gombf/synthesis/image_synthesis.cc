@@ -6,6 +6,7 @@
 #include <memory>
 #include <optional>
 
+#include "gombf/core/enum_names.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
@@ -119,21 +120,13 @@ FaceState PerturbState(Rng& rng, const FaceModel& model, const FaceState& source
 
 }  // namespace
 
-SynthStyle ParseSynthStyle(const std::string& name) {
-  if (name == "phong") return SynthStyle::kPhong;
-  if (name == "ibl") return SynthStyle::kIbl;
-  if (name == "transfer") return SynthStyle::kTransfer;
-  Fail("--style: '{}' is not one of phong, ibl, transfer", name);
-}
+namespace {
+constexpr std::array<EnumName<SynthStyle>, 3> kSynthStyleNames{
+    {{SynthStyle::kPhong, "phong"}, {SynthStyle::kIbl, "ibl"}, {SynthStyle::kTransfer, "transfer"}}};
+}  // namespace
 
-std::string_view SynthStyleName(SynthStyle style) {
-  switch (style) {
-    case SynthStyle::kPhong: return "phong";
-    case SynthStyle::kIbl: return "ibl";
-    case SynthStyle::kTransfer: return "transfer";
-  }
-  return "?";
-}
+SynthStyle ParseSynthStyle(const std::string& name) { return ValueNamed(kSynthStyleNames, name, "synthesis style"); }
+std::string_view SynthStyleName(SynthStyle style) { return NameOf(kSynthStyleNames, style); }
 
 void ImageSynthesisOptions::Validate() const {
   GOMBF_CHECK(count > 0, "--count {} must be positive", count);

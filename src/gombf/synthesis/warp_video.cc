@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "gombf/core/binary_file.h"
+#include "gombf/core/enum_names.h"
 #include "gombf/core/error.h"
 #include "gombf/core/progress.h"
 #include "gombf/core/random.h"
@@ -89,21 +90,13 @@ cv::Mat AffineMat(const Eigen::Matrix<double, 2, 3>& m) {
 
 }  // namespace
 
-WarpBorder ParseWarpBorder(const std::string& name) {
-  if (name == "flipped-blur") return WarpBorder::kFlippedBlur;
-  if (name == "reflect") return WarpBorder::kReflect;
-  if (name == "replicate") return WarpBorder::kReplicate;
-  Fail("unknown border mode '{}' (expected flipped-blur, reflect or replicate)", name);
-}
+namespace {
+constexpr std::array<EnumName<WarpBorder>, 3> kWarpBorderNames{
+    {{WarpBorder::kFlippedBlur, "flipped-blur"}, {WarpBorder::kReflect, "reflect"}, {WarpBorder::kReplicate, "replicate"}}};
+}  // namespace
 
-std::string WarpBorderName(WarpBorder border) {
-  switch (border) {
-    case WarpBorder::kFlippedBlur: return "flipped-blur";
-    case WarpBorder::kReflect: return "reflect";
-    case WarpBorder::kReplicate: return "replicate";
-  }
-  return "?";
-}
+WarpBorder ParseWarpBorder(const std::string& name) { return ValueNamed(kWarpBorderNames, name, "border mode"); }
+std::string WarpBorderName(WarpBorder border) { return std::string(NameOf(kWarpBorderNames, border)); }
 
 double MotionPreset(const std::string& name) {
   if (name == "gentle") return kGentleMeanMotion;

@@ -4,16 +4,16 @@
 
 #include <ctime>
 
+#include "gombf/core/enum_names.h"
+
 namespace gombf {
 
-std::string_view ResultOriginName(ResultOrigin source) {
-  switch (source) {
-    case ResultOrigin::kNone: return "none";
-    case ResultOrigin::kTracked: return "tracked";
-    case ResultOrigin::kInitialised: return "initialised";
-  }
-  return "none";
-}
+namespace {
+constexpr std::array<EnumName<ResultOrigin>, 3> kResultOriginNames{
+    {{ResultOrigin::kNone, "none"}, {ResultOrigin::kTracked, "tracked"}, {ResultOrigin::kInitialised, "initialised"}}};
+}  // namespace
+
+std::string_view ResultOriginName(ResultOrigin source) { return NameOf(kResultOriginNames, source); }
 
 namespace {
 nlohmann::json PartJson(const PartTiming& part) {

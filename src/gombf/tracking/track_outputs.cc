@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "gombf/core/binary_file.h"
+#include "gombf/core/enum_names.h"
 #include "gombf/core/error.h"
 #include "gombf/io/pts.h"
 
@@ -73,13 +74,12 @@ void TrackingCsvWriter::Write(const FrameResult& frame) {
               "tracking CSV: cannot write {}: {}", path_.string(), std::strerror(errno));
 }
 
-std::string_view MeshFrameName(MeshFrame frame) { return frame == MeshFrame::kCamera ? "camera" : "model"; }
+namespace {
+constexpr std::array<EnumName<MeshFrame>, 2> kMeshFrameNames{{{MeshFrame::kCamera, "camera"}, {MeshFrame::kModel, "model"}}};
+}  // namespace
 
-MeshFrame ParseMeshFrame(std::string_view name) {
-  if (name == "camera") return MeshFrame::kCamera;
-  if (name == "model") return MeshFrame::kModel;
-  Fail("mesh frame must be 'camera' or 'model', not '{}'", name);
-}
+std::string_view MeshFrameName(MeshFrame frame) { return NameOf(kMeshFrameNames, frame); }
+MeshFrame ParseMeshFrame(std::string_view name) { return ValueNamed(kMeshFrameNames, name, "mesh frame"); }
 
 void TrackOutputOptions::Validate() const {
   GOMBF_CHECK(!dir.empty(), "track outputs: no output folder given");

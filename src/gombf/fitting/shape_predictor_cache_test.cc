@@ -69,6 +69,30 @@ TEST(ShapePredictorCache, ParsedArraysRebuildThePredictorByteForByte) {
   EXPECT_EQ(Serialised(BuildShapePredictor(arrays.View())), bytes);
 }
 
+// Found by UBSan in the ASan build: a cache file's arrays start at any byte of the mapped file, and the
+// rebuild loaded uint32_t values from misaligned addresses. Every array is copied here to an odd address;
+// the rebuilt predictor must be the same (and, under scripts/sanitize.sh, no load may be misaligned).
+TEST(ShapePredictorCache, ArraysAtOddAddressesRebuildTheSamePredictor) {
+  const dlib::shape_predictor original = SmallPredictor(11);
+  const ShapePredictorArrays arrays = ParseDlibShapePredictor(Bytes(Serialised(original)));
+  std::vector<std::vector<uint8_t>> buffers;
+  auto odd_copy = [&buffers]<typename T>(const std::vector<T>& values) {
+    std::vector<uint8_t>& buffer = buffers.emplace_back(values.size() * sizeof(T) + 1);
+    std::memcpy(buffer.data() + 1, values.data(), values.size() * sizeof(T));
+    return std::span<const T>(reinterpret_cast<const T*>(buffer.data() + 1), values.size());
+  };
+  buffers.reserve(6);
+  detail::ShapePredictorView view;
+  view.sizes = arrays.sizes;
+  view.initial_shape = odd_copy(arrays.initial_shape);
+  view.split_features = odd_copy(arrays.split_features);
+  view.split_thresholds = odd_copy(arrays.split_thresholds);
+  view.leaf_values = odd_copy(arrays.leaf_values);
+  view.anchors = odd_copy(arrays.anchors);
+  view.anchor_offsets = odd_copy(arrays.anchor_offsets);
+  EXPECT_EQ(Serialised(BuildShapePredictor(view)), Serialised(original));
+}
+
 TEST(ShapePredictorCache, RefusesWhatIsNotAShapePredictor) {
   const std::string bytes = Serialised(SmallPredictor(8));
   for (size_t cut : {size_t{0}, size_t{1}, bytes.size() / 2, bytes.size() - 1}) {

@@ -126,6 +126,7 @@ std::span<const T> SectionArray(const ContainerView& container, std::string_view
   const auto& bytes = container.Section(tag, name).bytes;
   GOMBF_CHECK(bytes.size() == count * sizeof(T), "{} section {}: {} bytes, expected {}", name, tag, bytes.size(),
               count * sizeof(T));
+  // Not aligned for T in general (sections start at any byte): BuildShapePredictor reads with memcpy.
   return {reinterpret_cast<const T*>(bytes.data()), count};
 }
 
@@ -266,6 +267,17 @@ ShapePredictorArrays ParseDlibShapePredictor(std::span<const uint8_t> bytes) {
   return out;
 }
 
+namespace {
+// A view's arrays may start at any byte of a mapped cache file (found by UBSan: misaligned uint32_t loads),
+// so their scalars are read with memcpy.
+template <typename T>
+T LoadUnaligned(const T* address) {
+  T value;
+  std::memcpy(&value, address, sizeof(T));
+  return value;
+}
+}  // namespace
+
 dlib::shape_predictor BuildShapePredictor(const ShapePredictorView& p) {
   const ShapePredictorSizes& n = p.sizes;
   const size_t trees = size_t{n.cascades} * n.trees;
@@ -289,10 +301,11 @@ dlib::shape_predictor BuildShapePredictor(const ShapePredictorView& p) {
     for (auto& tree : forest) {
       tree.splits.resize(n.splits);
       for (auto& node : tree.splits) {
-        GOMBF_CHECK(split[0] < n.features && split[1] < n.features, "shape predictor: split feature out of range");
-        node.idx1 = split[0];
-        node.idx2 = split[1];
-        node.thresh = *threshold++;
+        const uint32_t feature1 = LoadUnaligned(split), feature2 = LoadUnaligned(split + 1);
+        GOMBF_CHECK(feature1 < n.features && feature2 < n.features, "shape predictor: split feature out of range");
+        node.idx1 = feature1;
+        node.idx2 = feature2;
+        node.thresh = LoadUnaligned(threshold++);
         split += 2;
       }
       tree.leaf_values.resize(n.splits + 1);
@@ -308,9 +321,10 @@ dlib::shape_predictor BuildShapePredictor(const ShapePredictorView& p) {
     pixels[c].resize(n.features);
     for (uint32_t f = 0; f < n.features; ++f) {
       const size_t i = size_t{c} * n.features + f;
-      GOMBF_CHECK(p.anchors[i] < n.parts, "shape predictor: anchor landmark {} of {}", p.anchors[i], n.parts);
-      pixels[c][f] = PixelForEncoding(initial_shape, p.anchors[i],
-                                      {p.anchor_offsets[2 * i], p.anchor_offsets[2 * i + 1]});
+      const uint32_t anchor = LoadUnaligned(&p.anchors[i]);
+      GOMBF_CHECK(anchor < n.parts, "shape predictor: anchor landmark {} of {}", anchor, n.parts);
+      pixels[c][f] = PixelForEncoding(initial_shape, anchor,
+                                      {LoadUnaligned(&p.anchor_offsets[2 * i]), LoadUnaligned(&p.anchor_offsets[2 * i + 1])});
     }
   }
   return dlib::shape_predictor(initial_shape, forests, pixels);

@@ -321,10 +321,10 @@ dlib::shape_predictor BuildShapePredictor(const ShapePredictorView& p) {
     pixels[c].resize(n.features);
     for (uint32_t f = 0; f < n.features; ++f) {
       const size_t i = size_t{c} * n.features + f;
-      const uint32_t anchor = LoadUnaligned(&p.anchors[i]);
+      const uint32_t anchor = LoadUnaligned(p.anchors.data() + i);  // no span[]: a reference must be aligned
       GOMBF_CHECK(anchor < n.parts, "shape predictor: anchor landmark {} of {}", anchor, n.parts);
-      pixels[c][f] = PixelForEncoding(initial_shape, anchor,
-                                      {LoadUnaligned(&p.anchor_offsets[2 * i]), LoadUnaligned(&p.anchor_offsets[2 * i + 1])});
+      const float* offset = p.anchor_offsets.data() + 2 * i;
+      pixels[c][f] = PixelForEncoding(initial_shape, anchor, {LoadUnaligned(offset), LoadUnaligned(offset + 1)});
     }
   }
   return dlib::shape_predictor(initial_shape, forests, pixels);

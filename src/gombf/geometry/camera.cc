@@ -208,6 +208,31 @@ CameraSpec CameraSpec::FromCalibrationText(std::string_view text, const std::str
     GOMBF_CHECK(close != std::string_view::npos && (next_tag == std::string_view::npos || close < next_tag),
                 "camera calibration {}: not an OpenCV XML file (the <?xml declaration is not closed by ?>)", name);
   }
+  // OpenCV's XML parser also dereferenced null on a tag cut off at the end of the text (calibration_fuzz:
+  // "<?xml n=\"0.0\"?>\n<opencv_stoxml n="). OpenCV writes every tag closed and the root last: an XML text
+  // is checked for both first (a lexical check: each '<' closed by '>' outside quotes).
+  if (const size_t start = text.find_first_not_of(" \t\r\n"); text[start] == '<') {
+    for (size_t open = text.find('<', start); open != std::string_view::npos; open = text.find('<', open + 1)) {
+      char quote = 0;
+      size_t close = open + 1;
+      for (; close < text.size(); ++close) {
+        const char c = text[close];
+        if (quote) {
+          if (c == quote) quote = 0;
+        } else if (c == '"' || c == '\'') {
+          quote = c;
+        } else if (c == '<' || c == '>') {
+          break;
+        }
+      }
+      GOMBF_CHECK(close < text.size() && text[close] == '>',
+                  "camera calibration {}: not an OpenCV XML file (the tag at byte {} is not closed by >)", name, open);
+      open = close;
+    }
+    const size_t end = text.find_last_not_of(" \t\r\n");
+    GOMBF_CHECK(text.substr(0, end + 1).ends_with("</opencv_storage>"),
+                "camera calibration {}: not an OpenCV XML file (it does not end with </opencv_storage>)", name);
+  }
   // OpenCV 4.6's YAML parser loops forever on some entries without a key (found by calibration_fuzz:
   // "%YAML:1.0\n s: 3\n: !-\n\n"). OpenCV never writes a keyless entry, so one is refused first.
   if (const size_t start = text.find_first_not_of(" \t\r\n"); text[start] != '<' && text[start] != '{') {

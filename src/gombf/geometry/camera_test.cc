@@ -269,6 +269,11 @@ TEST(CameraSpec, CalibrationPathsThatAreNotFilesAndParseErrorsSayWhy) {
             "camera calibration x.xml: not an OpenCV YAML/XML/JSON file (byte 20 is 0xfe: calibration files are ASCII text)");
   EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("<?xml version=\"1.0\"\n<opencv_storage>", "y.xml"); }),
             "camera calibration y.xml: not an OpenCV XML file (the <?xml declaration is not closed by ?>)");
+  // Found by calibration_fuzz: OpenCV's XML parser dereferenced null on a tag cut off at the end.
+  EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("<?xml n=\"0.0\"?>\n<opencv_stoxml n=", "cut.xml"); }),
+            "camera calibration cut.xml: not an OpenCV XML file (the tag at byte 16 is not closed by >)");
+  EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("<?xml version=\"1.0\"?>\n<opencv_storage>\n", "open.xml"); }),
+            "camera calibration open.xml: not an OpenCV XML file (it does not end with </opencv_storage>)");
   // Found by calibration_fuzz: "rows: ~5" made OpenCV allocate a matrix of billions of elements.
   const std::string huge =
       "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n"

@@ -3,6 +3,7 @@
 #include <opencv2/core.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <string_view>
 
@@ -233,8 +234,9 @@ CameraSpec CameraSpec::FromCalibrationText(std::string_view text, const std::str
     GOMBF_CHECK(text.substr(0, end + 1).ends_with("</opencv_storage>"),
                 "camera calibration {}: not an OpenCV XML file (it does not end with </opencv_storage>)", name);
   }
-  // OpenCV 4.6's YAML parser loops forever on some entries without a key (found by calibration_fuzz:
-  // "%YAML:1.0\n s: 3\n: !-\n\n"). OpenCV never writes a keyless entry, so one is refused first.
+  // OpenCV 4.6's YAML parser loops forever on some lines it never writes itself (found by calibration_fuzz:
+  // "%YAML:1.0\n s: 3\n: !-\n\n", "%YAML:1.0\n n:e\n<sv-\n "). Its writer starts every line (after the
+  // indentation) with a key, a list item, a number or a bracket; other lines are refused first.
   if (const size_t start = text.find_first_not_of(" \t\r\n"); text[start] != '<' && text[start] != '{') {
     size_t line_number = 1;
     for (size_t line_start = 0; line_start < text.size(); ++line_number) {
@@ -243,6 +245,12 @@ CameraSpec CameraSpec::FromCalibrationText(std::string_view text, const std::str
       const size_t first = line.find_first_not_of(" \t\r");
       GOMBF_CHECK(first == std::string_view::npos || line[first] != ':',
                   "camera calibration {}: not an OpenCV YAML file (line {} is an entry without a key)", name, line_number);
+      const auto starts_like_opencv = [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || std::string_view("_-+.\"'[]{}#%").find(c) != std::string_view::npos;
+      };
+      GOMBF_CHECK(first == std::string_view::npos || starts_like_opencv(line[first]),
+                  "camera calibration {}: not an OpenCV YAML file (line {} starts with '{}', which OpenCV never writes)",
+                  name, line_number, line[first]);
       line_start = line_end + 1;
     }
   }

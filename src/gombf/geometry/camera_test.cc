@@ -269,6 +269,8 @@ TEST(CameraSpec, CalibrationPathsThatAreNotFilesAndParseErrorsSayWhy) {
             "camera calibration x.xml: not an OpenCV YAML/XML/JSON file (byte 20 is 0xfe: calibration files are ASCII text)");
   EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("<?xml version=\"1.0\"\n<opencv_storage>", "y.xml"); }),
             "camera calibration y.xml: not an OpenCV XML file (the <?xml declaration is not closed by ?>)");
+  EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\n n:e\n<sv-\n ", "loop3.yml"); }),
+            "camera calibration loop3.yml: not an OpenCV YAML file (line 3 starts with '<', which OpenCV never writes)");
   // Found by calibration_fuzz: OpenCV's XML parser dereferenced null on a tag cut off at the end.
   EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("<?xml n=\"0.0\"?>\n<opencv_stoxml n=", "cut.xml"); }),
             "camera calibration cut.xml: not an OpenCV XML file (the tag at byte 16 is not closed by >)");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "gombf/core/error.h"
 #include "gombf/core/thread_count.h"
@@ -20,8 +21,11 @@ void CascadeOptions::Validate() const {
               num_features);
   GOMBF_CHECK(std::isfinite(feature_radius) && feature_radius >= 0 && feature_radius <= 10,
               "cascade options: feature radius {} (expected 0..10 outer-eye distances)", feature_radius);
+  // Summed in 64 bits: each count comes from a file, and two large ones overflowed int (found by
+  // tracker_file_fuzz, UBSan).
+  const int64_t total_starts = int64_t{random_expression_starts} + random_rotation_starts + random_translation_starts;
   GOMBF_CHECK(random_expression_starts >= 0 && random_rotation_starts >= 0 && random_translation_starts >= 0 &&
-                  starts_per_image() >= 1 && starts_per_image() <= 10000,
+                  total_starts >= 1 && total_starts <= 10000,
               "cascade options: starts per image {}+{}+{} (each >= 0, total 1..10000)", random_expression_starts,
               random_rotation_starts, random_translation_starts);
   GOMBF_CHECK(std::isfinite(rotation_sigma_deg) && rotation_sigma_deg >= 0 && rotation_sigma_deg <= 90,

@@ -368,5 +368,20 @@ TEST(TrackerFile, CorruptedTruncatedOrMismatchedFilesAreRejected) {
   EXPECT_NO_THROW(CheckTrackerMatchesModel(tracker, data.model, "ok.gmbf"));
 }
 
+// Found by tracker_file_fuzz (UBSan): two start counts from a file near INT_MAX overflowed their sum.
+TEST(CascadeOptions, HugeStartCountsAreRefusedWithoutOverflow) {
+  CascadeOptions options;
+  options.random_expression_starts = 1191182339;
+  options.random_rotation_starts = 1178750287;
+  options.random_translation_starts = 0;
+  try {
+    options.Validate();
+    ADD_FAILURE() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "cascade options: starts per image 1191182339+1178750287+0 (each >= 0, total 1..10000)");
+  }
+}
+
 }  // namespace
 }  // namespace gombf

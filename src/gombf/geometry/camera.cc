@@ -83,6 +83,60 @@ namespace {
 
 // The calibration in `storage`, whatever it was opened from; `name` (the file) starts every message.
 // Every value is checked against the rules of the matching command-line option (core/value_ranges.h).
+// An XML text OpenCV could crash on: the <?xml declaration must close before the next tag, every tag must
+// be closed by '>' outside quotes (a tag cut off at the end, "<?xml n=\"0.0\"?>\n<opencv_stoxml n=", made
+// OpenCV dereference null) and the root must close last, as OpenCV writes them. `start`: the first
+// non-blank byte, a '<'.
+void CheckXmlBeforeOpenCv(std::string_view text, size_t start, const std::string& name) {
+  if (text.substr(start, 5) == "<?xml") {
+    const size_t close = text.find("?>", start), next_tag = text.find('<', start + 1);
+    GOMBF_CHECK(close != std::string_view::npos && (next_tag == std::string_view::npos || close < next_tag),
+                "camera calibration {}: not an OpenCV XML file (the <?xml declaration is not closed by ?>)", name);
+  }
+  for (size_t open = start; open != std::string_view::npos; open = text.find('<', open + 1)) {
+    char quote = 0;
+    size_t close = open + 1;
+    for (; close < text.size(); ++close) {
+      const char c = text[close];
+      if (quote) {
+        if (c == quote) quote = 0;
+      } else if (c == '"' || c == '\'') {
+        quote = c;
+      } else if (c == '<' || c == '>') {
+        break;
+      }
+    }
+    GOMBF_CHECK(close < text.size() && text[close] == '>',
+                "camera calibration {}: not an OpenCV XML file (the tag at byte {} is not closed by >)", name, open);
+    open = close;
+  }
+  const size_t end = text.find_last_not_of(" \t\r\n");
+  GOMBF_CHECK(text.substr(0, end + 1).ends_with("</opencv_storage>"),
+              "camera calibration {}: not an OpenCV XML file (it does not end with </opencv_storage>)", name);
+}
+
+// A YAML text OpenCV could hang on: its parser loops forever on some lines its writer never writes
+// ("%YAML:1.0\n s: 3\n: !-\n\n", "%YAML:1.0\n n:e\n<sv-\n "). The writer starts every line (after the
+// indentation) with a key, a list item, a number, a bracket, a quote, a comment or a directive.
+void CheckYamlBeforeOpenCv(std::string_view text, const std::string& name) {
+  const auto starts_like_opencv = [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || std::string_view("_-+.\"'[]{}#%").find(c) != std::string_view::npos;
+  };
+  size_t line_number = 1;
+  for (size_t line_start = 0; line_start < text.size(); ++line_number) {
+    const size_t line_end = std::min(text.find('\n', line_start), text.size());
+    const std::string_view line = text.substr(line_start, line_end - line_start);
+    line_start = line_end + 1;
+    const size_t first = line.find_first_not_of(" \t\r");
+    if (first == std::string_view::npos) continue;
+    GOMBF_CHECK(line[first] != ':', "camera calibration {}: not an OpenCV YAML file (line {} is an entry without a key)",
+                name, line_number);
+    GOMBF_CHECK(starts_like_opencv(line[first]),
+                "camera calibration {}: not an OpenCV YAML file (line {} starts with '{}', which OpenCV never writes)",
+                name, line_number, line[first]);
+  }
+}
+
 CameraSpec CalibrationFromStorage(cv::FileStorage& storage, const std::string& name) {
   const std::string file = "camera calibration " + name;
   const auto node = [&](std::initializer_list<const char*> names) {
@@ -196,7 +250,7 @@ CameraSpec CameraSpec::FromCalibrationText(std::string_view text, const std::str
               "camera calibration {}: not an OpenCV YAML/XML/JSON file (it holds only white space)", name);
   // OpenCV 4.6's parsers crash (null dereference, found by calibration_fuzz) on some malformed texts, e.g.
   // an XML declaration cut by binary bytes. Calibration files are ASCII text, as OpenCV writes them: other
-  // bytes, and an XML declaration that does not close before the next tag, are refused before OpenCV parses.
+  // bytes are refused before OpenCV parses.
   for (size_t i = 0; i < text.size(); ++i) {
     const auto c = static_cast<unsigned char>(text[i]);
     GOMBF_CHECK((c >= 0x20 && c < 0x7f) || c == '\t' || c == '\r' || c == '\n',
@@ -204,56 +258,12 @@ CameraSpec CameraSpec::FromCalibrationText(std::string_view text, const std::str
                 "text)",
                 name, i, c);
   }
-  if (const size_t start = text.find_first_not_of(" \t\r\n"); text.substr(start, 5) == "<?xml") {
-    const size_t close = text.find("?>", start), next_tag = text.find('<', start + 1);
-    GOMBF_CHECK(close != std::string_view::npos && (next_tag == std::string_view::npos || close < next_tag),
-                "camera calibration {}: not an OpenCV XML file (the <?xml declaration is not closed by ?>)", name);
-  }
-  // OpenCV's XML parser also dereferenced null on a tag cut off at the end of the text (calibration_fuzz:
-  // "<?xml n=\"0.0\"?>\n<opencv_stoxml n="). OpenCV writes every tag closed and the root last: an XML text
-  // is checked for both first (a lexical check: each '<' closed by '>' outside quotes).
-  if (const size_t start = text.find_first_not_of(" \t\r\n"); text[start] == '<') {
-    for (size_t open = text.find('<', start); open != std::string_view::npos; open = text.find('<', open + 1)) {
-      char quote = 0;
-      size_t close = open + 1;
-      for (; close < text.size(); ++close) {
-        const char c = text[close];
-        if (quote) {
-          if (c == quote) quote = 0;
-        } else if (c == '"' || c == '\'') {
-          quote = c;
-        } else if (c == '<' || c == '>') {
-          break;
-        }
-      }
-      GOMBF_CHECK(close < text.size() && text[close] == '>',
-                  "camera calibration {}: not an OpenCV XML file (the tag at byte {} is not closed by >)", name, open);
-      open = close;
-    }
-    const size_t end = text.find_last_not_of(" \t\r\n");
-    GOMBF_CHECK(text.substr(0, end + 1).ends_with("</opencv_storage>"),
-                "camera calibration {}: not an OpenCV XML file (it does not end with </opencv_storage>)", name);
-  }
-  // OpenCV 4.6's YAML parser loops forever on some lines it never writes itself (found by calibration_fuzz:
-  // "%YAML:1.0\n s: 3\n: !-\n\n", "%YAML:1.0\n n:e\n<sv-\n "). Its writer starts every line (after the
-  // indentation) with a key, a list item, a number or a bracket; other lines are refused first.
-  if (const size_t start = text.find_first_not_of(" \t\r\n"); text[start] != '<' && text[start] != '{') {
-    size_t line_number = 1;
-    for (size_t line_start = 0; line_start < text.size(); ++line_number) {
-      const size_t line_end = std::min(text.find('\n', line_start), text.size());
-      const std::string_view line = text.substr(line_start, line_end - line_start);
-      const size_t first = line.find_first_not_of(" \t\r");
-      GOMBF_CHECK(first == std::string_view::npos || line[first] != ':',
-                  "camera calibration {}: not an OpenCV YAML file (line {} is an entry without a key)", name, line_number);
-      const auto starts_like_opencv = [](char c) {
-        return std::isalnum(static_cast<unsigned char>(c)) || std::string_view("_-+.\"'[]{}#%").find(c) != std::string_view::npos;
-      };
-      GOMBF_CHECK(first == std::string_view::npos || starts_like_opencv(line[first]),
-                  "camera calibration {}: not an OpenCV YAML file (line {} starts with '{}', which OpenCV never writes)",
-                  name, line_number, line[first]);
-      line_start = line_end + 1;
-    }
-  }
+  // OpenCV 4.6's parsers crash or hang on some malformed texts it never writes (found by calibration_fuzz):
+  // XML and YAML are checked lexically first (JSON, starting with '{', goes to OpenCV as it is).
+  if (const size_t start = text.find_first_not_of(" \t\r\n"); text[start] == '<')
+    CheckXmlBeforeOpenCv(text, start, name);
+  else if (text[start] != '{')
+    CheckYamlBeforeOpenCv(text, name);
   cv::FileStorage storage;
   try {
     storage.open(std::string(text), cv::FileStorage::READ | cv::FileStorage::MEMORY);

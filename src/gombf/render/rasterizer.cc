@@ -24,7 +24,6 @@ constexpr double kGuardBandSamples = double(1 << 21);
 int64_t CeilShift(int64_t value) { return -((-value) >> kSubBits); }  // ceil(value / 256)
 int64_t FloorShift(int64_t value) { return value >> kSubBits; }       // floor(value / 256)
 
-int ThreadCount(const RenderOptions& options) { return ResolveThreadCount(options.threads); }
 
 }  // namespace
 
@@ -109,7 +108,7 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
   const int S = options_.supersampling;
   const int W = camera.width, H = camera.height;
   const int Ws = W * S, Hs = H * S;
-  const int threads = ThreadCount(options_);
+  const int threads = ResolveThreadCount(options_.threads);
   const Eigen::Index V = mesh.positions_in_cam.cols();
   const Eigen::Index T = mesh.triangles.cols();
   const float f = static_cast<float>(camera.focal_length_px);

@@ -90,7 +90,6 @@ LandmarkOneEuroFilter::LandmarkOneEuroFilter(OneEuroParameters shape, OneEuroPar
     : shape_(shape, 2), motion_(motion, 4) {}
 
 void LandmarkOneEuroFilter::Reset() {
-  has_state_ = false;
   shape_.Reset();
   motion_.Reset();
 }
@@ -108,7 +107,8 @@ Landmarks2D LandmarkOneEuroFilter::Filter(const Landmarks2D& points, double dt_s
   const Eigen::Vector2d centroid = points.rowwise().mean();
   const Landmarks2D centred = points.colwise() - centroid;
   const double scale = RmsRadius(centred);
-  if (!has_state_) {
+  const bool first = !has_state();
+  if (first) {
     reference_centred_ = centred;
     reference_scale_ = scale;
     previous_angle_ = 0;
@@ -123,8 +123,6 @@ Landmarks2D LandmarkOneEuroFilter::Filter(const Landmarks2D& points, double dt_s
   const double s0 = reference_scale_;
   const Landmarks2D shape = PlaneRotation(-angle) * centred * (s0 / scale);
   const Eigen::Vector4d motion(centroid.x(), centroid.y(), s0 * angle, s0 * std::log(scale / s0));
-  const bool first = !has_state_;
-  has_state_ = true;
   // The shape is at the reference scale: its speed unit is the eye distance at that scale.
   const Eigen::VectorXd shape_out =
       shape_.Filter(Eigen::Map<const Eigen::VectorXd>(shape.data(), shape.size()), dt_seconds, eye_distance_px * s0 / scale);

@@ -94,11 +94,10 @@ class LandmarkOneEuroFilter {
   // Reset passes through and becomes the reference); speeds are divided by `eye_distance_px` (> 0).
   Landmarks2D Filter(const Landmarks2D& points, double dt_seconds, double eye_distance_px);
   void Reset();
-  bool has_state() const { return has_state_; }
+  bool has_state() const { return shape_.has_state(); }
 
  private:
   OneEuroFilter shape_, motion_;
-  bool has_state_ = false;
   Landmarks2D reference_centred_;  // the first frame's points minus their centroid
   double reference_scale_ = 1;     // s₀
   double previous_angle_ = 0;      // φ of the last frame, to unwrap the next one

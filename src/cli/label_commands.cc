@@ -151,14 +151,19 @@ void RunLabel(const LabelArgs& input) {
   options.mirror = args.mirror;
   if (!args.overlay.empty()) PrepareOutputFolder(args.overlay, "--overlay", args.overwrite, kOverlayLayout, inputs);
   const LabelReport report = LabelImages(model, basis, args.images, options);
-  GOMBF_CHECK(!report.set.samples.empty(), "label: no image in {} could be labelled ({} considered, {} skipped)",
-              args.images, report.images_considered, report.skipped.size());
-  // Interrupted: the samples so far are kept, never under the final name (a set that looks finished).
-  const std::filesystem::path out = InterruptRequested() ? InterruptedOutputPath(args.out) : std::filesystem::path(args.out);
+  const bool complete = report.images_interrupted == 0;
+  GOMBF_CHECK(!report.set.samples.empty(), "label: no image in {} could be labelled ({} considered, {} skipped{})",
+              args.images, report.images_considered, report.skipped.size(),
+              complete ? "" : fmt::format(", {} not attempted: interrupted", report.images_interrupted));
+  // Cut short by a signal: the samples so far are kept, never under the final name (a set that looks
+  // finished). A signal after the last image leaves a complete set, written under the final name.
+  const std::filesystem::path out = complete ? std::filesystem::path(args.out) : InterruptedOutputPath(args.out);
   WriteTrainingSet(out, report.set);
   std::fputs(FormatLabelReport(report).c_str(), stdout);
   fmt::print("wrote {} samples to {}{}\n", report.set.samples.size(), out.string(),
-             InterruptRequested() ? fmt::format(" (interrupted: {} was not written)", args.out) : "");
+             complete ? "" : fmt::format(" (interrupted after {} of {} images: the set is incomplete and {} was not written)",
+                                         report.images_considered - report.images_interrupted,
+                                         report.images_considered, args.out));
 }
 
 struct FitImageArgs {

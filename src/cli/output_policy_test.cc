@@ -19,6 +19,7 @@
 
 #include "cli_run.h"
 #include "gombf/io/pts.h"
+#include "gombf/io/training_set.h"
 #include "gombf/io/video_folder.h"
 #include "gombf/model/landmark_basis.h"
 #include "gombf/model/model_file.h"
@@ -363,15 +364,17 @@ TEST(OutputPolicy, AnInterruptedLabelLeavesNoGdsUnderTheFinalName) {
   const fs::path out = f.dir / "label" / "set.gds";
   fs::create_directories(out.parent_path());
   const fs::path log = f.dir / "label" / "log.txt";
-  // 1,200 annotated images (each of 400 frames three times) labelled one at a time, 5–10 s on one idle
-  // core: the first progress line comes after about 2 s, so SIGTERM arrives while most are still to do.
+  // 12,000 annotated images (each of 400 frames thirty times, hard links: no copies), labelled one at a
+  // time: about 15 s on one idle core, and the first progress line comes after 2 s, so SIGTERM always
+  // arrives while most are still to do (with 1,200 a fast machine finished before the first line).
   const fs::path faces = f.dir / "label" / "faces";
   fs::create_directories(faces);
-  for (int copy = 0; copy < 3; ++copy)
-    for (int n = 1; n <= 400; ++n) {
-      const int number = copy * 400 + n;
-      fs::copy_file(LongVideoFolder() / "imgs" / FrameFileName(n, ".png"), faces / FrameFileName(number, ".png"));
-      fs::copy_file(LongVideoFolder() / "annot" / FrameFileName(n, ".pts"), faces / FrameFileName(number, ".pts"));
+  const int copies = 30, frames = 400;
+  for (int copy = 0; copy < copies; ++copy)
+    for (int n = 1; n <= frames; ++n) {
+      const int number = copy * frames + n;
+      fs::create_hard_link(LongVideoFolder() / "imgs" / FrameFileName(n, ".png"), faces / FrameFileName(number, ".png"));
+      fs::create_hard_link(LongVideoFolder() / "annot" / FrameFileName(n, ".pts"), faces / FrameFileName(number, ".pts"));
     }
   const pid_t child =
       Start("label --model " + f.model.string() + " --images " + faces.string() + " --out " + out.string() + " --threads 1",
@@ -387,8 +390,23 @@ TEST(OutputPolicy, AnInterruptedLabelLeavesNoGdsUnderTheFinalName) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 130);
   EXPECT_FALSE(fs::exists(out));
-  EXPECT_TRUE(fs::exists(f.dir / "label" / "set.interrupted.gds"));
+  const fs::path kept = f.dir / "label" / "set.interrupted.gds";
+  ASSERT_TRUE(fs::exists(kept));
   EXPECT_FALSE(HasPartialFile(out.parent_path()));
+  // The kept set holds what was labelled before the signal, and the report says so.
+  const size_t labelled = ReadTrainingSet(kept).samples.size();
+  EXPECT_GT(labelled, 0u);
+  EXPECT_LT(labelled, static_cast<size_t>(copies * frames));
+  std::ifstream in(log);
+  const std::string text(std::istreambuf_iterator<char>(in), {});
+  EXPECT_NE(text.find(fmt::format("wrote {} samples to {} (interrupted after {} of {} images: the set is incomplete",
+                                  labelled, kept.string(), labelled, copies * frames)),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find(fmt::format("not attempted (interrupted): {} of {} images", copies * frames - labelled,
+                                  copies * frames)),
+            std::string::npos)
+      << text;
 }
 
 }  // namespace

@@ -132,6 +132,7 @@ struct ItemResult {
   std::string skip_reason;
   double fit_seconds = 0;
   bool annotated = false, face_found = false;
+  bool interrupted = false;  // not attempted: a signal came first
   double detection_error = -1;
   cv::Mat overlay;  // kept for the contact sheet only
 };
@@ -202,7 +203,7 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
     ItemResult& result = results[i];
     LabelItem item = items[i];
     if (InterruptRequested()) {
-      result.skip_reason = "interrupted";
+      result.interrupted = true;
       continue;
     }
     try {
@@ -302,6 +303,10 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
       if (result.face_found) ++report.annotated_faces_found;
       if (result.detection_error >= 0) detection_errors.push_back(result.detection_error);
     }
+    if (result.interrupted) {
+      ++report.images_interrupted;
+      continue;
+    }
     if (!result.sample) {
       report.skipped.push_back({items[i].image, result.skip_reason});
       continue;
@@ -329,6 +334,8 @@ std::string FormatLabelReport(const LabelReport& report) {
   std::string text = fmt::format("images considered: {}\nlabelled: {}\nskipped: {}\n", report.images_considered,
                                  report.set.samples.size(), report.skipped.size());
   for (const auto& skip : report.skipped) text += fmt::format("  skipped {}: {}\n", skip.image.string(), skip.reason);
+  if (report.images_interrupted > 0)
+    text += fmt::format("not attempted (interrupted): {} of {} images\n", report.images_interrupted, report.images_considered);
   const auto& r = report.residual_share;
   text += fmt::format(
       "fit residual before D (share of outer-eye distance): mean {:.4f}, median {:.4f}, p90 {:.4f}, max {:.4f}\n", r.mean,

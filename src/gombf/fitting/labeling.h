@@ -61,6 +61,9 @@ struct LabelReport {
                                         // mirror, each image's mirrored sample follows its own
   std::vector<SkippedImage> skipped;    // in listing order
   size_t images_considered = 0;
+  // Images never attempted because SIGINT/SIGTERM came first: the set is complete only when this is 0
+  // (a signal that arrives after the last image leaves a complete set).
+  size_t images_interrupted = 0;
   Distribution residual_share;          // fit residual before D / outer-eye distance
   Distribution fit_ms;                  // per-image fit CPU time (thread CPU clock, ms)
   // kDetect on annotated images: dlib's error against the .pts (66-point metric), and how many of

@@ -95,7 +95,12 @@ struct MatWalker {
     GOMBF_CHECK(size >= 8, "{}: damaged .mat file ({} at byte {}: {} bytes left, a data element needs 8)", file, where,
                 offset, size);
     const uint32_t first = U32(p);
-    if ((first >> 16) != 0) return {first & 0xffff, first >> 16, 4};  // small data element: data in the tag
+    if ((first >> 16) != 0) {  // small data element: at most 4 bytes of data, in the tag's second word
+      const Tag tag{first & 0xffff, first >> 16, 4};
+      GOMBF_CHECK(tag.bytes <= 4, "{}: damaged .mat file ({} at byte {}: a small data element declares {} bytes, at most 4 fit)",
+                  file, where, offset, tag.bytes);
+      return tag;
+    }
     const Tag tag{first, U32(p + 4), 8};
     GOMBF_CHECK(tag.bytes <= size - 8, "{}: damaged .mat file ({} at byte {} declares {} bytes, {} are left)", file,
                 where, offset, tag.bytes, size - 8);
@@ -106,7 +111,7 @@ struct MatWalker {
     const Tag flags = ReadTag(p, size, "array flags", offset);
     GOMBF_CHECK(flags.type == kMiUInt32 && flags.bytes == 8, "{}: damaged .mat file (matrix at byte {}: bad array flags)",
                 file, offset);
-    const size_t after_flags = flags.header + 8;
+    const size_t after_flags = flags.header + flags.bytes;  // within `size`: ReadTag checked it
     const Tag dims = ReadTag(p + after_flags, size - after_flags, "dimensions", offset + after_flags);
     GOMBF_CHECK(dims.type == kMiInt32 && dims.bytes % 4 == 0 && dims.bytes >= 8 && dims.bytes <= 32 * 4,
                 "{}: damaged .mat file (matrix at byte {}: {} bytes of dimensions)", file, offset, dims.bytes);

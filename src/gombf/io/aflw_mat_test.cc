@@ -128,6 +128,16 @@ TEST(AflwMat, DeclaredSizesThatDoNotFitTheFileAreRefusedBeforeMatio) {
   EXPECT_NE(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "name.mat"); }).find("matrix sub-element at byte 168 declares 842676537 bytes"),
             std::string::npos)
       << testing::ErrorMessageOf([&] { ReadAflwMat(dir / "name.mat"); });
+  // A small data element (type and size packed in one word) declaring more than its 4 bytes: a matrix
+  // of 1683 bytes at byte 128 was walked past the end of a 138-byte file (aflw_mat_fuzz, ASan).
+  std::vector<uint8_t> small = bytes;
+  const uint32_t small_matrix = (1683u << 16) | 14u;
+  std::memcpy(small.data() + 128, &small_matrix, 4);
+  small.resize(138);
+  WriteFileAtomically(dir / "small.mat", small);
+  EXPECT_EQ(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "small.mat"); }),
+            (dir / "small.mat").string() +
+                ": damaged .mat file (data element at byte 128: a small data element declares 1683 bytes, at most 4 fit)");
   std::vector<uint8_t> v73 = bytes;
   v73[125] = 0x02;
   v73[124] = 0x00;

@@ -11,7 +11,7 @@
 
 namespace gombf {
 
-// Sections of a version-1 .gfm (all little-endian; matrices are u64 rows, u64 cols, column-major data):
+// Sections of a version-2 .gfm (all little-endian; matrices are u64 rows, u64 cols, column-major data):
 //   META  string source_description; u32 vertices, identities, expressions, triangles, uvs (a summary
 //         that `gombf model info` and loaders cross-check against the arrays)
 //   NEUT  float32 matrix 3×V, neutral vertices (cm)
@@ -25,11 +25,13 @@ namespace gombf {
 //   PART  u64 count, then per part: string name, i32 first_vertex, i32 vertex_count
 //   LMKS  int32 array of 68 landmark vertex ids (iBUG order)
 //   CNTR  u64 count, then per line: i32 landmark, int32 array vertex ids
+//   FPRT  u64 FaceModel::Fingerprint() (version 2; absent in version 1)
 namespace {
 
 constexpr char kMeta[] = "META", kNeutral[] = "NEUT", kIdentity[] = "IDBS", kExpression[] = "EXBS",
                kStddev[] = "IDSD", kNames[] = "EXNM", kTriangles[] = "TRIS", kUvs[] = "UVCO",
-               kTriangleUvs[] = "TRUV", kParts[] = "PART", kLandmarks[] = "LMKS", kContour[] = "CNTR";
+               kTriangleUvs[] = "TRUV", kParts[] = "PART", kLandmarks[] = "LMKS", kContour[] = "CNTR",
+               kFingerprint[] = "FPRT";
 
 ContainerSection MakeSection(const char* tag, ByteWriter&& writer) { return {tag, std::move(writer.bytes())}; }
 
@@ -98,10 +100,15 @@ std::vector<uint8_t> EncodeFaceModel(const FaceModel& model) {
     }
     container.sections.push_back(MakeSection(kContour, std::move(w)));
   }
+  {
+    ByteWriter w;
+    w.Put<uint64_t>(model.Fingerprint());
+    container.sections.push_back(MakeSection(kFingerprint, std::move(w)));
+  }
   return EncodeContainer(container);
 }
 
-FaceModel DecodeFaceModel(std::span<const uint8_t> bytes, const std::string& name) {
+FaceModel DecodeFaceModel(std::span<const uint8_t> bytes, const std::string& name, uint64_t* fingerprint) {
   const ContainerView container = DecodeContainerView(bytes, kFaceModelMagic, 1, kFaceModelVersion, name);
   FaceModel model;
   uint32_t counts[5];
@@ -177,6 +184,14 @@ FaceModel DecodeFaceModel(std::span<const uint8_t> bytes, const std::string& nam
   } catch (const Error& e) {
     Fail("{}: {}", name, e.what());
   }
+  if (container.version >= 2) {
+    ByteReader r = SectionReader(container, kFingerprint, name);
+    const uint64_t stored = r.Get<uint64_t>();
+    r.ExpectEnd();
+    if (fingerprint) *fingerprint = stored;
+  } else if (fingerprint) {
+    *fingerprint = model.Fingerprint();
+  }
   return model;
 }
 
@@ -185,10 +200,10 @@ void WriteFaceModel(const std::filesystem::path& path, const FaceModel& model) {
   WriteFileAtomically(path, bytes);
 }
 
-FaceModel ReadFaceModel(const std::filesystem::path& path) {
+FaceModel ReadFaceModel(const std::filesystem::path& path, uint64_t* fingerprint) {
   CheckReadableFile(path, "face model file");
   const MappedFile file(path);
-  return DecodeFaceModel(file.bytes(), path.string());
+  return DecodeFaceModel(file.bytes(), path.string(), fingerprint);
 }
 
 }  // namespace gombf

@@ -54,6 +54,34 @@ void ExpectSameModel(const FaceModel& a, const FaceModel& b) {
 
 using testing::TinyFaceModel;
 
+// Version 2 stores the fingerprint, so a loader checks a tracker against the model without hashing it.
+TEST(ModelFile, TheStoredFingerprintIsTheModelsAndVersionOneFilesStillRead) {
+  const FaceModel model = TinyFaceModel();
+  const auto bytes = EncodeFaceModel(model);
+  uint64_t fingerprint = 0;
+  const FaceModel back = DecodeFaceModel(bytes, "tiny.gfm", &fingerprint);
+  EXPECT_EQ(fingerprint, model.Fingerprint());
+  EXPECT_EQ(fingerprint, back.Fingerprint());
+
+  // A version-1 file (no FPRT section) reads the same model, and the fingerprint is computed.
+  Container old = DecodeContainer(bytes, kFaceModelMagic, 1, kFaceModelVersion, "tiny");
+  ASSERT_EQ(old.sections.back().tag, "FPRT");
+  old.sections.pop_back();
+  old.version = 1;
+  uint64_t computed = 0;
+  ExpectSameModel(DecodeFaceModel(EncodeContainer(old), "v1.gfm", &computed), model);
+  EXPECT_EQ(computed, model.Fingerprint());
+
+  // A version-2 file without it, or with a cut one, is refused naming the section.
+  Container cut = DecodeContainer(bytes, kFaceModelMagic, 1, kFaceModelVersion, "tiny");
+  cut.sections.back().bytes.resize(4);
+  EXPECT_NE(ErrorOf([&] { DecodeFaceModel(EncodeContainer(cut), "cut.gfm"); }).find("cut.gfm: section 'FPRT'"),
+            std::string::npos);
+  cut.sections.pop_back();
+  EXPECT_NE(ErrorOf([&] { DecodeFaceModel(EncodeContainer(cut), "cut.gfm"); }).find("required section 'FPRT' is missing"),
+            std::string::npos);
+}
+
 TEST(ModelFile, TinyModelRoundTripsExactly) {
   const FaceModel model = TinyFaceModel();
   const auto bytes = EncodeFaceModel(model);
@@ -148,7 +176,7 @@ TEST(ModelFile, InconsistentContentIsRejected) {
     for (auto& section : container.sections)
       if (section.tag == tag) section.bytes = std::move(writer.bytes());
   };
-  Container container = DecodeContainer(good, kFaceModelMagic, 1, 1, "tiny");
+  Container container = DecodeContainer(good, kFaceModelMagic, 1, kFaceModelVersion, "tiny");
   {
     ByteWriter w;
     std::vector<int32_t> ids(kNumLandmarks, 0);
@@ -160,7 +188,7 @@ TEST(ModelFile, InconsistentContentIsRejected) {
             std::string::npos)
       << decode_error(container);
 
-  container = DecodeContainer(good, kFaceModelMagic, 1, 1, "tiny");
+  container = DecodeContainer(good, kFaceModelMagic, 1, kFaceModelVersion, "tiny");
   {
     ByteWriter w;
     w.PutMatrix(Eigen::Matrix3Xf::Zero(3, 5));  // 5 vertices where META says 4
@@ -170,14 +198,15 @@ TEST(ModelFile, InconsistentContentIsRejected) {
             std::string::npos)
       << decode_error(container);
 
-  container = DecodeContainer(good, kFaceModelMagic, 1, 1, "tiny");
+  container = DecodeContainer(good, kFaceModelMagic, 1, kFaceModelVersion, "tiny");
   container.sections.erase(container.sections.begin() + 2);
   EXPECT_NE(decode_error(container).find("bad.gfm: required section 'IDBS' is missing"), std::string::npos)
       << decode_error(container);
 
-  container = DecodeContainer(good, kFaceModelMagic, 1, 1, "tiny");
+  container = DecodeContainer(good, kFaceModelMagic, 1, kFaceModelVersion, "tiny");
   container.version = kFaceModelVersion + 1;
-  EXPECT_NE(decode_error(container).find("bad.gfm: format version 2 is not supported"), std::string::npos)
+  EXPECT_NE(decode_error(container).find(fmt::format("bad.gfm: format version {} is not supported", kFaceModelVersion + 1)),
+            std::string::npos)
       << decode_error(container);
 
   // Writing validates first: a broken model never reaches a file.
@@ -199,7 +228,7 @@ TEST(ModelFile, NonFiniteOrNonPositiveValuesAreNamedWithTheirIndex) {
     return std::string("accepted");
   };
   const auto with_section = [&](const std::string& tag, ByteWriter&& writer) {
-    Container container = DecodeContainer(good, kFaceModelMagic, 1, 1, "tiny");
+    Container container = DecodeContainer(good, kFaceModelMagic, 1, kFaceModelVersion, "tiny");
     for (auto& section : container.sections)
       if (section.tag == tag) section.bytes = std::move(writer.bytes());
     return container;

@@ -187,8 +187,9 @@ Tracker ReadTrackerFile(const std::filesystem::path& path) {
   return DecodeTrackerFile(file.bytes(), path.string());
 }
 
-void CheckTrackerMatchesModel(const Tracker& tracker, const FaceModel& model, const std::string& name) {
-  const uint64_t fingerprint = model.Fingerprint();
+void CheckTrackerMatchesModel(const Tracker& tracker, const FaceModel& model, const std::string& name,
+                              std::optional<uint64_t> model_fingerprint) {
+  const uint64_t fingerprint = model_fingerprint ? *model_fingerprint : model.Fingerprint();
   GOMBF_CHECK(tracker.model_fingerprint == fingerprint,
               "{}: the tracker was trained with face model {:016x}, but the given model is {:016x}; use the model "
               "the training labels were made with",

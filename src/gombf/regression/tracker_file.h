@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -66,7 +67,10 @@ Tracker ReadTrackerFile(const std::filesystem::path& path);
 // Same, and fails naming both fingerprints when the tracker was trained with another face model
 // (or the expression names differ).
 Tracker ReadTrackerFile(const std::filesystem::path& path, const FaceModel& model);
-void CheckTrackerMatchesModel(const Tracker& tracker, const FaceModel& model, const std::string& name_for_errors);
+// `model_fingerprint`: model.Fingerprint() when the caller has it (ReadFaceModel gives it without
+// hashing the model again); computed otherwise.
+void CheckTrackerMatchesModel(const Tracker& tracker, const FaceModel& model, const std::string& name_for_errors,
+                              std::optional<uint64_t> model_fingerprint = std::nullopt);
 
 // In-memory forms, for tests and fuzzing.
 std::vector<uint8_t> EncodeTrackerFile(const Tracker& tracker);

@@ -33,19 +33,31 @@ HintedFrameInitializer MakeDetectorInitializer(std::shared_ptr<FaceInitializer> 
   };
 }
 
-// The parts that do not need the model, started before it loads. A std::async future's destructor
-// blocks, so no thread outlives a failed load, whichever part throws.
+// The parts that do not need each other, started first. dlib's predictor is built on the caller's thread
+// and the rest on worker threads: its ~240,000 small allocations, made on a worker, grew that thread's
+// malloc arena a page at a time (an mprotect each, every one stalling the other threads' page faults), so
+// the parallel load took as long as the sequential one. A std::async future's destructor blocks, so no
+// thread outlives a failed load, whichever part throws.
 struct TrackingResources::ParallelLoads {
   Stopwatch clock;  // started with the loads
-  std::future<std::unique_ptr<LandmarkDetector>> detector;
+  std::future<std::shared_ptr<const FaceModel>> model;  // valid when the model is read from a file
   std::future<int> hog;
   std::future<Tracker> tracker;
 
-  ParallelLoads(const std::filesystem::path& tracker_path, const TrackingLoadOptions& options, StartupTimes& times) {
+  ParallelLoads(const std::filesystem::path* model_path, const std::filesystem::path& tracker_path,
+                const TrackingLoadOptions& options, StartupTimes& times, std::optional<uint64_t>& model_fingerprint) {
     const auto policy = options.parallel ? std::launch::async : std::launch::deferred;
-    detector = std::async(policy, [&times, &options] {
-      return Timed(times.landmark_detector_ms,
-                   [&] { return std::make_unique<LandmarkDetector>(options.shape_predictor); });
+    if (model_path)
+      model = std::async(policy, [&times, &model_fingerprint, model_path] {
+        return Timed(times.model_ms, [&] {
+          uint64_t fingerprint = 0;
+          auto read = std::make_shared<const FaceModel>(ReadFaceModel(*model_path, &fingerprint));
+          model_fingerprint = fingerprint;
+          return read;
+        });
+      });
+    tracker = std::async(policy, [&times, &tracker_path] {
+      return Timed(times.tracker_ms, [&] { return ReadTrackerFile(tracker_path); });
     });
     // The face search's HOG detector (made later, per search options) copies this process-wide one.
     hog = std::async(policy, [&times] {
@@ -53,9 +65,6 @@ struct TrackingResources::ParallelLoads {
         detail::SharedFrontalFaceDetector();
         return 0;
       });
-    });
-    tracker = std::async(policy, [&times, &tracker_path] {
-      return Timed(times.tracker_ms, [&] { return ReadTrackerFile(tracker_path); });
     });
   }
 };
@@ -68,27 +77,28 @@ TrackingResources::TrackingResources(std::shared_ptr<const FaceModel> model,
                                      const std::filesystem::path& tracker_path, const TrackingLoadOptions& options)
     : TrackingResources(std::move(model), nullptr, tracker_path, options) {}
 
-// `model_path` is read when `loaded_model` is null. The loads in `loads_` run while the model is read on
-// this thread; every future is waited for before the constructor returns.
+// `model_path` is read when `loaded_model` is null. dlib's predictor is built on this thread while the
+// loads in `loads_` run; every future is waited for before the constructor returns.
 TrackingResources::TrackingResources(std::shared_ptr<const FaceModel> loaded_model,
                                      const std::filesystem::path* model_path,
                                      const std::filesystem::path& tracker_path, const TrackingLoadOptions& options)
-    : loads_(std::make_unique<ParallelLoads>(tracker_path, options, times)),
-      model_storage_(loaded_model ? std::move(loaded_model) : Timed(times.model_ms, [&] {
-        return std::make_shared<const FaceModel>(ReadFaceModel(*model_path));
-      })),
+    : loads_(std::make_unique<ParallelLoads>(loaded_model ? nullptr : model_path, tracker_path, options, times,
+                                             model_fingerprint_)),
+      landmark_detector_storage_(Timed(times.landmark_detector_ms,
+                                       [&] { return std::make_unique<LandmarkDetector>(options.shape_predictor); })),
+      model_storage_(loaded_model ? std::move(loaded_model) : loads_->model.get()),
       model(*model_storage_) {
   basis = Timed(times.basis_ms, [&] { return LandmarkBasis(model); });
   fitter = Timed(times.fitter_ms, [&] { return std::make_unique<LandmarkFitter>(model, basis); });
   trained = loads_->tracker.get();
   Timed(times.model_check_ms, [&] {
-    CheckTrackerMatchesModel(trained, model, tracker_path.string());
+    CheckTrackerMatchesModel(trained, model, tracker_path.string(), model_fingerprint_);
     return 0;
   });
   if (!trained.complete())
     spdlog::warn("{} is a checkpoint with {} of {} stages; tracking with what it has", tracker_path.string(),
                  trained.cascade.num_stages(), trained.training.stages_planned);
-  landmark_detector = loads_->detector.get();
+  landmark_detector = std::move(landmark_detector_storage_);
   loads_->hog.get();
   times.total_ms = loads_->clock.WallMilliseconds();
   loads_.reset();

@@ -1,10 +1,12 @@
 // What `gombf track` loads before the first frame: the face model, its landmark sub-basis, the trained
-// tracker (checked against the model), the Eq. 10 fitter, dlib's shape predictor and dlib's HOG face detector (for the face search). The parts that do
-// not depend on each other load on their own threads (dlib's 100 MB predictor, the tracker file) while
-// the model loads on the caller's; the result is the same as loading them one after the other.
+// tracker (checked against the model), the Eq. 10 fitter, dlib's shape predictor and dlib's HOG face
+// detector (for the face search). The parts that do not depend on each other load at once (the model, the
+// tracker file and the HOG detector on their own threads, dlib's 100 MB predictor on the caller's); the
+// result is the same as loading them one after the other.
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <memory>
 
 #include "gombf/fitting/face_search.h"
@@ -24,7 +26,7 @@ struct StartupTimes {
   double model_ms = 0;              // ReadFaceModel (0 when the model was given loaded)
   double basis_ms = 0;              // LandmarkBasis
   double tracker_ms = 0;            // ReadTrackerFile
-  double model_check_ms = 0;        // CheckTrackerMatchesModel (the model's fingerprint)
+  double model_check_ms = 0;        // CheckTrackerMatchesModel (hashes the model when it was given loaded)
   double fitter_ms = 0;             // LandmarkFitter
   double landmark_detector_ms = 0;  // dlib's shape predictor
   double hog_detector_ms = 0;       // dlib's HOG face detector, decoded for the face search (0 when done before)
@@ -68,7 +70,10 @@ class TrackingResources {
   struct ParallelLoads;
   TrackingResources(std::shared_ptr<const FaceModel> model, const std::filesystem::path* model_path,
                     const std::filesystem::path& tracker_path, const TrackingLoadOptions& options);
-  std::unique_ptr<ParallelLoads> loads_;  // running while the model loads; done when construction ends
+  // Before loads_: the model's load writes it from its thread.
+  std::optional<uint64_t> model_fingerprint_;  // as stored in the model file
+  std::unique_ptr<ParallelLoads> loads_;  // running while dlib's predictor builds; done when construction ends
+  std::unique_ptr<LandmarkDetector> landmark_detector_storage_;  // built while the others load
   std::shared_ptr<const FaceModel> model_storage_;
 
  public:

@@ -59,6 +59,7 @@ find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
+configure_file(src/gombf/core/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/gombf/core/version.h @ONLY)
 set(GOMBF_LAYERS core io model geometry render fitting synthesis regression tracking evaluation)
 set(GOMBF_LAYERS_BELOW)
 set(GOMBF_COMPONENTS)
@@ -72,12 +73,13 @@ foreach(layer ${GOMBF_LAYERS})
   add_library(gombf_${layer} STATIC ${layer_sources})
   target_include_directories(gombf_${layer} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_compile_options(gombf_${layer} PRIVATE ${GOMBF_WARNINGS})
+  # Private: tuning the library for this CPU must not leak into the programs that link it.
   if(GOMBF_NATIVE)
-    target_compile_options(gombf_${layer} PUBLIC -march=native)
+    target_compile_options(gombf_${layer} PRIVATE -march=native)
   endif()
-  target_compile_definitions(gombf_${layer} PUBLIC GOMBF_VERSION="${PROJECT_VERSION}")
   target_link_libraries(gombf_${layer}
     PUBLIC ${GOMBF_LAYERS_BELOW} Eigen3::Eigen ${OpenCV_LIBS} OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json
            spdlog::spdlog fmt::fmt
@@ -201,6 +203,7 @@ install(TARGETS gombf ${GOMBF_COMPONENTS} gombf_cli EXPORT gombfTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY src/gombf DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/gombf/core/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/gombf/core)
 install(EXPORT gombfTargets NAMESPACE gombf:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gombf)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/gombfConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/gombfConfig.cmake

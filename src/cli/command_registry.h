@@ -17,7 +17,9 @@ struct CommandRegistration {
   CommandRegistration(int order, CommandSetup setup);
 };
 
+// Registers every command and files each under its help heading (the table in main.cc).
 void SetUpAllCommands(CLI::App& app);
+inline constexpr char kUngroupedCommands[] = "Commands missing from the help's group table";
 
 // Finds or creates a group subcommand such as "model" or "synth" shared by several files.
 CLI::App* GroupCommand(CLI::App& app, const std::string& name, const std::string& description);

@@ -19,7 +19,7 @@ TEST(ModelCommands, InfoPrintsTheModelsContents) {
   WriteFaceModel(dir / "tiny.gfm", model);
   const auto info = testing::RunGombf("model info " + (dir / "tiny.gfm").string());
   ASSERT_EQ(info.status, 0) << info.output;
-  for (const std::string& expected : std::vector<std::string>{"format GOMBFGFM version 1", "vertices:     4\n", "triangles:    2\n", "identities:   2\n",
+  for (const std::string& expected : std::vector<std::string>{"format GOMBFGFM version 2", "vertices:     4\n", "triangles:    2\n", "identities:   2\n",
         "expressions:  1\n", "   0 jawOpen\n", "Face               vertices [0, 4)", "contour lines: 17",
         "point  1:  2 candidates: 0 1", fmt::format("fingerprint:  {:016x}", model.Fingerprint())})
     EXPECT_NE(info.output.find(expected), std::string::npos) << "missing \"" << expected << "\" in\n" << info.output;

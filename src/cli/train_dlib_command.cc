@@ -222,7 +222,10 @@ const CommandRegistration registration(57, [](CLI::App& app) {
       ->check(IntegerIn(0, 100000000));
   cmd->add_flag("-q,--quiet", train->quiet, "No progress output");
   cmd->callback([train] { RunTrainDlib(*train); });
+});
 
+// After `track` (60): the help lists the evaluation group after the tracking one.
+const CommandRegistration evaluation_registration(62, [](CLI::App& app) {
   auto eval = std::make_shared<EvalDlibArgs>();
   CLI::App* ev = app.add_subcommand(
       "eval-dlib",

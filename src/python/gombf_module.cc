@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "gombf/core/error.h"
+#include "gombf/core/version.h"
 #include "gombf/io/frame_source.h"
 #include "gombf/model/arkit_blendshapes.h"
 #include "gombf/model/face_model.h"
@@ -507,7 +508,7 @@ PYBIND11_MODULE(gombf, m) {
         "-DPython3_EXECUTABLE=this interpreter)",
         py::module_::import("sys").attr("executable").cast<std::string>(), GOMBF_PYTHON_EXECUTABLE));
   }
-  m.attr("__version__") = GOMBF_VERSION;
+  m.attr("__version__") = gombf::kVersion;
   static py::exception<Error> error(m, "Error", PyExc_RuntimeError);
   py::register_exception_translator([](std::exception_ptr p) {
     try {

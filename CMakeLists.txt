@@ -101,6 +101,17 @@ set_target_properties(gombf_cli PROPERTIES OUTPUT_NAME gombf)
 target_compile_options(gombf_cli PRIVATE ${GOMBF_WARNINGS})
 target_link_libraries(gombf_cli PRIVATE gombf CLI11::CLI11)
 
+# Test scaffolding (tests/testing/: stand-in face models, procedural faces and videos, a tiny tracker
+# trained in seconds): one library for the tests, benchmarks and fuzzers, never part of gombf::gombf and
+# never installed.
+if(GOMBF_BUILD_TESTS OR GOMBF_BUILD_BENCHMARKS OR GOMBF_BUILD_FUZZERS)
+  file(GLOB GOMBF_TESTING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/testing/*.cc)
+  add_library(gombf_testing STATIC ${GOMBF_TESTING_SOURCES})
+  target_include_directories(gombf_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  target_compile_options(gombf_testing PRIVATE ${GOMBF_WARNINGS})
+  target_link_libraries(gombf_testing PUBLIC gombf)
+endif()
+
 if(GOMBF_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
@@ -122,7 +133,7 @@ if(GOMBF_BUILD_TESTS)
       endif()
       add_executable(gombf_${layer}_test ${layer_tests} ${support})
       target_include_directories(gombf_${layer}_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-      target_link_libraries(gombf_${layer}_test PRIVATE gombf_${layer} GTest::gtest GTest::gtest_main)
+      target_link_libraries(gombf_${layer}_test PRIVATE gombf_${layer} gombf_testing GTest::gtest GTest::gtest_main)
       target_compile_definitions(gombf_${layer}_test PRIVATE
         GOMBF_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}" GOMBF_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}"
         GOMBF_LAYER_ORDER="${GOMBF_LAYER_ORDER}")
@@ -134,7 +145,7 @@ if(GOMBF_BUILD_TESTS)
     add_executable(gombf_cli_test ${cli_tests} ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_support.cc
                                   ${CMAKE_CURRENT_SOURCE_DIR}/tests/model_fixture.cc)
     target_include_directories(gombf_cli_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-    target_link_libraries(gombf_cli_test PRIVATE gombf GTest::gtest GTest::gtest_main)
+    target_link_libraries(gombf_cli_test PRIVATE gombf gombf_testing GTest::gtest GTest::gtest_main)
     target_compile_definitions(gombf_cli_test PRIVATE
       GOMBF_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}" GOMBF_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}"
       GOMBF_CLI="$<TARGET_FILE:gombf_cli>")
@@ -162,7 +173,7 @@ if(GOMBF_BUILD_BENCHMARKS)
   if(bench_sources)
     add_executable(gombf_bench ${bench_sources})
     target_include_directories(gombf_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-    target_link_libraries(gombf_bench PRIVATE gombf benchmark::benchmark benchmark::benchmark_main)
+    target_link_libraries(gombf_bench PRIVATE gombf gombf_testing benchmark::benchmark benchmark::benchmark_main)
   endif()
 endif()
 
@@ -189,8 +200,11 @@ if(GOMBF_BUILD_FUZZERS)
     if(NOT fuzz_layers)
       set(fuzz_layers gombf)
     endif()
+    file(STRINGS ${src} testing_includes REGEX "^#include \"testing/")
+    if(testing_includes)
+      list(APPEND fuzz_layers gombf_testing)
+    endif()
     add_executable(${name} ${src})
-    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_libraries(${name} PRIVATE ${fuzz_layers})

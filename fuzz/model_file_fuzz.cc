@@ -19,7 +19,7 @@
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/model/model_file.h"
-#include "tiny_face_model.h"
+#include "testing/stand_in_face_models.h"
 
 namespace {
 

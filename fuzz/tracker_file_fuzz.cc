@@ -12,7 +12,7 @@
 #include "fuzz_support.h"
 #include "gombf/core/error.h"
 #include "gombf/regression/cascade_trainer.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
 
 namespace {
@@ -29,8 +29,8 @@ void DecodeMustNotCrash(std::span<const uint8_t> bytes) {
 }
 
 void WriteSeeds(const std::filesystem::path& dir) {
-  const gombf::FaceModel model = gombf::ProceduralFaceModel();
-  const gombf::ProceduralSet train = gombf::MakeProceduralSet(model, 12, 3, 64, 64, "seed");
+  const gombf::FaceModel model = gombf::testing::ProceduralFaceModel();
+  const gombf::testing::ProceduralSet train = gombf::testing::MakeProceduralSet(model, 12, 3, 64, 64, "seed");
   gombf::CascadeTrainerOptions options;
   options.cascade.stage.kind = gombf::RegressorKind::kGombf;
   options.cascade.stage.ferns_per_modality = 1;

@@ -18,9 +18,9 @@
 #include "gombf/core/binary_file.h"
 #include "gombf/io/pts.h"
 #include "gombf/model/model_file.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
-#include "gombf/tracking/detail/procedural_video.h"
+#include "testing/procedural_video.h"
 #include "cli_run.h"
 #include "test_support.h"
 
@@ -41,13 +41,13 @@ const Inputs& SharedInputs() {
     std::filesystem::remove_all(in.dir);
     std::filesystem::create_directories(in.dir);
     std::filesystem::permissions(in.dir, std::filesystem::perms::all);
-    const FaceModel model = ProceduralFaceModel();
+    const FaceModel model = testing::ProceduralFaceModel();
     in.model = in.dir / "face.gfm";
     WriteFaceModel(in.model, model);
     in.tracker = in.dir / "t.gmbf";
-    WriteTrackerFile(in.tracker, detail::TrainTinyProceduralTracker(model, 20, 1));
-    ProceduralSet set = MakeProceduralSet(model, 4, 7, 128, 128, "hostile");
-    in.set = WriteProceduralSet(set, in.dir / "set", "set");
+    WriteTrackerFile(in.tracker, testing::TrainTinyProceduralTracker(model, 20, 1));
+    testing::ProceduralSet set = testing::MakeProceduralSet(model, 4, 7, 128, 128, "hostile");
+    in.set = testing::WriteProceduralSet(set, in.dir / "set", "set");
     in.image = set.set.samples[0].image;
     in.pts = in.dir / "face.pts";
     WriteTextFileAtomically(in.pts, FormatPts(set.set.samples[0].landmarks_px, PtsStyle::kWithHeader));

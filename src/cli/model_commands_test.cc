@@ -8,7 +8,7 @@
 #include "cli_run.h"
 #include "gombf/model/model_file.h"
 #include "test_support.h"
-#include "tiny_face_model.h"
+#include "testing/stand_in_face_models.h"
 
 namespace gombf {
 namespace {

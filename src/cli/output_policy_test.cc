@@ -2,7 +2,7 @@
 // --overwrite clearing stale frames, outputs equal to inputs refused, a folder where a file is written),
 // frame numbering by the frames' own names and `gombf eval` on predictions that do not line up, and
 // SIGTERM / kill -9 against running commands (summary.json, overlay.mp4, label's .gds). Model and
-// tracker are the procedural stand-ins (regression/procedural_faces.h): seconds per test.
+// tracker are the procedural stand-ins (testing/procedural_faces.h): seconds per test.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -23,9 +23,9 @@
 #include "gombf/io/video_folder.h"
 #include "gombf/model/landmark_basis.h"
 #include "gombf/model/model_file.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
-#include "gombf/tracking/detail/procedural_video.h"
+#include "testing/procedural_video.h"
 #include "test_support.h"
 
 namespace gombf {
@@ -38,7 +38,7 @@ struct Files {
 };
 
 fs::path WriteVideoFolder(const fs::path& folder, const FaceModel& model, const std::vector<int>& numbers) {
-  const auto video = detail::MakeProceduralVideo(model, LandmarkBasis(model), static_cast<int>(numbers.size()), 160,
+  const auto video = testing::MakeProceduralVideo(model, LandmarkBasis(model), static_cast<int>(numbers.size()), 160,
                                                  120, 9);
   for (size_t i = 0; i < numbers.size(); ++i) {
     fs::create_directories(folder / kFrameImagesFolder);
@@ -52,11 +52,11 @@ const Files& SharedFiles() {
   static const Files files = [] {
     Files f;
     f.dir = testing::ScratchDir("cli_output_policy");
-    const FaceModel model = ProceduralFaceModel();
+    const FaceModel model = testing::ProceduralFaceModel();
     f.model = f.dir / "face.gfm";
     f.tracker = f.dir / "t.gmbf";
     WriteFaceModel(f.model, model);
-    WriteTrackerFile(f.tracker, detail::TrainTinyProceduralTracker(model, 30, 2));
+    WriteTrackerFile(f.tracker, testing::TrainTinyProceduralTracker(model, 30, 2));
     f.video = WriteVideoFolder(f.dir / "video", model, {1, 2, 3, 4, 5, 6, 7, 8});
     return f;
   }();

@@ -1,6 +1,6 @@
 // `gombf track` end to end on inputs that must not crash or hang it: a video without a face, an
 // unreadable file, a truncated video, a camera that cannot be opened, --show without a display, an
-// interrupt. Model and tracker are the procedural stand-ins (regression/procedural_faces.h), so the
+// interrupt. Model and tracker are the procedural stand-ins (testing/procedural_faces.h), so the
 // test needs no shared data and runs in seconds.
 #include <fmt/ranges.h>
 #include <gtest/gtest.h>
@@ -24,9 +24,9 @@
 #include "gombf/io/video_folder.h"
 #include "gombf/model/landmark_basis.h"
 #include "gombf/model/model_file.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
-#include "gombf/tracking/detail/procedural_video.h"
+#include "testing/procedural_video.h"
 #include "cli_run.h"
 #include "test_support.h"
 
@@ -82,11 +82,11 @@ const Files& SharedFiles() {
   static const Files files = [] {
     Files f;
     f.dir = testing::ScratchDir("cli_track");
-    const FaceModel model = ProceduralFaceModel();
+    const FaceModel model = testing::ProceduralFaceModel();
     f.model = f.dir / "face.gfm";
     f.tracker = f.dir / "t.gmbf";
     WriteFaceModel(f.model, model);
-    WriteTrackerFile(f.tracker, detail::TrainTinyProceduralTracker(model, 30, 2));
+    WriteTrackerFile(f.tracker, testing::TrainTinyProceduralTracker(model, 30, 2));
     return f;
   }();
   return files;
@@ -189,7 +189,7 @@ TEST(TrackCommand, OptionMistakesAreNamed) {
 std::filesystem::path WriteProceduralVideoFolder(const std::string& name, int frames) {
   const Files& f = SharedFiles();
   const FaceModel model = ReadFaceModel(f.model);
-  const auto video = detail::MakeProceduralVideo(model, LandmarkBasis(model), frames, 160, 120, 9);
+  const auto video = testing::MakeProceduralVideo(model, LandmarkBasis(model), frames, 160, 120, 9);
   const auto folder = f.dir / name;
   std::filesystem::create_directories(folder / kFrameImagesFolder);
   std::filesystem::create_directories(folder / kAnnotationFolder);

@@ -12,9 +12,9 @@
 #include "gombf/io/video_folder.h"
 #include "gombf/model/landmark_basis.h"
 #include "gombf/model/model_file.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
-#include "gombf/tracking/detail/procedural_video.h"
+#include "testing/procedural_video.h"
 #include "gombf/tracking/neutral_calibration.h"
 #include "gombf/tracking/output_smoothing.h"
 #include "cli_run.h"
@@ -35,13 +35,13 @@ const Files& SharedFiles() {
   static const Files files = [] {
     Files f;
     f.dir = testing::ScratchDir("cli_track_smoothing");
-    const FaceModel model = ProceduralFaceModel();
+    const FaceModel model = testing::ProceduralFaceModel();
     f.model = f.dir / "face.gfm";
     f.tracker = f.dir / "t.gmbf";
     WriteFaceModel(f.model, model);
-    WriteTrackerFile(f.tracker, detail::TrainTinyProceduralTracker(model, 30, 2));
+    WriteTrackerFile(f.tracker, testing::TrainTinyProceduralTracker(model, 30, 2));
     const int frames = 12;
-    const auto video = detail::MakeProceduralVideo(model, LandmarkBasis(model), frames, 160, 120, 9);
+    const auto video = testing::MakeProceduralVideo(model, LandmarkBasis(model), frames, 160, 120, 9);
     f.video = f.dir / "video";
     std::filesystem::create_directories(f.video / kFrameImagesFolder);
     std::filesystem::create_directories(f.video / kAnnotationFolder);

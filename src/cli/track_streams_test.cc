@@ -16,9 +16,9 @@
 #include "gombf/model/arkit_blendshapes.h"
 #include "gombf/model/landmark_basis.h"
 #include "gombf/model/model_file.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
-#include "gombf/tracking/detail/procedural_video.h"
+#include "testing/procedural_video.h"
 #include "test_support.h"
 #include "udp_test_receiver.h"
 #include "arkit_test_names.h"
@@ -34,7 +34,7 @@ using testing::UdpTestReceiver;
 // The procedural face with ICT's expression names: jawOpen, mouthSmile_L, browInnerUp_L and eyeBlink_L
 // are its four shapes, the other 49 move nothing.
 FaceModel IctNamedProceduralModel() {
-  FaceModel model = ProceduralFaceModel();
+  FaceModel model = testing::ProceduralFaceModel();
   const Eigen::MatrixXf four = model.expression_basis;
   const std::vector<std::string> moving = {"jawOpen", "mouthSmile_L", "browInnerUp_L", "eyeBlink_L"};
   model.expression_names = testing::IctNamesInArkitTableOrder();
@@ -60,9 +60,9 @@ const Files& SharedFiles() {
     f.model = f.dir / "face.gfm";
     f.tracker = f.dir / "t.gmbf";
     WriteFaceModel(f.model, model);
-    WriteTrackerFile(f.tracker, detail::TrainTinyProceduralTracker(model, 30, 2));
+    WriteTrackerFile(f.tracker, testing::TrainTinyProceduralTracker(model, 30, 2));
     // 12 frames of the procedural face in the 300VW layout (imgs/ + annot/), for --init-from-annotations.
-    const auto video = detail::MakeProceduralVideo(model, LandmarkBasis(model), 12, 160, 120, 9);
+    const auto video = testing::MakeProceduralVideo(model, LandmarkBasis(model), 12, 160, 120, 9);
     f.faces = f.dir / "faces";
     std::filesystem::create_directories(f.faces / kFrameImagesFolder);
     std::filesystem::create_directories(f.faces / kAnnotationFolder);
@@ -181,9 +181,9 @@ TEST(TrackStreams, BadDestinationsAreRefusedByName) {
   EXPECT_FALSE(std::filesystem::exists(f.dir / "bad_host_out" / "tracking.csv"));
   // A model whose expressions are not ICT's cannot speak ARKit names: refused by name, nothing tracked.
   const auto other_model = f.dir / "procedural.gfm";
-  WriteFaceModel(other_model, ProceduralFaceModel());
+  WriteFaceModel(other_model, testing::ProceduralFaceModel());
   const auto other_tracker = f.dir / "procedural.gmbf";
-  WriteTrackerFile(other_tracker, detail::TrainTinyProceduralTracker(ProceduralFaceModel(), 30, 2));
+  WriteTrackerFile(other_tracker, testing::TrainTinyProceduralTracker(testing::ProceduralFaceModel(), 30, 2));
   UdpTestReceiver receiver;
   const CliResult names = RunGombf(fmt::format("track {} --model {} --tracker {} --out {} --quiet --vmc {}",
                                                f.faceless.string(), other_model.string(), other_tracker.string(),

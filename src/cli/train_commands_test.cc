@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "gombf/model/model_file.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
 #include "cli_run.h"
 #include "test_support.h"
@@ -36,13 +36,13 @@ struct TrainingFiles {
 TrainingFiles WriteTrainingFiles(const std::string& name, uint64_t seed) {
   TrainingFiles files;
   files.dir = testing::ScratchDir(name);
-  const FaceModel model = ProceduralFaceModel();
+  const FaceModel model = testing::ProceduralFaceModel();
   files.model = files.dir / "face.gfm";
   WriteFaceModel(files.model, model);
-  ProceduralSet train = MakeProceduralSet(model, 24, seed, 112, 112, "train");
-  ProceduralSet validation = MakeProceduralSet(model, 8, seed + 1, 112, 112, "validation");
-  files.train_gds = WriteProceduralSet(train, files.dir / "train", "train");
-  files.validation_gds = WriteProceduralSet(validation, files.dir / "validation", "validation");
+  testing::ProceduralSet train = testing::MakeProceduralSet(model, 24, seed, 112, 112, "train");
+  testing::ProceduralSet validation = testing::MakeProceduralSet(model, 8, seed + 1, 112, 112, "validation");
+  files.train_gds = testing::WriteProceduralSet(train, files.dir / "train", "train");
+  files.validation_gds = testing::WriteProceduralSet(validation, files.dir / "validation", "validation");
   return files;
 }
 

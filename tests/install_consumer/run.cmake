@@ -1,9 +1,27 @@
 # Installs the built project into BUILD_DIR/install-test and builds tests/install_consumer against it.
+cmake_minimum_required(VERSION 3.22)
 set(prefix ${BUILD_DIR}/install-test)
 execute_process(COMMAND ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix} RESULT_VARIABLE rc OUTPUT_QUIET)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "cmake --install failed: ${rc}")
 endif()
+# No test code ships: no test scaffolding library, no *_test / *_bench headers, nothing from tests/, and
+# every installed header is one of a layer's (include/gombf/<layer>/...).
+file(REMOVE_RECURSE ${prefix})
+execute_process(COMMAND ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix} RESULT_VARIABLE rc OUTPUT_QUIET)
+file(GLOB_RECURSE installed RELATIVE ${prefix} ${prefix}/*)
+set(layers core io model geometry render fitting synthesis regression tracking evaluation)
+foreach(path ${installed})
+  if(path MATCHES "gombf_testing|testing/|_test\\.|_bench\\.|procedural|stand_in")
+    message(FATAL_ERROR "cmake --install ships test code: ${path}")
+  endif()
+  if(path MATCHES "^include/")
+    string(REGEX REPLACE "^include/gombf/([a-z]+)/.*" "\\1" layer "${path}")
+    if(NOT layer IN_LIST layers)
+      message(FATAL_ERROR "cmake --install ships a header outside the layers: ${path}")
+    endif()
+  endif()
+endforeach()
 set(consumer_build ${BUILD_DIR}/install-consumer-build)
 file(REMOVE_RECURSE ${consumer_build})
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/tests/install_consumer -B ${consumer_build}

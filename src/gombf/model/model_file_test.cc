@@ -13,7 +13,7 @@
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "model_fixture.h"
-#include "tiny_face_model.h"
+#include "testing/stand_in_face_models.h"
 
 namespace gombf {
 namespace {

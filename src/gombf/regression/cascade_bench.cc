@@ -13,7 +13,7 @@
 #include "gombf/model/landmark_basis.h"
 #include "gombf/model/model_file.h"
 #include "gombf/regression/cascade_trainer.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 #include "gombf/regression/training_pairs.h"
 
 namespace gombf {
@@ -22,7 +22,7 @@ namespace {
 struct BenchSetup {
   FaceModel model;
   std::unique_ptr<LandmarkBasis> basis;
-  ProceduralSet data;
+  testing::ProceduralSet data;
   Tracker gombf, esr;
   bool has_esr = true;
 };
@@ -59,9 +59,9 @@ const BenchSetup& Setup() {
   static const std::unique_ptr<BenchSetup> setup = [] {
     auto s = std::make_unique<BenchSetup>();
     const char* env = std::getenv("GOMBF_MODEL");
-    s->model = env && *env ? ReadFaceModel(env) : ProceduralFaceModel();
+    s->model = env && *env ? ReadFaceModel(env) : testing::ProceduralFaceModel();
     s->basis = std::make_unique<LandmarkBasis>(s->model);
-    s->data = MakeProceduralSet(s->model, 40, 9, 640, 480, "bench");
+    s->data = testing::MakeProceduralSet(s->model, 40, 9, 640, 480, "bench");
     const char* tracker = std::getenv("GOMBF_TRACKER");
     if (tracker && *tracker) {
       s->gombf = ReadTrackerFile(tracker, s->model);

@@ -8,7 +8,7 @@
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/regression/cascade_trainer.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
 #include "gombf/regression/training_pairs.h"
 #include "test_support.h"
@@ -33,9 +33,9 @@ CascadeOptions SmallOptions(RegressorKind kind, int stages) {
 }
 
 struct Data {
-  FaceModel model = ProceduralFaceModel();
-  ProceduralSet train = MakeProceduralSet(model, 48, 21, 128, 128, "train");
-  ProceduralSet validation = MakeProceduralSet(model, 16, 22, 128, 128, "validation");
+  FaceModel model = testing::ProceduralFaceModel();
+  testing::ProceduralSet train = testing::MakeProceduralSet(model, 48, 21, 128, 128, "train");
+  testing::ProceduralSet validation = testing::MakeProceduralSet(model, 16, 22, 128, 128, "validation");
   LabelledImages TrainImages() const { return {&train.set, train.grey}; }
   LabelledImages ValidationImages() const { return {&validation.set, validation.grey}; }
 };

@@ -7,15 +7,15 @@
 #include <limits>
 
 #include "gombf/core/error.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 
 namespace gombf {
 namespace {
 
 // A procedural training set's landmark shapes and one of its images.
 struct Fixture {
-  FaceModel model = ProceduralFaceModel();
-  ProceduralSet data = MakeProceduralSet(model, 12, 7, 256, 256);
+  FaceModel model = testing::ProceduralFaceModel();
+  testing::ProceduralSet data = testing::MakeProceduralSet(model, 12, 7, 256, 256);
   std::vector<Landmarks2D> Shapes() const {
     std::vector<Landmarks2D> shapes;
     for (const auto& s : data.set.samples) shapes.push_back(s.landmarks_px);

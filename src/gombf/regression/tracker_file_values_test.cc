@@ -8,7 +8,7 @@
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
 #include "gombf/regression/cascade_trainer.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
 #include "error_message.h"
 
@@ -17,8 +17,8 @@ namespace {
 
 const Tracker& TinyTracker() {
   static const Tracker tracker = [] {
-    const FaceModel model = ProceduralFaceModel();
-    const ProceduralSet train = MakeProceduralSet(model, 12, 3, 64, 64, "values");
+    const FaceModel model = testing::ProceduralFaceModel();
+    const testing::ProceduralSet train = testing::MakeProceduralSet(model, 12, 3, 64, 64, "values");
     CascadeTrainerOptions options;
     options.cascade.stage.ferns_per_modality = 1;
     options.cascade.stage.ferns = 3;

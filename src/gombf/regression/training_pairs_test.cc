@@ -5,14 +5,14 @@
 #include <cmath>
 
 #include "gombf/core/random.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 
 namespace gombf {
 namespace {
 
 TEST(TrainingPairs, StartsPerturbOnePartEachAndAreSeeded) {
-  const FaceModel model = ProceduralFaceModel();
-  const ProceduralSet data = MakeProceduralSet(model, 20, 3, 96, 96);
+  const FaceModel model = testing::ProceduralFaceModel();
+  const testing::ProceduralSet data = testing::MakeProceduralSet(model, 20, 3, 96, 96);
   CascadeOptions options;
   options.rotation_sigma_deg = 6;
   options.translation_sigma_cm = 1.5;
@@ -67,8 +67,8 @@ TEST(TrainingPairs, StartsPerturbOnePartEachAndAreSeeded) {
 
 // With expression_start_pose_fraction the random-expression starts carry pose noise at that share of the σs.
 TEST(TrainingPairs, ExpressionStartsCarryScaledPoseNoise) {
-  const FaceModel model = ProceduralFaceModel();
-  const ProceduralSet data = MakeProceduralSet(model, 40, 3, 96, 96);
+  const FaceModel model = testing::ProceduralFaceModel();
+  const testing::ProceduralSet data = testing::MakeProceduralSet(model, 40, 3, 96, 96);
   CascadeOptions options;
   options.rotation_sigma_deg = 6;
   options.translation_sigma_cm = 1.5;

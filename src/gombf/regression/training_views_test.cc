@@ -8,7 +8,7 @@
 #include "gombf/geometry/face_projection.h"
 #include "gombf/geometry/sample_camera.h"
 #include "gombf/model/landmark_basis.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 #include "gombf/regression/training_pairs.h"
 #include "error_message.h"
 
@@ -18,9 +18,9 @@ namespace {
 // A scaled view's labels are exact: the model projected with the view's camera, plus the view's D,
 // lands on the view's landmarks as it did in the original (to the sub-pixel rounding of the size).
 TEST(TrainingViews, ScaledSampleKeepsTheFitExact) {
-  const FaceModel model = ProceduralFaceModel();
+  const FaceModel model = testing::ProceduralFaceModel();
   const LandmarkBasis basis(model);
-  const ProceduralSet data = MakeProceduralSet(model, 3, 4, 200, 160);
+  const testing::ProceduralSet data = testing::MakeProceduralSet(model, 3, 4, 200, 160);
   for (double origin : {0.0, 1.0}) {
     TrainingSample sample = data.set.samples[1];
     sample.pixel_origin = origin;  // the procedural labels are exact in either convention's frame
@@ -64,8 +64,8 @@ TEST(TrainingViews, SampleViewFlipsAndResizes) {
 
 // Views are drawn in the eye-distance range, never enlarged, and the same seed gives the same set.
 TEST(TrainingViews, ScaledViewsAreSeededAndInRange) {
-  const FaceModel model = ProceduralFaceModel();
-  const ProceduralSet data = MakeProceduralSet(model, 12, 2, 400, 400);
+  const FaceModel model = testing::ProceduralFaceModel();
+  const testing::ProceduralSet data = testing::MakeProceduralSet(model, 12, 2, 400, 400);
   ScaledViewOptions options;
   options.copies = 2;
   options.min_eye_px = 20;

@@ -7,7 +7,7 @@
 
 #include "gombf/core/error.h"
 #include "gombf/core/random.h"
-#include "gombf/tracking/detail/test_model.h"
+#include "testing/stand_in_face_models.h"
 
 namespace gombf {
 namespace {
@@ -20,7 +20,7 @@ Eigen::MatrixXd RandomExpressions(int m_exp, int count, uint64_t seed) {
 }
 
 TEST(ExpressionNeighbours, MatchesBruteForceOrderAndDistances) {
-  const FaceModel model = detail::TinyTestFaceModel();
+  const FaceModel model = testing::TinyTestFaceModel();
   const LandmarkBasis basis(model);
   const PersonalizedLandmarkBasis person(basis, Eigen::VectorXd::Constant(model.num_identities(), 0.5));
   const Eigen::MatrixXd training = RandomExpressions(model.num_expressions(), 300, 3);
@@ -59,7 +59,7 @@ TEST(ExpressionNeighbours, MatchesBruteForceOrderAndDistances) {
 }
 
 TEST(ExpressionNeighbours, MergesDuplicatesAndCapsTheCount) {
-  const FaceModel model = detail::TinyTestFaceModel();
+  const FaceModel model = testing::TinyTestFaceModel();
   const LandmarkBasis basis(model);
   const PersonalizedLandmarkBasis person(basis, Eigen::VectorXd::Zero(model.num_identities()));
   Eigen::MatrixXd training = Eigen::MatrixXd::Zero(model.num_expressions(), 5);
@@ -74,7 +74,7 @@ TEST(ExpressionNeighbours, MergesDuplicatesAndCapsTheCount) {
 }
 
 TEST(ExpressionNeighbours, RejectsBadInput) {
-  const FaceModel model = detail::TinyTestFaceModel();
+  const FaceModel model = testing::TinyTestFaceModel();
   const LandmarkBasis basis(model);
   const PersonalizedLandmarkBasis person(basis, Eigen::VectorXd::Zero(model.num_identities()));
   EXPECT_THROW(ExpressionNeighbourIndex(person, Eigen::MatrixXd(model.num_expressions(), 0)), Error);

@@ -9,8 +9,8 @@
 #include <fstream>
 
 #include "gombf/core/error.h"
-#include "gombf/regression/procedural_faces.h"
-#include "gombf/tracking/detail/procedural_video.h"
+#include "testing/procedural_faces.h"
+#include "testing/procedural_video.h"
 #include "gombf/tracking/track_session.h"
 #include "error_message.h"
 #include "test_support.h"
@@ -55,13 +55,13 @@ size_t CsvRows(const std::filesystem::path& csv) {
 }
 
 TEST(LiveSource, ACameraThatStopsDeliveringEndsTheSessionCleanly) {
-  const FaceModel model = ProceduralFaceModel();
+  const FaceModel model = testing::ProceduralFaceModel();
   const LandmarkBasis basis(model);
-  const Tracker trained = detail::TrainTinyProceduralTracker(model, 30, 2);
+  const Tracker trained = testing::TrainTinyProceduralTracker(model, 30, 2);
   const LandmarkFitter fitter(model, basis);
-  const auto video = detail::MakeProceduralVideo(model, basis, 12, 160, 120, 5, [](int) { return false; });
+  const auto video = testing::MakeProceduralVideo(model, basis, 12, 160, 120, 5, [](int) { return false; });
   for (const bool with_error : {true, false}) {
-    FaceTracker tracker(model, basis, trained, detail::GroundTruthInitializer(video, fitter), {});
+    FaceTracker tracker(model, basis, trained, testing::GroundTruthInitializer(video, fitter), {});
     StoppingLiveSource source(video.frames_bgr, with_error);
     TrackSessionOptions options;
     options.outputs.dir = testing::ScratchDir(with_error ? "live_stops" : "live_closes");

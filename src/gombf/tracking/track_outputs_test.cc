@@ -7,7 +7,7 @@
 
 #include "gombf/core/error.h"
 #include "gombf/io/pts.h"
-#include "gombf/tracking/detail/test_model.h"
+#include "testing/stand_in_face_models.h"
 #include "test_support.h"
 
 namespace gombf {
@@ -45,7 +45,7 @@ FrameResult TrackedFrame(const FaceModel& model, int64_t number) {
 }
 
 TEST(TrackOutputs, CsvHasOneWellFormedRowPerFrame) {
-  const FaceModel model = detail::TinyTestFaceModel();
+  const FaceModel model = testing::TinyTestFaceModel();
   const auto dir = testing::ScratchDir("track_outputs_csv");
   {
     TrackOutputs outputs({.dir = dir, .write_pts = true, .obj_every = 2}, model);
@@ -104,7 +104,7 @@ TEST(TrackOutputs, CsvHasOneWellFormedRowPerFrame) {
 }
 
 TEST(TrackOutputs, ObjInCameraFrameIsThePosedMesh) {
-  const FaceModel model = detail::TinyTestFaceModel();
+  const FaceModel model = testing::TinyTestFaceModel();
   const auto dir = testing::ScratchDir("track_outputs_obj");
   const FrameResult frame = TrackedFrame(model, 1);
   const Eigen::VectorXd identity = Eigen::VectorXd::Constant(model.num_identities(), 0.3);
@@ -133,7 +133,7 @@ TEST(TrackOutputs, ObjInCameraFrameIsThePosedMesh) {
 }
 
 TEST(TrackOutputs, JsonFilesAndBadInput) {
-  const FaceModel model = detail::TinyTestFaceModel();
+  const FaceModel model = testing::TinyTestFaceModel();
   const auto dir = testing::ScratchDir("track_outputs_json");
   TrackOutputs outputs({.dir = dir}, model);
   outputs.WriteIdentity(Eigen::VectorXd::Constant(model.num_identities(), 0.5), PinholeCamera::Default(640, 480),

@@ -4,8 +4,8 @@
 
 #include <fstream>
 
-#include "gombf/regression/procedural_faces.h"
-#include "gombf/tracking/detail/procedural_video.h"
+#include "testing/procedural_faces.h"
+#include "testing/procedural_video.h"
 #include "test_support.h"
 
 namespace gombf {
@@ -50,13 +50,13 @@ std::vector<std::string> ReadLines(const std::filesystem::path& path) {
 // Every sink gets every frame, in order, with the values the CSV row has; its summary lands in
 // summary.json "streams".
 TEST(TrackSession, EverySinkGetsTheFramesTheFilesGet) {
-  const FaceModel model = ProceduralFaceModel();
+  const FaceModel model = testing::ProceduralFaceModel();
   const LandmarkBasis basis(model);
-  const Tracker trained = detail::TrainTinyProceduralTracker(model, 30, 2);
+  const Tracker trained = testing::TrainTinyProceduralTracker(model, 30, 2);
   const LandmarkFitter fitter(model, basis);
   // The face leaves the frame for frames 8..11 (0-based): lost frames reach the sinks too.
-  const auto video = detail::MakeProceduralVideo(model, basis, 16, 160, 120, 9, [](int i) { return i >= 8 && i < 12; });
-  FaceTracker tracker(model, basis, trained, detail::GroundTruthInitializer(video, fitter), {});
+  const auto video = testing::MakeProceduralVideo(model, basis, 16, 160, 120, 9, [](int i) { return i >= 8 && i < 12; });
+  FaceTracker tracker(model, basis, trained, testing::GroundTruthInitializer(video, fitter), {});
   MemoryFrames source(video.frames_bgr);
   RecordingSink first, second;
   TrackSessionOptions options;

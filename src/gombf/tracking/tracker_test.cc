@@ -6,16 +6,16 @@
 
 #include "gombf/core/error.h"
 #include "gombf/geometry/rotation.h"
-#include "gombf/regression/procedural_faces.h"
-#include "gombf/tracking/detail/procedural_video.h"
+#include "testing/procedural_faces.h"
+#include "testing/procedural_video.h"
 
 namespace gombf {
 namespace {
 
 struct Fixture {
-  FaceModel model = ProceduralFaceModel();
+  FaceModel model = testing::ProceduralFaceModel();
   LandmarkBasis basis{model};
-  Tracker trained = detail::TrainTinyProceduralTracker(model);
+  Tracker trained = testing::TrainTinyProceduralTracker(model);
   LandmarkFitter fitter{model, basis};
 };
 
@@ -29,9 +29,9 @@ struct TrackRun {
   TrackingSummary summary;
 };
 
-TrackRun TrackVideo(const detail::ProceduralVideo& video, TrackerOptions options = {}) {
+TrackRun TrackVideo(const testing::ProceduralVideo& video, TrackerOptions options = {}) {
   const Fixture& f = Shared();
-  FaceTracker tracker(f.model, f.basis, f.trained, detail::GroundTruthInitializer(video, f.fitter), options);
+  FaceTracker tracker(f.model, f.basis, f.trained, testing::GroundTruthInitializer(video, f.fitter), options);
   TrackRun run;
   for (int i = 0; i < static_cast<int>(video.frames_bgr.size()); ++i)
     run.results.push_back(tracker.Track(video.frames_bgr[i], 40.0 * i));
@@ -41,7 +41,7 @@ TrackRun TrackVideo(const detail::ProceduralVideo& video, TrackerOptions options
 
 TEST(FaceTracker, TracksASmoothProceduralVideoAfterOneInitialisation) {
   const Fixture& f = Shared();
-  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 40, 192, 192, 3);
+  const auto video = testing::MakeProceduralVideo(f.model, f.basis, 40, 192, 192, 3);
   const TrackRun run = TrackVideo(video);
   ASSERT_EQ(run.results.size(), 40u);
   EXPECT_EQ(run.summary.tracked, 40);
@@ -73,7 +73,7 @@ TEST(FaceTracker, TracksASmoothProceduralVideoAfterOneInitialisation) {
 TEST(FaceTracker, AFaceThatLeavesIsMarkedLostAndReinitialisedWhenItReturns) {
   const Fixture& f = Shared();
   const auto hidden = [](int i) { return i >= 15 && i < 27; };
-  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 40, 192, 192, 4, hidden);
+  const auto video = testing::MakeProceduralVideo(f.model, f.basis, 40, 192, 192, 4, hidden);
   TrackerOptions options;
   options.redetect_interval = 4;
   options.redetect_max_interval = 4;  // no back-off: every 4 frames
@@ -103,7 +103,7 @@ TEST(FaceTracker, AFaceThatLeavesIsMarkedLostAndReinitialisedWhenItReturns) {
 
 TEST(FaceTracker, AVideoWithoutAFaceHasNoTrackedFrame) {
   const Fixture& f = Shared();
-  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 20, 160, 120, 5, [](int) { return true; });
+  const auto video = testing::MakeProceduralVideo(f.model, f.basis, 20, 160, 120, 5, [](int) { return true; });
   TrackerOptions options;
   options.redetect_interval = 5;
   options.redetect_max_interval = 5;  // no back-off
@@ -119,7 +119,7 @@ TEST(FaceTracker, AVideoWithoutAFaceHasNoTrackedFrame) {
 
 TEST(FaceTracker, ReDetectionBacksOffWhileTheFaceStaysLost) {
   const Fixture& f = Shared();
-  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 60, 160, 120, 5, [](int) { return true; });
+  const auto video = testing::MakeProceduralVideo(f.model, f.basis, 60, 160, 120, 5, [](int) { return true; });
   TrackerOptions options;
   options.redetect_interval = 5;
   options.redetect_max_interval = 20;
@@ -132,9 +132,9 @@ TEST(FaceTracker, ReDetectionBacksOffWhileTheFaceStaysLost) {
 
 TEST(FaceTracker, AFalseStartOnTheBackgroundIsDiscardedAndTheRealFaceTracked) {
   const Fixture& f = Shared();
-  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 40, 256, 192, 6);
+  const auto video = testing::MakeProceduralVideo(f.model, f.basis, 40, 256, 192, 6);
   int calls = 0;
-  const NumberedFrameInitializer truth = detail::GroundTruthInitializer(video, f.fitter);
+  const NumberedFrameInitializer truth = testing::GroundTruthInitializer(video, f.fitter);
   // The first detection is a false positive: a "face" fitted to landmarks on the background.
   const NumberedFrameInitializer fooled = [&](const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
                                       const Eigen::VectorXd* identity,
@@ -172,8 +172,8 @@ TEST(FaceTracker, AFalseStartOnTheBackgroundIsDiscardedAndTheRealFaceTracked) {
 
 TEST(FaceTracker, ReDetectionIsGivenTheLastTrackedFaceAsAHint) {
   const Fixture& f = Shared();
-  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 30, 256, 192, 6);
-  const NumberedFrameInitializer truth = detail::GroundTruthInitializer(video, f.fitter);
+  const auto video = testing::MakeProceduralVideo(f.model, f.basis, 30, 256, 192, 6);
+  const NumberedFrameInitializer truth = testing::GroundTruthInitializer(video, f.fitter);
   std::vector<std::optional<FaceSearchHint>> hints;
   const HintedFrameInitializer hinted = [&](const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
                                             const Eigen::VectorXd* identity, int64_t frame,
@@ -205,8 +205,8 @@ TEST(FaceTracker, ReDetectionIsGivenTheLastTrackedFaceAsAHint) {
 // frames; one it always confirms is tracked as without checks.
 TEST(FaceTracker, ATrackWithoutAFaceAtItIsDroppedByTheFaceCheck) {
   const Fixture& f = Shared();
-  const auto video = detail::MakeProceduralVideo(f.model, f.basis, 24, 256, 192, 6);
-  const NumberedFrameInitializer truth = detail::GroundTruthInitializer(video, f.fitter);
+  const auto video = testing::MakeProceduralVideo(f.model, f.basis, 24, 256, 192, 6);
+  const NumberedFrameInitializer truth = testing::GroundTruthInitializer(video, f.fitter);
   TrackerOptions options;
   options.verify_every = 4;
   options.verify_misses = 2;

@@ -17,7 +17,7 @@
 #include "gombf/io/training_set.h"
 #include "gombf/model/face_model.h"
 
-namespace gombf {
+namespace gombf::testing {
 
 FaceModel ProceduralFaceModel();
 
@@ -39,4 +39,4 @@ ProceduralSet MakeProceduralSet(const FaceModel& model, int count, uint64_t seed
 std::filesystem::path WriteProceduralSet(ProceduralSet& set, const std::filesystem::path& folder,
                                          const std::string& name);
 
-}  // namespace gombf
+}  // namespace gombf::testing

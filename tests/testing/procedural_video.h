@@ -1,4 +1,4 @@
-// Synthetic test videos for the tracker: the procedural face (regression/procedural_faces.h) moving
+// Synthetic test videos for the tracker: the procedural face (testing/procedural_faces.h) moving
 // along a smooth trajectory, with exact per-frame ground truth, optionally absent for some frames.
 // Used by the tracking tests and the CLI tests; the tiny tracker trained on procedural faces in
 // seconds goes with it.
@@ -17,7 +17,7 @@
 #include "gombf/regression/tracker_file.h"
 #include "gombf/tracking/tracker.h"
 
-namespace gombf::detail {
+namespace gombf::testing {
 
 struct ProceduralVideo {
   PinholeCamera camera;
@@ -39,4 +39,4 @@ Tracker TrainTinyProceduralTracker(const FaceModel& model, int images = 60, int 
 // ground-truth landmarks (what Haar + dlib would deliver on a real face); frame n is video frame n − 1.
 NumberedFrameInitializer GroundTruthInitializer(const ProceduralVideo& video, const LandmarkFitter& fitter);
 
-}  // namespace gombf::detail
+}  // namespace gombf::testing

@@ -1,4 +1,4 @@
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -12,7 +12,7 @@
 #include "gombf/geometry/face_projection.h"
 #include "gombf/model/landmark_basis.h"
 
-namespace gombf {
+namespace gombf::testing {
 
 namespace {
 
@@ -121,7 +121,7 @@ FaceModel ProceduralFaceModel() {
   model.expression_names = {"jawOpen", "mouthSmile", "browRaise", "eyeBlink"};
   for (int i = 0; i < kNumLandmarks; ++i) model.landmark_vertex_ids[i] = i;
   model.parts.push_back(MeshPart{"face", 0, V});
-  model.source_description = "procedural stand-in face model (regression/procedural_faces.h)";
+  model.source_description = "procedural stand-in face model (testing/procedural_faces.h)";
   model.Validate();
   return model;
 }
@@ -209,4 +209,4 @@ std::filesystem::path WriteProceduralSet(ProceduralSet& set, const std::filesyst
   return path;
 }
 
-}  // namespace gombf
+}  // namespace gombf::testing

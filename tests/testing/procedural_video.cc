@@ -1,4 +1,4 @@
-#include "gombf/tracking/detail/procedural_video.h"
+#include "testing/procedural_video.h"
 
 #include <opencv2/imgproc.hpp>
 
@@ -8,9 +8,9 @@
 #include "gombf/core/random.h"
 #include "gombf/geometry/face_projection.h"
 #include "gombf/regression/cascade_trainer.h"
-#include "gombf/regression/procedural_faces.h"
+#include "testing/procedural_faces.h"
 
-namespace gombf::detail {
+namespace gombf::testing {
 
 ProceduralVideo MakeProceduralVideo(const FaceModel& model, const LandmarkBasis& basis, int frames, int width,
                                     int height, uint64_t seed, const std::function<bool(int)>& hidden) {
@@ -91,4 +91,4 @@ NumberedFrameInitializer GroundTruthInitializer(const ProceduralVideo& video, co
   };
 }
 
-}  // namespace gombf::detail
+}  // namespace gombf::testing

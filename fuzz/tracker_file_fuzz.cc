@@ -18,7 +18,7 @@
 namespace {
 
 void DecodeMustNotCrash(std::span<const uint8_t> bytes) {
-  gombf::Tracker tracker;
+  gombf::TrainedTracker tracker;
   try {
     tracker = gombf::DecodeTrackerFile(bytes, "fuzz.gmbf");
   } catch (const gombf::Error&) {
@@ -44,7 +44,7 @@ void WriteSeeds(const std::filesystem::path& dir) {
   options.cascade.random_translation_starts = 1;
   options.cascade.threads = 1;
   const gombf::LabelledImages images{&train.set, train.grey};
-  const gombf::Tracker tracker = gombf::TrainCascade(model, images, nullptr, options);
+  const gombf::TrainedTracker tracker = gombf::TrainCascade(model, images, nullptr, options);
   gombf::fuzz::WriteDamagedVariants(dir, "tiny", ".gmbf", gombf::EncodeTrackerFile(tracker));
 }
 

@@ -1,4 +1,4 @@
-// `gombf bench detect`: face detection for (re-)initialisation, the paper's upright Haar + dlib against
+// `gombf bench detect`: face detection for (re-)initialization, the paper's upright Haar + dlib against
 // the face search (fitting/face_search.h) and its variants:
 //   * rates and landmark errors on annotated crops turned in-plane by each --angles value (image and
 //     .pts turned about the image centre),

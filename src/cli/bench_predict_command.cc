@@ -4,7 +4,7 @@
 // time per frame for each thread count (wall and thread CPU), the vector instruction set used, and the
 // landmark error before and after the cascade, and — as the baseline measured in the same run — the
 // time and error of dlib's shape predictor aligning the same faces (from the box the tracker's
-// initialisation gives it, one thread).
+// initialization gives it, one thread).
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -99,7 +99,7 @@ void RunPredictBench(const PredictBenchArgs& args) {
               "bench predict: the start perturbation sigmas must be finite and >= 0");
   const std::vector<int> thread_counts = ParseThreadCounts(args.threads);
   const FaceModel model = ReadFaceModel(args.model);
-  const Tracker tracker = ReadTrackerFile(args.tracker, model);
+  const TrainedTracker tracker = ReadTrackerFile(args.tracker, model);
   GOMBF_CHECK(tracker.complete(), "bench predict: {} is a checkpoint ({} of {} stages), not a finished tracker",
               args.tracker, tracker.cascade.num_stages(), tracker.training.stages_planned);
   TrainingSet set = ReadTrainingSet(args.data);
@@ -216,7 +216,7 @@ void RunPredictBench(const PredictBenchArgs& args) {
                                 {"thread_cpu_ms_median", threads == 1 ? Percentile(cpu_ms, 0.5) : 0.0}});
   }
   if (args.dlib_baseline) {
-    // dlib aligns each face from the box the tracker's initialisation would give it (the Haar
+    // dlib aligns each face from the box the tracker's initialization would give it (the Haar
     // convention made from the label, then DlibBoxFromHaarBox), in the same grey image, one thread.
     const LandmarkDetector dlib(args.dlib_predictor);
     std::vector<double> cpu_ms, errors(count);

@@ -28,8 +28,8 @@ TEST(EvalCommand, WarpVideoThenEvaluateTwoMethods) {
   cv::randu(still, 0, 255);
   Landmarks2D points;
   for (int i = 0; i < kNumLandmarks; ++i) points.col(i) << 40 + i, 50 + (i * 37) % 60;
-  points.col(kLeftOuterEyeCorner) << 50, 60;
-  points.col(kRightOuterEyeCorner) << 110, 60;
+  points.col(kRightEyeOuterCorner) << 50, 60;
+  points.col(kLeftEyeOuterCorner) << 110, 60;
   WriteImage(dir / "face.jpg", still);
   WritePts(dir / "face.pts", points);
   const auto warp = testing::RunGombf("synth warp-video --image " + (dir / "face.jpg").string() + " --frames 5 --out " +

@@ -36,7 +36,7 @@ void PrintModelInfo(const std::filesystem::path& path, const FaceModel& model, d
                          model.landmark_vertex_ids.begin() + std::min(row + 17, kNumLandmarks), " "));
   const auto& X = model.neutral_vertices;
   fmt::print("outer eye corners: {:.2f} cm apart\n",
-             (X.col(model.landmark_vertex_ids[kLeftOuterEyeCorner]) - X.col(model.landmark_vertex_ids[kRightOuterEyeCorner]))
+             (X.col(model.landmark_vertex_ids[kRightEyeOuterCorner]) - X.col(model.landmark_vertex_ids[kLeftEyeOuterCorner]))
                  .norm());
   fmt::print("contour lines: {}\n", model.contour_lines.size());
   for (const auto& line : model.contour_lines)

@@ -64,7 +64,7 @@ struct TrackArgs {
   std::string neutral_file, neutral_save;
 };
 
-// For evaluation: initialise from the video folder's own annotations (annot/NNNNNN.pts of the frame)
+// For evaluation: initialize from the video folder's own annotations (annot/NNNNNN.pts of the frame)
 // instead of the face detector, so an error measures the tracker alone. Frames without an annotation
 // count as "no face found".
 NumberedFrameInitializer MakeAnnotationInitializer(const LandmarkFitter& fitter, const std::filesystem::path& annot_dir) {
@@ -404,7 +404,7 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
     PrepareOutputFolder(out, "--out", compare->overwrite, layout, inputs);
     int frames = 0;
     for (const auto& v : results) frames += v.frames;
-    // Which predictor each dlib column uses, and which one the trackers' initialiser uses.
+    // Which predictor each dlib column uses, and which one the trackers' initializer uses.
     std::vector<std::string> dlib_columns;
     if (compare->comparison.run_dlib)
       dlib_columns.push_back(fmt::format("\"dlib\" = the shipped model {} (trained by dlib's author on iBUG 300-W, "

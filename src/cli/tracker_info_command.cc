@@ -21,7 +21,7 @@ struct TrackerInfoArgs {
   std::string tracker, json;
 };
 
-nlohmann::json Describe(const std::filesystem::path& path, const Tracker& tracker) {
+nlohmann::json Describe(const std::filesystem::path& path, const TrainedTracker& tracker) {
   const CascadeOptions& options = tracker.cascade.options();
   const StageOptions& stage = options.stage;
   const bool gombf = stage.kind == RegressorKind::kGombf;
@@ -107,7 +107,7 @@ const CommandRegistration registration(56, [](CLI::App& app) {
   info->add_option("--json", args->json, "Also write the description as JSON to this file");
   info->callback([args] {
     if (!args->json.empty()) CheckOutputFile(args->json, "--json", {args->tracker});
-    const Tracker tracker = ReadTrackerFile(args->tracker);
+    const TrainedTracker tracker = ReadTrackerFile(args->tracker);
     const nlohmann::json description = Describe(args->tracker, tracker);
     PrintDescription(description);
     if (!args->json.empty()) WriteTextFileAtomically(args->json, description.dump(2) + "\n");

@@ -261,7 +261,7 @@ void RunTrain(const TrainArguments& args) {
   options.threads = args.threads;
   options.Validate();
 
-  std::optional<Tracker> checkpoint;
+  std::optional<TrainedTracker> checkpoint;
   if (args.resume) {
     GOMBF_CHECK(std::filesystem::exists(args.out), "train: --resume, but {} does not exist", args.out);
     checkpoint = ReadTrackerFile(args.out, model);
@@ -304,7 +304,7 @@ void RunTrain(const TrainArguments& args) {
     if (!args.log.empty()) WriteTextFileAtomically(args.log, CsvLog(logs));
   };
   const Stopwatch clock;
-  const Tracker tracker = TrainCascade(model, training_images, validation_images ? &*validation_images : nullptr,
+  const TrainedTracker tracker = TrainCascade(model, training_images, validation_images ? &*validation_images : nullptr,
                                        trainer, checkpoint ? &*checkpoint : nullptr);
   const double seconds = clock.WallSeconds();
   if (!args.plot.empty()) WriteConvergencePlot(args.plot, logs, args.regressor);

@@ -62,7 +62,7 @@ TEST(TrainCommand, TrainsLogsPlotsAndRefusesAnotherModel) {
                                              (dir / "convergence.png").string()));
   ASSERT_EQ(run.status, 0) << run.output;
   EXPECT_NE(run.output.find("stage  2: train error"), std::string::npos) << run.output;
-  const Tracker tracker = ReadTrackerFile(dir / "t.gmbf", model);
+  const TrainedTracker tracker = ReadTrackerFile(dir / "t.gmbf", model);
   EXPECT_TRUE(tracker.complete());
   EXPECT_EQ(tracker.cascade.num_stages(), 2);
   EXPECT_EQ(tracker.training.data_files, std::vector<std::string>{train_gds.string()});
@@ -124,7 +124,7 @@ TEST(TrainCommand, ChoosesLambdaOnTheValidationSetAndLogsIt) {
                                                  validation_gds.string(), (dir / "stages.csv").string()));
   ASSERT_EQ(run.status, 0) << run.output;
   EXPECT_NE(run.output.find("ridge λ per stage, chosen on"), std::string::npos) << run.output;
-  const Tracker tracker = ReadTrackerFile(dir / "t.gmbf", model);
+  const TrainedTracker tracker = ReadTrackerFile(dir / "t.gmbf", model);
   ASSERT_EQ(tracker.training.stage_ridge_lambdas.size(), 2u);
   const std::vector<double> candidates{0.01, 1, 100};
   EXPECT_EQ(tracker.cascade.options().stage.ridge_lambda_candidates, candidates);

@@ -433,8 +433,8 @@ class PyFaceTracker {
     py::dict d;
     d["frames"] = s.frames;
     d["tracked"] = s.tracked;
-    d["initialised_frames"] = s.initialised_frames;
-    d["reinitialisations"] = s.reinitialisations;
+    d["initialised_frames"] = s.initialized_frames;
+    d["reinitialisations"] = s.reinitializations;
     d["detection_attempts"] = s.detection_attempts;
     d["losses"] = s.losses;
     // Inside the library's Track (no binding): wall and this thread's CPU time per frame.

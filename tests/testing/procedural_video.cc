@@ -53,7 +53,7 @@ ProceduralVideo MakeProceduralVideo(const FaceModel& model, const LandmarkBasis&
   return video;
 }
 
-Tracker TrainTinyProceduralTracker(const FaceModel& model, int images, int stages, uint64_t seed) {
+TrainedTracker TrainTinyProceduralTracker(const FaceModel& model, int images, int stages, uint64_t seed) {
   const ProceduralSet train = MakeProceduralSet(model, images, seed, 128, 128, "procedural-train");
   CascadeTrainerOptions trainer;
   CascadeOptions& options = trainer.cascade;

@@ -33,7 +33,7 @@ ProceduralVideo MakeProceduralVideo(const FaceModel& model, const LandmarkBasis&
                                     int height, uint64_t seed, const std::function<bool(int)>& hidden = {});
 
 // A small GoMBF cascade trained on procedural faces (a few seconds on 2 cores).
-Tracker TrainTinyProceduralTracker(const FaceModel& model, int images = 60, int stages = 5, uint64_t seed = 11);
+TrainedTracker TrainTinyProceduralTracker(const FaceModel& model, int images = 60, int stages = 5, uint64_t seed = 11);
 
 // An initializer that "detects" the face wherever the video shows one, by fitting the model to the
 // ground-truth landmarks (what Haar + dlib would deliver on a real face); frame n is video frame n − 1.

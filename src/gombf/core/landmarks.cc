@@ -42,14 +42,14 @@ std::span<const int> LandmarkIndices(LandmarkSubset subset) {
   static const std::vector<int> without_inner_corners = [] {
     std::vector<int> v;
     for (int i = 0; i < kNumLandmarks; ++i)
-      if (i != kInnerMouthCornerLeft && i != kInnerMouthCornerRight) v.push_back(i);
+      if (i != kRightInnerMouthCorner && i != kLeftInnerMouthCorner) v.push_back(i);
     return v;
   }();
   return subset == LandmarkSubset::k68 ? std::span<const int>(all) : std::span<const int>(without_inner_corners);
 }
 
 double OuterEyeCornerDistance(const Landmarks2D& landmarks) {
-  return (landmarks.col(kLeftOuterEyeCorner) - landmarks.col(kRightOuterEyeCorner)).norm();
+  return (landmarks.col(kRightEyeOuterCorner) - landmarks.col(kLeftEyeOuterCorner)).norm();
 }
 
 double NormalizedLandmarkError(const Landmarks2D& prediction, const Landmarks2D& truth, LandmarkSubset subset) {

@@ -13,18 +13,23 @@ inline constexpr int kNumLandmarks = 68;
 using Landmarks2D = Eigen::Matrix<double, 2, kNumLandmarks>;
 using Landmarks3D = Eigen::Matrix<double, 3, kNumLandmarks>;
 
+// Left and right, in every name and comment of gombf, are the subject's: as in the model frame (+x is
+// the subject's left), ICT's `_L` expressions and ARKit's `…Left` blendshapes. In a frontal image the
+// subject's right is on the image's left: iBUG point 37, the subject's right eye's outer corner, is
+// the outer eye corner nearer the image's left edge. "Image left/right" is always said in full.
+//
 // 0-based indices (the iBUG documents count from 1).
-inline constexpr int kLeftOuterEyeCorner = 36;   // point 37
-inline constexpr int kRightOuterEyeCorner = 45;  // point 46
+inline constexpr int kRightEyeOuterCorner = 36;  // point 37
+inline constexpr int kLeftEyeOuterCorner = 45;   // point 46
 inline constexpr int kChin = 8;                  // point 9
 inline constexpr int kNoseTip = 30;              // point 31
 inline constexpr int kNumJawLandmarks = 17;      // points 1..17 are the jaw line (contour)
-inline constexpr int kInnerMouthCornerLeft = 60;   // point 61, left out of the 66-point metric
-inline constexpr int kInnerMouthCornerRight = 64;  // point 65, left out of the 66-point metric
+inline constexpr int kRightInnerMouthCorner = 60;  // point 61, not in the 66-point metric
+inline constexpr int kLeftInnerMouthCorner = 64;   // point 65, not in the 66-point metric
 
-// Which point mirrors which under a left/right flip (iBUG order).
+// Which point mirrors which when the image is flipped (iBUG order).
 const std::array<int, kNumLandmarks>& MirroredLandmarkIndex();
-// The landmarks of the image flipped left-right (width `image_width`, top-left pixel centre at
+// The landmarks of the image flipped horizontally (width `image_width`, top-left pixel centre at
 // `pixel_origin`): x → (width − 1 + 2·origin) − x, and each point takes its mirror partner's place.
 Landmarks2D MirrorLandmarks(const Landmarks2D& landmarks, int image_width, double pixel_origin);
 

@@ -8,7 +8,7 @@ namespace {
 TEST(Landmarks, MirrorIsAnInvolution) {
   const auto& mirror = MirroredLandmarkIndex();
   for (int i = 0; i < kNumLandmarks; ++i) EXPECT_EQ(mirror[mirror[i]], i);
-  EXPECT_EQ(mirror[kLeftOuterEyeCorner], kRightOuterEyeCorner);
+  EXPECT_EQ(mirror[kRightEyeOuterCorner], kLeftEyeOuterCorner);
   EXPECT_EQ(mirror[0], 16);
   EXPECT_EQ(mirror[kChin], kChin);
 }
@@ -23,7 +23,7 @@ TEST(Landmarks, MirrorLandmarksKnownAnswer) {
   EXPECT_DOUBLE_EQ(zero_based(1, 0), points(1, 16));
   EXPECT_DOUBLE_EQ(zero_based(0, kChin), 199 - points(0, kChin));
   const Landmarks2D one_based = MirrorLandmarks(points, 200, 1);
-  EXPECT_DOUBLE_EQ(one_based(0, kLeftOuterEyeCorner), 201 - points(0, kRightOuterEyeCorner));
+  EXPECT_DOUBLE_EQ(one_based(0, kRightEyeOuterCorner), 201 - points(0, kLeftEyeOuterCorner));
   EXPECT_EQ(MirrorLandmarks(one_based, 200, 1), points);
 }
 
@@ -36,13 +36,13 @@ TEST(Landmarks, SubsetsLeaveOutInnerMouthCorners) {
 
 TEST(Landmarks, ErrorKnownAnswer) {
   Landmarks2D truth = Landmarks2D::Zero();
-  truth.col(kLeftOuterEyeCorner) << 0, 0;
-  truth.col(kRightOuterEyeCorner) << 100, 0;
+  truth.col(kRightEyeOuterCorner) << 0, 0;
+  truth.col(kLeftEyeOuterCorner) << 100, 0;
   Landmarks2D prediction = truth;
   prediction.row(0).array() += 3.0;  // every point moved 3 px
   EXPECT_NEAR(NormalizedLandmarkError(prediction, truth, LandmarkSubset::k68), 0.03, 1e-12);
   prediction = truth;
-  prediction(0, kInnerMouthCornerLeft) += 66.0;  // ignored by the 66-point metric
+  prediction(0, kRightInnerMouthCorner) += 66.0;  // ignored by the 66-point metric
   EXPECT_NEAR(NormalizedLandmarkError(prediction, truth, LandmarkSubset::k66), 0.0, 1e-12);
   EXPECT_NEAR(NormalizedLandmarkError(prediction, truth, LandmarkSubset::k68), 66.0 / 68.0 / 100.0, 1e-12);
 }

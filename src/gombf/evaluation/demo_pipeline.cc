@@ -221,7 +221,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   inputs.insert(inputs.end(), options.videos.begin(), options.videos.end());
   // With overwrite, .stages/ is gone too, so every stage runs again.
   PreparePipelineFolder(out, "--out", options.overwrite, DemoOutputLayout(), inputs);
-  StageCache cache(out, options.fresh);
+  StepCache cache(out, options.fresh);
   DemoResult result;
   const bool real = !options.faces.empty();
   int step = 0;
@@ -362,7 +362,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   // 5. Tracking.
   announce("track the held-out video" + std::string(test_videos.size() > 1 ? "s" : ""));
   TrackingResources resources(model, basis);
-  const Tracker& trained = run.tracker;
+  const TrainedTracker& trained = run.tracker;
   struct Tracked {
     fs::path video, dir;
     TrackVideoResult result;
@@ -389,8 +389,8 @@ DemoResult RunDemo(const DemoOptions& options) {
       spdlog::info("    {}: {} of {} frames tracked, {:.1f} ms per tracked frame (regression), {} detector / {} "
                    "annotation initialisations",
                    test_videos[i].filename().string(), entry.result.summary.tracked, entry.result.summary.frames,
-                   entry.result.summary.regression.ms_per_frame(), entry.result.detector_initialisations,
-                   entry.result.annotation_initialisations);
+                   entry.result.summary.regression.ms_per_frame(), entry.result.detector_initializations,
+                   entry.result.annotation_initializations);
     tracked.push_back(entry);
   }
   result.tracking_csv = out / "tracking.csv";

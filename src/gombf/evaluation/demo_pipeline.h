@@ -11,7 +11,7 @@
 // tracked and scored, and the real clips in `videos` are tracked (no ground truth: tracked share,
 // confidence and speed).
 //
-// Every stage's outputs are written atomically and stamped (pipeline_steps.h StageCache): a re-run
+// Every stage's outputs are written atomically and stamped (pipeline_steps.h StepCache): a re-run
 // skips finished stages, an interrupted stage runs again, `fresh` redoes everything.
 #pragma once
 

@@ -44,7 +44,7 @@ std::string RunAblations(ExperimentContext& ctx) {
     if (t >= 1 && t < s.stages && std::find(stage_counts.begin(), stage_counts.end(), t) == stage_counts.end())
       stage_counts.push_back(t);
   for (int t : stage_counts) {
-    const Tracker truncated = TruncatedTracker(base_run.tracker, t);
+    const TrainedTracker truncated = TruncatedTracker(base_run.tracker, t);
     ModelScore score = ScoreTracker(ctx, fmt::format("T{}", t), truncated, base_id + fmt::format(" T{}", t), s.tracker_starts);
     const auto log = std::find_if(base_run.logs.begin(), base_run.logs.end(), [&](const StageLog& l) { return l.stage == t; });
     if (log != base_run.logs.end() && log->validation) score.validation_error = log->validation->landmark_error_mean;
@@ -52,7 +52,7 @@ std::string RunAblations(ExperimentContext& ctx) {
   }
   // Leaf precision: conversions of the exact leaves.
   for (LeafPrecision precision : {LeafPrecision::kInt16, LeafPrecision::kInt8}) {
-    const Tracker quantised = TrackerWithLeafPrecision(base_run.tracker, precision);
+    const TrainedTracker quantised = TrackerWithLeafPrecision(base_run.tracker, precision);
     const std::string name(LeafPrecisionName(precision));
     ModelScore score = ScoreTracker(ctx, name, quantised, base_id + " " + name, s.tracker_starts);
     rows.push_back({"leaf precision", name, score});

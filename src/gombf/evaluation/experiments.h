@@ -12,7 +12,7 @@
 //
 // Shared data (labels, pseudo-videos, synthetic videos and sets) live in `cache` (default
 // OUT/../cache) and are re-used by every experiment; every step is a resumable stage (pipeline_steps.h).
-// Test videos are initialised from their annotation (an oracle detector) so that the experiments
+// Test videos are initialized from their annotation (an oracle detector) so that the experiments
 // compare regressors, not the face detector; the tracker's own failure detection stays on.
 #pragma once
 

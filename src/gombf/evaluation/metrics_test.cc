@@ -15,8 +15,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 Landmarks2D TruthWithEyeDistance(double distance) {
   Landmarks2D truth = Landmarks2D::Zero();
   for (int i = 0; i < kNumLandmarks; ++i) truth.col(i) << i, 2.0 * i;
-  truth.col(kLeftOuterEyeCorner) << 0, 0;
-  truth.col(kRightOuterEyeCorner) << distance, 0;
+  truth.col(kRightEyeOuterCorner) << 0, 0;
+  truth.col(kLeftEyeOuterCorner) << distance, 0;
   return truth;
 }
 
@@ -31,8 +31,8 @@ TEST(Metrics, FrameErrorKnownAnswers) {
   // Only the inner mouth corners off by 34 px: the 66-point error ignores them, the 68-point one is
   // 2 × 34 / 68 / 50 = 0.02.
   prediction = truth;
-  prediction(0, kInnerMouthCornerLeft) += 34;
-  prediction(1, kInnerMouthCornerRight) -= 34;
+  prediction(0, kRightInnerMouthCorner) += 34;
+  prediction(1, kLeftInnerMouthCorner) -= 34;
   EXPECT_EQ(ComputeFrameError(prediction, truth).error_66, 0.0);
   EXPECT_NEAR(ComputeFrameError(prediction, truth).error_68, 0.02, 1e-15);
   EXPECT_NE(testing::ErrorMessageOf([&] { ComputeFrameError(truth, TruthWithEyeDistance(0)); }).find("coincident"),

@@ -93,18 +93,18 @@ void ThrowIfInterrupted(const std::string& where) {
   if (InterruptRequested()) Fail("interrupted during {} (finished stages are kept; run again to continue)", where);
 }
 
-StageCache::StageCache(fs::path root, bool fresh) : root_(std::move(root)), fresh_(fresh) {
+StepCache::StepCache(fs::path root, bool fresh) : root_(std::move(root)), fresh_(fresh) {
   fs::create_directories(root_ / ".stages");
 }
 
-fs::path StageCache::StampPath(const std::string& name) const {
+fs::path StepCache::StampPath(const std::string& name) const {
   std::string file = name;
   for (char& c : file)
     if (c == '/' || c == ' ') c = '_';
   return root_ / ".stages" / (file + ".stamp");
 }
 
-bool StageCache::IsDone(const std::string& name, const std::string& parameters,
+bool StepCache::IsDone(const std::string& name, const std::string& parameters,
                         const std::vector<fs::path>& outputs) const {
   if (fresh_) return false;
   const fs::path stamp = StampPath(name);
@@ -112,7 +112,7 @@ bool StageCache::IsDone(const std::string& name, const std::string& parameters,
   return std::all_of(outputs.begin(), outputs.end(), [](const fs::path& p) { return fs::exists(p); });
 }
 
-bool StageCache::Run(const std::string& name, const std::string& parameters, const std::vector<fs::path>& outputs,
+bool StepCache::Run(const std::string& name, const std::string& parameters, const std::vector<fs::path>& outputs,
                      const std::function<void()>& work, const std::function<bool()>& valid) {
   if (IsDone(name, parameters, outputs)) {
     bool ok = true;
@@ -199,12 +199,12 @@ TrainingRun ReadTrainingRun(const fs::path& tracker_file, const FaceModel& model
   return run;
 }
 
-TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request, StageCache& cache) {
+TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request, StepCache& cache) {
   TrainingRun run;
   run.name = request.name;
   const std::string stage_name = "train " + request.name;
   const auto valid = [&] {
-    const Tracker tracker = ReadTrackerFile(request.out, model);
+    const TrainedTracker tracker = ReadTrackerFile(request.out, model);
     return tracker.complete() && fs::exists(LogPath(request.out));
   };
   cache.Run(
@@ -237,10 +237,10 @@ TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request
         if (validation) validation_images = LoadGreyImages(*validation);
 
         // A checkpoint of this very request (the stamp is missing because it was interrupted): resume.
-        std::optional<Tracker> checkpoint;
+        std::optional<TrainedTracker> checkpoint;
         if (fs::exists(request.out)) {
           try {
-            Tracker previous = ReadTrackerFile(request.out, model);
+            TrainedTracker previous = ReadTrackerFile(request.out, model);
             if (!previous.complete() && previous.training.training_data_fingerprint == TrainingDataFingerprint(training) &&
                 previous.training.stages_planned == request.options.stages) {
               spdlog::info("    resuming {} after stage {}", request.out.string(), previous.cascade.num_stages());
@@ -282,7 +282,7 @@ TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request
           spdlog::info("{}", line);
         };
         fs::create_directories(request.out.parent_path());
-        const Tracker tracker = TrainCascade(model, images, validation_images ? &*validation_images : nullptr, trainer,
+        const TrainedTracker tracker = TrainCascade(model, images, validation_images ? &*validation_images : nullptr, trainer,
                                              checkpoint ? &*checkpoint : nullptr);
         ThrowIfInterrupted(stage_name);
         WriteTrainingLog(request.out, logs, seconds_before + clock.WallSeconds(), images_used);
@@ -291,10 +291,10 @@ TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request
   return ReadTrainingRun(request.out, model, request.name);
 }
 
-Tracker TruncatedTracker(const Tracker& tracker, int stages) {
+TrainedTracker TruncatedTracker(const TrainedTracker& tracker, int stages) {
   GOMBF_CHECK(stages >= 1 && stages <= tracker.cascade.num_stages(), "truncated tracker: {} stages of {}", stages,
               tracker.cascade.num_stages());
-  Tracker copy = tracker;
+  TrainedTracker copy = tracker;
   CascadeOptions options = tracker.cascade.options();
   options.stages = stages;
   copy.cascade = CascadeRegressor(options, tracker.cascade.reference(), tracker.cascade.num_expressions());
@@ -304,8 +304,8 @@ Tracker TruncatedTracker(const Tracker& tracker, int stages) {
   return copy;
 }
 
-Tracker TrackerWithLeafPrecision(const Tracker& tracker, LeafPrecision precision) {
-  Tracker copy = tracker;
+TrainedTracker TrackerWithLeafPrecision(const TrainedTracker& tracker, LeafPrecision precision) {
+  TrainedTracker copy = tracker;
   CascadeOptions options = tracker.cascade.options();
   options.stage.leaf_precision = precision;
   copy.cascade = CascadeRegressor(options, tracker.cascade.reference(), tracker.cascade.num_expressions());
@@ -366,7 +366,7 @@ class AnnotationLookup {
 
 }  // namespace
 
-TrackVideoResult TrackVideoStep(TrackingResources& resources, const Tracker& trained, const TrackVideoRequest& request) {
+TrackVideoResult TrackVideoStep(TrackingResources& resources, const TrainedTracker& trained, const TrackVideoRequest& request) {
   TrackVideoResult result;
   auto annotations = std::make_shared<AnnotationLookup>(request.input);
   const bool wants_annotation = request.initializer != InitializerKind::kDetector;
@@ -388,7 +388,7 @@ TrackVideoResult TrackVideoStep(TrackingResources& resources, const Tracker& tra
                                                     const FaceSearchHint* hint) -> std::optional<Initialization> {
     if (detector) {
       if (std::optional<FaceInitialization> found = detector->TryInitialize(grey, &camera, identity, hint)) {
-        ++result.detector_initialisations;
+        ++result.detector_initializations;
         return Initialization{.fit = std::move(found->fit),
                               .detected_px = found->detection.landmarks_px,
                               .face_box = found->detection.haar_box};
@@ -403,7 +403,7 @@ TrackVideoResult TrackVideoStep(TrackingResources& resources, const Tracker& tra
     const Eigen::Vector2d low = target->rowwise().minCoeff(), high = target->rowwise().maxCoeff();
     init.face_box = cv::Rect(cv::Point(static_cast<int>(low.x()), static_cast<int>(low.y())),
                              cv::Point(static_cast<int>(high.x()), static_cast<int>(high.y())));
-    ++result.annotation_initialisations;
+    ++result.annotation_initializations;
     return init;
   };
   tracker = std::make_unique<FaceTracker>(resources.model, resources.basis, trained, initializer, request.tracker,

@@ -30,9 +30,9 @@ namespace gombf {
 // text as now and every output it listed exists (and passes `valid`, when given). A stage's outputs are
 // written atomically by the library functions, and the stamp is written last, so an interrupted stage
 // simply runs again. `fresh` ignores every stamp (each stage re-runs and overwrites its outputs).
-class StageCache {
+class StepCache {
  public:
-  StageCache(std::filesystem::path root, bool fresh);
+  StepCache(std::filesystem::path root, bool fresh);
 
   // Runs `work` unless the stage is done; returns true when it ran. After an interrupt during `work`
   // (InterruptRequested()) the stamp is not written and gombf::Error("interrupted") is thrown, so the
@@ -64,7 +64,7 @@ void ThrowIfInterrupted(const std::string& where);
 // report can be written again without re-training.
 struct TrainingRun {
   std::string name;
-  Tracker tracker;
+  TrainedTracker tracker;
   std::vector<StageLog> logs;  // stage 0 (the starts) first
   double seconds = 0;          // wall time of the whole training
   int training_images = 0;
@@ -82,17 +82,17 @@ struct TrainRequest {
 
 // Trains (resuming a checkpoint of the same request, skipping a finished tracker) and writes
 // out + ".log.json" with the per-stage log. Prints one line per stage.
-TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request, StageCache& cache);
+TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request, StepCache& cache);
 // Reads the tracker and its log back.
 TrainingRun ReadTrainingRun(const std::filesystem::path& tracker_file, const FaceModel& model, const std::string& name);
 // A text that changes whenever the request would train a different tracker (for stamps).
 std::string DescribeTrainRequest(const TrainRequest& request);
 // A copy of the tracker with only its first `stages` stages (the T ablation: no re-training).
-Tracker TruncatedTracker(const Tracker& tracker, int stages);
+TrainedTracker TruncatedTracker(const TrainedTracker& tracker, int stages);
 // A copy whose leaves are stored at another precision (needs float32 leaves).
-Tracker TrackerWithLeafPrecision(const Tracker& tracker, LeafPrecision precision);
+TrainedTracker TrackerWithLeafPrecision(const TrainedTracker& tracker, LeafPrecision precision);
 
-// Where the tracker's first frame (and re-initialisations) come from.
+// Where the tracker's first frame (and re-initializations) come from.
 enum class InitializerKind {
   kDetector,             // Haar + dlib + the Eq. 10 fit, as `gombf track` does
   kAnnotation,           // the fit to the frame's annotated landmarks (annot/NNNNNN.pts): an oracle detector,
@@ -123,12 +123,12 @@ struct TrackVideoRequest {
 
 struct TrackVideoResult {
   TrackingSummary summary;
-  int detector_initialisations = 0;    // initialisations whose face came from the detector
-  int annotation_initialisations = 0;  // … from the annotation
+  int detector_initializations = 0;    // initializations whose face came from the detector
+  int annotation_initializations = 0;  // … from the annotation
 };
 
-// Tracks one video with the trained tracker. Annotation initialisers read LandmarkFolder(input).
-TrackVideoResult TrackVideoStep(TrackingResources& resources, const Tracker& trained, const TrackVideoRequest& request);
+// Tracks one video with the trained tracker. Annotation initializers read LandmarkFolder(input).
+TrackVideoResult TrackVideoStep(TrackingResources& resources, const TrainedTracker& trained, const TrackVideoRequest& request);
 
 // Landmark errors (66 points, +inf for untracked frames) of a `gombf track` folder (its landmarks/)
 // against a 300VW video folder's annot/, one per ground-truth frame.

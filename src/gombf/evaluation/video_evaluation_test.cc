@@ -18,8 +18,8 @@ namespace {
 Landmarks2D Truth(int frame) {
   Landmarks2D points;
   for (int i = 0; i < kNumLandmarks; ++i) points.col(i) << 200 + 3 * i + frame, 150 + 2 * i;
-  points.col(kLeftOuterEyeCorner) << 150 + frame, 100;
-  points.col(kRightOuterEyeCorner) << 250 + frame, 100;
+  points.col(kRightEyeOuterCorner) << 150 + frame, 100;
+  points.col(kLeftEyeOuterCorner) << 250 + frame, 100;
   return points;
 }
 

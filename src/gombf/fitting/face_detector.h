@@ -1,5 +1,5 @@
 // Viola–Jones face detection with OpenCV's Haar cascades (opencv-data), the paper's first-frame detector.
-// Detection costs 35–45 ms on a 640×480 frame here: run it at (re-)initialisation only.
+// Detection costs 35–45 ms on a 640×480 frame here: run it at (re-)initialization only.
 #pragma once
 
 #include <opencv2/core.hpp>

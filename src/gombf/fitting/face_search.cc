@@ -38,7 +38,7 @@ cv::Mat Grey(const cv::Mat& image) {
 }
 
 double EyeLineRoll(const Landmarks2D& landmarks) {
-  const Eigen::Vector2d eye = landmarks.col(kRightOuterEyeCorner) - landmarks.col(kLeftOuterEyeCorner);
+  const Eigen::Vector2d eye = landmarks.col(kLeftEyeOuterCorner) - landmarks.col(kRightEyeOuterCorner);
   return std::atan2(eye.y(), eye.x());
 }
 

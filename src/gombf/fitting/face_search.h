@@ -1,4 +1,4 @@
-// Face search for (re-)initialisation: finds faces the upright Viola–Jones pass misses (rolled in-plane,
+// Face search for (re-)initialization: finds faces the upright Viola–Jones pass misses (rolled in-plane,
 // small), and among several faces the one that continues a track. dlib's 68 points are predicted in a
 // crop where the face is upright and rotated back.
 //

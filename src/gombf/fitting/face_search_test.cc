@@ -69,8 +69,8 @@ TEST(SearchFrame, MapsPointsAndBoxesBackKnownAnswer) {
 TEST(FaceSearchHint, FromLandmarksIsTurnInvariant) {
   Landmarks2D shape;
   for (int i = 0; i < kNumLandmarks; ++i) shape.col(i) = Eigen::Vector2d(100 + 1.3 * i, 200 + 20 * std::sin(i));
-  shape.col(kLeftOuterEyeCorner) = Eigen::Vector2d(120, 180);
-  shape.col(kRightOuterEyeCorner) = Eigen::Vector2d(180, 180);
+  shape.col(kRightEyeOuterCorner) = Eigen::Vector2d(120, 180);
+  shape.col(kLeftEyeOuterCorner) = Eigen::Vector2d(180, 180);
   const FaceSearchHint upright = FaceSearchHint::FromLandmarks(shape);
   EXPECT_NEAR(upright.roll_rad, 0, 1e-12);
   EXPECT_NEAR(upright.eye_distance_px, 60, 1e-12);
@@ -152,7 +152,7 @@ TEST(FaceSearch, VerificationKeepsFacesAndDropsPartsOfFaces) {
   // A box a third of the face's size on its cheek (below the outer eye corner, landmark 46).
   FaceCandidate cheek = truth;
   cheek.side = truth.side / 3;
-  cheek.centre = face.landmarks_px.col(kRightOuterEyeCorner) - Eigen::Vector2d::Constant(kPtsPixelOrigin) +
+  cheek.centre = face.landmarks_px.col(kLeftEyeOuterCorner) - Eigen::Vector2d::Constant(kPtsPixelOrigin) +
                  Eigen::Vector2d(-0.1 * truth.side, 0.25 * truth.side);
   EXPECT_EQ(search.VerificationScore(grey, cheek), -std::numeric_limits<double>::infinity());
   const cv::Mat flat(grey.size(), CV_8UC1, cv::Scalar(128));

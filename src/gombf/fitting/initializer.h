@@ -1,4 +1,4 @@
-// First-frame initialisation (paper IV.C.2): Viola–Jones face box → dlib's 68 landmarks → the Eq. 10
+// First-frame initialization (paper IV.C.2): Viola–Jones face box → dlib's 68 landmarks → the Eq. 10
 // fit, giving α, P = [δ; θ; t; D], the camera and the landmarks. Also the detector-only step for
 // labelling unannotated images. The box comes from a FaceSearch (face_search.h): the upright Haar
 // pass first, then rotated fallbacks; a re-detection given the last tracked face (FaceSearchHint)

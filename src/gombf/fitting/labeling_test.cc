@@ -99,9 +99,9 @@ TEST(Labeling, MirrorAddsTheFlippedFace) {
     EXPECT_EQ(mirrored.image, plain.image);
     EXPECT_EQ(mirrored.pixel_origin, 1.0);
     // Outer eye corners swap places: the subject's right corner (37) lands where the flipped left one was.
-    EXPECT_DOUBLE_EQ(mirrored.landmarks_px(0, kLeftOuterEyeCorner),
-                     plain.width + 1 - plain.landmarks_px(0, kRightOuterEyeCorner));
-    EXPECT_DOUBLE_EQ(mirrored.landmarks_px(1, kLeftOuterEyeCorner), plain.landmarks_px(1, kRightOuterEyeCorner));
+    EXPECT_DOUBLE_EQ(mirrored.landmarks_px(0, kRightEyeOuterCorner),
+                     plain.width + 1 - plain.landmarks_px(0, kLeftEyeOuterCorner));
+    EXPECT_DOUBLE_EQ(mirrored.landmarks_px(1, kRightEyeOuterCorner), plain.landmarks_px(1, kLeftEyeOuterCorner));
     EXPECT_NEAR(mirrored.rotation[0], -plain.rotation[0], 0.06);  // yaw, radians (±3.5°)
     EXPECT_NEAR(mirrored.rotation[2], -plain.rotation[2], 0.06);  // roll
     EXPECT_LT(mirrored.fit_residual, 0.06);

@@ -10,7 +10,7 @@
 //   The mapping used, DlibBoxFromHaarBox: the Haar box scaled by 0.90 about its centre and moved down
 //     by 0.04 × its side — the best of a 6 × 6 grid of scales and shifts by dlib's mean landmark error
 //     (0.0360 against 0.0379 for the raw Haar box; 0.0363 at the HOG geometry itself).
-// A box made from landmarks (re-initialisation from a previous shape) goes through the same Haar
+// A box made from landmarks (re-initialization from a previous shape) goes through the same Haar
 // convention first, so it matches what the predictor sees after detection.
 #pragma once
 

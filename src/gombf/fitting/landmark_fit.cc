@@ -654,7 +654,7 @@ LandmarkFit LandmarkFitter::Fit3D(const Landmarks3D& landmarks_world, const Land
   const auto indices = LandmarkIndices(options_.subset);
   const int n_id = num_identities_;
   const int m_exp = basis.num_expressions();
-  const double eye_world = (landmarks_world.col(kLeftOuterEyeCorner) - landmarks_world.col(kRightOuterEyeCorner)).norm();
+  const double eye_world = (landmarks_world.col(kRightEyeOuterCorner) - landmarks_world.col(kLeftEyeOuterCorner)).norm();
   GOMBF_CHECK(eye_world > 0, "landmark fit 3D: the 3D outer eye corners coincide");
   const double weight =
       options_.reference_eye_distance_px > 0 ? std::pow(options_.reference_eye_distance_px / eye_world, 2) : 1.0;

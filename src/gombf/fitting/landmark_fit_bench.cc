@@ -1,5 +1,5 @@
 // Cost of the Eq. 10 fit (fitting/landmark_fit.h) on one core: a full fit (α, δ, θ, t; 3 rounds) and a
-// fit with α fixed (re-initialisation of a known person), on a synthetic face turned 30°. Needs
+// fit with α fixed (re-initialization of a known person), on a synthetic face turned 30°. Needs
 // $GOMBF_MODEL (a .gfm file); without it the benchmarks are skipped with a message.
 #include <benchmark/benchmark.h>
 

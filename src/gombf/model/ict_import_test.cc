@@ -84,7 +84,7 @@ TEST(IctImport, LandmarksHaveTheDocumentedGeometry) {
   GOMBF_REQUIRE_FACE_MODEL(model);
   const auto& X = model.neutral_vertices;
   auto at = [&](int landmark) -> Eigen::Vector3f { return X.col(model.landmark_vertex_ids[landmark]); };
-  EXPECT_NEAR((at(kLeftOuterEyeCorner) - at(kRightOuterEyeCorner)).norm(), 8.9, 0.1);
+  EXPECT_NEAR((at(kRightEyeOuterCorner) - at(kLeftEyeOuterCorner)).norm(), 8.9, 0.1);
   // iBUG point 1 is on the subject's right: model −x. The nose tip is the frontmost landmark.
   EXPECT_LT(at(0).x(), -5.0f);
   EXPECT_GT(at(16).x(), 5.0f);

@@ -35,8 +35,8 @@ LandmarkBasis::LandmarkBasis(const FaceModel& model) {
   }
   // Side of the face: by the frontal x coordinate relative to the midline (mean of nose bridge points).
   const double midline_x = neutral_[3 * landmark_points_[27]];
-  const double eye_distance = std::abs(neutral_[3 * landmark_points_[kRightOuterEyeCorner]] -
-                                       neutral_[3 * landmark_points_[kLeftOuterEyeCorner]]);
+  const double eye_distance = std::abs(neutral_[3 * landmark_points_[kLeftEyeOuterCorner]] -
+                                       neutral_[3 * landmark_points_[kRightEyeOuterCorner]]);
   for (int i = 0; i < kNumLandmarks; ++i) {
     const double dx = neutral_[3 * landmark_points_[i]] - midline_x;
     landmark_side_[i] = std::abs(dx) < 0.02 * eye_distance ? 0 : (dx > 0 ? 1 : -1);

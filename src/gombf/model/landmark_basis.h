@@ -27,7 +27,8 @@ class LandmarkBasis {
   const std::array<int, kNumLandmarks>& landmark_points() const { return landmark_points_; }
   // For jaw landmark j (0..16): its candidate sub-basis points, frontal vertex first.
   const std::vector<std::vector<int>>& contour_points() const { return contour_points_; }
-  // +1 for landmarks on the model's +x side (the subject's left), −1 on the −x side, 0 on the midline.
+  // +1 for landmarks on the model's +x side (the subject's left, core/landmarks.h), −1 on the −x side, 0 on
+  // the midline.
   const std::array<int, kNumLandmarks>& landmark_side() const { return landmark_side_; }
 
   // 3×S model-frame points (cm) for coefficients α (identity) and δ (expression).

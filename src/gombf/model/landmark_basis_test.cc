@@ -56,8 +56,8 @@ TEST(LandmarkBasis, SidesFollowTheModelX) {
   for (int j = 0; j < kChin; ++j) EXPECT_EQ(side[j], -1) << j;  // iBUG 1..8: subject's right, model −x
   EXPECT_EQ(side[kChin], 0);
   for (int j = kChin + 1; j < kNumJawLandmarks; ++j) EXPECT_EQ(side[j], 1) << j;
-  EXPECT_EQ(side[kLeftOuterEyeCorner], -1);
-  EXPECT_EQ(side[kRightOuterEyeCorner], 1);
+  EXPECT_EQ(side[kRightEyeOuterCorner], -1);
+  EXPECT_EQ(side[kLeftEyeOuterCorner], 1);
   for (int i : {27, 28, 29, 30, 33, 51, 57, 62, 66}) EXPECT_EQ(side[i], 0) << i;
   const auto& mirror = MirroredLandmarkIndex();
   for (int i = 0; i < kNumLandmarks; ++i) EXPECT_EQ(side[i], -side[mirror[i]]) << i;

@@ -23,14 +23,14 @@ struct BenchSetup {
   FaceModel model;
   std::unique_ptr<LandmarkBasis> basis;
   testing::ProceduralSet data;
-  Tracker gombf, esr;
+  TrainedTracker gombf, esr;
   bool has_esr = true;
 };
 
 // One stage trained at the paper's sizes, then used for all T = 10 stages (each with its own feature
 // points): the per-frame cost depends on the sizes only, and training ten GoMBF stages (one ridge
 // solve over 320 × 32 leaves each) would make the setup take minutes.
-Tracker TrainSmall(const BenchSetup& setup, RegressorKind kind) {
+TrainedTracker TrainSmall(const BenchSetup& setup, RegressorKind kind) {
   CascadeTrainerOptions trainer;
   trainer.cascade.stage.kind = kind;
   trainer.cascade.stage.ferns_per_modality = 80;
@@ -42,7 +42,7 @@ Tracker TrainSmall(const BenchSetup& setup, RegressorKind kind) {
   trainer.cascade.random_rotation_starts = 3;
   trainer.cascade.random_translation_starts = 3;
   const LabelledImages images{&setup.data.set, setup.data.grey};
-  Tracker tracker = TrainCascade(setup.model, images, nullptr, trainer);
+  TrainedTracker tracker = TrainCascade(setup.model, images, nullptr, trainer);
   CascadeOptions options = tracker.cascade.options();
   options.stages = 10;
   CascadeRegressor cascade(options, tracker.cascade.reference(), tracker.cascade.num_expressions());
@@ -107,7 +107,7 @@ void BM_CurrentLandmarks(benchmark::State& state) {
 BENCHMARK(BM_CurrentLandmarks);
 
 // One frame as the tracker runs it: L starts (training expressions as in IV.C.2), T stages each.
-void PredictFrame(benchmark::State& state, const Tracker& tracker) {
+void PredictFrame(benchmark::State& state, const TrainedTracker& tracker) {
   const BenchSetup& s = Setup();
   const int starts_count = static_cast<int>(state.range(0));
   const int threads = static_cast<int>(state.range(1));

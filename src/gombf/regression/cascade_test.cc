@@ -46,11 +46,11 @@ const Data& TestData() {
 }
 
 struct Trained {
-  Tracker tracker;
+  TrainedTracker tracker;
   std::vector<StageLog> logs;
 };
 
-Trained Train(const CascadeOptions& options, const Tracker* resume = nullptr, int stop_after = -1,
+Trained Train(const CascadeOptions& options, const TrainedTracker* resume = nullptr, int stop_after = -1,
               const std::filesystem::path& checkpoint = {}) {
   const Data& data = TestData();
   Trained result;
@@ -108,10 +108,10 @@ TEST(Cascade, SameSeedGivesTheSameFileWithOneOrTwoThreads) {
 
 TEST(Cascade, PredictMatchesTrainingAndSurvivesSaveLoad) {
   const Data& data = TestData();
-  const Tracker& tracker = GombfTracker().tracker;
+  const TrainedTracker& tracker = GombfTracker().tracker;
   const auto path = testing::ScratchDir("cascade_save_load") / "tracker.gmbf";
   WriteTrackerFile(path, tracker);
-  const Tracker loaded = ReadTrackerFile(path, data.model);
+  const TrainedTracker loaded = ReadTrackerFile(path, data.model);
   EXPECT_TRUE(loaded.complete());
   EXPECT_EQ(loaded.training_expressions, tracker.training_expressions);
   EXPECT_EQ(loaded.expression_names, data.model.expression_names);
@@ -147,7 +147,7 @@ TEST(Cascade, PredictMatchesTrainingAndSurvivesSaveLoad) {
 
 TEST(Cascade, PredictManyIsTheMeanOfPredict) {
   const Data& data = TestData();
-  const Tracker& tracker = GombfTracker().tracker;
+  const TrainedTracker& tracker = GombfTracker().tracker;
   const LandmarkBasis basis(data.model);
   const TrainingSample& sample = data.validation.set.samples[0];
   const PersonalizedLandmarkBasis personal(basis, sample.identity);
@@ -187,7 +187,7 @@ TEST(Cascade, ResumeFromACheckpointGivesTheUninterruptedResult) {
   const auto checkpoint = testing::ScratchDir("cascade_resume") / "partial.gmbf";
   const Trained stopped = Train(options, nullptr, 2, checkpoint);  // stops after 2 of 3 stages
   ASSERT_EQ(stopped.tracker.cascade.num_stages(), 2);
-  const Tracker partial = ReadTrackerFile(checkpoint, TestData().model);
+  const TrainedTracker partial = ReadTrackerFile(checkpoint, TestData().model);
   EXPECT_FALSE(partial.complete());
   EXPECT_EQ(partial.cascade.num_stages(), 2);
   const Trained resumed = Train(options, &partial);
@@ -210,7 +210,7 @@ TEST(Cascade, ChoosesTheRidgeLambdaOfEveryStageOnTheValidationPairs) {
   CascadeOptions options = SmallOptions(RegressorKind::kGombf, 2);
   options.stage.ridge_lambda_candidates = {0.01, 1.0, 100.0};
   const Trained trained = Train(options);
-  const Tracker& tracker = trained.tracker;
+  const TrainedTracker& tracker = trained.tracker;
   ASSERT_EQ(tracker.training.stage_ridge_lambdas.size(), 2u);
   ASSERT_EQ(trained.logs.size(), 3u);  // the starts and two stages
   for (int s = 0; s < 2; ++s) {
@@ -228,7 +228,7 @@ TEST(Cascade, ChoosesTheRidgeLambdaOfEveryStageOnTheValidationPairs) {
     EXPECT_GT(report.validation_error_before_global, 0.0);
   }
   // The candidates and the chosen λ survive the file.
-  const Tracker loaded = DecodeTrackerFile(EncodeTrackerFile(tracker), "chosen.gmbf");
+  const TrainedTracker loaded = DecodeTrackerFile(EncodeTrackerFile(tracker), "chosen.gmbf");
   EXPECT_EQ(loaded.cascade.options().stage.ridge_lambda_candidates, options.stage.ridge_lambda_candidates);
   EXPECT_EQ(loaded.training.stage_ridge_lambdas, tracker.training.stage_ridge_lambdas);
   EXPECT_EQ(EncodeTrackerFile(loaded), EncodeTrackerFile(tracker));
@@ -250,7 +250,7 @@ TEST(TrackerFile, ReadsVersionOneFiles) {
   // A version 1 file is a version 3 file without the λ candidates and the v3 flags (OPTS: u8 re-fit,
   // u8 scale-free targets, f64 expression-start pose share) and without the stages' λ and the pixel
   // origin (TRST).
-  const Tracker& tracker = GombfTracker().tracker;
+  const TrainedTracker& tracker = GombfTracker().tracker;
   const std::vector<uint8_t> bytes = EncodeTrackerFile(tracker);
   Container container = DecodeContainer(bytes, kTrackerMagic, kTrackerVersion, kTrackerVersion, "v3.gmbf");
   container.version = 1;
@@ -259,7 +259,7 @@ TEST(TrackerFile, ReadsVersionOneFiles) {
     if (section.tag == "TRST")
       section.bytes.resize(section.bytes.size() - 8 - 8 * tracker.training.stage_ridge_lambdas.size() - 8);
   }
-  const Tracker old = DecodeTrackerFile(EncodeContainer(container), "v1.gmbf");
+  const TrainedTracker old = DecodeTrackerFile(EncodeContainer(container), "v1.gmbf");
   EXPECT_TRUE(old.cascade.options().stage.ridge_lambda_candidates.empty());
   EXPECT_EQ(old.training.stage_ridge_lambdas,
             std::vector<double>(tracker.cascade.num_stages(), tracker.cascade.options().stage.ridge_lambda));
@@ -270,7 +270,7 @@ TEST(TrackerFile, ReadsVersionOneFiles) {
   EXPECT_EQ(old.cascade.options().expression_start_pose_fraction, 0.0);
   EXPECT_EQ(old.training.pixel_origin, 1.0);
   // Re-written and read again, it keeps those meanings (now stored explicitly).
-  const Tracker again = DecodeTrackerFile(EncodeTrackerFile(old), "rewritten.gmbf");
+  const TrainedTracker again = DecodeTrackerFile(EncodeTrackerFile(old), "rewritten.gmbf");
   EXPECT_FALSE(again.cascade.options().scale_free_targets);
   EXPECT_EQ(again.training.stage_ridge_lambdas, old.training.stage_ridge_lambdas);
   container.version = kTrackerVersion + 1;
@@ -356,7 +356,7 @@ TEST(TrackerFile, CorruptedTruncatedOrMismatchedFilesAreRejected) {
   // Another face model: the message names both fingerprints.
   FaceModel other = data.model;
   other.neutral_vertices(1, 0) += 0.5f;
-  const Tracker tracker = DecodeTrackerFile(bytes, "ok.gmbf");
+  const TrainedTracker tracker = DecodeTrackerFile(bytes, "ok.gmbf");
   try {
     CheckTrackerMatchesModel(tracker, other, "ok.gmbf");
     FAIL() << "accepted another face model";

@@ -250,8 +250,8 @@ uint64_t TrainingDataFingerprint(const TrainingSet& set) {
   return Fingerprint64(w.bytes());
 }
 
-Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, const LabelledImages* validation,
-                     const CascadeTrainerOptions& trainer_options, const Tracker* resume) {
+TrainedTracker TrainCascade(const FaceModel& model, const LabelledImages& training, const LabelledImages* validation,
+                     const CascadeTrainerOptions& trainer_options, const TrainedTracker* resume) {
   const CascadeOptions& options = trainer_options.cascade;
   options.Validate();
   GOMBF_CHECK(training.set && training.grey.size() == training.set->samples.size(),
@@ -299,7 +299,7 @@ Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, con
                   "cascade training: validation sample {} has pixel origin {}, the training set {}", sample.image.string(),
                   sample.pixel_origin, pixel_origin);
 
-  Tracker tracker;
+  TrainedTracker tracker;
   tracker.model_fingerprint = model_fingerprint;
   tracker.expression_names = model.expression_names;
   tracker.training_expressions = ExpressionPool(set);

@@ -65,7 +65,7 @@ struct CascadeTrainerOptions {
 
 // Trains (or, with `resume`, continues) a cascade. `validation` may be null. The returned tracker has
 // the stages trained so far (fewer than planned if stopped).
-Tracker TrainCascade(const FaceModel& model, const LabelledImages& training, const LabelledImages* validation,
-                     const CascadeTrainerOptions& options, const Tracker* resume = nullptr);
+TrainedTracker TrainCascade(const FaceModel& model, const LabelledImages& training, const LabelledImages* validation,
+                     const CascadeTrainerOptions& options, const TrainedTracker* resume = nullptr);
 
 }  // namespace gombf

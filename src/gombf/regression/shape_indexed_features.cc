@@ -17,7 +17,7 @@ namespace {
 // Centroid at the origin, outer eye corners on the x axis 1 unit apart (left-to-right in the image).
 Landmarks2D NormalizeShape(const Landmarks2D& shape) {
   Landmarks2D centred = shape.colwise() - shape.rowwise().mean();
-  const Eigen::Vector2d eye_axis = centred.col(kRightOuterEyeCorner) - centred.col(kLeftOuterEyeCorner);
+  const Eigen::Vector2d eye_axis = centred.col(kLeftEyeOuterCorner) - centred.col(kRightEyeOuterCorner);
   const double length = eye_axis.norm();
   GOMBF_CHECK(length > 1e-9 && std::isfinite(length), "feature reference: a shape has coincident outer eye corners");
   const double c = eye_axis.x() / length, s = eye_axis.y() / length;
@@ -301,7 +301,7 @@ __attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractAvx
 }
 
 // GCC 12's AVX-512 headers start conversions from _mm512_undefined_*(), which -Wmaybe-uninitialized
-// reports at -O3 (a known false positive); the kernels below read no uninitialised value.
+// reports at -O3 (a known false positive); the kernels below read no uninitialized value.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 // Looks up table[index] for 16 indices < 80 held in 5 registers (the 68 landmark coordinates, padded):

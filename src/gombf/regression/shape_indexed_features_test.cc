@@ -27,8 +27,8 @@ TEST(FeatureReference, MeanShapeIsNormalisedAndTriangulated) {
   Fixture f;
   const FeatureReference reference = FeatureReference::FromShapes(f.Shapes());
   const Landmarks2D& mean = reference.mean_landmarks;
-  EXPECT_NEAR((mean.col(kRightOuterEyeCorner) - mean.col(kLeftOuterEyeCorner)).norm(), 1.0, 1e-9);
-  EXPECT_NEAR(mean(1, kRightOuterEyeCorner) - mean(1, kLeftOuterEyeCorner), 0.0, 1e-9);
+  EXPECT_NEAR((mean.col(kLeftEyeOuterCorner) - mean.col(kRightEyeOuterCorner)).norm(), 1.0, 1e-9);
+  EXPECT_NEAR(mean(1, kLeftEyeOuterCorner) - mean(1, kRightEyeOuterCorner), 0.0, 1e-9);
   EXPECT_LT(mean.rowwise().mean().norm(), 1e-9);
   // A planar triangulation of 68 points in general position has 2n − 2 − h triangles (h: hull points).
   EXPECT_GT(reference.triangles.size(), 100u);

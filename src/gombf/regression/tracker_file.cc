@@ -17,7 +17,7 @@ ContainerSection MakeSection(const char* tag, ByteWriter&& writer) {
 
 }  // namespace
 
-std::vector<uint8_t> EncodeTrackerFile(const Tracker& tracker) {
+std::vector<uint8_t> EncodeTrackerFile(const TrainedTracker& tracker) {
   const CascadeRegressor& cascade = tracker.cascade;
   GOMBF_CHECK(static_cast<int>(tracker.expression_names.size()) == cascade.num_expressions(),
               "tracker: {} expression names for {} expressions", tracker.expression_names.size(),
@@ -79,14 +79,14 @@ std::vector<uint8_t> EncodeTrackerFile(const Tracker& tracker) {
   return EncodeContainer(container);
 }
 
-void WriteTrackerFile(const std::filesystem::path& path, const Tracker& tracker) {
+void WriteTrackerFile(const std::filesystem::path& path, const TrainedTracker& tracker) {
   WriteFileAtomically(path, EncodeTrackerFile(tracker));
 }
 
-Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& name) {
+TrainedTracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& name) {
   // Section views into `bytes` (no copy of the 40 MB): each section is decoded straight from the file.
   const ContainerView container = DecodeContainerView(bytes, kTrackerMagic, kOldestTrackerVersion, kTrackerVersion, name);
-  Tracker tracker;
+  TrainedTracker tracker;
   {
     ByteReader r(container.Section("HEAD", name).bytes, name + " section HEAD");
     tracker.model_fingerprint = r.Get<uint64_t>();
@@ -181,13 +181,13 @@ Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& nam
   return tracker;
 }
 
-Tracker ReadTrackerFile(const std::filesystem::path& path) {
+TrainedTracker ReadTrackerFile(const std::filesystem::path& path) {
   CheckReadableFile(path, "tracker file");
   const MappedFile file(path);
   return DecodeTrackerFile(file.bytes(), path.string());
 }
 
-void CheckTrackerMatchesModel(const Tracker& tracker, const FaceModel& model, const std::string& name,
+void CheckTrackerMatchesModel(const TrainedTracker& tracker, const FaceModel& model, const std::string& name,
                               std::optional<uint64_t> model_fingerprint) {
   const uint64_t fingerprint = model_fingerprint ? *model_fingerprint : model.Fingerprint();
   GOMBF_CHECK(tracker.model_fingerprint == fingerprint,
@@ -199,8 +199,8 @@ void CheckTrackerMatchesModel(const Tracker& tracker, const FaceModel& model, co
               tracker.expression_names.size(), model.expression_names.size());
 }
 
-Tracker ReadTrackerFile(const std::filesystem::path& path, const FaceModel& model) {
-  Tracker tracker = ReadTrackerFile(path);
+TrainedTracker ReadTrackerFile(const std::filesystem::path& path, const FaceModel& model) {
+  TrainedTracker tracker = ReadTrackerFile(path);
   CheckTrackerMatchesModel(tracker, model, path.string());
   return tracker;
 }

@@ -50,7 +50,7 @@ struct TrackerTrainingState {
   double pixel_origin = 1;
 };
 
-struct Tracker {
+struct TrainedTracker {
   uint64_t model_fingerprint = 0;             // FaceModel::Fingerprint() of the training labels' model
   std::vector<std::string> expression_names;  // the model's, in δ order
   CascadeRegressor cascade;
@@ -61,19 +61,19 @@ struct Tracker {
   bool complete() const { return cascade.num_stages() >= training.stages_planned; }
 };
 
-void WriteTrackerFile(const std::filesystem::path& path, const Tracker& tracker);  // atomic
+void WriteTrackerFile(const std::filesystem::path& path, const TrainedTracker& tracker);  // atomic
 // Reads and validates (container checksum, section sizes, consistency of stages and options).
-Tracker ReadTrackerFile(const std::filesystem::path& path);
+TrainedTracker ReadTrackerFile(const std::filesystem::path& path);
 // Same, and fails naming both fingerprints when the tracker was trained with another face model
 // (or the expression names differ).
-Tracker ReadTrackerFile(const std::filesystem::path& path, const FaceModel& model);
+TrainedTracker ReadTrackerFile(const std::filesystem::path& path, const FaceModel& model);
 // `model_fingerprint`: model.Fingerprint() when the caller has it (ReadFaceModel gives it without
 // hashing the model again); computed otherwise.
-void CheckTrackerMatchesModel(const Tracker& tracker, const FaceModel& model, const std::string& name_for_errors,
+void CheckTrackerMatchesModel(const TrainedTracker& tracker, const FaceModel& model, const std::string& name_for_errors,
                               std::optional<uint64_t> model_fingerprint = std::nullopt);
 
 // In-memory forms, for tests and fuzzing.
-std::vector<uint8_t> EncodeTrackerFile(const Tracker& tracker);
-Tracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& name_for_errors);
+std::vector<uint8_t> EncodeTrackerFile(const TrainedTracker& tracker);
+TrainedTracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& name_for_errors);
 
 }  // namespace gombf

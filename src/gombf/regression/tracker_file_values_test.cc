@@ -15,8 +15,8 @@
 namespace gombf {
 namespace {
 
-const Tracker& TinyTracker() {
-  static const Tracker tracker = [] {
+const TrainedTracker& TinyTracker() {
+  static const TrainedTracker tracker = [] {
     const FaceModel model = testing::ProceduralFaceModel();
     const testing::ProceduralSet train = testing::MakeProceduralSet(model, 12, 3, 64, 64, "values");
     CascadeTrainerOptions options;
@@ -37,13 +37,13 @@ const Tracker& TinyTracker() {
 
 TEST(TrackerFileValues, TrainingExpressionsOutsideZeroToOneAreRefused) {
   for (const double bad : {1.5, -0.1, std::numeric_limits<double>::quiet_NaN()}) {
-    Tracker tracker = TinyTracker();
+    TrainedTracker tracker = TinyTracker();
     tracker.training_expressions(2, 4) = bad;
     const std::string message =
         testing::ErrorMessageOf([&] { DecodeTrackerFile(EncodeTrackerFile(tracker), "t.gmbf"); });
     EXPECT_EQ(message, fmt::format("t.gmbf section TEXP: training expression 2 of image 4 = {} is not in [0, 1]", bad));
   }
-  Tracker tracker = TinyTracker();
+  TrainedTracker tracker = TinyTracker();
   tracker.training.training_images = -3;
   EXPECT_EQ(testing::ErrorMessageOf([&] { DecodeTrackerFile(EncodeTrackerFile(tracker), "t.gmbf"); }),
             "t.gmbf section TRST: -3 training images");

@@ -181,7 +181,7 @@ float SrgbFromLinear(float linear) {
 }
 
 namespace {
-// Built at load time, so the per-pixel lookup has no initialisation guard.
+// Built at load time, so the per-pixel lookup has no initialization guard.
 const std::vector<uint8_t> kSrgbTableStorage = [] {
   std::vector<uint8_t> t(detail::kSrgbTableSize + 1);
   for (int i = 0; i <= detail::kSrgbTableSize; ++i)

@@ -37,8 +37,8 @@ Still MakeStill() {
   cv::normalize(still.image, still.image, 30, 220, cv::NORM_MINMAX);
   Rng rng(5);
   for (int i = 0; i < kNumLandmarks; ++i) still.points.col(i) << UniformDouble(rng, 60, 140), UniformDouble(rng, 50, 150);
-  still.points.col(kLeftOuterEyeCorner) << 70, 80;  // 60 px apart
-  still.points.col(kRightOuterEyeCorner) << 130, 80;
+  still.points.col(kRightEyeOuterCorner) << 70, 80;  // 60 px apart
+  still.points.col(kLeftEyeOuterCorner) << 130, 80;
   return still;
 }
 

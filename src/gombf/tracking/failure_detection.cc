@@ -118,7 +118,7 @@ cv::Mat AppearanceModel::CanonicalPatch(const cv::Mat& grey, const Landmarks2D& 
     // The first face seen, rotated upright (eye line horizontal) and scaled so the 68 points span 80%
     // of the patch, centred.
     const Eigen::Vector2d eye_vector =
-        landmarks_px.col(kRightOuterEyeCorner) - landmarks_px.col(kLeftOuterEyeCorner);
+        landmarks_px.col(kLeftEyeOuterCorner) - landmarks_px.col(kRightEyeOuterCorner);
     const double angle = std::atan2(eye_vector.y(), eye_vector.x());
     Eigen::Matrix2d upright;
     upright << std::cos(-angle), -std::sin(-angle), std::sin(-angle), std::cos(-angle);

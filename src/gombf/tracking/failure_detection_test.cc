@@ -21,8 +21,8 @@ Landmarks2D ShapeAt(double cx, double cy, double scale = 1.0) {
     const double a = 2.0 * 3.14159265358979 * i / kNumLandmarks;
     shape.col(i) << cx + scale * 45 * std::cos(a), cy + scale * 55 * std::sin(a);
   }
-  shape.col(kLeftOuterEyeCorner) << cx - scale * 30, cy - scale * 15;
-  shape.col(kRightOuterEyeCorner) << cx + scale * 30, cy - scale * 15;
+  shape.col(kRightEyeOuterCorner) << cx - scale * 30, cy - scale * 15;
+  shape.col(kLeftEyeOuterCorner) << cx + scale * 30, cy - scale * 15;
   return shape;
 }
 

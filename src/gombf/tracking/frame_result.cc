@@ -10,7 +10,7 @@ namespace gombf {
 
 namespace {
 constexpr std::array<EnumName<ResultOrigin>, 3> kResultOriginNames{
-    {{ResultOrigin::kNone, "none"}, {ResultOrigin::kTracked, "tracked"}, {ResultOrigin::kInitialised, "initialised"}}};
+    {{ResultOrigin::kNone, "none"}, {ResultOrigin::kTracked, "tracked"}, {ResultOrigin::kInitialized, "initialised"}}};
 }  // namespace
 
 std::string_view ResultOriginName(ResultOrigin source) { return NameOf(kResultOriginNames, source); }
@@ -27,8 +27,8 @@ nlohmann::json SummaryToJson(const TrackingSummary& s) {
   return {{"frames", s.frames},
           {"tracked", s.tracked},
           {"share_tracked", s.share_tracked()},
-          {"initialised_frames", s.initialised_frames},
-          {"reinitialisations", s.reinitialisations},
+          {"initialised_frames", s.initialized_frames},
+          {"reinitialisations", s.reinitializations},
           {"detection_attempts", s.detection_attempts},
           {"losses", s.losses},
           {"false_starts", s.false_starts},
@@ -50,7 +50,7 @@ std::string FormatSummary(const TrackingSummary& s) {
   std::string text = fmt::format(
       "frames {}, tracked {} ({:.1f}%), initialised {}, re-initialisations {}, detector calls {}, losses {} "
       "(false starts {}){}\n",
-      s.frames, s.tracked, 100.0 * s.share_tracked(), s.initialised_frames, s.reinitialisations,
+      s.frames, s.tracked, 100.0 * s.share_tracked(), s.initialized_frames, s.reinitializations,
       s.detection_attempts, s.losses, s.false_starts, s.interrupted ? " (interrupted)" : "");
   text += fmt::format("wall {:.2f} s: {:.1f} fps overall, {:.1f} fps steady (initialisation frames aside)\n",
                       s.wall_seconds, s.wall_seconds > 0 ? s.frames / s.wall_seconds : 0.0, s.steady_fps());

@@ -14,7 +14,7 @@
 
 namespace gombf {
 
-enum class ResultOrigin { kNone, kTracked, kInitialised };
+enum class ResultOrigin { kNone, kTracked, kInitialized };
 std::string_view ResultOriginName(ResultOrigin source);  // "none", "tracked", "initialised"
 
 struct FrameResult {
@@ -54,11 +54,11 @@ struct PartTiming {
 struct TrackingSummary {
   int64_t frames = 0;             // frames read
   int64_t tracked = 0;            // success = 1
-  int64_t initialised_frames = 0;  // frames whose values came from the initializer
-  int64_t reinitialisations = 0;  // successful initialisations after the first
+  int64_t initialized_frames = 0;  // frames whose values came from the initializer
+  int64_t reinitializations = 0;  // successful initializations after the first
   int64_t detection_attempts = 0;  // initializer calls (found or not)
   int64_t losses = 0;             // times the tracker went from tracking to lost
-  int64_t false_starts = 0;       // losses soon after an initialisation, before the mean face patch was
+  int64_t false_starts = 0;       // losses soon after an initialization, before the mean face patch was
                                   // complete: appearance (and an identity from that start) discarded
   bool interrupted = false;
   double wall_seconds = 0;        // the whole loop

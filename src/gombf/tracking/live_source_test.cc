@@ -57,7 +57,7 @@ size_t CsvRows(const std::filesystem::path& csv) {
 TEST(LiveSource, ACameraThatStopsDeliveringEndsTheSessionCleanly) {
   const FaceModel model = testing::ProceduralFaceModel();
   const LandmarkBasis basis(model);
-  const Tracker trained = testing::TrainTinyProceduralTracker(model, 30, 2);
+  const TrainedTracker trained = testing::TrainTinyProceduralTracker(model, 30, 2);
   const LandmarkFitter fitter(model, basis);
   const auto video = testing::MakeProceduralVideo(model, basis, 12, 160, 120, 5, [](int) { return false; });
   for (const bool with_error : {true, false}) {

@@ -207,7 +207,7 @@ void OutputSmoother::Reset() {
 }
 
 FrameResult OutputSmoother::Apply(const FrameResult& raw, double timestamp_ms) {
-  if (!raw.success || raw.source == ResultOrigin::kInitialised) Reset();
+  if (!raw.success || raw.source == ResultOrigin::kInitialized) Reset();
   if (!raw.success) return raw;
   GOMBF_CHECK(std::isfinite(timestamp_ms), "smoothing: frame {}: timestamp {} ms is not finite", raw.frame_number,
               timestamp_ms);

@@ -30,8 +30,8 @@
 // The landmarks are filtered as their own channel (not re-projected from the filtered pose), so they stay
 // what the tracker saw, only steadier.
 //
-// State is dropped (Reset) on a frame without a face and on every (re-)initialisation
-// (ResultOrigin::kInitialised): the first frame of a track passes through unchanged.
+// State is dropped (Reset) on a frame without a face and on every (re-)initialization
+// (ResultOrigin::kInitialized): the first frame of a track passes through unchanged.
 #pragma once
 
 #include <Eigen/Core>
@@ -159,7 +159,7 @@ class OutputSmoother {
 
   // The smoothed copy of `raw`, taken at `timestamp_ms` (must increase from frame to frame while a track
   // lasts; a frame whose timestamp is not after the previous one fails with gombf::Error). A failed frame
-  // is returned unchanged and resets the filters; an initialised frame resets them and passes through.
+  // is returned unchanged and resets the filters; an initialized frame resets them and passes through.
   FrameResult Apply(const FrameResult& raw, double timestamp_ms);
   FrameResult Apply(const FrameResult& raw) { return Apply(raw, raw.timestamp_ms); }
   // Forget the state (a new video, a seek): the next frame passes through.

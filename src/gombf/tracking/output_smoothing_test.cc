@@ -288,11 +288,11 @@ TEST(OutputSmoother, SmoothsEveryChannelAndConvergesAfterAStep) {
   EXPECT_NEAR(out.landmarks_px(0, 0), 310, 1e-2);
 }
 
-TEST(OutputSmoother, ResetsOnReinitialisationAndAfterALostFrame) {
+TEST(OutputSmoother, ResetsOnReinitializationAndAfterALostFrame) {
   OutputSmoother smoother;
   for (int n = 1; n <= 10; ++n) smoother.Apply(Frame(n, 0));
-  // A re-initialised frame passes through unchanged (a new track; its first value is the start).
-  const FrameResult reinit = Frame(11, 25, 0.9, 0.3, ResultOrigin::kInitialised);
+  // A re-initialized frame passes through unchanged (a new track; its first value is the start).
+  const FrameResult reinit = Frame(11, 25, 0.9, 0.3, ResultOrigin::kInitialized);
   FrameResult out = smoother.Apply(reinit);
   EXPECT_TRUE(out.motion.flat().isApprox(reinit.motion.flat(), 1e-12));
   EXPECT_TRUE(out.landmarks_px.isApprox(reinit.landmarks_px, 1e-12));

@@ -374,10 +374,10 @@ LostFlagFigures EvaluateLostFlag(const MethodFrames& tracker, const DlibComparis
               tracker.held_errors_66.size());
   for (size_t i = 0; i < n; ++i) {
     const TrackerFrameState state = tracker.states[i];
-    const bool success = state == TrackerFrameState::kTracked || state == TrackerFrameState::kInitialised ||
-                         state == TrackerFrameState::kReinitialised;
+    const bool success = state == TrackerFrameState::kTracked || state == TrackerFrameState::kInitialized ||
+                         state == TrackerFrameState::kReinitialized;
     if (success && tracker.errors_66[i] > options.off_face_threshold) ++f.reported_off_face;
-    f.reinitialisations += state == TrackerFrameState::kReinitialised;
+    f.reinitializations += state == TrackerFrameState::kReinitialized;
     bool flagged = false, off = false;
     if (state == TrackerFrameState::kTracked) {
       off = tracker.errors_66[i] > options.off_threshold;
@@ -475,17 +475,17 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
         MethodFrames& m = v.methods[k];
         const bool had_result = last_reported[k].has_value();
         const bool was_success_before = !m.states.empty() && (m.states.back() == TrackerFrameState::kTracked ||
-                                                              m.states.back() == TrackerFrameState::kInitialised ||
-                                                              m.states.back() == TrackerFrameState::kReinitialised);
+                                                              m.states.back() == TrackerFrameState::kInitialized ||
+                                                              m.states.back() == TrackerFrameState::kReinitialized);
         TrackerFrameState state;
         if (result.success)
           state = result.source == ResultOrigin::kTracked ? TrackerFrameState::kTracked
-                  : had_result                           ? TrackerFrameState::kReinitialised
-                                                         : TrackerFrameState::kInitialised;
+                  : had_result                           ? TrackerFrameState::kReinitialized
+                                                         : TrackerFrameState::kInitialized;
         else
           state = had_result ? TrackerFrameState::kLost : TrackerFrameState::kNotFound;
         // A decision frame: the estimate of the frame before was dropped here.
-        const bool decision = state != TrackerFrameState::kTracked && state != TrackerFrameState::kInitialised &&
+        const bool decision = state != TrackerFrameState::kTracked && state != TrackerFrameState::kInitialized &&
                               was_success_before;
         m.held_errors_66.push_back(decision ? NormalizedLandmarkError(*last_reported[k], t->second) : nan);
         m.states.push_back(state);
@@ -609,7 +609,7 @@ nlohmann::json MethodJson(const MethodFrames& m, const DlibComparisonOptions& op
     auto number = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
     j["lost_flag"] = {{"judged", f.judged},       {"truly_off", f.truly_off},       {"flagged", f.flagged},
                       {"flagged_off", f.flagged_off}, {"precision", number(f.precision)}, {"recall", number(f.recall)},
-                      {"reported_off_face", f.reported_off_face}, {"reinitialisations", f.reinitialisations}};
+                      {"reported_off_face", f.reported_off_face}, {"reinitialisations", f.reinitializations}};
   }
   return j;
 }
@@ -653,7 +653,7 @@ std::string FormatDlibComparison(const std::vector<VideoComparison>& videos, con
       if (!m.is_tracker) continue;
       const LostFlagFigures f = EvaluateLostFlag(m, options);
       rows.push_back({m.name, std::to_string(f.judged), std::to_string(f.truly_off), std::to_string(f.flagged),
-                      Figure(f.precision, "{:.3f}"), Figure(f.recall, "{:.3f}"), std::to_string(f.reinitialisations),
+                      Figure(f.precision, "{:.3f}"), Figure(f.recall, "{:.3f}"), std::to_string(f.reinitializations),
                       std::to_string(f.reported_off_face)});
     }
     text += fmt::format("\n## Failure detection (truly off: error > {}; judged: tracked frames and the frames where the "
@@ -719,7 +719,7 @@ std::string PooledComparisonCsv(const std::vector<VideoComparison>& videos, cons
     if (m.is_tracker) {
       const LostFlagFigures f = EvaluateLostFlag(m, options);
       text += fmt::format(",{},{},{},{},{},{}", number(f.precision), number(f.recall), f.truly_off, f.flagged,
-                          f.reported_off_face, f.reinitialisations);
+                          f.reported_off_face, f.reinitializations);
     } else {
       text += ",,,,,,";
     }

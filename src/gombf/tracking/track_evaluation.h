@@ -98,8 +98,8 @@ ErrorFigures SummariseErrorList(const std::vector<double>& errors, double failur
 // What a tracker reported on a frame.
 enum class TrackerFrameState : char {
   kTracked = 't',          // success, regressed from the previous frame
-  kInitialised = 'i',      // success from the initializer, before any earlier result in the video
-  kReinitialised = 'r',    // success from the initializer after an earlier result (the track was dropped)
+  kInitialized = 'i',      // success from the initializer, before any earlier result in the video
+  kReinitialized = 'r',    // success from the initializer after an earlier result (the track was dropped)
   kLost = 'l',             // success = 0 after an earlier result
   kNotFound = 'n',         // success = 0 before any result
 };
@@ -107,7 +107,7 @@ enum class TrackerFrameState : char {
 // Failure detection: does the tracker drop its estimate exactly when it is off? A frame is truly off
 // when the tracker's landmarks are more than `off_threshold` eye distances from the truth. Judged are
 // the tracked frames (flag not raised; off by their own error) and the decision frames, where the
-// tracker dropped the estimate it had on the frame before (a lost frame or a re-initialisation directly
+// tracker dropped the estimate it had on the frame before (a lost frame or a re-initialization directly
 // after a frame with a result; flag raised). A dropped frame carries no landmarks, so it is judged by the
 // landmarks the tracker reported last (on the frame before, held over: what a client still shows).
 // Lost frames after the decision frame (waiting for the detector) are not judged.
@@ -115,7 +115,7 @@ struct LostFlagFigures {
   int judged = 0, truly_off = 0, flagged = 0, flagged_off = 0;
   double precision = 0, recall = 0;  // flagged_off / flagged, flagged_off / truly_off; NaN when 0 / 0
   int reported_off_face = 0;         // frames reported tracked (success = 1) with error > off_face_threshold
-  int reinitialisations = 0;         // frames in state kReinitialised
+  int reinitializations = 0;         // frames in state kReinitialized
 };
 
 struct MethodFrames {  // one method on one video (or pooled)
@@ -183,7 +183,7 @@ struct DlibPredictorUnderTest {
 
 struct TrackerUnderTest {
   std::string name;
-  // A fresh tracker for a video (a new person); gets the video folder (for annotation initialisers).
+  // A fresh tracker for a video (a new person); gets the video folder (for annotation initializers).
   std::function<std::unique_ptr<FaceTracker>(const std::filesystem::path& video_root)> make;
 };
 
@@ -204,7 +204,7 @@ std::string FormatDlibComparison(const std::vector<VideoComparison>& videos, con
 nlohmann::json DlibComparisonJson(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options = {});
 // One line per method, pooled (for scripts without a JSON parser): method,kind,frames,with_result,
 // median_66,mean_66,failure_share_66,auc_66,median_68,mean_68,failure_share_68,auc_68,ms_per_frame,
-// lost_precision,lost_recall,truly_off,flagged,reported_off_face,reinitialisations (empty: undefined / dlib),
+// lost_precision,lost_recall,truly_off,flagged,reported_off_face,reinitializations (empty: undefined / dlib),
 // shake_66,residual_jitter,lag_frames (trackers: behind the truth, LagAtLeastCost).
 std::string PooledComparisonCsv(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options = {});
 // video,frame, per method <name>_66,<name>_68 (empty: no result), per tracker <name>_state (t/i/r/l/n).

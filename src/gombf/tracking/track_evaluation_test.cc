@@ -31,7 +31,7 @@ TEST(TrackEvaluation, ErrorFiguresCountMissingFramesAsFailuresAndInTheMedian) {
   EXPECT_NEAR(SummariseErrorList({0.0, 0.0}).auc, 1.0, 1e-12);
 }
 
-MethodFrames Tracker(const std::vector<std::pair<TrackerFrameState, double>>& frames,
+MethodFrames TrainedTracker(const std::vector<std::pair<TrackerFrameState, double>>& frames,
                      const std::vector<double>& held) {
   MethodFrames m;
   m.name = "t";
@@ -47,18 +47,18 @@ MethodFrames Tracker(const std::vector<std::pair<TrackerFrameState, double>>& fr
 
 TEST(TrackEvaluation, LostFlagPrecisionAndRecall) {
   using S = TrackerFrameState;
-  // n: not found yet; i: first initialisation; t: tracked (one off at 0.3, one off the face at 0.6);
-  // l: dropped while the held estimate was off (right); r: re-initialised while it was fine (wrong);
+  // n: not found yet; i: first initialization; t: tracked (one off at 0.3, one off the face at 0.6);
+  // l: dropped while the held estimate was off (right); r: re-initialized while it was fine (wrong);
   // l, l: waiting for the detector (not judged).
-  const MethodFrames m = Tracker({{S::kNotFound, kInf},
-                                  {S::kInitialised, 0.03},
+  const MethodFrames m = TrainedTracker({{S::kNotFound, kInf},
+                                  {S::kInitialized, 0.03},
                                   {S::kTracked, 0.04},
                                   {S::kTracked, 0.30},
                                   {S::kLost, kInf},
                                   {S::kLost, kInf},
-                                  {S::kReinitialised, 0.02},
+                                  {S::kReinitialized, 0.02},
                                   {S::kTracked, 0.05},
-                                  {S::kReinitialised, 0.02},
+                                  {S::kReinitialized, 0.02},
                                   {S::kTracked, 0.60}},
                                  {kNaN, kNaN, kNaN, kNaN, 0.35, kNaN, kNaN, kNaN, 0.06, kNaN});
   DlibComparisonOptions options;
@@ -70,14 +70,14 @@ TEST(TrackEvaluation, LostFlagPrecisionAndRecall) {
   EXPECT_NEAR(f.precision, 0.5, 1e-12);
   EXPECT_NEAR(f.recall, 1.0 / 3, 1e-12);
   EXPECT_EQ(f.reported_off_face, 1);
-  EXPECT_EQ(f.reinitialisations, 2);
+  EXPECT_EQ(f.reinitializations, 2);
   options.off_threshold = 0.5;
   const LostFlagFigures strict = EvaluateLostFlag(m, options);
   EXPECT_EQ(strict.truly_off, 1);
   EXPECT_EQ(strict.flagged_off, 0);
   EXPECT_NEAR(strict.precision, 0.0, 1e-12);
   EXPECT_NEAR(strict.recall, 0.0, 1e-12);
-  EXPECT_TRUE(std::isnan(EvaluateLostFlag(Tracker({{S::kTracked, 0.01}}, {kNaN}), options).precision));
+  EXPECT_TRUE(std::isnan(EvaluateLostFlag(TrainedTracker({{S::kTracked, 0.01}}, {kNaN}), options).precision));
 }
 
 TEST(TrackEvaluation, PooledTablesJsonAndCsv) {
@@ -89,8 +89,8 @@ TEST(TrackEvaluation, PooledTablesJsonAndCsv) {
   b.frames = 1;
   a.frame_numbers = {1, 2};
   b.frame_numbers = {7};
-  a.methods.push_back(Tracker({{S::kInitialised, 0.02}, {S::kTracked, 0.04}}, {kNaN, kNaN}));
-  b.methods.push_back(Tracker({{S::kNotFound, kInf}}, {kNaN}));
+  a.methods.push_back(TrainedTracker({{S::kInitialized, 0.02}, {S::kTracked, 0.04}}, {kNaN, kNaN}));
+  b.methods.push_back(TrainedTracker({{S::kNotFound, kInf}}, {kNaN}));
   MethodFrames dlib;
   dlib.name = "dlib";
   dlib.errors_66 = dlib.errors_68 = {0.03, kInf};

@@ -31,7 +31,7 @@ namespace gombf {
 //   timestamp_ms     the source's timestamp
 //   success          1 tracked, 0 no usable face
 //   confidence       [0, 1]; for failed frames the rejected candidate's confidence, empty if none
-//   source           tracked | initialised | none
+//   source           tracked | initialized | none
 //   yaw, pitch, roll degrees (geometry/rotation.h convention)
 //   tx, ty, tz       model origin in the camera frame, cm (model units)
 //   <expression names>  δ, one column per model expression, ARKit names in model order

@@ -128,7 +128,7 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
     if (!got) break;
     const int64_t attempts_before = tracker.summary().detection_attempts;
     FrameResult result = tracker.Track(frame.image_bgr, frame.timestamp_ms, FrameNumber(frame));
-    const bool initialiser_ran = tracker.summary().detection_attempts != attempts_before;
+    const bool initializer_ran = tracker.summary().detection_attempts != attempts_before;
     if (smoother) result = smoother->Apply(result, frame.timestamp_ms);
     if (calibration) {
       result = calibration->Apply(result);
@@ -173,7 +173,7 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
     const double frame_seconds = SecondsBetween(frame_start, frame_end);
     frame_start = frame_end;
     const double frame_cpu_end = ThreadCpuSeconds();
-    if (!initialiser_ran) tracker.summary().steady.Add(frame_seconds, frame_cpu_end - frame_cpu_start);
+    if (!initializer_ran) tracker.summary().steady.Add(frame_seconds, frame_cpu_end - frame_cpu_start);
     frame_cpu_start = frame_cpu_end;
     recent_fps = recent_fps < 0 ? 1.0 / std::max(frame_seconds, 1e-6)
                                 : 0.9 * recent_fps + 0.1 / std::max(frame_seconds, 1e-6);

@@ -52,7 +52,7 @@ std::vector<std::string> ReadLines(const std::filesystem::path& path) {
 TEST(TrackSession, EverySinkGetsTheFramesTheFilesGet) {
   const FaceModel model = testing::ProceduralFaceModel();
   const LandmarkBasis basis(model);
-  const Tracker trained = testing::TrainTinyProceduralTracker(model, 30, 2);
+  const TrainedTracker trained = testing::TrainTinyProceduralTracker(model, 30, 2);
   const LandmarkFitter fitter(model, basis);
   // The face leaves the frame for frames 8..11 (0-based): lost frames reach the sinks too.
   const auto video = testing::MakeProceduralVideo(model, basis, 16, 160, 120, 9, [](int i) { return i >= 8 && i < 12; });

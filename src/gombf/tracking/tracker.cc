@@ -75,7 +75,7 @@ struct FaceTracker::Scratch {
   CascadeRegressor::Workspace mean_workspace;
 };
 
-FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained,
+FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const TrainedTracker& trained,
                          FrameInitializer initializer, TrackerOptions options, const LandmarkFitter* fitter)
     : FaceTracker(model, basis, trained,
                   initializer ? NumberedFrameInitializer(
@@ -87,7 +87,7 @@ FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, con
                               : NumberedFrameInitializer(),
                   std::move(options), fitter) {}
 
-FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained,
+FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const TrainedTracker& trained,
                          NumberedFrameInitializer initializer, TrackerOptions options, const LandmarkFitter* fitter)
     : FaceTracker(model, basis, trained,
                   initializer ? HintedFrameInitializer(
@@ -99,7 +99,7 @@ FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, con
                               : HintedFrameInitializer(),
                   std::move(options), fitter) {}
 
-FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained,
+FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const TrainedTracker& trained,
                          HintedFrameInitializer initializer, TrackerOptions options, const LandmarkFitter* fitter)
     : model_(model),
       basis_(basis),
@@ -204,14 +204,14 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
       frames_since_attempt_ = 0;
       const bool was_identified = has_identity_;
       FrameResult candidate = result;
-      if (Initialise(image, grey, candidate)) {
+      if (Initialize(image, grey, candidate)) {
         track_length_ = 0;
         identity_from_current_track_ = !was_identified;
         result = candidate;
         result.success = true;
-        result.source = ResultOrigin::kInitialised;
-        ++summary_.initialised_frames;
-        if (was_identified) ++summary_.reinitialisations;
+        result.source = ResultOrigin::kInitialized;
+        ++summary_.initialized_frames;
+        if (was_identified) ++summary_.reinitializations;
         Accept(grey, result);
       } else if (!result.confidence_known) {
         result = candidate;  // keep the initializer's reason (and a rejected candidate's confidence)
@@ -299,7 +299,7 @@ void FaceTracker::ScoreAppearance(const cv::Mat& grey, FrameResult& result) {
   result.parts.appearance_ncc = appearance_.Correlation(patch);
 }
 
-bool FaceTracker::Initialise(const cv::Mat& image, const cv::Mat& grey, FrameResult& result) {
+bool FaceTracker::Initialize(const cv::Mat& image, const cv::Mat& grey, FrameResult& result) {
   ++summary_.detection_attempts;
   const cv::Mat bgr = image.channels() == 3 ? image : cv::Mat();
   std::optional<FaceSearchHint> hint;
@@ -344,13 +344,13 @@ bool FaceTracker::Initialise(const cv::Mat& image, const cv::Mat& grey, FrameRes
 }
 
 void FaceTracker::Accept(const cv::Mat& grey, FrameResult& result) {
-  // A velocity needs two tracked frames in a row; an initialisation starts from rest.
+  // A velocity needs two tracked frames in a row; an initialization starts from rest.
   has_velocity_ = result.source == ResultOrigin::kTracked;
   if (has_velocity_) {
     before_previous_rotation_ = previous_.rotation();
     before_previous_translation_ = previous_.translation_cm();
   }
-  if (result.source == ResultOrigin::kInitialised) {
+  if (result.source == ResultOrigin::kInitialized) {
     frames_since_verification_ = 0;
     verification_misses_ = 0;
   }
@@ -360,7 +360,7 @@ void FaceTracker::Accept(const cv::Mat& grey, FrameResult& result) {
   last_landmarks_ = result.landmarks_px;
   // Teach the mean face patch with frames the starts agree on (and the initializer's own frames).
   if (appearance_.learning() &&
-      (result.source == ResultOrigin::kInitialised ||
+      (result.source == ResultOrigin::kInitialized ||
        result.parts.spread_score >= options_.failure.appearance_learning_min_score))
     appearance_.Learn(appearance_.CanonicalPatch(grey, result.landmarks_px));
   if (!identity_final_) {

@@ -1,4 +1,4 @@
-// The per-frame tracker (paper IV.C.2) with failure detection and re-initialisation.
+// The per-frame tracker (paper IV.C.2) with failure detection and re-initialization.
 //
 // State machine, one call per frame:
 //   LOST ──(initializer finds a face)──▶ TRACKING ──(confidence < threshold)──▶ LOST
@@ -12,15 +12,15 @@
 //     attempt up to `redetect_max_interval`, until it finds a face; frames
 //     in between are reported failed without any work. A face it finds is checked like a tracked one
 //     (sanity; appearance once the video's mean face patch exists) before it is accepted.
-// The first frame is LOST: the first initialisation fixes α (identity) for the video, optionally
-// refined over the first `identity_frames` tracked frames by a joint fit; every re-initialisation
+// The first frame is LOST: the first initialization fixes α (identity) for the video, optionally
+// refined over the first `identity_frames` tracked frames by a joint fit; every re-initialization
 // keeps α and fits δ, θ, t, D only.
 // False starts: a track lost before the video's mean face patch is complete (within 2 × its learning
-// frames of the initialisation) may have started on something that was not the face (a Haar false
+// frames of the initialization) may have started on something that was not the face (a Haar false
 // positive, a reflection). Its mean patch is discarded, and so is α if that track produced it, so
 // the next detection starts afresh instead of being judged against a wrong face.
 //
-// Named FaceTracker because gombf::Tracker is the trained model in regression/tracker_file.h.
+// Named FaceTracker because gombf::TrainedTracker is the trained model in regression/tracker_file.h.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -84,7 +84,7 @@ struct Initialization {
 };
 
 // Finds the largest face in a frame and fits the model to it; nullopt when there is none. With
-// `identity` non-null α is known (a re-initialisation) and must be kept. Throws only on real errors.
+// `identity` non-null α is known (a re-initialization) and must be kept. Throws only on real errors.
 // The CLI passes the fitting layer's initializer (Haar + dlib + Eq. 10); tests may pass a known-
 // landmarks fit for synthetic videos that no face detector would find.
 using FrameInitializer = std::function<std::optional<Initialization>(
@@ -114,11 +114,11 @@ class FaceTracker {
  public:
   // `model`, `basis` and `trained` must outlive the tracker. `fitter` (optional, may be null) is used
   // for the multi-frame identity fit when identity_frames > 1.
-  FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained,
+  FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const TrainedTracker& trained,
               HintedFrameInitializer initializer, TrackerOptions options = {}, const LandmarkFitter* fitter = nullptr);
-  FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained,
+  FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const TrainedTracker& trained,
               NumberedFrameInitializer initializer, TrackerOptions options = {}, const LandmarkFitter* fitter = nullptr);
-  FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const Tracker& trained, FrameInitializer initializer,
+  FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const TrainedTracker& trained, FrameInitializer initializer,
               TrackerOptions options = {}, const LandmarkFitter* fitter = nullptr);
   ~FaceTracker();
 
@@ -148,7 +148,7 @@ class FaceTracker {
   // One frame from the previous state: fills motion, landmarks, selection and the confidence parts.
   void Regress(const cv::Mat& grey, FrameResult& result);
   // Runs the initializer; true when a face was found and accepted.
-  bool Initialise(const cv::Mat& image, const cv::Mat& grey, FrameResult& result);
+  bool Initialize(const cv::Mat& image, const cv::Mat& grey, FrameResult& result);
   void ScoreAppearance(const cv::Mat& grey, FrameResult& result);
   // The periodic face check (TrackerOptions::verify_every): false once verify_misses checks in a row found
   // no face at the track.
@@ -158,7 +158,7 @@ class FaceTracker {
 
   const FaceModel& model_;
   const LandmarkBasis& basis_;
-  const Tracker& trained_;
+  const TrainedTracker& trained_;
   HintedFrameInitializer initializer_;
   TrackerOptions options_;
   const LandmarkFitter* fitter_;
@@ -176,7 +176,7 @@ class FaceTracker {
   std::unique_ptr<ExpressionNeighbourIndex> neighbours_;
 
   bool tracking_ = false;
-  int64_t track_length_ = 0;             // frames accepted since the current track's initialisation
+  int64_t track_length_ = 0;             // frames accepted since the current track's initialization
   bool identity_from_current_track_ = false;
   FaceVerifier verifier_;
   int64_t frames_since_verification_ = 0;

@@ -15,7 +15,7 @@ namespace {
 struct Fixture {
   FaceModel model = testing::ProceduralFaceModel();
   LandmarkBasis basis{model};
-  Tracker trained = testing::TrainTinyProceduralTracker(model);
+  TrainedTracker trained = testing::TrainTinyProceduralTracker(model);
   LandmarkFitter fitter{model, basis};
 };
 
@@ -39,15 +39,15 @@ TrackRun TrackVideo(const testing::ProceduralVideo& video, TrackerOptions option
   return run;
 }
 
-TEST(FaceTracker, TracksASmoothProceduralVideoAfterOneInitialisation) {
+TEST(FaceTracker, TracksASmoothProceduralVideoAfterOneInitialization) {
   const Fixture& f = Shared();
   const auto video = testing::MakeProceduralVideo(f.model, f.basis, 40, 192, 192, 3);
   const TrackRun run = TrackVideo(video);
   ASSERT_EQ(run.results.size(), 40u);
   EXPECT_EQ(run.summary.tracked, 40);
   EXPECT_EQ(run.summary.detection_attempts, 1);
-  EXPECT_EQ(run.summary.reinitialisations, 0);
-  EXPECT_EQ(run.results[0].source, ResultOrigin::kInitialised);
+  EXPECT_EQ(run.summary.reinitializations, 0);
+  EXPECT_EQ(run.results[0].source, ResultOrigin::kInitialized);
   double error_sum = 0, rotation_sum = 0, expression_sum = 0;
   for (int i = 1; i < 40; ++i) {
     const FrameResult& r = run.results[i];
@@ -70,7 +70,7 @@ TEST(FaceTracker, TracksASmoothProceduralVideoAfterOneInitialisation) {
   EXPECT_LT(mean_expression, 0.22);
 }
 
-TEST(FaceTracker, AFaceThatLeavesIsMarkedLostAndReinitialisedWhenItReturns) {
+TEST(FaceTracker, AFaceThatLeavesIsMarkedLostAndReinitializedWhenItReturns) {
   const Fixture& f = Shared();
   const auto hidden = [](int i) { return i >= 15 && i < 27; };
   const auto video = testing::MakeProceduralVideo(f.model, f.basis, 40, 192, 192, 4, hidden);
@@ -93,9 +93,9 @@ TEST(FaceTracker, AFaceThatLeavesIsMarkedLostAndReinitialisedWhenItReturns) {
     }
   ASSERT_GE(first_back, 27);
   EXPECT_LE(first_back, 27 + options.redetect_interval);
-  EXPECT_EQ(run.results[first_back].source, ResultOrigin::kInitialised);
+  EXPECT_EQ(run.results[first_back].source, ResultOrigin::kInitialized);
   for (int i = first_back; i < 40; ++i) EXPECT_TRUE(run.results[i].success) << "frame " << i + 1;
-  EXPECT_GE(run.summary.reinitialisations, 1);
+  EXPECT_GE(run.summary.reinitializations, 1);
   EXPECT_GE(run.summary.losses, 1);
   // While lost, the initializer ran at most every 4 frames.
   EXPECT_LE(run.summary.detection_attempts, 1 + 1 + (27 - 15) / 4 + 2);
@@ -157,7 +157,7 @@ TEST(FaceTracker, AFalseStartOnTheBackgroundIsDiscardedAndTheRealFaceTracked) {
   // From the second detection on, the real face is tracked to the end, and α is the real one.
   int first_real = -1;
   for (int i = 1; i < 40; ++i)
-    if (results[i].success && results[i].source == ResultOrigin::kInitialised) {
+    if (results[i].success && results[i].source == ResultOrigin::kInitialized) {
       first_real = i;
       break;
     }
@@ -222,7 +222,7 @@ TEST(FaceTracker, ATrackWithoutAFaceAtItIsDroppedByTheFaceCheck) {
     });
     std::vector<FrameResult> results;
     for (int i = 0; i < 24; ++i) results.push_back(tracker.Track(video.frames_bgr[i], 40.0 * i));
-    // Checks on tracked frames 5, 9, 13, 17, 21 (every 4th since the last initialisation).
+    // Checks on tracked frames 5, 9, 13, 17, 21 (every 4th since the last initialization).
     EXPECT_EQ(checks, 5);
     EXPECT_EQ(tracker.summary().verification.frames, 5);
     if (face_there) {
@@ -232,8 +232,8 @@ TEST(FaceTracker, ATrackWithoutAFaceAtItIsDroppedByTheFaceCheck) {
       // The second miss (frame 9) drops the track; the face is re-detected on that very frame, and the
       // checks start over: the next drop is at frame 17.
       EXPECT_EQ(tracker.summary().losses, 2);
-      EXPECT_EQ(results[8].source, ResultOrigin::kInitialised);
-      EXPECT_EQ(results[16].source, ResultOrigin::kInitialised);
+      EXPECT_EQ(results[8].source, ResultOrigin::kInitialized);
+      EXPECT_EQ(results[16].source, ResultOrigin::kInitialized);
       EXPECT_EQ(results[7].source, ResultOrigin::kTracked);
     }
   }
@@ -244,8 +244,8 @@ TEST(FaceTracker, MeanOfAgreeingStartsLeavesOutAStrayStart) {
   const int m = 2;
   Landmarks2D shape;
   for (int i = 0; i < kNumLandmarks; ++i) shape.col(i) << 100 + 2 * (i % 17), 100 + 3 * (i / 17);
-  shape.col(kLeftOuterEyeCorner) << 100, 120;
-  shape.col(kRightOuterEyeCorner) << 160, 120;  // 60 px between the eye corners
+  shape.col(kRightEyeOuterCorner) << 100, 120;
+  shape.col(kLeftEyeOuterCorner) << 160, 120;  // 60 px between the eye corners
   std::vector<MotionVector> results;
   std::vector<Landmarks2D> landmarks;
   for (int k = 0; k < 5; ++k) {

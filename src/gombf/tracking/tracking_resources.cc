@@ -42,7 +42,7 @@ struct TrackingResources::ParallelLoads {
   Stopwatch clock;  // started with the loads
   std::future<std::shared_ptr<const FaceModel>> model;  // valid when the model is read from a file
   std::future<int> hog;
-  std::future<Tracker> tracker;
+  std::future<TrainedTracker> tracker;
 
   ParallelLoads(const std::filesystem::path* model_path, const std::filesystem::path& tracker_path,
                 const TrackingLoadOptions& options, StartupTimes& times, std::optional<uint64_t>& model_fingerprint) {

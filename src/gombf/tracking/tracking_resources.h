@@ -39,7 +39,7 @@ struct TrackingLoadOptions {
 };
 
 // The fitting layer's initializer as a FaceTracker takes it (face search, dlib landmarks, Eq. 10 fit; α
-// kept on re-initialisation). Re-detections get the last tracked face as a hint: searched near it
+// kept on re-initialization). Re-detections get the last tracked face as a hint: searched near it
 // first, turned upright by its roll (fitting/face_search.h).
 HintedFrameInitializer MakeDetectorInitializer(std::shared_ptr<FaceInitializer> initializer);
 
@@ -56,7 +56,7 @@ class TrackingResources {
   TrackingResources(const TrackingResources&) = delete;
   TrackingResources& operator=(const TrackingResources&) = delete;
 
-  // The tracker `gombf track` runs: initialised (and re-initialised) by its own face search, which also
+  // The tracker `gombf track` runs: initialized (and re-initialized) by its own face search, which also
   // serves the track's face checks (TrackerOptions::verify_every). Each tracker has its own search, so
   // trackers of one TrackingResources may run on different threads as long as each stays on one.
   std::unique_ptr<FaceTracker> MakeTracker(const TrackerOptions& options,
@@ -79,7 +79,7 @@ class TrackingResources {
  public:
   const FaceModel& model;
   LandmarkBasis basis;
-  Tracker trained;
+  TrainedTracker trained;
   std::unique_ptr<LandmarkFitter> fitter;
   std::unique_ptr<LandmarkDetector> landmark_detector;
 };

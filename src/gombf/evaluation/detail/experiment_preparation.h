@@ -40,8 +40,8 @@ struct ExperimentContext {
   ExperimentSizes sizes;
   FaceModel model;
   LandmarkBasis basis;
-  StageCache shared;  // the cache folder
-  StageCache local;   // OUT
+  StepCache shared;  // the cache folder
+  StepCache local;   // OUT
   std::filesystem::path real_labels, validation_labels;
   std::vector<std::filesystem::path> test_videos;  // afw pseudo-videos, then synthetic ones
   std::unique_ptr<TrackingResources> resources;

@@ -52,7 +52,7 @@ std::string TrackerId(const fs::path& file) {
   return fmt::format("{} {} {}", file.string(), fs::file_size(file), fs::last_write_time(file).time_since_epoch().count());
 }
 
-ModelScore ScoreTracker(ExperimentContext& ctx, const std::string& name, const Tracker& tracker,
+ModelScore ScoreTracker(ExperimentContext& ctx, const std::string& name, const TrainedTracker& tracker,
                         const std::string& id, int tracker_starts) {
   ModelScore score;
   score.name = name;

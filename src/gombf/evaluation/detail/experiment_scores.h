@@ -43,7 +43,7 @@ std::string TrackerId(const std::filesystem::path& file);
 
 // Tracks every test video with `tracker` (identified by `id` for the stamps) with L = `tracker_starts`
 // and scores it; `name` is the display name (its file-safe form names OUT/tracks/NAME/).
-ModelScore ScoreTracker(ExperimentContext& ctx, const std::string& name, const Tracker& tracker,
+ModelScore ScoreTracker(ExperimentContext& ctx, const std::string& name, const TrainedTracker& tracker,
                         const std::string& id, int tracker_starts);
 // The same for a trained model, with its validation error and training time.
 ModelScore ScoreTrainingRun(ExperimentContext& ctx, const TrainingRun& run, const std::string& name,

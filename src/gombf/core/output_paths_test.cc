@@ -8,6 +8,7 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "error_message.h"
 #include "test_support.h"
 
 namespace gombf {
@@ -20,15 +21,6 @@ void Touch(const fs::path& path, const std::string& text = "x") {
   std::ofstream(path) << text;
 }
 
-std::string ErrorOf(const std::function<void()>& work) {
-  try {
-    work();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 bool AnyPartialFile(const fs::path& folder) {
   for (const auto& entry : fs::recursive_directory_iterator(folder))
     if (entry.path().filename().string().find(".partial") != std::string::npos) return true;
@@ -38,17 +30,17 @@ bool AnyPartialFile(const fs::path& folder) {
 TEST(OutputPaths, AFolderWhereAFileIsWrittenIsOneClearMessage) {
   const fs::path dir = testing::ScratchDir("output_paths_folder");
   fs::create_directories(dir / "taken.gds");
-  EXPECT_EQ(ErrorOf([&] { CheckOutputFile(dir / "taken.gds", "--out"); }),
+  EXPECT_EQ(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "taken.gds", "--out"); }),
             "--out " + (dir / "taken.gds").string() + ": is a folder, but a file is written here; give a file name");
   // The writer itself refuses too, before creating its temporary file.
-  const std::string message = ErrorOf([&] { WriteTextFileAtomically(dir / "taken.gds", "text"); });
+  const std::string message = testing::ErrorMessageOf([&] { WriteTextFileAtomically(dir / "taken.gds", "text"); });
   EXPECT_NE(message.find("taken.gds: is a folder"), std::string::npos) << message;
   EXPECT_FALSE(AnyPartialFile(dir));
   // A parent that is a file.
   Touch(dir / "plain");
-  EXPECT_NE(ErrorOf([&] { CheckOutputFile(dir / "plain" / "x.json", "--json"); }).find("is not a folder"),
+  EXPECT_NE(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "plain" / "x.json", "--json"); }).find("is not a folder"),
             std::string::npos);
-  const std::string below = ErrorOf([&] { WriteTextFileAtomically(dir / "plain" / "x.json", "text"); });
+  const std::string below = testing::ErrorMessageOf([&] { WriteTextFileAtomically(dir / "plain" / "x.json", "text"); });
   EXPECT_NE(below.find("x.json: cannot create its folder"), std::string::npos) << below;
   EXPECT_NO_THROW(CheckOutputFile(dir / "new" / "x.json", "--json"));
 }
@@ -56,15 +48,15 @@ TEST(OutputPaths, AFolderWhereAFileIsWrittenIsOneClearMessage) {
 TEST(OutputPaths, AnOutputThatIsAnInputIsRefusedThroughLinksToo) {
   const fs::path dir = testing::ScratchDir("output_paths_same");
   Touch(dir / "model.gfm");
-  EXPECT_NE(ErrorOf([&] { CheckOutputFile(dir / "model.gfm", "--out", {dir / "model.gfm"}); })
+  EXPECT_NE(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "model.gfm", "--out", {dir / "model.gfm"}); })
                 .find("is the same file as the input"),
             std::string::npos);
   // The same file by another spelling, a symlink and a hard link.
-  EXPECT_NE(ErrorOf([&] { CheckOutputFile(dir / "." / "model.gfm", "--out", {dir / "model.gfm"}); }), "");
+  EXPECT_NE(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "." / "model.gfm", "--out", {dir / "model.gfm"}); }), "(no error)");
   fs::create_symlink(dir / "model.gfm", dir / "link.gfm");
-  EXPECT_NE(ErrorOf([&] { CheckOutputFile(dir / "link.gfm", "--out", {dir / "model.gfm"}); }), "");
+  EXPECT_NE(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "link.gfm", "--out", {dir / "model.gfm"}); }), "(no error)");
   fs::create_hard_link(dir / "model.gfm", dir / "hard.gfm");
-  EXPECT_NE(ErrorOf([&] { CheckOutputFile(dir / "hard.gfm", "--out", {dir / "model.gfm"}); }), "");
+  EXPECT_NE(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "hard.gfm", "--out", {dir / "model.gfm"}); }), "(no error)");
   EXPECT_NO_THROW(CheckOutputFile(dir / "other.gfm", "--out", {dir / "model.gfm", ""}));
   EXPECT_TRUE(SameFile(dir / "sub" / ".." / "x", dir / "x"));  // neither exists: compared as paths
 }
@@ -80,7 +72,7 @@ TEST(OutputPaths, ANonEmptyFolderNeedsOverwriteWhichClearsOnlyGombfsEntries) {
   Touch(out / "landmarks" / "000007.pts");
   Touch(out / "overlay.mp4.partial.123");
   Touch(out / "notes.txt");
-  const std::string refused = ErrorOf([&] { PrepareOutputFolder(out, "--out", false, layout); });
+  const std::string refused = testing::ErrorMessageOf([&] { PrepareOutputFolder(out, "--out", false, layout); });
   EXPECT_NE(refused.find("the folder is not empty (landmarks/, notes.txt, overlay.mp4.partial.123, tracking.csv)"),
             std::string::npos)
       << refused;
@@ -98,14 +90,14 @@ TEST(OutputPaths, OverwriteNeverDeletesAnInputAndAFileIsNoFolder) {
   const OutputFolderLayout layout{{"landmarks/", "summary.json"}};
   Touch(dir / "run" / "landmarks" / "000001.pts");
   const fs::path input = dir / "run" / "landmarks";
-  const std::string message = ErrorOf([&] { PrepareOutputFolder(dir / "run", "--out", true, layout, {input}); });
+  const std::string message = testing::ErrorMessageOf([&] { PrepareOutputFolder(dir / "run", "--out", true, layout, {input}); });
   EXPECT_NE(message.find("--overwrite would delete"), std::string::npos) << message;
   EXPECT_TRUE(fs::exists(dir / "run" / "landmarks" / "000001.pts"));
-  EXPECT_NE(ErrorOf([&] { PrepareOutputFolder(dir / "run", "--out", true, layout, {dir / "run"}); })
+  EXPECT_NE(testing::ErrorMessageOf([&] { PrepareOutputFolder(dir / "run", "--out", true, layout, {dir / "run"}); })
                 .find("is the same folder as the input"),
             std::string::npos);
   Touch(dir / "file");
-  EXPECT_NE(ErrorOf([&] { PrepareOutputFolder(dir / "file", "--out", false, layout); })
+  EXPECT_NE(testing::ErrorMessageOf([&] { PrepareOutputFolder(dir / "file", "--out", false, layout); })
                 .find("is a file, but a folder is written here"),
             std::string::npos);
   // owns_child: entries recognised by their content.

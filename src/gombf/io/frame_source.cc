@@ -28,7 +28,48 @@ cv::Mat ToBgr(const cv::Mat& image) {
   return bgr;
 }
 
-class VideoFileSource final : public FrameSource {
+// A source over a cv::VideoCapture (video files and cameras): the first frame is decoded when the source
+// opens, so one that cannot deliver fails before any work, and Next() hands that frame out first.
+class CaptureSource : public FrameSource {
+ public:
+  bool Next(Frame& frame) final {
+    cv::Mat image;
+    if (!first_frame_.empty()) {
+      image = std::move(first_frame_);
+      first_frame_.release();
+    } else if (!ReadFrame(image)) {
+      return false;
+    }
+    frame.index = read_;
+    frame.timestamp_ms = TimestampMs();
+    frame.image_bgr = ToBgr(image);
+    frame.file.clear();
+    ++read_;
+    return true;
+  }
+  double FramesPerSecond() const override { return fps_; }
+  cv::Size FrameSize() const override { return size_; }
+
+ protected:
+  // The capture's next frame after the first: false at the end of the source (or throws, naming it).
+  virtual bool ReadFrame(cv::Mat& image) = 0;
+  // The timestamp of frame `read_`.
+  virtual double TimestampMs() const = 0;
+  void SetFirstFrame(cv::Mat first) {
+    size_ = first.size();
+    first_frame_ = std::move(first);
+  }
+
+  cv::VideoCapture capture_;
+  int64_t read_ = 0;  // frames handed out
+  double fps_ = 25.0;
+
+ private:
+  cv::Mat first_frame_;
+  cv::Size size_;
+};
+
+class VideoFileSource final : public CaptureSource {
  public:
   explicit VideoFileSource(const std::filesystem::path& path) : path_(path) {
     CheckReadableFile(path, "video");
@@ -41,60 +82,42 @@ class VideoFileSource final : public FrameSource {
     if (frame_count_ <= 0) frame_count_ = -1;
     fps_ = capture_.get(cv::CAP_PROP_FPS);
     if (!(fps_ > 0 && fps_ < 1000)) fps_ = 25.0;
-    // Decode the first frame now so an undecodable file fails at open, before any work is done.
-    bool first = false;
+    cv::Mat first;
+    bool ok = false;
     try {
-      first = capture_.read(pending_);
+      ok = capture_.read(first);
     } catch (const cv::Exception& e) {
       Fail("{}: the first frame cannot be decoded: {}", path.string(), e.what());
     }
-    GOMBF_CHECK(first && !pending_.empty(), "{}: the first frame cannot be decoded (the container announces {} frames)",
+    GOMBF_CHECK(ok && !first.empty(), "{}: the first frame cannot be decoded (the container announces {} frames)",
                 path.string(), frame_count_);
-    size_ = pending_.size();
+    SetFirstFrame(std::move(first));
   }
 
-  bool Next(Frame& frame) override {
-    cv::Mat image;
-    if (!pending_.empty()) {
-      image = std::move(pending_);
-      pending_.release();
-    } else {
-      bool ok = false;
-      try {
-        ok = capture_.read(image);
-      } catch (const cv::Exception& e) {
-        Fail("{}: decoding frame {} failed: {}", path_.string(), read_, e.what());
-      }
-      if (!ok || image.empty()) {
-        // Containers without a stored count (Matroska, raw streams) make OpenCV estimate it from
-        // duration × fps, which can overstate it by a few frames; a real truncation loses far more.
-        const int64_t tolerance = std::max<int64_t>(2, frame_count_ / 50);
-        GOMBF_CHECK(frame_count_ < 0 || read_ >= frame_count_ - tolerance,
-                    "{}: truncated or damaged video: the container announces {} frames but only {} could be read",
-                    path_.string(), frame_count_, read_);
-        return false;
-      }
-    }
-    frame.index = read_;
-    frame.timestamp_ms = static_cast<double>(read_) * 1000.0 / fps_;
-    frame.image_bgr = ToBgr(image);
-    frame.file.clear();
-    ++read_;
-    return true;
-  }
   int64_t FrameCount() const override { return frame_count_; }
-  double FramesPerSecond() const override { return fps_; }
-  cv::Size FrameSize() const override { return size_; }
   std::string Description() const override { return "video " + path_.string(); }
 
  private:
+  bool ReadFrame(cv::Mat& image) override {
+    bool ok = false;
+    try {
+      ok = capture_.read(image);
+    } catch (const cv::Exception& e) {
+      Fail("{}: decoding frame {} failed: {}", path_.string(), read_, e.what());
+    }
+    if (ok && !image.empty()) return true;
+    // Containers without a stored count (Matroska, raw streams) make OpenCV estimate it from
+    // duration × fps, which can overstate it by a few frames; a real truncation loses far more.
+    const int64_t tolerance = std::max<int64_t>(2, frame_count_ / 50);
+    GOMBF_CHECK(frame_count_ < 0 || read_ >= frame_count_ - tolerance,
+                "{}: truncated or damaged video: the container announces {} frames but only {} could be read",
+                path_.string(), frame_count_, read_);
+    return false;
+  }
+  double TimestampMs() const override { return static_cast<double>(read_) * 1000.0 / fps_; }
+
   std::filesystem::path path_;
-  cv::VideoCapture capture_;
-  cv::Mat pending_;
   int64_t frame_count_ = -1;
-  int64_t read_ = 0;
-  double fps_ = 25.0;
-  cv::Size size_;
 };
 
 class ImageFolderSource final : public FrameSource {
@@ -161,7 +184,7 @@ class ImageFolderSource final : public FrameSource {
   cv::Size size_;
 };
 
-class CameraSource final : public FrameSource {
+class CameraSource final : public CaptureSource {
  public:
   CameraSource(int index, const CameraOptions& options) : index_(index) {
     GOMBF_CHECK(index >= 0, "camera index must be non-negative, got {}", index);
@@ -177,40 +200,23 @@ class CameraSource final : public FrameSource {
     capture_.set(cv::CAP_PROP_FPS, options.fps);
     fps_ = capture_.get(cv::CAP_PROP_FPS);
     if (!(fps_ > 0)) fps_ = options.fps;
-    const bool ok = capture_.read(pending_);
-    GOMBF_CHECK(ok && !pending_.empty(), "camera {}: opened but delivers no frames", index);
-    size_ = pending_.size();
+    cv::Mat first;
+    GOMBF_CHECK(capture_.read(first) && !first.empty(), "camera {}: opened but delivers no frames", index);
+    SetFirstFrame(std::move(first));
     clock_.Restart();
   }
 
-  bool Next(Frame& frame) override {
-    cv::Mat image;
-    if (!pending_.empty()) {
-      image = std::move(pending_);
-      pending_.release();
-    } else {
-      GOMBF_CHECK(capture_.read(image) && !image.empty(), "camera {}: stopped delivering frames after {}", index_,
-                  read_);
-    }
-    frame.index = read_;
-    frame.timestamp_ms = clock_.WallMilliseconds();
-    frame.image_bgr = ToBgr(image);
-    frame.file.clear();
-    ++read_;
-    return true;
-  }
   int64_t FrameCount() const override { return -1; }
-  double FramesPerSecond() const override { return fps_; }
-  cv::Size FrameSize() const override { return size_; }
   std::string Description() const override { return "camera " + std::to_string(index_); }
 
  private:
+  bool ReadFrame(cv::Mat& image) override {
+    GOMBF_CHECK(capture_.read(image) && !image.empty(), "camera {}: stopped delivering frames after {}", index_, read_);
+    return true;
+  }
+  double TimestampMs() const override { return clock_.WallMilliseconds(); }
+
   int index_;
-  cv::VideoCapture capture_;
-  cv::Mat pending_;
-  int64_t read_ = 0;
-  double fps_ = 30.0;
-  cv::Size size_;
   Stopwatch clock_;
 };
 

@@ -12,20 +12,12 @@
 #include "gombf/core/cpu_time.h"
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "error_message.h"
 #include "model_fixture.h"
 #include "testing/stand_in_face_models.h"
 
 namespace gombf {
 namespace {
-
-std::string ErrorOf(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 void ExpectSameModel(const FaceModel& a, const FaceModel& b) {
   EXPECT_EQ(a.neutral_vertices, b.neutral_vertices);
@@ -75,10 +67,10 @@ TEST(ModelFile, TheStoredFingerprintIsTheModelsAndVersionOneFilesStillRead) {
   // A version-2 file without it, or with a cut one, is refused naming the section.
   Container cut = DecodeContainer(bytes, kFaceModelMagic, 1, kFaceModelVersion, "tiny");
   cut.sections.back().bytes.resize(4);
-  EXPECT_NE(ErrorOf([&] { DecodeFaceModel(EncodeContainer(cut), "cut.gfm"); }).find("cut.gfm: section 'FPRT'"),
+  EXPECT_NE(testing::ErrorMessageOf([&] { DecodeFaceModel(EncodeContainer(cut), "cut.gfm"); }).find("cut.gfm: section 'FPRT'"),
             std::string::npos);
   cut.sections.pop_back();
-  EXPECT_NE(ErrorOf([&] { DecodeFaceModel(EncodeContainer(cut), "cut.gfm"); }).find("required section 'FPRT' is missing"),
+  EXPECT_NE(testing::ErrorMessageOf([&] { DecodeFaceModel(EncodeContainer(cut), "cut.gfm"); }).find("required section 'FPRT' is missing"),
             std::string::npos);
 }
 
@@ -259,10 +251,10 @@ TEST(ModelFile, NonFiniteOrNonPositiveValuesAreNamedWithTheirIndex) {
 TEST(ModelFile, IdentityCoefficientsBeyondTenSigmaAreRefusedWithTheModel) {
   FaceModel model = TinyFaceModel();
   model.identity_stddev << 1.0f, 0.5f;
-  EXPECT_EQ(ErrorOf([&] { CheckIdentityWithinModel(Eigen::Vector2d(9.5, -4.9), model, "s"); }), "");
-  EXPECT_EQ(ErrorOf([&] { CheckIdentityWithinModel(Eigen::Vector2d(0, -5.5), model, "x.gds sample 3"); }),
+  EXPECT_EQ(testing::ErrorMessageOf([&] { CheckIdentityWithinModel(Eigen::Vector2d(9.5, -4.9), model, "s"); }), "(no error)");
+  EXPECT_EQ(testing::ErrorMessageOf([&] { CheckIdentityWithinModel(Eigen::Vector2d(0, -5.5), model, "x.gds sample 3"); }),
             "x.gds sample 3: identity[1] = -5.5 is not in [-5, 5] (10 standard deviations of the model)");
-  EXPECT_EQ(ErrorOf([&] { CheckIdentityWithinModel(Eigen::Vector3d(0, 0, 0), model, "s"); }),
+  EXPECT_EQ(testing::ErrorMessageOf([&] { CheckIdentityWithinModel(Eigen::Vector3d(0, 0, 0), model, "s"); }),
             "s: 3 identity coefficients, the face model has 2");
 }
 

@@ -71,14 +71,25 @@ WarpVideoOptions TestOptions() {
   return options;
 }
 
+// The test still written to a fresh scratch folder and warped with TestOptions() into DIR/video.
+struct WarpedStill {
+  std::filesystem::path dir;
+  Still still;
+  std::vector<WarpFrameParameters> trajectory;
+  std::map<int64_t, Landmarks2D> annotations;  // DIR/video/annot, read back
+};
+WarpedStill WarpTestStill(const std::string& scratch_name) {
+  WarpedStill warped{testing::ScratchDir(scratch_name), MakeStill(), {}, {}};
+  const auto image = WriteStill(warped.dir, warped.still, "face");
+  warped.trajectory = WriteWarpVideo(image, warped.dir / "face.pts", warped.dir / "video", TestOptions());
+  warped.annotations = ReadFrameLandmarks(warped.dir / "video" / "annot");
+  return warped;
+}
+
 TEST(WarpVideo, AnnotationsAreTheTransformedOriginal) {
-  const auto dir = testing::ScratchDir("warp_video_exact");
-  const Still still = MakeStill();
-  const auto image = WriteStill(dir, still, "face");
+  const auto [dir, still, trajectory, annotations] = WarpTestStill("warp_video_exact");
   const WarpVideoOptions options = TestOptions();
-  const auto trajectory = WriteWarpVideo(image, dir / "face.pts", dir / "video", options);
   ASSERT_EQ(trajectory.size(), 12u);
-  const auto annotations = ReadFrameLandmarks(dir / "video" / "annot");
   ASSERT_EQ(annotations.size(), 12u);
   EXPECT_EQ(annotations.begin()->first, 1);
   double max_rotation = 0, max_shift = 0;
@@ -196,12 +207,8 @@ TEST(WarpVideo, LandmarkMotionHasTheRequestedMean) {
 }
 
 TEST(WarpVideo, PixelsAtLandmarksMatchTheSource) {
-  const auto dir = testing::ScratchDir("warp_video_pixels");
-  const Still still = MakeStill();
-  const auto image = WriteStill(dir, still, "face");
+  const auto [dir, still, trajectory, annotations] = WarpTestStill("warp_video_pixels");
   const WarpVideoOptions options = TestOptions();
-  const auto trajectory = WriteWarpVideo(image, dir / "face.pts", dir / "video", options);
-  const auto annotations = ReadFrameLandmarks(dir / "video" / "annot");
   for (const auto& frame : trajectory) {
     const cv::Mat warped = ReadImage(dir / "video" / "imgs" / FrameFileName(frame.number, ".png"));
     ASSERT_EQ(warped.size(), cv::Size(320, 240));

@@ -68,14 +68,11 @@ void IFacialMocapStream::Consume(const FrameResult& result) {
 }
 
 nlohmann::json IFacialMocapStream::Summary() const {
-  return {{"protocol", "ifacialmocap"},
-          {"destination", sender_->destination().ToString()},
-          {"tracked_frames", tracked_frames_sent_},
-          {"lost_frames_not_sent", lost_frames_skipped_},
-          {"datagrams", sender_->datagrams_sent()},
-          {"bytes", sender_->bytes_sent()},
-          {"largest_datagram_bytes", sender_->largest_datagram()},
-          {"send_errors", sender_->send_errors()}};
+  nlohmann::json summary = sender_->Summary();
+  summary["protocol"] = "ifacialmocap";
+  summary["tracked_frames"] = tracked_frames_sent_;
+  summary["lost_frames_not_sent"] = lost_frames_skipped_;
+  return summary;
 }
 
 }  // namespace gombf

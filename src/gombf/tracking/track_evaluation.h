@@ -34,10 +34,13 @@ struct TrackedRow {
   Eigen::VectorXd expression;
   Landmarks2D landmarks_px = Landmarks2D::Zero();
 };
-struct TrackingCsv {
+// A CSV of per-frame rows with one column per expression, named in the header.
+template <typename Row>
+struct ExpressionCsv {
   std::vector<std::string> expression_names;
-  std::vector<TrackedRow> rows;
+  std::vector<Row> rows;
 };
+using TrackingCsv = ExpressionCsv<TrackedRow>;
 // Reads and validates a tracking.csv (header, column counts, numbers); errors name file and line.
 TrackingCsv ReadTrackingCsv(const std::filesystem::path& path);
 
@@ -47,10 +50,7 @@ struct GroundTruthRow {
   Eigen::Vector3d translation_cm = Eigen::Vector3d::Zero();
   Eigen::VectorXd expression;
 };
-struct GroundTruthCsv {
-  std::vector<std::string> expression_names;
-  std::vector<GroundTruthRow> rows;
-};
+using GroundTruthCsv = ExpressionCsv<GroundTruthRow>;
 // `gombf synth video`'s ground_truth.csv.
 GroundTruthCsv ReadGroundTruthCsv(const std::filesystem::path& path);
 

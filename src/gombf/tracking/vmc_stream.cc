@@ -93,14 +93,11 @@ void VmcStream::Consume(const FrameResult& result) {
 }
 
 nlohmann::json VmcStream::Summary() const {
-  return {{"protocol", "vmc"},
-          {"destination", sender_->destination().ToString()},
-          {"tracked_frames", tracked_frames_sent_},
-          {"lost_frames", lost_frames_sent_},
-          {"datagrams", sender_->datagrams_sent()},
-          {"bytes", sender_->bytes_sent()},
-          {"largest_datagram_bytes", sender_->largest_datagram()},
-          {"send_errors", sender_->send_errors()}};
+  nlohmann::json summary = sender_->Summary();
+  summary["protocol"] = "vmc";
+  summary["tracked_frames"] = tracked_frames_sent_;
+  summary["lost_frames"] = lost_frames_sent_;
+  return summary;
 }
 
 }  // namespace gombf

@@ -57,4 +57,12 @@ bool UdpSender::Send(std::span<const uint8_t> bytes) {
   return true;
 }
 
+nlohmann::json UdpSender::Summary() const {
+  return {{"destination", destination_.ToString()},
+          {"datagrams", datagrams_sent_},
+          {"bytes", bytes_sent_},
+          {"largest_datagram_bytes", largest_datagram_},
+          {"send_errors", send_errors_}};
+}
+
 }  // namespace gombf::detail

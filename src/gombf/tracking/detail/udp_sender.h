@@ -1,6 +1,8 @@
 // A UDP socket that sends datagrams to one destination without ever stalling the tracking loop.
 #pragma once
 
+#include <nlohmann/json.hpp>
+
 #include <sys/socket.h>
 
 #include <cstddef>
@@ -40,6 +42,8 @@ class UdpSender {
   int64_t bytes_sent() const { return bytes_sent_; }
   int64_t send_errors() const { return send_errors_; }
   size_t largest_datagram() const { return largest_datagram_; }
+  // The counts above and the destination, as every stream's summary.json entry reports them.
+  nlohmann::json Summary() const;
 
  private:
   UdpDestination destination_;

@@ -34,7 +34,7 @@ HintedFrameInitializer MakeDetectorInitializer(std::shared_ptr<FaceInitializer> 
 }
 
 // The parts that do not need each other, started first. dlib's predictor is built on the caller's thread
-// and the rest on worker threads: its ~240,000 small allocations, made on a worker, grew that thread's
+// and the tracker and HOG detector on worker threads: its ~240,000 small allocations, made on a worker, grew that thread's
 // malloc arena a page at a time (an mprotect each, every one stalling the other threads' page faults), so
 // the parallel load took as long as the sequential one. A std::async future's destructor blocks, so no
 // thread outlives a failed load, whichever part throws.
@@ -47,8 +47,11 @@ struct TrackingResources::ParallelLoads {
   ParallelLoads(const std::filesystem::path* model_path, const std::filesystem::path& tracker_path,
                 const TrackingLoadOptions& options, StartupTimes& times, std::optional<uint64_t>& model_fingerprint) {
     const auto policy = options.parallel ? std::launch::async : std::launch::deferred;
+    // The model is read on the caller's thread right after dlib's predictor is built (deferred): it then
+    // reuses the 66 MB the predictor's build freed instead of faulting in fresh pages (model 50 -> 22 ms;
+    // the whole start-up 6-14% faster in an A/B of both orders on a loaded 2-core machine).
     if (model_path)
-      model = std::async(policy, [&times, &model_fingerprint, model_path] {
+      model = std::async(std::launch::deferred, [&times, &model_fingerprint, model_path] {
         return Timed(times.model_ms, [&] {
           uint64_t fingerprint = 0;
           auto read = std::make_shared<const FaceModel>(ReadFaceModel(*model_path, &fingerprint));

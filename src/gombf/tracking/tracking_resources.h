@@ -1,8 +1,8 @@
 // What `gombf track` loads before the first frame: the face model, its landmark sub-basis, the trained
 // tracker (checked against the model), the Eq. 10 fitter, dlib's shape predictor and dlib's HOG face
-// detector (for the face search). The parts that do not depend on each other load at once (the model, the
-// tracker file and the HOG detector on their own threads, dlib's 100 MB predictor on the caller's); the
-// result is the same as loading them one after the other.
+// detector (for the face search). The tracker file and the HOG detector load on their own threads while
+// dlib's 100 MB predictor and then the model load on the caller's; the result is the same as loading
+// them one after the other.
 #pragma once
 
 #include <filesystem>

@@ -9,8 +9,8 @@
 #include "gombf/core/random.h"
 #include "gombf/geometry/camera.h"
 #include "gombf/geometry/sample_camera.h"
-#include "gombf/geometry/face_projection.h"
 #include "gombf/model/landmark_basis.h"
+#include "gombf/projection/face_projection.h"
 
 namespace gombf::testing {
 

@@ -6,7 +6,7 @@
 
 #include "gombf/core/error.h"
 #include "gombf/core/random.h"
-#include "gombf/geometry/face_projection.h"
+#include "gombf/projection/face_projection.h"
 #include "gombf/regression/cascade_trainer.h"
 #include "testing/procedural_faces.h"
 

@@ -15,8 +15,8 @@
 #include "gombf/core/error.h"
 #include "gombf/core/stopwatch.h"
 #include "gombf/core/value_ranges.h"
-#include "gombf/geometry/contour.h"
 #include "gombf/geometry/rotation.h"
+#include "gombf/projection/contour.h"
 
 namespace gombf {
 

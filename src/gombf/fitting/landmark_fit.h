@@ -24,10 +24,10 @@
 
 #include "gombf/core/landmarks.h"
 #include "gombf/geometry/camera.h"
-#include "gombf/geometry/face_projection.h"
 #include "gombf/geometry/motion_vector.h"
 #include "gombf/model/face_model.h"
 #include "gombf/model/landmark_basis.h"
+#include "gombf/projection/face_projection.h"
 
 namespace gombf {
 

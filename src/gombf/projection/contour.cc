@@ -1,4 +1,4 @@
-#include "gombf/geometry/contour.h"
+#include "gombf/projection/contour.h"
 
 #include <limits>
 

@@ -1,10 +1,10 @@
-#include "gombf/geometry/contour.h"
+#include "gombf/projection/contour.h"
 
 #include <gtest/gtest.h>
 
 #include "gombf/core/random.h"
-#include "gombf/geometry/face_projection.h"
 #include "gombf/geometry/rotation.h"
+#include "gombf/projection/face_projection.h"
 #include "model_fixture.h"
 
 namespace gombf {

@@ -1,6 +1,6 @@
-#include "gombf/geometry/face_projection.h"
+#include "gombf/projection/face_projection.h"
 
-#include "gombf/geometry/contour.h"
+#include "gombf/projection/contour.h"
 
 namespace gombf {
 

@@ -9,8 +9,8 @@
 
 #include "gombf/core/cpu_time.h"
 #include "gombf/core/random.h"
-#include "gombf/geometry/face_projection.h"
 #include "gombf/model/landmark_basis.h"
+#include "gombf/projection/face_projection.h"
 #include "bench_model.h"
 
 namespace gombf {

@@ -8,8 +8,8 @@
 
 #include "gombf/core/error.h"
 #include "gombf/core/thread_count.h"
-#include "gombf/geometry/contour.h"
 #include "gombf/geometry/rotation.h"
+#include "gombf/projection/contour.h"
 #include "gombf/regression/detail/vector_kernels.h"
 
 namespace gombf {
@@ -155,7 +155,7 @@ void CascadeRegressor::PrepareBasis(const PersonalizedLandmarkBasis& basis, Work
   workspace.depth.assign(padded_points, 0.f);
 }
 
-// The same composition as ProjectLandmarks (geometry/face_projection.h), written against the
+// The same composition as ProjectLandmarks (projection/face_projection.h), written against the
 // workspace so the per-stage path allocates nothing, and in single precision (float rounding moves a
 // landmark by ~1e-5 px, far below what matters; training and prediction both use these functions, so
 // they agree exactly).

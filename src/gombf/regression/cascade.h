@@ -15,9 +15,9 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/geometry/camera.h"
-#include "gombf/geometry/face_projection.h"
 #include "gombf/geometry/motion_vector.h"
 #include "gombf/model/landmark_basis.h"
+#include "gombf/projection/face_projection.h"
 #include "gombf/regression/shape_indexed_features.h"
 #include "gombf/regression/stage_regressor.h"
 

@@ -131,7 +131,7 @@ TEST(Cascade, PredictMatchesTrainingAndSurvivesSaveLoad) {
     const MotionVector q = loaded.cascade.Predict(data.validation.grey[i], personal, camera, start, &b);
     EXPECT_EQ(p.flat(), q.flat());
     EXPECT_EQ(a, b);
-    // The cascade's landmark composition is the geometry layer's.
+    // The cascade's landmark composition is the projection layer's.
     LandmarkSelection reference{};
     const Landmarks2D expected = ProjectLandmarks(personal, p, camera, &reference, true);
     // (single-precision model points: agreement far below a pixel)

@@ -5,9 +5,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "gombf/core/landmarks.h"
-#include "gombf/geometry/face_projection.h"
 #include "gombf/geometry/sample_camera.h"
 #include "gombf/model/landmark_basis.h"
+#include "gombf/projection/face_projection.h"
 #include "testing/procedural_faces.h"
 #include "gombf/regression/training_pairs.h"
 #include "error_message.h"

@@ -60,7 +60,7 @@ TEST(FaceRenderer, LandmarkVerticesAreDrawnWhereTheCameraProjectsThem) {
     for (int i = 0; i < kNumLandmarks; ++i) {
       const int vertex = basis->vertex_ids()[selection[i]];
       const Eigen::Vector3f p = renderer.mesh().positions_in_cam.col(vertex);
-      // The renderer's posed vertex and the geometry layer's landmark agree to well under a pixel.
+      // The renderer's posed vertex and the projection layer's landmark agree to well under a pixel.
       const Eigen::Vector2d projected = scene.camera.Project(Eigen::Vector3d(p.cast<double>()));
       EXPECT_LT((projected - landmarks.col(i)).norm(), 0.02) << "landmark " << i + 1;
       // Jaw points may sit on the silhouette and inner-lip points inside the mouth's crease: check the

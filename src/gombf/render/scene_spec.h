@@ -6,10 +6,10 @@
 #include <string>
 
 #include "gombf/geometry/camera.h"
-#include "gombf/geometry/face_projection.h"
 #include "gombf/geometry/rotation.h"
 #include "gombf/model/face_model.h"
 #include "gombf/model/landmark_basis.h"
+#include "gombf/projection/face_projection.h"
 #include "gombf/render/shading.h"
 
 namespace gombf {

@@ -8,8 +8,8 @@
 
 #include "gombf/core/cpu_time.h"  // ThreadCpuSeconds, used with the timings below
 #include "gombf/core/landmarks.h"
-#include "gombf/geometry/face_projection.h"
 #include "gombf/geometry/motion_vector.h"
+#include "gombf/projection/face_projection.h"
 #include "gombf/tracking/failure_detection.h"
 
 namespace gombf {

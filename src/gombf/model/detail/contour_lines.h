@@ -5,7 +5,7 @@
 // horizontal plane y = p_j.y, running from p_j toward the midline up to `inward_fraction` of the
 // way to the nose tip's x. The line is cut into equal steps of x; each step contributes the vertex of
 // the front (skin) surface closest to the plane. When the head turns, the silhouette on the side that
-// turns away slides inward along this line; geometry/contour.h picks the candidate outermost in the
+// turns away slides inward along this line; projection/contour.h picks the candidate outermost in the
 // image.
 #pragma once
 

@@ -7,7 +7,6 @@
 #include "gombf/core/error.h"
 #include "gombf/geometry/rotation.h"
 #include "gombf/tracking/detail/udp_sender.h"
-#include "gombf/tracking/vmc_stream.h"  // StreamBlendshapeMap
 
 namespace gombf {
 
@@ -30,24 +29,26 @@ UdpDestination IFacialMocapStreamOptions::Destination() const {
   return ParseUdpDestination(destination, kIFacialMocapDefaultPort, "--ifacialmocap");
 }
 
+namespace {
+const IFacialMocapStreamOptions& Validated(const IFacialMocapStreamOptions& options) {
+  options.Validate();
+  return options;
+}
+}  // namespace
+
 IFacialMocapStream::IFacialMocapStream(const IFacialMocapStreamOptions& options,
                                        const std::vector<std::string>& model_expression_names)
-    : blendshape_map_(StreamBlendshapeMap(model_expression_names, "--ifacialmocap")) {
-  options.Validate();
-  const auto names = ArkitBlendshapeNames();
-  for (int i = 0; i < kArkitBlendshapeCount; ++i) names_[i] = IFacialMocapName(names[i]);
-  sender_ = std::make_unique<detail::UdpSender>(options.Destination(), "--ifacialmocap");
-}
+    : BlendshapeUdpStream(model_expression_names, "--ifacialmocap", IFacialMocapName, Validated(options).Destination()) {}
 
 IFacialMocapStream::~IFacialMocapStream() = default;
 
 std::string IFacialMocapStream::EncodeFrame(const FrameResult& result) const {
   if (!result.success || !result.motion.AllFinite()) return {};
-  const std::array<float, kArkitBlendshapeCount> values = blendshape_map_.Map(result.motion.expression());
+  const std::array<float, kArkitBlendshapeCount> values = blendshape_map().Map(result.motion.expression());
   std::string text;
   text.reserve(1024);
   for (int i = 0; i < kArkitBlendshapeCount; ++i)
-    fmt::format_to(std::back_inserter(text), "{}-{}|", names_[i], static_cast<int>(std::lround(values[i] * 100.0f)));
+    fmt::format_to(std::back_inserter(text), "{}-{}|", wire_name(i), static_cast<int>(std::lround(values[i] * 100.0f)));
   const EulerAngles angles = result.motion.euler();
   const auto t = result.motion.translation_cm();
   // Camera (x right, y down, z forward) → the camera-facing frame (x right, y up, z toward the viewer), m.
@@ -60,19 +61,13 @@ std::string IFacialMocapStream::EncodeFrame(const FrameResult& result) const {
 void IFacialMocapStream::Consume(const FrameResult& result) {
   const std::string text = EncodeFrame(result);
   if (text.empty()) {
-    ++lost_frames_skipped_;
+    ++lost_frames_;
     return;
   }
-  sender_->Send({reinterpret_cast<const uint8_t*>(text.data()), text.size()});
-  ++tracked_frames_sent_;
+  sender().Send({reinterpret_cast<const uint8_t*>(text.data()), text.size()});
+  ++tracked_frames_;
 }
 
-nlohmann::json IFacialMocapStream::Summary() const {
-  nlohmann::json summary = sender_->Summary();
-  summary["protocol"] = "ifacialmocap";
-  summary["tracked_frames"] = tracked_frames_sent_;
-  summary["lost_frames_not_sent"] = lost_frames_skipped_;
-  return summary;
-}
+nlohmann::json IFacialMocapStream::Summary() const { return CountsSummary("ifacialmocap", "lost_frames_not_sent"); }
 
 }  // namespace gombf

@@ -28,13 +28,10 @@
 
 #include "gombf/model/arkit_blendshapes.h"
 #include "gombf/tracking/frame_sink.h"
+#include "gombf/tracking/detail/blendshape_udp_stream.h"
 #include "gombf/tracking/stream_destination.h"
 
 namespace gombf {
-
-namespace detail {
-class UdpSender;
-}
 
 inline constexpr int kIFacialMocapDefaultPort = 49983;  // the port the app and its receivers use
 
@@ -47,7 +44,7 @@ struct IFacialMocapStreamOptions {
   UdpDestination Destination() const;
 };
 
-class IFacialMocapStream : public FrameSink {
+class IFacialMocapStream : public detail::BlendshapeUdpStream {
  public:
   IFacialMocapStream(const IFacialMocapStreamOptions& options, const std::vector<std::string>& model_expression_names);
   ~IFacialMocapStream() override;
@@ -57,13 +54,6 @@ class IFacialMocapStream : public FrameSink {
 
   // The datagram Consume sends for `result`; empty for a lost frame (nothing is sent).
   std::string EncodeFrame(const FrameResult& result) const;
-
- private:
-  ArkitBlendshapeMap blendshape_map_;
-  std::array<std::string, kArkitBlendshapeCount> names_;
-  std::unique_ptr<detail::UdpSender> sender_;
-  int64_t tracked_frames_sent_ = 0;
-  int64_t lost_frames_skipped_ = 0;
 };
 
 }  // namespace gombf

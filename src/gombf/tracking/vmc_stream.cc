@@ -18,14 +18,6 @@ float Wire(double value) { return static_cast<float>(value) + 0.0f; }
 
 }  // namespace
 
-ArkitBlendshapeMap StreamBlendshapeMap(const std::vector<std::string>& model_expression_names, std::string_view what) {
-  try {
-    return ArkitBlendshapeMap(model_expression_names);
-  } catch (const Error& e) {
-    Fail("{}: the face model's expressions cannot be streamed as ARKit blendshapes: {}", what, e.what());
-  }
-}
-
 void VmcStreamOptions::Validate() const {
   Destination();
   GOMBF_CHECK(max_bundle_bytes >= kMinBundleBytes && max_bundle_bytes <= kMaxBundleBytes,
@@ -48,13 +40,17 @@ UnityPose HeadPoseInUnity(const MotionVector& motion) {
   return pose;
 }
 
-VmcStream::VmcStream(const VmcStreamOptions& options, const std::vector<std::string>& model_expression_names)
-    : options_(options), blendshape_map_(StreamBlendshapeMap(model_expression_names, "--vmc")) {
-  options_.Validate();
-  const auto names = ArkitBlendshapeNames();
-  for (int i = 0; i < kArkitBlendshapeCount; ++i) perfect_sync_names_[i] = PerfectSyncName(names[i]);
-  sender_ = std::make_unique<detail::UdpSender>(options_.Destination(), "--vmc");
+namespace {
+// The options are validated before the base resolves their destination.
+const VmcStreamOptions& Validated(const VmcStreamOptions& options) {
+  options.Validate();
+  return options;
 }
+}  // namespace
+
+VmcStream::VmcStream(const VmcStreamOptions& options, const std::vector<std::string>& model_expression_names)
+    : BlendshapeUdpStream(model_expression_names, "--vmc", PerfectSyncName, Validated(options).Destination()),
+      options_(options) {}
 
 VmcStream::~VmcStream() = default;
 
@@ -63,9 +59,9 @@ std::vector<std::vector<uint8_t>> VmcStream::EncodeFrame(const FrameResult& resu
   std::vector<std::vector<uint8_t>> messages;
   const bool tracked = result.success && result.motion.AllFinite();
   if (tracked) {
-    const std::array<float, kArkitBlendshapeCount> values = blendshape_map_.Map(result.motion.expression());
+    const std::array<float, kArkitBlendshapeCount> values = blendshape_map().Map(result.motion.expression());
     for (int i = 0; i < kArkitBlendshapeCount; ++i)
-      messages.push_back(OscMessage("/VMC/Ext/Blend/Val").AddString(perfect_sync_names_[i]).AddFloat(Wire(values[i])).Encode());
+      messages.push_back(OscMessage("/VMC/Ext/Blend/Val").AddString(wire_name(i)).AddFloat(Wire(values[i])).Encode());
     messages.push_back(OscMessage("/VMC/Ext/Blend/Apply").Encode());
     const UnityPose head = HeadPoseInUnity(result.motion);
     OscMessage bone("/VMC/Ext/Bone/Pos");
@@ -88,16 +84,10 @@ std::vector<std::vector<uint8_t>> VmcStream::EncodeFrame(const FrameResult& resu
 }
 
 void VmcStream::Consume(const FrameResult& result) {
-  for (const std::vector<uint8_t>& bundle : EncodeFrame(result)) sender_->Send(bundle);
-  (result.success && result.motion.AllFinite() ? tracked_frames_sent_ : lost_frames_sent_) += 1;
+  for (const std::vector<uint8_t>& bundle : EncodeFrame(result)) sender().Send(bundle);
+  (result.success && result.motion.AllFinite() ? tracked_frames_ : lost_frames_) += 1;
 }
 
-nlohmann::json VmcStream::Summary() const {
-  nlohmann::json summary = sender_->Summary();
-  summary["protocol"] = "vmc";
-  summary["tracked_frames"] = tracked_frames_sent_;
-  summary["lost_frames"] = lost_frames_sent_;
-  return summary;
-}
+nlohmann::json VmcStream::Summary() const { return CountsSummary("vmc", "lost_frames"); }
 
 }  // namespace gombf

@@ -37,16 +37,10 @@
 #include "gombf/geometry/motion_vector.h"
 #include "gombf/model/arkit_blendshapes.h"
 #include "gombf/tracking/frame_sink.h"
+#include "gombf/tracking/detail/blendshape_udp_stream.h"
 #include "gombf/tracking/stream_destination.h"
 
 namespace gombf {
-
-namespace detail {
-class UdpSender;
-}
-
-// The ARKit map of a stream; a model whose names do not fit fails with a message starting with `what`.
-ArkitBlendshapeMap StreamBlendshapeMap(const std::vector<std::string>& model_expression_names, std::string_view what);
 
 inline constexpr int kVmcDefaultPort = 39539;  // a VMC receiver's ("Marionette's") usual port
 
@@ -66,7 +60,7 @@ struct UnityPose {
 };
 UnityPose HeadPoseInUnity(const MotionVector& motion);
 
-class VmcStream : public FrameSink {
+class VmcStream : public detail::BlendshapeUdpStream {
  public:
   // `model_expression_names`: FaceModel::expression_names (mapped to ARKit by ArkitBlendshapeMap).
   // Resolves the destination and opens the socket; fails naming the option on a bad destination.
@@ -81,11 +75,6 @@ class VmcStream : public FrameSink {
 
  private:
   VmcStreamOptions options_;
-  ArkitBlendshapeMap blendshape_map_;
-  std::array<std::string, kArkitBlendshapeCount> perfect_sync_names_;
-  std::unique_ptr<detail::UdpSender> sender_;
-  int64_t tracked_frames_sent_ = 0;
-  int64_t lost_frames_sent_ = 0;
 };
 
 }  // namespace gombf

@@ -26,15 +26,13 @@ SyntheticFernProblem Problem(int samples, uint64_t sample_seed) {
 
 // A small-N configuration: shrinkage scaled down with N as ESR's β = 1000 is for ~10^5 samples.
 StageOptions SmallOptions(RegressorKind kind) {
-  StageOptions options;
-  options.kind = kind;
-  options.ferns_per_modality = 24;
-  options.ferns = 96;
-  options.depth = 4;
-  options.shrinkage = 20;
-  options.ridge_lambda = 0.1;
-  options.leaf_precision = LeafPrecision::kFloat32;
-  return options;
+  return {.kind = kind,
+          .ferns_per_modality = 24,
+          .ferns = 96,
+          .depth = 4,
+          .shrinkage = 20,
+          .ridge_lambda = 0.1,
+          .leaf_precision = LeafPrecision::kFloat32};
 }
 
 // Per-modality RMSE of predictions against targets.

@@ -10,15 +10,27 @@
 namespace gombf {
 namespace {
 
-TEST(TrainingPairs, StartsPerturbOnePartEachAndAreSeeded) {
-  const FaceModel model = testing::ProceduralFaceModel();
-  const testing::ProceduralSet data = testing::MakeProceduralSet(model, 20, 3, 96, 96);
+// The training starts of `images` procedural faces with σ 6° and 1.5 cm, random-expression starts carrying
+// `pose_fraction` of that pose noise.
+struct StartsOfProceduralFaces {
+  FaceModel model = testing::ProceduralFaceModel();
+  testing::ProceduralSet data;
   CascadeOptions options;
-  options.rotation_sigma_deg = 6;
-  options.translation_sigma_cm = 1.5;
-  options.expression_start_pose_fraction = 0;  // the paper's starts: one part perturbed each
+  TrainingStarts starts;
+  StartsOfProceduralFaces(int images, double pose_fraction)
+      : data(testing::MakeProceduralSet(model, images, 3, 96, 96)) {
+    options.rotation_sigma_deg = 6;
+    options.translation_sigma_cm = 1.5;
+    options.expression_start_pose_fraction = pose_fraction;
+    starts = MakeTrainingStarts(data.set, ExpressionPool(data.set), true, options, 1);
+  }
+};
+
+TEST(TrainingPairs, StartsPerturbOnePartEachAndAreSeeded) {
+  // The paper's starts: one part perturbed each.
+  const StartsOfProceduralFaces faces(20, 0);
+  const auto& [model, data, options, starts] = faces;
   const Eigen::MatrixXd pool = ExpressionPool(data.set);
-  const TrainingStarts starts = MakeTrainingStarts(data.set, pool, true, options, 1);
   ASSERT_EQ(starts.size(), 20 * 46);
   const MotionLayout layout{model.num_expressions()};
   double rotation_sq = 0, translation_xy_sq = 0, depth_rel_sq = 0;
@@ -61,20 +73,15 @@ TEST(TrainingPairs, StartsPerturbOnePartEachAndAreSeeded) {
   EXPECT_NEAR(std::sqrt(depth_rel_sq / translation_count), 0.05, 0.015);
   // Same seed, same starts; another seed, other starts.
   EXPECT_EQ(MakeTrainingStarts(data.set, pool, true, options, 1).motion, starts.motion);
-  options.seed = 2;
-  EXPECT_NE(MakeTrainingStarts(data.set, pool, true, options, 1).motion, starts.motion);
+  CascadeOptions other_seed = options;
+  other_seed.seed = 2;
+  EXPECT_NE(MakeTrainingStarts(data.set, pool, true, other_seed, 1).motion, starts.motion);
 }
 
 // With expression_start_pose_fraction the random-expression starts carry pose noise at that share of the σs.
 TEST(TrainingPairs, ExpressionStartsCarryScaledPoseNoise) {
-  const FaceModel model = testing::ProceduralFaceModel();
-  const testing::ProceduralSet data = testing::MakeProceduralSet(model, 40, 3, 96, 96);
-  CascadeOptions options;
-  options.rotation_sigma_deg = 6;
-  options.translation_sigma_cm = 1.5;
-  options.expression_start_pose_fraction = 0.5;
-  const Eigen::MatrixXd pool = ExpressionPool(data.set);
-  const TrainingStarts starts = MakeTrainingStarts(data.set, pool, true, options, 1);
+  const StartsOfProceduralFaces faces(40, 0.5);
+  const auto& [model, data, options, starts] = faces;
   double rotation_sq = 0, translation_sq = 0;
   int count = 0;
   for (int n = 0; n < starts.size(); ++n) {

@@ -38,27 +38,25 @@ namespace gombf {
 namespace fs = std::filesystem;
 
 DemoOptions DemoOptions::Tiny() {
-  DemoOptions options;
-  options.gallery_size = 160;
-  options.full_gallery = false;
-  options.phong_images = 16;
-  options.ibl_images = 8;
-  options.image_size = 200;
-  options.supersampling = 1;
-  options.max_real_images = 24;
-  options.held_out_faces = 1;
-  options.stages = 2;
-  options.ferns_per_modality = 5;
-  options.depth = 4;
-  options.features = 60;
-  options.expression_starts = 4;
-  options.rotation_starts = 2;
-  options.translation_starts = 2;
-  options.video_frames = 8;
-  options.video_width = 320;
-  options.video_height = 240;
-  options.tracker_starts = 4;
-  return options;
+  return {.gallery_size = 160,
+          .full_gallery = false,
+          .phong_images = 16,
+          .ibl_images = 8,
+          .image_size = 200,
+          .supersampling = 1,
+          .max_real_images = 24,
+          .held_out_faces = 1,
+          .stages = 2,
+          .ferns_per_modality = 5,
+          .depth = 4,
+          .features = 60,
+          .expression_starts = 4,
+          .rotation_starts = 2,
+          .translation_starts = 2,
+          .video_frames = 8,
+          .video_width = 320,
+          .video_height = 240,
+          .tracker_starts = 4};
 }
 
 void DemoOptions::Validate() const {

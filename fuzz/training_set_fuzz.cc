@@ -37,14 +37,10 @@ void WriteSeeds(const std::filesystem::path& dir) {
   for (int i = 0; i < 2; ++i) {
     gombf::TrainingSample s;
     s.image = kFolder / ("image" + std::to_string(i) + ".png");
-    s.focal_length_px = 1000;
-    s.cx = 320;
-    s.cy = 240;
-    s.width = 640;
-    s.height = 480;
+    s.camera = {.focal_length_px = 1000, .cx = 320, .cy = 240, .width = 640, .height = 480};
     s.identity = Eigen::VectorXd::Constant(2, 0.5 * i);
     s.expression = Eigen::VectorXd::Constant(2, 0.25);
-    s.rotation = Eigen::Vector3d(0.1, -0.2, 0.05);
+    s.rotation = {.yaw = 0.1, .pitch = -0.2, .roll = 0.05};
     s.translation_cm = Eigen::Vector3d(1, 2, 60);
     s.displacement_px.setConstant(0.5);
     for (int p = 0; p < gombf::kNumLandmarks; ++p) s.landmarks_px.col(p) = Eigen::Vector2d(200 + 3 * p, 150 + 2 * p);

@@ -120,7 +120,7 @@ void RunPredictBench(const PredictBenchArgs& args) {
     const TrainingSample& sample = set.samples[i];
     Frame& frame = frames[i];
     frame.basis = std::make_unique<PersonalizedLandmarkBasis>(basis, sample.identity);
-    frame.camera = SampleCamera(sample);
+    frame.camera = sample.camera;
     MotionVector previous = TruthMotion(sample);
     Rng rng(SeedForItem(args.seed, 0x62656e63, i));
     for (int a = 0; a < 3; ++a) previous.rotation()[a] += args.rotation_sigma_deg * M_PI / 180 * StandardNormal(rng);

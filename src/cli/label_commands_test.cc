@@ -103,9 +103,9 @@ TEST(LabelCommand, LabelsAFolderIntoATrainingSet) {
   EXPECT_EQ(set.model_fingerprint, model.Fingerprint());
   EXPECT_EQ(set.samples[0].source, "helen-train");
   for (const TrainingSample& sample : set.samples) {  // --focal is used for every image; the centre stays
-    EXPECT_DOUBLE_EQ(sample.focal_length_px, 800.0);
-    EXPECT_DOUBLE_EQ(sample.cx, 0.5 * sample.width);
-    EXPECT_DOUBLE_EQ(sample.cy, 0.5 * sample.height);
+    EXPECT_DOUBLE_EQ(sample.camera.focal_length_px, 800.0);
+    EXPECT_DOUBLE_EQ(sample.camera.cx, 0.5 * sample.camera.width);
+    EXPECT_DOUBLE_EQ(sample.camera.cy, 0.5 * sample.camera.height);
   }
 }
 

@@ -8,7 +8,6 @@
 #include "gombf/core/error.h"
 #include "gombf/core/random.h"
 #include "gombf/geometry/camera.h"
-#include "gombf/geometry/sample_camera.h"
 #include "gombf/model/landmark_basis.h"
 #include "gombf/projection/face_projection.h"
 
@@ -178,10 +177,10 @@ ProceduralSet MakeProceduralSet(const FaceModel& model, int count, uint64_t seed
     sample.translation_cm = {UniformDouble(rng, -1.5, 1.5), UniformDouble(rng, -1.5, 1.5), UniformDouble(rng, 50, 60)};
     for (int k = 0; k < kNumLandmarks; ++k)
       for (int c = 0; c < 2; ++c) sample.displacement_px(c, k) = 0.4 * StandardNormal(rng);
-    SetSampleCamera(camera, sample);
+    sample.camera = camera;
     MotionVector motion(model.num_expressions());
     motion.expression() = sample.expression;
-    motion.rotation() = sample.rotation;
+    motion.rotation() = sample.rotation.AsVector();
     motion.translation_cm() = sample.translation_cm;
     motion.displacement_px() = sample.displacement_px;
     const PersonalizedLandmarkBasis personal(basis, sample.identity);

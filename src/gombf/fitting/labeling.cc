@@ -16,7 +16,6 @@
 #include "gombf/core/random.h"
 #include "gombf/core/thread_count.h"
 #include "gombf/fitting/landmark_detector.h"
-#include "gombf/geometry/sample_camera.h"
 #include "gombf/io/aflw_mat.h"
 #include "gombf/io/face_folder.h"
 #include "gombf/io/image_io.h"
@@ -102,10 +101,10 @@ TrainingSample SampleFromFit(const LandmarkFit& fit, const PinholeCamera& camera
                              const std::filesystem::path& image, const std::string& source) {
   TrainingSample sample;
   sample.image = image;
-  SetSampleCamera(camera, sample);
+  sample.camera = camera;
   sample.identity = fit.identity;
   sample.expression = fit.motion.expression();
-  sample.rotation = fit.motion.rotation();
+  sample.rotation = fit.motion.euler();
   sample.translation_cm = fit.motion.translation_cm();
   sample.displacement_px = fit.motion.displacement_px();
   sample.landmarks_px = target;

@@ -54,7 +54,7 @@ TEST(Labeling, LabelsHumanAnnotationsAndSkipsBadFilesByName) {
   EXPECT_EQ(report.set.model_fingerprint, model.Fingerprint());
   for (const auto& sample : report.set.samples) {
     EXPECT_EQ(sample.source, "label_folder");
-    EXPECT_GT(sample.width, 0);
+    EXPECT_GT(sample.camera.width, 0);
     EXPECT_LT(sample.fit_residual, 0.06);
     EXPECT_EQ(sample.identity.size(), model.num_identities());
     EXPECT_TRUE((sample.expression.array() >= 0).all() && (sample.expression.array() <= 1).all());
@@ -100,10 +100,10 @@ TEST(Labeling, MirrorAddsTheFlippedFace) {
     EXPECT_EQ(mirrored.pixel_origin, 1.0);
     // Outer eye corners swap places: the subject's right corner (37) lands where the flipped left one was.
     EXPECT_DOUBLE_EQ(mirrored.landmarks_px(0, kRightEyeOuterCorner),
-                     plain.width + 1 - plain.landmarks_px(0, kLeftEyeOuterCorner));
+                     plain.camera.width + 1 - plain.landmarks_px(0, kLeftEyeOuterCorner));
     EXPECT_DOUBLE_EQ(mirrored.landmarks_px(1, kRightEyeOuterCorner), plain.landmarks_px(1, kLeftEyeOuterCorner));
-    EXPECT_NEAR(mirrored.rotation[0], -plain.rotation[0], 0.06);  // yaw, radians (±3.5°)
-    EXPECT_NEAR(mirrored.rotation[2], -plain.rotation[2], 0.06);  // roll
+    EXPECT_NEAR(mirrored.rotation.yaw, -plain.rotation.yaw, 0.06);  // radians (±3.5°)
+    EXPECT_NEAR(mirrored.rotation.roll, -plain.rotation.roll, 0.06);
     EXPECT_LT(mirrored.fit_residual, 0.06);
   }
 }
@@ -140,7 +140,7 @@ TEST(Labeling, ThreeDimensionalMatLabels) {
   EXPECT_EQ(report.images_considered, 4u);
   ASSERT_EQ(report.set.samples.size(), 4u) << FormatLabelReport(report);
   for (const auto& sample : report.set.samples) {
-    EXPECT_EQ(sample.width, 450);
+    EXPECT_EQ(sample.camera.width, 450);
     // Measured 0.04–0.05 on the three near-frontal faces and 0.135 on the 55° profile (image00251).
     EXPECT_LT(sample.fit_residual, 0.16) << sample.image;
   }

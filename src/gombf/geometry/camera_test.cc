@@ -9,7 +9,6 @@
 #include <vector>
 
 #include "error_message.h"
-#include "gombf/geometry/sample_camera.h"
 #include "test_support.h"
 
 namespace gombf {
@@ -29,20 +28,6 @@ TEST(PinholeCamera, DefaultScalesTheFocalLengthWithTheWidth) {
   // K's known layout: a point on the optical axis lands on the principal point.
   EXPECT_TRUE(hd.Project(Eigen::Vector3d(0, 0, 50)).isApprox(Eigen::Vector2d(640, 360)));
   EXPECT_DOUBLE_EQ(hd.IntrinsicMatrix()(0, 2), 640.0);
-}
-
-TEST(SampleCamera, RoundTripsThroughATrainingSample) {
-  const PinholeCamera camera{.focal_length_px = 812.5, .cx = 301.25, .cy = 255.5, .width = 600, .height = 500};
-  TrainingSample sample;
-  SetSampleCamera(camera, sample);
-  EXPECT_EQ(sample.focal_length_px, 812.5);
-  EXPECT_EQ(sample.width, 600);
-  const PinholeCamera back = SampleCamera(sample);
-  EXPECT_EQ(back.focal_length_px, camera.focal_length_px);
-  EXPECT_EQ(back.cx, camera.cx);
-  EXPECT_EQ(back.cy, camera.cy);
-  EXPECT_EQ(back.width, camera.width);
-  EXPECT_EQ(back.height, camera.height);
 }
 
 TEST(CameraSpec, UnsetIsTheDefaultCamera) {

@@ -21,6 +21,7 @@ struct EulerAngles {
 
   Eigen::Vector3d AsVector() const { return {yaw, pitch, roll}; }
   static EulerAngles FromVector(const Eigen::Vector3d& v) { return {v[0], v[1], v[2]}; }
+  bool operator==(const EulerAngles&) const = default;  // exact, per angle
 };
 
 // Rz(roll) · Rx(pitch) · Ry(yaw): the rotation in the model's own axes.

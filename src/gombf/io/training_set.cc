@@ -74,18 +74,19 @@ void ValidateTrainingSet(const TrainingSet& set, const std::string& name) {
     GOMBF_CHECK(static_cast<size_t>(s.expression.size()) == expression_dim,
                 "{}: expression has {} coefficients but the set names {} expressions", where, s.expression.size(),
                 expression_dim);
-    check_in(s.width, "width", -1, kImageSidePxRange);
-    check_in(s.height, "height", -1, kImageSidePxRange);
-    check_in(s.focal_length_px, "focal_length_px", -1, kFocalLengthPxRange);
+    check_in(s.camera.width, "width", -1, kImageSidePxRange);
+    check_in(s.camera.height, "height", -1, kImageSidePxRange);
+    check_in(s.camera.focal_length_px, "focal_length_px", -1, kFocalLengthPxRange);
     // The principal point lies inside the image (as --principal-point must); one pixel of slack for the
     // 1-based pixel origin of .pts labels.
-    check_in(s.cx, "cx", -1, {-1, s.width + 1.0});
-    check_in(s.cy, "cy", -1, {-1, s.height + 1.0});
+    check_in(s.camera.cx, "cx", -1, {-1, s.camera.width + 1.0});
+    check_in(s.camera.cy, "cy", -1, {-1, s.camera.height + 1.0});
     // α is in the model's units and the reader does not know the model: it refuses what is absurd for any
     // model; the trainer checks every α_i against its model's own 10 σ_i (CheckIdentityWithinModel).
     check_all_in(s.identity.data(), s.identity.size(), "identity", kIdentityCoefficientRange);
     check_all_in(s.expression.data(), s.expression.size(), "expression", kExpressionWeightRange);
-    check_all_in(s.rotation.data(), 3, "rotation", kEulerAngleRadRange);
+    const Eigen::Vector3d rotation = s.rotation.AsVector();
+    check_all_in(rotation.data(), 3, "rotation", kEulerAngleRadRange);
     check_all_in(s.translation_cm.data(), 3, "translation_cm", kTranslationCmRange);
     // The face is in front of the camera.
     GOMBF_CHECK(s.translation_cm.z() > 0, "{}: translation_cm[2] = {} is not positive (the face must be in front of the camera)",
@@ -123,14 +124,16 @@ std::vector<uint8_t> EncodeTrainingSet(const TrainingSet& set, const std::filesy
         samples.PutString(image.string());
       }
     }
-    samples.Put<double>(s.focal_length_px);
-    samples.Put<double>(s.cx);
-    samples.Put<double>(s.cy);
-    samples.Put<int32_t>(s.width);
-    samples.Put<int32_t>(s.height);
+    // The camera field by field, as the format has always stored it.
+    samples.Put<double>(s.camera.focal_length_px);
+    samples.Put<double>(s.camera.cx);
+    samples.Put<double>(s.camera.cy);
+    samples.Put<int32_t>(s.camera.width);
+    samples.Put<int32_t>(s.camera.height);
     PutDoubles(samples, s.identity.data(), s.identity.size());
     PutDoubles(samples, s.expression.data(), s.expression.size());
-    PutDoubles(samples, s.rotation.data(), 3);
+    const Eigen::Vector3d rotation = s.rotation.AsVector();  // yaw, pitch, roll
+    PutDoubles(samples, rotation.data(), 3);
     PutDoubles(samples, s.translation_cm.data(), 3);
     PutDoubles(samples, s.displacement_px.data(), s.displacement_px.size());
     PutDoubles(samples, s.landmarks_px.data(), s.landmarks_px.size());
@@ -177,14 +180,14 @@ TrainingSet DecodeTrainingSet(std::span<const uint8_t> bytes, const std::filesys
       case PathKind::kAbsolute: s.image = image; break;
       default: Fail("{}: sample {}: unknown image path kind {}", name, i, static_cast<int>(kind));
     }
-    s.focal_length_px = reader.Get<double>();
-    s.cx = reader.Get<double>();
-    s.cy = reader.Get<double>();
-    s.width = reader.Get<int32_t>();
-    s.height = reader.Get<int32_t>();
+    s.camera.focal_length_px = reader.Get<double>();
+    s.camera.cx = reader.Get<double>();
+    s.camera.cy = reader.Get<double>();
+    s.camera.width = reader.Get<int32_t>();
+    s.camera.height = reader.Get<int32_t>();
     s.identity = GetDynamic(reader);
     s.expression = GetDynamic(reader);
-    s.rotation = GetFixed<Eigen::Vector3d>(reader, name, i, "rotation");
+    s.rotation = EulerAngles::FromVector(GetFixed<Eigen::Vector3d>(reader, name, i, "rotation"));
     s.translation_cm = GetFixed<Eigen::Vector3d>(reader, name, i, "translation_cm");
     s.displacement_px = GetFixed<Landmarks2D>(reader, name, i, "displacement_px");
     s.landmarks_px = GetFixed<Landmarks2D>(reader, name, i, "landmarks_px");
@@ -220,8 +223,8 @@ TrainingSample WithPixelOrigin(const TrainingSample& sample, double pixel_origin
   const double shift = pixel_origin - sample.pixel_origin;
   if (shift == 0) return moved;
   moved.landmarks_px.array() += shift;
-  moved.cx += shift;
-  moved.cy += shift;
+  moved.camera.cx += shift;
+  moved.camera.cy += shift;
   moved.pixel_origin = pixel_origin;
   return moved;
 }

@@ -13,6 +13,8 @@
 #include <vector>
 
 #include "gombf/core/landmarks.h"
+#include "gombf/geometry/camera.h"
+#include "gombf/geometry/rotation.h"
 
 namespace gombf {
 
@@ -21,12 +23,12 @@ inline constexpr uint32_t kTrainingSetVersion = 2;
 
 struct TrainingSample {
   std::filesystem::path image;  // absolute after reading
-  // Camera (pinhole, see geometry/camera.h).
-  double focal_length_px = 0, cx = 0, cy = 0;
-  int width = 0, height = 0;
+  // The pinhole camera the labels were fitted or rendered with; its width × height is the view's size.
+  // All zero until set (a sample read from a file always has a valid one).
+  PinholeCamera camera{.focal_length_px = 0, .cx = 0, .cy = 0, .width = 0, .height = 0};
   Eigen::VectorXd identity;     // α (m_id)
   Eigen::VectorXd expression;   // δ (m_exp), in [0, 1]
-  Eigen::Vector3d rotation = Eigen::Vector3d::Zero();        // yaw, pitch, roll, radians
+  EulerAngles rotation;                                      // yaw, pitch, roll, radians (geometry/rotation.h)
   Eigen::Vector3d translation_cm = Eigen::Vector3d::Zero();  // camera frame
   Landmarks2D displacement_px = Landmarks2D::Zero();         // D
   Landmarks2D landmarks_px = Landmarks2D::Zero();            // the 68 target landmarks (annotation or exact)
@@ -37,7 +39,7 @@ struct TrainingSample {
   // files did not record it: their samples read as 0 when `source` starts with "synth", else 1.
   double pixel_origin = 1;
   // The view of the image file every other field describes: first mirrored left-right (when `mirrored`),
-  // then resized by `image_scale` (≤ 1 shrinks). width/height are the view's size.
+  // then resized by `image_scale` (≤ 1 shrinks). camera.width/height are the view's size.
   bool mirrored = false;
   double image_scale = 1;
 };

@@ -7,6 +7,9 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/random.h"
@@ -27,14 +30,14 @@ TrainingSet MakeSet(const std::filesystem::path& folder, int count = 3, uint64_t
     // One below the folder (stored relative), one outside it (absolute), one without an image.
     if (i % 3 == 0) s.image = folder / "images" / ("face" + std::to_string(i) + ".jpg");
     if (i % 3 == 1) s.image = "/elsewhere/photo.png";
-    s.focal_length_px = 1000 + UniformDouble(rng);
-    s.cx = 320.25;
-    s.cy = 239.75;
-    s.width = 640;
-    s.height = 480;
+    s.camera.focal_length_px = 1000 + UniformDouble(rng);
+    s.camera.cx = 320.25;
+    s.camera.cy = 239.75;
+    s.camera.width = 640;
+    s.camera.height = 480;
     s.identity = Eigen::VectorXd::NullaryExpr(5, [&] { return StandardNormal(rng); });
     s.expression = Eigen::VectorXd::NullaryExpr(3, [&] { return UniformDouble(rng); });
-    s.rotation = Eigen::Vector3d(0.1, -0.2, 1.0 / 3.0);
+    s.rotation = {.yaw = 0.1, .pitch = -0.2, .roll = 1.0 / 3.0};
     s.translation_cm = Eigen::Vector3d(1.5, -2.25, 60.0 + i);
     s.displacement_px = Landmarks2D::NullaryExpr([&] { return StandardNormal(rng); });
     s.landmarks_px = Landmarks2D::NullaryExpr([&] { return UniformDouble(rng, 0, 640); });
@@ -52,11 +55,11 @@ void ExpectSameSets(const TrainingSet& a, const TrainingSet& b) {
   for (size_t i = 0; i < a.samples.size(); ++i) {
     const auto &x = a.samples[i], &y = b.samples[i];
     EXPECT_EQ(x.image, y.image) << i;
-    EXPECT_EQ(x.focal_length_px, y.focal_length_px);
-    EXPECT_EQ(x.cx, y.cx);
-    EXPECT_EQ(x.cy, y.cy);
-    EXPECT_EQ(x.width, y.width);
-    EXPECT_EQ(x.height, y.height);
+    EXPECT_EQ(x.camera.focal_length_px, y.camera.focal_length_px);
+    EXPECT_EQ(x.camera.cx, y.camera.cx);
+    EXPECT_EQ(x.camera.cy, y.camera.cy);
+    EXPECT_EQ(x.camera.width, y.camera.width);
+    EXPECT_EQ(x.camera.height, y.camera.height);
     EXPECT_EQ(x.identity, y.identity);
     EXPECT_EQ(x.expression, y.expression);
     EXPECT_EQ(x.rotation, y.rotation);
@@ -82,6 +85,91 @@ TEST(TrainingSet, RoundTripIsExact) {
   const auto path = dir / "set.gds";
   WriteTrainingSet(path, set);
   ExpectSameSets(set, ReadTrainingSet(path));
+}
+
+// A set without random values whose bytes do not depend on where the test runs: one image below the
+// folder (stored relative), one absolute, one sample without an image and with a scaled, mirrored view.
+TrainingSet MakeLayoutSet(const std::filesystem::path& folder) {
+  TrainingSet set;
+  set.model_fingerprint = 0xfedcba9876543210ull;
+  set.expression_names = {"jawOpen", "eyeBlink_L"};
+  for (int i = 0; i < 3; ++i) {
+    TrainingSample s;
+    if (i == 0) s.image = folder / "images" / "face0.jpg";
+    if (i == 1) s.image = "/elsewhere/photo.png";
+    s.camera = {.focal_length_px = 987.5 + i, .cx = 320.25, .cy = 239.75 - i, .width = 640, .height = 480 + i};
+    s.identity = Eigen::Vector3d(0.5, -1.25, 2.0 + i);
+    s.expression = Eigen::Vector2d(0.125, 0.75 - 0.25 * i);
+    s.rotation = {.yaw = 0.125 * (i + 1), .pitch = -0.2, .roll = 1.0 / 3.0};
+    s.translation_cm = Eigen::Vector3d(1.5, -2.25, 60.0 + i);
+    for (int k = 0; k < kNumLandmarks; ++k) {
+      s.displacement_px.col(k) = Eigen::Vector2d(0.0625 * k - 0.375, 0.5 - 0.03125 * k + i);
+      s.landmarks_px.col(k) = Eigen::Vector2d(100 + 3.5 * k, 400 - 2.25 * k + i);
+    }
+    s.fit_residual = 0.0125 * i;
+    s.source = i == 1 ? "synth-phong" : "helen-train";
+    s.pixel_origin = i == 1 ? 0 : 1;
+    s.mirrored = i == 2;
+    s.image_scale = i == 2 ? 0.5 : 1;
+    set.samples.push_back(s);
+  }
+  return set;
+}
+
+// The .gds bytes are the documented field-by-field layout (ARCHITECTURE.md, "SMPL"), whatever types
+// TrainingSample holds (the camera is a PinholeCamera and the rotation EulerAngles since issue 14; before,
+// five and three loose numbers): built here by hand, and pinned by the size and Fingerprint64 that the
+// encoder of the loose fields gave for this set (commit 83a4a6c).
+constexpr size_t kLayoutSetSize = 7328;
+constexpr uint64_t kLayoutSetFingerprint = 0x7ea57f9c35947ffdull;
+
+TEST(TrainingSet, BytesAreTheFieldByFieldLayout) {
+  const auto dir = testing::ScratchDir("training_set_layout");
+  const TrainingSet set = MakeLayoutSet(dir);
+  const std::vector<uint8_t> bytes = detail::EncodeTrainingSet(set, dir);
+
+  ByteWriter head;
+  head.Put<uint64_t>(set.model_fingerprint);
+  head.Put<uint64_t>(set.expression_names.size());
+  for (const auto& name : set.expression_names) head.PutString(name);
+  head.Put<uint64_t>(set.samples.size());
+  ByteWriter records;
+  // Path kind (1 relative to the .gds folder, 2 absolute, 0 none) and the stored path.
+  const std::vector<std::pair<uint8_t, std::string>> paths = {
+      {1, "images/face0.jpg"}, {2, "/elsewhere/photo.png"}, {0, ""}};
+  for (size_t i = 0; i < set.samples.size(); ++i) {
+    const TrainingSample& s = set.samples[i];
+    records.Put<uint8_t>(paths[i].first);
+    records.PutString(paths[i].second);
+    records.Put<double>(s.camera.focal_length_px);
+    records.Put<double>(s.camera.cx);
+    records.Put<double>(s.camera.cy);
+    records.Put<int32_t>(s.camera.width);
+    records.Put<int32_t>(s.camera.height);
+    const auto put_doubles = [&](const double* values, size_t count) {
+      records.PutArray(std::span<const double>(values, count));
+    };
+    put_doubles(s.identity.data(), s.identity.size());
+    put_doubles(s.expression.data(), s.expression.size());
+    const double rotation[3] = {s.rotation.yaw, s.rotation.pitch, s.rotation.roll};
+    put_doubles(rotation, 3);
+    put_doubles(s.translation_cm.data(), 3);
+    put_doubles(s.displacement_px.data(), s.displacement_px.size());  // column-major: x0, y0, x1, …
+    put_doubles(s.landmarks_px.data(), s.landmarks_px.size());
+    records.Put<double>(s.fit_residual);
+    records.PutString(s.source);
+    records.Put<double>(s.pixel_origin);
+    records.Put<uint8_t>(s.mirrored ? 1 : 0);
+    records.Put<double>(s.image_scale);
+  }
+  Container container{.magic = kTrainingSetMagic, .version = 2, .sections = {}};
+  container.sections.push_back({"HEAD", head.bytes()});
+  container.sections.push_back({"SMPL", records.bytes()});
+  EXPECT_EQ(bytes, EncodeContainer(container));
+  EXPECT_EQ(bytes.size(), kLayoutSetSize);
+  EXPECT_EQ(Fingerprint64(bytes), kLayoutSetFingerprint);
+  // And the bytes read back into the same values.
+  ExpectSameSets(set, detail::DecodeTrainingSet(bytes, dir, "layout"));
 }
 
 TEST(TrainingSet, ImagePathsBelowTheFolderAreStoredRelative) {
@@ -158,23 +246,23 @@ TEST(TrainingSet, RejectsEveryFieldOutsideItsRange) {
     std::function<void(TrainingSample&)> damage;
   };
   const std::vector<Case> cases = {
-      {"focal_length_px = 0 is not in [1, 100000]", [](TrainingSample& s) { s.focal_length_px = 0; }},
-      {"focal_length_px = -500 is not in [1, 100000]", [](TrainingSample& s) { s.focal_length_px = -500; }},
-      {"focal_length_px = 1000000000 is not in [1, 100000]", [](TrainingSample& s) { s.focal_length_px = 1e9; }},
-      {"focal_length_px = inf is not in", [&](TrainingSample& s) { s.focal_length_px = inf; }},
-      {"cx = 5000 is not in [-1, 641]", [](TrainingSample& s) { s.cx = 5000; }},
-      {"cy = -300 is not in [-1, 481]", [](TrainingSample& s) { s.cy = -300; }},
-      {"cy = nan is not in", [&](TrainingSample& s) { s.cy = nan; }},
-      {"width = 0 is not in [1, 100000]", [](TrainingSample& s) { s.width = 0; }},
-      {"height = -4 is not in [1, 100000]", [](TrainingSample& s) { s.height = -4; }},
-      {"width = 2000000 is not in [1, 100000]", [](TrainingSample& s) { s.width = 2000000; }},
+      {"focal_length_px = 0 is not in [1, 100000]", [](TrainingSample& s) { s.camera.focal_length_px = 0; }},
+      {"focal_length_px = -500 is not in [1, 100000]", [](TrainingSample& s) { s.camera.focal_length_px = -500; }},
+      {"focal_length_px = 1000000000 is not in [1, 100000]", [](TrainingSample& s) { s.camera.focal_length_px = 1e9; }},
+      {"focal_length_px = inf is not in", [&](TrainingSample& s) { s.camera.focal_length_px = inf; }},
+      {"cx = 5000 is not in [-1, 641]", [](TrainingSample& s) { s.camera.cx = 5000; }},
+      {"cy = -300 is not in [-1, 481]", [](TrainingSample& s) { s.camera.cy = -300; }},
+      {"cy = nan is not in", [&](TrainingSample& s) { s.camera.cy = nan; }},
+      {"width = 0 is not in [1, 100000]", [](TrainingSample& s) { s.camera.width = 0; }},
+      {"height = -4 is not in [1, 100000]", [](TrainingSample& s) { s.camera.height = -4; }},
+      {"width = 2000000 is not in [1, 100000]", [](TrainingSample& s) { s.camera.width = 2000000; }},
       {"identity[3] = 10000000 is not in [-1000, 1000]", [](TrainingSample& s) { s.identity[3] = 1e7; }},
       {"identity[0] = -inf is not in", [&](TrainingSample& s) { s.identity[0] = -inf; }},
       {"expression[1] = 1.5 is not in [0, 1]", [](TrainingSample& s) { s.expression[1] = 1.5; }},
       {"expression[2] = -0.25 is not in [0, 1]", [](TrainingSample& s) { s.expression[2] = -0.25; }},
       {"expression[0] = nan is not in [0, 1]", [&](TrainingSample& s) { s.expression[0] = nan; }},
-      {"rotation[0] = 100 is not in [-6.28", [](TrainingSample& s) { s.rotation[0] = 100; }},
-      {"rotation[2] = nan is not in", [&](TrainingSample& s) { s.rotation[2] = nan; }},
+      {"rotation[0] = 100 is not in [-6.28", [](TrainingSample& s) { s.rotation.yaw = 100; }},
+      {"rotation[2] = nan is not in", [&](TrainingSample& s) { s.rotation.roll = nan; }},
       {"translation_cm[0] = 100000000 is not in [-10000, 10000]", [](TrainingSample& s) { s.translation_cm[0] = 1e8; }},
       {"translation_cm[2] = -60 is not positive", [](TrainingSample& s) { s.translation_cm[2] = -60; }},
       {"displacement_px[7] = 1000000000000 is not in [-1000000, 1000000]", [](TrainingSample& s) { s.displacement_px(1, 3) = 1e12; }},
@@ -237,7 +325,7 @@ TEST(TrainingSet, PixelOriginShiftsLabelsAndPrincipalPoint) {
   const TrainingSample zero_based = WithPixelOrigin(one_based, 0);
   EXPECT_EQ(zero_based.pixel_origin, 0);
   EXPECT_DOUBLE_EQ(zero_based.landmarks_px(0, 5), one_based.landmarks_px(0, 5) - 1);
-  EXPECT_DOUBLE_EQ(zero_based.cy, one_based.cy - 1);
+  EXPECT_DOUBLE_EQ(zero_based.camera.cy, one_based.camera.cy - 1);
   EXPECT_EQ(zero_based.displacement_px, one_based.displacement_px);
   EXPECT_EQ(zero_based.rotation, one_based.rotation);
   const TrainingSample back = WithPixelOrigin(zero_based, 1);

@@ -94,7 +94,7 @@ void BM_CurrentLandmarks(benchmark::State& state) {
   const BenchSetup& s = Setup();
   const TrainingSample& sample = s.data.set.samples[0];
   const PersonalizedLandmarkBasis personal(*s.basis, sample.identity);
-  const PinholeCamera camera = SampleCamera(sample);
+  const PinholeCamera camera = sample.camera;
   const Eigen::VectorXd motion = TruthMotion(sample).flat();
   CascadeRegressor::Workspace workspace;
   for (auto _ : state) {
@@ -113,7 +113,7 @@ void PredictFrame(benchmark::State& state, const TrainedTracker& tracker) {
   const int threads = static_cast<int>(state.range(1));
   const TrainingSample& sample = s.data.set.samples[1];
   const PersonalizedLandmarkBasis personal(*s.basis, sample.identity);
-  const PinholeCamera camera = SampleCamera(sample);
+  const PinholeCamera camera = sample.camera;
   std::vector<MotionVector> starts;
   for (int k = 0; k < starts_count; ++k) {
     MotionVector start = TruthMotion(sample);

@@ -121,7 +121,7 @@ TEST(Cascade, PredictMatchesTrainingAndSurvivesSaveLoad) {
   for (int i = 0; i < 8; ++i) {
     const TrainingSample& sample = data.validation.set.samples[i];
     const PersonalizedLandmarkBasis personal(basis, sample.identity);
-    const PinholeCamera camera = SampleCamera(sample);
+    const PinholeCamera camera = sample.camera;
     MotionVector start = TruthMotion(sample);
     start.displacement_px().setZero();
     start.rotation()[0] += Radians(8.0);
@@ -151,7 +151,7 @@ TEST(Cascade, PredictManyIsTheMeanOfPredict) {
   const LandmarkBasis basis(data.model);
   const TrainingSample& sample = data.validation.set.samples[0];
   const PersonalizedLandmarkBasis personal(basis, sample.identity);
-  const PinholeCamera camera = SampleCamera(sample);
+  const PinholeCamera camera = sample.camera;
   std::vector<MotionVector> starts;
   for (int k = 0; k < 9; ++k) {
     MotionVector start = TruthMotion(sample);

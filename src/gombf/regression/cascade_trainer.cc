@@ -58,7 +58,7 @@ PairSet MakePairSet(const LabelledImages& images, const LandmarkBasis& basis, co
                 "{} sample {} ({}): {} identity coefficients, the model has {}", what, i, sample.image.string(),
                 sample.identity.size(), basis.num_identities());
     pairs.bases.emplace_back(basis, sample.identity);
-    pairs.cameras.push_back(SampleCamera(sample));
+    pairs.cameras.push_back(sample.camera);
     pairs.truth.col(i) = TruthMotion(sample).flat();
   }
   pairs.starts = MakeTrainingStarts(set, pool, pool_is_set, options, stream);
@@ -211,9 +211,10 @@ LabelledImages LoadGreyImages(const TrainingSet& set, bool show_progress) {
       grey = cv::Mat();
     } else if (grey.empty()) {
       failures[i] = fmt::format("cannot read image {}", sample.image.string());
-    } else if ((sample.width > 0 && grey.cols != sample.width) || (sample.height > 0 && grey.rows != sample.height)) {
+    } else if ((sample.camera.width > 0 && grey.cols != sample.camera.width) ||
+               (sample.camera.height > 0 && grey.rows != sample.camera.height)) {
       failures[i] = fmt::format("image {} is {}x{}, its label says {}x{}", sample.image.string(), grey.cols, grey.rows,
-                                sample.width, sample.height);
+                                sample.camera.width, sample.camera.height);
     }
     images.grey[i] = std::move(grey);
     if (progress) progress->Advance();
@@ -229,12 +230,12 @@ uint64_t TrainingDataFingerprint(const TrainingSet& set) {
   w.Put<uint64_t>(set.samples.size());
   for (const auto& sample : set.samples) {
     w.PutString(sample.image.filename().string());
-    w.Put(sample.focal_length_px);
-    w.Put(sample.cx);
-    w.Put(sample.cy);
+    w.Put(sample.camera.focal_length_px);
+    w.Put(sample.camera.cx);
+    w.Put(sample.camera.cy);
     w.PutMatrix(sample.identity);
     w.PutMatrix(sample.expression);
-    w.PutMatrix(sample.rotation);
+    w.PutMatrix(sample.rotation.AsVector());  // as a 3×1 matrix, as when it was a vector
     w.PutMatrix(sample.translation_cm);
     w.PutMatrix(sample.displacement_px);
     w.PutMatrix(sample.landmarks_px);
@@ -243,8 +244,8 @@ uint64_t TrainingDataFingerprint(const TrainingSet& set) {
     if (sample.mirrored || sample.image_scale != 1) {
       w.Put<uint8_t>(sample.mirrored ? 1 : 0);
       w.Put(sample.image_scale);
-      w.Put<int32_t>(sample.width);
-      w.Put<int32_t>(sample.height);
+      w.Put<int32_t>(sample.camera.width);
+      w.Put<int32_t>(sample.camera.height);
     }
   }
   return Fingerprint64(w.bytes());

@@ -8,7 +8,7 @@ namespace gombf {
 MotionVector TruthMotion(const TrainingSample& sample) {
   MotionVector truth(static_cast<int>(sample.expression.size()));
   truth.expression() = sample.expression;
-  truth.rotation() = sample.rotation;
+  truth.rotation() = sample.rotation.AsVector();
   truth.translation_cm() = sample.translation_cm;
   truth.displacement_px() = sample.displacement_px;
   return truth;

@@ -15,7 +15,6 @@
 
 #include "gombf/geometry/camera.h"
 #include "gombf/geometry/motion_vector.h"
-#include "gombf/geometry/sample_camera.h"
 #include "gombf/io/training_set.h"
 #include "gombf/regression/cascade.h"
 
@@ -30,7 +29,7 @@ struct TrainingStarts {
   int size() const { return static_cast<int>(image.size()); }
 };
 
-// The truth P̂ = [δ̂; θ̂; t̂; D̂] of a labelled sample (its camera: geometry/sample_camera.h).
+// The truth P̂ = [δ̂; θ̂; t̂; D̂] of a labelled sample (its camera: sample.camera).
 MotionVector TruthMotion(const TrainingSample& sample);
 
 // Starts for every sample of `set`. Random expressions are drawn from the columns of

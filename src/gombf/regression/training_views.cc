@@ -20,26 +20,27 @@ cv::Mat SampleView(const cv::Mat& file_image, const TrainingSample& sample) {
     view = cv::Mat();  // a new buffer: never flip the caller's image in place
     cv::flip(file_image, view, 1);
   }
-  const bool resized = sample.width > 0 && sample.height > 0 && (view.cols != sample.width || view.rows != sample.height);
+  const PinholeCamera& camera = sample.camera;
+  const bool resized = camera.width > 0 && camera.height > 0 && (view.cols != camera.width || view.rows != camera.height);
   if (!resized) return view;
-  const double scale_x = static_cast<double>(sample.width) / view.cols;
+  const double scale_x = static_cast<double>(camera.width) / view.cols;
   GOMBF_CHECK(std::abs(scale_x - sample.image_scale) <= 1.0 / view.cols + 1e-9,
               "training image {}: the label is for a {}x{} view, the file is {}x{} (image scale {})",
-              sample.image.string(), sample.width, sample.height, view.cols, view.rows, sample.image_scale);
+              sample.image.string(), camera.width, camera.height, view.cols, view.rows, sample.image_scale);
   cv::Mat scaled;
-  cv::resize(view, scaled, cv::Size(sample.width, sample.height), 0, 0, scale_x < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+  cv::resize(view, scaled, cv::Size(camera.width, camera.height), 0, 0, scale_x < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
   return scaled;
 }
 
 TrainingSample ScaledSample(const TrainingSample& sample, double scale) {
   GOMBF_CHECK(std::isfinite(scale) && scale > 0.01 && scale <= 16, "scaled view: scale {} (expected 0.01..16)", scale);
-  GOMBF_CHECK(sample.width > 0 && sample.height > 0, "scaled view of {}: the sample has no image size",
+  GOMBF_CHECK(sample.camera.width > 0 && sample.camera.height > 0, "scaled view of {}: the sample has no image size",
               sample.image.string());
   TrainingSample view = sample;
-  view.width = std::max(1, static_cast<int>(std::lround(sample.width * scale)));
-  view.height = std::max(1, static_cast<int>(std::lround(sample.height * scale)));
-  const double kx = static_cast<double>(view.width) / sample.width;
-  const double ky = static_cast<double>(view.height) / sample.height;
+  view.camera.width = std::max(1, static_cast<int>(std::lround(sample.camera.width * scale)));
+  view.camera.height = std::max(1, static_cast<int>(std::lround(sample.camera.height * scale)));
+  const double kx = static_cast<double>(view.camera.width) / sample.camera.width;
+  const double ky = static_cast<double>(view.camera.height) / sample.camera.height;
   const double o = sample.pixel_origin;
   const auto map_x = [&](double x) { return (x - o + 0.5) * kx - 0.5 + o; };
   const auto map_y = [&](double y) { return (y - o + 0.5) * ky - 0.5 + o; };
@@ -50,9 +51,9 @@ TrainingSample ScaledSample(const TrainingSample& sample, double scale) {
     view.displacement_px(1, i) = sample.displacement_px(1, i) * ky;
   }
   // Square pixels: one focal length; kx and ky differ by less than one pixel in the view's size.
-  view.focal_length_px = sample.focal_length_px * 0.5 * (kx + ky);
-  view.cx = map_x(sample.cx);
-  view.cy = map_y(sample.cy);
+  view.camera.focal_length_px = sample.camera.focal_length_px * 0.5 * (kx + ky);
+  view.camera.cx = map_x(sample.camera.cx);
+  view.camera.cy = map_y(sample.camera.cy);
   view.image_scale = sample.image_scale * kx;
   return view;
 }

@@ -5,7 +5,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include "gombf/core/landmarks.h"
-#include "gombf/geometry/sample_camera.h"
 #include "gombf/model/landmark_basis.h"
 #include "gombf/projection/face_projection.h"
 #include "testing/procedural_faces.h"
@@ -25,14 +24,14 @@ TEST(TrainingViews, ScaledSampleKeepsTheFitExact) {
     TrainingSample sample = data.set.samples[1];
     sample.pixel_origin = origin;  // the procedural labels are exact in either convention's frame
     const TrainingSample view = ScaledSample(sample, 0.4);
-    EXPECT_EQ(view.width, 80);
-    EXPECT_EQ(view.height, 64);
+    EXPECT_EQ(view.camera.width, 80);
+    EXPECT_EQ(view.camera.height, 64);
     EXPECT_DOUBLE_EQ(view.image_scale, 0.4);
     const PersonalizedLandmarkBasis person(basis, view.identity);
     const Landmarks2D original =
-        ProjectLandmarks(person, TruthMotion(sample), SampleCamera(sample), nullptr, true);
+        ProjectLandmarks(person, TruthMotion(sample), sample.camera, nullptr, true);
     const Landmarks2D scaled =
-        ProjectLandmarks(person, TruthMotion(view), SampleCamera(view), nullptr, true);
+        ProjectLandmarks(person, TruthMotion(view), view.camera, nullptr, true);
     EXPECT_LT((original - sample.landmarks_px).cwiseAbs().maxCoeff(), 1e-6);
     EXPECT_LT((scaled - view.landmarks_px).cwiseAbs().maxCoeff(), 1e-6) << "origin " << origin;
     EXPECT_NEAR(OuterEyeCornerDistance(view.landmarks_px), 0.4 * OuterEyeCornerDistance(sample.landmarks_px), 1e-9);
@@ -43,14 +42,14 @@ TEST(TrainingViews, SampleViewFlipsAndResizes) {
   cv::Mat image(40, 60, CV_8UC1, cv::Scalar(0));
   image(cv::Rect(0, 0, 30, 40)).setTo(200);  // the left half bright
   TrainingSample sample;
-  sample.width = 60;
-  sample.height = 40;
+  sample.camera.width = 60;
+  sample.camera.height = 40;
   sample.mirrored = true;
   cv::Mat view = SampleView(image, sample);
   EXPECT_EQ(view.at<uint8_t>(5, 5), 0);
   EXPECT_EQ(view.at<uint8_t>(5, 55), 200);
-  sample.width = 30;
-  sample.height = 20;
+  sample.camera.width = 30;
+  sample.camera.height = 20;
   sample.image_scale = 0.5;
   view = SampleView(image, sample);
   EXPECT_EQ(view.cols, 30);

@@ -12,7 +12,6 @@
 #include "gombf/core/random.h"
 #include "gombf/core/stopwatch.h"
 #include "gombf/core/thread_count.h"
-#include "gombf/geometry/sample_camera.h"
 #include "gombf/io/image_io.h"
 #include "gombf/model/landmark_basis.h"
 #include "gombf/render/face_renderer.h"
@@ -38,7 +37,7 @@ Eigen::VectorXf SampleIdentity(Rng& rng, const FaceModel& model) {
 
 // The labelled poses and expressions to draw from (--poses).
 struct PoseSet {
-  std::vector<Eigen::Vector3d> rotations;
+  std::vector<EulerAngles> rotations;
   std::vector<Eigen::VectorXf> expressions;
   bool empty() const { return rotations.empty(); }
 };
@@ -63,7 +62,7 @@ PoseSet LoadPoseSet(const std::filesystem::path& file, const FaceModel& model) {
 void SampleSlot(Rng& rng, const FaceModel& model, const PoseSet& poses, int slot, EulerAngles& rotation,
                 Eigen::VectorXf& expression) {
   const int labelled = poses.empty() ? -1 : UniformInt(rng, 0, static_cast<int>(poses.rotations.size()) - 1);
-  const EulerAngles sampled_pose = labelled >= 0 ? EulerAngles::FromVector(poses.rotations[labelled]) : SamplePose(rng);
+  const EulerAngles sampled_pose = labelled >= 0 ? poses.rotations[labelled] : SamplePose(rng);
   const Eigen::VectorXf sampled_expression =
       labelled >= 0 ? poses.expressions[labelled] : SampleExpression(rng, model, /*neutral_probability=*/0.1);
   if (slot < 10) {
@@ -95,7 +94,7 @@ FaceState StateOf(const TrainingSample& sample) {
   FaceState state;
   state.identity = sample.identity.cast<float>();
   state.expression = sample.expression.cast<float>().cwiseMax(0.0f).cwiseMin(1.0f);
-  state.rotation = EulerAngles::FromVector(sample.rotation);
+  state.rotation = sample.rotation;
   state.translation_cm = sample.translation_cm;
   return state;
 }
@@ -198,11 +197,7 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
       if (options.style == SynthStyle::kTransfer) {
         const TrainingSample& source = sources[i % sources.size()];
         const cv::Mat photo = ReadImage(source.image);
-        camera.focal_length_px = source.focal_length_px;
-        camera.cx = source.cx;
-        camera.cy = source.cy;
-        camera.width = source.width;
-        camera.height = source.height;
+        camera = source.camera;
         GOMBF_CHECK(photo.cols == camera.width && photo.rows == camera.height,
                     "--source: {} is {}x{}, its label says {}x{}", source.image.string(), photo.cols, photo.rows,
                     camera.width, camera.height);
@@ -257,11 +252,11 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
       }
       sample.image = image_dir / fmt::format("{:06d}{}", i, options.image_extension);
       WriteImage(sample.image, image, options.jpeg_quality);
-      SetSampleCamera(camera, sample);
+      sample.camera = camera;
       sample.identity = Eigen::VectorXd::Zero(model.num_identities());
       sample.identity.head(state.identity.size()) = state.identity.cast<double>();
       sample.expression = state.expression.cast<double>();
-      sample.rotation = state.rotation.AsVector();
+      sample.rotation = state.rotation;
       sample.translation_cm = state.translation_cm;
       sample.displacement_px.setZero();
       sample.landmarks_px = ExactLandmarks(basis, sample.identity, sample.expression, state.rotation,
@@ -302,8 +297,8 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
       style.radius_px = std::max(1.0, image.cols / 300.0);
       DrawLandmarks(image, sample.landmarks_px, style);
       shown.push_back(image);
-      captions.push_back(fmt::format("{} y{:.0f} p{:.0f} r{:.0f}", sample.image.stem().string(), Degrees(sample.rotation[0]),
-                                     Degrees(sample.rotation[1]), Degrees(sample.rotation[2])));
+      captions.push_back(fmt::format("{} y{:.0f} p{:.0f} r{:.0f}", sample.image.stem().string(), Degrees(sample.rotation.yaw),
+                                     Degrees(sample.rotation.pitch), Degrees(sample.rotation.roll)));
     }
     report.contact_sheet = options.out_dir / "contact-sheet.png";
     WriteImage(report.contact_sheet, ContactSheet(shown, captions, 6, 225, 225));

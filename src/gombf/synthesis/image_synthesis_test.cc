@@ -8,7 +8,6 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
-#include "gombf/geometry/sample_camera.h"
 #include "gombf/io/image_io.h"
 #include "gombf/io/pts.h"
 #include "gombf/render/face_renderer.h"
@@ -36,8 +35,8 @@ ImageSynthesisOptions SmallRun(SynthStyle style, const std::filesystem::path& ou
 // projections of the posed landmark vertices, and each lies on (or right beside) the drawn face.
 void ExpectLabelsMatchRender(const FaceModel& model, const TrainingSample& sample) {
   const LandmarkBasis* basis = testing::TestLandmarkBasis();
-  const PinholeCamera camera = SampleCamera(sample);
-  const EulerAngles rotation = EulerAngles::FromVector(sample.rotation);
+  const PinholeCamera camera = sample.camera;
+  const EulerAngles rotation = sample.rotation;
   LandmarkSelection selection;
   const Landmarks2D exact =
       ExactLandmarks(*basis, sample.identity, sample.expression, rotation, sample.translation_cm, camera, &selection);
@@ -126,9 +125,9 @@ TEST(ImageSynthesis, TransferMovesALabelledFaceWithExactLabels) {
     const TrainingSample& sample = set.samples[i];
     const TrainingSample& source = source_set.samples[i % source_set.samples.size()];
     EXPECT_EQ(sample.source, "synth-transfer");
-    EXPECT_EQ(sample.width, source.width);
+    EXPECT_EQ(sample.camera.width, source.camera.width);
     EXPECT_EQ(sample.identity, source.identity);  // same person, new pose and expression
-    EXPECT_GT((sample.rotation - source.rotation).norm(), 1e-6);
+    EXPECT_GT((sample.rotation.AsVector() - source.rotation.AsVector()).norm(), 1e-6);
     ExpectLabelsMatchRender(model, sample);
   }
   options.source = testing::ScratchDir("synth-transfer-missing") / "none.gds";

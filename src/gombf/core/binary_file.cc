@@ -66,6 +66,12 @@ const ContainerSectionView& ContainerView::Section(std::string_view tag, std::st
   Fail("{}: required section '{}' is missing", file_for_errors, tag);
 }
 
+ContainerSection MakeSection(std::string tag, ByteWriter&& writer) { return {std::move(tag), std::move(writer.bytes())}; }
+
+ByteReader ContainerView::SectionReader(std::string_view tag, std::string_view file_for_errors) const {
+  return ByteReader(Section(tag, file_for_errors).bytes, fmt::format("{} section {}", file_for_errors, tag));
+}
+
 uint32_t Crc32(std::span<const uint8_t> bytes) {
   uLong crc = crc32(0L, Z_NULL, 0);
   // zlib takes uInt lengths: feed large buffers in pieces.

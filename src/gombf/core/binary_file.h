@@ -128,6 +128,8 @@ struct ContainerSection {
   std::string tag;  // 4 ASCII characters
   std::vector<uint8_t> bytes;
 };
+// A section from what a ByteWriter wrote.
+ContainerSection MakeSection(std::string tag, ByteWriter&& writer);
 
 // A whole container in memory.
 struct Container {
@@ -153,6 +155,9 @@ struct ContainerView {
 
   const ContainerSectionView& Section(std::string_view tag, std::string_view file_for_errors) const;
   bool HasSection(std::string_view tag) const;
+  // A reader over the section with this tag whose errors start "FILE section TAG" (every gombf format's
+  // sections are read through this).
+  ByteReader SectionReader(std::string_view tag, std::string_view file_for_errors) const;
 };
 
 // Serialises, with checksum. Writes to a temporary file beside `path` and renames it into place, so a

@@ -33,12 +33,6 @@ constexpr char kMeta[] = "META", kNeutral[] = "NEUT", kIdentity[] = "IDBS", kExp
                kTriangleUvs[] = "TRUV", kParts[] = "PART", kLandmarks[] = "LMKS", kContour[] = "CNTR",
                kFingerprint[] = "FPRT";
 
-ContainerSection MakeSection(const char* tag, ByteWriter&& writer) { return {tag, std::move(writer.bytes())}; }
-
-ByteReader SectionReader(const ContainerView& container, const char* tag, const std::string& name) {
-  return ByteReader(container.Section(tag, name).bytes, fmt::format("{}: section '{}'", name, tag));
-}
-
 }  // namespace
 
 std::vector<uint8_t> EncodeFaceModel(const FaceModel& model) {
@@ -113,14 +107,14 @@ FaceModel DecodeFaceModel(std::span<const uint8_t> bytes, const std::string& nam
   FaceModel model;
   uint32_t counts[5];
   {
-    ByteReader r = SectionReader(container, kMeta, name);
+    ByteReader r = container.SectionReader(kMeta, name);
     model.source_description = r.GetString();
     for (auto& count : counts) count = r.Get<uint32_t>();
     r.ExpectEnd();
   }
   const int64_t V = counts[0], m_id = counts[1], m_exp = counts[2], T = counts[3], U = counts[4];
   auto read_matrix = [&](const char* tag, auto scalar, int64_t rows, int64_t cols, std::string_view what) {
-    ByteReader r = SectionReader(container, tag, name);
+    ByteReader r = container.SectionReader(tag, name);
     auto matrix = r.template GetMatrix<decltype(scalar)>(rows, cols, what);
     r.ExpectEnd();
     return matrix;
@@ -129,13 +123,13 @@ FaceModel DecodeFaceModel(std::span<const uint8_t> bytes, const std::string& nam
   model.identity_basis = read_matrix(kIdentity, float(), 3 * V, m_id, "the identity basis");
   model.expression_basis = read_matrix(kExpression, float(), 3 * V, m_exp, "the expression basis");
   {
-    ByteReader r = SectionReader(container, kStddev, name);
+    ByteReader r = container.SectionReader(kStddev, name);
     const auto stddev = r.GetVector<float>();
     r.ExpectEnd();
     model.identity_stddev = Eigen::Map<const Eigen::VectorXf>(stddev.data(), stddev.size());
   }
   {
-    ByteReader r = SectionReader(container, kNames, name);
+    ByteReader r = container.SectionReader(kNames, name);
     const uint64_t count = r.Get<uint64_t>();
     GOMBF_CHECK(count == static_cast<uint64_t>(m_exp), "{}: {} expression names for {} expressions", name, count, m_exp);
     for (uint64_t i = 0; i < count; ++i) model.expression_names.push_back(r.GetString());
@@ -145,7 +139,7 @@ FaceModel DecodeFaceModel(std::span<const uint8_t> bytes, const std::string& nam
   model.uvs = read_matrix(kUvs, float(), 2, U, "the texture coordinates");
   model.triangle_uvs = read_matrix(kTriangleUvs, int32_t(), 3, -1, "the triangle texture ids");
   {
-    ByteReader r = SectionReader(container, kParts, name);
+    ByteReader r = container.SectionReader(kParts, name);
     const uint64_t count = r.Get<uint64_t>();
     GOMBF_CHECK(count <= r.Remaining(), "{}: corrupt part count {}", name, count);
     for (uint64_t i = 0; i < count; ++i) {
@@ -161,14 +155,14 @@ FaceModel DecodeFaceModel(std::span<const uint8_t> bytes, const std::string& nam
     r.ExpectEnd();
   }
   {
-    ByteReader r = SectionReader(container, kLandmarks, name);
+    ByteReader r = container.SectionReader(kLandmarks, name);
     const auto ids = r.GetVector<int32_t>();
     r.ExpectEnd();
     GOMBF_CHECK(ids.size() == kNumLandmarks, "{}: {} landmark ids, expected {}", name, ids.size(), kNumLandmarks);
     std::copy(ids.begin(), ids.end(), model.landmark_vertex_ids.begin());
   }
   {
-    ByteReader r = SectionReader(container, kContour, name);
+    ByteReader r = container.SectionReader(kContour, name);
     const uint64_t count = r.Get<uint64_t>();
     GOMBF_CHECK(count <= kNumJawLandmarks, "{}: {} contour lines, at most {} expected", name, count, kNumJawLandmarks);
     for (uint64_t i = 0; i < count; ++i) {
@@ -185,7 +179,7 @@ FaceModel DecodeFaceModel(std::span<const uint8_t> bytes, const std::string& nam
     Fail("{}: {}", name, e.what());
   }
   if (container.version >= 2) {
-    ByteReader r = SectionReader(container, kFingerprint, name);
+    ByteReader r = container.SectionReader(kFingerprint, name);
     const uint64_t stored = r.Get<uint64_t>();
     r.ExpectEnd();
     if (fingerprint) *fingerprint = stored;

@@ -67,7 +67,7 @@ TEST(ModelFile, TheStoredFingerprintIsTheModelsAndVersionOneFilesStillRead) {
   // A version-2 file without it, or with a cut one, is refused naming the section.
   Container cut = DecodeContainer(bytes, kFaceModelMagic, 1, kFaceModelVersion, "tiny");
   cut.sections.back().bytes.resize(4);
-  EXPECT_NE(testing::ErrorMessageOf([&] { DecodeFaceModel(EncodeContainer(cut), "cut.gfm"); }).find("cut.gfm: section 'FPRT'"),
+  EXPECT_NE(testing::ErrorMessageOf([&] { DecodeFaceModel(EncodeContainer(cut), "cut.gfm"); }).find("cut.gfm section FPRT"),
             std::string::npos);
   cut.sections.pop_back();
   EXPECT_NE(testing::ErrorMessageOf([&] { DecodeFaceModel(EncodeContainer(cut), "cut.gfm"); }).find("required section 'FPRT' is missing"),
@@ -186,7 +186,7 @@ TEST(ModelFile, InconsistentContentIsRejected) {
     w.PutMatrix(Eigen::Matrix3Xf::Zero(3, 5));  // 5 vertices where META says 4
     replace(container, "NEUT", std::move(w));
   }
-  EXPECT_NE(decode_error(container).find("bad.gfm: section 'NEUT': the neutral mesh has shape 3x5, expected 3x4"),
+  EXPECT_NE(decode_error(container).find("bad.gfm section NEUT: the neutral mesh has shape 3x5, expected 3x4"),
             std::string::npos)
       << decode_error(container);
 

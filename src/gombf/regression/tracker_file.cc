@@ -9,14 +9,6 @@
 
 namespace gombf {
 
-namespace {
-
-ContainerSection MakeSection(const char* tag, ByteWriter&& writer) {
-  return ContainerSection{tag, std::move(writer.bytes())};
-}
-
-}  // namespace
-
 std::vector<uint8_t> EncodeTrackerFile(const TrainedTracker& tracker) {
   const CascadeRegressor& cascade = tracker.cascade;
   GOMBF_CHECK(static_cast<int>(tracker.expression_names.size()) == cascade.num_expressions(),
@@ -88,7 +80,7 @@ TrainedTracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::stri
   const ContainerView container = DecodeContainerView(bytes, kTrackerMagic, kOldestTrackerVersion, kTrackerVersion, name);
   TrainedTracker tracker;
   {
-    ByteReader r(container.Section("HEAD", name).bytes, name + " section HEAD");
+    ByteReader r = container.SectionReader("HEAD", name);
     tracker.model_fingerprint = r.Get<uint64_t>();
     const uint32_t count = r.Get<uint32_t>();
     GOMBF_CHECK(count >= 1 && count <= 10000, "{} section HEAD: {} expression names", name, count);
@@ -98,20 +90,20 @@ TrainedTracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::stri
   const int m = static_cast<int>(tracker.expression_names.size());
   CascadeOptions options;
   {
-    ByteReader r(container.Section("OPTS", name).bytes, name + " section OPTS");
+    ByteReader r = container.SectionReader("OPTS", name);
     options = CascadeOptions::Deserialize(r, container.version);
     r.ExpectEnd();
   }
   FeatureReference reference;
   {
-    ByteReader r(container.Section("FREF", name).bytes, name + " section FREF");
+    ByteReader r = container.SectionReader("FREF", name);
     reference = FeatureReference::Deserialize(r);
     r.ExpectEnd();
   }
   CascadeRegressor cascade(options, std::move(reference), m);
   std::vector<ShapeIndexedFeatures> features;
   {
-    ByteReader r(container.Section("FEAT", name).bytes, name + " section FEAT");
+    ByteReader r = container.SectionReader("FEAT", name);
     const uint32_t count = r.Get<uint32_t>();
     GOMBF_CHECK(count <= static_cast<uint32_t>(options.stages), "{} section FEAT: {} stages, the options plan {}", name,
                 count, options.stages);
@@ -119,7 +111,7 @@ TrainedTracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::stri
     r.ExpectEnd();
   }
   {
-    ByteReader r(container.Section("STGS", name).bytes, name + " section STGS");
+    ByteReader r = container.SectionReader("STGS", name);
     const uint32_t count = r.Get<uint32_t>();
     GOMBF_CHECK(count == features.size(), "{} section STGS: {} stage regressors for {} feature sets", name, count,
                 features.size());
@@ -135,7 +127,7 @@ TrainedTracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::stri
   }
   tracker.cascade = std::move(cascade);
   {
-    ByteReader r(container.Section("TEXP", name).bytes, name + " section TEXP");
+    ByteReader r = container.SectionReader("TEXP", name);
     tracker.training_expressions = r.GetMatrix<double>(m, -1, "training expression set");
     GOMBF_CHECK(tracker.training_expressions.cols() > 0, "{} section TEXP: the training expression set is empty", name);
     // The training δ, like a .gds sample's expression (core/value_ranges.h).
@@ -147,7 +139,7 @@ TrainedTracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::stri
     r.ExpectEnd();
   }
   {
-    ByteReader r(container.Section("TRST", name).bytes, name + " section TRST");
+    ByteReader r = container.SectionReader("TRST", name);
     tracker.training.stages_planned = r.Get<int32_t>();
     tracker.training.training_data_fingerprint = r.Get<uint64_t>();
     tracker.training.training_images = r.Get<int32_t>();

@@ -159,7 +159,7 @@ std::optional<dlib::shape_predictor> ReadCache(const std::filesystem::path& cach
       spdlog::info("{}: made from another version of {}, decoding it again", name, predictor_file.string());
       return std::nullopt;
     }
-    ByteReader r(container.Section("SIZE", name).bytes, name + " section SIZE");
+    ByteReader r = container.SectionReader("SIZE", name);
     ShapePredictorView view;
     view.sizes = {r.Get<uint32_t>(), r.Get<uint32_t>(), r.Get<uint32_t>(), r.Get<uint32_t>(), r.Get<uint32_t>()};
     r.ExpectEnd();

@@ -61,6 +61,48 @@ if(CCACHE_PROGRAM)
 endif()
 configure_file(src/gombf/core/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/gombf/core/version.h @ONLY)
 set(GOMBF_LAYERS core geometry io model projection render fitting synthesis regression tracking evaluation)
+
+# The libraries each layer uses, read from its files' includes (ARCHITECTURE.md has the same table):
+# PUBLIC when a header of the layer includes the library (or, for OpenMP, see below), PRIVATE when only
+# its .cc files do, TESTS for what only the layer's *_test.cc add. A layer also gets what the layers below
+# it link PUBLIC. OpenCV is linked per module. OpenMP is PUBLIC from core: core's headers expose Eigen,
+# whose headers compile differently with -fopenmp (parallel matrix products), so every file that includes
+# Eigen must see the same flag; the other layers that use OpenMP list it PRIVATE too. LBFGS++ (fitting)
+# is header-only and has no target. Every layer needs a row here; core/layering_test.cc fails when a row
+# differs from what the layer's files include.
+macro(gombf_layer_libraries layer)
+  cmake_parse_arguments(GOMBF_ROW "" "" "PUBLIC;PRIVATE;TESTS" ${ARGN})
+  set(GOMBF_PUBLIC_LIBS_${layer} ${GOMBF_ROW_PUBLIC})
+  set(GOMBF_PRIVATE_LIBS_${layer} ${GOMBF_ROW_PRIVATE})
+  set(GOMBF_TEST_LIBS_${layer} ${GOMBF_ROW_TESTS})
+  set(GOMBF_HAS_LIBRARY_ROW_${layer} ON)
+endmacro()
+gombf_layer_libraries(core       PUBLIC Eigen3::Eigen fmt::fmt OpenMP::OpenMP_CXX
+                                 PRIVATE spdlog::spdlog ZLIB::ZLIB)
+gombf_layer_libraries(geometry   PUBLIC Eigen3::Eigen opencv_core
+                                 PRIVATE opencv_imgproc opencv_calib3d)
+gombf_layer_libraries(io         PUBLIC Eigen3::Eigen opencv_core
+                                 PRIVATE fmt::fmt opencv_imgproc opencv_imgcodecs opencv_videoio PkgConfig::MATIO
+                                         ZLIB::ZLIB)
+gombf_layer_libraries(model      PUBLIC Eigen3::Eigen
+                                 PRIVATE fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
+                                         PkgConfig::LZMA)
+gombf_layer_libraries(projection PUBLIC Eigen3::Eigen)
+gombf_layer_libraries(render     PUBLIC Eigen3::Eigen opencv_core
+                                 PRIVATE opencv_imgproc opencv_imgcodecs OpenMP::OpenMP_CXX)
+gombf_layer_libraries(fitting    PUBLIC Eigen3::Eigen opencv_core opencv_objdetect dlib::dlib
+                                 PRIVATE fmt::fmt spdlog::spdlog opencv_imgproc opencv_calib3d OpenMP::OpenMP_CXX)
+gombf_layer_libraries(synthesis  PUBLIC Eigen3::Eigen opencv_core
+                                 PRIVATE fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json opencv_imgproc
+                                         opencv_videoio OpenMP::OpenMP_CXX)
+gombf_layer_libraries(regression PUBLIC Eigen3::Eigen opencv_core
+                                 PRIVATE fmt::fmt spdlog::spdlog opencv_imgproc opencv_imgcodecs OpenMP::OpenMP_CXX)
+gombf_layer_libraries(tracking   PUBLIC Eigen3::Eigen opencv_core nlohmann_json::nlohmann_json
+                                 PRIVATE fmt::fmt spdlog::spdlog opencv_imgproc opencv_videoio opencv_highgui
+                                 TESTS opencv_imgcodecs)
+gombf_layer_libraries(evaluation PUBLIC Eigen3::Eigen
+                                 PRIVATE fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json)
+
 set(GOMBF_LAYERS_BELOW)
 set(GOMBF_COMPONENTS)
 foreach(layer ${GOMBF_LAYERS})
@@ -80,10 +122,12 @@ foreach(layer ${GOMBF_LAYERS})
   if(GOMBF_NATIVE)
     target_compile_options(gombf_${layer} PRIVATE -march=native)
   endif()
+  if(NOT GOMBF_HAS_LIBRARY_ROW_${layer})
+    message(FATAL_ERROR "layer ${layer} has no gombf_layer_libraries(...) row in CMakeLists.txt")
+  endif()
   target_link_libraries(gombf_${layer}
-    PUBLIC ${GOMBF_LAYERS_BELOW} Eigen3::Eigen ${OpenCV_LIBS} OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json
-           spdlog::spdlog fmt::fmt
-    PRIVATE dlib::dlib PkgConfig::MATIO PkgConfig::LZMA ZLIB::ZLIB)
+    PUBLIC ${GOMBF_LAYERS_BELOW} ${GOMBF_PUBLIC_LIBS_${layer}}
+    PRIVATE ${GOMBF_PRIVATE_LIBS_${layer}})
   set_target_properties(gombf_${layer} PROPERTIES EXPORT_NAME ${layer})
   list(APPEND GOMBF_LAYERS_BELOW gombf_${layer})
   list(APPEND GOMBF_COMPONENTS gombf_${layer})
@@ -99,7 +143,10 @@ list(FILTER GOMBF_CLI_SOURCES EXCLUDE REGEX "_test\\.cc$")
 add_executable(gombf_cli ${GOMBF_CLI_SOURCES})
 set_target_properties(gombf_cli PROPERTIES OUTPUT_NAME gombf)
 target_compile_options(gombf_cli PRIVATE ${GOMBF_WARNINGS})
-target_link_libraries(gombf_cli PRIVATE gombf CLI11::CLI11)
+# What src/cli/*.cc include themselves (also the CLI tests').
+set(GOMBF_CLI_LIBS CLI11::CLI11 fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX opencv_core
+                   opencv_imgproc opencv_imgcodecs opencv_videoio)
+target_link_libraries(gombf_cli PRIVATE gombf ${GOMBF_CLI_LIBS})
 
 # Test scaffolding (tests/testing/: stand-in face models, procedural faces and videos, a tiny tracker
 # trained in seconds): one library for the tests, benchmarks and fuzzers, never part of gombf::gombf and
@@ -109,7 +156,7 @@ if(GOMBF_BUILD_TESTS OR GOMBF_BUILD_BENCHMARKS OR GOMBF_BUILD_FUZZERS)
   add_library(gombf_testing STATIC ${GOMBF_TESTING_SOURCES})
   target_include_directories(gombf_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   target_compile_options(gombf_testing PRIVATE ${GOMBF_WARNINGS})
-  target_link_libraries(gombf_testing PUBLIC gombf)
+  target_link_libraries(gombf_testing PUBLIC gombf opencv_core PRIVATE opencv_imgproc opencv_imgcodecs)
 endif()
 
 if(GOMBF_BUILD_TESTS)
@@ -133,7 +180,9 @@ if(GOMBF_BUILD_TESTS)
       endif()
       add_executable(gombf_${layer}_test ${layer_tests} ${support})
       target_include_directories(gombf_${layer}_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-      target_link_libraries(gombf_${layer}_test PRIVATE gombf_${layer} gombf_testing GTest::gtest GTest::gtest_main)
+      # A layer's tests see its internals: they get its private libraries too.
+      target_link_libraries(gombf_${layer}_test PRIVATE gombf_${layer} gombf_testing GTest::gtest GTest::gtest_main
+                            ${GOMBF_PRIVATE_LIBS_${layer}} ${GOMBF_TEST_LIBS_${layer}})
       target_compile_definitions(gombf_${layer}_test PRIVATE
         GOMBF_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}" GOMBF_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}"
         GOMBF_LAYER_ORDER="${GOMBF_LAYER_ORDER}")
@@ -145,7 +194,7 @@ if(GOMBF_BUILD_TESTS)
     add_executable(gombf_cli_test ${cli_tests} ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_support.cc
                                   ${CMAKE_CURRENT_SOURCE_DIR}/tests/model_fixture.cc)
     target_include_directories(gombf_cli_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-    target_link_libraries(gombf_cli_test PRIVATE gombf gombf_testing GTest::gtest GTest::gtest_main)
+    target_link_libraries(gombf_cli_test PRIVATE gombf gombf_testing GTest::gtest GTest::gtest_main ${GOMBF_CLI_LIBS})
     target_compile_definitions(gombf_cli_test PRIVATE
       GOMBF_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}" GOMBF_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}"
       GOMBF_CLI="$<TARGET_FILE:gombf_cli>")
@@ -203,6 +252,11 @@ if(GOMBF_BUILD_FUZZERS)
     file(STRINGS ${src} testing_includes REGEX "^#include \"testing/")
     if(testing_includes)
       list(APPEND fuzz_layers gombf_testing)
+    endif()
+    # A library the fuzzer includes itself that its layers link privately (io: matio).
+    file(STRINGS ${src} matio_includes REGEX "^#include <matio\\.h>")
+    if(matio_includes)
+      list(APPEND fuzz_layers PkgConfig::MATIO)
     endif()
     add_executable(${name} ${src})
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)

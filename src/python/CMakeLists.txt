@@ -30,7 +30,7 @@ pybind11_add_module(gombf_python MODULE gombf_module.cc)
 set(GOMBF_PYTHON_OUTPUT_DIR ${PROJECT_BINARY_DIR}/python)
 set_target_properties(gombf_python PROPERTIES OUTPUT_NAME gombf LIBRARY_OUTPUT_DIRECTORY ${GOMBF_PYTHON_OUTPUT_DIR})
 target_compile_options(gombf_python PRIVATE ${GOMBF_WARNINGS})
-target_link_libraries(gombf_python PRIVATE gombf)
+target_link_libraries(gombf_python PRIVATE gombf fmt::fmt)  # fmt: gombf_module.cc formats messages itself
 target_compile_definitions(gombf_python PRIVATE GOMBF_PYTHON_EXECUTABLE="${Python3_EXECUTABLE}")
 
 # Installed into lib/pythonX.Y/dist-packages (Debian's python3 searches /usr/local/lib/pythonX.Y/dist-packages,

@@ -1,6 +1,5 @@
 #include "gombf/tracking/tracker.h"
 
-#include <omp.h>
 #include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 

@@ -29,6 +29,7 @@ find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 pkg_check_modules(LZMA REQUIRED IMPORTED_TARGET liblzma)
+pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 
 set(GOMBF_WARNINGS -Wall -Wextra -Wno-sign-compare -Wno-unused-parameter)
 
@@ -78,7 +79,7 @@ macro(gombf_layer_libraries layer)
   set(GOMBF_HAS_LIBRARY_ROW_${layer} ON)
 endmacro()
 gombf_layer_libraries(core       PUBLIC Eigen3::Eigen fmt::fmt OpenMP::OpenMP_CXX
-                                 PRIVATE spdlog::spdlog ZLIB::ZLIB)
+                                 PRIVATE spdlog::spdlog PkgConfig::DEFLATE)
 gombf_layer_libraries(geometry   PUBLIC Eigen3::Eigen opencv_core
                                  PRIVATE opencv_imgproc opencv_calib3d)
 gombf_layer_libraries(io         PUBLIC Eigen3::Eigen opencv_core

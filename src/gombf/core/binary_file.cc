@@ -1,6 +1,6 @@
 #include "gombf/core/binary_file.h"
 
-#include <zlib.h>
+#include <libdeflate.h>
 
 #include <fcntl.h>
 #include <sys/mman.h>
@@ -72,17 +72,9 @@ ByteReader ContainerView::SectionReader(std::string_view tag, std::string_view f
   return ByteReader(Section(tag, file_for_errors).bytes, fmt::format("{} section {}", file_for_errors, tag));
 }
 
-uint32_t Crc32(std::span<const uint8_t> bytes) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  // zlib takes uInt lengths: feed large buffers in pieces.
-  size_t offset = 0;
-  while (offset < bytes.size()) {
-    const size_t chunk = std::min<size_t>(bytes.size() - offset, 1u << 30);
-    crc = crc32(crc, bytes.data() + offset, static_cast<uInt>(chunk));
-    offset += chunk;
-  }
-  return static_cast<uint32_t>(crc);
-}
+// libdeflate's CRC-32 (zlib's polynomial and values) folds with PCLMULQDQ: 2-3x zlib's speed on this
+// machine, and every `gombf track` start checks ~150 MB of model, tracker and predictor cache.
+uint32_t Crc32(std::span<const uint8_t> bytes) { return libdeflate_crc32(0, bytes.data(), bytes.size()); }
 
 uint64_t Fingerprint64(std::span<const uint8_t> bytes, uint64_t seed) {
   uint64_t hash = seed;

@@ -89,19 +89,30 @@ TEST(Layering, NoLayerIncludesAHigherLayer) {
   EXPECT_TRUE(upward.empty()) << upward.size() << " upward include(s):" << list.str();
 }
 
+// Which header (or header folder) belongs to which CMake target. A library added to the build needs a
+// line here as well as its row entries.
+const std::vector<std::pair<std::string, std::string>> kLibraryHeaders = {
+    {"Eigen/", "Eigen3::Eigen"},     {"dlib/", "dlib::dlib"},         {"nlohmann/", "nlohmann_json::nlohmann_json"},
+    {"spdlog/", "spdlog::spdlog"},   {"fmt/", "fmt::fmt"},            {"zlib.h", "ZLIB::ZLIB"},
+    {"lzma.h", "PkgConfig::LZMA"},   {"matio.h", "PkgConfig::MATIO"}, {"omp.h", "OpenMP::OpenMP_CXX"},
+    {"libdeflate.h", "PkgConfig::DEFLATE"}};
+
 // The CMake target of a library an include line names ("" for none of those the table covers).
 std::string LibraryOfInclude(const std::string& header) {
-  static const std::vector<std::pair<std::string, std::string>> kPrefixes = {
-      {"Eigen/", "Eigen3::Eigen"},     {"dlib/", "dlib::dlib"},         {"nlohmann/", "nlohmann_json::nlohmann_json"},
-      {"spdlog/", "spdlog::spdlog"},   {"fmt/", "fmt::fmt"},            {"zlib.h", "ZLIB::ZLIB"},
-      {"lzma.h", "PkgConfig::LZMA"},   {"matio.h", "PkgConfig::MATIO"}, {"omp.h", "OpenMP::OpenMP_CXX"}};
   if (header.rfind("opencv2/", 0) == 0) {
     const std::string module = header.substr(8, header.find_first_of("./", 8) - 8);
     return "opencv_" + module;
   }
-  for (const auto& [prefix, library] : kPrefixes)
+  for (const auto& [prefix, library] : kLibraryHeaders)
     if (header.rfind(prefix, 0) == 0) return library;
   return "";
+}
+
+bool IsKnownLibrary(const std::string& library) {
+  if (library.rfind("opencv_", 0) == 0) return true;
+  for (const auto& entry : kLibraryHeaders)
+    if (entry.second == library) return true;
+  return false;
 }
 
 // The libraries the files include (and OpenMP for a "#pragma omp").
@@ -176,6 +187,10 @@ TEST(Layering, EachLayerLinksTheLibrariesItsFilesInclude) {
     for (const std::string& library : LibrariesIncluded(tests))
       if (!expected_public.count(library) && !expected_private.count(library)) expected_tests.insert(library);
     const Row& row = rows[layer];
+    for (const auto* libraries : {&row.public_libraries, &row.private_libraries, &row.test_libraries})
+      for (const std::string& library : *libraries)
+        EXPECT_TRUE(IsKnownLibrary(library)) << layer << "'s row names " << library
+                                             << ", whose headers kLibraryHeaders (core/layering_test.cc) does not know";
     EXPECT_EQ(Joined(row.public_libraries), Joined(expected_public)) << layer << ": PUBLIC (what its headers include)";
     EXPECT_EQ(Joined(row.private_libraries), Joined(expected_private))
         << layer << ": PRIVATE (what only its .cc files include)";

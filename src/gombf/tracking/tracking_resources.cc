@@ -40,25 +40,11 @@ HintedFrameInitializer MakeDetectorInitializer(std::shared_ptr<FaceInitializer> 
 // thread outlives a failed load, whichever part throws.
 struct TrackingResources::ParallelLoads {
   Stopwatch clock;  // started with the loads
-  std::future<std::shared_ptr<const FaceModel>> model;  // valid when the model is read from a file
   std::future<int> hog;
   std::future<TrainedTracker> tracker;
 
-  ParallelLoads(const std::filesystem::path* model_path, const std::filesystem::path& tracker_path,
-                const TrackingLoadOptions& options, StartupTimes& times, std::optional<uint64_t>& model_fingerprint) {
+  ParallelLoads(const std::filesystem::path& tracker_path, const TrackingLoadOptions& options, StartupTimes& times) {
     const auto policy = options.parallel ? std::launch::async : std::launch::deferred;
-    // The model is read on the caller's thread right after dlib's predictor is built (deferred): it then
-    // reuses the 66 MB the predictor's build freed instead of faulting in fresh pages (model 50 -> 22 ms;
-    // the whole start-up 6-14% faster in an A/B of both orders on a loaded 2-core machine).
-    if (model_path)
-      model = std::async(std::launch::deferred, [&times, &model_fingerprint, model_path] {
-        return Timed(times.model_ms, [&] {
-          uint64_t fingerprint = 0;
-          auto read = std::make_shared<const FaceModel>(ReadFaceModel(*model_path, &fingerprint));
-          model_fingerprint = fingerprint;
-          return read;
-        });
-      });
     tracker = std::async(policy, [&times, &tracker_path] {
       return Timed(times.tracker_ms, [&] { return ReadTrackerFile(tracker_path); });
     });
@@ -80,16 +66,23 @@ TrackingResources::TrackingResources(std::shared_ptr<const FaceModel> model,
                                      const std::filesystem::path& tracker_path, const TrackingLoadOptions& options)
     : TrackingResources(std::move(model), nullptr, tracker_path, options) {}
 
-// `model_path` is read when `loaded_model` is null. dlib's predictor is built on this thread while the
-// loads in `loads_` run; every future is waited for before the constructor returns.
+// `model_path` is read when `loaded_model` is null. dlib's predictor and then the model are built on this
+// thread while the loads in `loads_` run: read right after the predictor's build, the model reuses the
+// 66 MB that build freed instead of faulting in fresh pages (model 50 -> 22 ms; the whole start-up 6-14%
+// faster than reading it on a worker, in an A/B on a loaded 2-core machine). Every future is waited for
+// before the constructor returns.
 TrackingResources::TrackingResources(std::shared_ptr<const FaceModel> loaded_model,
                                      const std::filesystem::path* model_path,
                                      const std::filesystem::path& tracker_path, const TrackingLoadOptions& options)
-    : loads_(std::make_unique<ParallelLoads>(loaded_model ? nullptr : model_path, tracker_path, options, times,
-                                             model_fingerprint_)),
+    : loads_(std::make_unique<ParallelLoads>(tracker_path, options, times)),
       landmark_detector_storage_(Timed(times.landmark_detector_ms,
                                        [&] { return std::make_unique<LandmarkDetector>(options.shape_predictor); })),
-      model_storage_(loaded_model ? std::move(loaded_model) : loads_->model.get()),
+      model_storage_(loaded_model ? std::move(loaded_model) : Timed(times.model_ms, [&] {
+        uint64_t fingerprint = 0;
+        auto read = std::make_shared<const FaceModel>(ReadFaceModel(*model_path, &fingerprint));
+        model_fingerprint_ = fingerprint;
+        return read;
+      })),
       model(*model_storage_) {
   basis = Timed(times.basis_ms, [&] { return LandmarkBasis(model); });
   fitter = Timed(times.fitter_ms, [&] { return std::make_unique<LandmarkFitter>(model, basis); });

@@ -70,10 +70,9 @@ class TrackingResources {
   struct ParallelLoads;
   TrackingResources(std::shared_ptr<const FaceModel> model, const std::filesystem::path* model_path,
                     const std::filesystem::path& tracker_path, const TrackingLoadOptions& options);
-  // Before loads_: the model's load writes it from its thread.
-  std::optional<uint64_t> model_fingerprint_;  // as stored in the model file
   std::unique_ptr<ParallelLoads> loads_;  // running while dlib's predictor builds; done when construction ends
   std::unique_ptr<LandmarkDetector> landmark_detector_storage_;  // built while the others load
+  std::optional<uint64_t> model_fingerprint_;  // as stored in the model file (set when it is read)
   std::shared_ptr<const FaceModel> model_storage_;
 
  public:

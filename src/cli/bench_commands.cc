@@ -10,6 +10,7 @@
 #include <memory>
 #include <vector>
 
+#include "cli/cascade_options.h"
 #include "cli/command_registry.h"
 #include "cli/option_ranges.h"
 #include "cli/list_options.h"
@@ -28,11 +29,12 @@ struct StageBenchOptions {
   int test_samples = 2000;
   int features = 600;
   int num_expressions = 53;
-  int depth = 5;
-  int ferns = 320;
-  int ferns_per_modality = 80;
-  double shrinkage = 1000;
-  double ridge_lambda = StageOptions{}.ridge_lambda;
+  // The stage trained, once per kind (--depth, --ferns, --ferns-per-modality, --shrinkage, --ridge-lambda).
+  StageOptions stage = [] {
+    StageOptions options;
+    options.leaf_precision = LeafPrecision::kFloat32;
+    return options;
+  }();
   std::string lambda_candidates;  // GoMBF chooses among these on a validation problem when given
   int repeats = 1;
   int threads = 0;
@@ -98,7 +100,7 @@ void RunStageBench(const StageBenchOptions& o) {
   problem_options.sample_seed = 1000;
   const SyntheticFernProblem test = MakeSyntheticFernProblem(problem_options);
   fmt::print("synthetic stage problem: N = {} (+{} held out), M = {}, P = {}, F = {}; generated in {:.1f} s\n", o.samples,
-             o.test_samples, o.features, train.layout.size(), o.depth, clock.WallSeconds());
+             o.test_samples, o.features, train.layout.size(), o.stage.depth, clock.WallSeconds());
   const std::vector<double> candidates = o.lambda_candidates.empty()
                                              ? std::vector<double>()
                                              : ParsePositiveNumbers(o.lambda_candidates, "bench stage: --lambda-candidates");
@@ -114,15 +116,9 @@ void RunStageBench(const StageBenchOptions& o) {
   std::vector<StageRegressor> stages(kinds.size());
   for (int r = 0; r < o.repeats; ++r) {
     for (size_t i = 0; i < kinds.size(); ++i) {
-      StageOptions options;
+      StageOptions options = o.stage;
       options.kind = kinds[i];
-      options.depth = o.depth;
-      options.ferns = o.ferns;
-      options.ferns_per_modality = o.ferns_per_modality;
-      options.shrinkage = o.shrinkage;
-      options.ridge_lambda = o.ridge_lambda;
       if (kinds[i] == RegressorKind::kGombf) options.ridge_lambda_candidates = candidates;
-      options.leaf_precision = LeafPrecision::kFloat32;
       options.threads = o.threads;
       StageTrainingReport report;
       clock.Restart();
@@ -192,11 +188,11 @@ const CommandRegistration registration(90, [](CLI::App& app) {
   stage->add_option("--features", o->features, "Pixels per sample M")->check(IntegerIn(2, 65535));
   stage->add_option("--expressions", o->num_expressions, "Expressions in P (P = expressions + 142)")
       ->check(IntegerIn(0, 1000));
-  stage->add_option("--depth", o->depth, "Fern depth F")->check(IntegerIn(1, 12));
-  stage->add_option("--ferns", o->ferns, "ESR ferns K")->check(IntegerIn(1, 10000));
-  stage->add_option("--ferns-per-modality", o->ferns_per_modality, "GoMBF ferns per modality")->check(IntegerIn(1, 10000));
-  stage->add_option("--shrinkage", o->shrinkage, "Leaf shrinkage β")->check(NumberIn(0, 1e9));
-  stage->add_option("--ridge-lambda", o->ridge_lambda, "GoMBF λ relative to N / 2^F")->check(PositiveUpTo(1e9));
+  AddStageOptions(stage, o->stage);
+  stage->add_option("--ferns", o->stage.ferns, "ESR ferns K")->check(IntegerIn(1, 10000));
+  stage->add_option("--ferns-per-modality", o->stage.ferns_per_modality, "GoMBF ferns per modality")
+      ->check(IntegerIn(1, 10000));
+  stage->add_option("--ridge-lambda", o->stage.ridge_lambda, "GoMBF λ relative to N / 2^F")->check(PositiveUpTo(1e9));
   stage->add_option("--lambda-candidates", o->lambda_candidates,
                     "GoMBF: choose λ among these (comma-separated) on a validation problem of --test-samples")
       ->check(NumberListIn(0, 1e9, true));

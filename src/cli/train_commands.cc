@@ -9,6 +9,7 @@
 #include <limits>
 #include <sstream>
 
+#include "cli/cascade_options.h"
 #include "cli/command_registry.h"
 #include "cli/output_options.h"
 #include "cli/option_ranges.h"
@@ -30,18 +31,13 @@ namespace {
 
 
 struct TrainArguments {
-  std::string model, data, validation, regressor = "gombf", out, log, plot, starts = "30,8,8";
-  int stages = 10, ferns = -1, depth = 5, features = 600, threads = 0, max_images = 0;
-  std::string lambda = fmt::format("{}", CascadeOptions{}.stage.ridge_lambda);
-  double rotation_sigma_deg = CascadeOptions{}.rotation_sigma_deg,
-         translation_sigma_cm = CascadeOptions{}.translation_sigma_cm,
-         feature_radius = CascadeOptions{}.feature_radius, shrinkage = StageOptions{}.shrinkage;
-  double depth_sigma_fraction = CascadeOptions{}.translation_depth_sigma_fraction,
-         expression_start_pose_fraction = CascadeOptions{}.expression_start_pose_fraction;
-  int scale_copies = ScaledViewOptions{}.copies;
-  std::string train_eye_px = "40,100";
-  uint64_t seed = 1;
-  bool resume = false, exclude_holdout = false, validation_holdout = false, no_scaled_views = false;
+  std::string model, data, validation, out, log, plot;
+  CascadeOptions cascade;  // the flags of cli/cascade_options.h write into these
+  CascadeFlags cascade_flags;
+  ScaledViewOptions views;
+  ScaledViewFlags view_flags;
+  int max_images = 0;
+  bool resume = false, exclude_holdout = false, validation_holdout = false;
 };
 
 // The samples of `set` whose image is (or is not) in the fixed hold-out (io/training_set.h).
@@ -181,8 +177,7 @@ void RunTrain(const TrainArguments& args) {
   if (!args.log.empty()) CheckOutputFile(args.log, "--log", inputs_and_out);
   inputs_and_out.emplace_back(args.log);
   if (!args.plot.empty()) CheckOutputFile(args.plot, "--plot", inputs_and_out);
-  const RegressorKind kind = ParseRegressorKind(args.regressor);
-  if (args.threads > 0) omp_set_num_threads(args.threads);
+  if (args.cascade.threads > 0) omp_set_num_threads(args.cascade.threads);
   const FaceModel model = ReadFaceModel(args.model);
   const std::vector<std::string> data_files = SplitCommaList(args.data);
   GOMBF_CHECK(!data_files.empty(), "train: --data names no .gds file");
@@ -210,14 +205,9 @@ void RunTrain(const TrainArguments& args) {
   }
   if (args.max_images > 0 && static_cast<int>(training.samples.size()) > args.max_images)
     training.samples.resize(args.max_images);
-  if (!args.no_scaled_views) {
-    ScaledViewOptions views;
-    views.copies = args.scale_copies;
-    const std::vector<double> range = ParsePositiveNumbers(args.train_eye_px, "train: --train-eye-px");
-    GOMBF_CHECK(range.size() == 2, "train: --train-eye-px wants MIN,MAX (got \"{}\")", args.train_eye_px);
-    views.min_eye_px = range[0];
-    views.max_eye_px = range[1];
-    views.seed = args.seed;
+  if (!args.view_flags.none) {
+    ScaledViewOptions views = args.views;
+    args.view_flags.Apply(views, args.cascade.seed, "train");
     const size_t before = training.samples.size();
     training = AddScaledViews(training, views);
     fmt::print("scaled views: {} samples → {} (outer-eye distance {:g}–{:g} px, {} per sample)\n", before,
@@ -225,40 +215,10 @@ void RunTrain(const TrainArguments& args) {
                views.copies == 0 ? "replacing each" : fmt::format("{} more", views.copies));
   }
 
-  CascadeOptions options;
-  options.stage.kind = kind;
-  if (kind == RegressorKind::kGombf) options.stage.ferns_per_modality = args.ferns > 0 ? args.ferns : 80;
-  else options.stage.ferns = args.ferns > 0 ? args.ferns : 320;
-  options.stage.depth = args.depth;
-  // One λ, or candidates the stages choose from on the validation set.
-  const std::vector<double> lambda_values = ParsePositiveNumbers(args.lambda, "train: --lambda");
-  if (lambda_values.size() == 1) {
-    options.stage.ridge_lambda = lambda_values[0];
-  } else {
-    GOMBF_CHECK(kind == RegressorKind::kGombf, "train: several --lambda values are for --regressor gombf (ESR has no ridge step)");
-    GOMBF_CHECK(!args.validation.empty(), "train: --lambda {} chooses λ on validation data: give --validation",
-                args.lambda);
-    options.stage.ridge_lambda_candidates = lambda_values;
-  }
-  options.stage.shrinkage = args.shrinkage;
-  options.stages = args.stages;
-  options.num_features = args.features;
-  options.feature_radius = args.feature_radius;
-  options.rotation_sigma_deg = args.rotation_sigma_deg;
-  options.translation_sigma_cm = args.translation_sigma_cm;
-  options.translation_depth_sigma_fraction = args.depth_sigma_fraction;
-  options.expression_start_pose_fraction = args.expression_start_pose_fraction;
-  const auto starts = SplitCommaList(args.starts);
-  GOMBF_CHECK(starts.size() == 3, "train: --starts wants three counts E,R,T (got \"{}\")", args.starts);
-  try {
-    options.random_expression_starts = std::stoi(starts[0]);
-    options.random_rotation_starts = std::stoi(starts[1]);
-    options.random_translation_starts = std::stoi(starts[2]);
-  } catch (const std::exception&) {
-    Fail("train: --starts wants three integers E,R,T (got \"{}\")", args.starts);
-  }
-  options.seed = args.seed;
-  options.threads = args.threads;
+  CascadeOptions options = args.cascade;
+  args.cascade_flags.Apply(options, "train");
+  GOMBF_CHECK(options.stage.ridge_lambda_candidates.empty() || !args.validation.empty(),
+              "train: --lambda {} chooses λ on validation data: give --validation", args.cascade_flags.lambda);
   options.Validate();
 
   std::optional<TrainedTracker> checkpoint;
@@ -307,9 +267,9 @@ void RunTrain(const TrainArguments& args) {
   const TrainedTracker tracker = TrainCascade(model, training_images, validation_images ? &*validation_images : nullptr,
                                        trainer, checkpoint ? &*checkpoint : nullptr);
   const double seconds = clock.WallSeconds();
-  if (!args.plot.empty()) WriteConvergencePlot(args.plot, logs, args.regressor);
+  if (!args.plot.empty()) WriteConvergencePlot(args.plot, logs, args.cascade_flags.regressor);
   if (!options.stage.ridge_lambda_candidates.empty())
-    fmt::print("ridge λ per stage, chosen on {} from {}: {}\n", args.validation, args.lambda,
+    fmt::print("ridge λ per stage, chosen on {} from {}: {}\n", args.validation, args.cascade_flags.lambda,
                fmt::join(tracker.training.stage_ridge_lambdas, ", "));
   if (tracker.complete()) {
     fmt::print("wrote {} ({} stages, {:.1f} MB) in {:.0f} s\n", args.out, tracker.cascade.num_stages(),
@@ -326,49 +286,13 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   train->add_option("--model", args->model, "Face model (.gfm) the labels were made with")->required();
   train->add_option("--data", args->data, "Training sets, comma-separated .gds files")->required();
   train->add_option("--validation", args->validation, "A .gds set to report the error on after every stage");
-  train->add_option("--regressor", args->regressor, "gombf (modular ferns + global ridge) or esr (one boosted ferns)")
-      ->check(CLI::IsMember({"gombf", "esr"}));
-  train->add_option("--stages", args->stages, "Cascade stages T")->check(IntegerIn(1, 1000));
-  train->add_option("--ferns", args->ferns, "Ferns per modality for gombf (default 80), in total for esr (default 320)")
-      ->check(IntegerIn(1, 10000));
-  train->add_option("--depth", args->depth, "Fern depth F (2^F leaves)")->check(IntegerIn(1, 12));
-  train->add_option("--features", args->features, "Shape-indexed feature points M per stage")
-      ->check(IntegerIn(2, 65535));
-  train->add_option("--lambda", args->lambda,
-                    "Relative ridge λ of the global leaf optimisation (gombf); a list such as 1,3,10,30 lets every "
-                    "stage choose the one with the lowest --validation error")
-      ->capture_default_str()
-      ->check(NumberListIn(0, 1e9, true));
-  train->add_option("--shrinkage", args->shrinkage, "Leaf shrinkage β (leaf = Σ residual / (|leaf| + β))")
-      ->check(NumberIn(0, 1e9));
-  train->add_option("--starts", args->starts, "Starts per image: random expression, rotation, translation (E,R,T)")
-      ->check(IntegerListIn(0, 10000, 3, 3));
-  train->add_option("--rotation-sigma", args->rotation_sigma_deg, "σ of the rotation starts, degrees per Euler angle")
-      ->check(NumberIn(0, 90));
-  train->add_option("--translation-sigma", args->translation_sigma_cm, "σ of the x/y translation starts, cm")->check(NumberIn(0, 100));
-  train->add_option("--depth-sigma", args->depth_sigma_fraction, "σ of the depth starts, a share of the depth")
-      ->check(NumberIn(0, 0.99));
-  train->add_option("--expression-start-pose", args->expression_start_pose_fraction,
-                    "Random-expression starts also get pose noise at this share of the σs (0: exact pose, the paper)")
-      ->check(NumberIn(0, 2));
+  AddCascadeOptions(train, args->cascade, args->cascade_flags);
   train->add_flag("--exclude-holdout", args->exclude_holdout,
                   "Leave the fixed hold-out faces (about one image in five, by file name) out of --data");
   train->add_flag("--validation-holdout", args->validation_holdout,
                   "Validate on the hold-out faces of --data (and train on the rest) instead of a --validation file");
-  train->add_option("--scale-copies", args->scale_copies,
-                    "Down-scaled views added per training image (0: each image replaced by one)")
-      ->capture_default_str()
-      ->check(IntegerIn(0, 16));
-  train->add_option("--train-eye-px", args->train_eye_px,
-                    "MIN,MAX outer-eye distance of the down-scaled views, px (log-uniform; never enlarged)")
-      ->capture_default_str()
-      ->check(NumberListIn(8, 10000, false, 2, 2));
-  train->add_flag("--no-scaled-views", args->no_scaled_views, "Train on the images at their own size only");
-  train->add_option("--feature-radius", args->feature_radius, "Feature sampling radius, outer-eye distances")
-      ->check(NumberIn(0, 10));
-  train->add_option("--seed", args->seed, "Seed of every random choice (same seed: same file, any thread count)")
-      ->check(Seed());
-  AddThreadsOption(train, args->threads);
+  AddScaledViewOptions(train, args->views, args->view_flags);
+  AddThreadsOption(train, args->cascade.threads);
   train->add_option("--out", args->out, "Output tracker (.gmbf), rewritten as a checkpoint after every stage")
       ->required();
   train->add_flag("--resume", args->resume, "Continue the checkpoint in --out (same data and options)");

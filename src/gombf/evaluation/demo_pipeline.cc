@@ -37,26 +37,39 @@ namespace gombf {
 
 namespace fs = std::filesystem;
 
+CascadeOptions DemoOptions::DemoCascade() {
+  CascadeOptions cascade;
+  cascade.stages = 8;
+  cascade.stage.ferns_per_modality = 60;
+  cascade.num_features = 400;
+  cascade.random_expression_starts = 20;
+  cascade.random_rotation_starts = 6;
+  cascade.random_translation_starts = 6;
+  return cascade;
+}
+
 DemoOptions DemoOptions::Tiny() {
-  return {.gallery_size = 160,
-          .full_gallery = false,
-          .phong_images = 16,
-          .ibl_images = 8,
-          .image_size = 200,
-          .supersampling = 1,
-          .max_real_images = 24,
-          .held_out_faces = 1,
-          .stages = 2,
-          .ferns_per_modality = 5,
-          .depth = 4,
-          .features = 60,
-          .expression_starts = 4,
-          .rotation_starts = 2,
-          .translation_starts = 2,
-          .video_frames = 8,
-          .video_width = 320,
-          .video_height = 240,
-          .tracker_starts = 4};
+  DemoOptions options{.gallery_size = 160,
+                      .full_gallery = false,
+                      .phong_images = 16,
+                      .ibl_images = 8,
+                      .image_size = 200,
+                      .supersampling = 1,
+                      .max_real_images = 24,
+                      .held_out_faces = 1,
+                      .video_frames = 8,
+                      .video_width = 320,
+                      .video_height = 240,
+                      .tracker_starts = 4};
+  CascadeOptions& cascade = options.cascade;
+  cascade.stages = 2;
+  cascade.stage.ferns_per_modality = 5;
+  cascade.stage.depth = 4;
+  cascade.num_features = 60;
+  cascade.random_expression_starts = 4;
+  cascade.random_rotation_starts = 2;
+  cascade.random_translation_starts = 2;
+  return options;
 }
 
 void DemoOptions::Validate() const {
@@ -69,6 +82,8 @@ void DemoOptions::Validate() const {
   GOMBF_CHECK(phong_images + ibl_images > 0 || !faces.empty(), "demo: no training images (phong and ibl counts are 0)");
   GOMBF_CHECK(video_frames > 0 && video_width >= 64 && video_height >= 64, "demo: bad test video size");
   GOMBF_CHECK(held_out_faces >= 0, "demo: held_out_faces must be ≥ 0");
+  GOMBF_CHECK(cascade.stage.kind == RegressorKind::kGombf, "demo: the demo trains a GoMBF-Cascade, not {}",
+              RegressorKindName(cascade.stage.kind));
 }
 
 namespace {
@@ -185,17 +200,10 @@ std::string Join(const std::vector<fs::path>& paths) {
   return text;
 }
 
+// The demo's cascade with the demo's seed and threads.
 CascadeOptions DemoCascadeOptions(const DemoOptions& options) {
-  CascadeOptions cascade;
-  cascade.stage.kind = RegressorKind::kGombf;
-  cascade.stage.ferns_per_modality = options.ferns_per_modality;
-  cascade.stage.depth = options.depth;
+  CascadeOptions cascade = options.cascade;
   cascade.stage.threads = options.threads;
-  cascade.stages = options.stages;
-  cascade.num_features = options.features;
-  cascade.random_expression_starts = options.expression_starts;
-  cascade.random_rotation_starts = options.rotation_starts;
-  cascade.random_translation_starts = options.translation_starts;
   cascade.seed = options.seed;
   cascade.threads = options.threads;
   cascade.Validate();
@@ -320,8 +328,8 @@ DemoResult RunDemo(const DemoOptions& options) {
 
   // 3. Training.
   announce(fmt::format("train a GoMBF-Cascade: T = {}, 4 × {} ferns of depth {}, M = {}, {} starts per image",
-                       options.stages, options.ferns_per_modality, options.depth, options.features,
-                       options.expression_starts + options.rotation_starts + options.translation_starts));
+                       options.cascade.stages, options.cascade.stage.ferns_per_modality, options.cascade.stage.depth,
+                       options.cascade.num_features, options.cascade.starts_per_image()));
   TrainRequest train;
   train.name = "demo";
   train.training_sets = training_sets;
@@ -429,9 +437,9 @@ DemoResult RunDemo(const DemoOptions& options) {
       "Tracking with L = {} starts; first frame from the face detector (Haar + dlib + fit), falling back to the "
       "annotated landmarks where the detector finds no face.\n\n",
       options.model.filename().string(), model.num_identities(), model.num_expressions(), Join(training_sets),
-      run.training_images, train.out.filename().string(), options.stages, options.ferns_per_modality, options.depth,
-      options.features, options.expression_starts + options.rotation_starts + options.translation_starts, run.seconds,
-      options.tracker_starts);
+      run.training_images, train.out.filename().string(), options.cascade.stages,
+      options.cascade.stage.ferns_per_modality, options.cascade.stage.depth, options.cascade.num_features,
+      options.cascade.starts_per_image(), run.seconds, options.tracker_starts);
   report += "## Training convergence\n\n";
   {
     std::vector<std::vector<std::string>> rows;

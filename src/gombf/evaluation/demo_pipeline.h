@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "gombf/core/output_paths.h"
+#include "gombf/regression/cascade.h"
 
 namespace gombf {
 
@@ -43,17 +44,17 @@ struct DemoOptions {
   int supersampling = 2;
   int max_real_images = 0;        // with `faces`: label at most N (0: all)
   int held_out_faces = 3;         // with `faces`: pseudo-videos of faces kept out of training
-  int stages = 8;                 // T
-  int ferns_per_modality = 60;    // K per modality
-  int depth = 5;                  // F
-  int features = 400;             // M
-  int expression_starts = 20, rotation_starts = 6, translation_starts = 6;
+  // The GoMBF-Cascade trained (T = 8, K = 60 per modality, F = 5, M = 400, 20 + 6 + 6 starts per image;
+  // the rest CascadeOptions' defaults). Its seed and threads are not used: the demo's own below are.
+  CascadeOptions cascade = DemoCascade();
   int video_frames = 250;
   int video_width = 640, video_height = 480;
   int tracker_starts = 20;        // L
   uint64_t seed = 1;
   uint64_t test_identity_seed = 4242;  // the held-out person (training identities use other seeds)
 
+  // The cascade's default sizes above.
+  static CascadeOptions DemoCascade();
   // A preset that runs in seconds (for tests): tiny images, 2 stages, a few frames.
   static DemoOptions Tiny();
   void Validate() const;

@@ -7,6 +7,7 @@
 #include "gombf/core/error.h"
 #include "gombf/core/random.h"
 #include "gombf/projection/face_projection.h"
+#include "gombf/regression/cascade_sizes.h"
 #include "gombf/regression/cascade_trainer.h"
 #include "testing/procedural_faces.h"
 
@@ -57,17 +58,11 @@ TrainedTracker TrainTinyProceduralTracker(const FaceModel& model, int images, in
   const ProceduralSet train = MakeProceduralSet(model, images, seed, 128, 128, "procedural-train");
   CascadeTrainerOptions trainer;
   CascadeOptions& options = trainer.cascade;
-  options.stage.kind = RegressorKind::kGombf;
-  options.stage.ferns_per_modality = 16;
-  options.stage.depth = 4;
+  options = CascadeWithSizes({.stages = stages, .ferns_per_modality = 16, .depth = 4, .features = 200,
+                              .expression_starts = 10, .rotation_starts = 5, .translation_starts = 5});
   // The tiny procedural tracker's failure-detection tests were calibrated with this λ (on a few hundred
   // pairs a light ridge is what makes the cascade converge within the test's stages).
   options.stage.ridge_lambda = 0.1;
-  options.stages = stages;
-  options.num_features = 200;
-  options.random_expression_starts = 10;
-  options.random_rotation_starts = 5;
-  options.random_translation_starts = 5;
   options.seed = seed;
   const LabelledImages labelled{&train.set, train.grey};
   return TrainCascade(model, labelled, nullptr, trainer);

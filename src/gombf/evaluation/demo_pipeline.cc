@@ -28,6 +28,7 @@
 #include "gombf/model/model_file.h"
 #include "gombf/render/face_renderer.h"
 #include "gombf/render/overlay.h"
+#include "gombf/regression/cascade_sizes.h"
 #include "gombf/render/scene_spec.h"
 #include "gombf/synthesis/image_synthesis.h"
 #include "gombf/synthesis/video_synthesis.h"
@@ -38,38 +39,25 @@ namespace gombf {
 namespace fs = std::filesystem;
 
 CascadeOptions DemoOptions::DemoCascade() {
-  CascadeOptions cascade;
-  cascade.stages = 8;
-  cascade.stage.ferns_per_modality = 60;
-  cascade.num_features = 400;
-  cascade.random_expression_starts = 20;
-  cascade.random_rotation_starts = 6;
-  cascade.random_translation_starts = 6;
-  return cascade;
+  return CascadeWithSizes({.stages = 8, .ferns_per_modality = 60, .features = 400, .expression_starts = 20,
+                           .rotation_starts = 6, .translation_starts = 6});
 }
 
 DemoOptions DemoOptions::Tiny() {
-  DemoOptions options{.gallery_size = 160,
-                      .full_gallery = false,
-                      .phong_images = 16,
-                      .ibl_images = 8,
-                      .image_size = 200,
-                      .supersampling = 1,
-                      .max_real_images = 24,
-                      .held_out_faces = 1,
-                      .video_frames = 8,
-                      .video_width = 320,
-                      .video_height = 240,
-                      .tracker_starts = 4};
-  CascadeOptions& cascade = options.cascade;
-  cascade.stages = 2;
-  cascade.stage.ferns_per_modality = 5;
-  cascade.stage.depth = 4;
-  cascade.num_features = 60;
-  cascade.random_expression_starts = 4;
-  cascade.random_rotation_starts = 2;
-  cascade.random_translation_starts = 2;
-  return options;
+  return {.gallery_size = 160,
+          .full_gallery = false,
+          .phong_images = 16,
+          .ibl_images = 8,
+          .image_size = 200,
+          .supersampling = 1,
+          .max_real_images = 24,
+          .held_out_faces = 1,
+          .cascade = CascadeWithSizes({.stages = 2, .ferns_per_modality = 5, .depth = 4, .features = 60,
+                                       .expression_starts = 4, .rotation_starts = 2, .translation_starts = 2}),
+          .video_frames = 8,
+          .video_width = 320,
+          .video_height = 240,
+          .tracker_starts = 4};
 }
 
 void DemoOptions::Validate() const {

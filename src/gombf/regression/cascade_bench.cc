@@ -12,6 +12,7 @@
 
 #include "gombf/model/landmark_basis.h"
 #include "gombf/model/model_file.h"
+#include "gombf/regression/cascade_sizes.h"
 #include "gombf/regression/cascade_trainer.h"
 #include "testing/procedural_faces.h"
 #include "gombf/regression/training_pairs.h"
@@ -32,15 +33,9 @@ struct BenchSetup {
 // solve over 320 × 32 leaves each) would make the setup take minutes.
 TrainedTracker TrainSmall(const BenchSetup& setup, RegressorKind kind) {
   CascadeTrainerOptions trainer;
-  trainer.cascade.stage.kind = kind;
-  trainer.cascade.stage.ferns_per_modality = 80;
-  trainer.cascade.stage.ferns = 320;
-  trainer.cascade.stage.depth = 5;
-  trainer.cascade.stages = 1;
-  trainer.cascade.num_features = 600;
-  trainer.cascade.random_expression_starts = 6;
-  trainer.cascade.random_rotation_starts = 3;
-  trainer.cascade.random_translation_starts = 3;
+  trainer.cascade = CascadeWithSizes({.stages = 1, .ferns_per_modality = 80, .ferns = 320, .depth = 5, .features = 600,
+                                      .expression_starts = 6, .rotation_starts = 3, .translation_starts = 3},
+                                     kind);
   const LabelledImages images{&setup.data.set, setup.data.grey};
   TrainedTracker tracker = TrainCascade(setup.model, images, nullptr, trainer);
   CascadeOptions options = tracker.cascade.options();

@@ -7,6 +7,7 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/regression/cascade_sizes.h"
 #include "gombf/regression/cascade_trainer.h"
 #include "testing/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
@@ -17,16 +18,10 @@ namespace gombf {
 namespace {
 
 CascadeOptions SmallOptions(RegressorKind kind, int stages) {
-  CascadeOptions options;
-  options.stage.kind = kind;
-  options.stage.ferns_per_modality = 12;
-  options.stage.ferns = 48;
-  options.stage.depth = 4;
-  options.stages = stages;
-  options.num_features = 200;
-  options.random_expression_starts = 8;
-  options.random_rotation_starts = 4;
-  options.random_translation_starts = 4;
+  CascadeOptions options = CascadeWithSizes({.stages = stages, .ferns_per_modality = 12, .ferns = 48, .depth = 4,
+                                             .features = 200, .expression_starts = 8, .rotation_starts = 4,
+                                             .translation_starts = 4},
+                                            kind);
   options.seed = 5;
   options.threads = 2;
   return options;
@@ -285,21 +280,14 @@ TEST(TrackerFile, ReadsVersionOneFiles) {
 // Every option that changes what training produces survives a save and load (issue: global_refit was
 // not stored before format 3).
 TEST(TrackerFile, EveryCascadeOptionRoundTrips) {
-  CascadeOptions options;
-  options.stage.kind = RegressorKind::kGombf;
-  options.stage.ferns_per_modality = 7;
-  options.stage.ferns = 33;
-  options.stage.depth = 4;
+  CascadeOptions options = CascadeWithSizes({.stages = 7, .ferns_per_modality = 7, .ferns = 33, .depth = 4,
+                                             .features = 321, .expression_starts = 11, .rotation_starts = 5,
+                                             .translation_starts = 6});
   options.stage.shrinkage = 123.5;
   options.stage.ridge_lambda = 2.5;
   options.stage.global_refit = false;
   options.stage.leaf_precision = LeafPrecision::kInt8;
-  options.stages = 7;
-  options.num_features = 321;
   options.feature_radius = 0.3;
-  options.random_expression_starts = 11;
-  options.random_rotation_starts = 5;
-  options.random_translation_starts = 6;
   options.rotation_sigma_deg = 7.5;
   options.translation_sigma_cm = 1.75;
   options.translation_depth_sigma_fraction = 0.07;

@@ -7,6 +7,7 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
+#include "gombf/regression/cascade_sizes.h"
 #include "gombf/regression/cascade_trainer.h"
 #include "testing/procedural_faces.h"
 #include "gombf/regression/tracker_file.h"
@@ -20,14 +21,8 @@ const TrainedTracker& TinyTracker() {
     const FaceModel model = testing::ProceduralFaceModel();
     const testing::ProceduralSet train = testing::MakeProceduralSet(model, 12, 3, 64, 64, "values");
     CascadeTrainerOptions options;
-    options.cascade.stage.ferns_per_modality = 1;
-    options.cascade.stage.ferns = 3;
-    options.cascade.stage.depth = 2;
-    options.cascade.stages = 1;
-    options.cascade.num_features = 12;
-    options.cascade.random_expression_starts = 2;
-    options.cascade.random_rotation_starts = 1;
-    options.cascade.random_translation_starts = 1;
+    options.cascade = CascadeWithSizes({.stages = 1, .ferns_per_modality = 1, .ferns = 3, .depth = 2, .features = 12,
+                                        .expression_starts = 2, .rotation_starts = 1, .translation_starts = 1});
     options.cascade.threads = 1;
     const LabelledImages images{&train.set, train.grey};
     return TrainCascade(model, images, nullptr, options);

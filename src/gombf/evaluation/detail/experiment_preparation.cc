@@ -8,6 +8,7 @@
 #include "gombf/io/training_set.h"
 #include "gombf/io/video_folder.h"
 #include "gombf/model/model_file.h"
+#include "gombf/regression/cascade_sizes.h"
 #include "gombf/synthesis/video_synthesis.h"
 #include "gombf/synthesis/warp_video.h"
 
@@ -153,17 +154,13 @@ fs::path SyntheticSet(ExperimentContext& ctx, SynthStyle style) {
 
 CascadeOptions BaseCascade(const ExperimentContext& ctx, RegressorKind kind) {
   const ExperimentSizes& s = ctx.sizes;
-  CascadeOptions cascade;
-  cascade.stage.kind = kind;
-  cascade.stage.ferns_per_modality = s.ferns_per_modality;
-  cascade.stage.ferns = 4 * s.ferns_per_modality;  // the same number of ferns in total
-  cascade.stage.depth = s.depth;
+  CascadeOptions cascade = CascadeWithSizes(
+      {.stages = s.stages, .ferns_per_modality = s.ferns_per_modality,
+       .ferns = 4 * s.ferns_per_modality,  // the same number of ferns in total
+       .depth = s.depth, .features = s.features, .expression_starts = s.expression_starts,
+       .rotation_starts = s.rotation_starts, .translation_starts = s.translation_starts},
+      kind);
   cascade.stage.threads = ctx.options.threads;
-  cascade.stages = s.stages;
-  cascade.num_features = s.features;
-  cascade.random_expression_starts = s.expression_starts;
-  cascade.random_rotation_starts = s.rotation_starts;
-  cascade.random_translation_starts = s.translation_starts;
   cascade.seed = 1;
   cascade.threads = ctx.options.threads;
   return cascade;

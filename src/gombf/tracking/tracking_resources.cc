@@ -5,7 +5,7 @@
 #include <future>
 
 #include "gombf/core/stopwatch.h"
-#include "gombf/fitting/detail/frontal_face_detector.h"
+#include "gombf/fitting/hog_face_detector.h"
 
 namespace gombf {
 
@@ -51,7 +51,7 @@ struct TrackingResources::ParallelLoads {
     // The face search's HOG detector (made later, per search options) copies this process-wide one.
     hog = std::async(policy, [&times] {
       return Timed(times.hog_detector_ms, [] {
-        detail::SharedFrontalFaceDetector();
+        PrepareHogFaceDetector();
         return 0;
       });
     });

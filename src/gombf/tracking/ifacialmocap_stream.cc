@@ -29,16 +29,9 @@ UdpDestination IFacialMocapStreamOptions::Destination() const {
   return ParseUdpDestination(destination, kIFacialMocapDefaultPort, "--ifacialmocap");
 }
 
-namespace {
-const IFacialMocapStreamOptions& Validated(const IFacialMocapStreamOptions& options) {
-  options.Validate();
-  return options;
-}
-}  // namespace
-
 IFacialMocapStream::IFacialMocapStream(const IFacialMocapStreamOptions& options,
                                        const std::vector<std::string>& model_expression_names)
-    : BlendshapeUdpStream(model_expression_names, "--ifacialmocap", IFacialMocapName, Validated(options).Destination()) {}
+    : BlendshapeUdpStream(model_expression_names, "--ifacialmocap", IFacialMocapName, detail::Validated(options).Destination()) {}
 
 IFacialMocapStream::~IFacialMocapStream() = default;
 

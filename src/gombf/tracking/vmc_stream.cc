@@ -40,16 +40,8 @@ UnityPose HeadPoseInUnity(const MotionVector& motion) {
   return pose;
 }
 
-namespace {
-// The options are validated before the base resolves their destination.
-const VmcStreamOptions& Validated(const VmcStreamOptions& options) {
-  options.Validate();
-  return options;
-}
-}  // namespace
-
 VmcStream::VmcStream(const VmcStreamOptions& options, const std::vector<std::string>& model_expression_names)
-    : BlendshapeUdpStream(model_expression_names, "--vmc", PerfectSyncName, Validated(options).Destination()),
+    : BlendshapeUdpStream(model_expression_names, "--vmc", PerfectSyncName, detail::Validated(options).Destination()),
       options_(options) {}
 
 VmcStream::~VmcStream() = default;

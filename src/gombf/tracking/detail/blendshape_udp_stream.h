@@ -19,6 +19,14 @@ namespace gombf::detail {
 
 class UdpSender;
 
+// `options` once its Validate() passed (it fails naming the bad option): a stream's constructor validates its
+// options this way before the base below resolves their destination.
+template <typename StreamOptions>
+const StreamOptions& Validated(const StreamOptions& options) {
+  options.Validate();
+  return options;
+}
+
 class BlendshapeUdpStream : public FrameSink {
  public:
   ~BlendshapeUdpStream() override;

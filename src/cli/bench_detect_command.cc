@@ -54,7 +54,8 @@ struct DetectBenchArgs {
 
 // "haar" = the paper's upright pass only; "search" = the defaults; "+hog", "+profile" add detectors,
 // "+norefine" turns the roll refinement off, "+noangles" the rotated fallbacks, "+noverify" the HOG
-// verification, "+verifyT" sets its threshold to T.
+// verification, "+verifyT" sets its threshold to T, "+vsizeR" / "+vcentreC" its size and centre tolerances, "+cverifyT" the coarse pass's threshold
+// (FaceSearchOptions::verify_size_ratio, verify_centre_fraction), "+coarse" / "+coarseS" / "+nocoarse" the coarse pass (scale 0.5, S, none).
 FaceSearchOptions MethodOptions(const std::string& method) {
   if (method == "haar") return FaceSearchOptions::UprightOnly();
   GOMBF_CHECK(method.rfind("search", 0) == 0, "bench detect: unknown method '{}' (haar, search[+hog][+profile]"
@@ -70,8 +71,12 @@ FaceSearchOptions MethodOptions(const std::string& method) {
     else if (part == "noverify") o.verify = false;
     else if (part == "nocoarse") o.coarse_scale = 1;
     else if (part == "coarse") o.coarse_scale = 0.5;
+    else if (part.rfind("coarse", 0) == 0 && part.size() > 6) o.coarse_scale = std::stod(part.substr(6));
     else if (part == "nohog") o.hog = false;
     else if (part.rfind("hogmin", 0) == 0 && part.size() > 6) o.hog = true, o.hog_min_face_px = std::stod(part.substr(6));
+    else if (part.rfind("cverify", 0) == 0 && part.size() > 7) o.coarse_verify_threshold = std::stod(part.substr(7));
+    else if (part.rfind("vsize", 0) == 0 && part.size() > 5) o.verify_size_ratio = std::stod(part.substr(5));
+    else if (part.rfind("vcentre", 0) == 0 && part.size() > 7) o.verify_centre_fraction = std::stod(part.substr(7));
     else if (part.rfind("verify", 0) == 0 && part.size() > 6) o.verify_threshold = std::stod(part.substr(6));
     else Fail("bench detect: unknown method part '+{}' in '{}'", part, method);
     at = next;
@@ -275,7 +280,7 @@ const CommandRegistration registration(92, [](CLI::App& app) {
       ->check(NumberListIn(-180, 180));
   detect->add_option("--methods", args->methods,
                      "Comma-separated: haar, search, search+hog, search+profile, search+norefine, search+noangles, "
-                     "search+noverify, search+verifyT (HOG verification threshold T), search+hogminP (HOG on, faces from P px)");
+                     "search+noverify, search+verifyT (HOG verification threshold T), search+vsizeR / search+vcentreC (its size and centre tolerances), search+cverifyT (the coarse pass's threshold), search+coarse / search+coarseS / search+nocoarse, search+hogminP (HOG on, faces from P px)");
   detect->add_option("--limit", args->limit, "Faces per folder (sampled evenly)")->check(IntegerIn(1, 1000000));
   detect->add_option("--timing-faces", args->timing_faces, "640×480 frames for the timing (0: none)")
       ->check(IntegerIn(0, 100000));

@@ -65,6 +65,23 @@ void AddFaceSearchOptions(CLI::App* command, FaceSearchOptions& options) {
                       "HOG score above which a Haar box is confirmed (dlib's own threshold: 0)")
       ->capture_default_str()
       ->check(NumberIn(-2, 2));
+  command->add_option("--verify-size-ratio", options.verify_size_ratio,
+                      "A Haar box is confirmed only by a HOG face within this factor of its expected size")
+      ->capture_default_str()
+      ->check(NumberIn(1.01, 2));
+  command->add_option("--verify-centre-fraction", options.verify_centre_fraction,
+                      "... and with its centre within this fraction of the face's side of where the box puts it")
+      ->capture_default_str()
+      ->check(NumberIn(0.05, 1));
+  command->add_option("--coarse-verify-threshold", options.coarse_verify_threshold,
+                      "HOG score above which a box of the down-scaled pass is confirmed (see --coarse-scale)")
+      ->capture_default_str()
+      ->check(NumberIn(-2, 2));
+  command->add_option("--coarse-scale", options.coarse_scale,
+                      "Face detection without a hint: search the frame down-scaled by this first, then at full "
+                      "resolution only for faces too small for it (1: one full-resolution pass, the paper's)")
+      ->capture_default_str()
+      ->check(NumberIn(0.2, 1));
 }
 
 namespace {

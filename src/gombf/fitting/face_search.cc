@@ -109,6 +109,12 @@ void FaceSearchOptions::Validate() const {
               "face search: verification face size {} px must be in [80, 200] (HOG's window is 80 px)", verify_face_px);
   GOMBF_CHECK(std::isfinite(verify_threshold) && std::abs(verify_threshold) <= 2,
               "face search: verification threshold {} must be in [-2, 2]", verify_threshold);
+  GOMBF_CHECK(std::isfinite(coarse_verify_threshold) && std::abs(coarse_verify_threshold) <= 2,
+              "face search: coarse verification threshold {} must be in [-2, 2]", coarse_verify_threshold);
+  GOMBF_CHECK(std::isfinite(verify_centre_fraction) && verify_centre_fraction > 0 && verify_centre_fraction <= 1,
+              "face search: verification centre fraction {} must be in (0, 1]", verify_centre_fraction);
+  GOMBF_CHECK(std::isfinite(verify_size_ratio) && verify_size_ratio > 1 && verify_size_ratio <= 2,
+              "face search: verification size ratio {} must be in (1, 2]", verify_size_ratio);
   GOMBF_CHECK(std::isfinite(refine_roll_deg) && refine_roll_deg >= 0 && refine_roll_deg < 90,
               "face search: refine roll {}° must be in [0, 90)", refine_roll_deg);
   GOMBF_CHECK(std::isfinite(continue_size_ratio) && continue_size_ratio > 1,
@@ -283,15 +289,19 @@ double FaceSearch::VerificationScore(const cv::Mat& grey, const FaceCandidate& c
     const Eigen::Vector2d centre(0.5 * (r.left() + r.right()), 0.5 * (r.top() + r.bottom()));
     const double hog_side = static_cast<double>(std::max(r.width(), r.height()));
     const double ratio = std::max(hog_side, options_.verify_face_px) / std::min(hog_side, options_.verify_face_px);
-    if ((centre - expected).norm() <= 0.35 * options_.verify_face_px && ratio <= 1.5) best = std::max(best, score);
+    if ((centre - expected).norm() <= options_.verify_centre_fraction * options_.verify_face_px &&
+        ratio <= options_.verify_size_ratio)
+      best = std::max(best, score);
   }
   return best;
 }
 
-std::vector<FaceCandidate> FaceSearch::Verified(const cv::Mat& grey, std::vector<FaceCandidate> candidates) {
+std::vector<FaceCandidate> FaceSearch::Verified(const cv::Mat& grey, std::vector<FaceCandidate> candidates,
+                                                 double min_score) {
   if (!options_.verify) return candidates;
   std::erase_if(candidates, [&](const FaceCandidate& c) {
-    return VerificationScore(grey, c) == -std::numeric_limits<double>::infinity();
+    const double score = VerificationScore(grey, c);
+    return score == -std::numeric_limits<double>::infinity() || score < min_score;
   });
   return candidates;
 }
@@ -326,7 +336,7 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
   if (options_.coarse_scale < 1) {
     const SearchFrame coarse = SearchFrame::WholeImage(grey.size(), 0, options_.coarse_scale);
     add(impl_->frontal.Detect(coarse.Warp(grey)), coarse, FaceSearchPass::kUpright);
-    found = Verified(grey, std::move(found));
+    found = Verified(grey, std::move(found), options_.coarse_verify_threshold);
     if (!found.empty()) return found;
     // Faces up to a little above the coarse pass's smallest (its boxes near the minimum are the unsure ones).
     const int largest = static_cast<int>(std::ceil(1.25 * min_side / options_.coarse_scale));

@@ -32,6 +32,7 @@
 
 #include <Eigen/Core>
 
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -64,9 +65,9 @@ struct FaceSearchOptions {
   // (b) the upright full frame: first down-scaled by this (faces from min_size_px / coarse_scale original
   // pixels up, at a quarter of the cost for 0.5), then, when that finds no confirmed face, at full
   // resolution for the smaller faces only (1: one full-resolution pass, the paper's). 0.5 measured 2.3×
-  // faster with the same found/correct shares on stills, but on the tracking benchmark it accepted one
-  // HOG-confirmed box much larger than the face (docs/fitting.md), so it is off by default.
-  double coarse_scale = 1;
+  // faster (29 vs 66 ms per 640×480 frame) with the same found/correct shares on stills, and on the
+  // tracking benchmark with fewer failures once its boxes need coarse_verify_threshold (docs/fitting.md).
+  double coarse_scale = 0.5;
   // (c) extra detectors in the upright full-frame pass, after the frontal cascade found nothing
   bool hog = true;                 // dlib's HOG frontal_face_detector (frontal and half-profile)
   double hog_min_face_px = 80;     // smallest HOG box found: the frame is enlarged by 80 / this (HOG's window is 80 px)
@@ -82,6 +83,14 @@ struct FaceSearchOptions {
   bool verify = true;
   double verify_face_px = 100;       // the HOG box side in the verification crop (HOG's window is 80 px)
   double verify_threshold = -0.3;    // HOG detection score above which a box is confirmed (dlib's own: 0)
+  // "About the same place and size": HOG's box centre within this fraction of verify_face_px of where the
+  // Haar box puts it, and its side within this factor of verify_face_px.
+  double verify_centre_fraction = 0.35;
+  double verify_size_ratio = 1.5;
+  // The coarse pass's boxes need a HOG score above this instead (when higher than verify_threshold): at a
+  // fraction of the resolution Haar fires on larger face-like regions (a face with its hat and hair) that
+  // HOG scores just below its own threshold, and the full-resolution pass after it finds the real face.
+  double coarse_verify_threshold = 0;
   // landmarks and selection
   double refine_roll_deg = 10;       // landmarks rolled beyond this are re-predicted upright (0: never)
   double continue_size_ratio = 1.6;  // a face continues the track when its size is within this factor
@@ -167,8 +176,10 @@ class FaceSearch {
 
  private:
   std::vector<FaceCandidate> HintCandidates(const cv::Mat& grey, const FaceSearchHint& hint);
-  // The candidates HOG confirms (all of them when verification is off).
-  std::vector<FaceCandidate> Verified(const cv::Mat& grey, std::vector<FaceCandidate> candidates);
+  // The candidates HOG confirms (all of them when verification is off), with a score above
+  // `min_score` (−∞: above verify_threshold, which the HOG detections already are).
+  std::vector<FaceCandidate> Verified(const cv::Mat& grey, std::vector<FaceCandidate> candidates,
+                                      double min_score = -std::numeric_limits<double>::infinity());
   struct Impl;
   FaceSearchOptions options_;
   const LandmarkDetector* landmark_detector_;

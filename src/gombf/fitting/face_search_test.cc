@@ -133,6 +133,15 @@ TEST(FaceSearchOptions, ValidatesUpFront) {
   o = {};
   o.hog_min_face_px = 10;
   EXPECT_THROW(o.Validate(), Error);
+  o = {};
+  o.coarse_verify_threshold = 3;
+  EXPECT_THROW(o.Validate(), Error);
+  o = {};
+  o.verify_size_ratio = 1;
+  EXPECT_THROW(o.Validate(), Error);
+  o = {};
+  o.verify_centre_fraction = 0;
+  EXPECT_THROW(o.Validate(), Error);
 }
 
 // HOG verification: the face's own Haar box is confirmed; boxes of a cheek-sized patch of the same face
@@ -261,6 +270,33 @@ TEST(FaceSearch, SmallFacesAreFoundAtFullResolution) {
   EXPECT_EQ(found->box.pass, FaceSearchPass::kUpright);
   EXPECT_LT(found->box.side, 80);
   EXPECT_LT(NormalizedLandmarkError(found->landmarks_px, frame.landmarks_px), 0.1);
+}
+
+// The coarse pass's boxes must reach coarse_verify_threshold: a face of 90 px eye distance is taken from the
+// half-size pass by default; when its score cannot reach the threshold, the passes after it (here dlib's
+// HOG on the whole frame, as the box is too large for the full-resolution small-face pass) find it.
+TEST(FaceSearch, CoarseBoxesBelowTheirThresholdAreLeftToTheLaterPasses) {
+  GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
+  const detail::AnnotatedImage face = HelenFace(helen);
+  const LandmarkDetector landmarks;
+  const detail::AnnotatedImage frame = detail::EmbedAnnotated(face.image, face.landmarks_px, 90, {640, 480}, {200, 150});
+  FaceSearchOptions options;
+  options.coarse_scale = 0.5;
+  FaceSearch coarse(landmarks, options);
+  const std::optional<FoundFace> quick = coarse.Find(frame.image);
+  ASSERT_TRUE(quick.has_value());
+  EXPECT_EQ(quick->box.pass, FaceSearchPass::kUpright);
+  cv::Mat grey;
+  cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
+  EXPECT_GE(coarse.VerificationScore(grey, quick->box), options.coarse_verify_threshold);
+  EXPECT_LT(NormalizedLandmarkError(quick->landmarks_px, frame.landmarks_px), 0.08);
+
+  options.coarse_verify_threshold = 2;  // above any HOG score
+  FaceSearch strict(landmarks, options);
+  const std::optional<FoundFace> later = strict.Find(frame.image);
+  ASSERT_TRUE(later.has_value());
+  EXPECT_EQ(later->box.pass, FaceSearchPass::kHog);
+  EXPECT_LT(NormalizedLandmarkError(later->landmarks_px, frame.landmarks_px), 0.08);
 }
 
 }  // namespace

@@ -27,6 +27,23 @@ detail::AnnotatedImage HelenFace(const std::filesystem::path& helen, int index =
   return {ReadImage(faces.at(index).image), faces.at(index).landmarks_px};
 }
 
+// The first HELEN face in a 640×480 frame, `eye_distance_px` between its outer eye corners.
+detail::AnnotatedImage HelenFaceInFrame(const std::filesystem::path& helen, double eye_distance_px, cv::Point centre) {
+  const detail::AnnotatedImage face = HelenFace(helen);
+  return detail::EmbedAnnotated(face.image, face.landmarks_px, eye_distance_px, {640, 480}, centre);
+}
+
+// The face `search` finds in `frame`, checked to come from `pass` with landmarks within `max_error`.
+std::optional<FoundFace> FindThrough(FaceSearch& search, const detail::AnnotatedImage& frame, FaceSearchPass pass,
+                                     double max_error) {
+  std::optional<FoundFace> found = search.Find(frame.image);
+  EXPECT_TRUE(found.has_value());
+  if (!found) return found;
+  EXPECT_EQ(found->box.pass, pass);
+  EXPECT_LT(NormalizedLandmarkError(found->landmarks_px, frame.landmarks_px), max_error);
+  return found;
+}
+
 TEST(SearchFrame, MapsPointsAndBoxesBackKnownAnswer) {
   // A frame turned by 30° and scaled by 0.5 about (200, 150): a box centred on the mapped point
   // comes back centred on the point, with twice the side and the frame's roll.
@@ -256,20 +273,17 @@ TEST(FaceInitializer, UprightFacesKeepThePapersPath) {
 // at full resolution.
 TEST(FaceSearch, SmallFacesAreFoundAtFullResolution) {
   GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
-  const detail::AnnotatedImage face = HelenFace(helen);
   const LandmarkDetector landmarks;
   // Outer-eye distance 32 px: a Haar box of about 60 px, 30 px at half size (below the cascade's 40 px).
-  const detail::AnnotatedImage frame = detail::EmbedAnnotated(face.image, face.landmarks_px, 32, {640, 480}, {250, 180});
+  const detail::AnnotatedImage frame = HelenFaceInFrame(helen, 32, {250, 180});
   FaceSearchOptions no_hog;
   no_hog.coarse_scale = 0.5;
   no_hog.hog = false;  // so the Haar passes alone must find it
   no_hog.verify = false;  // HOG's 80 px window cannot confirm a face this small
   FaceSearch search(landmarks, no_hog);
-  const std::optional<FoundFace> found = search.Find(frame.image);
+  const std::optional<FoundFace> found = FindThrough(search, frame, FaceSearchPass::kUpright, 0.1);
   ASSERT_TRUE(found.has_value());
-  EXPECT_EQ(found->box.pass, FaceSearchPass::kUpright);
   EXPECT_LT(found->box.side, 80);
-  EXPECT_LT(NormalizedLandmarkError(found->landmarks_px, frame.landmarks_px), 0.1);
 }
 
 // The coarse pass's boxes must reach coarse_verify_threshold: a face of 90 px eye distance is taken from the
@@ -277,26 +291,20 @@ TEST(FaceSearch, SmallFacesAreFoundAtFullResolution) {
 // HOG on the whole frame, as the box is too large for the full-resolution small-face pass) find it.
 TEST(FaceSearch, CoarseBoxesBelowTheirThresholdAreLeftToTheLaterPasses) {
   GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
-  const detail::AnnotatedImage face = HelenFace(helen);
   const LandmarkDetector landmarks;
-  const detail::AnnotatedImage frame = detail::EmbedAnnotated(face.image, face.landmarks_px, 90, {640, 480}, {200, 150});
+  const detail::AnnotatedImage frame = HelenFaceInFrame(helen, 90, {200, 150});
   FaceSearchOptions options;
   options.coarse_scale = 0.5;
   FaceSearch coarse(landmarks, options);
-  const std::optional<FoundFace> quick = coarse.Find(frame.image);
+  const std::optional<FoundFace> quick = FindThrough(coarse, frame, FaceSearchPass::kUpright, 0.08);
   ASSERT_TRUE(quick.has_value());
-  EXPECT_EQ(quick->box.pass, FaceSearchPass::kUpright);
   cv::Mat grey;
   cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
   EXPECT_GE(coarse.VerificationScore(grey, quick->box), options.coarse_verify_threshold);
-  EXPECT_LT(NormalizedLandmarkError(quick->landmarks_px, frame.landmarks_px), 0.08);
 
   options.coarse_verify_threshold = 2;  // above any HOG score
   FaceSearch strict(landmarks, options);
-  const std::optional<FoundFace> later = strict.Find(frame.image);
-  ASSERT_TRUE(later.has_value());
-  EXPECT_EQ(later->box.pass, FaceSearchPass::kHog);
-  EXPECT_LT(NormalizedLandmarkError(later->landmarks_px, frame.landmarks_px), 0.08);
+  FindThrough(strict, frame, FaceSearchPass::kHog, 0.08);
 }
 
 }  // namespace

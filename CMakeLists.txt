@@ -215,6 +215,9 @@ if(GOMBF_BUILD_TESTS)
     COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_CURRENT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
             -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/install_consumer/run.cmake)
   set_tests_properties(install_find_package PROPERTIES LABELS install TIMEOUT 600)
+  # The layout of every C++ file follows .clang-format (skipped, exit 77, where clang-format is missing).
+  add_test(NAME clang_format COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts/format.sh --check)
+  set_tests_properties(clang_format PROPERTIES LABELS style SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
 
 if(GOMBF_BUILD_BENCHMARKS)

@@ -29,10 +29,13 @@ void WriteSeeds(const std::filesystem::path& dir) {
             "<?xml version=\"1.0\"?>\n<opencv_storage>\n<imageSize>640 480</imageSize>\n"
             "<cameraMatrix type_id=\"opencv-matrix\"><rows>3</rows><cols>3</cols><dt>d</dt>\n"
             "<data>900. 0. 300. 0. 905. 250. 0. 0. 1.</data></cameraMatrix>\n</opencv_storage>\n");
-  WriteText(dir / "camera.json",
-            "{\n  \"image_width\": 1280,\n  \"image_height\": 720,\n  \"camera_matrix\": {\"type_id\": \"opencv-matrix\", "
-            "\"rows\": 3, \"cols\": 3, \"dt\": \"d\",\n  \"data\": [1400.0, 0.0, 640.0, 0.0, 1400.0, 360.0, 0.0, 0.0, 1.0]},\n"
-            "  \"distCoeffs\": {\"type_id\": \"opencv-matrix\", \"rows\": 1, \"cols\": 4, \"dt\": \"d\", \"data\": [0.0, 0.0, 0.0, 0.0]}\n}\n");
+  WriteText(
+      dir / "camera.json",
+      "{\n  \"image_width\": 1280,\n  \"image_height\": 720,\n  \"camera_matrix\": {\"type_id\": \"opencv-matrix\", "
+      "\"rows\": 3, \"cols\": 3, \"dt\": \"d\",\n  \"data\": [1400.0, 0.0, 640.0, 0.0, 1400.0, 360.0, 0.0, 0.0, "
+      "1.0]},\n"
+      "  \"distCoeffs\": {\"type_id\": \"opencv-matrix\", \"rows\": 1, \"cols\": 4, \"dt\": \"d\", \"data\": [0.0, "
+      "0.0, 0.0, 0.0]}\n}\n");
 }
 
 }  // namespace

@@ -16,7 +16,8 @@
 namespace gombf::fuzz {
 
 // Handles --make-corpus=DIR in LLVMFuzzerInitialize: calls write_seeds(DIR) and exits.
-inline void MakeCorpusIfAsked(int* argc, char*** argv, const std::function<void(const std::filesystem::path&)>& write_seeds) {
+inline void MakeCorpusIfAsked(int* argc, char*** argv,
+                              const std::function<void(const std::filesystem::path&)>& write_seeds) {
   const std::string flag = "--make-corpus=";
   for (int i = 1; i < *argc; ++i) {
     if (std::strncmp((*argv)[i], flag.c_str(), flag.size()) == 0) {
@@ -39,8 +40,8 @@ inline std::vector<uint8_t> WithFixedCrc(std::span<const uint8_t> bytes) {
 }
 
 // Seeds: the valid file, a cut copy and a copy with one flipped bit.
-inline void WriteDamagedVariants(const std::filesystem::path& dir, const std::string& stem, const std::string& extension,
-                                 const std::vector<uint8_t>& valid) {
+inline void WriteDamagedVariants(const std::filesystem::path& dir, const std::string& stem,
+                                 const std::string& extension, const std::vector<uint8_t>& valid) {
   WriteFileAtomically(dir / (stem + extension), valid);
   WriteFileAtomically(dir / (stem + "-cut" + extension), std::span(valid).first(valid.size() / 2));
   std::vector<uint8_t> flipped = valid;

@@ -15,7 +15,7 @@ std::string TestFaceModelUnavailableReason();
 
 }  // namespace gombf::testing
 
-#define GOMBF_REQUIRE_FACE_MODEL(var)                                      \
-  const ::gombf::FaceModel* var##_ptr = ::gombf::testing::TestFaceModel(); \
+#define GOMBF_REQUIRE_FACE_MODEL(var)                                                 \
+  const ::gombf::FaceModel* var##_ptr = ::gombf::testing::TestFaceModel();            \
   if (!var##_ptr) GTEST_SKIP() << ::gombf::testing::TestFaceModelUnavailableReason(); \
   const ::gombf::FaceModel& var = *var##_ptr

@@ -19,9 +19,9 @@ std::filesystem::path ScratchDir(const std::string& name);
 }  // namespace gombf::testing
 
 // Skips the current test, naming the missing path, unless ../shared/<relative> exists; binds `var`.
-#define GOMBF_REQUIRE_SHARED(var, relative)                                                       \
-  const std::filesystem::path var = ::gombf::testing::SharedPath(relative);                    \
-  if (var.empty()) {                                                                             \
-    GTEST_SKIP() << "missing " << (::gombf::testing::SharedDir() / (relative)).string()          \
-                 << " (the shared data set is not on this machine)";                            \
+#define GOMBF_REQUIRE_SHARED(var, relative)                                             \
+  const std::filesystem::path var = ::gombf::testing::SharedPath(relative);             \
+  if (var.empty()) {                                                                    \
+    GTEST_SKIP() << "missing " << (::gombf::testing::SharedDir() / (relative)).string() \
+                 << " (the shared data set is not on this machine)";                    \
   }

@@ -4,7 +4,6 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
-
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -99,11 +98,11 @@ void RunStageBench(const StageBenchOptions& o) {
   problem_options.samples = o.test_samples;
   problem_options.sample_seed = 1000;
   const SyntheticFernProblem test = MakeSyntheticFernProblem(problem_options);
-  fmt::print("synthetic stage problem: N = {} (+{} held out), M = {}, P = {}, F = {}; generated in {:.1f} s\n", o.samples,
-             o.test_samples, o.features, train.layout.size(), o.stage.depth, clock.WallSeconds());
-  const std::vector<double> candidates = o.lambda_candidates.empty()
-                                             ? std::vector<double>()
-                                             : ParsePositiveNumbers(o.lambda_candidates, "bench stage: --lambda-candidates");
+  fmt::print("synthetic stage problem: N = {} (+{} held out), M = {}, P = {}, F = {}; generated in {:.1f} s\n",
+             o.samples, o.test_samples, o.features, train.layout.size(), o.stage.depth, clock.WallSeconds());
+  const std::vector<double> candidates =
+      o.lambda_candidates.empty() ? std::vector<double>()
+                                  : ParsePositiveNumbers(o.lambda_candidates, "bench stage: --lambda-candidates");
   // The validation problem λ is chosen on: as many samples as the held-out set, another seed.
   SyntheticFernProblem validation;
   if (!candidates.empty()) {
@@ -130,14 +129,16 @@ void RunStageBench(const StageBenchOptions& o) {
       cpu_seconds[i].push_back(cpu);
       seconds[i].push_back(total);
       const HeldOutError held_out = Evaluate(stages[i].PredictAll(test.pixels, o.threads), test);
-      fmt::print("[{}] {} K = {}: train {:.1f} s wall, {:.1f} s CPU (statistics {:.1f}, ferns {:.1f}, global {:.1f}, report {:.1f}); "
-                 "training RMSE {:.4f} before global, {:.4f} after; held-out RMSE {:.4f}, relative δ {:.3f} θ {:.3f} "
-                 "t {:.3f} D {:.3f}\n",
-                 r + 1, RegressorKindName(kinds[i]), options.total_ferns(), total, cpu, report.seconds_statistics,
-                 report.seconds_ferns, report.seconds_global,
-                 total - report.seconds_statistics - report.seconds_ferns - report.seconds_global,
-                 report.training_rmse_before_global, report.training_rmse, held_out.rmse, held_out.relative[0],
-                 held_out.relative[1], held_out.relative[2], held_out.relative[3]);
+      fmt::print(
+          "[{}] {} K = {}: train {:.1f} s wall, {:.1f} s CPU (statistics {:.1f}, ferns {:.1f}, global {:.1f}, report "
+          "{:.1f}); "
+          "training RMSE {:.4f} before global, {:.4f} after; held-out RMSE {:.4f}, relative δ {:.3f} θ {:.3f} "
+          "t {:.3f} D {:.3f}\n",
+          r + 1, RegressorKindName(kinds[i]), options.total_ferns(), total, cpu, report.seconds_statistics,
+          report.seconds_ferns, report.seconds_global,
+          total - report.seconds_statistics - report.seconds_ferns - report.seconds_global,
+          report.training_rmse_before_global, report.training_rmse, held_out.rmse, held_out.relative[0],
+          held_out.relative[1], held_out.relative[2], held_out.relative[3]);
       if (!options.ridge_lambda_candidates.empty())
         fmt::print("    λ chosen on {} validation samples: {} (validation error per candidate {}: {:.4f})\n",
                    validation.pixels.num_samples, report.ridge_lambda, fmt::join(candidates, ", "),
@@ -163,15 +164,16 @@ void RunStageBench(const StageBenchOptions& o) {
     for (LeafPrecision precision : {LeafPrecision::kFloat32, LeafPrecision::kInt16, LeafPrecision::kInt8}) {
       const StageRegressor stage = stages[i].WithLeafPrecision(precision);
       const Eigen::MatrixXf predictions = stage.PredictAll(test.pixels, o.threads);
-      const double deviation =
-          std::sqrt((predictions - reference).cast<double>().squaredNorm() / predictions.size());
+      const double deviation = std::sqrt((predictions - reference).cast<double>().squaredNorm() / predictions.size());
       const HeldOutError held_out = Evaluate(predictions, test);
       const auto [us, cpu_us] = MicrosecondsPerPrediction(stage, test.pixels, o.predict_rounds);
-      fmt::print("{} {} leaves: {:.2f} µs wall, {:.2f} µs CPU per prediction (K = {}, P = {}); RMSE vs float32 {:.3g}; held-out RMSE {:.5f} "
-                 "(relative δ {:.4f} θ {:.4f} t {:.4f} D {:.4f})\n",
-                 RegressorKindName(kinds[i]), LeafPrecisionName(precision), us, cpu_us, stage.num_ferns(),
-                 stage.output_size(), deviation, held_out.rmse, held_out.relative[0], held_out.relative[1],
-                 held_out.relative[2], held_out.relative[3]);
+      fmt::print(
+          "{} {} leaves: {:.2f} µs wall, {:.2f} µs CPU per prediction (K = {}, P = {}); RMSE vs float32 {:.3g}; "
+          "held-out RMSE {:.5f} "
+          "(relative δ {:.4f} θ {:.4f} t {:.4f} D {:.4f})\n",
+          RegressorKindName(kinds[i]), LeafPrecisionName(precision), us, cpu_us, stage.num_ferns(), stage.output_size(),
+          deviation, held_out.rmse, held_out.relative[0], held_out.relative[1], held_out.relative[2],
+          held_out.relative[3]);
     }
   }
 }
@@ -193,12 +195,14 @@ const CommandRegistration registration(90, [](CLI::App& app) {
   stage->add_option("--ferns-per-modality", o->stage.ferns_per_modality, "GoMBF ferns per modality")
       ->check(IntegerIn(1, 10000));
   stage->add_option("--ridge-lambda", o->stage.ridge_lambda, "GoMBF λ relative to N / 2^F")->check(PositiveUpTo(1e9));
-  stage->add_option("--lambda-candidates", o->lambda_candidates,
-                    "GoMBF: choose λ among these (comma-separated) on a validation problem of --test-samples")
+  stage
+      ->add_option("--lambda-candidates", o->lambda_candidates,
+                   "GoMBF: choose λ among these (comma-separated) on a validation problem of --test-samples")
       ->check(NumberListIn(0, 1e9, true));
   stage->add_option("--kinds", o->kinds, "Comma-separated kinds to train: gombf, esr");
   stage->add_option("--repeats", o->repeats, "Training runs per kind (alternating)")->check(IntegerIn(1, 1000));
-  stage->add_option("--predict-rounds", o->predict_rounds, "Timing passes over the held-out samples")->check(IntegerIn(1, 100000));
+  stage->add_option("--predict-rounds", o->predict_rounds, "Timing passes over the held-out samples")
+      ->check(IntegerIn(1, 100000));
   AddThreadsOption(stage, o->threads);
   stage->callback([o] { RunStageBench(*o); });
 });

@@ -45,40 +45,58 @@ struct DetectBenchArgs {
   std::string aflw;   // optional
   std::string angles = "0,10,-10,20,-20,30,-30,40,-40";
   std::string methods = "haar,search";
-  int limit = 100;          // faces per folder
-  int timing_faces = 40;    // 640×480 frames for the timing
-  int threads = 2;          // for the rates (the timing runs on one thread)
+  int limit = 100;        // faces per folder
+  int timing_faces = 40;  // 640×480 frames for the timing
+  int threads = 2;        // for the rates (the timing runs on one thread)
   double correct_below = 0.1;
   std::string json;
 };
 
 // "haar" = the paper's upright pass only; "search" = the defaults; "+hog", "+profile" add detectors,
 // "+norefine" turns the roll refinement off, "+noangles" the rotated fallbacks, "+noverify" the HOG
-// verification, "+verifyT" sets its threshold to T, "+vsizeR" / "+vcentreC" its size and centre tolerances, "+cverifyT" the coarse pass's threshold
-// (FaceSearchOptions::verify_size_ratio, verify_centre_fraction), "+coarse" / "+coarseS" / "+nocoarse" the coarse pass (scale 0.5, S, none).
+// verification, "+verifyT" sets its threshold to T, "+vsizeR" / "+vcentreC" its size and centre tolerances, "+cverifyT"
+// the coarse pass's threshold (FaceSearchOptions::verify_size_ratio, verify_centre_fraction), "+coarse" / "+coarseS" /
+// "+nocoarse" the coarse pass (scale 0.5, S, none).
 FaceSearchOptions MethodOptions(const std::string& method) {
   if (method == "haar") return FaceSearchOptions::UprightOnly();
-  GOMBF_CHECK(method.rfind("search", 0) == 0, "bench detect: unknown method '{}' (haar, search[+hog][+profile]"
-                                              "[+norefine][+noangles])", method);
+  GOMBF_CHECK(method.rfind("search", 0) == 0,
+              "bench detect: unknown method '{}' (haar, search[+hog][+profile]"
+              "[+norefine][+noangles])",
+              method);
   FaceSearchOptions o;
   for (size_t at = method.find('+'); at != std::string::npos;) {
     const size_t next = method.find('+', at + 1);
     const std::string part = method.substr(at + 1, next == std::string::npos ? std::string::npos : next - at - 1);
-    if (part == "hog") o.hog = true;
-    else if (part == "profile") o.profile = true;
-    else if (part == "norefine") o.refine_roll_deg = 0;
-    else if (part == "noangles") o.fallback_angles_deg.clear();
-    else if (part == "noverify") o.verify = false;
-    else if (part == "nocoarse") o.coarse_scale = 1;
-    else if (part == "coarse") o.coarse_scale = 0.5;
-    else if (part.rfind("coarse", 0) == 0 && part.size() > 6) o.coarse_scale = std::stod(part.substr(6));
-    else if (part == "nohog") o.hog = false;
-    else if (part.rfind("hogmin", 0) == 0 && part.size() > 6) o.hog = true, o.hog_min_face_px = std::stod(part.substr(6));
-    else if (part.rfind("cverify", 0) == 0 && part.size() > 7) o.coarse_verify_threshold = std::stod(part.substr(7));
-    else if (part.rfind("vsize", 0) == 0 && part.size() > 5) o.verify_size_ratio = std::stod(part.substr(5));
-    else if (part.rfind("vcentre", 0) == 0 && part.size() > 7) o.verify_centre_fraction = std::stod(part.substr(7));
-    else if (part.rfind("verify", 0) == 0 && part.size() > 6) o.verify_threshold = std::stod(part.substr(6));
-    else Fail("bench detect: unknown method part '+{}' in '{}'", part, method);
+    if (part == "hog")
+      o.hog = true;
+    else if (part == "profile")
+      o.profile = true;
+    else if (part == "norefine")
+      o.refine_roll_deg = 0;
+    else if (part == "noangles")
+      o.fallback_angles_deg.clear();
+    else if (part == "noverify")
+      o.verify = false;
+    else if (part == "nocoarse")
+      o.coarse_scale = 1;
+    else if (part == "coarse")
+      o.coarse_scale = 0.5;
+    else if (part.rfind("coarse", 0) == 0 && part.size() > 6)
+      o.coarse_scale = std::stod(part.substr(6));
+    else if (part == "nohog")
+      o.hog = false;
+    else if (part.rfind("hogmin", 0) == 0 && part.size() > 6)
+      o.hog = true, o.hog_min_face_px = std::stod(part.substr(6));
+    else if (part.rfind("cverify", 0) == 0 && part.size() > 7)
+      o.coarse_verify_threshold = std::stod(part.substr(7));
+    else if (part.rfind("vsize", 0) == 0 && part.size() > 5)
+      o.verify_size_ratio = std::stod(part.substr(5));
+    else if (part.rfind("vcentre", 0) == 0 && part.size() > 7)
+      o.verify_centre_fraction = std::stod(part.substr(7));
+    else if (part.rfind("verify", 0) == 0 && part.size() > 6)
+      o.verify_threshold = std::stod(part.substr(6));
+    else
+      Fail("bench detect: unknown method part '+{}' in '{}'", part, method);
     at = next;
   }
   return o;
@@ -113,12 +131,18 @@ struct Tally {
     if (o.error < correct_below) ++correct;
   }
   nlohmann::json Json() const {
-    return {{"images", images}, {"found", found}, {"correct", correct}, {"error_mean", Mean(errors)},
-            {"error_median", Percentile(errors, 0.5)}, {"ms_median", Percentile(ms, 0.5)}, {"ms_mean", Mean(ms)}};
+    return {{"images", images},
+            {"found", found},
+            {"correct", correct},
+            {"error_mean", Mean(errors)},
+            {"error_median", Percentile(errors, 0.5)},
+            {"ms_median", Percentile(ms, 0.5)},
+            {"ms_mean", Mean(ms)}};
   }
   std::string Line() const {
-    return fmt::format("found {:5.1f}%  correct {:5.1f}%  error mean {:.4f} median {:.4f}  {:6.1f} ms", 100.0 * found / images,
-                       100.0 * correct / images, Mean(errors), Percentile(errors, 0.5), Percentile(ms, 0.5));
+    return fmt::format("found {:5.1f}%  correct {:5.1f}%  error mean {:.4f} median {:.4f}  {:6.1f} ms",
+                       100.0 * found / images, 100.0 * correct / images, Mean(errors), Percentile(errors, 0.5),
+                       Percentile(ms, 0.5));
   }
 };
 
@@ -150,7 +174,8 @@ void RunDetectBench(const DetectBenchArgs& args) {
     angles.push_back(std::strtod(item.c_str(), &end));
     GOMBF_CHECK(end && *end == 0 && std::isfinite(angles.back()), "bench detect: --angles: '{}' is not a number", item);
   }
-  GOMBF_CHECK(args.limit >= 1 && args.threads >= 1 && args.timing_faces >= 0, "bench detect: --limit and --threads "
+  GOMBF_CHECK(args.limit >= 1 && args.threads >= 1 && args.timing_faces >= 0,
+              "bench detect: --limit and --threads "
               "must be ≥ 1, --timing-faces ≥ 0");
   const LandmarkDetector landmarks;
   const int threads = args.threads;
@@ -234,7 +259,8 @@ void RunDetectBench(const DetectBenchArgs& args) {
       const double eye = 55 + 30 * UniformDouble(rng);
       const double f = eye / OuterEyeCornerDistance(all[i].truth);
       const int w = static_cast<int>(all[i].image.cols * f), h = static_cast<int>(all[i].image.rows * f);
-      const cv::Point at(UniformInt(rng, 0, std::max(0, canvas.width - w)), UniformInt(rng, 0, std::max(0, canvas.height - h)));
+      const cv::Point at(UniformInt(rng, 0, std::max(0, canvas.width - w)),
+                         UniformInt(rng, 0, std::max(0, canvas.height - h)));
       const detail::AnnotatedImage frame = detail::EmbedAnnotated(all[i].image, all[i].truth, eye, canvas, at);
       const detail::AnnotatedImage turned = detail::RotateAnnotated(frame.image, frame.landmarks_px, 30);
       // A "last tracked frame": the truth moved by 0.1 eye distances and turned by 5° about its centre.
@@ -254,8 +280,10 @@ void RunDetectBench(const DetectBenchArgs& args) {
         tallies[m + " roll 30°, hint"].Add(Run(s, turned.image, turned.landmarks_px, &turned_hint), args.correct_below);
       }
     }
-    fmt::print("\n640×480 frames, faces at 55–85 px outer-eye distance, {} frames, one thread (ms = median thread CPU "
-               "per detection incl. landmarks):\n", count);
+    fmt::print(
+        "\n640×480 frames, faces at 55–85 px outer-eye distance, {} frames, one thread (ms = median thread CPU "
+        "per detection incl. landmarks):\n",
+        count);
     for (const auto& [name, t] : tallies) {
       fmt::print("  {:<36} {}  (mean {:.1f} ms)\n", name, t.Line(), Mean(t.ms));
       report["timing_640x480"][name] = t.Json();
@@ -272,15 +300,18 @@ const CommandRegistration registration(92, [](CLI::App& app) {
   auto args = std::make_shared<DetectBenchArgs>();
   CLI::App* detect = group->add_subcommand(
       "detect", "Face detection for (re-)initialisation: rates, landmark errors per roll angle, ms per 640×480 frame");
-  detect->add_option("--faces", args->faces,
-                     "Comma-separated annotated face folders (image + .pts), e.g. the 300-W afw and helen-train")
+  detect
+      ->add_option("--faces", args->faces,
+                   "Comma-separated annotated face folders (image + .pts), e.g. the 300-W afw and helen-train")
       ->required();
   detect->add_option("--aflw", args->aflw, "Folder of AFLW2000-3D .mat + images (default: none, the part is skipped)");
   detect->add_option("--angles", args->angles, "Comma-separated in-plane turns in degrees")
       ->check(NumberListIn(-180, 180));
   detect->add_option("--methods", args->methods,
                      "Comma-separated: haar, search, search+hog, search+profile, search+norefine, search+noangles, "
-                     "search+noverify, search+verifyT (HOG verification threshold T), search+vsizeR / search+vcentreC (its size and centre tolerances), search+cverifyT (the coarse pass's threshold), search+coarse / search+coarseS / search+nocoarse, search+hogminP (HOG on, faces from P px)");
+                     "search+noverify, search+verifyT (HOG verification threshold T), search+vsizeR / search+vcentreC "
+                     "(its size and centre tolerances), search+cverifyT (the coarse pass's threshold), search+coarse / "
+                     "search+coarseS / search+nocoarse, search+hogminP (HOG on, faces from P px)");
   detect->add_option("--limit", args->limit, "Faces per folder (sampled evenly)")->check(IntegerIn(1, 1000000));
   detect->add_option("--timing-faces", args->timing_faces, "640×480 frames for the timing (0: none)")
       ->check(IntegerIn(0, 100000));

@@ -8,7 +8,6 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -106,7 +105,8 @@ void RunPredictBench(const PredictBenchArgs& args) {
   GOMBF_CHECK(set.model_fingerprint == model.Fingerprint(),
               "bench predict: {} was labelled with face model {:016x}, but --model {} is {:016x}", args.data,
               set.model_fingerprint, args.model, model.Fingerprint());
-  if (args.max_images > 0 && static_cast<int>(set.samples.size()) > args.max_images) set.samples.resize(args.max_images);
+  if (args.max_images > 0 && static_cast<int>(set.samples.size()) > args.max_images)
+    set.samples.resize(args.max_images);
   GOMBF_CHECK(!set.samples.empty(), "bench predict: {} has no samples", args.data);
   const LabelledImages images = LoadGreyImages(set, true);
   const LandmarkBasis basis(model);
@@ -139,13 +139,14 @@ void RunPredictBench(const PredictBenchArgs& args) {
         cascade.CurrentLandmarks(*frame.basis, frame.camera, previous.flat(), workspace), sample.landmarks_px);
   }
 
-  nlohmann::json report = {{"tracker", args.tracker},
-                           {"data", args.data},
-                           {"images", count},
-                           {"starts", args.starts},
-                           {"stages", cascade.num_stages()},
-                           {"simd", std::string(SimdLevelName(HostSimdLevel()))},
-                           {"leaf_precision", std::string(LeafPrecisionName(cascade.stages()[0].regressor.leaf_precision()))}};
+  nlohmann::json report = {
+      {"tracker", args.tracker},
+      {"data", args.data},
+      {"images", count},
+      {"starts", args.starts},
+      {"stages", cascade.num_stages()},
+      {"simd", std::string(SimdLevelName(HostSimdLevel()))},
+      {"leaf_precision", std::string(LeafPrecisionName(cascade.stages()[0].regressor.leaf_precision()))}};
   fmt::print("bench predict: {} images of {}, L = {} starts, T = {} stages, {} kernels, {} leaves\n", count, args.data,
              args.starts, cascade.num_stages(), SimdLevelName(HostSimdLevel()),
              LeafPrecisionName(cascade.stages()[0].regressor.leaf_precision()));
@@ -168,9 +169,10 @@ void RunPredictBench(const PredictBenchArgs& args) {
           cascade.PredictMany(images.grey[i], *frame.basis, frame.camera, frame.starts, nullptr, &workspace);
       max_difference = std::max(max_difference, (sum / frame.starts.size() - batched.flat()).cwiseAbs().maxCoeff());
     }
-    fmt::print("  one start at a time (Predict × L): thread CPU per frame median {:.3f} ms; largest difference from "
-               "the batched result {:.3g}\n",
-               Percentile(cpu_ms, 0.5), max_difference);
+    fmt::print(
+        "  one start at a time (Predict × L): thread CPU per frame median {:.3f} ms; largest difference from "
+        "the batched result {:.3g}\n",
+        Percentile(cpu_ms, 0.5), max_difference);
     report["one_start_at_a_time"] = {{"thread_cpu_ms_median", Percentile(cpu_ms, 0.5)},
                                      {"max_difference", max_difference}};
   }
@@ -181,7 +183,7 @@ void RunPredictBench(const PredictBenchArgs& args) {
     CascadeRegressor::Workspace workspace;
     std::vector<double> wall_ms, cpu_ms;
     Progress progress(fmt::format("predict ({} thread{})", threads, threads > 1 ? "s" : ""),
-                         static_cast<size_t>(args.rounds) * count);
+                      static_cast<size_t>(args.rounds) * count);
     // Frame by frame, as a tracker sees a face: the first call per image (new identity: the basis is
     // converted for the kernels) is not timed, the next `rounds` calls are.
     for (int i = 0; i < count; ++i) {
@@ -230,9 +232,10 @@ void RunPredictBench(const PredictBenchArgs& args) {
       }
     }
     const double dlib_ms = Percentile(cpu_ms, 0.5);
-    fmt::print("  dlib's shape predictor on the same images (one thread, from the initialisation's box): thread CPU "
-               "median {:.3f} ms, error mean {:.4f}, median {:.4f}",
-               dlib_ms, Mean(errors), Percentile(errors, 0.5));
+    fmt::print(
+        "  dlib's shape predictor on the same images (one thread, from the initialisation's box): thread CPU "
+        "median {:.3f} ms, error mean {:.4f}, median {:.4f}",
+        dlib_ms, Mean(errors), Percentile(errors, 0.5));
     report["dlib"] = {{"predictor", args.dlib_predictor},
                       {"thread_cpu_ms_median", dlib_ms},
                       {"error_mean", Mean(errors)},
@@ -243,9 +246,10 @@ void RunPredictBench(const PredictBenchArgs& args) {
     }
     fmt::print("\n");
   }
-  fmt::print("  landmark error (66 points / outer-eye distance): starts mean {:.4f}; after the cascade mean {:.4f}, "
-             "median {:.4f} (68 points: mean {:.4f})\n",
-             Mean(start_errors), Mean(end_errors), Percentile(end_errors, 0.5), Mean(end_errors_68));
+  fmt::print(
+      "  landmark error (66 points / outer-eye distance): starts mean {:.4f}; after the cascade mean {:.4f}, "
+      "median {:.4f} (68 points: mean {:.4f})\n",
+      Mean(start_errors), Mean(end_errors), Percentile(end_errors, 0.5), Mean(end_errors_68));
   report["error"] = {{"start_mean", Mean(start_errors)},
                      {"mean", Mean(end_errors)},
                      {"median", Percentile(end_errors, 0.5)},
@@ -260,7 +264,8 @@ const CommandRegistration registration(91, [](CLI::App& app) {
   CLI::App* group = GroupCommand(app, "bench", "Benchmarks at the paper's scale");
   auto args = std::make_shared<PredictBenchArgs>();
   CLI::App* predict = group->add_subcommand(
-      "predict", "Per-frame cascade time (L starts, T stages) and landmark error of a trained tracker on labelled images");
+      "predict",
+      "Per-frame cascade time (L starts, T stages) and landmark error of a trained tracker on labelled images");
   predict->add_option("--model", args->model, "Face model (.gfm) the tracker was trained with")->required();
   predict->add_option("--tracker", args->tracker, "Trained tracker (.gmbf)")->required();
   predict->add_option("--data", args->data, "Labelled images (.gds, e.g. from gombf label)")->required();
@@ -268,13 +273,16 @@ const CommandRegistration registration(91, [](CLI::App& app) {
       ->check(IntegerIn(1, 1000));
   predict->add_option("--threads", args->threads, "Comma-separated thread counts to time, e.g. 1,2")
       ->check(IntegerListIn(1, kMaxThreads));
-  predict->add_option("--images", args->max_images, "Use the first N images only (0: all)")->check(IntegerIn(0, 10000000));
+  predict->add_option("--images", args->max_images, "Use the first N images only (0: all)")
+      ->check(IntegerIn(0, 10000000));
   predict->add_option("--rounds", args->rounds, "Timing passes over the images")->check(IntegerIn(1, 100000));
-  predict->add_option("--rotation-sigma", args->rotation_sigma_deg,
-                      "σ (degrees) of the previous frame's rotation around the label")
+  predict
+      ->add_option("--rotation-sigma", args->rotation_sigma_deg,
+                   "σ (degrees) of the previous frame's rotation around the label")
       ->check(NumberIn(0, 90));
-  predict->add_option("--translation-sigma", args->translation_sigma_cm,
-                      "σ (cm) of the previous frame's translation around the label")
+  predict
+      ->add_option("--translation-sigma", args->translation_sigma_cm,
+                   "σ (cm) of the previous frame's translation around the label")
       ->check(NumberIn(0, 100));
   predict->add_option("--seed", args->seed, "Seed of the start perturbations")->check(Seed());
   predict->add_option("--json", args->json, "Also write the figures as JSON");

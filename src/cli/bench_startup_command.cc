@@ -48,12 +48,11 @@ void MakeTracker(const TrackingResources& resources, double& search_ms, double& 
   auto search = std::make_shared<FaceInitializer>(*resources.fitter, *resources.landmark_detector, FaceSearchOptions{});
   search_ms = clock.WallMilliseconds();
   clock.Restart();
-  FaceTracker tracker(resources.model, resources.basis, resources.trained,
-                      HintedFrameInitializer([search](const cv::Mat&, const cv::Mat&, const PinholeCamera&,
-                                                      const Eigen::VectorXd*, int64_t, const FaceSearchHint*) {
-                        return std::optional<Initialization>();
-                      }),
-                      TrackerOptions{}, resources.fitter.get());
+  FaceTracker tracker(
+      resources.model, resources.basis, resources.trained,
+      HintedFrameInitializer([search](const cv::Mat&, const cv::Mat&, const PinholeCamera&, const Eigen::VectorXd*,
+                                      int64_t, const FaceSearchHint*) { return std::optional<Initialization>(); }),
+      TrackerOptions{}, resources.fitter.get());
   tracker_ms = clock.WallMilliseconds();
 }
 
@@ -64,8 +63,9 @@ void RunStartupBench(const StartupBenchArgs& args) {
     const char* name;
     std::vector<double> ms;
   };
-  std::vector<Part> parts = {{"model", {}},   {"basis", {}},  {"tracker", {}},      {"model_check", {}},
-                             {"fitter", {}},  {"dlib_predictor", {}}, {"hog_detector", {}}, {"face_search", {}}, {"face_tracker", {}}};
+  std::vector<Part> parts = {{"model", {}},        {"basis", {}},       {"tracker", {}},
+                             {"model_check", {}},  {"fitter", {}},      {"dlib_predictor", {}},
+                             {"hog_detector", {}}, {"face_search", {}}, {"face_tracker", {}}};
   // Every load runs in a fresh child process (fork), so what a process does once (dlib's HOG detector is
   // decoded once per process) is paid by every run, as by every `gombf track`.
   constexpr size_t kValues = 10;  // the parts and the total
@@ -84,8 +84,9 @@ void RunStartupBench(const StartupBenchArgs& args) {
         double search_ms = 0, tracker_ms = 0;
         MakeTracker(resources, search_ms, tracker_ms);
         const StartupTimes& t = resources.times;
-        values = {t.model_ms, t.basis_ms, t.tracker_ms, t.model_check_ms, t.fitter_ms, t.landmark_detector_ms,
-                  t.hog_detector_ms, search_ms, tracker_ms, clock.WallMilliseconds()};
+        values = {
+            t.model_ms,        t.basis_ms, t.tracker_ms, t.model_check_ms,        t.fitter_ms, t.landmark_detector_ms,
+            t.hog_detector_ms, search_ms,  tracker_ms,   clock.WallMilliseconds()};
       } catch (const std::exception& e) {
         fmt::print(stderr, "{}\n", e.what());
         status = 1;
@@ -136,7 +137,8 @@ const CommandRegistration registration(93, [](CLI::App& app) {
   CLI::App* group = GroupCommand(app, "bench", "Benchmarks at the paper's scale");
   auto args = std::make_shared<StartupBenchArgs>();
   CLI::App* startup = group->add_subcommand(
-      "startup", "Start-up of `gombf track`: ms per part (model, tracker, dlib predictor, face search, …) and in total");
+      "startup",
+      "Start-up of `gombf track`: ms per part (model, tracker, dlib predictor, face search, …) and in total");
   startup->add_option("--model", args->model, "Face model (.gfm)")->required();
   startup->add_option("--tracker", args->tracker, "Trained tracker (.gmbf)")->required();
   startup->add_option("--runs", args->runs, "Fresh loads; medians are reported")->capture_default_str();

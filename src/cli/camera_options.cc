@@ -22,8 +22,10 @@ CameraSpec CameraArgs::Spec() const {
                 "--undistort: {} has no non-zero distortion coefficients (distortion_coefficients or distCoeffs)",
                 calibration);
     if (calibrated.has_distortion() && !undistort)
-      spdlog::warn("{}: the lens distortion coefficients are not removed{}; accuracy suffers near the image "
-                   "borders", calibration, offers_undistort ? " (add --undistort)" : " (undistort the images first)");
+      spdlog::warn(
+          "{}: the lens distortion coefficients are not removed{}; accuracy suffers near the image "
+          "borders",
+          calibration, offers_undistort ? " (add --undistort)" : " (undistort the images first)");
     return calibrated;
   }
   GOMBF_CHECK(!undistort, "--undistort needs --calibration (a file with the lens distortion coefficients)");
@@ -55,12 +57,15 @@ void AddCameraOptions(CLI::App* command, CameraArgs& args, bool with_undistort) 
     command->add_flag("--undistort", args.undistort,
                       "Remove the --calibration's lens distortion from every frame before tracking (outputs are "
                       "in the undistorted frames)");
-  command->add_option("--focal", args.focal_length_px,
-                      "Camera focal length in pixels of the input images (default: 1000 px at 640 px width, scaled)")
-      ->check(NumberIn(kFocalLengthPxRange.lo, kFocalLengthPxRange.hi));  // the rule .gds and calibration files follow too
-  command->add_option("--principal-point", args.principal_point,
-                      "Camera principal point X,Y in pixels of the input images, inside the image (default: the image "
-                      "centre)")
+  command
+      ->add_option("--focal", args.focal_length_px,
+                   "Camera focal length in pixels of the input images (default: 1000 px at 640 px width, scaled)")
+      ->check(
+          NumberIn(kFocalLengthPxRange.lo, kFocalLengthPxRange.hi));  // the rule .gds and calibration files follow too
+  command
+      ->add_option("--principal-point", args.principal_point,
+                   "Camera principal point X,Y in pixels of the input images, inside the image (default: the image "
+                   "centre)")
       ->check(NumberListIn(kPrincipalPointPxRange.lo, kPrincipalPointPxRange.hi, false, 2, 2));
   command->add_option("--calibration", args.calibration,
                       fmt::format("OpenCV camera calibration file (YAML/XML/JSON with camera_matrix and "

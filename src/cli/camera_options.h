@@ -12,10 +12,10 @@
 namespace gombf::cli {
 
 struct CameraArgs {
-  std::string focal_length_px;  // pixels; empty: not given
-  std::string principal_point;  // "X,Y" in pixels; empty: not given
-  std::string calibration;      // OpenCV calibration file; empty: none
-  bool undistort = false;       // remove the calibration's lens distortion from the frames (track)
+  std::string focal_length_px;    // pixels; empty: not given
+  std::string principal_point;    // "X,Y" in pixels; empty: not given
+  std::string calibration;        // OpenCV calibration file; empty: none
+  bool undistort = false;         // remove the calibration's lens distortion from the frames (track)
   bool offers_undistort = false;  // set by AddCameraOptions: the command has --undistort
 
   // Fails naming the option for a malformed value or a file that cannot be read.

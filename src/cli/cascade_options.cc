@@ -41,9 +41,10 @@ void AddStageOptions(CLI::App* command, StageOptions& options) {
 
 void AddCascadeSizeOptions(CLI::App* command, CascadeOptions& options, CascadeFlags& flags, bool with_regressor) {
   command->add_option("--stages", options.stages, "Cascade stages T")->check(IntegerIn(1, 1000));
-  command->add_option("--ferns", flags.ferns,
-                      with_regressor ? "Ferns per modality for gombf (default 80), in total for esr (default 320)"
-                                     : "Ferns per modality K")
+  command
+      ->add_option("--ferns", flags.ferns,
+                   with_regressor ? "Ferns per modality for gombf (default 80), in total for esr (default 320)"
+                                  : "Ferns per modality K")
       ->check(IntegerIn(1, 10000));
   command->add_option("--features", options.num_features, "Shape-indexed feature points M per stage")
       ->check(IntegerIn(2, 65535));
@@ -54,22 +55,26 @@ void AddCascadeOptions(CLI::App* command, CascadeOptions& options, CascadeFlags&
       ->check(CLI::IsMember({"gombf", "esr"}));
   AddCascadeSizeOptions(command, options, flags, true);
   AddStageOptions(command, options.stage);
-  command->add_option("--lambda", flags.lambda,
-                      "Relative ridge λ of the global leaf optimisation (gombf); a list such as 1,3,10,30 lets every "
-                      "stage choose the one with the lowest --validation error")
+  command
+      ->add_option("--lambda", flags.lambda,
+                   "Relative ridge λ of the global leaf optimisation (gombf); a list such as 1,3,10,30 lets every "
+                   "stage choose the one with the lowest --validation error")
       ->default_str(fmt::format("{}", options.stage.ridge_lambda))
       ->check(NumberListIn(0, 1e9, true));
   command->add_option("--starts", flags.starts, "Starts per image: random expression, rotation, translation (E,R,T)")
       ->check(IntegerListIn(0, 10000, 3, 3));
-  command->add_option("--rotation-sigma", options.rotation_sigma_deg, "σ of the rotation starts, degrees per Euler angle")
+  command
+      ->add_option("--rotation-sigma", options.rotation_sigma_deg, "σ of the rotation starts, degrees per Euler angle")
       ->check(NumberIn(0, 90));
   command->add_option("--translation-sigma", options.translation_sigma_cm, "σ of the x/y translation starts, cm")
       ->check(NumberIn(0, 100));
-  command->add_option("--depth-sigma", options.translation_depth_sigma_fraction,
-                      "σ of the depth starts, a share of the depth")
+  command
+      ->add_option("--depth-sigma", options.translation_depth_sigma_fraction,
+                   "σ of the depth starts, a share of the depth")
       ->check(NumberIn(0, 0.99));
-  command->add_option("--expression-start-pose", options.expression_start_pose_fraction,
-                      "Random-expression starts also get pose noise at this share of the σs (0: exact pose, the paper)")
+  command
+      ->add_option("--expression-start-pose", options.expression_start_pose_fraction,
+                   "Random-expression starts also get pose noise at this share of the σs (0: exact pose, the paper)")
       ->check(NumberIn(0, 2));
   command->add_option("--feature-radius", options.feature_radius, "Feature sampling radius, outer-eye distances")
       ->check(NumberIn(0, 10));
@@ -86,12 +91,14 @@ void ScaledViewFlags::Apply(ScaledViewOptions& views, uint64_t seed, std::string
 }
 
 void AddScaledViewOptions(CLI::App* command, ScaledViewOptions& views, ScaledViewFlags& flags) {
-  command->add_option("--scale-copies", views.copies,
-                      "Down-scaled views added per training image (0: each image replaced by one)")
+  command
+      ->add_option("--scale-copies", views.copies,
+                   "Down-scaled views added per training image (0: each image replaced by one)")
       ->capture_default_str()
       ->check(IntegerIn(0, 16));
-  command->add_option("--train-eye-px", flags.train_eye_px,
-                      "MIN,MAX outer-eye distance of the down-scaled views, px (log-uniform; never enlarged)")
+  command
+      ->add_option("--train-eye-px", flags.train_eye_px,
+                   "MIN,MAX outer-eye distance of the down-scaled views, px (log-uniform; never enlarged)")
       ->capture_default_str()
       ->check(NumberListIn(8, 10000, false, 2, 2));
   command->add_flag("--no-scaled-views", flags.none, "Train on the images at their own size only");

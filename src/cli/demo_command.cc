@@ -36,13 +36,14 @@ void Run(const DemoArgs& args) {
   if (options.model.empty()) options.model = DefaultModelPath();
   args.cascade_flags.Apply(options.cascade, "demo");
   const DemoResult result = RunDemo(options);
-  fmt::print("\ndemo finished: held-out video {} frames, {} tracked; landmark error {:.4f} (66 points / eye "
-             "distance){}\n",
-             result.frames, result.tracked, result.landmark_error_mean,
-             std::isnan(result.rotation_error_mean_deg)
-                 ? std::string()
-                 : fmt::format(", rotation error {:.2f}°, expression MAE {:.4f}", result.rotation_error_mean_deg,
-                               result.expression_error_mean));
+  fmt::print(
+      "\ndemo finished: held-out video {} frames, {} tracked; landmark error {:.4f} (66 points / eye "
+      "distance){}\n",
+      result.frames, result.tracked, result.landmark_error_mean,
+      std::isnan(result.rotation_error_mean_deg)
+          ? std::string()
+          : fmt::format(", rotation error {:.2f}°, expression MAE {:.4f}", result.rotation_error_mean_deg,
+                        result.expression_error_mean));
   fmt::print("  report:       {}\n  overlay:      {}\n  tracking.csv: {}\n", result.report.string(),
              result.overlay.string(), result.tracking_csv.string());
   fmt::print("  other outputs:\n");
@@ -64,11 +65,12 @@ const CommandRegistration kRegistration(90, [](CLI::App& app) {
                    "Output folder: new, empty, or an earlier demo's (continued: finished stages are kept)")
       ->capture_default_str();
   AddOverwriteFlag(demo, options.overwrite)
-      ->description("Use a folder that holds other files: first delete what the demo writes there (files of other "
-                    "programs are kept) and run every stage again");
+      ->description(
+          "Use a folder that holds other files: first delete what the demo writes there (files of other "
+          "programs are kept) and run every stage again");
   demo->add_flag("--fresh", options.fresh, "Redo every stage (ignore the outputs of earlier runs)");
-  demo->add_flag_callback("--tiny", [args] { args->options = DemoOptions::Tiny(); },
-                          "Tiny sizes that run in seconds (a smoke test)")
+  demo->add_flag_callback(
+          "--tiny", [args] { args->options = DemoOptions::Tiny(); }, "Tiny sizes that run in seconds (a smoke test)")
       ->trigger_on_parse();
   demo->add_option("--faces", options.faces, "A 300-W style folder of annotated faces: label and train on real data");
   demo->add_option("--video", options.videos, "Real clips to track (with --faces)");

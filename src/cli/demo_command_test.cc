@@ -39,9 +39,9 @@ TEST(DemoCommand, TinyDemoTracksTheHeldOutVideoAndReports) {
   ASSERT_EQ(run.status, 0) << run.output;
   EXPECT_NE(run.output.find("demo stage 6/6"), std::string::npos) << run.output;
 
-  for (const char* file : {"overlay.mp4", "tracking.csv", "report.md", "errors.csv", "landmark-error.png",
-                           "rotation-error.png", "expression-error.png", "ced.png", "convergence.png",
-                           "tracker.gmbf", "gallery/contact-sheet.png"}) {
+  for (const char* file :
+       {"overlay.mp4", "tracking.csv", "report.md", "errors.csv", "landmark-error.png", "rotation-error.png",
+        "expression-error.png", "ced.png", "convergence.png", "tracker.gmbf", "gallery/contact-sheet.png"}) {
     ASSERT_TRUE(fs::exists(out / file)) << file << "\n" << run.output;
     EXPECT_GT(fs::file_size(out / file), 0u) << file;
   }
@@ -82,12 +82,13 @@ TEST(ExperimentCommand, TinyGombfVsEsrWritesAWellFormedReport) {
   GOMBF_REQUIRE_SHARED(faces, "data/faces/afw");
   const fs::path root = testing::ScratchDir("cli_experiment");
   const fs::path out = root / "gombf-vs-esr";
-  const testing::CliResult run = testing::RunGombf(
-      "experiment gombf-vs-esr --size tiny --threads 2 --model " + ModelFile().string() + " --out " + out.string() +
-      " --faces-root " + faces.parent_path().string());
+  const testing::CliResult run =
+      testing::RunGombf("experiment gombf-vs-esr --size tiny --threads 2 --model " + ModelFile().string() + " --out " +
+                        out.string() + " --faces-root " + faces.parent_path().string());
   ASSERT_EQ(run.status, 0) << run.output;
   const std::string report = ReadText(out / "report.md");
-  for (const char* section : {"## Convergence per stage", "## Training time", "## Tracking", "## Paper vs this reproduction"})
+  for (const char* section :
+       {"## Convergence per stage", "## Training time", "## Tracking", "## Paper vs this reproduction"})
     EXPECT_NE(report.find(section), std::string::npos) << section << "\n" << report;
   EXPECT_NE(report.find("| GoMBF 4x3 |"), std::string::npos) << report;
   EXPECT_NE(report.find("| ESR 12 |"), std::string::npos) << report;

@@ -16,15 +16,16 @@ namespace {
 
 // Method names: --name in order, else each prediction folder's name; duplicates get a suffix so
 // the CSV rows and plot legends stay distinct.
-std::vector<std::string> MethodNames(const std::vector<std::string>& predictions, const std::vector<std::string>& names) {
+std::vector<std::string> MethodNames(const std::vector<std::string>& predictions,
+                                     const std::vector<std::string>& names) {
   GOMBF_CHECK(names.empty() || names.size() == predictions.size(),
               "--name given {} times for {} --pred folders (give one per folder, or none)", names.size(),
               predictions.size());
   std::vector<std::string> result;
   std::set<std::string> used;
   for (size_t i = 0; i < predictions.size(); ++i) {
-    std::string name = names.empty() ? std::filesystem::path(predictions[i]).lexically_normal().filename().string()
-                                     : names[i];
+    std::string name =
+        names.empty() ? std::filesystem::path(predictions[i]).lexically_normal().filename().string() : names[i];
     if (name.empty()) name = std::filesystem::path(predictions[i]).lexically_normal().parent_path().filename().string();
     if (name.empty()) name = "method";
     GOMBF_CHECK(name.find_first_of(",\n") == std::string::npos, "method name '{}' must not contain a comma", name);
@@ -59,8 +60,8 @@ const CommandRegistration registration(70, [](CLI::App& app) {
       ->check(PositiveUpTo(10));
   eval->callback([=] {
     const auto method_names = MethodNames(*predictions, *names);
-    const OutputFolderLayout layout{{"report.md", "errors.csv", "summary.csv", "ced.png", "ced_68.png",
-                                     "per_video.png", "*.partial.*"}};
+    const OutputFolderLayout layout{
+        {"report.md", "errors.csv", "summary.csv", "ced.png", "ced_68.png", "per_video.png", "*.partial.*"}};
     const auto inputs = InputPaths({*predictions, {*truth}});
     if (!out->empty()) CheckOutputFolder(*out, "--out", *overwrite, layout, inputs);
     std::vector<MethodEvaluation> methods;

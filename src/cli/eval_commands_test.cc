@@ -43,9 +43,9 @@ TEST(EvalCommand, WarpVideoThenEvaluateTwoMethods) {
   const auto truth = ReadFrameLandmarks(dir / "gt" / "v1" / "annot");
   for (const auto& [number, landmarks] : truth)
     if (number != 2) WriteFramePrediction(dir / "pred" / "v1", number, (landmarks.array() + 3.0).matrix());
-  const auto eval = testing::RunGombf("eval --gt " + (dir / "gt").string() + " --pred " + (dir / "pred").string() +
-                                      " --pred " + (dir / "gt").string() + " --name shifted --name truth --out " +
-                                      (dir / "report").string());
+  const auto eval =
+      testing::RunGombf("eval --gt " + (dir / "gt").string() + " --pred " + (dir / "pred").string() + " --pred " +
+                        (dir / "gt").string() + " --name shifted --name truth --out " + (dir / "report").string());
   ASSERT_EQ(eval.status, 0) << eval.output;
   EXPECT_NE(eval.output.find("shifted: predictions and ground truth do not line up: 4 of 5 ground-truth frames "
                              "matched, 1 missing"),

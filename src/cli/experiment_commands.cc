@@ -29,17 +29,21 @@ const CommandRegistration kRegistration(91, [](CLI::App& app) {
   cmd->add_option("name", args->name, "gombf-vs-esr | training-data | ablations")
       ->required()
       ->check(CLI::IsMember(ExperimentNames()));
-  cmd->add_option("--model", args->model, "Face model (.gfm); default $GOMBF_MODEL or ~/.cache/gombf/ict-face-model.gfm");
+  cmd->add_option("--model", args->model,
+                  "Face model (.gfm); default $GOMBF_MODEL or ~/.cache/gombf/ict-face-model.gfm");
   cmd->add_option("--out", args->out,
                   "Output folder (default out/experiments/NAME): new, empty, or an earlier run's (continued)");
   AddOverwriteFlag(cmd, args->overwrite)
-      ->description("Use a folder that holds other files: first delete what the experiment writes there (files of "
-                    "other programs and the shared cache are kept) and run every step again");
-  cmd->add_option("--cache", args->cache, "Shared data folder (default OUT/../cache): labels, test videos, synthetic sets");
+      ->description(
+          "Use a folder that holds other files: first delete what the experiment writes there (files of "
+          "other programs and the shared cache are kept) and run every step again");
+  cmd->add_option("--cache", args->cache,
+                  "Shared data folder (default OUT/../cache): labels, test videos, synthetic sets");
   cmd->add_option("--faces-root", args->faces_root,
                   "Folder with helen-train/ and afw/ (300-W style): the labels (unless given) and the afw test videos")
       ->required();
-  cmd->add_option("--real-labels", args->real_labels, "helen-train labels (.gds); default: label FACES_ROOT/helen-train");
+  cmd->add_option("--real-labels", args->real_labels,
+                  "helen-train labels (.gds); default: label FACES_ROOT/helen-train");
   cmd->add_option("--validation-labels", args->validation_labels, "afw labels (.gds); default: label FACES_ROOT/afw");
   cmd->add_flag("--quick", args->quick, "The quick size (a few minutes): same as --size quick");
   cmd->add_option("--size", args->size, "tiny (seconds, for tests) | quick | default")
@@ -49,8 +53,7 @@ const CommandRegistration kRegistration(91, [](CLI::App& app) {
   AddThreadsOption(cmd, args->threads);
   cmd->add_option("--train-images", args->train_images, "Override: real training images")->check(IntegerIn(1, 100000));
   cmd->add_option("--stages", args->stages, "Override: cascade stages T")->check(IntegerIn(1, 1000));
-  cmd->add_option("--ferns", args->ferns, "Override: ferns per modality K (ESR gets 4K)")
-      ->check(IntegerIn(1, 10000));
+  cmd->add_option("--ferns", args->ferns, "Override: ferns per modality K (ESR gets 4K)")->check(IntegerIn(1, 10000));
   cmd->add_option("--features", args->features, "Override: shape-indexed features M")->check(IntegerIn(2, 65535));
   cmd->callback([args] {
     ExperimentOptions options;

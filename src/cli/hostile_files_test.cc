@@ -52,9 +52,10 @@ const Inputs& SharedInputs() {
     in.pts = in.dir / "face.pts";
     WriteTextFileAtomically(in.pts, FormatPts(set.set.samples[0].landmarks_px, PtsStyle::kWithHeader));
     in.calibration = in.dir / "camera.yml";
-    WriteTextFileAtomically(in.calibration,
-                            "%YAML:1.0\n---\nimage_width: 128\nimage_height: 128\ncamera_matrix: !!opencv-matrix\n"
-                            "   rows: 3\n   cols: 3\n   dt: d\n   data: [ 200., 0., 64., 0., 200., 64., 0., 0., 1. ]\n");
+    WriteTextFileAtomically(
+        in.calibration,
+        "%YAML:1.0\n---\nimage_width: 128\nimage_height: 128\ncamera_matrix: !!opencv-matrix\n"
+        "   rows: 3\n   cols: 3\n   dt: d\n   data: [ 200., 0., 64., 0., 200., 64., 0., 0., 1. ]\n");
     in.folder = in.dir / "a-folder";
     in.pipe = in.dir / "a-pipe";
     in.empty = in.dir / "an-empty-file";
@@ -69,8 +70,8 @@ const Inputs& SharedInputs() {
 }
 
 struct FileInput {
-  std::string command;  // with {} where the hostile path goes
-  std::string what;     // how the message calls the file: "tracker file", "face model file", …
+  std::string command;           // with {} where the hostile path goes
+  std::string what;              // how the message calls the file: "tracker file", "face model file", …
   bool folder_is_valid = false;  // the input may be a folder (a video input: an image folder)
 };
 
@@ -86,13 +87,16 @@ std::vector<FileInput> FileInputs() {
       {fmt::format("fit {} --model {}", i, "{}"), "face model file"},
       {fmt::format("fit {} --model {}", "{}", m), "image"},
       {fmt::format("fit {} --model {} --pts {}", i, m, "{}"), ".pts file"},
-      {fmt::format("fit {} --model {} --pts {} --calibration {}", i, m, in.pts.string(), "{}"), "camera calibration file"},
+      {fmt::format("fit {} --model {} --pts {} --calibration {}", i, m, in.pts.string(), "{}"),
+       "camera calibration file"},
       {fmt::format("train --model {} --data {} --out {}/x.gmbf --stages 1", m, "{}", out), "training set"},
-      {fmt::format("train --model {} --data {} --validation {} --out {}/y.gmbf --stages 1", m, s, "{}", out), "training set"},
+      {fmt::format("train --model {} --data {} --validation {} --out {}/y.gmbf --stages 1", m, s, "{}", out),
+       "training set"},
       {fmt::format("train --model {} --data {} --out {}/z.gmbf --stages 1", "{}", s, out), "face model file"},
       {fmt::format("bench predict --model {} --tracker {} --data {}", m, "{}", s), "tracker file"},
       {fmt::format("bench predict --model {} --tracker {} --data {}", m, t, "{}"), "training set"},
-      {fmt::format("synth images --model {} --style transfer --source {} --count 1 --out {}/syn", m, "{}", out), "training set"},
+      {fmt::format("synth images --model {} --style transfer --source {} --count 1 --out {}/syn", m, "{}", out),
+       "training set"},
       {fmt::format("synth images --model {} --poses {} --count 1 --out {}/syn2", m, "{}", out), "training set"},
       {fmt::format("track {} --model {} --tracker {} --out {}/trk --quiet", frames, m, "{}", out), "tracker file"},
       {fmt::format("track {} --model {} --tracker {} --out {}/trk --quiet", frames, "{}", t, out), "face model file"},

@@ -66,8 +66,9 @@ void AddFitOptions(CLI::App* command, FitArgs& args) {
       ->check(NumberIn(0, 1e6));
   command->add_option("--w2", args.w2, "Expression sparsity weight w2 on sum delta_j (paper: 1)")
       ->check(NumberIn(0, 1e6));
-  command->add_option("--reference-eye-px", args.reference_eye_px,
-                      "Landmark term in pixels of a face with this outer-eye distance (0: image pixels)")
+  command
+      ->add_option("--reference-eye-px", args.reference_eye_px,
+                   "Landmark term in pixels of a face with this outer-eye distance (0: image pixels)")
       ->check(NumberIn(0, 10000));
   command->add_option("--points", args.points, "Landmarks fitted: 66 (no inner mouth corners, the paper) or 68")
       ->check(IntegerOneOf({66, 68}));
@@ -94,9 +95,9 @@ struct LabelArgs {
 // the frames are labelled by detection.
 std::filesystem::path ExtractVideoFrames(const LabelArgs& args) {
   GOMBF_CHECK(args.every >= 1, "label: --every {} must be >= 1", args.every);
-  const std::filesystem::path dir =
-      args.frames_dir.empty() ? std::filesystem::path(args.out).replace_extension(".frames")
-                              : std::filesystem::path(args.frames_dir);
+  const std::filesystem::path dir = args.frames_dir.empty()
+                                        ? std::filesystem::path(args.out).replace_extension(".frames")
+                                        : std::filesystem::path(args.frames_dir);
   auto source = OpenVideoFile(args.images);
   PrepareOutputFolder(dir, "--frames-dir", args.overwrite, {{"frame_*.jpg", "*.partial.*"}}, {args.images, args.model});
   Frame frame;
@@ -160,10 +161,11 @@ void RunLabel(const LabelArgs& input) {
   const std::filesystem::path out = complete ? std::filesystem::path(args.out) : InterruptedOutputPath(args.out);
   WriteTrainingSet(out, report.set);
   std::fputs(FormatLabelReport(report).c_str(), stdout);
-  fmt::print("wrote {} samples to {}{}\n", report.set.samples.size(), out.string(),
-             complete ? "" : fmt::format(" (interrupted after {} of {} images: the set is incomplete and {} was not written)",
-                                         report.images_considered - report.images_interrupted,
-                                         report.images_considered, args.out));
+  fmt::print(
+      "wrote {} samples to {}{}\n", report.set.samples.size(), out.string(),
+      complete ? ""
+               : fmt::format(" (interrupted after {} of {} images: the set is incomplete and {} was not written)",
+                             report.images_considered - report.images_interrupted, report.images_considered, args.out));
 }
 
 struct FitImageArgs {
@@ -173,7 +175,8 @@ struct FitImageArgs {
 };
 
 void RunFit(const FitImageArgs& args) {
-  if (!args.out.empty()) CheckOutputFile(args.out, "--out", InputPaths({{args.image, args.pts, args.model, args.camera.calibration}}));
+  if (!args.out.empty())
+    CheckOutputFile(args.out, "--out", InputPaths({{args.image, args.pts, args.model, args.camera.calibration}}));
   const CameraSpec camera_spec = args.camera.Spec();  // a bad option fails before the model loads
   const FaceModel model = ReadFaceModel(args.model);
   const LandmarkBasis basis(model);
@@ -205,10 +208,16 @@ void RunFit(const FitImageArgs& args) {
       {"image", args.image},
       {"landmarks_from", args.pts.empty() ? "haar+dlib" : args.pts},
       {"detection", detection},
-      {"camera", {{"focal_length_px", camera.focal_length_px}, {"cx", camera.cx}, {"cy", camera.cy},
-                  {"width", camera.width}, {"height", camera.height}}},
-      {"rotation_deg", {{"yaw", Degrees(fit.motion.rotation()[0])}, {"pitch", Degrees(fit.motion.rotation()[1])},
-                        {"roll", Degrees(fit.motion.rotation()[2])}}},
+      {"camera",
+       {{"focal_length_px", camera.focal_length_px},
+        {"cx", camera.cx},
+        {"cy", camera.cy},
+        {"width", camera.width},
+        {"height", camera.height}}},
+      {"rotation_deg",
+       {{"yaw", Degrees(fit.motion.rotation()[0])},
+        {"pitch", Degrees(fit.motion.rotation()[1])},
+        {"roll", Degrees(fit.motion.rotation()[2])}}},
       {"translation_cm", to_list(fit.motion.translation_cm())},
       {"identity", to_list(fit.identity)},
       {"expression_above_0.01", expression},
@@ -225,11 +234,12 @@ void RunFit(const FitImageArgs& args) {
   };
   if (!args.out.empty()) {
     WriteTextFileAtomically(args.out, result.dump(2) + "\n");  // checked against the inputs above
-    fmt::print("fit {}: yaw {:.1f} pitch {:.1f} roll {:.1f} deg, residual {:.2f} px ({:.2f}% of the outer-eye "
-               "distance), {:.1f} ms -> {}\n",
-               args.image, Degrees(fit.motion.rotation()[0]), Degrees(fit.motion.rotation()[1]),
-               Degrees(fit.motion.rotation()[2]), fit.summary.residual_px, 100 * fit.summary.residual_share,
-               1e3 * fit.summary.seconds, args.out);
+    fmt::print(
+        "fit {}: yaw {:.1f} pitch {:.1f} roll {:.1f} deg, residual {:.2f} px ({:.2f}% of the outer-eye "
+        "distance), {:.1f} ms -> {}\n",
+        args.image, Degrees(fit.motion.rotation()[0]), Degrees(fit.motion.rotation()[1]),
+        Degrees(fit.motion.rotation()[2]), fit.summary.residual_px, 100 * fit.summary.residual_share,
+        1e3 * fit.summary.seconds, args.out);
   } else {
     std::fputs((result.dump(2) + "\n").c_str(), stdout);
   }
@@ -238,16 +248,19 @@ void RunFit(const FitImageArgs& args) {
 const CommandRegistration registration(40, [](CLI::App& app) {
   auto label = std::make_shared<LabelArgs>();
   CLI::App* command = app.add_subcommand(
-      "label", "Label real face images (human .pts, .mat 3D labels, or Haar+dlib) by fitting the face model: a .gds set");
+      "label",
+      "Label real face images (human .pts, .mat 3D labels, or Haar+dlib) by fitting the face model: a .gds set");
   command->add_option("--model", label->model, "Face model .gfm")->required();
-  command->add_option("--images", label->images,
-                      "Folder of images (searched recursively), or a video file (frames labelled by detection)")
+  command
+      ->add_option("--images", label->images,
+                   "Folder of images (searched recursively), or a video file (frames labelled by detection)")
       ->required();
   command->add_option("--every", label->every, "Video input: label every Nth frame")->check(IntegerIn(1, 1000000));
   command->add_option("--frames-dir", label->frames_dir, "Video input: where the frames go (default: OUT.frames)");
-  command->add_option("--out", label->out,
-                      "Output .gds training set (written when labelling is complete; after Ctrl-C or SIGTERM the "
-                      "samples so far go to OUT.interrupted.gds)")
+  command
+      ->add_option("--out", label->out,
+                   "Output .gds training set (written when labelling is complete; after Ctrl-C or SIGTERM the "
+                   "samples so far go to OUT.interrupted.gds)")
       ->required();
   command->add_flag("--detect", label->detect,
                     "Landmarks from Haar + dlib instead of the .pts (also labels images without .pts; a .pts, where "
@@ -259,8 +272,9 @@ const CommandRegistration registration(40, [](CLI::App& app) {
                       "Write an overlay per image and contact_sheet.jpg into this folder (empty or new, or see "
                       "--overwrite; not inside --images)");
   AddOverwriteFlag(command, label->overwrite)
-      ->description("With --overlay (or a video's --frames-dir): write into a non-empty folder, first deleting the "
-                    ".jpg files gombf writes there (other files are kept)");
+      ->description(
+          "With --overlay (or a video's --frames-dir): write into a non-empty folder, first deleting the "
+          ".jpg files gombf writes there (other files are kept)");
   command->add_option("--sheet", label->sheet, "Random faces on the overlay contact sheet")->check(IntegerIn(1, 10000));
   command->add_option("--seed", label->seed, "Seed for the contact sheet's choice of faces")->check(Seed());
   AddThreadsOption(command, label->threads);

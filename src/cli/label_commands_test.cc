@@ -80,7 +80,8 @@ TEST(FitCommand, WritesJsonAndFailsClearlyOnBadInput) {
       out << line << "\n";
     }
   }
-  const auto short_pts = testing::RunGombf("fit " + face.image.string() + " --pts " + (dir / "short.pts").string() + model_arg);
+  const auto short_pts =
+      testing::RunGombf("fit " + face.image.string() + " --pts " + (dir / "short.pts").string() + model_arg);
   EXPECT_EQ(short_pts.status, 1);
   EXPECT_NE(short_pts.output.find("68"), std::string::npos) << short_pts.output;
 

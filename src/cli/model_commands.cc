@@ -2,7 +2,6 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
-
 #include "cli/command_registry.h"
 #include "cli/option_ranges.h"
 #include "cli/output_options.h"
@@ -35,9 +34,9 @@ void PrintModelInfo(const std::filesystem::path& path, const FaceModel& model, d
                fmt::join(model.landmark_vertex_ids.begin() + row,
                          model.landmark_vertex_ids.begin() + std::min(row + 17, kNumLandmarks), " "));
   const auto& X = model.neutral_vertices;
-  fmt::print("outer eye corners: {:.2f} cm apart\n",
-             (X.col(model.landmark_vertex_ids[kRightEyeOuterCorner]) - X.col(model.landmark_vertex_ids[kLeftEyeOuterCorner]))
-                 .norm());
+  fmt::print("outer eye corners: {:.2f} cm apart\n", (X.col(model.landmark_vertex_ids[kRightEyeOuterCorner]) -
+                                                      X.col(model.landmark_vertex_ids[kLeftEyeOuterCorner]))
+                                                         .norm());
   fmt::print("contour lines: {}\n", model.contour_lines.size());
   for (const auto& line : model.contour_lines)
     fmt::print("  point {:2d}: {:2d} candidates: {}\n", line.landmark + 1, line.vertex_ids.size(),
@@ -62,28 +61,29 @@ const CommandRegistration registration(20, [](CLI::App& app) {
   AddThreadsOption(import, *threads);
   import->callback([=] {
     CheckOutputFile(*output, "--output", {*import_dir});
-    IctImportOptions options;
-    if (!parts->empty()) options.parts = SplitCommaList(*parts);
-    options.max_identities = *identities;
-    options.threads = *threads;
-    const Stopwatch clock;
-    const FaceModel model = ImportIctModel(*import_dir, options);
-    const double import_s = clock.WallSeconds();
-    WriteFaceModel(*output, model);
-    fmt::print("imported {} vertices, {} triangles, {} identities, {} expressions in {:.2f} s -> {} (fingerprint {:016x})\n",
-               model.num_vertices(), model.num_triangles(), model.num_identities(), model.num_expressions(), import_s,
-               *output, model.Fingerprint());
-  });
+  IctImportOptions options;
+  if (!parts->empty()) options.parts = SplitCommaList(*parts);
+  options.max_identities = *identities;
+  options.threads = *threads;
+  const Stopwatch clock;
+  const FaceModel model = ImportIctModel(*import_dir, options);
+  const double import_s = clock.WallSeconds();
+  WriteFaceModel(*output, model);
+  fmt::print(
+      "imported {} vertices, {} triangles, {} identities, {} expressions in {:.2f} s -> {} (fingerprint {:016x})\n",
+      model.num_vertices(), model.num_triangles(), model.num_identities(), model.num_expressions(), import_s, *output,
+      model.Fingerprint());
+});
 
-  auto info_file = std::make_shared<std::string>();
-  CLI::App* info = group->add_subcommand("info", "Print a .gfm face model's contents");
-  info->add_option("file", *info_file, "A .gfm file")->required();
-  info->callback([=] {
-    const Stopwatch clock;
-    const FaceModel model = ReadFaceModel(*info_file);
-    const double load_ms = clock.WallMilliseconds();
-    PrintModelInfo(*info_file, model, load_ms);
-  });
+auto info_file = std::make_shared<std::string>();
+CLI::App* info = group->add_subcommand("info", "Print a .gfm face model's contents");
+info->add_option("file", *info_file, "A .gfm file")->required();
+info->callback([=] {
+  const Stopwatch clock;
+  const FaceModel model = ReadFaceModel(*info_file);
+  const double load_ms = clock.WallMilliseconds();
+  PrintModelInfo(*info_file, model, load_ms);
+});
 });
 
 }  // namespace

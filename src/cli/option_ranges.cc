@@ -67,7 +67,8 @@ std::string CheckNumber(const std::string& text, double lo, double hi, bool open
   const std::string range = NumberRange(lo, hi, open_low);
   if (!value) return fmt::format("'{}' is not a number in {}", text, range);
   if (!std::isfinite(*value)) return fmt::format("{} is not a finite number in {}", Trimmed(text), range);
-  if ((open_low ? *value <= lo : *value < lo) || *value > hi) return fmt::format("{} is not in {}", Trimmed(text), range);
+  if ((open_low ? *value <= lo : *value < lo) || *value > hi)
+    return fmt::format("{} is not in {}", Trimmed(text), range);
   return {};
 }
 
@@ -90,7 +91,8 @@ CLI::Validator IntegerInOr(long long special, long long lo, long long hi) {
         const std::optional<long long> value = ParseInteger(text);
         if (value && *value == special) return {};
         if (!CheckInteger(text, lo, hi).empty())
-          return value ? fmt::format("{} is not {}", *value, range) : fmt::format("'{}' is not an integer: {}", text, range);
+          return value ? fmt::format("{} is not {}", *value, range)
+                       : fmt::format("'{}' is not an integer: {}", text, range);
         return {};
       },
       range);
@@ -174,8 +176,6 @@ CLI::Option* AddThreadsOption(CLI::App* command, int& threads, const std::string
   return command->add_option("--threads", threads, description)->check(IntegerIn(0, kMaxThreads));
 }
 
-int ResolveThreads(int requested) {
-  return std::clamp(ResolveThreadCount(requested), 1, kMaxThreads);
-}
+int ResolveThreads(int requested) { return std::clamp(ResolveThreadCount(requested), 1, kMaxThreads); }
 
 }  // namespace gombf::cli

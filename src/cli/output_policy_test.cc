@@ -38,8 +38,8 @@ struct Files {
 };
 
 fs::path WriteVideoFolder(const fs::path& folder, const FaceModel& model, const std::vector<int>& numbers) {
-  const auto video = testing::MakeProceduralVideo(model, LandmarkBasis(model), static_cast<int>(numbers.size()), 160,
-                                                 120, 9);
+  const auto video =
+      testing::MakeProceduralVideo(model, LandmarkBasis(model), static_cast<int>(numbers.size()), 160, 120, 9);
   for (size_t i = 0; i < numbers.size(); ++i) {
     fs::create_directories(folder / kFrameImagesFolder);
     cv::imwrite((folder / kFrameImagesFolder / FrameFileName(numbers[i], ".png")).string(), video.frames_bgr[i]);
@@ -119,7 +119,7 @@ TEST(OutputPolicy, ASecondTrackIntoAUsedFolderIsRefusedAndOverwriteClearsStaleFr
   const auto overwrite = testing::RunGombf(Track(f.video, out, "--max-frames 3 --overwrite"));
   ASSERT_EQ(overwrite.status, 0) << overwrite.output;
   EXPECT_EQ(FileNumbers(out / "landmarks", ".pts"), (std::vector<int64_t>{1, 2, 3}));  // frames 4-8 gone
-  EXPECT_FALSE(fs::exists(out / "meshes"));  // this run wrote none
+  EXPECT_FALSE(fs::exists(out / "meshes"));                                            // this run wrote none
   EXPECT_EQ(CsvFrameNumbers(out / "tracking.csv"), (std::vector<int64_t>{1, 2, 3}));
   EXPECT_TRUE(fs::exists(out / "my-notes.txt"));  // foreign files are kept
   // eval now scores this run only.
@@ -259,8 +259,8 @@ TEST(OutputPolicy, AFolderWhereAFileIsWrittenIsOneClearMessageAndLeavesNoPartial
   for (const std::string& command : commands) {
     const auto run = testing::RunGombf(command);
     EXPECT_EQ(run.status, 1) << command << "\n" << run.output;
-    EXPECT_TRUE(Contains(run, taken + ": is a folder, but a file is written here; give a file name"))
-        << command << "\n" << run.output;
+    EXPECT_TRUE(Contains(run, taken + ": is a folder, but a file is written here; give a file name")) << command << "\n"
+                                                                                                      << run.output;
     EXPECT_FALSE(Contains(run, "filesystem error")) << run.output;
   }
   EXPECT_FALSE(HasPartialFile(d));
@@ -275,7 +275,8 @@ TEST(OutputPolicy, SynthIntoAnOldFolderIsRefusedAndOverwriteLeavesNoStaleFrame) 
   const Files& f = SharedFiles();
   const fs::path out = f.dir / "synth_video";
   const std::string base = "synth warp-video --image " + (f.video / "imgs" / "000001.png").string() + " --pts " +
-                           (f.video / "annot" / "000001.pts").string() + " --width 160 --height 120 --eye-distance 20,30 --out " + out.string();
+                           (f.video / "annot" / "000001.pts").string() +
+                           " --width 160 --height 120 --eye-distance 20,30 --out " + out.string();
   ASSERT_EQ(testing::RunGombf(base + " --frames 5").status, 0);
   ASSERT_EQ(FileNumbers(out / "annot", ".pts").size(), 5u);
   const auto again = testing::RunGombf(base + " --frames 2");
@@ -294,7 +295,8 @@ TEST(OutputPolicy, SynthIntoAnOldFolderIsRefusedAndOverwriteLeavesNoStaleFrame) 
 pid_t Start(const std::string& arguments, const fs::path& log = "/dev/null") {
   const pid_t child = fork();
   if (child == 0) {
-    execl("/bin/sh", "sh", "-c", ("exec " + std::string(GOMBF_CLI) + " " + arguments + " >" + log.string() + " 2>&1").c_str(),
+    execl("/bin/sh", "sh", "-c",
+          ("exec " + std::string(GOMBF_CLI) + " " + arguments + " >" + log.string() + " 2>&1").c_str(),
           static_cast<char*>(nullptr));
     _exit(127);
   }
@@ -373,12 +375,14 @@ TEST(OutputPolicy, AnInterruptedLabelLeavesNoGdsUnderTheFinalName) {
   for (int copy = 0; copy < copies; ++copy)
     for (int n = 1; n <= frames; ++n) {
       const int number = copy * frames + n;
-      fs::create_hard_link(LongVideoFolder() / "imgs" / FrameFileName(n, ".png"), faces / FrameFileName(number, ".png"));
-      fs::create_hard_link(LongVideoFolder() / "annot" / FrameFileName(n, ".pts"), faces / FrameFileName(number, ".pts"));
+      fs::create_hard_link(LongVideoFolder() / "imgs" / FrameFileName(n, ".png"),
+                           faces / FrameFileName(number, ".png"));
+      fs::create_hard_link(LongVideoFolder() / "annot" / FrameFileName(n, ".pts"),
+                           faces / FrameFileName(number, ".pts"));
     }
-  const pid_t child =
-      Start("label --model " + f.model.string() + " --images " + faces.string() + " --out " + out.string() + " --threads 1",
-            log);
+  const pid_t child = Start(
+      "label --model " + f.model.string() + " --images " + faces.string() + " --out " + out.string() + " --threads 1",
+      log);
   ASSERT_GT(child, 0);
   ASSERT_TRUE(WaitFor([&] {
     std::ifstream in(log);

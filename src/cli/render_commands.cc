@@ -61,9 +61,9 @@ void RunRender(const RenderArgs& args) {
   }
   if (args.landmarks) {
     const LandmarkBasis basis(model);
-    const Landmarks2D landmarks = ExactLandmarks(basis, request.identity.cast<double>(),
-                                                 request.expression.cast<double>(), rotation,
-                                                 request.translation_cm, camera);
+    const Landmarks2D landmarks =
+        ExactLandmarks(basis, request.identity.cast<double>(), request.expression.cast<double>(), rotation,
+                       request.translation_cm, camera);
     LandmarkStyle style;
     style.radius_px = std::max(1.5, args.width / 320.0);
     style.draw_indices = args.indices;
@@ -92,8 +92,9 @@ const CommandRegistration kRegistration(30, [](CLI::App& app) {
   render->add_option("--pitch", args->pitch, "Pitch in degrees (+: nose down)")->check(NumberIn(-180, 180));
   render->add_option("--roll", args->roll, "Roll in degrees (+: counter-clockwise in the image)")
       ->check(NumberIn(-180, 180));
-  render->add_option("--distance", args->distance,
-                     "Distance of the face centre from the camera, cm (default: the face spans 45% of the width)")
+  render
+      ->add_option("--distance", args->distance,
+                   "Distance of the face centre from the camera, cm (default: the face spans 45% of the width)")
       ->check(NumberIn(1, 100000));
   render->add_option("--translation", args->translation, "Model-origin translation x,y,z in cm (camera frame)")
       ->check(NumberListIn(-100000, 100000, false, 3, 3));

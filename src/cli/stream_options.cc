@@ -27,19 +27,22 @@ CLI::Validator HostPort(int default_port) {
 }  // namespace
 
 void AddStreamOptions(CLI::App* command, StreamArgs& args) {
-  command->add_option("--vmc", args.vmc,
-                      fmt::format("Stream every frame to a VMC protocol receiver (VSeeFace, Warudo, VNyan, EVMC4U, ...) "
-                                  "over OSC/UDP; PORT defaults to {}",
-                                  kVmcDefaultPort))
+  command
+      ->add_option("--vmc", args.vmc,
+                   fmt::format("Stream every frame to a VMC protocol receiver (VSeeFace, Warudo, VNyan, EVMC4U, ...) "
+                               "over OSC/UDP; PORT defaults to {}",
+                               kVmcDefaultPort))
       ->check(HostPort(kVmcDefaultPort));
-  command->add_option("--vmc-max-bundle", args.vmc_max_bundle_bytes,
-                      "Largest VMC bundle (UDP payload) in bytes; 1472 fills one Ethernet frame unfragmented")
+  command
+      ->add_option("--vmc-max-bundle", args.vmc_max_bundle_bytes,
+                   "Largest VMC bundle (UDP payload) in bytes; 1472 fills one Ethernet frame unfragmented")
       ->capture_default_str()
       ->check(IntegerIn(256, 65507));
-  command->add_option("--ifacialmocap", args.ifacialmocap,
-                      fmt::format("Stream every tracked frame in the iFacialMocap text format over UDP (VSeeFace, "
-                                  "VMagicMirror); PORT defaults to {}",
-                                  kIFacialMocapDefaultPort))
+  command
+      ->add_option("--ifacialmocap", args.ifacialmocap,
+                   fmt::format("Stream every tracked frame in the iFacialMocap text format over UDP (VSeeFace, "
+                               "VMagicMirror); PORT defaults to {}",
+                               kIFacialMocapDefaultPort))
       ->check(HostPort(kIFacialMocapDefaultPort));
 }
 
@@ -61,7 +64,8 @@ std::vector<std::unique_ptr<FrameSink>> MakeStreams(const StreamArgs& args,
   std::vector<std::unique_ptr<FrameSink>> streams;
   if (!args.vmc.empty())
     streams.push_back(std::make_unique<VmcStream>(
-        VmcStreamOptions{.destination = args.vmc, .max_bundle_bytes = args.vmc_max_bundle_bytes}, model_expression_names));
+        VmcStreamOptions{.destination = args.vmc, .max_bundle_bytes = args.vmc_max_bundle_bytes},
+        model_expression_names));
   if (!args.ifacialmocap.empty())
     streams.push_back(std::make_unique<IFacialMocapStream>(IFacialMocapStreamOptions{.destination = args.ifacialmocap},
                                                            model_expression_names));

@@ -90,7 +90,9 @@ const CommandRegistration kRegistration(40, [](CLI::App& app) {
   image_command->add_option("--model", images->model, "Face model (.gfm)")->required();
   image_command->add_option("--style", images->style, "phong (SynData1) | ibl (SynData2) | transfer (SynData3)");
   image_command->add_option("--count", images->options.count, "Number of images")->check(IntegerIn(1, 10000000));
-  image_command->add_option("--out", images->options.out_dir, "Output folder (images/ and train.gds; empty or new, or see --overwrite)")
+  image_command
+      ->add_option("--out", images->options.out_dir,
+                   "Output folder (images/ and train.gds; empty or new, or see --overwrite)")
       ->required();
   AddOverwriteFlag(image_command, images->overwrite);
   image_command->add_option("--seed", images->options.seed, "Random seed (same seed: identical output)")->check(Seed());
@@ -100,22 +102,26 @@ const CommandRegistration kRegistration(40, [](CLI::App& app) {
   image_command->add_option("--env", images->options.environments, "ibl: folder of equirectangular environment images");
   image_command->add_option("--source", images->options.source, "transfer: labelled .gds whose samples have images");
   AddThreadsOption(image_command, images->options.threads);
-  image_command->add_option("--supersampling", images->options.supersampling, "Anti-aliasing samples per pixel side (1-4)")
+  image_command
+      ->add_option("--supersampling", images->options.supersampling, "Anti-aliasing samples per pixel side (1-4)")
       ->check(IntegerIn(1, 4));
   image_command->add_option("--format", images->format, "jpg | png");
   image_command->callback([images] { RunSynthImages(*images); });
 
   auto video = std::make_shared<SynthVideoArgs>();
-  CLI::App* video_command = group->add_subcommand("video", "A synthetic talking-head video with ground truth (300VW layout)");
+  CLI::App* video_command =
+      group->add_subcommand("video", "A synthetic talking-head video with ground truth (300VW layout)");
   video_command->add_option("--model", video->model, "Face model (.gfm)")->required();
-  video_command->add_option("--out", video->options.out_dir, "Output video folder (empty or new, or see --overwrite)")->required();
+  video_command->add_option("--out", video->options.out_dir, "Output video folder (empty or new, or see --overwrite)")
+      ->required();
   AddOverwriteFlag(video_command, video->overwrite);
   video_command->add_option("--style", video->style, "phong | ibl");
   video_command->add_option("--frames", video->options.frames, "Number of frames")->check(IntegerIn(1, 10000000));
   video_command->add_option("--fps", video->options.fps, "Frames per second")->check(NumberIn(1, 1000));
   video_command->add_option("--size", video->size, "WIDTHxHEIGHT")->check(SizeIn(32, 4096));
   video_command->add_option("--seed", video->options.seed, "Motion, lighting and background seed")->check(Seed());
-  video_command->add_option("--identity-seed", video->options.identity_seed, "Identity and skin seed (held-out person)")->check(Seed());
+  video_command->add_option("--identity-seed", video->options.identity_seed, "Identity and skin seed (held-out person)")
+      ->check(Seed());
   video_command->add_option("--backgrounds", video->options.backgrounds, "ibl: folder of background photos");
   AddThreadsOption(video_command, video->options.threads);
   video_command->callback([video] { RunSynthVideo(*video); });

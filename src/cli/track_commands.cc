@@ -67,7 +67,8 @@ struct TrackArgs {
 // For evaluation: initialize from the video folder's own annotations (annot/NNNNNN.pts of the frame)
 // instead of the face detector, so an error measures the tracker alone. Frames without an annotation
 // count as "no face found".
-NumberedFrameInitializer MakeAnnotationInitializer(const LandmarkFitter& fitter, const std::filesystem::path& annot_dir) {
+NumberedFrameInitializer MakeAnnotationInitializer(const LandmarkFitter& fitter,
+                                                   const std::filesystem::path& annot_dir) {
   auto annotations = std::make_shared<std::map<int64_t, Landmarks2D>>(ReadFrameLandmarks(annot_dir));
   GOMBF_CHECK(!annotations->empty(), "track: --init-from-annotations: no NNNNNN.pts in {}", annot_dir.string());
   return [annotations, &fitter](const cv::Mat&, const cv::Mat&, const PinholeCamera& camera,
@@ -115,9 +116,8 @@ struct TrackerResources : TrackingResources {
   std::unique_ptr<FaceTracker> MakeTracker(const TrackerOptions& options, const FaceSearchOptions& search_options,
                                            const std::filesystem::path& init_annotations = {}) const {
     if (init_annotations.empty()) return TrackingResources::MakeTracker(options, search_options);
-    auto tracker = std::make_unique<FaceTracker>(model, basis, trained,
-                                                 MakeAnnotationInitializer(*fitter, init_annotations), options,
-                                                 fitter.get());
+    auto tracker = std::make_unique<FaceTracker>(
+        model, basis, trained, MakeAnnotationInitializer(*fitter, init_annotations), options, fitter.get());
     // The face search serves only the track's face checks (verify_every) here.
     auto search = std::make_shared<FaceInitializer>(*fitter, *landmark_detector, search_options);
     tracker->SetVerifier(
@@ -151,7 +151,7 @@ int RunTrack(const TrackArgs& args) {
   tracker_options.Validate();
   args.search_options.Validate();
   if (args.show) CheckDisplayAvailable();  // before anything slow is loaded
-  CheckStreamDestinations(args.streams);    // so is a stream host that does not resolve
+  CheckStreamDestinations(args.streams);   // so is a stream host that does not resolve
   const auto inputs = InputPaths({{args.input, args.model, args.tracker, args.camera_args.calibration}});
   CheckOutputFolder(args.out, "--out", args.overwrite, TrackOutputLayout(), inputs);
 
@@ -160,9 +160,9 @@ int RunTrack(const TrackArgs& args) {
   if (args.camera >= 0) {
     int width = 0, height = 0;
     char tail = 0;
-    GOMBF_CHECK(std::sscanf(args.camera_size.c_str(), "%dx%d%c", &width, &height, &tail) == 2 && width > 0 &&
-                    height > 0,
-                "track: --camera-size must look like 640x480, not '{}'", args.camera_size);
+    GOMBF_CHECK(
+        std::sscanf(args.camera_size.c_str(), "%dx%d%c", &width, &height, &tail) == 2 && width > 0 && height > 0,
+        "track: --camera-size must look like 640x480, not '{}'", args.camera_size);
     source = OpenCamera(args.camera, {.width = width, .height = height});
     session.prefetch_frames = 1;  // a live camera: never more than one frame behind
   } else {
@@ -180,14 +180,14 @@ int RunTrack(const TrackArgs& args) {
                 "track: --init-from-annotations needs a video folder with annot/ as INPUT");
     init_annotations = LandmarkFolder(OpenVideoFolder(args.input));
   }
-  const std::unique_ptr<FaceTracker> tracker = resources.MakeTracker(tracker_options, args.search_options, init_annotations);
+  const std::unique_ptr<FaceTracker> tracker =
+      resources.MakeTracker(tracker_options, args.search_options, init_annotations);
   if (session.neutral) session.neutral->CheckNames(resources.model.expression_names, args.neutral_file);
 
   session.input_description = source->Description();
   spdlog::info("tracking {} ({}×{}, {} frames announced) with {} ({} stages, L = {}); loaded in {:.2f} s",
                source->Description(), source->FrameSize().width, source->FrameSize().height, source->FrameCount(),
-               args.tracker, resources.trained.cascade.num_stages(), tracker_options.starts,
-               load_clock.WallSeconds());
+               args.tracker, resources.trained.cascade.num_stages(), tracker_options.starts, load_clock.WallSeconds());
 
   const std::vector<std::unique_ptr<FrameSink>> streams = MakeStreams(args.streams, resources.model.expression_names);
   for (const auto& stream : streams) session.sinks.push_back(stream.get());
@@ -213,7 +213,9 @@ const CommandRegistration registration(60, [](CLI::App& app) {
       "landmarks/NNNNNN.pts, identity.json, summary.json (exit 3: no face in any frame)");
   cmd->add_option("input", args->input, "Video file, image folder, or 300VW video folder");
   cmd->add_option("--camera", args->camera, "Live camera index instead of INPUT")->check(IntegerIn(0, 99));
-  cmd->add_option("--camera-size", args->camera_size, "Camera frame size WxH")->capture_default_str()->check(SizeIn(32, 8192));
+  cmd->add_option("--camera-size", args->camera_size, "Camera frame size WxH")
+      ->capture_default_str()
+      ->check(SizeIn(32, 8192));
   cmd->add_option("--model", args->model, "Face model (.gfm)")->required();
   cmd->add_option("--tracker", args->tracker, "Trained tracker (.gmbf)")->required();
   cmd->add_option("--out", args->out, "Output folder (empty or new, or see --overwrite)")->required();
@@ -223,7 +225,8 @@ const CommandRegistration registration(60, [](CLI::App& app) {
       ->capture_default_str()
       ->check(IntegerIn(0, 1000000000));
   cmd->add_option("--obj-frame", args->obj_frame, "OBJ vertices in the 'camera' frame (posed) or the 'model' frame")
-      ->check(CLI::IsMember({"camera", "model"}))->capture_default_str();
+      ->check(CLI::IsMember({"camera", "model"}))
+      ->capture_default_str();
   cmd->add_flag("--show", args->show, "Show the overlay and the fps in a window (needs a display; q/Esc stops)");
   AddTrackerOptions(cmd, args->tracker_options);
   AddFaceSearchOptions(cmd, args->search_options);
@@ -237,12 +240,14 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   AddStreamOptions(cmd, args->streams);
   AddSmoothingOptions(cmd, args->smooth, args->smoothing);
   CLI::Option* neutral_frames =
-      cmd->add_option("--neutral-frames", args->neutral_frames,
-                      "Record the rest face over the first N frames with a face (look relaxed at the camera) and report "
-                      "blendshapes relative to it, rescaled to still reach 1 (0: no calibration)")
+      cmd->add_option(
+             "--neutral-frames", args->neutral_frames,
+             "Record the rest face over the first N frames with a face (look relaxed at the camera) and report "
+             "blendshapes relative to it, rescaled to still reach 1 (0: no calibration)")
           ->capture_default_str()
           ->check(IntegerIn(0, 1000000));
-  cmd->add_option("--neutral-save", args->neutral_save, "Write the rest face recorded by --neutral-frames to FILE (JSON)")
+  cmd->add_option("--neutral-save", args->neutral_save,
+                  "Write the rest face recorded by --neutral-frames to FILE (JSON)")
       ->needs(neutral_frames);
   cmd->add_option("--neutral", args->neutral_file,
                   "Report blendshapes relative to the rest face in FILE (from --neutral-save)")
@@ -262,9 +267,10 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
     std::string track, truth, csv;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand(
-      "track-eval", "Errors of a `gombf track` run against a synthetic ground-truth video (`gombf synth video`): "
-                    "landmarks, rotation (degrees), translation (cm), expression weights");
+  CLI::App* cmd =
+      app.add_subcommand("track-eval",
+                         "Errors of a `gombf track` run against a synthetic ground-truth video (`gombf synth video`): "
+                         "landmarks, rotation (degrees), translation (cm), expression weights");
   cmd->add_option("--track", args->track, "Output folder of gombf track (holds tracking.csv)")->required();
   cmd->add_option("--truth", args->truth, "The synthetic video folder (annot/, ground_truth.csv)")->required();
   cmd->add_option("--csv", args->csv, "Write the per-frame errors here");
@@ -300,9 +306,10 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
   vs->add_option("--model", compare->model, "Face model (.gfm)")->required();
   vs->add_option("--tracker", compare->trackers, "Trained tracker(s) (.gmbf): A.gmbf,B.gmbf or the option repeated")
       ->required();
-  vs->add_option("--out", compare->out,
-                 "Writes comparison.md, comparison.json, pooled.csv, errors.csv, ced.png and per_video.png here (empty or "
-                 "new, or see --overwrite)")
+  vs->add_option(
+        "--out", compare->out,
+        "Writes comparison.md, comparison.json, pooled.csv, errors.csv, ced.png and per_video.png here (empty or "
+        "new, or see --overwrite)")
       ->required();
   AddOverwriteFlag(vs, compare->overwrite);
   vs->add_option("--max-frames", compare->comparison.max_frames, "Frames per video (-1: all)")
@@ -321,18 +328,21 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
       ->capture_default_str()
       ->check(PositiveUpTo(10));
   AddSmoothingOptions(vs, compare->smooth, compare->smoothing)
-      ->description("Also score each tracker's results smoothed (column <tracker>+smoothed: the One Euro filter of "
-                    "gombf track --smooth on the same run's results; the tracker never sees it)");
-  vs->add_option("--smooth-variant", compare->smoothing_variants,
-                 "Also score each tracker smoothed with these parameters (repeatable; column <tracker>+SPEC): "
-                 "GROUP=MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]][;GROUP=...], groups "
-                 "expression|rotation|translation|landmarks|face_motion, PREDICT 0|1, the others as the --smooth-* flags")
+      ->description(
+          "Also score each tracker's results smoothed (column <tracker>+smoothed: the One Euro filter of "
+          "gombf track --smooth on the same run's results; the tracker never sees it)");
+  vs->add_option(
+        "--smooth-variant", compare->smoothing_variants,
+        "Also score each tracker smoothed with these parameters (repeatable; column <tracker>+SPEC): "
+        "GROUP=MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]][;GROUP=...], groups "
+        "expression|rotation|translation|landmarks|face_motion, PREDICT 0|1, the others as the --smooth-* flags")
       ->check(SmoothingVariantSpec());
   vs->add_flag("--no-dlib", compare->no_dlib, "No column for the shipped dlib model (--dlib-predictor columns stay)");
-  vs->add_option("--dlib-predictor", compare->dlib_predictors,
-                 "More dlib shape predictors (.dat, e.g. from gombf train-dlib), each its own per-frame column named by "
-                 "its file stem, on the same frames with the same Haar-box procedure: A.dat,B.dat or repeated (the "
-                 "trackers' initialiser keeps the shipped model)");
+  vs->add_option(
+      "--dlib-predictor", compare->dlib_predictors,
+      "More dlib shape predictors (.dat, e.g. from gombf train-dlib), each its own per-frame column named by "
+      "its file stem, on the same frames with the same Haar-box procedure: A.dat,B.dat or repeated (the "
+      "trackers' initialiser keeps the shipped model)");
   vs->callback([compare] {
     compare->tracker_options.Validate();
     compare->search_options.Validate();
@@ -344,8 +354,8 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
       compare->comparison.smoothing.push_back({name, ParseSmoothingVariant(spec, compare->smoothing)});
     }
     compare->comparison.Validate();
-    const OutputFolderLayout layout{{"comparison.md", "comparison.json", "pooled.csv", "errors.csv", "ced.png",
-                                     "per_video.png", "*.partial.*"}};
+    const OutputFolderLayout layout{
+        {"comparison.md", "comparison.json", "pooled.csv", "errors.csv", "ced.png", "per_video.png", "*.partial.*"}};
     const auto inputs = InputPaths({compare->videos, {compare->model}, compare->trackers, compare->dlib_predictors});
     CheckOutputFolder(compare->out, "--out", compare->overwrite, layout, inputs);
     std::vector<std::string> tracker_paths;
@@ -380,8 +390,9 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
       const FaceSearchOptions search_options = compare->search_options;
       const bool from_annotations = compare->init_from_annotations;
       trackers.push_back({name, [&r, options, search_options, from_annotations](const std::filesystem::path& root) {
-                            return r.MakeTracker(options, search_options, from_annotations ? LandmarkFolder(OpenVideoFolder(root))
-                                                                           : std::filesystem::path());
+                            return r.MakeTracker(
+                                options, search_options,
+                                from_annotations ? LandmarkFolder(OpenVideoFolder(root)) : std::filesystem::path());
                           }});
     }
     // Column names are unique over trackers, "dlib" and the predictors.
@@ -407,9 +418,10 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
     // Which predictor each dlib column uses, and which one the trackers' initializer uses.
     std::vector<std::string> dlib_columns;
     if (compare->comparison.run_dlib)
-      dlib_columns.push_back(fmt::format("\"dlib\" = the shipped model {} (trained by dlib's author on iBUG 300-W, "
-                                         "whose training part holds all of AFW and HELEN-train)",
-                                         DefaultShapePredictorPath().string()));
+      dlib_columns.push_back(
+          fmt::format("\"dlib\" = the shipped model {} (trained by dlib's author on iBUG 300-W, "
+                      "whose training part holds all of AFW and HELEN-train)",
+                      DefaultShapePredictorPath().string()));
     for (size_t i = 0; i < extra_dlib.size(); ++i)
       dlib_columns.push_back(fmt::format("\"{}\" = {}", extra_dlib[i].name, predictor_paths[i]));
     const std::string setup = fmt::format(
@@ -419,10 +431,9 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
         "(no result = ∞); failure = error > {} or no result; AUC of the CED up to {}, normalised to [0, 1].",
         fmt::join(tracker_paths, ", "), results.size(), frames, compare->tracker_options.starts,
         compare->tracker_options.confidence_threshold,
-        compare->init_from_annotations
-            ? "the annotations (annot/NNNNNN.pts)"
-            : fmt::format("the face detector (Haar + dlib with the shipped model {} + fit)",
-                          DefaultShapePredictorPath().string()),
+        compare->init_from_annotations ? "the annotations (annot/NNNNNN.pts)"
+                                       : fmt::format("the face detector (Haar + dlib with the shipped model {} + fit)",
+                                                     DefaultShapePredictorPath().string()),
         dlib_columns.empty() ? "" : ": ", fmt::join(dlib_columns, "; "), compare->comparison.failure_threshold,
         compare->comparison.failure_threshold);
     WriteTextFileAtomically(out / "comparison.md",

@@ -108,7 +108,8 @@ TEST(TrackCommand, AVideoWithoutAFaceMarksEveryFrameAndExitsWith3) {
   EXPECT_NE(run.output.find("no face was tracked in any of the 30 frames"), std::string::npos) << run.output;
   ExpectWellFormedCsv(out / "tracking.csv", 30);
   const auto lines = ReadLines(out / "tracking.csv");
-  for (size_t r = 1; r < lines.size(); ++r) EXPECT_NE(lines[r].find(",0,"), std::string::npos) << lines[r];  // success = 0
+  for (size_t r = 1; r < lines.size(); ++r)
+    EXPECT_NE(lines[r].find(",0,"), std::string::npos) << lines[r];  // success = 0
   std::ifstream summary_file(out / "summary.json");
   const auto summary = nlohmann::json::parse(summary_file);
   EXPECT_EQ(summary["frames"], 30);
@@ -177,9 +178,9 @@ TEST(TrackCommand, OptionMistakesAreNamed) {
   const CliRun starts = RunCli(fmt::format("track {} {} --starts 0", video.string(), Common(f.dir / "starts_out")));
   EXPECT_EQ(starts.status, 105) << starts.output;  // refused while parsing (cli/option_ranges.h)
   EXPECT_NE(starts.output.find("--starts"), std::string::npos) << starts.output;
-  const CliRun model = RunCli(fmt::format("track {} --model {} --tracker {} --out {}", video.string(),
-                                          (f.dir / "short.avi").string(), f.tracker.string(),
-                                          (f.dir / "model_out").string()));
+  const CliRun model =
+      RunCli(fmt::format("track {} --model {} --tracker {} --out {}", video.string(), (f.dir / "short.avi").string(),
+                         f.tracker.string(), (f.dir / "model_out").string()));
   EXPECT_EQ(model.status, 1) << model.output;
   EXPECT_NE(model.output.find("short.avi"), std::string::npos) << model.output;
 }
@@ -210,14 +211,16 @@ nlohmann::json CameraOfRun(const std::filesystem::path& out) {
 std::filesystem::path WriteCalibration(const std::filesystem::path& path, int width, int height, double f, double cx,
                                        double cy, const std::vector<double>& distortion = {}) {
   std::ofstream out(path);
-  out << fmt::format("%YAML:1.0\n---\nimage_width: {}\nimage_height: {}\n"
-                     "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
-                     "   data: [ {}, 0., {}, 0., {}, {}, 0., 0., 1. ]\n",
-                     width, height, f, cx, f, cy);
+  out << fmt::format(
+      "%YAML:1.0\n---\nimage_width: {}\nimage_height: {}\n"
+      "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+      "   data: [ {}, 0., {}, 0., {}, {}, 0., 0., 1. ]\n",
+      width, height, f, cx, f, cy);
   if (!distortion.empty())
-    out << fmt::format("distortion_coefficients: !!opencv-matrix\n   rows: {}\n   cols: 1\n   dt: d\n"
-                       "   data: [ {} ]\n",
-                       distortion.size(), fmt::join(distortion, ", "));
+    out << fmt::format(
+        "distortion_coefficients: !!opencv-matrix\n   rows: {}\n   cols: 1\n   dt: d\n"
+        "   data: [ {} ]\n",
+        distortion.size(), fmt::join(distortion, ", "));
   return path;
 }
 
@@ -285,7 +288,7 @@ TEST(TrackCommand, TrackVsDlibComparesTrackersOnTheSameFrames) {
   EXPECT_EQ(pooled[3]["name"], "dlib");
   EXPECT_EQ(pooled[0]["error_66"]["frames"].get<int>(), 6);
   EXPECT_GE(pooled[0]["error_66"]["with_result"].get<int>(), 1);  // the first frame, from its annotation
-  EXPECT_EQ(pooled[0]["error_66"], pooled[1]["error_66"]);         // the same tracker on the same frames
+  EXPECT_EQ(pooled[0]["error_66"], pooled[1]["error_66"]);        // the same tracker on the same frames
   EXPECT_TRUE(pooled[0].contains("lost_flag"));
   EXPECT_FALSE(pooled[3].contains("lost_flag"));
   for (const char* key : {"median", "mean", "failure_share", "auc"}) EXPECT_TRUE(pooled[0]["error_68"].contains(key));
@@ -306,16 +309,15 @@ TEST(TrackCommand, TrackVsDlibComparesTrackersOnTheSameFrames) {
 // --dlib-predictor: one more dlib column per file, named by its stem (made unique), run with the same
 // Haar-box procedure: the shipped model given again must give the "dlib" column's errors exactly.
 TEST(TrackCommand, TrackVsDlibAddsAColumnPerDlibPredictor) {
-  if (!std::filesystem::exists(DefaultShapePredictorPath()))
-    GTEST_SKIP() << "missing " << DefaultShapePredictorPath();
+  if (!std::filesystem::exists(DefaultShapePredictorPath())) GTEST_SKIP() << "missing " << DefaultShapePredictorPath();
   const Files& f = SharedFiles();
   const auto folder = WriteProceduralVideoFolder("vs_dlib_predictors", 5);
   const auto out = f.dir / "vs_dlib_predictors_out";
   const std::string shipped = DefaultShapePredictorPath().string();
-  const CliRun run = RunCli(fmt::format("track-vs-dlib {} --model {} --tracker {} --init-from-annotations "
-                                        "--dlib-predictor {},{} --out {}",
-                                        folder.string(), f.model.string(), f.tracker.string(), shipped, shipped,
-                                        out.string()));
+  const CliRun run =
+      RunCli(fmt::format("track-vs-dlib {} --model {} --tracker {} --init-from-annotations "
+                         "--dlib-predictor {},{} --out {}",
+                         folder.string(), f.model.string(), f.tracker.string(), shipped, shipped, out.string()));
   ASSERT_EQ(run.status, 0) << run.output;
   std::ifstream in(out / "comparison.json");
   const nlohmann::json json = nlohmann::json::parse(in);
@@ -331,9 +333,10 @@ TEST(TrackCommand, TrackVsDlibAddsAColumnPerDlibPredictor) {
   EXPECT_EQ(json["dlib_predictors"][2]["file"], shipped);
   const auto lines = ReadLines(out / "errors.csv");
   ASSERT_EQ(lines.size(), 6u);
-  EXPECT_EQ(lines[0], "video,frame,t_66,t_68,t_state,dlib_66,dlib_68,shape_predictor_68_face_landmarks_66,"
-                      "shape_predictor_68_face_landmarks_68,shape_predictor_68_face_landmarks-2_66,"
-                      "shape_predictor_68_face_landmarks-2_68");
+  EXPECT_EQ(lines[0],
+            "video,frame,t_66,t_68,t_state,dlib_66,dlib_68,shape_predictor_68_face_landmarks_66,"
+            "shape_predictor_68_face_landmarks_68,shape_predictor_68_face_landmarks-2_66,"
+            "shape_predictor_68_face_landmarks-2_68");
   for (size_t r = 1; r < lines.size(); ++r) {
     std::vector<std::string> fields;
     std::stringstream row(lines[r]);
@@ -371,7 +374,8 @@ TEST(TrackCommand, CameraOptionMistakesAreNamed) {
   expect_error("--principal-point 320", "--principal-point: '320' has 1 item(s), not 2");
   expect_error("--principal-point 1,2,3", "'1,2,3' has 3 item(s), not 2");
   expect_error("--principal-point 1000,60", "principal point (1000, 60) lies outside the 160x120 image");
-  expect_error("--calibration " + (f.dir / "absent.yml").string(), "absent.yml: camera calibration file does not exist");
+  expect_error("--calibration " + (f.dir / "absent.yml").string(),
+               "absent.yml: camera calibration file does not exist");
   expect_error("--calibration x.yml --focal 900", "leave out --focal");
   expect_error("--undistort", "--undistort needs --calibration");
   // 160x120 frames with a 4:3 calibration pass; a 16:9 one is the wrong camera.

@@ -72,7 +72,8 @@ TEST(TrackSmoothingOptions, OutOfRangeValuesAreRefusedWhileParsing) {
   const std::vector<Case> cases = {
       {"--smooth --smooth-landmarks-beta -1", "--smooth-landmarks-beta: -1 is not in [0, 1000000]"},
       {"--smooth --smooth-rotation-min-cutoff 0", "--smooth-rotation-min-cutoff: 0 is not in (0, 1000]"},
-      {"--smooth --smooth-expression-d-cutoff nan", "--smooth-expression-d-cutoff: nan is not a finite number in (0, 1000]"},
+      {"--smooth --smooth-expression-d-cutoff nan",
+       "--smooth-expression-d-cutoff: nan is not a finite number in (0, 1000]"},
       {"--smooth --smooth-translation-beta x", "--smooth-translation-beta: 'x' is not a number in [0, 1000000]"},
       {"--smooth --smooth-face-motion-d-cutoff 2000", "--smooth-face-motion-d-cutoff: 2000 is not in (0, 1000]"},
       {"--neutral-frames -1", "--neutral-frames: -1 is not in [0, 1000000]"},
@@ -121,13 +122,14 @@ TEST(TrackSmoothingOptions, ABadRestFaceFileIsNamedBeforeAnythingLoads) {
 TEST(TrackSmoothing, SmoothedCalibratedRunRecordsItsSettingsAndTheRestFaceRoundTrips) {
   const Files& f = SharedFiles();
   const auto neutral_file = f.dir / "me.json";
-  const auto run = RunGombf(Track("smoothed", "--smooth --smooth-landmarks-beta 3 --neutral-frames 4 --neutral-save " +
-                                                  neutral_file.string()));
+  const auto run = RunGombf(Track(
+      "smoothed", "--smooth --smooth-landmarks-beta 3 --neutral-frames 4 --neutral-save " + neutral_file.string()));
   ASSERT_EQ(run.status, 0) << run.output;
   const nlohmann::json summary = ReadJson(f.dir / "smoothed" / "summary.json");
   EXPECT_EQ(summary["smoothing"]["filter"], "one-euro");
   EXPECT_EQ(summary["smoothing"]["landmarks"]["beta"].get<double>(), 3.0);
-  EXPECT_EQ(summary["smoothing"]["rotation"]["min_cutoff_hz"].get<double>(), OutputSmoothingOptions{}.rotation.min_cutoff_hz);
+  EXPECT_EQ(summary["smoothing"]["rotation"]["min_cutoff_hz"].get<double>(),
+            OutputSmoothingOptions{}.rotation.min_cutoff_hz);
   EXPECT_EQ(summary["neutral"]["source"], "recorded");
   EXPECT_EQ(summary["neutral"]["frames_recorded"].get<int>(), 4);
   EXPECT_EQ(summary["neutral"]["saved_to"], neutral_file.string());
@@ -169,12 +171,14 @@ TEST(TrackSmoothing, TrackVsDlibScoresTheSmoothedResultsOfTheSameRun) {
   EXPECT_FALSE(pooled[0].contains("smoothed_from"));
   EXPECT_EQ(pooled[0]["error_66"]["with_result"], pooled[1]["error_66"]["with_result"]);  // same frames
   EXPECT_TRUE(pooled[0]["shake_66"].is_number());
-  const auto bad = RunGombf(fmt::format("track-vs-dlib {} --model {} --tracker {} --smooth-variant 'landmarks=1' --out {}",
-                                        f.video.string(), f.model.string(), f.tracker.string(), out.string()));
+  const auto bad =
+      RunGombf(fmt::format("track-vs-dlib {} --model {} --tracker {} --smooth-variant 'landmarks=1' --out {}",
+                           f.video.string(), f.model.string(), f.tracker.string(), out.string()));
   EXPECT_EQ(bad.status, 105) << bad.output;
-  EXPECT_NE(bad.output.find(
-                "smoothing variant 'landmarks=1': landmarks needs MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]], got 1 value(s)"),
-            std::string::npos)
+  EXPECT_NE(
+      bad.output.find(
+          "smoothing variant 'landmarks=1': landmarks needs MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]], got 1 value(s)"),
+      std::string::npos)
       << bad.output;
 }
 
@@ -185,8 +189,9 @@ TEST(TrackSmoothing, BadSmoothingVariantsAreRefusedWhileParsing) {
   };
   const std::vector<Case> cases = {
       {"face_motion=1,2,3,2", "smoothing variant 'face_motion=1,2,3,2': face_motion PREDICT must be 0 or 1, got 2"},
-      {"eyes=1,2", "smoothing variant 'eyes=1,2': unknown group 'eyes' (expression, rotation, translation, landmarks, "
-                   "face_motion)"},
+      {"eyes=1,2",
+       "smoothing variant 'eyes=1,2': unknown group 'eyes' (expression, rotation, translation, landmarks, "
+       "face_motion)"},
       {"landmarks=1,2,3,1,5",
        "smoothing variant 'landmarks=1,2,3,1,5': landmarks needs MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]], got 5 value(s)"},
       {"face_motion=0,2", "smoothing: face_motion min_cutoff 0 Hz is not in (0, 1000]"},

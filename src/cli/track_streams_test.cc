@@ -173,9 +173,9 @@ TEST(TrackStreams, BadDestinationsAreRefusedByName) {
   EXPECT_NE(bracket.output.find("is not HOST[:PORT] (no ']' after the IPv6 address)"), std::string::npos)
       << bracket.output;
   // A host that does not resolve fails before anything is read: here not even the model exists.
-  const CliResult host = RunGombf(fmt::format("track {} --model {} --tracker {} --out {} --vmc no-such-host.invalid",
-                                              f.faceless.string(), (f.dir / "absent.gfm").string(), f.tracker.string(),
-                                              (f.dir / "bad_host_out").string()));
+  const CliResult host =
+      RunGombf(fmt::format("track {} --model {} --tracker {} --out {} --vmc no-such-host.invalid", f.faceless.string(),
+                           (f.dir / "absent.gfm").string(), f.tracker.string(), (f.dir / "bad_host_out").string()));
   EXPECT_EQ(host.status, 1) << host.output;
   EXPECT_NE(host.output.find("--vmc: cannot resolve host 'no-such-host.invalid'"), std::string::npos) << host.output;
   EXPECT_FALSE(std::filesystem::exists(f.dir / "bad_host_out" / "tracking.csv"));

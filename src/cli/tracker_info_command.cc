@@ -89,11 +89,11 @@ void PrintDescription(const nlohmann::json& d) {
   fmt::print("features:        {} per stage, within {} outer-eye distances of a landmark\n",
              d["features_per_stage"].get<int>(), d["feature_radius"].get<double>());
   const auto starts = d["starts_per_image"].get<std::vector<int>>();
-  fmt::print("training pairs:  {} expression + {} rotation + {} translation starts per image; σθ {}°, σt {} cm, "
-             "depth σ {}; seed {}\n",
-             starts[0], starts[1], starts[2], d["rotation_sigma_deg"].get<double>(),
-             d["translation_sigma_cm"].get<double>(), d["translation_depth_sigma_fraction"].get<double>(),
-             d["seed"].get<uint64_t>());
+  fmt::print(
+      "training pairs:  {} expression + {} rotation + {} translation starts per image; σθ {}°, σt {} cm, "
+      "depth σ {}; seed {}\n",
+      starts[0], starts[1], starts[2], d["rotation_sigma_deg"].get<double>(), d["translation_sigma_cm"].get<double>(),
+      d["translation_depth_sigma_fraction"].get<double>(), d["seed"].get<uint64_t>());
   fmt::print("training data:   {} images (fingerprint {}) from {}\n", d["training_images"].get<int>(),
              d["training_data_fingerprint"].get<std::string>(),
              fmt::join(d["training_data_files"].get<std::vector<std::string>>(), ", "));
@@ -102,7 +102,8 @@ void PrintDescription(const nlohmann::json& d) {
 
 const CommandRegistration registration(56, [](CLI::App& app) {
   auto args = std::make_shared<TrackerInfoArgs>();
-  CLI::App* info = app.add_subcommand("tracker-info", "Print what a .gmbf tracker holds (configuration, λ per stage, data)");
+  CLI::App* info =
+      app.add_subcommand("tracker-info", "Print what a .gmbf tracker holds (configuration, λ per stage, data)");
   info->add_option("tracker", args->tracker, "A .gmbf tracker (or checkpoint)")->required();
   info->add_option("--json", args->json, "Also write the description as JSON to this file");
   info->callback([args] {

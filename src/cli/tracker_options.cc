@@ -16,70 +16,86 @@ void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
   command->add_option("--starts", options.starts, "L: starts per frame (nearest training expressions)")
       ->capture_default_str()
       ->check(IntegerIn(1, 1000));
-  command->add_option("--threshold", options.confidence_threshold,
-                      "Confidence below which a frame fails and the face is re-detected")
+  command
+      ->add_option("--threshold", options.confidence_threshold,
+                   "Confidence below which a frame fails and the face is re-detected")
       ->capture_default_str()
       ->check(NumberIn(0, 1));
-  command->add_option("--redetect-every", options.redetect_interval,
-                      "While lost, run the face detector at most every K frames")
+  command
+      ->add_option("--redetect-every", options.redetect_interval,
+                   "While lost, run the face detector at most every K frames")
       ->capture_default_str()
       ->check(IntegerIn(1, 100000));
-  command->add_option("--redetect-max-interval", options.redetect_max_interval,
-                      "While the face stays lost, each failed detection doubles the wait, up to this many frames "
-                      "(at most --redetect-every: no back-off)")
+  command
+      ->add_option("--redetect-max-interval", options.redetect_max_interval,
+                   "While the face stays lost, each failed detection doubles the wait, up to this many frames "
+                   "(at most --redetect-every: no back-off)")
       ->capture_default_str()
       ->check(IntegerIn(1, 100000));
-  command->add_option("--threads", options.threads, "Threads for the L starts (0: all cores; 1 measured fastest on 2 cores)")
+  command
+      ->add_option("--threads", options.threads,
+                   "Threads for the L starts (0: all cores; 1 measured fastest on 2 cores)")
       ->capture_default_str()
       ->check(IntegerIn(0, kMaxThreads));
-  command->add_option("--velocity-damping", options.velocity_damping,
-                      "Starts continue the last two frames' head motion times this (0: start at the last pose)")
+  command
+      ->add_option("--velocity-damping", options.velocity_damping,
+                   "Starts continue the last two frames' head motion times this (0: start at the last pose)")
       ->capture_default_str()
       ->check(NumberIn(0, 1));
   command->add_flag("--pose-spread", options.spread_starts_over_pose,
                     "Every other start at the last pose instead of the predicted one");
-  command->add_option("--verify-every", options.verify_every,
-                      "Every N tracked frames, look for a face where the track is (0: never)")
+  command
+      ->add_option("--verify-every", options.verify_every,
+                   "Every N tracked frames, look for a face where the track is (0: never)")
       ->capture_default_str()
       ->check(IntegerIn(0, 100000));
-  command->add_option("--verify-misses", options.verify_misses,
-                      "Drop the track after this many checks in a row without a face")
+  command
+      ->add_option("--verify-misses", options.verify_misses,
+                   "Drop the track after this many checks in a row without a face")
       ->capture_default_str()
       ->check(IntegerIn(1, 1000));
-  command->add_option("--outlier-start-distance", options.outlier_start_distance,
-                      "Starts whose landmarks lie further than this (outer-eye distances) from the starts' median "
-                      "shape are left out of the frame's mean")
+  command
+      ->add_option("--outlier-start-distance", options.outlier_start_distance,
+                   "Starts whose landmarks lie further than this (outer-eye distances) from the starts' median "
+                   "shape are left out of the frame's mean")
       ->capture_default_str()
       ->check(PositiveUpTo(100));
 }
 
 void AddFaceSearchOptions(CLI::App* command, FaceSearchOptions& options) {
-  command->add_flag("--hog,!--no-hog", options.hog,
-                    "Face detection: when the Haar cascade finds no face, try dlib's HOG detector (frontal and "
-                    "half-profile) on the whole frame before the rotated passes")
+  command
+      ->add_flag("--hog,!--no-hog", options.hog,
+                 "Face detection: when the Haar cascade finds no face, try dlib's HOG detector (frontal and "
+                 "half-profile) on the whole frame before the rotated passes")
       ->capture_default_str();
-  command->add_flag("--verify-faces,!--no-verify-faces", options.verify,
-                    "Face detection: keep a Haar box only when dlib's HOG detector confirms a face there")
+  command
+      ->add_flag("--verify-faces,!--no-verify-faces", options.verify,
+                 "Face detection: keep a Haar box only when dlib's HOG detector confirms a face there")
       ->capture_default_str();
-  command->add_option("--verify-threshold", options.verify_threshold,
-                      "HOG score above which a Haar box is confirmed (dlib's own threshold: 0)")
+  command
+      ->add_option("--verify-threshold", options.verify_threshold,
+                   "HOG score above which a Haar box is confirmed (dlib's own threshold: 0)")
       ->capture_default_str()
       ->check(NumberIn(-2, 2));
-  command->add_option("--verify-size-ratio", options.verify_size_ratio,
-                      "A Haar box is confirmed only by a HOG face within this factor of its expected size")
+  command
+      ->add_option("--verify-size-ratio", options.verify_size_ratio,
+                   "A Haar box is confirmed only by a HOG face within this factor of its expected size")
       ->capture_default_str()
       ->check(NumberIn(1.01, 2));
-  command->add_option("--verify-centre-fraction", options.verify_centre_fraction,
-                      "... and with its centre within this fraction of the face's side of where the box puts it")
+  command
+      ->add_option("--verify-centre-fraction", options.verify_centre_fraction,
+                   "... and with its centre within this fraction of the face's side of where the box puts it")
       ->capture_default_str()
       ->check(NumberIn(0.05, 1));
-  command->add_option("--coarse-verify-threshold", options.coarse_verify_threshold,
-                      "HOG score above which a box of the down-scaled pass is confirmed (see --coarse-scale)")
+  command
+      ->add_option("--coarse-verify-threshold", options.coarse_verify_threshold,
+                   "HOG score above which a box of the down-scaled pass is confirmed (see --coarse-scale)")
       ->capture_default_str()
       ->check(NumberIn(-2, 2));
-  command->add_option("--coarse-scale", options.coarse_scale,
-                      "Face detection without a hint: search the frame down-scaled by this first, then at full "
-                      "resolution only for faces too small for it (1: one full-resolution pass, the paper's)")
+  command
+      ->add_option("--coarse-scale", options.coarse_scale,
+                   "Face detection without a hint: search the frame down-scaled by this first, then at full "
+                   "resolution only for faces too small for it (1: one full-resolution pass, the paper's)")
       ->capture_default_str()
       ->check(NumberIn(0.2, 1));
 }
@@ -122,9 +138,9 @@ CLI::Option* AddSmoothingOptions(CLI::App* command, bool& smooth, OutputSmoothin
         ->check(PositiveUpTo(1000))
         ->needs(flag);
     command
-        ->add_option(fmt::format("--smooth-{}-predict", name), parameters.predict,
-                     fmt::format("With --smooth: filter the {} around a constant-velocity prediction (true/false)",
-                                 group.name))
+        ->add_option(
+            fmt::format("--smooth-{}-predict", name), parameters.predict,
+            fmt::format("With --smooth: filter the {} around a constant-velocity prediction (true/false)", group.name))
         ->capture_default_str()
         ->needs(flag);
   }
@@ -137,21 +153,22 @@ OutputSmoothingOptions ParseSmoothingVariant(const std::string& spec, const Outp
   std::stringstream groups(spec);
   for (std::string item; std::getline(groups, item, ';');) {
     const size_t equals = item.find('=');
-    GOMBF_CHECK(equals != std::string::npos, "smoothing variant '{}': '{}' is not GROUP=MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]]",
-                spec, item);
+    GOMBF_CHECK(equals != std::string::npos,
+                "smoothing variant '{}': '{}' is not GROUP=MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]]", spec, item);
     const std::string group = item.substr(0, equals);
     const auto named = std::ranges::find(kSmoothingGroups, group, &SmoothingGroup::name);
-    GOMBF_CHECK(named != kSmoothingGroups.end(),
-                "smoothing variant '{}': unknown group '{}' (expression, rotation, translation, landmarks, face_motion)",
-                spec, group);
+    GOMBF_CHECK(
+        named != kSmoothingGroups.end(),
+        "smoothing variant '{}': unknown group '{}' (expression, rotation, translation, landmarks, face_motion)", spec,
+        group);
     OneEuroParameters* parameters = &(options.*named->parameters);
     std::vector<double> values;
     std::stringstream numbers(item.substr(equals + 1));
     for (std::string number; std::getline(numbers, number, ',');) {
       char* end = nullptr;
       const double value = std::strtod(number.c_str(), &end);
-      GOMBF_CHECK(!number.empty() && end == number.c_str() + number.size(), "smoothing variant '{}': '{}' is not a number",
-                  spec, number);
+      GOMBF_CHECK(!number.empty() && end == number.c_str() + number.size(),
+                  "smoothing variant '{}': '{}' is not a number", spec, number);
       values.push_back(value);
     }
     GOMBF_CHECK(values.size() >= 2 && values.size() <= 4,

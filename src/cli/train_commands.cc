@@ -29,7 +29,6 @@ namespace gombf::cli {
 
 namespace {
 
-
 struct TrainArguments {
   std::string model, data, validation, out, log, plot;
   CascadeOptions cascade;  // the flags of cli/cascade_options.h write into these
@@ -69,15 +68,14 @@ std::string CsvLog(const std::vector<StageLog>& logs) {
     for (int k = 0; k < 4; ++k) csv += "," + FormatNumber(v ? v->rmse[k] : nan);
     const bool trained = log.seconds_regressor > 0;
     const bool scored = trained && v;
-    csv += fmt::format(",{},{},{},{},{},{},{},{},{},{}\n", FormatNumber(log.seconds_features),
-                       FormatNumber(log.seconds_regressor), FormatNumber(log.seconds_apply),
-                       FormatNumber(trained ? log.report.training_rmse_before_global : nan),
-                       FormatNumber(trained ? log.report.training_rmse : nan),
-                       FormatNumber(trained ? log.report.seconds_ferns : nan),
-                       FormatNumber(trained ? log.report.seconds_global : nan),
-                       FormatNumber(trained && log.report.ridge_lambda > 0 ? log.report.ridge_lambda : nan),
-                       FormatNumber(scored ? log.report.validation_error_before_global : nan),
-                       FormatNumber(scored ? log.report.validation_error : nan));
+    csv += fmt::format(
+        ",{},{},{},{},{},{},{},{},{},{}\n", FormatNumber(log.seconds_features), FormatNumber(log.seconds_regressor),
+        FormatNumber(log.seconds_apply), FormatNumber(trained ? log.report.training_rmse_before_global : nan),
+        FormatNumber(trained ? log.report.training_rmse : nan), FormatNumber(trained ? log.report.seconds_ferns : nan),
+        FormatNumber(trained ? log.report.seconds_global : nan),
+        FormatNumber(trained && log.report.ridge_lambda > 0 ? log.report.ridge_lambda : nan),
+        FormatNumber(scored ? log.report.validation_error_before_global : nan),
+        FormatNumber(scored ? log.report.validation_error : nan));
   }
   return csv;
 }
@@ -104,7 +102,6 @@ void WriteConvergencePlot(const std::filesystem::path& png, const std::vector<St
   if (!validation.x.empty()) plot.series.push_back(validation);
   WriteLinePlot(png, plot);
 }
-
 
 // Reads the stage, train and validation mean error columns of a `gombf train --log` CSV.
 struct LoggedCurve {
@@ -197,7 +194,8 @@ void RunTrain(const TrainArguments& args) {
     fmt::print("hold-out: {} of {} samples left out of training{}\n", before - training.samples.size(), before,
                args.validation_holdout ? " (they are the validation set)" : "");
   }
-  GOMBF_CHECK(training.samples.size() >= 2, "train: {} training samples left (at least 2 needed)", training.samples.size());
+  GOMBF_CHECK(training.samples.size() >= 2, "train: {} training samples left (at least 2 needed)",
+              training.samples.size());
   if (validation) {
     GOMBF_CHECK(!validation->samples.empty(), "train: the validation set is empty");
     if (validation->samples.front().pixel_origin != training.samples.front().pixel_origin)
@@ -251,8 +249,8 @@ void RunTrain(const TrainArguments& args) {
     if (log.validation)
       line += fmt::format(", validation {:.4f} (median {:.4f})", log.validation->landmark_error_mean,
                           log.validation->landmark_error_median);
-    line += fmt::format("; rmse δ {:.4f} θ {:.2f}° t {:.3f} cm D {:.2f} px", log.training.rmse[0],
-                        log.training.rmse[1], log.training.rmse[2], log.training.rmse[3]);
+    line += fmt::format("; rmse δ {:.4f} θ {:.2f}° t {:.3f} cm D {:.2f} px", log.training.rmse[0], log.training.rmse[1],
+                        log.training.rmse[2], log.training.rmse[3]);
     if (log.seconds_regressor > 0 && !options.stage.ridge_lambda_candidates.empty())
       line += fmt::format("; λ = {:g} (validation landmark error per candidate {:.4f})", log.report.ridge_lambda,
                           fmt::join(log.report.validation_score_per_lambda, " "));
@@ -265,7 +263,7 @@ void RunTrain(const TrainArguments& args) {
   };
   const Stopwatch clock;
   const TrainedTracker tracker = TrainCascade(model, training_images, validation_images ? &*validation_images : nullptr,
-                                       trainer, checkpoint ? &*checkpoint : nullptr);
+                                              trainer, checkpoint ? &*checkpoint : nullptr);
   const double seconds = clock.WallSeconds();
   if (!args.plot.empty()) WriteConvergencePlot(args.plot, logs, args.cascade_flags.regressor);
   if (!options.stage.ridge_lambda_candidates.empty())

@@ -58,8 +58,8 @@ TEST(TrainCommand, TrainsLogsPlotsAndRefusesAnotherModel) {
   const std::string rest = fmt::format(" --data {} --validation {} {} --out {}", train_gds.string(),
                                        validation_gds.string(), kSmallTraining, (dir / "t.gmbf").string());
   const std::string common = "train --model " + (dir / "face.gfm").string() + rest;
-  const CliRun run = RunCli(common + fmt::format(" --log {} --plot {}", (dir / "stages.csv").string(),
-                                             (dir / "convergence.png").string()));
+  const CliRun run = RunCli(
+      common + fmt::format(" --log {} --plot {}", (dir / "stages.csv").string(), (dir / "convergence.png").string()));
   ASSERT_EQ(run.status, 0) << run.output;
   EXPECT_NE(run.output.find("stage  2: train error"), std::string::npos) << run.output;
   const TrainedTracker tracker = ReadTrackerFile(dir / "t.gmbf", model);
@@ -75,8 +75,8 @@ TEST(TrainCommand, TrainsLogsPlotsAndRefusesAnotherModel) {
                                          (dir / "stages.csv").string(), (dir / "both.png").string()));
   EXPECT_EQ(plot.status, 0) << plot.output;
   EXPECT_GT(std::filesystem::file_size(dir / "both.png"), 1000u);
-  const CliRun bad_plot = RunCli(fmt::format("train-plot --log {} --out {}", (dir / "face.gfm").string(),
-                                             (dir / "bad.png").string()));
+  const CliRun bad_plot =
+      RunCli(fmt::format("train-plot --log {} --out {}", (dir / "face.gfm").string(), (dir / "bad.png").string()));
   EXPECT_EQ(bad_plot.status, 1) << bad_plot.output;
   EXPECT_NE(bad_plot.output.find("not a `gombf train --log` CSV"), std::string::npos) << bad_plot.output;
 
@@ -94,9 +94,9 @@ TEST(TrainCommand, TrainsLogsPlotsAndRefusesAnotherModel) {
   EXPECT_EQ(figures["one_start_at_a_time"]["max_difference"].get<double>(), 0.0);
   EXPECT_GT(figures["error"]["mean"].get<double>(), 0.0);
   EXPECT_LT(figures["error"]["mean"].get<double>(), figures["error"]["start_mean"].get<double>());
-  const CliRun bad_threads = RunCli(fmt::format("bench predict --model {} --tracker {} --data {} --threads 1,x",
-                                                (dir / "face.gfm").string(), (dir / "t.gmbf").string(),
-                                                validation_gds.string()));
+  const CliRun bad_threads =
+      RunCli(fmt::format("bench predict --model {} --tracker {} --data {} --threads 1,x", (dir / "face.gfm").string(),
+                         (dir / "t.gmbf").string(), validation_gds.string()));
   EXPECT_EQ(bad_threads.status, 105) << bad_threads.output;  // refused while parsing (cli/option_ranges.h)
   EXPECT_NE(bad_threads.output.find("--threads: in '1,x': 'x' is not an integer"), std::string::npos)
       << bad_threads.output;
@@ -146,8 +146,8 @@ TEST(TrainCommand, ChoosesLambdaOnTheValidationSetAndLogsIt) {
   }
 
   // tracker-info reports the candidates and every stage's λ, as text and JSON.
-  const CliRun info = RunCli(fmt::format("tracker-info {} --json {}", (dir / "t.gmbf").string(),
-                                         (dir / "info.json").string()));
+  const CliRun info =
+      RunCli(fmt::format("tracker-info {} --json {}", (dir / "t.gmbf").string(), (dir / "info.json").string()));
   ASSERT_EQ(info.status, 0) << info.output;
   EXPECT_NE(info.output.find("chosen per stage on validation data from 0.01, 1, 100: "), std::string::npos)
       << info.output;

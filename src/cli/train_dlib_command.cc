@@ -127,12 +127,14 @@ void RunEvalDlib(const EvalDlibArgs& args) {
   }
   const std::string title = fmt::format(
       "# dlib shape predictors on stills ({} faces{}), box = {}\n\n",
-      args.which == "holdout" ? "hold-out" : args.which == "training" ? "training-split" : "all",
+      args.which == "holdout"    ? "hold-out"
+      : args.which == "training" ? "training-split"
+                                 : "all",
       args.eye_px > 0 ? fmt::format(", resized to an outer-eye distance of {} px", args.eye_px) : "",
       args.box == "haar" ? "the Haar detection on the annotated face, DlibBoxFromHaarBox (faces Haar misses left out)"
                          : "DlibBoxFromLandmarks(annotation)");
-  nlohmann::json json = {{"selection", args.which}, {"box", args.box}, {"eye_px", args.eye_px},
-                         {"predictors", nlohmann::json::array()}};
+  nlohmann::json json = {
+      {"selection", args.which}, {"box", args.box}, {"eye_px", args.eye_px}, {"predictors", nlohmann::json::array()}};
   std::string csv = "predictor,image,error_66,error_68\n";
   std::vector<std::vector<std::string>> rows;
   for (size_t p = 0; p < paths.size(); ++p) {
@@ -145,10 +147,14 @@ void RunEvalDlib(const EvalDlibArgs& args) {
       auto number = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
       nlohmann::json skipped = nlohmann::json::array();
       for (const auto& s : e.skipped) skipped.push_back({{"image", s.image.string()}, {"reason", s.reason}});
-      entry["folders"].push_back({{"folder", label}, {"faces", e.faces.size()}, {"haar_misses", e.haar_misses},
+      entry["folders"].push_back({{"folder", label},
+                                  {"faces", e.faces.size()},
+                                  {"haar_misses", e.haar_misses},
                                   {"mean_66", number(e.mean_66)},
-                                  {"median_66", number(e.median_66)}, {"mean_68", number(e.mean_68)},
-                                  {"median_68", number(e.median_68)}, {"skipped", skipped}});
+                                  {"median_66", number(e.median_66)},
+                                  {"mean_68", number(e.mean_68)},
+                                  {"median_68", number(e.median_68)},
+                                  {"skipped", skipped}});
       if (e.haar_misses > 0)
         std::fprintf(stderr, "eval-dlib: %s, %s: Haar found no face on %zu faces (left out)\n", name.c_str(),
                      label.c_str(), e.haar_misses);
@@ -195,7 +201,9 @@ const CommandRegistration registration(57, [](CLI::App& app) {
       ->check(CLI::IsMember({"haar", "annotation"}))
       ->capture_default_str();
   ShapePredictorTrainingOptions& o = train->options;
-  cmd->add_option("--cascade-depth", o.cascade_depth, "Cascade levels")->check(IntegerIn(1, 100))->capture_default_str();
+  cmd->add_option("--cascade-depth", o.cascade_depth, "Cascade levels")
+      ->check(IntegerIn(1, 100))
+      ->capture_default_str();
   cmd->add_option("--trees", o.num_trees_per_cascade_level, "Regression trees per cascade level")
       ->check(IntegerIn(1, 100000))
       ->capture_default_str();
@@ -237,13 +245,15 @@ const CommandRegistration evaluation_registration(62, [](CLI::App& app) {
   ev->add_option("--faces-part", eval->which, "holdout (IsHeldOutImage), training (the rest) or all")
       ->check(CLI::IsMember({"holdout", "training", "all"}))
       ->capture_default_str();
-  ev->add_option("--box", eval->box,
-                 "annotation: DlibBoxFromLandmarks (the Haar convention, no detector scatter); haar: the Haar detection on "
-                 "the face, as track-vs-dlib on every frame")
+  ev->add_option(
+        "--box", eval->box,
+        "annotation: DlibBoxFromLandmarks (the Haar convention, no detector scatter); haar: the Haar detection on "
+        "the face, as track-vs-dlib on every frame")
       ->check(CLI::IsMember({"annotation", "haar"}))
       ->capture_default_str();
-  ev->add_option("--eye-px", eval->eye_px,
-                 "Resize each image so the outer-eye distance is this (e.g. 70: the benchmark's webcam scale; 0: as is)")
+  ev->add_option(
+        "--eye-px", eval->eye_px,
+        "Resize each image so the outer-eye distance is this (e.g. 70: the benchmark's webcam scale; 0: as is)")
       ->check(NumberIn(0, 1000));
   AddThreadsOption(ev, eval->threads, "Threads (0: all cores; the figures do not depend on it)");
   ev->add_option("--json", eval->json, "Also write the figures as JSON");

@@ -70,9 +70,9 @@ TEST(TrainDlibCommand, TrainsAndEvaluatesATinyPredictor) {
   ASSERT_TRUE(fs::is_regular_file(out));
 
   const fs::path json_path = dir / "eval.json", csv_path = dir / "eval.csv";
-  const testing::CliResult eval = testing::RunGombf(fmt::format(
-      "eval-dlib --faces {} --predictor {} --faces-part all --json {} --csv {}", faces.string(), out.string(),
-      json_path.string(), csv_path.string()));
+  const testing::CliResult eval =
+      testing::RunGombf(fmt::format("eval-dlib --faces {} --predictor {} --faces-part all --json {} --csv {}",
+                                    faces.string(), out.string(), json_path.string(), csv_path.string()));
   ASSERT_EQ(eval.status, 0) << eval.output;
   EXPECT_NE(eval.output.find("| tiny | faces | 15 |"), std::string::npos) << eval.output;
   std::ifstream in(json_path);

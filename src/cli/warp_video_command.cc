@@ -41,26 +41,33 @@ const CommandRegistration registration(45, [](CLI::App& app) {
                    "or new, or see --overwrite")
       ->required();
   AddOverwriteFlag(warp, *overwrite);
-  warp->add_option("--frames", options->frames, "Frames per video")->capture_default_str()->check(IntegerIn(1, 1000000));
+  warp->add_option("--frames", options->frames, "Frames per video")
+      ->capture_default_str()
+      ->check(IntegerIn(1, 1000000));
   warp->add_option("--width", options->width, "Frame width")->capture_default_str()->check(IntegerIn(16, 8192));
   warp->add_option("--height", options->height, "Frame height")->capture_default_str()->check(IntegerIn(16, 8192));
-  auto* eye_option = warp->add_option(
-      "--eye-distance", *eye_distance,
-      "Outer-eye distance (points 37-46) at scale 1 in px, drawn per video uniformly in MIN,MAX (one value: fixed; "
-      "0: use --face-share)")->capture_default_str()->check(NumberListIn(0, 10000, false, 1, 2));
+  auto* eye_option = warp->add_option("--eye-distance", *eye_distance,
+                                      "Outer-eye distance (points 37-46) at scale 1 in px, drawn per video uniformly "
+                                      "in MIN,MAX (one value: fixed; "
+                                      "0: use --face-share)")
+                         ->capture_default_str()
+                         ->check(NumberListIn(0, 10000, false, 1, 2));
   auto* share_option = warp->add_option("--face-share", options->face_share,
                                         "Landmark-box height / frame height at scale 1 (instead of --eye-distance)")
-      ->capture_default_str()
-      ->check(PositiveUpTo(1.5));
-  auto* motion_option = warp->add_option(
-      "--motion", *motion,
-      "Speed preset: gentle (mean landmark motion 0.02 eye distances per frame, webcam/300VW-like) or fast (0.09, "
-      "peaks near 0.2)")->check(CLI::IsMember({"gentle", "fast"}))->capture_default_str();
-  auto* mean_motion_option = warp->add_option(
-      "--mean-motion", options->mean_motion,
-      "Mean per-frame landmark motion in outer-eye distances (the path's time axis is rescaled to it exactly; "
-      "0: the nominal rate of --min-period)")
-      ->check(NumberIn(0, 1));
+                           ->capture_default_str()
+                           ->check(PositiveUpTo(1.5));
+  auto* motion_option = warp->add_option("--motion", *motion,
+                                         "Speed preset: gentle (mean landmark motion 0.02 eye distances per frame, "
+                                         "webcam/300VW-like) or fast (0.09, "
+                                         "peaks near 0.2)")
+                            ->check(CLI::IsMember({"gentle", "fast"}))
+                            ->capture_default_str();
+  auto* mean_motion_option =
+      warp->add_option(
+              "--mean-motion", options->mean_motion,
+              "Mean per-frame landmark motion in outer-eye distances (the path's time axis is rescaled to it exactly; "
+              "0: the nominal rate of --min-period)")
+          ->check(NumberIn(0, 1));
   mean_motion_option->excludes(motion_option);
   warp->add_option("--max-translation", options->max_translation, "Face-centre offset, share of the frame size")
       ->capture_default_str()
@@ -87,9 +94,12 @@ const CommandRegistration registration(45, [](CLI::App& app) {
       ->check(NumberIn(-10, 10));
   warp->add_option("--border", *border,
                    "Fill beyond the photo: flipped-blur (the photo upside down, enlarged, blurred: no face copy), "
-                   "reflect (mirrors the face into the frame) or replicate")->capture_default_str();
+                   "reflect (mirrors the face into the frame) or replicate")
+      ->capture_default_str();
   warp->add_flag("--png", options->png, "Write frames as PNG (lossless) instead of JPEG");
-  warp->add_option("--jpeg-quality", options->jpeg_quality, "JPEG quality")->capture_default_str()->check(IntegerIn(1, 100));
+  warp->add_option("--jpeg-quality", options->jpeg_quality, "JPEG quality")
+      ->capture_default_str()
+      ->check(IntegerIn(1, 100));
   warp->add_option("--photo-extent", options->photo_extent,
                    "Show the photo only in a feathered ellipse this many times the landmark box around the face (other "
                    "faces of the crop stay out; 0: the whole crop)")

@@ -134,7 +134,8 @@ py::object TranslationCm(const PyTrackResult& result) {
 py::array_t<float> Vertices(const PyTrackResult& result, const std::string& frame) {
   RequireFace(result, "vertices()");
   if (frame != "camera" && frame != "model")
-    throw py::value_error(fmt::format("gombf.TrackResult.vertices(): frame must be 'camera' or 'model', not '{}'", frame));
+    throw py::value_error(
+        fmt::format("gombf.TrackResult.vertices(): frame must be 'camera' or 'model', not '{}'", frame));
   const int count = result.model->num_vertices();
   py::array_t<float> out({count, 3});
   float* data = out.mutable_data();
@@ -159,8 +160,9 @@ std::string ResultRepr(const PyTrackResult& result) {
   if (!f.success)
     return fmt::format("<gombf.TrackResult frame {} success=False ({})>", f.frame_number, f.failure_reason);
   const Eigen::Vector3d r = f.motion.rotation() * kDegreesPerRadian;
-  return fmt::format("<gombf.TrackResult frame {} success=True {} confidence={:.3f} yaw={:.1f} pitch={:.1f} roll={:.1f}>",
-                     f.frame_number, ResultOriginName(f.source), f.confidence, r[0], r[1], r[2]);
+  return fmt::format(
+      "<gombf.TrackResult frame {} success=True {} confidence={:.3f} yaw={:.1f} pitch={:.1f} roll={:.1f}>",
+      f.frame_number, ResultOriginName(f.source), f.confidence, r[0], r[1], r[2]);
 }
 
 // ---- options -------------------------------------------------------------------------------------
@@ -185,14 +187,15 @@ double FloatOption(const std::string& key, const py::handle& value) {
 
 bool BoolOption(const std::string& key, const py::handle& value) {
   if (!py::isinstance<py::bool_>(value))
-    throw py::type_error(fmt::format("gombf.FaceTracker: option {} must be True or False, not {}", key, TypeName(value)));
+    throw py::type_error(
+        fmt::format("gombf.FaceTracker: option {} must be True or False, not {}", key, TypeName(value)));
   return value.cast<bool>();
 }
 
 std::filesystem::path PathOption(const std::string& key, const py::handle& value) {
   if (!py::isinstance<py::str>(value) && !py::hasattr(value, "__fspath__"))
-    throw py::type_error(fmt::format("gombf.FaceTracker: option {} must be a path (str or os.PathLike), not {}", key,
-                                     TypeName(value)));
+    throw py::type_error(
+        fmt::format("gombf.FaceTracker: option {} must be a path (str or os.PathLike), not {}", key, TypeName(value)));
   return value.cast<std::filesystem::path>();
 }
 
@@ -234,9 +237,12 @@ const std::map<std::string, OptionSetter>& OptionSetters() {
         std::visit(
             [&](auto member) {
               using Value = std::remove_reference_t<decltype(o.tracker.*member)>;
-              if constexpr (std::is_same_v<Value, bool>) o.tracker.*member = BoolOption(k, v);
-              else if constexpr (std::is_same_v<Value, int>) o.tracker.*member = IntOption(k, v);
-              else o.tracker.*member = FloatOption(k, v);
+              if constexpr (std::is_same_v<Value, bool>)
+                o.tracker.*member = BoolOption(k, v);
+              else if constexpr (std::is_same_v<Value, int>)
+                o.tracker.*member = IntOption(k, v);
+              else
+                o.tracker.*member = FloatOption(k, v);
             },
             field);
       };
@@ -264,8 +270,10 @@ const std::map<std::string, OptionSetter>& OptionSetters() {
     // OneEuroParameters::ToJson).
     s["smooth"] = [](TrackerSetup& o, const std::string& k, const py::handle& v) {
       if (!py::isinstance<py::dict>(v)) {
-        if (BoolOption(k, v)) o.smoothing.emplace();
-        else o.smoothing.reset();
+        if (BoolOption(k, v))
+          o.smoothing.emplace();
+        else
+          o.smoothing.reset();
         return;
       }
       OutputSmoothingOptions options;
@@ -273,22 +281,30 @@ const std::map<std::string, OptionSetter>& OptionSetters() {
         const std::string group = py::str(group_key);
         const auto named = std::ranges::find(kSmoothingGroups, group, &SmoothingGroup::name);
         if (named == kSmoothingGroups.end())
-          throw py::type_error(fmt::format("gombf.FaceTracker: smooth: unknown group '{}' (expression, rotation, "
-                                           "translation, landmarks, face_motion)", group));
+          throw py::type_error(
+              fmt::format("gombf.FaceTracker: smooth: unknown group '{}' (expression, rotation, "
+                          "translation, landmarks, face_motion)",
+                          group));
         if (!py::isinstance<py::dict>(parameters))
-          throw py::type_error(fmt::format("gombf.FaceTracker: smooth['{}'] must be a dict of parameters, not {}", group,
-                                           TypeName(parameters)));
+          throw py::type_error(fmt::format("gombf.FaceTracker: smooth['{}'] must be a dict of parameters, not {}",
+                                           group, TypeName(parameters)));
         OneEuroParameters& p = options.*named->parameters;
         for (const auto& [parameter_key, value] : py::reinterpret_borrow<py::dict>(parameters)) {
           const std::string parameter = py::str(parameter_key);
           const std::string name = fmt::format("smooth['{}']['{}']", group, parameter);
-          if (parameter == "min_cutoff_hz") p.min_cutoff_hz = FloatOption(name, value);
-          else if (parameter == "beta") p.beta = FloatOption(name, value);
-          else if (parameter == "d_cutoff_hz") p.derivative_cutoff_hz = FloatOption(name, value);
-          else if (parameter == "predict") p.predict = BoolOption(name, value);
+          if (parameter == "min_cutoff_hz")
+            p.min_cutoff_hz = FloatOption(name, value);
+          else if (parameter == "beta")
+            p.beta = FloatOption(name, value);
+          else if (parameter == "d_cutoff_hz")
+            p.derivative_cutoff_hz = FloatOption(name, value);
+          else if (parameter == "predict")
+            p.predict = BoolOption(name, value);
           else
-            throw py::type_error(fmt::format("gombf.FaceTracker: smooth['{}']: unknown parameter '{}' (min_cutoff_hz, "
-                                             "beta, d_cutoff_hz, predict)", group, parameter));
+            throw py::type_error(
+                fmt::format("gombf.FaceTracker: smooth['{}']: unknown parameter '{}' (min_cutoff_hz, "
+                            "beta, d_cutoff_hz, predict)",
+                            group, parameter));
         }
       }
       o.smoothing = options;
@@ -309,7 +325,8 @@ TrackerSetup ParseTrackerOptions(const py::kwargs& kwargs) {
     if (!setters.count(key)) {
       std::vector<std::string> known;
       for (const auto& [name, setter] : setters) known.push_back(name);
-      throw py::type_error(fmt::format("gombf.FaceTracker: unknown option '{}' (options: {})", key, fmt::join(known, ", ")));
+      throw py::type_error(
+          fmt::format("gombf.FaceTracker: unknown option '{}' (options: {})", key, fmt::join(known, ", ")));
     }
   const bool calibrated = kwargs.contains("calibration_file");
   if (calibrated && (kwargs.contains("focal_length_px") || kwargs.contains("principal_point_px")))
@@ -343,8 +360,9 @@ cv::Mat ImageView(const py::handle& object, const char* where) {
                                      where, TypeName(object)));
   const py::array image = py::reinterpret_borrow<py::array>(object);
   if (!image.dtype().is(py::dtype::of<uint8_t>()))
-    throw py::value_error(fmt::format("{}: image must have dtype uint8, not {} (convert with image.astype(numpy.uint8))",
-                                      where, std::string(py::str(image.dtype()))));
+    throw py::value_error(
+        fmt::format("{}: image must have dtype uint8, not {} (convert with image.astype(numpy.uint8))", where,
+                    std::string(py::str(image.dtype()))));
   const int ndim = static_cast<int>(image.ndim());
   std::vector<py::ssize_t> shape(image.shape(), image.shape() + ndim);
   const int channels = ndim == 3 ? static_cast<int>(shape[2]) : 1;
@@ -502,11 +520,11 @@ PYBIND11_MODULE(gombf, m) {
     py::module_::import("numpy");
   } catch (py::error_already_set& e) {
     if (!e.matches(PyExc_ImportError)) throw;
-    throw py::import_error(fmt::format(
-        "gombf needs numpy, which this Python ({}) cannot import. The module was built for {}: run that "
-        "interpreter, or install numpy into this one (for another Python version also rebuild gombf with "
-        "-DPython3_EXECUTABLE=this interpreter)",
-        py::module_::import("sys").attr("executable").cast<std::string>(), GOMBF_PYTHON_EXECUTABLE));
+    throw py::import_error(
+        fmt::format("gombf needs numpy, which this Python ({}) cannot import. The module was built for {}: run that "
+                    "interpreter, or install numpy into this one (for another Python version also rebuild gombf with "
+                    "-DPython3_EXECUTABLE=this interpreter)",
+                    py::module_::import("sys").attr("executable").cast<std::string>(), GOMBF_PYTHON_EXECUTABLE));
   }
   m.attr("__version__") = gombf::kVersion;
   static py::exception<Error> error(m, "Error", PyExc_RuntimeError);
@@ -518,11 +536,14 @@ PYBIND11_MODULE(gombf, m) {
     }
   });
 
-  m.def("arkit_blendshape_names", [] {
-    std::vector<std::string> names;
-    for (std::string_view name : ArkitBlendshapeNames()) names.emplace_back(name);
-    return names;
-  }, "The 52 ARKit blendshape names (camelCase) in the order of Apple's documentation.");
+  m.def(
+      "arkit_blendshape_names",
+      [] {
+        std::vector<std::string> names;
+        for (std::string_view name : ArkitBlendshapeNames()) names.emplace_back(name);
+        return names;
+      },
+      "The 52 ARKit blendshape names (camelCase) in the order of Apple's documentation.");
 
   py::class_<PyFaceModel, std::shared_ptr<PyFaceModel>>(m, "FaceModel",
                                                         "A gombf face model (.gfm, e.g. `gombf model import-ict`).")
@@ -536,14 +557,15 @@ PYBIND11_MODULE(gombf, m) {
       .def_property_readonly("path", [](const PyFaceModel& m) { return m.path; })
       .def_property_readonly("expression_names", [](const PyFaceModel& m) { return m.model->expression_names; })
       .def_property_readonly("num_vertices", [](const PyFaceModel& m) { return m.model->num_vertices(); })
-      .def_property_readonly("triangles",
-                             [](const PyFaceModel& m) {
-                               const Eigen::Matrix3Xi& t = m.model->triangles;
-                               py::array_t<int32_t> out({static_cast<py::ssize_t>(t.cols()), py::ssize_t{3}});
-                               std::copy(t.data(), t.data() + t.size(), out.mutable_data());
-                               return out;
-                             },
-                             "T×3 vertex ids of the mesh's triangles (counter-clockwise seen from outside).")
+      .def_property_readonly(
+          "triangles",
+          [](const PyFaceModel& m) {
+            const Eigen::Matrix3Xi& t = m.model->triangles;
+            py::array_t<int32_t> out({static_cast<py::ssize_t>(t.cols()), py::ssize_t{3}});
+            std::copy(t.data(), t.data() + t.size(), out.mutable_data());
+            return out;
+          },
+          "T×3 vertex ids of the mesh's triangles (counter-clockwise seen from outside).")
       .def("__repr__", [](const PyFaceModel& m) {
         return fmt::format("<gombf.FaceModel {} ({} vertices, {} expressions)>", m.path.string(),
                            m.model->num_vertices(), m.model->num_expressions());
@@ -554,8 +576,9 @@ PYBIND11_MODULE(gombf, m) {
       .def_property_readonly("confidence", [](const PyTrackResult& r) { return r.frame.confidence; })
       .def_property_readonly("frame_number", [](const PyTrackResult& r) { return r.frame.frame_number; })
       .def_property_readonly("timestamp_ms", [](const PyTrackResult& r) { return r.frame.timestamp_ms; })
-      .def_property_readonly("source", [](const PyTrackResult& r) { return std::string(ResultOriginName(r.frame.source)); },
-                             "'tracked', 'initialised' (by the face detector) or 'none'.")
+      .def_property_readonly(
+          "source", [](const PyTrackResult& r) { return std::string(ResultOriginName(r.frame.source)); },
+          "'tracked', 'initialised' (by the face detector) or 'none'.")
       .def_property_readonly("failure_reason", [](const PyTrackResult& r) { return r.frame.failure_reason; })
       .def_property_readonly("landmarks", &Landmarks,
                              "68×2 float64 (x, y) pixels, iBUG order, in the tracker's pixel convention "

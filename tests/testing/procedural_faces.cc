@@ -32,7 +32,8 @@ std::array<Eigen::Vector3f, kNumLandmarks> NeutralLandmarks() {
   const float nostril_x[5] = {-1.4f, -0.7f, 0.f, 0.7f, 1.4f}, nostril_y[5] = {-0.6f, -0.8f, -0.9f, -0.8f, -0.6f},
               nostril_z[5] = {2.0f, 2.4f, 2.7f, 2.4f, 2.0f};
   for (int k = 0; k < 5; ++k) p[31 + k] = {nostril_x[k], nostril_y[k], nostril_z[k]};
-  const float eye_dx[6] = {-1.25f, -0.45f, 0.45f, 1.25f, 0.45f, -0.45f}, eye_dy[6] = {0.f, 0.5f, 0.5f, 0.f, -0.45f, -0.45f};
+  const float eye_dx[6] = {-1.25f, -0.45f, 0.45f, 1.25f, 0.45f, -0.45f},
+              eye_dy[6] = {0.f, 0.5f, 0.5f, 0.f, -0.45f, -0.45f};
   for (int k = 0; k < 6; ++k) {
     p[36 + k] = {-3.2f + eye_dx[k], 2.4f + eye_dy[k], 1.0f};
     p[42 + k] = {3.2f + eye_dx[k], 2.4f + eye_dy[k], 1.0f};
@@ -201,7 +202,8 @@ std::filesystem::path WriteProceduralSet(ProceduralSet& set, const std::filesyst
   for (size_t i = 0; i < set.set.samples.size(); ++i) {
     auto& sample = set.set.samples[i];
     sample.image = std::filesystem::absolute(folder / sample.image.filename());
-    GOMBF_CHECK(cv::imwrite(sample.image.string(), set.grey[i]), "procedural set: cannot write {}", sample.image.string());
+    GOMBF_CHECK(cv::imwrite(sample.image.string(), set.grey[i]), "procedural set: cannot write {}",
+                sample.image.string());
   }
   const auto path = folder / (name + ".gds");
   WriteTrainingSet(path, set.set);

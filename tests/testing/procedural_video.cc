@@ -58,8 +58,13 @@ TrainedTracker TrainTinyProceduralTracker(const FaceModel& model, int images, in
   const ProceduralSet train = MakeProceduralSet(model, images, seed, 128, 128, "procedural-train");
   CascadeTrainerOptions trainer;
   CascadeOptions& options = trainer.cascade;
-  options = CascadeWithSizes({.stages = stages, .ferns_per_modality = 16, .depth = 4, .features = 200,
-                              .expression_starts = 10, .rotation_starts = 5, .translation_starts = 5});
+  options = CascadeWithSizes({.stages = stages,
+                              .ferns_per_modality = 16,
+                              .depth = 4,
+                              .features = 200,
+                              .expression_starts = 10,
+                              .rotation_starts = 5,
+                              .translation_starts = 5});
   // The tiny procedural tracker's failure-detection tests were calibrated with this λ (on a few hundred
   // pairs a light ridge is what makes the cascade converge within the test's stages).
   options.stage.ridge_lambda = 0.1;

@@ -24,7 +24,7 @@ struct ProceduralVideo {
   Eigen::VectorXd identity;
   std::vector<cv::Mat> frames_bgr;
   std::vector<bool> face_visible;
-  std::vector<MotionVector> truth;        // meaningful where face_visible
+  std::vector<MotionVector> truth;  // meaningful where face_visible
   std::vector<Landmarks2D> truth_landmarks;
 };
 

@@ -46,7 +46,8 @@ inline FaceModel TinyTestFaceModel(int identities = 4, int expressions = 6, uint
   model.neutral_vertices.col(45) << 4.45f, 3.0f, 2.0f;
   model.identity_basis.resize(3 * vertices, identities);
   model.expression_basis.resize(3 * vertices, expressions);
-  for (int i = 0; i < model.identity_basis.size(); ++i) model.identity_basis.data()[i] = static_cast<float>(0.3 * StandardNormal(rng));
+  for (int i = 0; i < model.identity_basis.size(); ++i)
+    model.identity_basis.data()[i] = static_cast<float>(0.3 * StandardNormal(rng));
   for (int i = 0; i < model.expression_basis.size(); ++i)
     model.expression_basis.data()[i] = static_cast<float>(0.5 * StandardNormal(rng));
   model.identity_stddev = Eigen::VectorXf::Ones(identities);

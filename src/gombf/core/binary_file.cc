@@ -38,9 +38,7 @@ void ByteReader::Need(size_t count, std::string_view what) const {
               what, count, offset_, Remaining());
 }
 
-void ByteReader::ExpectEnd() const {
-  GOMBF_CHECK(AtEnd(), "{}: {} unexpected trailing bytes", context_, Remaining());
-}
+void ByteReader::ExpectEnd() const { GOMBF_CHECK(AtEnd(), "{}: {} unexpected trailing bytes", context_, Remaining()); }
 
 bool Container::HasSection(std::string_view tag) const {
   for (const auto& section : sections)
@@ -66,7 +64,9 @@ const ContainerSectionView& ContainerView::Section(std::string_view tag, std::st
   Fail("{}: required section '{}' is missing", file_for_errors, tag);
 }
 
-ContainerSection MakeSection(std::string tag, ByteWriter&& writer) { return {std::move(tag), std::move(writer.bytes())}; }
+ContainerSection MakeSection(std::string tag, ByteWriter&& writer) {
+  return {std::move(tag), std::move(writer.bytes())};
+}
 
 ByteReader ContainerView::SectionReader(std::string_view tag, std::string_view file_for_errors) const {
   return ByteReader(Section(tag, file_for_errors).bytes, fmt::format("{} section {}", file_for_errors, tag));
@@ -101,8 +101,8 @@ std::vector<uint8_t> EncodeContainer(const Container& container) {
   return std::move(writer.bytes());
 }
 
-ContainerView DecodeContainerView(std::span<const uint8_t> bytes, std::string_view expected_magic,
-                                  uint32_t min_version, uint32_t max_version, const std::string& name) {
+ContainerView DecodeContainerView(std::span<const uint8_t> bytes, std::string_view expected_magic, uint32_t min_version,
+                                  uint32_t max_version, const std::string& name) {
   constexpr size_t kHeader = 8 + 4 + 4;
   GOMBF_CHECK(bytes.size() >= kHeader + 4, "{}: not a gombf file: only {} bytes", name, bytes.size());
   const std::string magic(reinterpret_cast<const char*>(bytes.data()), 8);
@@ -130,8 +130,8 @@ ContainerView DecodeContainerView(std::span<const uint8_t> bytes, std::string_vi
     ContainerSectionView section;
     for (int c = 0; c < 4; ++c) section.tag.push_back(reader.Get<char>());
     const uint64_t size = reader.Get<uint64_t>();
-    GOMBF_CHECK(size <= reader.Remaining(), "{}: truncated: section '{}' claims {} bytes, {} left", name,
-                section.tag, size, reader.Remaining());
+    GOMBF_CHECK(size <= reader.Remaining(), "{}: truncated: section '{}' claims {} bytes, {} left", name, section.tag,
+                size, reader.Remaining());
     section.bytes = reader.GetBytes(size);
     container.sections.push_back(std::move(section));
   }

@@ -30,21 +30,23 @@ namespace gombf {
 class ByteWriter {
  public:
   template <typename T>
-    requires std::is_trivially_copyable_v<T>
+  requires std::is_trivially_copyable_v<T>
   void Put(const T& value) {
     const auto* bytes = reinterpret_cast<const uint8_t*>(&value);
     buffer_.insert(buffer_.end(), bytes, bytes + sizeof(T));
   }
   void PutString(std::string_view text);
   template <typename T>
-    requires std::is_trivially_copyable_v<T>
+  requires std::is_trivially_copyable_v<T>
   void PutArray(std::span<const T> values) {
     Put<uint64_t>(values.size());
     const auto* bytes = reinterpret_cast<const uint8_t*>(values.data());
     buffer_.insert(buffer_.end(), bytes, bytes + values.size_bytes());
   }
   template <typename T>
-  void PutVector(const std::vector<T>& values) { PutArray(std::span<const T>(values)); }
+  void PutVector(const std::vector<T>& values) {
+    PutArray(std::span<const T>(values));
+  }
   // Any dense Eigen matrix: rows, cols, then the coefficients in column-major order.
   template <typename Derived>
   void PutMatrix(const Eigen::DenseBase<Derived>& matrix) {
@@ -65,12 +67,10 @@ class ByteWriter {
 // Reads back what ByteWriter wrote; every read is bounds-checked and names the context on failure.
 class ByteReader {
  public:
-  ByteReader(std::span<const uint8_t> bytes, std::string context)
-      : bytes_(bytes), context_(std::move(context)) {}
+  ByteReader(std::span<const uint8_t> bytes, std::string context) : bytes_(bytes), context_(std::move(context)) {}
 
   template <typename T>
-    requires std::is_trivially_copyable_v<T>
-  T Get() {
+  requires std::is_trivially_copyable_v<T> T Get() {
     Need(sizeof(T), "value");
     T value;
     std::memcpy(&value, bytes_.data() + offset_, sizeof(T));
@@ -81,11 +81,10 @@ class ByteReader {
   // The next `count` raw bytes (a view into the buffer), bounds-checked.
   std::span<const uint8_t> GetBytes(size_t count);
   template <typename T>
-    requires std::is_trivially_copyable_v<T>
-  std::vector<T> GetVector() {
+  requires std::is_trivially_copyable_v<T> std::vector<T> GetVector() {
     const uint64_t count = Get<uint64_t>();
-    GOMBF_CHECK(count <= Remaining() / std::max<size_t>(sizeof(T), 1), "{}: array of {} elements does not fit in the {} bytes left",
-                context_, count, Remaining());
+    GOMBF_CHECK(count <= Remaining() / std::max<size_t>(sizeof(T), 1),
+                "{}: array of {} elements does not fit in the {} bytes left", context_, count, Remaining());
     std::vector<T> values(count);
     // memcpy from/to the null data() of an empty array is undefined behaviour (found by training_set_fuzz).
     if (count > 0) std::memcpy(values.data(), bytes_.data() + offset_, count * sizeof(T));
@@ -167,14 +166,14 @@ std::vector<uint8_t> EncodeContainer(const Container& container);
 
 // Parses and validates. `expected_magic` must match; versions outside [min_version, max_version] are
 // rejected with a message that says which versions this build reads.
-Container ReadContainer(const std::filesystem::path& path, std::string_view expected_magic,
-                        uint32_t min_version, uint32_t max_version);
+Container ReadContainer(const std::filesystem::path& path, std::string_view expected_magic, uint32_t min_version,
+                        uint32_t max_version);
 Container DecodeContainer(std::span<const uint8_t> bytes, std::string_view expected_magic, uint32_t min_version,
                           uint32_t max_version, const std::string& name_for_errors);
 
 // Same checks as DecodeContainer; the views stay valid as long as `bytes` does.
-ContainerView DecodeContainerView(std::span<const uint8_t> bytes, std::string_view expected_magic,
-                                  uint32_t min_version, uint32_t max_version, const std::string& name_for_errors);
+ContainerView DecodeContainerView(std::span<const uint8_t> bytes, std::string_view expected_magic, uint32_t min_version,
+                                  uint32_t max_version, const std::string& name_for_errors);
 
 uint32_t Crc32(std::span<const uint8_t> bytes);
 // 64-bit FNV-1a fingerprint, used to tie trackers and training sets to the face model they were made with.

@@ -21,8 +21,8 @@ template <typename... Args>
 }
 
 // Checks a condition that depends on user input (not a programming error).
-#define GOMBF_CHECK(condition, ...)        \
-  do {                                     \
+#define GOMBF_CHECK(condition, ...)               \
+  do {                                            \
     if (!(condition)) ::gombf::Fail(__VA_ARGS__); \
   } while (0)
 

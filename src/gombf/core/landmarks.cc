@@ -7,16 +7,34 @@ namespace gombf {
 const std::array<int, kNumLandmarks>& MirroredLandmarkIndex() {
   static const std::array<int, kNumLandmarks> mirror = [] {
     std::array<int, kNumLandmarks> m{};
-    auto pair = [&m](int a, int b) { m[a] = b; m[b] = a; };
-    for (int i = 0; i < 17; ++i) m[i] = 16 - i;             // jaw
-    for (int i = 0; i < 5; ++i) pair(17 + i, 26 - i);       // brows
-    for (int i = 27; i <= 30; ++i) m[i] = i;                // nose bridge
-    pair(31, 35); pair(32, 34); m[33] = 33;                 // nostrils
-    pair(36, 45); pair(37, 44); pair(38, 43); pair(39, 42); pair(40, 47); pair(41, 46);  // eyes
-    pair(48, 54); pair(49, 53); pair(50, 52); m[51] = 51;   // outer lip, top
-    pair(55, 59); pair(56, 58); m[57] = 57;                 // outer lip, bottom
-    pair(60, 64); pair(61, 63); m[62] = 62;                 // inner lip, top
-    pair(65, 67); m[66] = 66;                               // inner lip, bottom
+    auto pair = [&m](int a, int b) {
+      m[a] = b;
+      m[b] = a;
+    };
+    for (int i = 0; i < 17; ++i) m[i] = 16 - i;        // jaw
+    for (int i = 0; i < 5; ++i) pair(17 + i, 26 - i);  // brows
+    for (int i = 27; i <= 30; ++i) m[i] = i;           // nose bridge
+    pair(31, 35);
+    pair(32, 34);
+    m[33] = 33;  // nostrils
+    pair(36, 45);
+    pair(37, 44);
+    pair(38, 43);
+    pair(39, 42);
+    pair(40, 47);
+    pair(41, 46);  // eyes
+    pair(48, 54);
+    pair(49, 53);
+    pair(50, 52);
+    m[51] = 51;  // outer lip, top
+    pair(55, 59);
+    pair(56, 58);
+    m[57] = 57;  // outer lip, bottom
+    pair(60, 64);
+    pair(61, 63);
+    m[62] = 62;  // inner lip, top
+    pair(65, 67);
+    m[66] = 66;  // inner lip, bottom
     return m;
   }();
   return mirror;

@@ -19,11 +19,11 @@ using Landmarks3D = Eigen::Matrix<double, 3, kNumLandmarks>;
 // the outer eye corner nearer the image's left edge. "Image left/right" is always said in full.
 //
 // 0-based indices (the iBUG documents count from 1).
-inline constexpr int kRightEyeOuterCorner = 36;  // point 37
-inline constexpr int kLeftEyeOuterCorner = 45;   // point 46
-inline constexpr int kChin = 8;                  // point 9
-inline constexpr int kNoseTip = 30;              // point 31
-inline constexpr int kNumJawLandmarks = 17;      // points 1..17 are the jaw line (contour)
+inline constexpr int kRightEyeOuterCorner = 36;    // point 37
+inline constexpr int kLeftEyeOuterCorner = 45;     // point 46
+inline constexpr int kChin = 8;                    // point 9
+inline constexpr int kNoseTip = 30;                // point 31
+inline constexpr int kNumJawLandmarks = 17;        // points 1..17 are the jaw line (contour)
 inline constexpr int kRightInnerMouthCorner = 60;  // point 61, not in the 66-point metric
 inline constexpr int kLeftInnerMouthCorner = 64;   // point 65, not in the 66-point metric
 

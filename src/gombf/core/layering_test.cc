@@ -74,11 +74,11 @@ TEST(Layering, NoLayerIncludesAHigherLayer) {
         if (!std::regex_search(line, match, include_line)) continue;
         const auto included = rank.find(match[1].str());
         if (included == rank.end()) {
-          upward.push_back(std::filesystem::relative(entry.path(), kSourceDir).string() + ":" +
-                           std::to_string(number) + " includes an unknown layer: " + line);
+          upward.push_back(std::filesystem::relative(entry.path(), kSourceDir).string() + ":" + std::to_string(number) +
+                           " includes an unknown layer: " + line);
         } else if (included->second > rank[layer]) {
-          upward.push_back(std::filesystem::relative(entry.path(), kSourceDir).string() + ":" +
-                           std::to_string(number) + " (" + layer + ") includes " + match[1].str() + ": " + line);
+          upward.push_back(std::filesystem::relative(entry.path(), kSourceDir).string() + ":" + std::to_string(number) +
+                           " (" + layer + ") includes " + match[1].str() + ": " + line);
         }
       }
     }
@@ -91,11 +91,16 @@ TEST(Layering, NoLayerIncludesAHigherLayer) {
 
 // Which header (or header folder) belongs to which CMake target. A library added to the build needs a
 // line here as well as its row entries.
-const std::vector<std::pair<std::string, std::string>> kLibraryHeaders = {
-    {"Eigen/", "Eigen3::Eigen"},     {"dlib/", "dlib::dlib"},         {"nlohmann/", "nlohmann_json::nlohmann_json"},
-    {"spdlog/", "spdlog::spdlog"},   {"fmt/", "fmt::fmt"},            {"zlib.h", "ZLIB::ZLIB"},
-    {"lzma.h", "PkgConfig::LZMA"},   {"matio.h", "PkgConfig::MATIO"}, {"omp.h", "OpenMP::OpenMP_CXX"},
-    {"libdeflate.h", "PkgConfig::DEFLATE"}};
+const std::vector<std::pair<std::string, std::string>> kLibraryHeaders = {{"Eigen/", "Eigen3::Eigen"},
+                                                                          {"dlib/", "dlib::dlib"},
+                                                                          {"nlohmann/", "nlohmann_json::nlohmann_json"},
+                                                                          {"spdlog/", "spdlog::spdlog"},
+                                                                          {"fmt/", "fmt::fmt"},
+                                                                          {"zlib.h", "ZLIB::ZLIB"},
+                                                                          {"lzma.h", "PkgConfig::LZMA"},
+                                                                          {"matio.h", "PkgConfig::MATIO"},
+                                                                          {"omp.h", "OpenMP::OpenMP_CXX"},
+                                                                          {"libdeflate.h", "PkgConfig::DEFLATE"}};
 
 // The CMake target of a library an include line names ("" for none of those the table covers).
 std::string LibraryOfInclude(const std::string& header) {
@@ -158,10 +163,14 @@ TEST(Layering, EachLayerLinksTheLibrariesItsFilesInclude) {
     std::set<std::string>* section = nullptr;
     std::istringstream words((*it)[2].str());
     for (std::string word; words >> word;) {
-      if (word == "PUBLIC") section = &row.public_libraries;
-      else if (word == "PRIVATE") section = &row.private_libraries;
-      else if (word == "TESTS") section = &row.test_libraries;
-      else if (section) section->insert(word);
+      if (word == "PUBLIC")
+        section = &row.public_libraries;
+      else if (word == "PRIVATE")
+        section = &row.private_libraries;
+      else if (word == "TESTS")
+        section = &row.test_libraries;
+      else if (section)
+        section->insert(word);
     }
   }
   const std::vector<std::string> order = DocumentedLayerOrder();
@@ -172,9 +181,12 @@ TEST(Layering, EachLayerLinksTheLibrariesItsFilesInclude) {
     for (const auto& entry : std::filesystem::recursive_directory_iterator(kSourceDir / "src/gombf" / layer)) {
       const std::string name = entry.path().filename().string();
       if (!entry.is_regular_file()) continue;
-      if (name.ends_with("_test.cc")) tests.push_back(entry.path());
-      else if (name.ends_with(".h")) headers.push_back(entry.path());
-      else if (name.ends_with(".cc") && !name.ends_with("_bench.cc")) sources.push_back(entry.path());
+      if (name.ends_with("_test.cc"))
+        tests.push_back(entry.path());
+      else if (name.ends_with(".h"))
+        headers.push_back(entry.path());
+      else if (name.ends_with(".cc") && !name.ends_with("_bench.cc"))
+        sources.push_back(entry.path());
     }
     // Public: what the headers include; core also makes OpenMP public (its headers bring Eigen, which
     // compiles differently with -fopenmp). Private: what only the .cc files add. Tests: what only the

@@ -19,8 +19,7 @@ std::string Line(const std::vector<std::string>& cells) {
 std::string MarkdownTable(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows,
                           MarkdownAlignment alignment) {
   std::string text = Line(header) + "|";
-  for (size_t i = 0; i < header.size(); ++i)
-    text += i == 0 || alignment == MarkdownAlignment::kLeft ? "---|" : "---:|";
+  for (size_t i = 0; i < header.size(); ++i) text += i == 0 || alignment == MarkdownAlignment::kLeft ? "---|" : "---:|";
   text += "\n";
   for (size_t r = 0; r < rows.size(); ++r) {
     GOMBF_CHECK(rows[r].size() == header.size(), "Markdown table: row {} has {} cells, the header {} ('{}')", r + 1,

@@ -21,7 +21,9 @@ TEST(MarkdownTable, LeftAlignsEveryColumnWhenAsked) {
 }
 
 TEST(MarkdownTable, RefusesARowWithAnotherNumberOfCells) {
-  EXPECT_EQ(testing::ErrorMessageOf([] { MarkdownTable({"video", "frames"}, {{"a", "3"}, {"b"}}); }),
+  EXPECT_EQ(testing::ErrorMessageOf([] {
+              MarkdownTable({"video", "frames"}, {{"a", "3"}, {"b"}});
+            }),
             "Markdown table: row 2 has 1 cells, the header 2 ('video')");
 }
 

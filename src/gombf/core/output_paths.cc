@@ -131,8 +131,8 @@ void CheckOutputFolder(const fs::path& folder, std::string_view option, bool ove
     if (!layout.Owns(entry.path())) continue;
     for (const fs::path& input : inputs)
       GOMBF_CHECK(input.empty() || !IsWithin(input, entry.path()),
-                  "{} {}: --overwrite would delete {}, which holds the input {}; choose another output folder",
-                  option, folder.string(), entry.path().string(), input.string());
+                  "{} {}: --overwrite would delete {}, which holds the input {}; choose another output folder", option,
+                  folder.string(), entry.path().string(), input.string());
   }
 }
 

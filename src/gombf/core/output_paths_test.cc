@@ -38,8 +38,9 @@ TEST(OutputPaths, AFolderWhereAFileIsWrittenIsOneClearMessage) {
   EXPECT_FALSE(AnyPartialFile(dir));
   // A parent that is a file.
   Touch(dir / "plain");
-  EXPECT_NE(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "plain" / "x.json", "--json"); }).find("is not a folder"),
-            std::string::npos);
+  EXPECT_NE(
+      testing::ErrorMessageOf([&] { CheckOutputFile(dir / "plain" / "x.json", "--json"); }).find("is not a folder"),
+      std::string::npos);
   const std::string below = testing::ErrorMessageOf([&] { WriteTextFileAtomically(dir / "plain" / "x.json", "text"); });
   EXPECT_NE(below.find("x.json: cannot create its folder"), std::string::npos) << below;
   EXPECT_NO_THROW(CheckOutputFile(dir / "new" / "x.json", "--json"));
@@ -48,15 +49,19 @@ TEST(OutputPaths, AFolderWhereAFileIsWrittenIsOneClearMessage) {
 TEST(OutputPaths, AnOutputThatIsAnInputIsRefusedThroughLinksToo) {
   const fs::path dir = testing::ScratchDir("output_paths_same");
   Touch(dir / "model.gfm");
-  EXPECT_NE(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "model.gfm", "--out", {dir / "model.gfm"}); })
-                .find("is the same file as the input"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              CheckOutputFile(dir / "model.gfm", "--out", {dir / "model.gfm"});
+            }).find("is the same file as the input"),
             std::string::npos);
   // The same file by another spelling, a symlink and a hard link.
-  EXPECT_NE(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "." / "model.gfm", "--out", {dir / "model.gfm"}); }), "(no error)");
+  EXPECT_NE(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "." / "model.gfm", "--out", {dir / "model.gfm"}); }),
+            "(no error)");
   fs::create_symlink(dir / "model.gfm", dir / "link.gfm");
-  EXPECT_NE(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "link.gfm", "--out", {dir / "model.gfm"}); }), "(no error)");
+  EXPECT_NE(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "link.gfm", "--out", {dir / "model.gfm"}); }),
+            "(no error)");
   fs::create_hard_link(dir / "model.gfm", dir / "hard.gfm");
-  EXPECT_NE(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "hard.gfm", "--out", {dir / "model.gfm"}); }), "(no error)");
+  EXPECT_NE(testing::ErrorMessageOf([&] { CheckOutputFile(dir / "hard.gfm", "--out", {dir / "model.gfm"}); }),
+            "(no error)");
   EXPECT_NO_THROW(CheckOutputFile(dir / "other.gfm", "--out", {dir / "model.gfm", ""}));
   EXPECT_TRUE(SameFile(dir / "sub" / ".." / "x", dir / "x"));  // neither exists: compared as paths
 }
@@ -90,15 +95,18 @@ TEST(OutputPaths, OverwriteNeverDeletesAnInputAndAFileIsNoFolder) {
   const OutputFolderLayout layout{{"landmarks/", "summary.json"}};
   Touch(dir / "run" / "landmarks" / "000001.pts");
   const fs::path input = dir / "run" / "landmarks";
-  const std::string message = testing::ErrorMessageOf([&] { PrepareOutputFolder(dir / "run", "--out", true, layout, {input}); });
+  const std::string message =
+      testing::ErrorMessageOf([&] { PrepareOutputFolder(dir / "run", "--out", true, layout, {input}); });
   EXPECT_NE(message.find("--overwrite would delete"), std::string::npos) << message;
   EXPECT_TRUE(fs::exists(dir / "run" / "landmarks" / "000001.pts"));
-  EXPECT_NE(testing::ErrorMessageOf([&] { PrepareOutputFolder(dir / "run", "--out", true, layout, {dir / "run"}); })
-                .find("is the same folder as the input"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              PrepareOutputFolder(dir / "run", "--out", true, layout, {dir / "run"});
+            }).find("is the same folder as the input"),
             std::string::npos);
   Touch(dir / "file");
-  EXPECT_NE(testing::ErrorMessageOf([&] { PrepareOutputFolder(dir / "file", "--out", false, layout); })
-                .find("is a file, but a folder is written here"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              PrepareOutputFolder(dir / "file", "--out", false, layout);
+            }).find("is a file, but a folder is written here"),
             std::string::npos);
   // owns_child: entries recognised by their content.
   OutputFolderLayout by_content;

@@ -34,7 +34,10 @@ void InstallInterruptHandler() {
 }
 
 Progress::Progress(std::string label, size_t total)
-    : label_(std::move(label)), total_(total), start_(std::chrono::steady_clock::now()), last_print_(start_),
+    : label_(std::move(label)),
+      total_(total),
+      start_(std::chrono::steady_clock::now()),
+      last_print_(start_),
       tty_(isatty(STDERR_FILENO)) {}
 
 Progress::~Progress() { Finish(); }

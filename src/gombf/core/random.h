@@ -13,9 +13,9 @@ using Rng = std::mt19937_64;
 uint64_t SeedForItem(uint64_t seed, uint64_t stream, uint64_t item = 0);
 
 // Portable samplers (std::normal_distribution's algorithm is not fixed by the standard; ours is).
-double UniformDouble(Rng& rng);                         // [0, 1)
+double UniformDouble(Rng& rng);                           // [0, 1)
 double UniformDouble(Rng& rng, double low, double high);  // [low, high)
-double StandardNormal(Rng& rng);                        // Box-Muller
-int UniformInt(Rng& rng, int low, int high);            // inclusive both ends
+double StandardNormal(Rng& rng);                          // Box-Muller
+int UniformInt(Rng& rng, int low, int high);              // inclusive both ends
 
 }  // namespace gombf

@@ -39,10 +39,12 @@ TEST(ReadableFile, EveryWrongKindOfPathSaysWhy) {
   EXPECT_EQ(check(dir / "pipe"), d + "/pipe: tracker file is a named pipe (FIFO), not a regular file");
   EXPECT_EQ(check("/dev/null"), "/dev/null: tracker file is a character device, not a regular file");
   EXPECT_EQ(check(dir / "absent"), d + "/absent: tracker file does not exist");
-  EXPECT_EQ(check(dir / "full" / "below"), d + "/full/below: tracker file does not exist (a part of the path is not a directory)");
+  EXPECT_EQ(check(dir / "full" / "below"),
+            d + "/full/below: tracker file does not exist (a part of the path is not a directory)");
   EXPECT_EQ(check(dir / "dangling"), d + "/dangling: tracker file is a broken symbolic link (to " + d + "/gone)");
   EXPECT_EQ(check(""), "tracker file: no file given (empty path)");
-  EXPECT_EQ(testing::ErrorMessageOf([&] { CheckReadableFile(dir / "folder"); }), d + "/folder: is a directory, not a file");
+  EXPECT_EQ(testing::ErrorMessageOf([&] { CheckReadableFile(dir / "folder"); }),
+            d + "/folder: is a directory, not a file");
 
   EXPECT_EQ(testing::ErrorMessageOf([&] { CheckReadableFolder(dir / "folder", "image folder"); }), "(no error)");
   EXPECT_EQ(testing::ErrorMessageOf([&] { CheckReadableFolder(dir / "full", "image folder"); }),
@@ -59,8 +61,10 @@ TEST(ReadableFile, ReadFileBytesAndMappedFileRefuseDirectoriesAndPipes) {
   ASSERT_EQ(mkfifo((dir / "pipe").c_str(), 0600), 0);
   const std::string d = dir.string();
   EXPECT_EQ(testing::ErrorMessageOf([&] { ReadFileBytes(dir / "folder"); }), d + "/folder: is a directory, not a file");
-  EXPECT_EQ(testing::ErrorMessageOf([&] { ReadFileBytes(dir / "pipe"); }), d + "/pipe: is a named pipe (FIFO), not a regular file");
-  EXPECT_EQ(testing::ErrorMessageOf([&] { MappedFile file(dir / "folder"); }), d + "/folder: is a directory, not a file");
+  EXPECT_EQ(testing::ErrorMessageOf([&] { ReadFileBytes(dir / "pipe"); }),
+            d + "/pipe: is a named pipe (FIFO), not a regular file");
+  EXPECT_EQ(testing::ErrorMessageOf([&] { MappedFile file(dir / "folder"); }),
+            d + "/folder: is a directory, not a file");
   EXPECT_EQ(testing::ErrorMessageOf([&] { MappedFile file("/dev/zero"); }),
             "/dev/zero: is a character device, not a regular file");
   EXPECT_EQ(testing::ErrorMessageOf([&] { ReadContainer(dir / "folder", "GOMBFTRK", 1, 1); }),

@@ -39,8 +39,12 @@ namespace gombf {
 namespace fs = std::filesystem;
 
 CascadeOptions DemoOptions::DemoCascade() {
-  return CascadeWithSizes({.stages = 8, .ferns_per_modality = 60, .features = 400, .expression_starts = 20,
-                           .rotation_starts = 6, .translation_starts = 6});
+  return CascadeWithSizes({.stages = 8,
+                           .ferns_per_modality = 60,
+                           .features = 400,
+                           .expression_starts = 20,
+                           .rotation_starts = 6,
+                           .translation_starts = 6});
 }
 
 DemoOptions DemoOptions::Tiny() {
@@ -52,8 +56,13 @@ DemoOptions DemoOptions::Tiny() {
           .supersampling = 1,
           .max_real_images = 24,
           .held_out_faces = 1,
-          .cascade = CascadeWithSizes({.stages = 2, .ferns_per_modality = 5, .depth = 4, .features = 60,
-                                       .expression_starts = 4, .rotation_starts = 2, .translation_starts = 2}),
+          .cascade = CascadeWithSizes({.stages = 2,
+                                       .ferns_per_modality = 5,
+                                       .depth = 4,
+                                       .features = 60,
+                                       .expression_starts = 4,
+                                       .rotation_starts = 2,
+                                       .translation_starts = 2}),
           .video_frames = 8,
           .video_width = 320,
           .video_height = 240,
@@ -93,14 +102,15 @@ std::vector<fs::path> RenderGallery(const FaceModel& model, const LandmarkBasis&
        20, -5},
   };
   if (full) {
-    shots.insert(shots.end(), {
-        {"smile", "mouthSmile_L=0.9,mouthSmile_R=0.9,cheekSquint_L=0.4,cheekSquint_R=0.4", 0, 0},
-        {"blink", "eyeBlink_L=1,eyeBlink_R=1", 0, 0},
-        {"yaw-plus-30", "", 30, 0},
-        {"yaw-minus-30", "", -30, 0},
-        {"pitch-down-20", "", 0, 20},
-        {"pitch-up-20", "", 0, -20},
-    });
+    shots.insert(shots.end(),
+                 {
+                     {"smile", "mouthSmile_L=0.9,mouthSmile_R=0.9,cheekSquint_L=0.4,cheekSquint_R=0.4", 0, 0},
+                     {"blink", "eyeBlink_L=1,eyeBlink_R=1", 0, 0},
+                     {"yaw-plus-30", "", 30, 0},
+                     {"yaw-minus-30", "", -30, 0},
+                     {"pitch-down-20", "", 0, 20},
+                     {"pitch-up-20", "", 0, -20},
+                 });
   }
   fs::create_directories(dir);
   const PinholeCamera camera = PinholeCamera::Default(size, size);
@@ -220,9 +230,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   const bool real = !options.faces.empty();
   int step = 0;
   const int steps = real ? 6 + (options.videos.empty() ? 0 : 1) : 6;
-  auto announce = [&](const std::string& what) {
-    spdlog::info("demo stage {}/{}: {}", ++step, steps, what);
-  };
+  auto announce = [&](const std::string& what) { spdlog::info("demo stage {}/{}: {}", ++step, steps, what); };
 
   const FaceModel model = ReadFaceModel(options.model);
   const LandmarkBasis basis(model);
@@ -232,8 +240,8 @@ DemoResult RunDemo(const DemoOptions& options) {
   // 1. Gallery.
   announce("render the face model in several expressions and poses");
   const fs::path gallery = out / "gallery";
-  const std::string gallery_params = fmt::format("gallery {} {} {:016x}", options.gallery_size, options.full_gallery,
-                                                 model.Fingerprint());
+  const std::string gallery_params =
+      fmt::format("gallery {} {} {:016x}", options.gallery_size, options.full_gallery, model.Fingerprint());
   cache.Run("gallery", gallery_params, {gallery / "contact-sheet.png"},
             [&] { RenderGallery(model, basis, gallery, options.gallery_size, options.full_gallery); });
   result.written.push_back(gallery / "contact-sheet.png");
@@ -245,8 +253,8 @@ DemoResult RunDemo(const DemoOptions& options) {
   fs::path synthetic_test_video;
   if (!real) {
     announce(fmt::format("synthesise training images ({} phong, {} ibl)", options.phong_images, options.ibl_images));
-    for (const auto& [style, count] : {std::pair{SynthStyle::kPhong, options.phong_images},
-                                       std::pair{SynthStyle::kIbl, options.ibl_images}}) {
+    for (const auto& [style, count] :
+         {std::pair{SynthStyle::kPhong, options.phong_images}, std::pair{SynthStyle::kIbl, options.ibl_images}}) {
       if (count <= 0) continue;
       ImageSynthesisOptions synth;
       synth.style = style;
@@ -257,18 +265,20 @@ DemoResult RunDemo(const DemoOptions& options) {
       synth.threads = options.threads;
       synth.supersampling = options.supersampling;
       const fs::path gds = synth.out_dir / "train.gds";
-      cache.Run(fmt::format("synth {}", SynthStyleName(style)),
-                fmt::format("{} {} {} {} {} {:016x}", SynthStyleName(style), count, synth.size, synth.seed,
-                            synth.supersampling, model.Fingerprint()),
-                {gds}, [&] { SynthesizeImages(model, synth); },
-                [&] { return static_cast<int>(ReadTrainingSet(gds).samples.size()) == count; });
+      cache.Run(
+          fmt::format("synth {}", SynthStyleName(style)),
+          fmt::format("{} {} {} {} {} {:016x}", SynthStyleName(style), count, synth.size, synth.seed,
+                      synth.supersampling, model.Fingerprint()),
+          {gds}, [&] { SynthesizeImages(model, synth); },
+          [&] { return static_cast<int>(ReadTrainingSet(gds).samples.size()) == count; });
       training_sets.push_back(gds);
     }
   } else {
     announce(fmt::format("label the annotated faces in {}", options.faces.string()));
     const fs::path labels = out / "labels" / "faces.gds";
-    cache.Run("label faces", fmt::format("{} {} {:016x}", fs::absolute(options.faces).string(), options.max_real_images,
-                                         model.Fingerprint()),
+    cache.Run("label faces",
+              fmt::format("{} {} {:016x}", fs::absolute(options.faces).string(), options.max_real_images,
+                          model.Fingerprint()),
               {labels}, [&] {
                 LabelOptions label;
                 label.source = LabelSource::kPts;
@@ -380,11 +390,12 @@ DemoResult RunDemo(const DemoOptions& options) {
                           {dir / "tracking.csv", dir / "summary.json", dir / "overlay.mp4"},
                           [&] { entry.result = TrackVideoStep(resources, trained, request); });
     if (entry.ran)
-      spdlog::info("    {}: {} of {} frames tracked, {:.1f} ms per tracked frame (regression), {} detector / {} "
-                   "annotation initialisations",
-                   test_videos[i].filename().string(), entry.result.summary.tracked, entry.result.summary.frames,
-                   entry.result.summary.regression.ms_per_frame(), entry.result.detector_initializations,
-                   entry.result.annotation_initializations);
+      spdlog::info(
+          "    {}: {} of {} frames tracked, {:.1f} ms per tracked frame (regression), {} detector / {} "
+          "annotation initialisations",
+          test_videos[i].filename().string(), entry.result.summary.tracked, entry.result.summary.frames,
+          entry.result.summary.regression.ms_per_frame(), entry.result.detector_initializations,
+          entry.result.annotation_initializations);
     tracked.push_back(entry);
   }
   result.tracking_csv = out / "tracking.csv";
@@ -469,9 +480,9 @@ DemoResult RunDemo(const DemoOptions& options) {
       expression_series.push_back(expr);
       const ErrorSummary& s = comparison.summary;
       rows.push_back({name, std::to_string(s.frames), std::to_string(s.tracked), FormatValue(s.landmark_mean),
-                      FormatValue(s.landmark_median), FormatValue(s.failure_share, 3), FormatValue(s.rotation_mean_deg, 2),
-                      FormatValue(s.rotation_median_deg, 2), FormatValue(s.translation_mean_cm, 2),
-                      FormatValue(s.expression_mae_mean, 4)});
+                      FormatValue(s.landmark_median), FormatValue(s.failure_share, 3),
+                      FormatValue(s.rotation_mean_deg, 2), FormatValue(s.rotation_median_deg, 2),
+                      FormatValue(s.translation_mean_cm, 2), FormatValue(s.expression_mae_mean, 4)});
       if (&entry == &tracked.front()) {
         result.landmark_error_mean = s.tracked ? s.landmark_mean : std::numeric_limits<double>::quiet_NaN();
         result.rotation_error_mean_deg = s.tracked ? s.rotation_mean_deg : std::numeric_limits<double>::quiet_NaN();
@@ -484,7 +495,8 @@ DemoResult RunDemo(const DemoOptions& options) {
       PlotSeries lm{name, {}, {}};
       for (size_t f = 0; f < landmark_errors.size(); ++f) {
         lm.x.push_back(static_cast<double>(f + 1));
-        lm.y.push_back(std::isfinite(landmark_errors[f]) ? landmark_errors[f] : std::numeric_limits<double>::quiet_NaN());
+        lm.y.push_back(std::isfinite(landmark_errors[f]) ? landmark_errors[f]
+                                                         : std::numeric_limits<double>::quiet_NaN());
       }
       landmark_series.push_back(lm);
       const ErrorStatistics s = SummariseErrors(landmark_errors);
@@ -504,9 +516,10 @@ DemoResult RunDemo(const DemoOptions& options) {
   report += MarkdownTable({"video", "frames", "tracked", "landmark error mean", "median", "failure share",
                            "rotation error mean (°)", "median (°)", "translation error (cm)", "expression MAE"},
                           rows);
-  report += "\nLandmark error: mean distance over the 66 points / ground-truth outer-eye distance; failure: error > "
-            "0.08 or frame not tracked. Rotation error: geodesic angle between tracked and true head rotation. "
-            "Expression MAE: mean |δ − δ̂| over the model's blendshape weights (in [0, 1]).\n\n";
+  report +=
+      "\nLandmark error: mean distance over the 66 points / ground-truth outer-eye distance; failure: error > "
+      "0.08 or frame not tracked. Rotation error: geodesic angle between tracked and true head rotation. "
+      "Expression MAE: mean |δ − δ̂| over the model's blendshape weights (in [0, 1]).\n\n";
   if (PlotPerFrame(out / "landmark-error.png", "landmark error per frame", "error / outer-eye distance",
                    landmark_series))
     report += "![landmark error per frame](landmark-error.png)\n\n";
@@ -514,7 +527,8 @@ DemoResult RunDemo(const DemoOptions& options) {
     report += "No frame was tracked, so there are no per-frame plots.\n\n";
   if (PlotPerFrame(out / "rotation-error.png", "head rotation error per frame", "degrees", rotation_series) &&
       PlotPerFrame(out / "expression-error.png", "expression error per frame", "mean |δ − δ̂|", expression_series))
-    report += "![rotation error per frame](rotation-error.png)\n\n![expression error per frame](expression-error.png)\n\n";
+    report +=
+        "![rotation error per frame](rotation-error.png)\n\n![expression error per frame](expression-error.png)\n\n";
   PlotCed(out / "ced.png", ced, "cumulative error distribution (held-out video)");
   report += "![CED](ced.png)\n\n";
   if (!clips.empty()) {
@@ -530,14 +544,16 @@ DemoResult RunDemo(const DemoOptions& options) {
   }
   const double seconds = demo_clock.WallSeconds();
   report += fmt::format(
-      "## Files\n\n- `overlay.mp4`: the held-out video with the tracked mesh and landmarks\n- `tracking.csv`: per-frame "
+      "## Files\n\n- `overlay.mp4`: the held-out video with the tracked mesh and landmarks\n- `tracking.csv`: "
+      "per-frame "
       "pose, expression and landmarks (columns in tracking/track_outputs.h)\n- `errors.csv`: per-frame errors\n- "
       "`tracker.gmbf`: the trained tracker, `tracker.gmbf.log.json`: its per-stage log\n- `gallery/`: renders of the "
       "model\n\nThis run took {:.0f} s (stages finished in earlier runs were kept).\n",
       seconds);
   result.report = out / "report.md";
   WriteTextFileAtomically(result.report, report);
-  for (const auto& file : {result.report, result.tracking_csv, result.overlay, out / "landmark-error.png", out / "ced.png"})
+  for (const auto& file :
+       {result.report, result.tracking_csv, result.overlay, out / "landmark-error.png", out / "ced.png"})
     if (fs::exists(file)) result.written.push_back(file);
   if (fs::exists(out / "errors.csv")) result.written.push_back(out / "errors.csv");
   return result;

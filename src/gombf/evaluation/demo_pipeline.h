@@ -25,31 +25,31 @@
 namespace gombf {
 
 struct DemoOptions {
-  std::filesystem::path model;           // .gfm
+  std::filesystem::path model;  // .gfm
   std::filesystem::path out = "out/demo";
   bool fresh = false;
   // `out` may be empty, an earlier demo (continued) or, with overwrite, anything: gombf's entries
   // (DemoOutputLayout) are deleted first and every stage runs again.
   bool overwrite = false;
-  std::filesystem::path faces;           // optional: a 300-W style folder (real training data)
+  std::filesystem::path faces;                // optional: a 300-W style folder (real training data)
   std::vector<std::filesystem::path> videos;  // optional: real clips to track (with `faces`)
   int threads = 0;
 
   // Sizes (the defaults take about 4–8 minutes on 2 busy cores).
   int gallery_size = 450;
-  bool full_gallery = true;       // 9 shots; false: 3
-  int phong_images = 400;         // SynData1
-  int ibl_images = 200;           // SynData2
+  bool full_gallery = true;  // 9 shots; false: 3
+  int phong_images = 400;    // SynData1
+  int ibl_images = 200;      // SynData2
   int image_size = 300;
   int supersampling = 2;
-  int max_real_images = 0;        // with `faces`: label at most N (0: all)
-  int held_out_faces = 3;         // with `faces`: pseudo-videos of faces kept out of training
+  int max_real_images = 0;  // with `faces`: label at most N (0: all)
+  int held_out_faces = 3;   // with `faces`: pseudo-videos of faces kept out of training
   // The GoMBF-Cascade trained (T = 8, K = 60 per modality, F = 5, M = 400, 20 + 6 + 6 starts per image;
   // the rest CascadeOptions' defaults). Its seed and threads are not used: the demo's own below are.
   CascadeOptions cascade = DemoCascade();
   int video_frames = 250;
   int video_width = 640, video_height = 480;
-  int tracker_starts = 20;        // L
+  int tracker_starts = 20;  // L
   uint64_t seed = 1;
   uint64_t test_identity_seed = 4242;  // the held-out person (training identities use other seeds)
 
@@ -61,9 +61,9 @@ struct DemoOptions {
 };
 
 struct DemoResult {
-  std::filesystem::path report;       // OUT/report.md
-  std::filesystem::path tracking_csv;  // OUT/tracking.csv
-  std::filesystem::path overlay;       // OUT/overlay.mp4
+  std::filesystem::path report;                // OUT/report.md
+  std::filesystem::path tracking_csv;          // OUT/tracking.csv
+  std::filesystem::path overlay;               // OUT/overlay.mp4
   std::vector<std::filesystem::path> written;  // every main output
   // The held-out video's errors (tracked frames; NaN when none).
   double landmark_error_mean = 0, rotation_error_mean_deg = 0, expression_error_mean = 0;

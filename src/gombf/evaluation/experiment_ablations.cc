@@ -45,8 +45,10 @@ std::string RunAblations(ExperimentContext& ctx) {
       stage_counts.push_back(t);
   for (int t : stage_counts) {
     const TrainedTracker truncated = TruncatedTracker(base_run.tracker, t);
-    ModelScore score = ScoreTracker(ctx, fmt::format("T{}", t), truncated, base_id + fmt::format(" T{}", t), s.tracker_starts);
-    const auto log = std::find_if(base_run.logs.begin(), base_run.logs.end(), [&](const StageLog& l) { return l.stage == t; });
+    ModelScore score =
+        ScoreTracker(ctx, fmt::format("T{}", t), truncated, base_id + fmt::format(" T{}", t), s.tracker_starts);
+    const auto log =
+        std::find_if(base_run.logs.begin(), base_run.logs.end(), [&](const StageLog& l) { return l.stage == t; });
     if (log != base_run.logs.end() && log->validation) score.validation_error = log->validation->landmark_error_mean;
     rows.push_back({"T (stages)", std::to_string(t), score});
   }
@@ -77,10 +79,11 @@ std::string RunAblations(ExperimentContext& ctx) {
   retrain("global re-fit (Eq. 8)", "off", "no-refit", [](CascadeOptions& o) { o.stage.global_refit = false; });
 
   std::string report = ReportHeader(ctx, "ablations around the default");
-  report += fmt::format("Base: {} (leaves kept in float32 so that the int16/int8 rows are conversions of the same "
-                        "ferns). Each row changes one thing; L, T and the leaf precision re-use the base model, the "
-                        "others are re-trained with the same seed and data.\n\n",
-                        base_name);
+  report += fmt::format(
+      "Base: {} (leaves kept in float32 so that the int16/int8 rows are conversions of the same "
+      "ferns). Each row changes one thing; L, T and the leaf precision re-use the base model, the "
+      "others are re-trained with the same seed and data.\n\n",
+      base_name);
   std::vector<std::vector<std::string>> table;
   for (const Row& row : rows)
     table.push_back({row.group, row.value, FormatValue(row.score.validation_error), FormatValue(row.score.stats.mean),
@@ -110,18 +113,20 @@ std::string RunAblations(ExperimentContext& ctx) {
                           FormatValue(l1->stats.auc, 3), FormatValue(base_score.stats.auc, 3),
                           l1->stats.auc <= base_score.stats.auc ? "Agrees." : "Does not agree.");
   if (const ModelScore* refit = find("global re-fit (Eq. 8)", "off"))
-    report += fmt::format("- The global leaf re-fit (Eq. 8) is what makes GoMBF better than modular ferns alone: "
-                          "without it validation error {} vs {}, video AUC {} vs {}. **{}**\n",
-                          FormatValue(refit->validation_error), FormatValue(base_score.validation_error),
-                          FormatValue(refit->stats.auc, 3), FormatValue(base_score.stats.auc, 3),
-                          (refit->validation_error >= base_score.validation_error) == (refit->stats.auc <= base_score.stats.auc)
-                              ? (refit->stats.auc <= base_score.stats.auc ? "Agrees." : "Does not agree.")
-                              : "Partly: the two measures disagree.");
+    report += fmt::format(
+        "- The global leaf re-fit (Eq. 8) is what makes GoMBF better than modular ferns alone: "
+        "without it validation error {} vs {}, video AUC {} vs {}. **{}**\n",
+        FormatValue(refit->validation_error), FormatValue(base_score.validation_error),
+        FormatValue(refit->stats.auc, 3), FormatValue(base_score.stats.auc, 3),
+        (refit->validation_error >= base_score.validation_error) == (refit->stats.auc <= base_score.stats.auc)
+            ? (refit->stats.auc <= base_score.stats.auc ? "Agrees." : "Does not agree.")
+            : "Partly: the two measures disagree.");
   if (const ModelScore* i8 = find("leaf precision", "int8"))
-    report += fmt::format("- Quantised leaves (not in the paper; docs/stage-regressor.md, leaf precision): int8 changes the "
-                          "video AUC from {} to {} at {} vs {} ms per frame.\n",
-                          FormatValue(base_score.stats.auc, 3), FormatValue(i8->stats.auc, 3),
-                          FormatValue(i8->ms_per_frame, 2), FormatValue(base_score.ms_per_frame, 2));
+    report += fmt::format(
+        "- Quantised leaves (not in the paper; docs/stage-regressor.md, leaf precision): int8 changes the "
+        "video AUC from {} to {} at {} vs {} ms per frame.\n",
+        FormatValue(base_score.stats.auc, 3), FormatValue(i8->stats.auc, 3), FormatValue(i8->ms_per_frame, 2),
+        FormatValue(base_score.ms_per_frame, 2));
   return report;
 }
 

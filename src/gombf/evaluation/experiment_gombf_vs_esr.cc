@@ -27,8 +27,9 @@ std::string RunGombfVsEsr(ExperimentContext& ctx) {
   const TrainingRun gombf = TrainModel(ctx, "gombf", {ctx.real_labels}, gombf_options, s.train_images);
   const TrainingRun esr = TrainModel(ctx, "esr", {ctx.real_labels}, esr_options, s.train_images);
   spdlog::info("experiment gombf-vs-esr: tracking {} test videos", ctx.test_videos.size());
-  std::vector<ModelScore> scores = {ScoreTrainingRun(ctx, gombf, fmt::format("GoMBF 4x{}", s.ferns_per_modality), s.tracker_starts),
-                                    ScoreTrainingRun(ctx, esr, fmt::format("ESR {}", 4 * s.ferns_per_modality), s.tracker_starts)};
+  std::vector<ModelScore> scores = {
+      ScoreTrainingRun(ctx, gombf, fmt::format("GoMBF 4x{}", s.ferns_per_modality), s.tracker_starts),
+      ScoreTrainingRun(ctx, esr, fmt::format("ESR {}", 4 * s.ferns_per_modality), s.tracker_starts)};
   const fs::path out = ctx.options.out;
   std::string report = ReportHeader(ctx, "GoMBF-Cascade vs ESR (paper Figs. 4–5, training time)");
 
@@ -82,9 +83,10 @@ std::string RunGombfVsEsr(ExperimentContext& ctx) {
       {{"GoMBF", FormatValue(gombf_per_stage, 1), FormatValue(gombf.seconds, 0), std::to_string(gombf.training_images)},
        {"ESR", FormatValue(esr_per_stage, 1), FormatValue(esr.seconds, 0), std::to_string(esr.training_images)}});
   const double saving = 1.0 - gombf_per_stage / esr_per_stage;
-  report += fmt::format("\nGoMBF's stage regressor took {:.0f}% {} time than ESR's (the paper: 1,228 s vs 3,532 s per "
-                        "stage, 65.2% less, from training the four modules in parallel).\n\n",
-                        std::abs(100 * saving), saving >= 0 ? "less" : "more");
+  report += fmt::format(
+      "\nGoMBF's stage regressor took {:.0f}% {} time than ESR's (the paper: 1,228 s vs 3,532 s per "
+      "stage, 65.2% less, from training the four modules in parallel).\n\n",
+      std::abs(100 * saving), saving >= 0 ? "less" : "more");
 
   // Tracking.
   report += "## Tracking (paper Fig. 4)\n\n" + ScoresTable(scores, true) + "\n" + PerVideoTable(scores) + "\n" +
@@ -103,23 +105,25 @@ std::string RunGombfVsEsr(ExperimentContext& ctx) {
   report += "## Paper vs this reproduction\n\n";
   report += fmt::format(
       "- Paper: GoMBF-Cascade has a lower 2D landmark error than ESR on most of the 20 300VW videos (Fig. 4). Here: "
-      "GoMBF has the higher AUC on {} of {} test videos; overall mean error {} vs {}, AUC {} vs {}, failure share {} vs "
+      "GoMBF has the higher AUC on {} of {} test videos; overall mean error {} vs {}, AUC {} vs {}, failure share {} "
+      "vs "
       "{}. **{}**\n",
-      gombf_better_videos, scores[0].videos.size(), FormatValue(scores[0].stats.mean), FormatValue(scores[1].stats.mean),
-      FormatValue(scores[0].stats.auc, 3), FormatValue(scores[1].stats.auc, 3), FormatValue(scores[0].stats.failure_share, 3),
-      FormatValue(scores[1].stats.failure_share, 3),
+      gombf_better_videos, scores[0].videos.size(), FormatValue(scores[0].stats.mean),
+      FormatValue(scores[1].stats.mean), FormatValue(scores[0].stats.auc, 3), FormatValue(scores[1].stats.auc, 3),
+      FormatValue(scores[0].stats.failure_share, 3), FormatValue(scores[1].stats.failure_share, 3),
       2 * gombf_better_videos > static_cast<int>(scores[0].videos.size()) ? "Agrees." : "Does not agree.");
   report += fmt::format(
       "- Paper: GoMBF converges faster in training (Fig. 5, training error). Here: GoMBF's training error is lower "
       "after {} of {} stages; final validation error (afw stills) {} vs {}. **{}**\n",
       faster_stages, compared_stages, FormatValue(g_val), FormatValue(e_val),
       2 * faster_stages > compared_stages
-          ? (g_val <= e_val ? "Agrees." : "Agrees on the training error, but GoMBF's validation error is higher: it over-fits.")
+          ? (g_val <= e_val ? "Agrees."
+                            : "Agrees on the training error, but GoMBF's validation error is higher: it over-fits.")
           : "Does not agree.");
-  report += fmt::format(
-      "- Paper: a GoMBF stage trains in 65.2% less time than an ESR stage. Here: {:.0f}% {}. **{}**\n",
-      std::abs(100 * saving), saving >= 0 ? "less" : "more",
-      saving > 0.3 ? "Agrees." : (saving > 0 ? "Agrees in direction, smaller saving." : "Does not agree."));
+  report +=
+      fmt::format("- Paper: a GoMBF stage trains in 65.2% less time than an ESR stage. Here: {:.0f}% {}. **{}**\n",
+                  std::abs(100 * saving), saving >= 0 ? "less" : "more",
+                  saving > 0.3 ? "Agrees." : (saving > 0 ? "Agrees in direction, smaller saving." : "Does not agree."));
   report += fmt::format(
       "- Prediction time per frame (L = {} starts, both trackers): GoMBF {} ms, ESR {} ms (same number of ferns in "
       "total, so the same leaf reads; the paper reports 30 fps for the whole system on a quad-core laptop).\n",

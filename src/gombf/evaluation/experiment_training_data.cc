@@ -65,12 +65,14 @@ std::string RunTrainingData(ExperimentContext& ctx) {
     scores.back().name = fmt::format("{} ({})", variant.name, run.training_images);
   }
   std::string report = ReportHeader(ctx, "training data: real, synthetic and mixed (paper Figs. 12–13)");
-  report += "Sets: RealData = helen-train labels; SynData1 = `gombf synth images --style phong` (procedural skin, 72 "
-            "Phong lights, noise background); SynData2 = `--style ibl` (SH lighting from the lighting prior, procedural "
-            "backgrounds: no HDR photos here); SynData3 = `--style transfer` (the helen-train photos' faces moved to a "
-            "new pose and expression, background warped). The number of training images is in brackets.\n\n";
-  report += "## All models\n\n" + ScoresTable(scores, true) + "\n## Per video (mean error; lost frames in brackets)\n\n" +
-            PerVideoTable(scores) + "\n" + ScorePlots(ctx.options.out, scores, "training data");
+  report +=
+      "Sets: RealData = helen-train labels; SynData1 = `gombf synth images --style phong` (procedural skin, 72 "
+      "Phong lights, noise background); SynData2 = `--style ibl` (SH lighting from the lighting prior, procedural "
+      "backgrounds: no HDR photos here); SynData3 = `--style transfer` (the helen-train photos' faces moved to a "
+      "new pose and expression, background warped). The number of training images is in brackets.\n\n";
+  report += "## All models\n\n" + ScoresTable(scores, true) +
+            "\n## Per video (mean error; lost frames in brackets)\n\n" + PerVideoTable(scores) + "\n" +
+            ScorePlots(ctx.options.out, scores, "training data");
 
   // Fig. 12: synthetic alone vs real; Fig. 13: mixed vs real.
   auto auc = [&](size_t i) { return scores[i].stats.auc; };
@@ -94,15 +96,17 @@ std::string RunTrainingData(ExperimentContext& ctx) {
       "of 5 synthetic-only models have a lower AUC than RealData ({}). **{}**\n",
       synthetic_worse, FormatValue(auc(0), 3), synthetic_worse >= 4 ? "Agrees." : "Does not agree.");
   report += fmt::format(
-      "- Paper (Fig. 13): for most videos at least one mixed model beats the baseline, but none is as reliable on every "
+      "- Paper (Fig. 13): for most videos at least one mixed model beats the baseline, but none is as reliable on "
+      "every "
       "video. Here: on {} of {} videos at least one mixed model has a lower mean error than RealData; {} of {} mixed "
       "models are at least as good on every video. **{}**\n",
       mixed_better_videos, n_videos, mixed_all_videos_better, scores.size() - 6,
       (2 * mixed_better_videos > static_cast<int>(n_videos) && mixed_all_videos_better == 0) ? "Agrees."
-                                                                                              : "Does not fully agree.");
-  report += "- Note: the test videos here are afw pseudo-videos (real faces, synthetic motion) and synthetic "
-            "ground-truth videos of the same renderer as SynData1/2, which favours the synthetic sets on the latter; "
-            "the per-video table separates the two kinds.\n";
+                                                                                             : "Does not fully agree.");
+  report +=
+      "- Note: the test videos here are afw pseudo-videos (real faces, synthetic motion) and synthetic "
+      "ground-truth videos of the same renderer as SynData1/2, which favours the synthetic sets on the latter; "
+      "the per-video table separates the two kinds.\n";
   return report;
 }
 

@@ -83,10 +83,12 @@ fs::path RunExperiment(const ExperimentOptions& given) {
   const OutputFolderLayout layout{
       {".stages/", "models/", "tracks/", "sets/", "report.md", "*.png", "*.csv", "*.json", "*.partial.*"}};
   // With overwrite, .stages/ is gone too, so every step of OUT runs again.
-  PreparePipelineFolder(options.out, "--out", options.overwrite, layout,
-                        {options.model, options.faces_root, options.real_labels, options.validation_labels, options.cache});
-  const fs::path cache = !options.cache.empty() ? options.cache
-                                                : (options.out.has_parent_path() ? options.out.parent_path() : fs::path("."));
+  PreparePipelineFolder(
+      options.out, "--out", options.overwrite, layout,
+      {options.model, options.faces_root, options.real_labels, options.validation_labels, options.cache});
+  const fs::path cache = !options.cache.empty()
+                             ? options.cache
+                             : (options.out.has_parent_path() ? options.out.parent_path() : fs::path("."));
   const fs::path cache_dir = options.cache.empty() ? cache / "cache" : cache;
   const Stopwatch clock;
   detail::ExperimentContext ctx(options, cache_dir);

@@ -26,12 +26,12 @@ enum class ExperimentSize { kTiny, kQuick, kDefault };
 ExperimentSize ParseExperimentSize(const std::string& name);  // "tiny" | "quick" | "default"
 
 struct ExperimentOptions {
-  std::string name;                       // gombf-vs-esr | training-data | ablations
-  std::filesystem::path model;            // .gfm
-  std::filesystem::path out;              // default out/experiments/NAME
-  std::filesystem::path cache;            // default OUT/../cache
-  std::filesystem::path faces_root;       // required: helen-train/ and afw/ (300-W style)
-  std::filesystem::path real_labels;      // helen-train .gds; default: label faces_root/helen-train into the cache
+  std::string name;                         // gombf-vs-esr | training-data | ablations
+  std::filesystem::path model;              // .gfm
+  std::filesystem::path out;                // default out/experiments/NAME
+  std::filesystem::path cache;              // default OUT/../cache
+  std::filesystem::path faces_root;         // required: helen-train/ and afw/ (300-W style)
+  std::filesystem::path real_labels;        // helen-train .gds; default: label faces_root/helen-train into the cache
   std::filesystem::path validation_labels;  // afw .gds; default: label faces_root/afw into the cache
   ExperimentSize size = ExperimentSize::kDefault;
   bool fresh = false;

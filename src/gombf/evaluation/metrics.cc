@@ -46,8 +46,10 @@ ErrorStatistics SummariseErrors(std::span<const double> errors, double threshold
   double sum = 0;
   size_t failures = 0;
   for (double e : errors) {
-    if (std::isinf(e)) ++stats.missing;
-    else sum += e;
+    if (std::isinf(e))
+      ++stats.missing;
+    else
+      sum += e;
     if (e > threshold) ++failures;
   }
   const size_t predicted = stats.frames - stats.missing;

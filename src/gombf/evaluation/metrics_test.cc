@@ -65,7 +65,9 @@ TEST(Metrics, MissingFramesAreFailuresButNotInTheMean) {
   EXPECT_TRUE(std::isnan(none.mean));
   EXPECT_EQ(none.auc, 0.0);
   EXPECT_TRUE(std::isnan(SummariseErrors({}).auc));
-  EXPECT_NE(testing::ErrorMessageOf([] { SummariseErrors(std::vector<double>{0.1, NAN}); }).find("frame 1 is NaN"),
+  EXPECT_NE(testing::ErrorMessageOf([] {
+              SummariseErrors(std::vector<double>{0.1, NAN});
+            }).find("frame 1 is NaN"),
             std::string::npos);
 }
 

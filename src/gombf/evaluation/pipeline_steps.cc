@@ -105,7 +105,7 @@ fs::path StepCache::StampPath(const std::string& name) const {
 }
 
 bool StepCache::IsDone(const std::string& name, const std::string& parameters,
-                        const std::vector<fs::path>& outputs) const {
+                       const std::vector<fs::path>& outputs) const {
   if (fresh_) return false;
   const fs::path stamp = StampPath(name);
   if (!fs::exists(stamp) || ReadWholeFile(stamp) != parameters) return false;
@@ -113,7 +113,7 @@ bool StepCache::IsDone(const std::string& name, const std::string& parameters,
 }
 
 bool StepCache::Run(const std::string& name, const std::string& parameters, const std::vector<fs::path>& outputs,
-                     const std::function<void()>& work, const std::function<bool()>& valid) {
+                    const std::function<void()>& work, const std::function<bool()>& valid) {
   if (IsDone(name, parameters, outputs)) {
     bool ok = true;
     if (valid) {
@@ -241,7 +241,8 @@ TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request
         if (fs::exists(request.out)) {
           try {
             TrainedTracker previous = ReadTrackerFile(request.out, model);
-            if (!previous.complete() && previous.training.training_data_fingerprint == TrainingDataFingerprint(training) &&
+            if (!previous.complete() &&
+                previous.training.training_data_fingerprint == TrainingDataFingerprint(training) &&
                 previous.training.stages_planned == request.options.stages) {
               spdlog::info("    resuming {} after stage {}", request.out.string(), previous.cascade.num_stages());
               checkpoint = std::move(previous);
@@ -282,8 +283,8 @@ TrainingRun TrainTrackerStep(const FaceModel& model, const TrainRequest& request
           spdlog::info("{}", line);
         };
         fs::create_directories(request.out.parent_path());
-        const TrainedTracker tracker = TrainCascade(model, images, validation_images ? &*validation_images : nullptr, trainer,
-                                             checkpoint ? &*checkpoint : nullptr);
+        const TrainedTracker tracker = TrainCascade(model, images, validation_images ? &*validation_images : nullptr,
+                                                    trainer, checkpoint ? &*checkpoint : nullptr);
         ThrowIfInterrupted(stage_name);
         WriteTrainingLog(request.out, logs, seconds_before + clock.WallSeconds(), images_used);
       },
@@ -353,7 +354,8 @@ class AnnotationLookup {
     }
   }
   const Landmarks2D* Find(int64_t k) const {
-    const int64_t number = numbers_.empty() ? k : (k >= 1 && k <= static_cast<int64_t>(numbers_.size()) ? numbers_[k - 1] : -1);
+    const int64_t number =
+        numbers_.empty() ? k : (k >= 1 && k <= static_cast<int64_t>(numbers_.size()) ? numbers_[k - 1] : -1);
     const auto it = landmarks_.find(number);
     return it == landmarks_.end() ? nullptr : &it->second;
   }
@@ -366,7 +368,8 @@ class AnnotationLookup {
 
 }  // namespace
 
-TrackVideoResult TrackVideoStep(TrackingResources& resources, const TrainedTracker& trained, const TrackVideoRequest& request) {
+TrackVideoResult TrackVideoStep(TrackingResources& resources, const TrainedTracker& trained,
+                                const TrackVideoRequest& request) {
   TrackVideoResult result;
   auto annotations = std::make_shared<AnnotationLookup>(request.input);
   const bool wants_annotation = request.initializer != InitializerKind::kDetector;

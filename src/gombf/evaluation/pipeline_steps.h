@@ -77,7 +77,7 @@ struct TrainRequest {
   int max_images = 0;                                // use the first N images only (0: all)
   int max_validation_images = 0;
   CascadeOptions options;
-  std::filesystem::path out;                         // the .gmbf (checkpoint after every stage)
+  std::filesystem::path out;  // the .gmbf (checkpoint after every stage)
 };
 
 // Trains (resuming a checkpoint of the same request, skipping a finished tracker) and writes
@@ -112,8 +112,8 @@ struct TrackingResources {
 };
 
 struct TrackVideoRequest {
-  std::filesystem::path input;   // a video file, an image folder or a 300VW video folder
-  std::filesystem::path out;     // tracking.csv, landmarks/, identity.json, summary.json (+ overlay.mp4)
+  std::filesystem::path input;  // a video file, an image folder or a 300VW video folder
+  std::filesystem::path out;    // tracking.csv, landmarks/, identity.json, summary.json (+ overlay.mp4)
   InitializerKind initializer = InitializerKind::kDetector;
   TrackerOptions tracker;
   bool overlay_video = false;
@@ -128,7 +128,8 @@ struct TrackVideoResult {
 };
 
 // Tracks one video with the trained tracker. Annotation initializers read LandmarkFolder(input).
-TrackVideoResult TrackVideoStep(TrackingResources& resources, const TrainedTracker& trained, const TrackVideoRequest& request);
+TrackVideoResult TrackVideoStep(TrackingResources& resources, const TrainedTracker& trained,
+                                const TrackVideoRequest& request);
 
 // Landmark errors (66 points, +inf for untracked frames) of a `gombf track` folder (its landmarks/)
 // against a 300VW video folder's annot/, one per ground-truth frame.

@@ -19,9 +19,9 @@ void PlotCed(const std::filesystem::path& png, const std::vector<MethodErrors>& 
   for (const MethodErrors& method : methods) {
     const CedCurve curve = CumulativeErrorDistribution(method.errors, max_error, 321);
     const ErrorStatistics stats = SummariseErrors(method.errors, max_error);
-    plot.series.push_back({fmt::format("{} (AUC {:.3f}, failures {:.1f}%)", method.name, stats.auc,
-                                       100.0 * stats.failure_share),
-                           curve.error, curve.fraction});
+    plot.series.push_back(
+        {fmt::format("{} (AUC {:.3f}, failures {:.1f}%)", method.name, stats.auc, 100.0 * stats.failure_share),
+         curve.error, curve.fraction});
   }
   WriteLinePlot(png, plot);
 }
@@ -45,8 +45,8 @@ void PlotPerVideo(const std::filesystem::path& png, const std::vector<std::strin
   WriteBarPlot(png, plot);
 }
 
-void PlotConvergence(const std::filesystem::path& png, const std::vector<PlotSeries>& series,
-                     const std::string& title, const std::string& y_label) {
+void PlotConvergence(const std::filesystem::path& png, const std::vector<PlotSeries>& series, const std::string& title,
+                     const std::string& y_label) {
   LinePlot plot;
   plot.title = title;
   plot.x_label = "cascade stage";

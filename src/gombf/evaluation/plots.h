@@ -27,7 +27,7 @@ void PlotPerVideo(const std::filesystem::path& png, const std::vector<std::strin
                   const std::string& title, const std::string& y_label, bool threshold_line = true);
 
 // y per cascade stage (x = 0 … T) for several series, e.g. the training error of each start shape.
-void PlotConvergence(const std::filesystem::path& png, const std::vector<PlotSeries>& series,
-                     const std::string& title, const std::string& y_label = "mean normalised error");
+void PlotConvergence(const std::filesystem::path& png, const std::vector<PlotSeries>& series, const std::string& title,
+                     const std::string& y_label = "mean normalised error");
 
 }  // namespace gombf

@@ -20,8 +20,7 @@ namespace {
 std::filesystem::path PredictionVideoFolder(const std::filesystem::path& predictions, const VideoFolder& truth,
                                             bool single_truth_video) {
   // One ground-truth video and a prediction root that is itself a video folder: they correspond.
-  if (single_truth_video && IsVideoFolder(predictions) &&
-      !std::filesystem::is_directory(predictions / truth.name))
+  if (single_truth_video && IsVideoFolder(predictions) && !std::filesystem::is_directory(predictions / truth.name))
     return predictions;
   return predictions / truth.name;
 }
@@ -45,8 +44,13 @@ std::vector<std::string> StatsHeader(const std::string& label, double threshold)
 }
 
 std::vector<std::string> StatsRow(const std::string& label, const ErrorStatistics& s) {
-  return {label, std::to_string(s.frames), std::to_string(s.missing), FormatValue(s.mean), FormatValue(s.median),
-          FormatValue(s.auc), fmt::format("{:.1f}%", 100.0 * s.failure_share)};
+  return {label,
+          std::to_string(s.frames),
+          std::to_string(s.missing),
+          FormatValue(s.mean),
+          FormatValue(s.median),
+          FormatValue(s.auc),
+          fmt::format("{:.1f}%", 100.0 * s.failure_share)};
 }
 
 }  // namespace
@@ -103,8 +107,7 @@ int64_t LikelyFrameShift(const std::map<int64_t, Landmarks2D>& truth, const std:
 MethodEvaluation EvaluatePredictions(const std::filesystem::path& ground_truth,
                                      const std::filesystem::path& predictions, const std::string& name,
                                      double threshold) {
-  GOMBF_CHECK(std::filesystem::is_directory(predictions), "{}: prediction folder does not exist",
-              predictions.string());
+  GOMBF_CHECK(std::filesystem::is_directory(predictions), "{}: prediction folder does not exist", predictions.string());
   std::vector<VideoFolder> truth_videos;
   for (VideoFolder& video : ListVideoFolders(ground_truth))
     if (!video.annotations.empty()) truth_videos.push_back(std::move(video));
@@ -183,10 +186,10 @@ std::string FormatEvaluationSummary(const std::vector<MethodEvaluation>& methods
   std::string text = fmt::format("{:<24} {:>8} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9}\n", "method", "frames", "missing",
                                  "mean66", "median66", "AUC66", "fail66", "mean68");
   for (const auto& m : methods)
-    text += fmt::format("{:<24} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8.1f}% {:>9}\n", m.name, m.overall_66.frames,
-                        m.overall_66.missing, FormatValue(m.overall_66.mean),
-                        FormatValue(m.overall_66.median), FormatValue(m.overall_66.auc),
-                        100.0 * m.overall_66.failure_share, FormatValue(m.overall_68.mean));
+    text +=
+        fmt::format("{:<24} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8.1f}% {:>9}\n", m.name, m.overall_66.frames,
+                    m.overall_66.missing, FormatValue(m.overall_66.mean), FormatValue(m.overall_66.median),
+                    FormatValue(m.overall_66.auc), 100.0 * m.overall_66.failure_share, FormatValue(m.overall_68.mean));
   return text;
 }
 
@@ -233,12 +236,12 @@ void WriteEvaluationReport(const std::filesystem::path& out, const std::filesyst
                "mean normalised error");
 
   std::string report = "# Landmark evaluation\n\n";
-  report += fmt::format("Ground truth: `{}` ({} videos, {} annotated frames). Error: mean point-to-point distance / "
-                        "outer-eye-corner distance of the ground truth. Frames without a prediction count as "
-                        "failures (error +inf) in median, AUC and failure share, not in the mean. AUC is the area "
-                        "under the CED from 0 to {} divided by {}; failure: error > {}.\n\n",
-                        ground_truth.string(), videos.size(), methods.front().frames.size(), threshold, threshold,
-                        threshold);
+  report += fmt::format(
+      "Ground truth: `{}` ({} videos, {} annotated frames). Error: mean point-to-point distance / "
+      "outer-eye-corner distance of the ground truth. Frames without a prediction count as "
+      "failures (error +inf) in median, AUC and failure share, not in the mean. AUC is the area "
+      "under the CED from 0 to {} divided by {}; failure: error > {}.\n\n",
+      ground_truth.string(), videos.size(), methods.front().frames.size(), threshold, threshold, threshold);
   for (const auto& [label, pick] : {std::pair{"66 points", 66}, std::pair{"68 points", 68}}) {
     std::vector<std::vector<std::string>> rows;
     for (const auto& m : methods) rows.push_back(StatsRow(m.name, pick == 66 ? m.overall_66 : m.overall_68));

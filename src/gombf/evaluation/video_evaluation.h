@@ -39,9 +39,9 @@ struct MethodEvaluation {
   std::vector<FrameEvaluation> frames;  // by video (name order), then frame number
   std::vector<VideoEvaluation> videos;  // name order
   ErrorStatistics overall_66, overall_68;
-  size_t missing_videos = 0;            // ground-truth videos without any prediction folder
-  size_t unmatched_predictions = 0;     // predicted frames that have no ground truth
-  size_t matched_frames = 0;            // ground-truth frames with a prediction
+  size_t missing_videos = 0;         // ground-truth videos without any prediction folder
+  size_t unmatched_predictions = 0;  // predicted frames that have no ground truth
+  size_t matched_frames = 0;         // ground-truth frames with a prediction
   std::vector<double> Errors66() const;
   std::vector<double> Errors68() const;
 };

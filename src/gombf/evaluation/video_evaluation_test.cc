@@ -49,7 +49,8 @@ Fixture MakeFolders(const std::string& name) {
     WritePts(f.truth / "a" / "annot" / FrameFileName(frame, ".pts"), Truth(frame));
   for (int frame = 1; frame <= 2; ++frame)
     WritePts(f.truth / "b" / "annot" / FrameFileName(frame, ".pts"), Truth(frame));
-  for (int frame = 1; frame <= 3; ++frame) WriteFramePrediction(f.predictions / "a", frame, Shifted(Truth(frame), frame));
+  for (int frame = 1; frame <= 3; ++frame)
+    WriteFramePrediction(f.predictions / "a", frame, Shifted(Truth(frame), frame));
   WriteFramePrediction(f.predictions / "a", 9, Truth(9));
   for (int frame = 1; frame <= 2; ++frame)
     WritePts(f.predictions / "b" / "annot" / FrameFileName(frame, ".pts"), Shifted(Truth(frame), 10));
@@ -86,12 +87,13 @@ TEST(VideoEvaluation, MissingVideoFolderCountsEveryFrameAsFailure) {
   const MethodEvaluation m = EvaluatePredictions(f.truth, f.predictions, "test");
   EXPECT_EQ(m.missing_videos, 1u);
   EXPECT_EQ(m.overall_66.missing, 3u);
-  EXPECT_NE(testing::ErrorMessageOf([&] { EvaluatePredictions(f.predictions / "none", f.predictions, "x"); })
-                .find("does not exist"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              EvaluatePredictions(f.predictions / "none", f.predictions, "x");
+            }).find("does not exist"),
             std::string::npos);
-  EXPECT_NE(testing::ErrorMessageOf([&] { EvaluatePredictions(f.predictions, f.predictions, "x"); })
-                .find("no ground truth"),
-            std::string::npos);
+  EXPECT_NE(
+      testing::ErrorMessageOf([&] { EvaluatePredictions(f.predictions, f.predictions, "x"); }).find("no ground truth"),
+      std::string::npos);
 }
 
 TEST(VideoEvaluation, SingleVideoFoldersCorrespondDirectly) {
@@ -134,7 +136,8 @@ TEST(VideoEvaluation, The300VWSampleAgainstItselfIsPerfect) {
 // reported as not lining up, with the counts, the frame numbers and the likely shift.
 TEST(VideoEvaluation, PredictionsThatDoNotLineUpAreDescribed) {
   const auto dir = testing::ScratchDir("video_evaluation_alignment");
-  for (int frame = 1; frame <= 10; ++frame) WritePts(dir / "gt" / "v" / "annot" / FrameFileName(frame, ".pts"), Truth(frame));
+  for (int frame = 1; frame <= 10; ++frame)
+    WritePts(dir / "gt" / "v" / "annot" / FrameFileName(frame, ".pts"), Truth(frame));
   // Frames 1-5 correct, then a gap in the input numbered the rest one too low: 6..9 hold frames 7..10.
   for (int frame = 1; frame <= 5; ++frame) WriteFramePrediction(dir / "pred" / "v", frame, Truth(frame));
   for (int frame = 7; frame <= 10; ++frame) WriteFramePrediction(dir / "pred" / "v", frame - 1, Truth(frame));

@@ -17,8 +17,8 @@ std::filesystem::path FaceDetectorOptions::ResolvedCascade() const {
   std::filesystem::path path = cascade;
   if (!std::filesystem::exists(path) && !cascade.has_parent_path()) path = DefaultHaarCascadeDir() / cascade;
   GOMBF_CHECK(std::filesystem::exists(path),
-              "face detector: cascade {} not found (as given, nor in {}; Debian package opencv-data)",
-              cascade.string(), DefaultHaarCascadeDir().string());
+              "face detector: cascade {} not found (as given, nor in {}; Debian package opencv-data)", cascade.string(),
+              DefaultHaarCascadeDir().string());
   // A directory, a pipe or an unreadable file said "not a readable OpenCV cascade" (or hung, for a pipe).
   CheckReadableFile(path, "Haar cascade file");
   return path;
@@ -44,9 +44,12 @@ std::vector<cv::Rect> FaceDetector::Detect(const cv::Mat& image) { return Detect
 std::vector<cv::Rect> FaceDetector::Detect(const cv::Mat& image, cv::Size min_size, cv::Size max_size) {
   GOMBF_CHECK(!image.empty(), "face detector: empty image");
   cv::Mat gray;
-  if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-  else if (image.channels() == 4) cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
-  else gray = image;
+  if (image.channels() == 3)
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  else if (image.channels() == 4)
+    cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
+  else
+    gray = image;
   if (options_.equalize_histogram) {
     cv::Mat equalized;  // never in place: `gray` may share the caller's pixels
     cv::equalizeHist(gray, equalized);
@@ -56,7 +59,8 @@ std::vector<cv::Rect> FaceDetector::Detect(const cv::Mat& image, cv::Size min_si
   min_size.width = std::max(min_size.width, options_.min_size_px);
   min_size.height = std::max(min_size.height, options_.min_size_px);
   classifier_.detectMultiScale(gray, faces, options_.scale_factor, options_.min_neighbors, 0, min_size, max_size);
-  std::stable_sort(faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() > b.area(); });
+  std::stable_sort(faces.begin(), faces.end(),
+                   [](const cv::Rect& a, const cv::Rect& b) { return a.area() > b.area(); });
   return faces;
 }
 

@@ -19,9 +19,9 @@ struct FaceDetectorOptions {
   // A file, or a bare name looked up in DefaultHaarCascadeDir(). alt2 found the most faces on the
   // shared HELEN/AFW crops (see the fitting notes for the per-cascade rates).
   std::filesystem::path cascade = "haarcascade_frontalface_alt2.xml";
-  double scale_factor = 1.1;  // image pyramid step
-  int min_neighbors = 3;      // overlapping detections needed to accept a face
-  int min_size_px = 40;       // smallest face side searched
+  double scale_factor = 1.1;       // image pyramid step
+  int min_neighbors = 3;           // overlapping detections needed to accept a face
+  int min_size_px = 40;            // smallest face side searched
   bool equalize_histogram = true;  // on the grey image before detection
 
   void Validate() const;

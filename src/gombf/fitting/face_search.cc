@@ -66,8 +66,8 @@ void FaceSearchHint::Validate() const {
   GOMBF_CHECK(centre_px.allFinite(), "face search hint: centre ({}, {}) is not finite", centre_px.x(), centre_px.y());
   GOMBF_CHECK(std::isfinite(landmark_side_px) && landmark_side_px > 1,
               "face search hint: landmark box side {} px must be > 1", landmark_side_px);
-  GOMBF_CHECK(std::isfinite(eye_distance_px) && eye_distance_px > 0,
-              "face search hint: eye distance {} px must be > 0", eye_distance_px);
+  GOMBF_CHECK(std::isfinite(eye_distance_px) && eye_distance_px > 0, "face search hint: eye distance {} px must be > 0",
+              eye_distance_px);
   GOMBF_CHECK(std::isfinite(roll_rad), "face search hint: roll {} is not finite", roll_rad);
 }
 
@@ -99,8 +99,8 @@ void FaceSearchOptions::Validate() const {
     GOMBF_CHECK(std::isfinite(angle) && angle != 0 && std::abs(angle) <= 90,
                 "face search: fallback angle {}° must be non-zero and within ±90°", angle);
   GOMBF_CHECK(std::isfinite(fallback_min_face_px) && fallback_min_face_px >= detector.min_size_px,
-              "face search: fallback min face {} px must be at least the detector's min size {} px", fallback_min_face_px,
-              detector.min_size_px);
+              "face search: fallback min face {} px must be at least the detector's min size {} px",
+              fallback_min_face_px, detector.min_size_px);
   GOMBF_CHECK(std::isfinite(coarse_scale) && coarse_scale >= 0.2 && coarse_scale <= 1,
               "face search: coarse scale {} must be in [0.2, 1] (1: no coarse pass)", coarse_scale);
   GOMBF_CHECK(std::isfinite(hog_min_face_px) && hog_min_face_px >= 30 && hog_min_face_px <= 400,
@@ -230,7 +230,8 @@ cv::Mat SearchFrame::Warp(const cv::Mat& image) const {
   Eigen::Matrix2d linear = sr * Eigen::Vector2d(1 / fx, 1 / fy).asDiagonal();
   const Eigen::Vector2d shift(region.x + 0.5 / fx - 0.5, region.y + 0.5 / fy - 0.5);
   const Eigen::Vector2d offset = sr * (shift - centre) + origin;
-  cv::Mat m = (cv::Mat_<double>(2, 3) << linear(0, 0), linear(0, 1), offset.x(), linear(1, 0), linear(1, 1), offset.y());
+  cv::Mat m =
+      (cv::Mat_<double>(2, 3) << linear(0, 0), linear(0, 1), offset.x(), linear(1, 0), linear(1, 1), offset.y());
   cv::Mat out;
   cv::warpAffine(source, out, m, size, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
   return out;
@@ -297,7 +298,7 @@ double FaceSearch::VerificationScore(const cv::Mat& grey, const FaceCandidate& c
 }
 
 std::vector<FaceCandidate> FaceSearch::Verified(const cv::Mat& grey, std::vector<FaceCandidate> candidates,
-                                                 double min_score) {
+                                                double min_score) {
   if (!options_.verify) return candidates;
   std::erase_if(candidates, [&](const FaceCandidate& c) {
     const double score = VerificationScore(grey, c);
@@ -358,9 +359,10 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
     for (const dlib::rectangle& r : impl_->hog(view)) {
       FaceCandidate c;
       c.side = static_cast<double>(std::max(r.width(), r.height())) / kHogSideOverHaar / enlarge;
-      const Eigen::Vector2d centre =
-          (Eigen::Vector2d(0.5 * (r.left() + r.right()), 0.5 * (r.top() + r.bottom())) + Eigen::Vector2d::Constant(0.5)) /
-              enlarge - Eigen::Vector2d::Constant(0.5);
+      const Eigen::Vector2d centre = (Eigen::Vector2d(0.5 * (r.left() + r.right()), 0.5 * (r.top() + r.bottom())) +
+                                      Eigen::Vector2d::Constant(0.5)) /
+                                         enlarge -
+                                     Eigen::Vector2d::Constant(0.5);
       c.centre = centre - Eigen::Vector2d(0, kHogBelowHaar * c.side);
       c.pass = FaceSearchPass::kHog;
       found.push_back(c);
@@ -437,9 +439,8 @@ FoundFace FaceSearch::Landmarks(const cv::Mat& image, const FaceCandidate& candi
     }
     const Landmarks2D in_crop = landmark_detector_->Detect(upright, box);
     for (int i = 0; i < kNumLandmarks; ++i)
-      face.landmarks_px.col(i) =
-          crop.ToOriginal(in_crop.col(i) - Eigen::Vector2d::Constant(kPtsPixelOrigin)) +
-          Eigen::Vector2d::Constant(kPtsPixelOrigin);
+      face.landmarks_px.col(i) = crop.ToOriginal(in_crop.col(i) - Eigen::Vector2d::Constant(kPtsPixelOrigin)) +
+                                 Eigen::Vector2d::Constant(kPtsPixelOrigin);
     const Eigen::Vector2d box_centre = crop.ToOriginal({box.x + 0.5 * box.width - 0.5, box.y + 0.5 * box.height - 0.5});
     face.dlib_box = cv::Rect2d(box_centre.x() - 0.5 * box.width + 0.5, box_centre.y() - 0.5 * box.height + 0.5,
                                box.width, box.height);
@@ -456,8 +457,7 @@ FoundFace FaceSearch::Landmarks(const cv::Mat& image, const FaceCandidate& candi
       const double side = 2.0 * candidate.side;
       const Eigen::Vector2d origin = Eigen::Vector2d::Constant(0.5 * (std::ceil(side) - 1));
       Landmarks2D upright;
-      for (int i = 0; i < kNumLandmarks; ++i)
-        upright.col(i) = Rotation(-roll) * (zero_based.col(i) - centre) + origin;
+      for (int i = 0; i < kNumLandmarks; ++i) upright.col(i) = Rotation(-roll) * (zero_based.col(i) - centre) + origin;
       const cv::Rect2d box = DlibBoxFromLandmarks(upright);
       if (box.width > 1 && box.width < side) predict(roll, centre, side, box);
     }

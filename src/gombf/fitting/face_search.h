@@ -46,7 +46,8 @@ namespace gombf {
 
 // What the last tracked frame says about where the face is.
 struct FaceSearchHint {
-  Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();  // landmark box centre in the face's upright frame, .pts convention
+  Eigen::Vector2d centre_px =
+      Eigen::Vector2d::Zero();  // landmark box centre in the face's upright frame, .pts convention
   double landmark_side_px = 0;  // larger side of the landmark box, measured in the face's upright frame
   double eye_distance_px = 0;   // outer-eye-corner distance (points 37–46)
   double roll_rad = 0;          // angle of the eye line (see the top of this file)
@@ -59,9 +60,9 @@ struct FaceSearchHint {
 struct FaceSearchOptions {
   FaceDetectorOptions detector;  // the frontal cascade, used by every Haar pass
   // (a) the hint's region of interest
-  double hint_roi_scale = 2.4;     // ROI side / the expected Haar box side
-  double hint_face_px = 64;        // the expected Haar box side after scaling the ROI
-  double hint_size_range = 1.6;    // boxes from 1/range to range times the expected side
+  double hint_roi_scale = 2.4;   // ROI side / the expected Haar box side
+  double hint_face_px = 64;      // the expected Haar box side after scaling the ROI
+  double hint_size_range = 1.6;  // boxes from 1/range to range times the expected side
   // (b) the upright full frame: first down-scaled by this (faces from min_size_px / coarse_scale original
   // pixels up, at a quarter of the cost for 0.5), then, when that finds no confirmed face, at full
   // resolution for the smaller faces only (1: one full-resolution pass, the paper's). 0.5 measured 2.3×
@@ -69,9 +70,9 @@ struct FaceSearchOptions {
   // tracking benchmark with fewer failures once its boxes need coarse_verify_threshold (docs/fitting.md).
   double coarse_scale = 0.5;
   // (c) extra detectors in the upright full-frame pass, after the frontal cascade found nothing
-  bool hog = true;                 // dlib's HOG frontal_face_detector (frontal and half-profile)
-  double hog_min_face_px = 80;     // smallest HOG box found: the frame is enlarged by 80 / this (HOG's window is 80 px)
-  bool profile = false;            // haarcascade_profileface.xml on the frame and its mirror
+  bool hog = true;              // dlib's HOG frontal_face_detector (frontal and half-profile)
+  double hog_min_face_px = 80;  // smallest HOG box found: the frame is enlarged by 80 / this (HOG's window is 80 px)
+  bool profile = false;         // haarcascade_profileface.xml on the frame and its mirror
   std::filesystem::path profile_cascade = "haarcascade_profileface.xml";
   // (d) rotated full-frame fallbacks (empty: none)
   std::vector<double> fallback_angles_deg = {20, -20, 40, -40};
@@ -81,8 +82,8 @@ struct FaceSearchOptions {
   // size there. Haar boxes on a cheek, a chin or a textured background pass the cascade but not HOG's five
   // frontal and half-profile filters; a pass whose boxes all fail counts as finding nothing.
   bool verify = true;
-  double verify_face_px = 100;       // the HOG box side in the verification crop (HOG's window is 80 px)
-  double verify_threshold = -0.3;    // HOG detection score above which a box is confirmed (dlib's own: 0)
+  double verify_face_px = 100;     // the HOG box side in the verification crop (HOG's window is 80 px)
+  double verify_threshold = -0.3;  // HOG detection score above which a box is confirmed (dlib's own: 0)
   // "About the same place and size": HOG's box centre within this fraction of verify_face_px of where the
   // Haar box puts it, and its side within this factor of verify_face_px.
   double verify_centre_fraction = 0.35;
@@ -115,10 +116,10 @@ struct FaceCandidate {
 };
 
 struct FoundFace {
-  FaceCandidate box;           // the chosen face
-  cv::Rect2d dlib_box;         // the predictor's box in the upright crop, mapped to the frame (axis-aligned, centre exact)
-  Landmarks2D landmarks_px;    // dlib's 68 points in the original frame, .pts convention
-  int faces_found = 0;         // candidates the successful pass returned
+  FaceCandidate box;    // the chosen face
+  cv::Rect2d dlib_box;  // the predictor's box in the upright crop, mapped to the frame (axis-aligned, centre exact)
+  Landmarks2D landmarks_px;      // dlib's 68 points in the original frame, .pts convention
+  int faces_found = 0;           // candidates the successful pass returned
   double landmark_roll_rad = 0;  // roll of the crop the final landmarks were predicted in
 };
 

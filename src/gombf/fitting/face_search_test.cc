@@ -216,9 +216,9 @@ TEST(FaceSearch, HintedSearchFindsTheFaceNearTheHint) {
   const detail::AnnotatedImage turned_small = detail::RotateAnnotated(small.image, small.landmarks_px, -25);
   const detail::AnnotatedImage right =
       detail::EmbedAnnotated(turned_small.image, turned_small.landmarks_px, 62, {640, 480}, {400, 150});
-  const cv::Rect pasted(400, 150, static_cast<int>(turned_small.image.cols * 62 /
-                                                   OuterEyeCornerDistance(turned_small.landmarks_px)),
-                        static_cast<int>(turned_small.image.rows * 62 / OuterEyeCornerDistance(turned_small.landmarks_px)));
+  const cv::Rect pasted(
+      400, 150, static_cast<int>(turned_small.image.cols * 62 / OuterEyeCornerDistance(turned_small.landmarks_px)),
+      static_cast<int>(turned_small.image.rows * 62 / OuterEyeCornerDistance(turned_small.landmarks_px)));
   const cv::Rect inside = pasted & cv::Rect(0, 0, 640, 480);
   right.image(inside).copyTo(frame.image(inside));
 
@@ -278,7 +278,7 @@ TEST(FaceSearch, SmallFacesAreFoundAtFullResolution) {
   const detail::AnnotatedImage frame = HelenFaceInFrame(helen, 32, {250, 180});
   FaceSearchOptions no_hog;
   no_hog.coarse_scale = 0.5;
-  no_hog.hog = false;  // so the Haar passes alone must find it
+  no_hog.hog = false;     // so the Haar passes alone must find it
   no_hog.verify = false;  // HOG's 80 px window cannot confirm a face this small
   FaceSearch search(landmarks, no_hog);
   const std::optional<FoundFace> found = FindThrough(search, frame, FaceSearchPass::kUpright, 0.1);

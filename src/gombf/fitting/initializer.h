@@ -19,16 +19,16 @@
 namespace gombf {
 
 struct DetectedFace {
-  cv::Rect haar_box;          // the Viola–Jones box (for a rotated face: the axis-aligned box around it)
-  cv::Rect2d dlib_box;        // the box given to the shape predictor (DlibBoxFromHaarBox; in the upright crop, centred here)
-  Landmarks2D landmarks_px;   // dlib's 68 points, .pts pixel convention
-  int faces_found = 0;        // detections of the pass that found the face
-  FaceCandidate box;          // the face's box as found: centre, side, roll, which search pass
+  cv::Rect haar_box;    // the Viola–Jones box (for a rotated face: the axis-aligned box around it)
+  cv::Rect2d dlib_box;  // the box given to the shape predictor (DlibBoxFromHaarBox; in the upright crop, centred here)
+  Landmarks2D landmarks_px;  // dlib's 68 points, .pts pixel convention
+  int faces_found = 0;       // detections of the pass that found the face
+  FaceCandidate box;         // the face's box as found: centre, side, roll, which search pass
 };
 
 struct FaceInitialization {
   DetectedFace detection;
-  LandmarkFit fit;            // α, motion, camera (PinholeCamera::Default for the image unless given)
+  LandmarkFit fit;  // α, motion, camera (PinholeCamera::Default for the image unless given)
 };
 
 // Holds a FaceDetector (not thread-safe): one initializer per thread. The LandmarkDetector and the

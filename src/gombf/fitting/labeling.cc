@@ -38,7 +38,9 @@ Distribution Distribution::Of(std::vector<double> values) {
   if (values.empty()) return d;
   std::sort(values.begin(), values.end());
   for (double v : values) d.mean += v / values.size();
-  auto at = [&](double q) { return values[std::min(values.size() - 1, static_cast<size_t>(q * (values.size() - 1) + 0.5))]; };
+  auto at = [&](double q) {
+    return values[std::min(values.size() - 1, static_cast<size_t>(q * (values.size() - 1) + 0.5))];
+  };
   d.median = at(0.5);
   d.p90 = at(0.9);
   d.max = values.back();
@@ -91,9 +93,10 @@ void CheckAnnotation(const Landmarks2D& landmarks, const cv::Mat& image) {
   GOMBF_CHECK(eye >= 2.0, "outer eye corners only {:.2f} px apart", eye);
   const double margin = 0.5 * std::max(image.cols, image.rows);
   const Eigen::Vector2d low = landmarks.rowwise().minCoeff(), high = landmarks.rowwise().maxCoeff();
-  GOMBF_CHECK(low.x() > -margin && low.y() > -margin && high.x() < image.cols + margin && high.y() < image.rows + margin,
-              "landmarks span ({:.0f}, {:.0f})–({:.0f}, {:.0f}), far outside the {}x{} image", low.x(), low.y(), high.x(),
-              high.y(), image.cols, image.rows);
+  GOMBF_CHECK(
+      low.x() > -margin && low.y() > -margin && high.x() < image.cols + margin && high.y() < image.rows + margin,
+      "landmarks span ({:.0f}, {:.0f})–({:.0f}, {:.0f}), far outside the {}x{} image", low.x(), low.y(), high.x(),
+      high.y(), image.cols, image.rows);
 }
 
 // The training sample of one fit: the image's camera, α, δ, θ, t, D, the target landmarks and residual.
@@ -136,8 +139,8 @@ struct ItemResult {
   cv::Mat overlay;  // kept for the contact sheet only
 };
 
-cv::Mat DrawOverlay(const cv::Mat& image, const FaceModel& model, const FaceWireframe& wireframe, const LandmarkFit& fit,
-                    const Landmarks2D& target) {
+cv::Mat DrawOverlay(const cv::Mat& image, const FaceModel& model, const FaceWireframe& wireframe,
+                    const LandmarkFit& fit, const Landmarks2D& target) {
   cv::Mat overlay = image.channels() == 3 ? image.clone() : cv::Mat();
   if (overlay.empty()) cv::cvtColor(image, overlay, cv::COLOR_GRAY2BGR);
   const Eigen::Matrix3Xf vertices = model.Vertices(fit.identity.cast<float>(), fit.motion.expression().cast<float>());
@@ -175,8 +178,8 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
   std::unique_ptr<LandmarkDetector> landmark_detector;
   std::vector<std::unique_ptr<FaceDetector>> face_detectors(threads);
   if (options.source == LabelSource::kDetect) {
-    landmark_detector = std::make_unique<LandmarkDetector>(
-        options.shape_predictor.empty() ? DefaultShapePredictorPath() : options.shape_predictor);
+    landmark_detector = std::make_unique<LandmarkDetector>(options.shape_predictor.empty() ? DefaultShapePredictorPath()
+                                                                                           : options.shape_predictor);
     for (auto& detector : face_detectors) detector = std::make_unique<FaceDetector>(options.detector);
   }
   const bool overlays = !options.overlay_dir.empty();
@@ -190,9 +193,9 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
     for (int i = N - 1; i > 0; --i) std::swap(order[i], order[UniformInt(rng, 0, i)]);
     for (int i = 0; i < std::min(N, options.contact_sheet_faces); ++i) sheet_items.insert(order[i]);
   }
-  const std::string source_name =
-      options.source_name.empty() ? std::filesystem::absolute(images_dir).lexically_normal().filename().string()
-                                  : options.source_name;
+  const std::string source_name = options.source_name.empty()
+                                      ? std::filesystem::absolute(images_dir).lexically_normal().filename().string()
+                                      : options.source_name;
 
   std::vector<ItemResult> results(N);
   std::unique_ptr<Progress> progress;
@@ -228,7 +231,8 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
           annotation = ReadPts(item.pts);
           CheckAnnotation(*annotation, image);
         } catch (const Error& e) {
-          if (options.source == LabelSource::kPts) throw Error(fmt::format("bad annotation: {}: {}", item.pts.string(), e.what()));
+          if (options.source == LabelSource::kPts)
+            throw Error(fmt::format("bad annotation: {}: {}", item.pts.string(), e.what()));
           annotation.reset();  // detection mode: the annotation only measures the detector
         }
       }
@@ -252,8 +256,8 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
         if (annotation) result.detection_error = NormalizedLandmarkError(target, *annotation, LandmarkSubset::k66);
       }
       const PinholeCamera camera = options.camera.ForImage(image.cols, image.rows);
-      const LandmarkFit fit = options.source == LabelSource::kMat ? fitter.Fit3D(mat->pt3d_68, target, camera)
-                                                                  : fitter.Fit(target, camera);
+      const LandmarkFit fit =
+          options.source == LabelSource::kMat ? fitter.Fit3D(mat->pt3d_68, target, camera) : fitter.Fit(target, camera);
       result.fit_seconds = fit.summary.cpu_seconds;
       const auto image_path = std::filesystem::absolute(item.image).lexically_normal();
       TrainingSample sample = SampleFromFit(fit, camera, target, image_path, source_name);
@@ -263,10 +267,10 @@ LabelReport LabelImages(const FaceModel& model, const LandmarkBasis& basis, cons
         const Landmarks2D mirrored_target = MirrorLandmarks(target, image.cols, origin);
         PinholeCamera mirrored_camera = camera;
         mirrored_camera.cx = (image.cols - 1 + 2 * origin) - camera.cx;
-        const LandmarkFit mirrored_fit = options.source == LabelSource::kMat
-                                             ? fitter.Fit3D(MirrorPoints3D(mat->pt3d_68, image.cols, origin),
-                                                            mirrored_target, mirrored_camera)
-                                             : fitter.Fit(mirrored_target, mirrored_camera);
+        const LandmarkFit mirrored_fit =
+            options.source == LabelSource::kMat
+                ? fitter.Fit3D(MirrorPoints3D(mat->pt3d_68, image.cols, origin), mirrored_target, mirrored_camera)
+                : fitter.Fit(mirrored_target, mirrored_camera);
         result.mirrored_sample = SampleFromFit(mirrored_fit, mirrored_camera, mirrored_target, image_path, source_name);
         result.mirrored_sample->mirrored = true;
         result.fit_seconds += mirrored_fit.summary.cpu_seconds;
@@ -334,19 +338,22 @@ std::string FormatLabelReport(const LabelReport& report) {
                                  report.set.samples.size(), report.skipped.size());
   for (const auto& skip : report.skipped) text += fmt::format("  skipped {}: {}\n", skip.image.string(), skip.reason);
   if (report.images_interrupted > 0)
-    text += fmt::format("not attempted (interrupted): {} of {} images\n", report.images_interrupted, report.images_considered);
+    text += fmt::format("not attempted (interrupted): {} of {} images\n", report.images_interrupted,
+                        report.images_considered);
   const auto& r = report.residual_share;
   text += fmt::format(
-      "fit residual before D (share of outer-eye distance): mean {:.4f}, median {:.4f}, p90 {:.4f}, max {:.4f}\n", r.mean,
-      r.median, r.p90, r.max);
+      "fit residual before D (share of outer-eye distance): mean {:.4f}, median {:.4f}, p90 {:.4f}, max {:.4f}\n",
+      r.mean, r.median, r.p90, r.max);
   const auto& t = report.fit_ms;
-  text += fmt::format("fit CPU time per image (one core): mean {:.2f} ms, median {:.2f} ms, p90 {:.2f} ms\n", t.mean, t.median, t.p90);
+  text += fmt::format("fit CPU time per image (one core): mean {:.2f} ms, median {:.2f} ms, p90 {:.2f} ms\n", t.mean,
+                      t.median, t.p90);
   if (report.annotated_images > 0) {
     const auto& d = report.detection_error;
-    text += fmt::format("detection on annotated images: faces found {}/{} ({:.1f}%); dlib landmark error (66-point, "
-                        "outer-eye normalised): mean {:.4f}, median {:.4f}, p90 {:.4f}\n",
-                        report.annotated_faces_found, report.annotated_images,
-                        100.0 * report.annotated_faces_found / report.annotated_images, d.mean, d.median, d.p90);
+    text += fmt::format(
+        "detection on annotated images: faces found {}/{} ({:.1f}%); dlib landmark error (66-point, "
+        "outer-eye normalised): mean {:.4f}, median {:.4f}, p90 {:.4f}\n",
+        report.annotated_faces_found, report.annotated_images,
+        100.0 * report.annotated_faces_found / report.annotated_images, d.mean, d.median, d.p90);
   }
   if (!report.contact_sheet.empty()) text += fmt::format("overlay contact sheet: {}\n", report.contact_sheet.string());
   return text;

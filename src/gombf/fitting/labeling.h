@@ -37,7 +37,7 @@ struct LabelOptions {
   int contact_sheet_faces = 24;           // random faces on the contact sheet
   uint64_t seed = 1;                      // picks the contact-sheet faces
   bool progress = true;
-  CameraSpec camera;                      // intrinsics; default: PinholeCamera::Default per image size
+  CameraSpec camera;  // intrinsics; default: PinholeCamera::Default per image size
   // Also label every image flipped left-right (a second sample with `mirrored` set, fitted to the
   // mirrored annotation): twice the real training signal, and both head-turn directions alike.
   bool mirror = false;
@@ -57,15 +57,15 @@ struct Distribution {
 };
 
 struct LabelReport {
-  TrainingSet set;                      // in listing order (independent of the thread count); with
-                                        // mirror, each image's mirrored sample follows its own
-  std::vector<SkippedImage> skipped;    // in listing order
+  TrainingSet set;                    // in listing order (independent of the thread count); with
+                                      // mirror, each image's mirrored sample follows its own
+  std::vector<SkippedImage> skipped;  // in listing order
   size_t images_considered = 0;
   // Images never attempted because SIGINT/SIGTERM came first: the set is complete only when this is 0
   // (a signal that arrives after the last image leaves a complete set).
   size_t images_interrupted = 0;
-  Distribution residual_share;          // fit residual before D / outer-eye distance
-  Distribution fit_ms;                  // per-image fit CPU time (thread CPU clock, ms)
+  Distribution residual_share;  // fit residual before D / outer-eye distance
+  Distribution fit_ms;          // per-image fit CPU time (thread CPU clock, ms)
   // kDetect on annotated images: dlib's error against the .pts (66-point metric), and how many of
   // the annotated images had a face found.
   Distribution detection_error;

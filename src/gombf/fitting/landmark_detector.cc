@@ -18,7 +18,8 @@ std::filesystem::path DefaultShapePredictorPath() { return "/usr/share/dlib/shap
 cv::Rect2d DlibBoxFromHaarBox(const cv::Rect2d& haar_box) {
   const double side = std::max(haar_box.width, haar_box.height) * kDlibFromHaarScale;
   const double cx = haar_box.x + 0.5 * haar_box.width;
-  const double cy = haar_box.y + 0.5 * haar_box.height + kDlibFromHaarShiftY * std::max(haar_box.width, haar_box.height);
+  const double cy =
+      haar_box.y + 0.5 * haar_box.height + kDlibFromHaarShiftY * std::max(haar_box.width, haar_box.height);
   return {cx - 0.5 * side, cy - 0.5 * side, side, side};
 }
 
@@ -52,9 +53,8 @@ LandmarkDetector::LandmarkDetector(const std::filesystem::path& model) : impl_(s
   } catch (const std::exception& e) {
     Fail("landmark detector: {} is not a dlib shape predictor: {}", model.string(), e.what());
   }
-  GOMBF_CHECK(impl_->predictor.num_parts() == kNumLandmarks,
-              "landmark detector: {} predicts {} points, expected {}", model.string(), impl_->predictor.num_parts(),
-              kNumLandmarks);
+  GOMBF_CHECK(impl_->predictor.num_parts() == kNumLandmarks, "landmark detector: {} predicts {} points, expected {}",
+              model.string(), impl_->predictor.num_parts(), kNumLandmarks);
 }
 
 LandmarkDetector::~LandmarkDetector() = default;

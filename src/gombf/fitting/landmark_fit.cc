@@ -63,17 +63,17 @@ Pose SolvePose(const Eigen::Matrix3Xd& object_cm, const Eigen::Matrix2Xd& image_
   // annotation of another image, an absurd focal length all used to read "solvePnP found no pose").
   GOMBF_CHECK(image_px.allFinite(), "landmark fit: the {} landmarks are not all finite numbers", K);
   GOMBF_CHECK(kFocalLengthPxRange.Contains(camera.focal_length_px),
-              "landmark fit: the camera's focal length {} px (for the {}×{} image) is not in {}", camera.focal_length_px,
-              camera.width, camera.height, kFocalLengthPxRange.ToString());
+              "landmark fit: the camera's focal length {} px (for the {}×{} image) is not in {}",
+              camera.focal_length_px, camera.width, camera.height, kFocalLengthPxRange.ToString());
   const Eigen::Vector2d low = image_px.rowwise().minCoeff(), high = image_px.rowwise().maxCoeff();
   const Eigen::Vector2d middle = 0.5 * (low + high);
-  GOMBF_CHECK(middle.x() >= -0.5 * camera.width && middle.x() <= 1.5 * camera.width && middle.y() >= -0.5 * camera.height &&
-                  middle.y() <= 1.5 * camera.height,
+  GOMBF_CHECK(middle.x() >= -0.5 * camera.width && middle.x() <= 1.5 * camera.width &&
+                  middle.y() >= -0.5 * camera.height && middle.y() <= 1.5 * camera.height,
               "landmark fit: the landmarks (x {:.1f}..{:.1f}, y {:.1f}..{:.1f} px) lie outside the {}×{} image: the "
               "landmarks belong to another image, or the image is too small",
               low.x(), high.x(), low.y(), high.y(), camera.width, camera.height);
-  GOMBF_CHECK((high - low).maxCoeff() >= 2, "landmark fit: the {} landmarks span {:.2f} px: too small a face for a pose", K,
-              (high - low).maxCoeff());
+  GOMBF_CHECK((high - low).maxCoeff() >= 2,
+              "landmark fit: the {} landmarks span {:.2f} px: too small a face for a pose", K, (high - low).maxCoeff());
   cv::Mat object(K, 3, CV_64F), image(K, 2, CV_64F);
   for (int k = 0; k < K; ++k) {
     for (int c = 0; c < 3; ++c) object.at<double>(k, c) = object_cm(c, k);
@@ -141,10 +141,11 @@ Pose SolvePose(const Eigen::Matrix3Xd& object_cm, const Eigen::Matrix2Xd& image_
     }
   }
   // The depth the frontal start implied says whether the camera is the likely culprit.
-  GOMBF_CHECK(best.has_value(),
-              "landmark fit: solvePnP found no pose in front of the camera for {} points with focal length {} px on the "
-              "{}×{} image (the landmarks' spread puts the face {:.0f} cm away: check the focal length)",
-              K, camera.focal_length_px, camera.width, camera.height, starts.back().t_cm.z());
+  GOMBF_CHECK(
+      best.has_value(),
+      "landmark fit: solvePnP found no pose in front of the camera for {} points with focal length {} px on the "
+      "{}×{} image (the landmarks' spread puts the face {:.0f} cm away: check the focal length)",
+      K, camera.focal_length_px, camera.width, camera.height, starts.back().t_cm.z());
   return *best;
 }
 
@@ -173,15 +174,15 @@ Eigen::Matrix3d LeftJacobianSO3(const Eigen::Vector3d& omega) {
 // the residual's frame by Y = scale·R·X + t with R = Exp(ω)·R0, t = t0 + τ, scale = scale0·e^σ. The
 // pose increments (ω, τ[, σ]) are optimised with α, δ when `refine_pose` is set (3D: with scale).
 struct ShapeFrame {
-  Eigen::MatrixXd G;        // 3K × (n_id + m_exp), model frame, cm
-  Eigen::VectorXd x0;       // 3K, model frame at α = 0 (or the fixed α), δ = 0
+  Eigen::MatrixXd G;   // 3K × (n_id + m_exp), model frame, cm
+  Eigen::VectorXd x0;  // 3K, model frame at α = 0 (or the fixed α), δ = 0
   Eigen::Matrix3d R0 = Eigen::Matrix3d::Identity();
   Eigen::Vector3d t0 = Eigen::Vector3d::Zero();
   double scale0 = 1;
   bool refine_pose = false;
   bool refine_scale = false;
-  Eigen::VectorXd target;   // 2K image pixels, or 3K world coordinates
-  double weight = 1;        // s²
+  Eigen::VectorXd target;                 // 2K image pixels, or 3K world coordinates
+  double weight = 1;                      // s²
   const PinholeCamera* camera = nullptr;  // null: 3D residual
 
   int pose_parameters() const { return refine_pose ? (refine_scale ? 7 : 6) : 0; }
@@ -353,7 +354,8 @@ ShapeFrame BuildShapeFrame(const LandmarkBasis& basis, const LandmarkSelection& 
   frame.x0.resize(3 * K);
   for (int i = 0; i < K; ++i) {
     const int p = selection[indices[i]];
-    if (n_id_fitted > 0) frame.G.block(3 * i, 0, 3, n_id_fitted) = basis.identity_basis().block(3 * p, 0, 3, n_id_fitted);
+    if (n_id_fitted > 0)
+      frame.G.block(3 * i, 0, 3, n_id_fitted) = basis.identity_basis().block(3 * p, 0, 3, n_id_fitted);
     frame.G.block(3 * i, n_id_fitted, 3, m_exp) = basis.expression_basis().middleRows<3>(3 * p);
     frame.x0.segment<3>(3 * i) = fixed_identity_points.segment<3>(3 * p);
   }
@@ -411,7 +413,8 @@ int MinimizeShape(const std::vector<ShapeFrame>& frames, int n_id, int m_exp, co
     // best point evaluated so far is kept below.
     iterations = param.max_iterations;
   }
-  x = objective.best_x().size() == x.size() ? Eigen::VectorXd(objective.best_x().cwiseMax(lower).cwiseMin(upper)) : start;
+  x = objective.best_x().size() == x.size() ? Eigen::VectorXd(objective.best_x().cwiseMax(lower).cwiseMin(upper))
+                                            : start;
   return iterations;
 }
 
@@ -433,8 +436,8 @@ struct FrameState {
 
 void ValidateTarget2D(const Landmarks2D& landmarks, std::string_view what) {
   GOMBF_CHECK(landmarks.allFinite(), "landmark fit: {} has non-finite coordinates", what);
-  GOMBF_CHECK(OuterEyeCornerDistance(landmarks) > 1e-6, "landmark fit: {} has coinciding outer eye corners (points 37 and 46)",
-              what);
+  GOMBF_CHECK(OuterEyeCornerDistance(landmarks) > 1e-6,
+              "landmark fit: {} has coinciding outer eye corners (points 37 and 46)", what);
 }
 
 }  // namespace
@@ -442,8 +445,8 @@ void ValidateTarget2D(const Landmarks2D& landmarks, std::string_view what) {
 void FitOptions::Validate(const LandmarkBasis& basis) const {
   GOMBF_CHECK(outer_iterations >= 1 && outer_iterations <= 100, "fit options: outer_iterations {} must be in [1, 100]",
               outer_iterations);
-  GOMBF_CHECK(std::isfinite(identity_weight) && identity_weight >= 0, "fit options: identity_weight (w1) {} must be >= 0",
-              identity_weight);
+  GOMBF_CHECK(std::isfinite(identity_weight) && identity_weight >= 0,
+              "fit options: identity_weight (w1) {} must be >= 0", identity_weight);
   GOMBF_CHECK(std::isfinite(expression_weight) && expression_weight >= 0,
               "fit options: expression_weight (w2) {} must be >= 0", expression_weight);
   GOMBF_CHECK(std::isfinite(reference_eye_distance_px) && reference_eye_distance_px >= 0,
@@ -654,14 +657,16 @@ LandmarkFit LandmarkFitter::Fit3D(const Landmarks3D& landmarks_world, const Land
   const auto indices = LandmarkIndices(options_.subset);
   const int n_id = num_identities_;
   const int m_exp = basis.num_expressions();
-  const double eye_world = (landmarks_world.col(kRightEyeOuterCorner) - landmarks_world.col(kLeftEyeOuterCorner)).norm();
+  const double eye_world =
+      (landmarks_world.col(kRightEyeOuterCorner) - landmarks_world.col(kLeftEyeOuterCorner)).norm();
   GOMBF_CHECK(eye_world > 0, "landmark fit 3D: the 3D outer eye corners coincide");
   const double weight =
       options_.reference_eye_distance_px > 0 ? std::pow(options_.reference_eye_distance_px / eye_world, 2) : 1.0;
 
   // Handedness: a similarity cannot undo a mirror, so the mirrored reading of the data fits the mean
   // face clearly worse; keep the better one.
-  Eigen::Matrix3Xd mean_points = basis.Points(Eigen::VectorXd::Zero(basis.num_identities()), Eigen::VectorXd::Zero(m_exp));
+  Eigen::Matrix3Xd mean_points =
+      basis.Points(Eigen::VectorXd::Zero(basis.num_identities()), Eigen::VectorXd::Zero(m_exp));
   const Eigen::Matrix3Xd mean_selected = GatherSelected(mean_points, basis.landmark_points(), indices);
   const Eigen::Matrix3Xd target = GatherTarget<3>(landmarks_world, indices);
   auto alignment_error = [&](const Eigen::Matrix3Xd& model_points, const Eigen::Matrix3Xd& data) {
@@ -672,7 +677,8 @@ LandmarkFit LandmarkFitter::Fit3D(const Landmarks3D& landmarks_world, const Land
   {
     Eigen::Matrix3Xd mirrored = target;
     mirrored.row(2) *= -1.0;
-    if (alignment_error(mean_selected, mirrored) < alignment_error(mean_selected, target)) mirrored_target.row(2) *= -1.0;
+    if (alignment_error(mean_selected, mirrored) < alignment_error(mean_selected, target))
+      mirrored_target.row(2) *= -1.0;
   }
   const Eigen::VectorXd inverse_variance = identity_stddev_.head(n_id).cwiseAbs2().cwiseInverse();
   // The first round leaves the jaw out: with the mean face, the nearest contour candidates can be the

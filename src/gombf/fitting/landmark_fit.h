@@ -32,25 +32,25 @@
 namespace gombf {
 
 struct FitOptions {
-  int outer_iterations = 3;            // coordinate-descent rounds (pose, contour, shape); the paper's 3
-  double identity_weight = 10.0;       // w1, on Σ (α_i/σ_i)²
+  int outer_iterations = 3;       // coordinate-descent rounds (pose, contour, shape); the paper's 3
+  double identity_weight = 10.0;  // w1, on Σ (α_i/σ_i)²
   // w2, on Σ |δ_j| = Σ δ_j. The paper's 1 is far too weak in these units with the ICT blendshapes: on
   // HELEN it drives 9 of 53 expressions to saturation per face (cheekPuff, eyeLookIn, noseSneer at ≈1)
   // for a residual gain of 0.2% of the eye distance; 50 keeps δ sparse (≈0.8 saturated per face) at a
   // mean residual of 2.8% (see the fitting notes for the sweep).
   double expression_weight = 50.0;
-  double reference_eye_distance_px = 100.0;  // scale of the landmark term (see above); 0: image pixels
+  double reference_eye_distance_px = 100.0;     // scale of the landmark term (see above); 0: image pixels
   LandmarkSubset subset = LandmarkSubset::k66;  // the paper fits 66 points (no inner mouth corners)
-  int num_identities = -1;             // fit the first N identity modes; −1: all of the model's
-  double identity_bound = 4.0;         // |α_i| ≤ bound·σ_i (a plausible face); 0: unbounded
-  bool reselect_contour = true;        // jaw-line re-selection after each round ([34])
+  int num_identities = -1;                      // fit the first N identity modes; −1: all of the model's
+  double identity_bound = 4.0;                  // |α_i| ≤ bound·σ_i (a plausible face); 0: unbounded
+  bool reselect_contour = true;                 // jaw-line re-selection after each round ([34])
   // Let L-BFGS-B also move the pose (a rotation increment and a translation per frame) while it
   // solves α, δ; solvePnP still sets the pose at the start of every round. Plain alternation
   // (false: the paper's literal scheme) converges slowly along the pose–shape valley: on synthetic
   // faces with known answers it leaves 1.5–10° rotation errors after 3 rounds (see the notes).
   bool refine_pose_jointly = true;
-  int max_solver_iterations = 100;     // L-BFGS-B iterations per shape solve
-  double solver_tolerance = 0.01;      // L-BFGS-B: projected-gradient infinity norm, preconditioned variables
+  int max_solver_iterations = 100;  // L-BFGS-B iterations per shape solve
+  double solver_tolerance = 0.01;   // L-BFGS-B: projected-gradient infinity norm, preconditioned variables
 
   // Fails naming the field and the reason.
   void Validate(const LandmarkBasis& basis) const;
@@ -58,21 +58,21 @@ struct FitOptions {
 
 struct FitSummary {
   int outer_iterations = 0;
-  int solver_iterations = 0;    // L-BFGS-B iterations summed over all rounds
-  double energy = 0;            // E at the end (landmark term + priors)
-  double landmark_energy = 0;   // the landmark term alone (scaled units, see above)
-  double residual_px = 0;       // mean point distance over the subset, before D, image pixels
-  double residual_share = 0;    // residual_px / outer-eye distance of the target landmarks
-  double seconds = 0;           // wall time of the fit
-  double cpu_seconds = 0;       // CPU time of the fitting thread (the cost on one core, free of contention)
+  int solver_iterations = 0;   // L-BFGS-B iterations summed over all rounds
+  double energy = 0;           // E at the end (landmark term + priors)
+  double landmark_energy = 0;  // the landmark term alone (scaled units, see above)
+  double residual_px = 0;      // mean point distance over the subset, before D, image pixels
+  double residual_share = 0;   // residual_px / outer-eye distance of the target landmarks
+  double seconds = 0;          // wall time of the fit
+  double cpu_seconds = 0;      // CPU time of the fitting thread (the cost on one core, free of contention)
 };
 
 // One fitted face: identity α, motion P = [δ; θ; t; D], the camera, the contour selection used.
 struct LandmarkFit {
-  Eigen::VectorXd identity;     // α (the model's full length; modes beyond num_identities are 0)
-  MotionVector motion;          // δ, θ, t (cm) and D (px) = target − projected_px
+  Eigen::VectorXd identity;  // α (the model's full length; modes beyond num_identities are 0)
+  MotionVector motion;       // δ, θ, t (cm) and D (px) = target − projected_px
   PinholeCamera camera;
-  LandmarkSelection selection{};  // sub-basis point of each landmark at the fitted pose
+  LandmarkSelection selection{};                   // sub-basis point of each landmark at the fitted pose
   Landmarks2D projected_px = Landmarks2D::Zero();  // model landmarks before D
   FitSummary summary;
 };

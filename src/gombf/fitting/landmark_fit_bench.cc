@@ -37,7 +37,8 @@ const FitBench* Bench(std::string& why) {
     bench->identity.resize(bench->basis->num_identities());
     for (auto& a : bench->identity) a = 0.3 * StandardNormal(rng);
     MotionVector motion(bench->basis->num_expressions());
-    motion.expression()[bench->model->ExpressionIndex("jawOpen") >= 0 ? bench->model->ExpressionIndex("jawOpen") : 0] = 0.4;
+    motion.expression()[bench->model->ExpressionIndex("jawOpen") >= 0 ? bench->model->ExpressionIndex("jawOpen") : 0] =
+        0.4;
     motion.rotation() << 0.5, 0.1, 0.05;
     motion.translation_cm() << 1, -1, 89;  // about 100 px between the outer eye corners
     const PersonalizedLandmarkBasis personalized(*bench->basis, bench->identity);

@@ -25,12 +25,13 @@ struct SyntheticFace {
 // person drawn at the prior's full spread (‖α‖ ≈ 10) the w1 prior's pull toward the mean face biases the
 // rotation by up to 2.3° even without noise (measured; see the fitting notes). The tests check the
 // solver on people the prior can represent.
-SyntheticFace MakeFace(const FaceModel& model, const LandmarkBasis& basis, const PinholeCamera& camera,
-                       uint64_t item, double eye_distance_px) {
+SyntheticFace MakeFace(const FaceModel& model, const LandmarkBasis& basis, const PinholeCamera& camera, uint64_t item,
+                       double eye_distance_px) {
   Rng rng(SeedForItem(20240601, 7, item));
   SyntheticFace face;
   face.identity.resize(basis.num_identities());
-  for (int i = 0; i < basis.num_identities(); ++i) face.identity[i] = 0.3 * StandardNormal(rng) * model.identity_stddev[i];
+  for (int i = 0; i < basis.num_identities(); ++i)
+    face.identity[i] = 0.3 * StandardNormal(rng) * model.identity_stddev[i];
   face.motion = MotionVector(basis.num_expressions());
   for (int k = 0; k < 4; ++k)
     face.motion.expression()[UniformInt(rng, 0, basis.num_expressions() - 1)] = UniformDouble(rng, 0.1, 0.7);
@@ -90,7 +91,8 @@ TEST(LandmarkFit, OnePixelNoiseAtSixtyPixelEyeDistanceKeepsRotationWithinTwoDegr
     SyntheticFace face = MakeFace(model, basis, camera, 100 + item, 60);
     Rng noise(SeedForItem(99, 1, item));
     Landmarks2D noisy = face.landmarks_px;
-    for (int i = 0; i < kNumLandmarks; ++i) noisy.col(i) += Eigen::Vector2d(StandardNormal(noise), StandardNormal(noise));
+    for (int i = 0; i < kNumLandmarks; ++i)
+      noisy.col(i) += Eigen::Vector2d(StandardNormal(noise), StandardNormal(noise));
     const LandmarkFit fit = fitter.Fit(noisy, camera);
     const double rotation_error = RotationErrorDegrees(fit.motion, face.motion);
     // The worst single face of 20 reaches about 2.5°: see the bound on the mean below.
@@ -206,12 +208,15 @@ TEST(LandmarkFit, ImpossibleCamerasAndLandmarksAreNamedBeforePnP) {
   // The annotation of a 640×480 photo on a 1×1 image (default camera f = 1.5625 px).
   const std::string tiny = message(PinholeCamera::Default(1, 1));
   EXPECT_NE(tiny.find("lie outside the 1×1 image: the landmarks belong to another image, or the image is too small"),
-            std::string::npos) << tiny;
+            std::string::npos)
+      << tiny;
   PinholeCamera absurd = vga;
   absurd.focal_length_px = 1e7;
-  EXPECT_EQ(message(absurd), "landmark fit: the camera's focal length 10000000 px (for the 640×480 image) is not in [1, 100000]");
+  EXPECT_EQ(message(absurd),
+            "landmark fit: the camera's focal length 10000000 px (for the 640×480 image) is not in [1, 100000]");
   absurd.focal_length_px = 0.01;
-  EXPECT_EQ(message(absurd), "landmark fit: the camera's focal length 0.01 px (for the 640×480 image) is not in [1, 100000]");
+  EXPECT_EQ(message(absurd),
+            "landmark fit: the camera's focal length 0.01 px (for the 640×480 image) is not in [1, 100000]");
   EXPECT_EQ(message(vga), "fitted");
 }
 

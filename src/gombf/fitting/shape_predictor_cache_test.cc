@@ -36,7 +36,8 @@ dlib::shape_predictor SmallPredictor(uint64_t seed) {
   const int parts = 5, cascades = 3, trees = 4, splits = 3, features = 7;
   dlib::matrix<float, 0, 1> initial(2 * parts);
   for (long i = 0; i < initial.size(); ++i) initial(i) = static_cast<float>(UniformDouble(rng, 0, 1));
-  std::vector<std::vector<dlib::impl::regression_tree>> forests(cascades, std::vector<dlib::impl::regression_tree>(trees));
+  std::vector<std::vector<dlib::impl::regression_tree>> forests(cascades,
+                                                                std::vector<dlib::impl::regression_tree>(trees));
   for (auto& forest : forests)
     for (auto& tree : forest) {
       for (int s = 0; s < splits; ++s)
@@ -54,7 +55,8 @@ dlib::shape_predictor SmallPredictor(uint64_t seed) {
   std::vector<std::vector<dlib::vector<float, 2>>> pixels(cascades);
   for (auto& cascade : pixels)
     for (int f = 0; f < features; ++f)
-      cascade.emplace_back(static_cast<float>(UniformDouble(rng, -0.5, 1.5)), static_cast<float>(UniformDouble(rng, -0.5, 1.5)));
+      cascade.emplace_back(static_cast<float>(UniformDouble(rng, -0.5, 1.5)),
+                           static_cast<float>(UniformDouble(rng, -0.5, 1.5)));
   return dlib::shape_predictor(initial, forests, pixels);
 }
 

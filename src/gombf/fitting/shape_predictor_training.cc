@@ -39,7 +39,6 @@ void CheckRange(T value, T low, T high, const char* name) {
               high);
 }
 
-
 // A face of a folder, chosen for training or evaluation, with its annotation read.
 struct ListedFace {
   std::filesystem::path image;
@@ -205,9 +204,9 @@ ShapePredictorTrainingSummary TrainShapePredictor(const ShapePredictorTrainingOp
   summary.output = output;
   summary.threads = ResolveThreadCount(options.threads);
 
-  const std::vector<ListedFace> listed =
-      SelectFaces(options.face_folders, options.exclude_holdout ? HoldoutSelection::kTrainingOnly : HoldoutSelection::kAll,
-                  options.limit, &summary.faces_listed, &summary.held_out);
+  const std::vector<ListedFace> listed = SelectFaces(
+      options.face_folders, options.exclude_holdout ? HoldoutSelection::kTrainingOnly : HoldoutSelection::kAll,
+      options.limit, &summary.faces_listed, &summary.held_out);
   summary.held_out_left_out = summary.held_out.size();
   std::vector<DecodedFace> decoded = DecodeFaces(listed, summary.threads, "train-dlib decode", options.progress);
 
@@ -279,8 +278,8 @@ ShapePredictorTrainingSummary TrainShapePredictor(const ShapePredictorTrainingOp
         "cascade {} × {} trees of depth {}, oversampling {}, {} threads (dlib's trainer cannot stop between trees: "
         "Ctrl-C twice ends the run, nothing is written)",
         summary.samples, summary.images_used, options.mirror ? ", each also mirrored" : "", summary.held_out_left_out,
-        summary.skipped.size(), summary.haar_boxes, summary.annotation_boxes, options.cascade_depth, options.num_trees_per_cascade_level, options.tree_depth,
-        options.oversampling_amount, summary.threads);
+        summary.skipped.size(), summary.haar_boxes, summary.annotation_boxes, options.cascade_depth,
+        options.num_trees_per_cascade_level, options.tree_depth, options.oversampling_amount, summary.threads);
   }
   const Stopwatch train_clock;
   dlib::shape_predictor predictor;
@@ -387,7 +386,8 @@ StillEvaluation EvaluateShapePredictorOnStills(const LandmarkDetector& predictor
   std::vector<double> e66, e68;
   for (size_t i = 0; i < decoded.size(); ++i) {
     if (!errors[i]) {
-      result.skipped.push_back({decoded[i].image, haar_missed[i] ? "no Haar face on the annotated face" : decoded[i].skip});
+      result.skipped.push_back(
+          {decoded[i].image, haar_missed[i] ? "no Haar face on the annotated face" : decoded[i].skip});
       result.haar_misses += haar_missed[i];
       continue;
     }

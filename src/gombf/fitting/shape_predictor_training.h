@@ -45,20 +45,20 @@ struct ShapePredictorTrainingOptions {
   bool exclude_holdout = true;  // leave out the fixed hold-out (IsHeldOutImage)
   bool mirror = true;           // also every face flipped left-right (twice the samples)
   // dlib::shape_predictor_trainer's parameters, at dlib's defaults (those of the shipped model).
-  int cascade_depth = 10;                   // cascade levels
-  int num_trees_per_cascade_level = 500;    // regression trees per level
-  int tree_depth = 4;                       // splits per tree path (2^depth leaves)
-  double nu = 0.1;                          // shrinkage of each tree's leaves, (0, 1]
-  int oversampling_amount = 20;             // random start shapes per sample
-  int feature_pool_size = 400;              // pixels sampled per cascade level
-  double lambda = 0.1;                      // prior on the distance between a split's two pixels
-  int num_test_splits = 20;                 // random splits tried per node
-  double feature_pool_region_padding = 0;   // the pixels' region around the mean shape, > −0.5
-  uint64_t seed = 1;                        // dlib's random seed (as its decimal string)
-  int threads = 0;                          // dlib's thread pool; 0: all cores
-  int limit = 0;                            // per folder: only the first N faces used (after the hold-out); 0 all
-  bool progress = true;                     // dlib's progress line (stdout) and log lines
-  bool evaluate_training_error = true;      // predict every training sample with the written file
+  int cascade_depth = 10;                  // cascade levels
+  int num_trees_per_cascade_level = 500;   // regression trees per level
+  int tree_depth = 4;                      // splits per tree path (2^depth leaves)
+  double nu = 0.1;                         // shrinkage of each tree's leaves, (0, 1]
+  int oversampling_amount = 20;            // random start shapes per sample
+  int feature_pool_size = 400;             // pixels sampled per cascade level
+  double lambda = 0.1;                     // prior on the distance between a split's two pixels
+  int num_test_splits = 20;                // random splits tried per node
+  double feature_pool_region_padding = 0;  // the pixels' region around the mean shape, > −0.5
+  uint64_t seed = 1;                       // dlib's random seed (as its decimal string)
+  int threads = 0;                         // dlib's thread pool; 0: all cores
+  int limit = 0;                           // per folder: only the first N faces used (after the hold-out); 0 all
+  bool progress = true;                    // dlib's progress line (stdout) and log lines
+  bool evaluate_training_error = true;     // predict every training sample with the written file
 
   // Fails naming the first bad option and its range ("shape predictor training: tree_depth 0 must be in
   // 1..12"); also when no face folder is given or one is not a folder.
@@ -72,9 +72,9 @@ struct SkippedFace {
 
 struct ShapePredictorTrainingSummary {
   std::filesystem::path output;
-  size_t faces_listed = 0;     // annotated faces in the folders (image + .pts)
-  size_t images_used = 0;      // images in the training set
-  size_t samples = 0;          // training samples: images_used, twice with mirror
+  size_t faces_listed = 0;  // annotated faces in the folders (image + .pts)
+  size_t images_used = 0;   // images in the training set
+  size_t samples = 0;       // training samples: images_used, twice with mirror
   size_t held_out_left_out = 0;
   size_t haar_boxes = 0, annotation_boxes = 0;  // samples boxed by each source (they sum to `samples`)
   std::vector<std::filesystem::path> held_out;  // the images left out as hold-out (listing order)

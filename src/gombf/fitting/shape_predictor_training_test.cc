@@ -179,7 +179,8 @@ TEST(ShapePredictorTraining, TinyPredictorLearnsItsTrainingFaces) {
   EXPECT_GT(summary.training_seconds, 0);
 
   // The still evaluation agrees with the loop above.
-  const StillEvaluation still = EvaluateShapePredictorOnStills(predictor, {folder}, {.selection = HoldoutSelection::kAll, .threads = 2});
+  const StillEvaluation still =
+      EvaluateShapePredictorOnStills(predictor, {folder}, {.selection = HoldoutSelection::kAll, .threads = 2});
   ASSERT_EQ(still.faces.size(), 24u);
   EXPECT_NEAR(still.mean_66, trained, 0.003);  // the loop above decodes grey directly, the evaluation via BGR
 }
@@ -232,11 +233,13 @@ TEST(ShapePredictorTraining, MirrorHoldoutAndSkippedFaces) {
   EXPECT_EQ(all.images_used, listed - 2);
 
   const LandmarkDetector predictor(out);
-  const StillEvaluation held = EvaluateShapePredictorOnStills(predictor, {folder}, {.selection = HoldoutSelection::kHoldoutOnly, .threads = 1});
+  const StillEvaluation held =
+      EvaluateShapePredictorOnStills(predictor, {folder}, {.selection = HoldoutSelection::kHoldoutOnly, .threads = 1});
   ASSERT_EQ(held.faces.size(), expected_held_out.size());
   for (size_t i = 0; i < held.faces.size(); ++i) EXPECT_EQ(held.faces[i].image, expected_held_out[i]);
   EXPECT_TRUE(held.skipped.empty());
-  const StillEvaluation rest = EvaluateShapePredictorOnStills(predictor, {folder}, {.selection = HoldoutSelection::kTrainingOnly, .threads = 2});
+  const StillEvaluation rest =
+      EvaluateShapePredictorOnStills(predictor, {folder}, {.selection = HoldoutSelection::kTrainingOnly, .threads = 2});
   EXPECT_EQ(rest.faces.size(), listed - expected_held_out.size() - 2);
   EXPECT_EQ(rest.skipped.size(), 2u);
 }
@@ -261,13 +264,11 @@ TEST(ShapePredictorTraining, EvaluatesTheShippedModelOnStills) {
   EXPECT_EQ(haar.skipped.size(), haar.haar_misses);
   EXPECT_GE(haar.faces.size(), 15u);
   EXPECT_LT(haar.median_66, 0.05);
-  const StillEvaluation small = EvaluateShapePredictorOnStills(
-      shipped, {folder}, {.selection = HoldoutSelection::kAll, .eye_distance_px = 70});
+  const StillEvaluation small =
+      EvaluateShapePredictorOnStills(shipped, {folder}, {.selection = HoldoutSelection::kAll, .eye_distance_px = 70});
   ASSERT_EQ(small.faces.size(), 20u);
   EXPECT_LT(small.median_66, 0.05);
-  EXPECT_EQ(testing::ErrorMessageOf([&] {
-              EvaluateShapePredictorOnStills(shipped, {folder}, {.eye_distance_px = 5});
-            }),
+  EXPECT_EQ(testing::ErrorMessageOf([&] { EvaluateShapePredictorOnStills(shipped, {folder}, {.eye_distance_px = 5}); }),
             "shape predictor evaluation: eye distance 5 px must be 0 (as is) or in 10..1000");
 }
 

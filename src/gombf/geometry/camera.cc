@@ -26,7 +26,8 @@ PinholeCamera PinholeCamera::Default(int width, int height) {
 
 Eigen::Matrix2Xd PinholeCamera::Project(const Eigen::Matrix3Xd& points_in_cam) const {
   Eigen::Matrix2Xd pixels(2, points_in_cam.cols());
-  for (Eigen::Index i = 0; i < points_in_cam.cols(); ++i) pixels.col(i) = Project(Eigen::Vector3d(points_in_cam.col(i)));
+  for (Eigen::Index i = 0; i < points_in_cam.cols(); ++i)
+    pixels.col(i) = Project(Eigen::Vector3d(points_in_cam.col(i)));
   return pixels;
 }
 
@@ -45,8 +46,8 @@ void PinholeCamera::Validate() const {
 
 void CameraSpec::Validate() const {
   if (focal_length_px)
-    GOMBF_CHECK(std::isfinite(*focal_length_px) && *focal_length_px > 0, "camera ({}): focal length {} px must be positive",
-                source, *focal_length_px);
+    GOMBF_CHECK(std::isfinite(*focal_length_px) && *focal_length_px > 0,
+                "camera ({}): focal length {} px must be positive", source, *focal_length_px);
   if (principal_point_px)
     GOMBF_CHECK(principal_point_px->allFinite(), "camera ({}): principal point ({}, {}) must be finite", source,
                 principal_point_px->x(), principal_point_px->y());
@@ -120,7 +121,8 @@ void CheckXmlBeforeOpenCv(std::string_view text, size_t start, const std::string
 // indentation) with a key, a list item, a number, a bracket, a quote, a comment or a directive.
 void CheckYamlBeforeOpenCv(std::string_view text, const std::string& name) {
   const auto starts_like_opencv = [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || std::string_view("_-+.\"'[]{}#%").find(c) != std::string_view::npos;
+    return std::isalnum(static_cast<unsigned char>(c)) ||
+           std::string_view("_-+.\"'[]{}#%").find(c) != std::string_view::npos;
   };
   size_t line_number = 1;
   for (size_t line_start = 0; line_start < text.size(); ++line_number) {
@@ -129,8 +131,9 @@ void CheckYamlBeforeOpenCv(std::string_view text, const std::string& name) {
     line_start = line_end + 1;
     const size_t first = line.find_first_not_of(" \t\r");
     if (first == std::string_view::npos) continue;
-    GOMBF_CHECK(line[first] != ':', "camera calibration {}: not an OpenCV YAML file (line {} is an entry without a key)",
-                name, line_number);
+    GOMBF_CHECK(line[first] != ':',
+                "camera calibration {}: not an OpenCV YAML file (line {} is an entry without a key)", name,
+                line_number);
     GOMBF_CHECK(starts_like_opencv(line[first]),
                 "camera calibration {}: not an OpenCV YAML file (line {} starts with '{}', which OpenCV never writes)",
                 name, line_number, line[first]);
@@ -161,8 +164,9 @@ CameraSpec CalibrationFromStorage(cv::FileStorage& storage, const std::string& n
     if (entry.isMap())
       for (const char* side : {"rows", "cols"}) {
         const cv::FileNode count = entry[side];
-        GOMBF_CHECK(!count.empty() && count.isInt() && static_cast<int>(count) >= 1 && static_cast<int>(count) <= max_side,
-                    "{}: {} {} is not a whole number in [1, {}]", file, field, side, max_side);
+        GOMBF_CHECK(
+            !count.empty() && count.isInt() && static_cast<int>(count) >= 1 && static_cast<int>(count) <= max_side,
+            "{}: {} {} is not a whole number in [1, {}]", file, field, side, max_side);
       }
     try {
       entry >> value;
@@ -211,8 +215,8 @@ CameraSpec CalibrationFromStorage(cv::FileStorage& storage, const std::string& n
     distortion.convertTo(distortion, CV_64F);
     // Checked before the norm: a NaN coefficient made the norm NaN and the coefficients silently dropped.
     for (size_t i = 0; i < distortion.total(); ++i)
-      GOMBF_CHECK(std::isfinite(distortion.ptr<double>()[i]), "{}: distortion_coefficients[{}] = {} is not a finite number",
-                  file, i, distortion.ptr<double>()[i]);
+      GOMBF_CHECK(std::isfinite(distortion.ptr<double>()[i]),
+                  "{}: distortion_coefficients[{}] = {} is not a finite number", file, i, distortion.ptr<double>()[i]);
   }
   if (!distortion.empty() && cv::norm(distortion) > 1e-6) {
     GOMBF_CHECK(distortion.total() == 4 || distortion.total() == 5 || distortion.total() == 8 ||
@@ -253,10 +257,11 @@ CameraSpec CameraSpec::FromCalibrationText(std::string_view text, const std::str
   // bytes are refused before OpenCV parses.
   for (size_t i = 0; i < text.size(); ++i) {
     const auto c = static_cast<unsigned char>(text[i]);
-    GOMBF_CHECK((c >= 0x20 && c < 0x7f) || c == '\t' || c == '\r' || c == '\n',
-                "camera calibration {}: not an OpenCV YAML/XML/JSON file (byte {} is 0x{:02x}: calibration files are ASCII "
-                "text)",
-                name, i, c);
+    GOMBF_CHECK(
+        (c >= 0x20 && c < 0x7f) || c == '\t' || c == '\r' || c == '\n',
+        "camera calibration {}: not an OpenCV YAML/XML/JSON file (byte {} is 0x{:02x}: calibration files are ASCII "
+        "text)",
+        name, i, c);
   }
   // OpenCV 4.6's parsers crash or hang on some malformed texts it never writes (found by calibration_fuzz):
   // XML and YAML are checked lexically first (JSON, starting with '{', goes to OpenCV as it is).

@@ -201,27 +201,34 @@ TEST(CameraSpec, CalibrationValuesOutsideTheOptionRangesAreRefused) {
   const std::string good = "900., 0., 320., 0., 900., 240., 0., 0., 1.";
   const std::vector<std::pair<std::string, std::string>> cases = {
       {calibration(vga, "0., 0., 320., 0., 0., 240., 0., 0., 1."), "camera_matrix fx = 0 is not in [1, 100000]"},
-      {calibration(vga, "-900., 0., 320., 0., -900., 240., 0., 0., 1."), "camera_matrix fx = -900 is not in [1, 100000]"},
-      {calibration(vga, "1e9, 0., 320., 0., 1e9, 240., 0., 0., 1."), "camera_matrix fx = 1000000000 is not in [1, 100000]"},
-      {calibration(vga, ".nan, 0., 320., 0., 900., 240., 0., 0., 1."), "camera_matrix[0] = -nan is not a finite number"},
+      {calibration(vga, "-900., 0., 320., 0., -900., 240., 0., 0., 1."),
+       "camera_matrix fx = -900 is not in [1, 100000]"},
+      {calibration(vga, "1e9, 0., 320., 0., 1e9, 240., 0., 0., 1."),
+       "camera_matrix fx = 1000000000 is not in [1, 100000]"},
+      {calibration(vga, ".nan, 0., 320., 0., 900., 240., 0., 0., 1."),
+       "camera_matrix[0] = -nan is not a finite number"},
       {calibration(vga, "900., 0., 320., 0., 900., .inf, 0., 0., 1."), "camera_matrix[5] = inf is not a finite number"},
       {calibration(vga, "900., 0., 5000., 0., 900., 240., 0., 0., 1."), "camera_matrix cx = 5000 is not in [0, 640]"},
       {calibration(vga, "900., 0., 320., 0., 900., -10., 0., 0., 1."), "camera_matrix cy = -10 is not in [0, 480]"},
       {calibration("image_width: 0\nimage_height: 480\n", good), "image width = 0 is not in [1, 100000]"},
       {calibration("image_width: -640\nimage_height: 480\n", good), "image width = -640 is not in [1, 100000]"},
-      {calibration("image_width: 640\nimage_height: 1e12\n", good), "image height = 1000000000000 is not in [1, 100000]"},
+      {calibration("image_width: 640\nimage_height: 1e12\n", good),
+       "image height = 1000000000000 is not in [1, 100000]"},
       {calibration("image_width: 640.5\nimage_height: 480\n", good), "image size 640.5x480 is not whole pixels"},
       {calibration("image_width: wide\nimage_height: 480\n", good), "image_width is not a number"},
-      {calibration(vga, good, "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
-                              "   data: [ .nan, 0., 0., 0., 0. ]\n"),
+      {calibration(vga, good,
+                   "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+                   "   data: [ .nan, 0., 0., 0., 0. ]\n"),
        "distortion_coefficients[0] = -nan is not a finite number"},
   };
   const auto dir = testing::ScratchDir("camera_ranges");
   for (const auto& [text, expected] : cases) {
     const auto path = dir / "bad.yml";
     { std::ofstream(path) << text; }
-    EXPECT_EQ(ErrorMessageOf([&] { CameraSpec::FromCalibrationFile(path); }), "camera calibration " + path.string() + ": " + expected);
-    EXPECT_EQ(ErrorMessageOf([&] { CameraSpec::FromCalibrationText(text, "t.yml"); }), "camera calibration t.yml: " + expected);
+    EXPECT_EQ(ErrorMessageOf([&] { CameraSpec::FromCalibrationFile(path); }),
+              "camera calibration " + path.string() + ": " + expected);
+    EXPECT_EQ(ErrorMessageOf([&] { CameraSpec::FromCalibrationText(text, "t.yml"); }),
+              "camera calibration t.yml: " + expected);
   }
 }
 
@@ -235,31 +242,42 @@ TEST(CameraSpec, CalibrationPathsThatAreNotFilesAndParseErrorsSayWhy) {
   const auto message = [](const std::filesystem::path& path) {
     return ErrorMessageOf([&] { CameraSpec::FromCalibrationFile(path); });
   };
-  EXPECT_EQ(message(dir / "folder.yml"), (dir / "folder.yml").string() + ": camera calibration file is a directory, not a file");
+  EXPECT_EQ(message(dir / "folder.yml"),
+            (dir / "folder.yml").string() + ": camera calibration file is a directory, not a file");
   EXPECT_EQ(message(dir / "empty.yml"), (dir / "empty.yml").string() + ": camera calibration file is empty (0 bytes)");
   EXPECT_EQ(message(dir / "pipe.yml"),
             (dir / "pipe.yml").string() + ": camera calibration file is a named pipe (FIFO), not a regular file");
   EXPECT_EQ(message("/dev/null"), "/dev/null: camera calibration file is a character device, not a regular file");
-  const std::string parse = ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\n---\nx: [ 1, 2\n", "broken.yml"); });
+  const std::string parse =
+      ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\n---\nx: [ 1, 2\n", "broken.yml"); });
   EXPECT_EQ(parse.rfind("camera calibration broken.yml: not an OpenCV YAML/XML/JSON file (", 0), 0u) << parse;
   EXPECT_EQ(parse.find(" in function"), std::string::npos) << parse;
   EXPECT_EQ(parse.find(".cpp"), std::string::npos) << parse;
   // Found by calibration_fuzz: OpenCV's parser threw std::length_error here, which escaped as a raw
   // "basic_string::_M_create" naming no file.
-  const std::string fuzzed = ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1000., 0., 320., 0., 1000., 240., 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 1\n   dt: d\n   :[ad  ta0.1, -0.05, 0., 0., 0. ]\n", "fuzzed.yml"); });
+  const std::string fuzzed = ErrorMessageOf([] {
+    CameraSpec::FromCalibrationText(
+        "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n "
+        "  dt: d\n   data: [ 1000., 0., 320., 0., 1000., 240., 0., 0., 1. ]\ndistortion_coefficients: "
+        "!!opencv-matrix\n   rows: 5\n   cols: 1\n   dt: d\n   :[ad  ta0.1, -0.05, 0., 0., 0. ]\n",
+        "fuzzed.yml");
+  });
   EXPECT_EQ(fuzzed.rfind("camera calibration fuzzed.yml: ", 0), 0u) << fuzzed;
   // Found by calibration_fuzz: OpenCV's XML parser dereferenced a null pointer on this cut declaration.
   const std::string xml("<?xml n=\r\r\r\r\r\r\r\r\"0.0\xfe\xff\xff\r\r\r\r\xff<opencv\r\r\r\r_storage >4ima", 53);
-  EXPECT_EQ(ErrorMessageOf([&] { CameraSpec::FromCalibrationText(xml, "x.xml"); }),
-            "camera calibration x.xml: not an OpenCV YAML/XML/JSON file (byte 20 is 0xfe: calibration files are ASCII text)");
+  EXPECT_EQ(
+      ErrorMessageOf([&] { CameraSpec::FromCalibrationText(xml, "x.xml"); }),
+      "camera calibration x.xml: not an OpenCV YAML/XML/JSON file (byte 20 is 0xfe: calibration files are ASCII text)");
   EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("<?xml version=\"1.0\"\n<opencv_storage>", "y.xml"); }),
             "camera calibration y.xml: not an OpenCV XML file (the <?xml declaration is not closed by ?>)");
-  EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\n n:e\n<sv-\n ", "loop3.yml"); }),
-            "camera calibration loop3.yml: not an OpenCV YAML file (line 3 starts with '<', which OpenCV never writes)");
+  EXPECT_EQ(
+      ErrorMessageOf([] { CameraSpec::FromCalibrationText("%YAML:1.0\n n:e\n<sv-\n ", "loop3.yml"); }),
+      "camera calibration loop3.yml: not an OpenCV YAML file (line 3 starts with '<', which OpenCV never writes)");
   // Found by calibration_fuzz: OpenCV's XML parser dereferenced null on a tag cut off at the end.
   EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("<?xml n=\"0.0\"?>\n<opencv_stoxml n=", "cut.xml"); }),
             "camera calibration cut.xml: not an OpenCV XML file (the tag at byte 16 is not closed by >)");
-  EXPECT_EQ(ErrorMessageOf([] { CameraSpec::FromCalibrationText("<?xml version=\"1.0\"?>\n<opencv_storage>\n", "open.xml"); }),
+  EXPECT_EQ(ErrorMessageOf(
+                [] { CameraSpec::FromCalibrationText("<?xml version=\"1.0\"?>\n<opencv_storage>\n", "open.xml"); }),
             "camera calibration open.xml: not an OpenCV XML file (it does not end with </opencv_storage>)");
   // Found by calibration_fuzz: "rows: ~5" made OpenCV allocate a matrix of billions of elements.
   const std::string huge =

@@ -52,9 +52,7 @@ class MotionVector {
     return Eigen::Map<const Landmarks2D>(values_.data() + num_expressions_ + 6);
   }
   auto part(Modality modality) { return values_.segment(layout().offset(modality), layout().length(modality)); }
-  auto part(Modality modality) const {
-    return values_.segment(layout().offset(modality), layout().length(modality));
-  }
+  auto part(Modality modality) const { return values_.segment(layout().offset(modality), layout().length(modality)); }
 
   const Eigen::VectorXd& flat() const { return values_; }
   Eigen::VectorXd& flat() { return values_; }

@@ -36,8 +36,7 @@ TEST(Rotation, KnownAnswersOfTheConvention) {
   const Eigen::Matrix3d R = CameraFromModelRotation({0.3, -0.2, 0.1});
   EXPECT_TRUE((R * R.transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-12));
   EXPECT_NEAR(R.determinant(), 1.0, 1e-12);
-  EXPECT_NEAR(Degrees(RotationAngleBetween(RotationFromEuler({}), RotationFromEuler({Radians(10), 0, 0}))), 10.0,
-              1e-9);
+  EXPECT_NEAR(Degrees(RotationAngleBetween(RotationFromEuler({}), RotationFromEuler({Radians(10), 0, 0}))), 10.0, 1e-9);
 }
 
 TEST(Camera, DefaultAndProjectionKnownAnswers) {

@@ -10,8 +10,8 @@ namespace gombf {
 FrameUndistorter::FrameUndistorter(const CameraSpec& spec, int width, int height)
     : camera_(spec.ForImage(width, height)) {
   GOMBF_CHECK(spec.has_distortion(), "camera ({}): no lens distortion coefficients to remove", spec.source);
-  cv::Mat K = (cv::Mat_<double>(3, 3) << camera_.focal_length_px, 0, camera_.cx, 0, camera_.focal_length_px,
-               camera_.cy, 0, 0, 1);
+  cv::Mat K = (cv::Mat_<double>(3, 3) << camera_.focal_length_px, 0, camera_.cx, 0, camera_.focal_length_px, camera_.cy,
+               0, 0, 1);
   const cv::Mat coefficients(spec.distortion_coefficients, true);
   cv::initUndistortRectifyMap(K, coefficients, cv::Mat(), K, cv::Size(width, height), CV_16SC2, map_xy_,
                               map_interpolation_);

@@ -50,7 +50,8 @@ TEST(FrameUndistorter, MovesWhatTheLensBentBackToThePinholeProjection) {
   cv::projectPoints(rays, cv::Vec3d(), cv::Vec3d(), K, spec.distortion_coefficients, distorted);
   cv::projectPoints(rays, cv::Vec3d(), cv::Vec3d(), K, std::vector<double>(), straight);
   double largest_shift = 0;
-  for (size_t i = 0; i < rays.size(); ++i) largest_shift = std::max(largest_shift, cv::norm(distorted[i] - straight[i]));
+  for (size_t i = 0; i < rays.size(); ++i)
+    largest_shift = std::max(largest_shift, cv::norm(distorted[i] - straight[i]));
   ASSERT_GT(largest_shift, 5.0);  // the lens matters here
 
   // A frame with a small Gaussian spot wherever the lens imaged each ray.

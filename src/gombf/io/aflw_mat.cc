@@ -44,9 +44,8 @@ Eigen::MatrixXd ReadMatrix(mat_t* mat, const std::string& file, const char* name
   const auto matches = [](long want, long have) { return want < 0 || want == have; };
   const bool direct = matches(rows, stored_rows) && matches(cols, stored_cols);
   const bool transposed = transposable && matches(rows, stored_cols) && matches(cols, stored_rows);
-  GOMBF_CHECK(direct || transposed, "{}: variable '{}' is {}×{}, expected {}×{}", file, name, stored_rows,
-              stored_cols, rows < 0 ? std::string("N") : std::to_string(rows),
-              cols < 0 ? std::string("N") : std::to_string(cols));
+  GOMBF_CHECK(direct || transposed, "{}: variable '{}' is {}×{}, expected {}×{}", file, name, stored_rows, stored_cols,
+              rows < 0 ? std::string("N") : std::to_string(rows), cols < 0 ? std::string("N") : std::to_string(cols));
   Eigen::MatrixXd values(stored_rows, stored_cols);
   const size_t count = static_cast<size_t>(stored_rows * stored_cols);
   GOMBF_CHECK(var->data != nullptr || count == 0, "{}: variable '{}' has no data", file, name);
@@ -59,7 +58,8 @@ Eigen::MatrixXd ReadMatrix(mat_t* mat, const std::string& file, const char* name
     case MAT_C_UINT16: CopyAs<uint16_t>(var->data, count, values.data()); break;
     case MAT_C_INT32: CopyAs<int32_t>(var->data, count, values.data()); break;
     case MAT_C_UINT32: CopyAs<uint32_t>(var->data, count, values.data()); break;
-    default: Fail("{}: variable '{}' is not a numeric array (matio class {})", file, name, static_cast<int>(var->class_type));
+    default:
+      Fail("{}: variable '{}' is not a numeric array (matio class {})", file, name, static_cast<int>(var->class_type));
   }
   for (size_t i = 0; i < count; ++i)
     GOMBF_CHECK(std::isfinite(values.data()[i]), "{}: variable '{}' element {} is not finite", file, name, i);
@@ -97,8 +97,9 @@ struct MatWalker {
     const uint32_t first = U32(p);
     if ((first >> 16) != 0) {  // small data element: at most 4 bytes of data, in the tag's second word
       const Tag tag{first & 0xffff, first >> 16, 4};
-      GOMBF_CHECK(tag.bytes <= 4, "{}: damaged .mat file ({} at byte {}: a small data element declares {} bytes, at most 4 fit)",
-                  file, where, offset, tag.bytes);
+      GOMBF_CHECK(tag.bytes <= 4,
+                  "{}: damaged .mat file ({} at byte {}: a small data element declares {} bytes, at most 4 fit)", file,
+                  where, offset, tag.bytes);
       return tag;
     }
     const Tag tag{first, U32(p + 4), 8};
@@ -109,8 +110,8 @@ struct MatWalker {
   // One miMATRIX payload: array flags, dimensions, name, data.
   void CheckMatrix(const uint8_t* p, size_t size, size_t offset) const {
     const Tag flags = ReadTag(p, size, "array flags", offset);
-    GOMBF_CHECK(flags.type == kMiUInt32 && flags.bytes == 8, "{}: damaged .mat file (matrix at byte {}: bad array flags)",
-                file, offset);
+    GOMBF_CHECK(flags.type == kMiUInt32 && flags.bytes == 8,
+                "{}: damaged .mat file (matrix at byte {}: bad array flags)", file, offset);
     const size_t after_flags = flags.header + flags.bytes;  // within `size`: ReadTag checked it
     const Tag dims = ReadTag(p + after_flags, size - after_flags, "dimensions", offset + after_flags);
     GOMBF_CHECK(dims.type == kMiInt32 && dims.bytes % 4 == 0 && dims.bytes >= 8 && dims.bytes <= 32 * 4,
@@ -123,8 +124,8 @@ struct MatWalker {
       values *= dim;
     }
     // Every value takes at least one byte (MATLAB stores doubles as int8 when it can).
-    GOMBF_CHECK(values <= static_cast<double>(size), "{}: damaged .mat file (matrix at byte {} declares {} values in {} bytes)",
-                file, offset, values, size);
+    GOMBF_CHECK(values <= static_cast<double>(size),
+                "{}: damaged .mat file (matrix at byte {} declares {} values in {} bytes)", file, offset, values, size);
     // The rest (name, real and imaginary data, cells, fields) are sub-elements, each of which must fit:
     // matio allocates what a tag declares (an 842 MB name length in a 2.5 KB file, found by aflw_mat_fuzz).
     size_t at = (after_flags + dims.header + dims.bytes + 7) / 8 * 8;
@@ -183,9 +184,10 @@ struct MatWalker {
 
 void CheckMatlab5File(const std::filesystem::path& path, const std::string& file) {
   const std::vector<uint8_t> bytes = ReadFileBytes(path);
-  GOMBF_CHECK(bytes.size() >= 128,
-              "{}: not a MATLAB 5 .mat file ({} bytes, shorter than the 128-byte MATLAB 5 header)", file, bytes.size());
-  const bool little = std::memcmp(bytes.data() + 126, "IM", 2) == 0, big = std::memcmp(bytes.data() + 126, "MI", 2) == 0;
+  GOMBF_CHECK(bytes.size() >= 128, "{}: not a MATLAB 5 .mat file ({} bytes, shorter than the 128-byte MATLAB 5 header)",
+              file, bytes.size());
+  const bool little = std::memcmp(bytes.data() + 126, "IM", 2) == 0,
+             big = std::memcmp(bytes.data() + 126, "MI", 2) == 0;
   GOMBF_CHECK(little || big, "{}: not a MATLAB 5 .mat file (no 'MI' endian mark at byte 126)", file);
   const unsigned version = little ? (bytes[125] << 8 | bytes[124]) : (bytes[124] << 8 | bytes[125]);
   GOMBF_CHECK(version == 0x0100, "{}: MATLAB .mat version 0x{:04x} is not read (only MATLAB 5 files, version 0x0100{})",

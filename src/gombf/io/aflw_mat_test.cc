@@ -68,8 +68,8 @@ void WriteMat(const std::filesystem::path& path, const std::vector<std::tuple<co
 
 TEST(AflwMat, MissingOrMisShapedVariablesAreNamed) {
   const auto dir = testing::ScratchDir("aflw_mat_errors");
-  WriteMat(dir / "good.mat", {{"pt3d_68", 3, 68}, {"pt2d", 2, 68}, {"Pose_Para", 1, 7}, {"Shape_Para", 199, 1},
-                              {"Exp_Para", 1, 29}});
+  WriteMat(dir / "good.mat",
+           {{"pt3d_68", 3, 68}, {"pt2d", 2, 68}, {"Pose_Para", 1, 7}, {"Shape_Para", 199, 1}, {"Exp_Para", 1, 29}});
   const AflwAnnotation good = ReadAflwMat(dir / "good.mat");
   EXPECT_EQ(good.exp_para.size(), 29);  // a row vector is accepted
   EXPECT_EQ(good.pt2d.cols(), 68);      // 300W-3D style
@@ -84,7 +84,8 @@ TEST(AflwMat, MissingOrMisShapedVariablesAreNamed) {
   WriteMat(dir / "pose.mat", {{"pt3d_68", 3, 68}, {"pt2d", 2, 21}, {"Pose_Para", 1, 6}});
   EXPECT_EQ(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "pose.mat"); }),
             (dir / "pose.mat").string() + ": variable 'Pose_Para' is 1×6, expected 1×7");
-  WriteTextFileAtomically(dir / "text.mat", "not a mat file at all, just some text that is long enough to pass as a header maybe");
+  WriteTextFileAtomically(dir / "text.mat",
+                          "not a mat file at all, just some text that is long enough to pass as a header maybe");
   EXPECT_NE(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "text.mat"); }).find("text.mat"), std::string::npos);
   EXPECT_EQ(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "absent.mat"); }),
             (dir / "absent.mat").string() + ": .mat file does not exist");
@@ -94,8 +95,8 @@ TEST(AflwMat, MissingOrMisShapedVariablesAreNamed) {
 // The structure is now walked before matio opens the file; a damaged size is named with its byte offset.
 TEST(AflwMat, DeclaredSizesThatDoNotFitTheFileAreRefusedBeforeMatio) {
   const auto dir = testing::ScratchDir("aflw_mat_sizes");
-  WriteMat(dir / "good.mat", {{"pt3d_68", 3, 68}, {"pt2d", 2, 21}, {"Pose_Para", 1, 7}, {"Shape_Para", 199, 1},
-                              {"Exp_Para", 29, 1}});
+  WriteMat(dir / "good.mat",
+           {{"pt3d_68", 3, 68}, {"pt2d", 2, 21}, {"Pose_Para", 1, 7}, {"Shape_Para", 199, 1}, {"Exp_Para", 29, 1}});
   std::vector<uint8_t> bytes = ReadFileBytes(dir / "good.mat");
   // The first variable: tag at 128, array flags at 136, dimensions tag at 152, values 3 and 68 at 160.
   ASSERT_EQ(bytes[160], 3);
@@ -105,7 +106,8 @@ TEST(AflwMat, DeclaredSizesThatDoNotFitTheFileAreRefusedBeforeMatio) {
   std::memcpy(huge.data() + 164, &big, 4);
   WriteFileAtomically(dir / "huge.mat", huge);
   EXPECT_EQ(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "huge.mat"); }),
-            (dir / "huge.mat").string() + ": damaged .mat file (matrix at byte 136 declares 3000000000 values in 1688 bytes)");
+            (dir / "huge.mat").string() +
+                ": damaged .mat file (matrix at byte 136 declares 3000000000 values in 1688 bytes)");
   std::vector<uint8_t> negative = bytes;
   const int32_t minus = -5;
   std::memcpy(negative.data() + 160, &minus, 4);
@@ -116,7 +118,9 @@ TEST(AflwMat, DeclaredSizesThatDoNotFitTheFileAreRefusedBeforeMatio) {
   const uint32_t too_long = 1u << 30;
   std::memcpy(long_element.data() + 132, &too_long, 4);
   WriteFileAtomically(dir / "long.mat", long_element);
-  EXPECT_NE(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "long.mat"); }).find("data element at byte 128 declares 1073741824 bytes"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              ReadAflwMat(dir / "long.mat");
+            }).find("data element at byte 128 declares 1073741824 bytes"),
             std::string::npos);
   // The name's length (tag at 168: miINT8, 7 bytes "pt3d_68") declared as 842 MB: matio allocated it.
   std::vector<uint8_t> long_name = bytes;
@@ -125,7 +129,9 @@ TEST(AflwMat, DeclaredSizesThatDoNotFitTheFileAreRefusedBeforeMatio) {
   const uint32_t huge_name = 842676537;
   std::memcpy(long_name.data() + 172, &huge_name, 4);
   WriteFileAtomically(dir / "name.mat", long_name);
-  EXPECT_NE(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "name.mat"); }).find("matrix sub-element at byte 168 declares 842676537 bytes"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              ReadAflwMat(dir / "name.mat");
+            }).find("matrix sub-element at byte 168 declares 842676537 bytes"),
             std::string::npos)
       << testing::ErrorMessageOf([&] { ReadAflwMat(dir / "name.mat"); });
   // A small data element (type and size packed in one word) declaring more than its 4 bytes: a matrix
@@ -135,9 +141,10 @@ TEST(AflwMat, DeclaredSizesThatDoNotFitTheFileAreRefusedBeforeMatio) {
   std::memcpy(small.data() + 128, &small_matrix, 4);
   small.resize(138);
   WriteFileAtomically(dir / "small.mat", small);
-  EXPECT_EQ(testing::ErrorMessageOf([&] { ReadAflwMat(dir / "small.mat"); }),
-            (dir / "small.mat").string() +
-                ": damaged .mat file (data element at byte 128: a small data element declares 1683 bytes, at most 4 fit)");
+  EXPECT_EQ(
+      testing::ErrorMessageOf([&] { ReadAflwMat(dir / "small.mat"); }),
+      (dir / "small.mat").string() +
+          ": damaged .mat file (data element at byte 128: a small data element declares 1683 bytes, at most 4 fit)");
   std::vector<uint8_t> v73 = bytes;
   v73[125] = 0x02;
   v73[124] = 0x00;

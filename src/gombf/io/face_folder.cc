@@ -14,10 +14,12 @@ FaceFolderListing ListFaceFolder(const std::filesystem::path& root) {
   FaceFolderListing listing;
   listing.root = root;
   std::vector<std::filesystem::path> images;
-  for (const auto& entry :
-       std::filesystem::recursive_directory_iterator(root, std::filesystem::directory_options::follow_directory_symlink))
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(
+           root, std::filesystem::directory_options::follow_directory_symlink))
     if (entry.is_regular_file() && HasImageExtension(entry.path())) images.push_back(entry.path());
-  const auto key = [&root](const std::filesystem::path& path) { return path.lexically_relative(root).generic_string(); };
+  const auto key = [&root](const std::filesystem::path& path) {
+    return path.lexically_relative(root).generic_string();
+  };
   std::sort(images.begin(), images.end(), [&key](const auto& a, const auto& b) { return key(a) < key(b); });
   for (const auto& image : images) {
     auto pts = image;

@@ -22,9 +22,12 @@ cv::Mat ToBgr(const cv::Mat& image) {
   GOMBF_CHECK(image.depth() == CV_8U, "frame has pixel depth {} (expected 8-bit)", image.depth());
   if (image.channels() == 3) return image;
   cv::Mat bgr;
-  if (image.channels() == 1) cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
-  else if (image.channels() == 4) cv::cvtColor(image, bgr, cv::COLOR_BGRA2BGR);
-  else Fail("frame has {} channels (expected 1, 3 or 4)", image.channels());
+  if (image.channels() == 1)
+    cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
+  else if (image.channels() == 4)
+    cv::cvtColor(image, bgr, cv::COLOR_BGRA2BGR);
+  else
+    Fail("frame has {} channels (expected 1, 3 or 4)", image.channels());
   return bgr;
 }
 
@@ -162,8 +165,7 @@ class ImageFolderSource final : public FrameSource {
       if (!number) return;
       numbered.emplace_back(*number, file);
     }
-    std::stable_sort(numbered.begin(), numbered.end(),
-                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::stable_sort(numbered.begin(), numbered.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     for (size_t i = 0; i + 1 < numbered.size(); ++i)
       GOMBF_CHECK(numbered[i].first != numbered[i + 1].first, "{}: two images for frame {}: {} and {}",
                   folder_.string(), numbered[i].first, numbered[i].second.filename().string(),

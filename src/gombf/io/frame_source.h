@@ -19,12 +19,12 @@
 namespace gombf {
 
 struct Frame {
-  int64_t index = 0;          // 0-based position in the source
+  int64_t index = 0;  // 0-based position in the source
   // The frame's own number, what its outputs are named by: from the file name in an image folder whose
   // image names are all numbers (imgs/000123.jpg → 123), else index + 1. 0: not set (index + 1).
   int64_t number = 0;
-  double timestamp_ms = 0;    // index / fps for files and folders; wall time since open for cameras
-  cv::Mat image_bgr;          // CV_8UC3
+  double timestamp_ms = 0;     // index / fps for files and folders; wall time since open for cameras
+  cv::Mat image_bgr;           // CV_8UC3
   std::filesystem::path file;  // the image file (folder sources); empty for videos and cameras
 };
 

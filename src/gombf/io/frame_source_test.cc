@@ -128,7 +128,8 @@ TEST(FrameSource, SpecSelectsTheKindOfSource) {
 // number order, gaps included; other names are numbered by position; two files for one number fail.
 TEST(FrameSource, ImageFolderFramesAreNumberedByTheirNames) {
   const auto dir = testing::ScratchDir("frame_source_numbers");
-  for (int number : {3, 4, 10, 123}) WriteImage(dir / "numbered" / fmt::format("{:06d}.jpg", number), TestFrame(number % 20));
+  for (int number : {3, 4, 10, 123})
+    WriteImage(dir / "numbered" / fmt::format("{:06d}.jpg", number), TestFrame(number % 20));
   WriteImage(dir / "numbered" / "9.jpg", TestFrame(9));  // unpadded: sorted by number, not by name
   auto source = OpenImageFolder(dir / "numbered");
   std::vector<int64_t> numbers;

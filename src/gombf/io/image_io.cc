@@ -36,7 +36,7 @@ std::string JpegTruncation(const std::vector<uint8_t>& b) {
     while (i < b.size() && b[i] == 0xFF) ++i;
     if (i >= b.size()) return fmt::format("no end-of-image marker; the file ends after {} bytes", b.size());
     const uint8_t code = b[i++];
-    if (code == 0xD9) return {};                       // EOI
+    if (code == 0xD9) return {};                                   // EOI
     if (code == 0x01 || (code >= 0xD0 && code <= 0xD7)) continue;  // TEM, RSTn: no length
     if (i + 2 > b.size()) return fmt::format("segment FF{:02X} cut at byte {} of {}", code, i, b.size());
     const size_t length = (size_t(b[i]) << 8) | b[i + 1];

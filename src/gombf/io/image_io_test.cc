@@ -74,7 +74,8 @@ TEST(ImageIo, TruncatedJpegAndPngAreRefusedByName) {
     WriteFileAtomically(dir / ("padded_" + name), padded);
     EXPECT_EQ(ReadImage(dir / ("padded_" + name)).cols, 320);
     // Cut anywhere: in the headers, in the image data, just before the end-of-image marker.
-    for (const size_t keep : {size_t(3), size_t(100), jpeg.size() / 3, jpeg.size() / 2, jpeg.size() - 2, jpeg.size() - 1})
+    for (const size_t keep :
+         {size_t(3), size_t(100), jpeg.size() / 3, jpeg.size() / 2, jpeg.size() - 2, jpeg.size() - 1})
       ExpectTruncatedAt(dir, "cut_" + name, jpeg, keep, "JPEG");
   }
   const std::vector<uint8_t> png = Encoded(".png");
@@ -95,7 +96,8 @@ TEST(ImageIo, TruncatedCopyOfARealJpegIsRefused) {
   const auto dir = testing::ScratchDir("image_io_truncated_real");
   WriteFileAtomically(dir / "whole.jpg", bytes);
   EXPECT_FALSE(ReadImage(dir / "whole.jpg").empty());
-  for (const double share : {0.3, 0.6, 0.95}) ExpectTruncatedAt(dir, "cut.jpg", bytes, size_t(share * bytes.size()), "JPEG");
+  for (const double share : {0.3, 0.6, 0.95})
+    ExpectTruncatedAt(dir, "cut.jpg", bytes, size_t(share * bytes.size()), "JPEG");
 }
 
 }  // namespace

@@ -25,9 +25,12 @@ namespace {
 std::string Quoted(const std::string& text) {
   std::string quoted = "'";
   for (char c : text) {
-    if (c == '\'') quoted += "''";
-    else if (c == '\n' || c == '\r') quoted += ' ';
-    else quoted += c;
+    if (c == '\'')
+      quoted += "''";
+    else if (c == '\n' || c == '\r')
+      quoted += ' ';
+    else
+      quoted += c;
   }
   return quoted + "'";
 }
@@ -66,8 +69,8 @@ void Render(const std::filesystem::path& png, const std::string& body, int width
     GOMBF_CHECK(!error, "{}: cannot create its folder ({})", png.string(), error.message());
   }
   const auto temp = TemporaryPng(png);
-  const std::string script = TerminalLines(width, height) + "set output " + Quoted(temp.string()) + "\n" + body +
-                             "unset output\n";
+  const std::string script =
+      TerminalLines(width, height) + "set output " + Quoted(temp.string()) + "\n" + body + "unset output\n";
   try {
     RunGnuplot(script, what + " " + png.string());
   } catch (...) {
@@ -151,7 +154,8 @@ void WriteLinePlot(const std::filesystem::path& png, const LinePlot& plot) {
     GOMBF_CHECK(series.x.size() == series.y.size(), "{}: series '{}' has {} x values and {} y values", png.string(),
                 series.name, series.x.size(), series.y.size());
     body += fmt::format("$series{} << EOD\n", s);
-    for (size_t i = 0; i < series.x.size(); ++i) body += fmt::format("{} {}\n", Number(series.x[i]), Number(series.y[i]));
+    for (size_t i = 0; i < series.x.size(); ++i)
+      body += fmt::format("{} {}\n", Number(series.x[i]), Number(series.y[i]));
     body += "EOD\n";
   }
   body += "set title " + Quoted(plot.title) + "\n";
@@ -164,8 +168,8 @@ void WriteLinePlot(const std::filesystem::path& png, const LinePlot& plot) {
   body += "plot ";
   for (size_t s = 0; s < plot.series.size(); ++s) {
     if (s) body += ", \\\n     ";
-    body += fmt::format("$series{} using 1:2 with {} lw 2 title {}", s, plot.markers ? "linespoints pt 7 ps 0.8" : "lines",
-                        Quoted(plot.series[s].name));
+    body += fmt::format("$series{} using 1:2 with {} lw 2 title {}", s,
+                        plot.markers ? "linespoints pt 7 ps 0.8" : "lines", Quoted(plot.series[s].name));
   }
   body += "\n";
   Render(png, body, plot.width_px, plot.height_px, "line plot");
@@ -199,12 +203,13 @@ void WriteBarPlot(const std::filesystem::path& png, const BarPlot& plot) {
   body += RangeLine("y", plot.y_range);
   if (!plot.y_range) body += "set yrange [0:*]\n";
   if (plot.reference_y)
-    body += fmt::format("set arrow from graph 0, first {0} to graph 1, first {0} nohead dt 2 lw 2 lc rgb '#cc0000' front\n",
-                        *plot.reference_y) +
-            (plot.reference_label.empty()
-                 ? std::string()
-                 : fmt::format("set label {} at graph 0.99, first {} right offset 0,0.6 tc rgb '#cc0000' front\n",
-                               Quoted(plot.reference_label), *plot.reference_y));
+    body +=
+        fmt::format("set arrow from graph 0, first {0} to graph 1, first {0} nohead dt 2 lw 2 lc rgb '#cc0000' front\n",
+                    *plot.reference_y) +
+        (plot.reference_label.empty()
+             ? std::string()
+             : fmt::format("set label {} at graph 0.99, first {} right offset 0,0.6 tc rgb '#cc0000' front\n",
+                           Quoted(plot.reference_label), *plot.reference_y));
   body += "plot ";
   for (size_t s = 0; s < plot.series.size(); ++s) {
     if (s) body += ", \\\n     ";

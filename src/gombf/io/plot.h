@@ -25,7 +25,7 @@ struct LinePlot {
   std::optional<std::pair<double, double>> x_range, y_range;
   bool markers = false;  // a point marker at every sample as well as the line
   bool log_y = false;
-  bool integer_x_ticks = false;  // e.g. cascade stages
+  bool integer_x_ticks = false;      // e.g. cascade stages
   std::string legend = "top right";  // a gnuplot key position, or "off"
   int width_px = 900, height_px = 600;
 };
@@ -40,7 +40,7 @@ struct BarPlot {
   std::vector<std::string> categories;  // x tick labels (one group of bars each)
   std::vector<BarSeries> series;        // one bar per category per series, side by side
   std::optional<std::pair<double, double>> y_range;
-  std::optional<double> reference_y;    // a dashed horizontal line (e.g. the 0.08 failure threshold)
+  std::optional<double> reference_y;  // a dashed horizontal line (e.g. the 0.08 failure threshold)
   std::string reference_label;
   int width_px = 1200, height_px = 500;
 };

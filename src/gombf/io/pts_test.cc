@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-
 #include "gombf/core/random.h"
 #include "error_message.h"
 #include "test_support.h"
@@ -13,10 +12,10 @@ namespace {
 Landmarks2D RandomPoints(uint64_t seed) {
   Rng rng(seed);
   Landmarks2D points = Landmarks2D::NullaryExpr([&] { return UniformDouble(rng, 0, 1000); });
-  points(0, 0) = 96.0;      // integral
-  points(1, 0) = 130.081;   // 300VW's three decimals
+  points(0, 0) = 96.0;       // integral
+  points(1, 0) = 130.081;    // 300VW's three decimals
   points(0, 1) = 1.0 / 3.0;  // needs all 17 digits
-  points(1, 1) = -0.5;      // outside the image is allowed (occluded points)
+  points(1, 1) = -0.5;       // outside the image is allowed (occluded points)
   return points;
 }
 
@@ -80,12 +79,14 @@ TEST(Pts, ErrorsNameFileLineExpectedAndFound) {
             "nobrace.pts:3: expected '{' after the n_points line, found '10.5 20'");
   EXPECT_EQ(testing::ErrorMessageOf([&] { ParsePts("version: 2\nn_points: 68\n{\n" + Body(68) + "}\n", "v2.pts"); }),
             "v2.pts:1: expected 'version: 1', found 'version: 2'");
-  EXPECT_EQ(testing::ErrorMessageOf([&] { ParsePts("", "empty.pts"); }), "empty.pts: empty .pts file: expected 68 points");
+  EXPECT_EQ(testing::ErrorMessageOf([&] { ParsePts("", "empty.pts"); }),
+            "empty.pts: empty .pts file: expected 68 points");
   EXPECT_EQ(testing::ErrorMessageOf([&] { ParsePts(Body(68) + "trailing words\n", "tail.pts"); }),
             "tail.pts:69: unexpected text after the points: 'trailing words'");
   EXPECT_EQ(testing::ErrorMessageOf([&] { ParsePts(Body(10), "bare10.pts"); }),
             "bare10.pts:11: expected 68 points, found 10 (file ends early)");
-  EXPECT_EQ(testing::ErrorMessageOf([] { ReadPts("/nonexistent/a.pts"); }), "/nonexistent/a.pts: .pts file does not exist");
+  EXPECT_EQ(testing::ErrorMessageOf([] { ReadPts("/nonexistent/a.pts"); }),
+            "/nonexistent/a.pts: .pts file does not exist");
 }
 
 TEST(Pts, ReadsThe300VWSample) {

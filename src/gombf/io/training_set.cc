@@ -66,11 +66,12 @@ void ValidateTrainingSet(const TrainingSet& set, const std::string& name) {
     const auto check_in = [&](double value, const char* field, long index, const ValueRange& range) {
       GOMBF_CHECK(range.Contains(value), "{}", OutOfRangeMessage(where, field, index, value, range));
     };
-    const auto check_all_in = [&](const double* values, Eigen::Index count, const char* field, const ValueRange& range) {
+    const auto check_all_in = [&](const double* values, Eigen::Index count, const char* field,
+                                  const ValueRange& range) {
       for (Eigen::Index k = 0; k < count; ++k) check_in(values[k], field, static_cast<long>(k), range);
     };
-    GOMBF_CHECK(s.identity.size() == identity_dim,
-                "{}: identity has {} coefficients but sample 0 has {}", where, s.identity.size(), identity_dim);
+    GOMBF_CHECK(s.identity.size() == identity_dim, "{}: identity has {} coefficients but sample 0 has {}", where,
+                s.identity.size(), identity_dim);
     GOMBF_CHECK(static_cast<size_t>(s.expression.size()) == expression_dim,
                 "{}: expression has {} coefficients but the set names {} expressions", where, s.expression.size(),
                 expression_dim);
@@ -89,12 +90,14 @@ void ValidateTrainingSet(const TrainingSet& set, const std::string& name) {
     check_all_in(rotation.data(), 3, "rotation", kEulerAngleRadRange);
     check_all_in(s.translation_cm.data(), 3, "translation_cm", kTranslationCmRange);
     // The face is in front of the camera.
-    GOMBF_CHECK(s.translation_cm.z() > 0, "{}: translation_cm[2] = {} is not positive (the face must be in front of the camera)",
-                where, s.translation_cm.z());
+    GOMBF_CHECK(s.translation_cm.z() > 0,
+                "{}: translation_cm[2] = {} is not positive (the face must be in front of the camera)", where,
+                s.translation_cm.z());
     check_all_in(s.displacement_px.data(), s.displacement_px.size(), "displacement_px", kLandmarkPxRange);
     check_all_in(s.landmarks_px.data(), s.landmarks_px.size(), "landmarks_px", kLandmarkPxRange);
     check_in(s.fit_residual, "fit_residual", -1, {0, 1e6});
-    GOMBF_CHECK(s.pixel_origin == 0 || s.pixel_origin == 1, "{}: pixel_origin = {} is not 0 or 1", where, s.pixel_origin);
+    GOMBF_CHECK(s.pixel_origin == 0 || s.pixel_origin == 1, "{}: pixel_origin = {} is not 0 or 1", where,
+                s.pixel_origin);
     GOMBF_CHECK(std::isfinite(s.image_scale) && s.image_scale > 0.01 && s.image_scale <= 16,
                 "{}: image_scale = {} is not in (0.01, 16]", where, s.image_scale);
   }
@@ -173,9 +176,7 @@ TrainingSet DecodeTrainingSet(std::span<const uint8_t> bytes, const std::filesys
     const auto kind = static_cast<PathKind>(reader.Get<uint8_t>());
     const std::string image = reader.GetString();
     switch (kind) {
-      case PathKind::kEmpty:
-        GOMBF_CHECK(image.empty(), "{}: sample {}: corrupt image path", name, i);
-        break;
+      case PathKind::kEmpty: GOMBF_CHECK(image.empty(), "{}: sample {}: corrupt image path", name, i); break;
       case PathKind::kRelativeToFile: s.image = (base / image).lexically_normal(); break;
       case PathKind::kAbsolute: s.image = image; break;
       default: Fail("{}: sample {}: unknown image path kind {}", name, i, static_cast<int>(kind));
@@ -249,15 +250,14 @@ TrainingSet ReadTrainingSets(const std::vector<std::filesystem::path>& paths) {
              next.expression_names[first] == all.expression_names[first])
         ++first;
       Fail("{}: expression names differ from {}: {} names vs {}, first difference at index {} ('{}' vs '{}')",
-           paths[f].string(), paths.front().string(), next.expression_names.size(), all.expression_names.size(),
-           first, first < next.expression_names.size() ? next.expression_names[first] : "",
+           paths[f].string(), paths.front().string(), next.expression_names.size(), all.expression_names.size(), first,
+           first < next.expression_names.size() ? next.expression_names[first] : "",
            first < all.expression_names.size() ? all.expression_names[first] : "");
     }
     if (!all.samples.empty() && !next.samples.empty())
       GOMBF_CHECK(next.samples.front().identity.size() == all.samples.front().identity.size(),
                   "{}: identity has {} coefficients, {} has {}", paths[f].string(),
-                  next.samples.front().identity.size(), paths.front().string(),
-                  all.samples.front().identity.size());
+                  next.samples.front().identity.size(), paths.front().string(), all.samples.front().identity.size());
     all.samples.insert(all.samples.end(), std::make_move_iterator(next.samples.begin()),
                        std::make_move_iterator(next.samples.end()));
   }

@@ -26,14 +26,14 @@ struct TrainingSample {
   // The pinhole camera the labels were fitted or rendered with; its width × height is the view's size.
   // All zero until set (a sample read from a file always has a valid one).
   PinholeCamera camera{.focal_length_px = 0, .cx = 0, .cy = 0, .width = 0, .height = 0};
-  Eigen::VectorXd identity;     // α (m_id)
-  Eigen::VectorXd expression;   // δ (m_exp), in [0, 1]
+  Eigen::VectorXd identity;                                  // α (m_id)
+  Eigen::VectorXd expression;                                // δ (m_exp), in [0, 1]
   EulerAngles rotation;                                      // yaw, pitch, roll, radians (geometry/rotation.h)
   Eigen::Vector3d translation_cm = Eigen::Vector3d::Zero();  // camera frame
   Landmarks2D displacement_px = Landmarks2D::Zero();         // D
   Landmarks2D landmarks_px = Landmarks2D::Zero();            // the 68 target landmarks (annotation or exact)
-  double fit_residual = 0;      // mean reprojection residual before D / outer-eye distance (0 if exact)
-  std::string source;           // "helen-train", "synth-phong", …
+  double fit_residual = 0;  // mean reprojection residual before D / outer-eye distance (0 if exact)
+  std::string source;       // "helen-train", "synth-phong", …
   // The coordinate of the top-left pixel's centre in landmarks_px, the fit's camera and D: 1 for labels
   // made from iBUG .pts files (Matlab convention), 0 for synthetic labels (gombf's renderer). Version 1
   // files did not record it: their samples read as 0 when `source` starts with "synth", else 1.

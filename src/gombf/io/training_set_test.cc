@@ -210,7 +210,8 @@ TEST(TrainingSet, RejectsTruncationAndBitFlipsNamingTheFile) {
     EXPECT_NE(message.find("flipped.gds"), std::string::npos) << message;
     EXPECT_NE(message.find("checksum"), std::string::npos) << message;
   }
-  EXPECT_NE(testing::ErrorMessageOf([&] { ReadTrainingSet(dir / "absent.gds"); }).find("does not exist"), std::string::npos);
+  EXPECT_NE(testing::ErrorMessageOf([&] { ReadTrainingSet(dir / "absent.gds"); }).find("does not exist"),
+            std::string::npos);
 }
 
 TEST(TrainingSet, RejectsNaNNamingSampleAndField) {
@@ -265,7 +266,8 @@ TEST(TrainingSet, RejectsEveryFieldOutsideItsRange) {
       {"rotation[2] = nan is not in", [&](TrainingSample& s) { s.rotation.roll = nan; }},
       {"translation_cm[0] = 100000000 is not in [-10000, 10000]", [](TrainingSample& s) { s.translation_cm[0] = 1e8; }},
       {"translation_cm[2] = -60 is not positive", [](TrainingSample& s) { s.translation_cm[2] = -60; }},
-      {"displacement_px[7] = 1000000000000 is not in [-1000000, 1000000]", [](TrainingSample& s) { s.displacement_px(1, 3) = 1e12; }},
+      {"displacement_px[7] = 1000000000000 is not in [-1000000, 1000000]",
+       [](TrainingSample& s) { s.displacement_px(1, 3) = 1e12; }},
       {"landmarks_px[0] = nan is not in", [&](TrainingSample& s) { s.landmarks_px(0, 0) = nan; }},
       {"fit_residual = -1 is not in [0, 1000000]", [](TrainingSample& s) { s.fit_residual = -1; }},
       {"pixel_origin = 0.5 is not 0 or 1", [](TrainingSample& s) { s.pixel_origin = 0.5; }},
@@ -295,7 +297,8 @@ TEST(TrainingSet, PathsThatAreNotReadableFilesSayWhy) {
   };
   EXPECT_EQ(message(dir / "folder.gds"), (dir / "folder.gds").string() + ": training set is a directory, not a file");
   EXPECT_EQ(message(dir / "empty.gds"), (dir / "empty.gds").string() + ": training set is empty (0 bytes)");
-  EXPECT_EQ(message(dir / "pipe.gds"), (dir / "pipe.gds").string() + ": training set is a named pipe (FIFO), not a regular file");
+  EXPECT_EQ(message(dir / "pipe.gds"),
+            (dir / "pipe.gds").string() + ": training set is a named pipe (FIFO), not a regular file");
   EXPECT_EQ(message("/dev/null"), "/dev/null: training set is a character device, not a regular file");
   EXPECT_EQ(message(dir / "absent.gds"), (dir / "absent.gds").string() + ": training set does not exist");
 }
@@ -306,8 +309,7 @@ TEST(TrainingSet, RejectsInconsistentSizes) {
   set.samples[1].identity.resize(4);
   WriteFileAtomically(dir / "identity.gds", detail::EncodeTrainingSet(set, dir));
   const std::string identity = testing::ErrorMessageOf([&] { ReadTrainingSet(dir / "identity.gds"); });
-  EXPECT_NE(identity.find("sample 1: identity has 4 coefficients but sample 0 has 5"), std::string::npos)
-      << identity;
+  EXPECT_NE(identity.find("sample 1: identity has 4 coefficients but sample 0 has 5"), std::string::npos) << identity;
 
   set = MakeSet(dir, 3);
   set.samples[2].expression.resize(2);
@@ -398,13 +400,17 @@ TEST(TrainingSet, ReadTrainingSetsConcatenatesAndNamesTheMismatchingFile) {
   TrainingSet other_model = b;
   other_model.model_fingerprint ^= 1;
   WriteTrainingSet(dir / "other_model.gds", other_model);
-  const std::string model = testing::ErrorMessageOf([&] { ReadTrainingSets({dir / "a.gds", dir / "other_model.gds"}); });
+  const std::string model = testing::ErrorMessageOf([&] {
+    ReadTrainingSets({dir / "a.gds", dir / "other_model.gds"});
+  });
   EXPECT_NE(model.find("other_model.gds: made with a different face model"), std::string::npos) << model;
 
   TrainingSet other_names = b;
   other_names.expression_names[1] = "browDown_L";
   WriteTrainingSet(dir / "other_names.gds", other_names);
-  const std::string names = testing::ErrorMessageOf([&] { ReadTrainingSets({dir / "a.gds", dir / "other_names.gds"}); });
+  const std::string names = testing::ErrorMessageOf([&] {
+    ReadTrainingSets({dir / "a.gds", dir / "other_names.gds"});
+  });
   EXPECT_NE(names.find("other_names.gds: expression names differ"), std::string::npos) << names;
   EXPECT_NE(names.find("'browDown_L' vs 'eyeBlink_L'"), std::string::npos) << names;
 }

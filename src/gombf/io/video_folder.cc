@@ -17,7 +17,8 @@ std::string FrameFileName(int64_t frame_number, std::string_view extension) {
 
 std::optional<int64_t> FrameNumberFromFileName(const std::filesystem::path& file) {
   const std::string stem = file.stem().string();
-  if (stem.empty() || stem.size() > 12 || !std::all_of(stem.begin(), stem.end(), [](char c) { return c >= '0' && c <= '9'; }))
+  if (stem.empty() || stem.size() > 12 ||
+      !std::all_of(stem.begin(), stem.end(), [](char c) { return c >= '0' && c <= '9'; }))
     return std::nullopt;
   int64_t number = 0;
   std::from_chars(stem.data(), stem.data() + stem.size(), number);
@@ -77,9 +78,8 @@ std::vector<VideoFolder> ListVideoFolders(const std::filesystem::path& root) {
     if (entry.is_directory() && IsVideoFolder(entry.path())) folders.push_back(entry.path());
   std::sort(folders.begin(), folders.end(),
             [](const auto& a, const auto& b) { return a.filename().string() < b.filename().string(); });
-  GOMBF_CHECK(!folders.empty(),
-              "{}: no 300VW video folders: expected {}, {}/, {}/ or {}/ in it or in its subfolders", root.string(),
-              kVideoFileName, kFrameImagesFolder, kAnnotationFolder, kPredictionFolder);
+  GOMBF_CHECK(!folders.empty(), "{}: no 300VW video folders: expected {}, {}/, {}/ or {}/ in it or in its subfolders",
+              root.string(), kVideoFileName, kFrameImagesFolder, kAnnotationFolder, kPredictionFolder);
   std::vector<VideoFolder> videos;
   for (const auto& folder : folders) videos.push_back(OpenVideoFolder(folder));
   return videos;

@@ -39,9 +39,9 @@ std::map<int64_t, Landmarks2D> ReadFrameLandmarks(const std::filesystem::path& f
 
 struct VideoFolder {
   std::filesystem::path root;
-  std::string name;                  // the folder's own name ("001")
-  std::filesystem::path video;       // root/vid.avi, or empty
-  std::filesystem::path images;      // root/imgs, or empty
+  std::string name;                   // the folder's own name ("001")
+  std::filesystem::path video;        // root/vid.avi, or empty
+  std::filesystem::path images;       // root/imgs, or empty
   std::filesystem::path annotations;  // root/annot, or empty
   std::filesystem::path predictions;  // root/landmarks, or empty
 };

@@ -62,8 +62,9 @@ TEST(VideoFolder, WritesPredictionsInTheSameLayout) {
   WriteFramePrediction(dir / "another", 3, points);
   EXPECT_EQ(ListVideoFolders(dir).size(), 2u);
   WritePts(dir / "vid" / "landmarks" / "12.pts", points);
-  EXPECT_NE(testing::ErrorMessageOf([&] { ReadFrameLandmarks(dir / "vid" / "landmarks"); }).find("two files for frame 12"),
-            std::string::npos);
+  EXPECT_NE(
+      testing::ErrorMessageOf([&] { ReadFrameLandmarks(dir / "vid" / "landmarks"); }).find("two files for frame 12"),
+      std::string::npos);
   const auto empty = testing::ScratchDir("video_folder_empty");
   EXPECT_NE(testing::ErrorMessageOf([&] { ListVideoFolders(empty); }).find("no 300VW video folders"),
             std::string::npos);

@@ -101,8 +101,8 @@ int ArkitBlendshapeIndex(std::string_view arkit_name) {
 }
 
 std::string PerfectSyncName(std::string_view arkit_name) {
-  GOMBF_CHECK(ArkitBlendshapeIndex(arkit_name) >= 0, "PerfectSyncName: '{}' is not one of the 52 ARKit blendshape names",
-              arkit_name);
+  GOMBF_CHECK(ArkitBlendshapeIndex(arkit_name) >= 0,
+              "PerfectSyncName: '{}' is not one of the 52 ARKit blendshape names", arkit_name);
   std::string name(arkit_name);
   name[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(name[0])));
   return name;

@@ -16,17 +16,16 @@ namespace {
 
 // ICT-FaceKit's 53 expression names in its basis order (the tracking.csv header's order).
 std::vector<std::string> IctExpressionNames() {
-  return {"browDown_L",     "browDown_R",       "browInnerUp_L",    "browInnerUp_R",  "browOuterUp_L",
-          "browOuterUp_R",  "cheekPuff_L",      "cheekPuff_R",      "cheekSquint_L",  "cheekSquint_R",
-          "eyeBlink_L",     "eyeBlink_R",       "eyeLookDown_L",    "eyeLookDown_R",  "eyeLookIn_L",
-          "eyeLookIn_R",    "eyeLookOut_L",     "eyeLookOut_R",     "eyeLookUp_L",    "eyeLookUp_R",
-          "eyeSquint_L",    "eyeSquint_R",      "eyeWide_L",        "eyeWide_R",      "jawForward",
-          "jawLeft",        "jawOpen",          "jawRight",         "mouthClose",     "mouthDimple_L",
-          "mouthDimple_R",  "mouthFrown_L",     "mouthFrown_R",     "mouthFunnel",    "mouthLeft",
-          "mouthLowerDown_L", "mouthLowerDown_R", "mouthPress_L",   "mouthPress_R",   "mouthPucker",
-          "mouthRight",     "mouthRollLower",   "mouthRollUpper",   "mouthShrugLower", "mouthShrugUpper",
-          "mouthSmile_L",   "mouthSmile_R",     "mouthStretch_L",   "mouthStretch_R", "mouthUpperUp_L",
-          "mouthUpperUp_R", "noseSneer_L",      "noseSneer_R"};
+  return {
+      "browDown_L",       "browDown_R",      "browInnerUp_L",   "browInnerUp_R", "browOuterUp_L", "browOuterUp_R",
+      "cheekPuff_L",      "cheekPuff_R",     "cheekSquint_L",   "cheekSquint_R", "eyeBlink_L",    "eyeBlink_R",
+      "eyeLookDown_L",    "eyeLookDown_R",   "eyeLookIn_L",     "eyeLookIn_R",   "eyeLookOut_L",  "eyeLookOut_R",
+      "eyeLookUp_L",      "eyeLookUp_R",     "eyeSquint_L",     "eyeSquint_R",   "eyeWide_L",     "eyeWide_R",
+      "jawForward",       "jawLeft",         "jawOpen",         "jawRight",      "mouthClose",    "mouthDimple_L",
+      "mouthDimple_R",    "mouthFrown_L",    "mouthFrown_R",    "mouthFunnel",   "mouthLeft",     "mouthLowerDown_L",
+      "mouthLowerDown_R", "mouthPress_L",    "mouthPress_R",    "mouthPucker",   "mouthRight",    "mouthRollLower",
+      "mouthRollUpper",   "mouthShrugLower", "mouthShrugUpper", "mouthSmile_L",  "mouthSmile_R",  "mouthStretch_L",
+      "mouthStretch_R",   "mouthUpperUp_L",  "mouthUpperUp_R",  "noseSneer_L",   "noseSneer_R"};
 }
 
 int IndexOf(const std::vector<std::string>& names, const std::string& name) {

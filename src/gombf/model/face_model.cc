@@ -64,7 +64,8 @@ void FaceModel::Validate() const {
     if (matrix.allFinite()) return;
     for (Eigen::Index c = 0; c < matrix.cols(); ++c)
       for (Eigen::Index r = 0; r < matrix.rows(); ++r)
-        GOMBF_CHECK(std::isfinite(matrix(r, c)), "face model: {}[{}, {}] = {} is not finite", field, r, c, matrix(r, c));
+        GOMBF_CHECK(std::isfinite(matrix(r, c)), "face model: {}[{}, {}] = {} is not finite", field, r, c,
+                    matrix(r, c));
   };
   check_finite(neutral_vertices, "neutral_vertices");
   check_finite(identity_basis, "identity_basis");
@@ -88,8 +89,8 @@ void FaceModel::Validate() const {
     GOMBF_CHECK(line.landmark >= 0 && line.landmark < kNumJawLandmarks && !line.vertex_ids.empty(),
                 "face model: malformed contour line for landmark {}", line.landmark + 1);
     for (int v : line.vertex_ids)
-      GOMBF_CHECK(v >= 0 && v < V, "face model: contour line {} has vertex id {} outside [0, {})",
-                  line.landmark + 1, v, V);
+      GOMBF_CHECK(v >= 0 && v < V, "face model: contour line {} has vertex id {} outside [0, {})", line.landmark + 1, v,
+                  V);
   }
 }
 
@@ -98,8 +99,9 @@ void CheckIdentityWithinModel(const Eigen::VectorXd& identity, const FaceModel& 
               identity.size(), model.num_identities());
   for (Eigen::Index i = 0; i < identity.size(); ++i) {
     const double limit = kMaxIdentitySigmas * model.identity_stddev(i);
-    GOMBF_CHECK(std::abs(identity(i)) <= limit, "{}: identity[{}] = {} is not in [{}, {}] ({} standard deviations of the model)",
-                where, i, identity(i), -limit, limit, kMaxIdentitySigmas);
+    GOMBF_CHECK(std::abs(identity(i)) <= limit,
+                "{}: identity[{}] = {} is not in [{}, {}] ({} standard deviations of the model)", where, i, identity(i),
+                -limit, limit, kMaxIdentitySigmas);
   }
 }
 

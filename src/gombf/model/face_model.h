@@ -24,8 +24,8 @@ struct MeshPart {
 // vertex inward toward the face's vertical midline. The silhouette vertex for a pose is chosen among
 // them (see contour.h).
 struct ContourLine {
-  int landmark = 0;                 // 0..16 (iBUG jaw points)
-  std::vector<int> vertex_ids;      // candidates; vertex_ids[0] is the frontal landmark vertex
+  int landmark = 0;             // 0..16 (iBUG jaw points)
+  std::vector<int> vertex_ids;  // candidates; vertex_ids[0] is the frontal landmark vertex
 };
 
 struct FaceModel {

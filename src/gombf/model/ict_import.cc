@@ -57,14 +57,15 @@ const IctGeometry* FindGeometry(const std::string& name) {
 
 std::string KnownGeometryNames() {
   std::string names;
-  for (const auto& geometry : kIctGeometries) names += fmt::format("{}\"{}\"", names.empty() ? "" : ", ", geometry.name);
+  for (const auto& geometry : kIctGeometries)
+    names += fmt::format("{}\"{}\"", names.empty() ? "" : ", ", geometry.name);
   return names;
 }
 
 std::filesystem::path ResolveModelDir(const std::filesystem::path& dir) {
   GOMBF_CHECK(std::filesystem::exists(dir), "{}: ICT-FaceKit directory does not exist", dir.string());
-  GOMBF_CHECK(std::filesystem::is_directory(dir), "{}: not a directory (expected the ICT-FaceKit root or its FaceXModel/)",
-              dir.string());
+  GOMBF_CHECK(std::filesystem::is_directory(dir),
+              "{}: not a directory (expected the ICT-FaceKit root or its FaceXModel/)", dir.string());
   if (std::filesystem::is_directory(dir / "FaceXModel")) return dir / "FaceXModel";
   return dir;
 }
@@ -98,9 +99,10 @@ VertexIndices ReadVertexIndices(const std::filesystem::path& path) {
     GOMBF_CHECK(unique.size() == result.expressions.size(), "{}: \"expressions\" lists a name twice", path.string());
     // The names become file names: keep them to plain identifiers (no paths).
     for (const auto& name : result.expressions)
-      GOMBF_CHECK(!name.empty() && std::all_of(name.begin(), name.end(),
-                                               [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }),
-                  "{}: expression name \"{}\" is not a plain identifier", path.string(), name);
+      GOMBF_CHECK(
+          !name.empty() && std::all_of(name.begin(), name.end(),
+                                       [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }),
+          "{}: expression name \"{}\" is not a plain identifier", path.string(), name);
     GOMBF_CHECK(json.contains("idx_to_landmark_verts") && json["idx_to_landmark_verts"].is_array(),
                 "{}: no \"idx_to_landmark_verts\" array", path.string());
     const auto landmarks = json["idx_to_landmark_verts"].get<std::vector<int>>();
@@ -118,7 +120,8 @@ VertexIndices ReadVertexIndices(const std::filesystem::path& path) {
 void IctImportOptions::Validate() const {
   std::set<std::string> seen;
   for (const auto& part : parts) {
-    GOMBF_CHECK(FindGeometry(part) != nullptr, "ICT import: unknown part \"{}\" (known: {})", part, KnownGeometryNames());
+    GOMBF_CHECK(FindGeometry(part) != nullptr, "ICT import: unknown part \"{}\" (known: {})", part,
+                KnownGeometryNames());
     GOMBF_CHECK(seen.insert(part).second, "ICT import: part \"{}\" is listed twice", part);
   }
   GOMBF_CHECK(max_identities >= 0 && max_identities <= kIctIdentityFiles,
@@ -135,7 +138,8 @@ FaceModel ImportIctModel(const std::filesystem::path& dir, const IctImportOption
   // Every input file, checked for presence before any parsing: neutral, identities, expressions.
   const std::filesystem::path neutral_path = FindObj(model_dir, "generic_neutral_mesh");
   std::vector<std::filesystem::path> shape_paths;
-  for (int i = 0; i < options.max_identities; ++i) shape_paths.push_back(FindObj(model_dir, fmt::format("identity{:03d}", i)));
+  for (int i = 0; i < options.max_identities; ++i)
+    shape_paths.push_back(FindObj(model_dir, fmt::format("identity{:03d}", i)));
   for (const auto& name : indices.expressions) shape_paths.push_back(FindObj(model_dir, name));
 
   const detail::ObjMesh neutral =
@@ -201,8 +205,8 @@ FaceModel ImportIctModel(const std::filesystem::path& dir, const IctImportOption
       GOMBF_CHECK(shape.num_vertices() == kIctVertexCount,
                   "{}: {} vertices, but the neutral mesh has {} (truncated or a different topology?)", name,
                   shape.num_vertices(), kIctVertexCount);
-      float* column = static_cast<int>(f) < m_id ? model.identity_basis.col(f).data()
-                                                 : model.expression_basis.col(f - m_id).data();
+      float* column =
+          static_cast<int>(f) < m_id ? model.identity_basis.col(f).data() : model.expression_basis.col(f - m_id).data();
       for (int v = 0; v < V; ++v)
         for (int k = 0; k < 3; ++k)
           column[3 * v + k] = shape.positions[3 * source_id[v] + k] - neutral.positions[3 * source_id[v] + k];
@@ -220,19 +224,18 @@ FaceModel ImportIctModel(const std::filesystem::path& dir, const IctImportOption
   for (int i = 0; i < kNumLandmarks; ++i) {
     const int source = indices.landmarks[i];
     GOMBF_CHECK(source >= 0 && source < kIctVertexCount && new_id[source] >= 0,
-                "{}: landmark {} is vertex {}, which is not in the kept parts", (model_dir / "vertex_indices.json").string(),
-                i + 1, source);
+                "{}: landmark {} is vertex {}, which is not in the kept parts",
+                (model_dir / "vertex_indices.json").string(), i + 1, source);
     model.landmark_vertex_ids[i] = new_id[source];
   }
   model.contour_lines = detail::ComputeContourLines(model);
   std::string part_names;
   for (const auto& part : model.parts) part_names += (part_names.empty() ? "" : ", ") + part.name;
-  model.source_description = fmt::format("ICT-FaceKit light model from {}; parts: {}; {} identities, {} expressions",
-                                         std::filesystem::absolute(model_dir).lexically_normal().string(), part_names,
-                                         m_id, m_exp);
+  model.source_description =
+      fmt::format("ICT-FaceKit light model from {}; parts: {}; {} identities, {} expressions",
+                  std::filesystem::absolute(model_dir).lexically_normal().string(), part_names, m_id, m_exp);
   model.Validate();
-  spdlog::debug("ICT import: {} files in {:.2f} s", shape_paths.size() + 1,
-                clock.WallSeconds());
+  spdlog::debug("ICT import: {} files in {:.2f} s", shape_paths.size() + 1, clock.WallSeconds());
   return model;
 }
 

@@ -13,7 +13,8 @@ namespace gombf {
 
 struct IctImportOptions {
   // ICT geometry names to keep (see the ICT README's table). The face area is always kept.
-  std::vector<std::string> parts = {"Face", "Mouth socket", "Gums and tongue", "Teeth", "Eyeball left", "Eyeball right"};
+  std::vector<std::string> parts = {"Face",  "Mouth socket", "Gums and tongue",
+                                    "Teeth", "Eyeball left", "Eyeball right"};
   int max_identities = 100;  // use the first N identity shapes
   int threads = 0;           // 0: all cores
   void Validate() const;

@@ -42,9 +42,9 @@ TEST(IctImport, CountsAndParts) {
   EXPECT_EQ(model.num_expressions(), 53);
   EXPECT_EQ(model.identity_stddev, Eigen::VectorXf::Ones(100));
   // Default parts: Face, Mouth socket, Gums and tongue, Teeth, both eyeballs (README vertex counts).
-  const std::vector<std::pair<std::string, int>> expected = {{"Face", 9409},         {"Mouth socket", 2046},
-                                                             {"Gums and tongue", 2977}, {"Teeth", 4412},
-                                                             {"Eyeball left", 1570}, {"Eyeball right", 1570}};
+  const std::vector<std::pair<std::string, int>> expected = {
+      {"Face", 9409},  {"Mouth socket", 2046}, {"Gums and tongue", 2977},
+      {"Teeth", 4412}, {"Eyeball left", 1570}, {"Eyeball right", 1570}};
   ASSERT_EQ(model.parts.size(), expected.size());
   int first = 0;
   for (size_t i = 0; i < expected.size(); ++i) {
@@ -168,17 +168,26 @@ TEST(IctImport, BadOptionsAreNamed) {
 
 TEST(IctImport, MissingDirectoryAndFilesAreNamed) {
   const auto scratch = testing::ScratchDir("ict_import_missing");
-  EXPECT_NE(testing::ErrorMessageOf([&] { ImportIctModel(scratch / "nowhere"); }).find("nowhere: ICT-FaceKit directory does not exist"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              ImportIctModel(scratch / "nowhere");
+            }).find("nowhere: ICT-FaceKit directory does not exist"),
             std::string::npos);
-  EXPECT_NE(testing::ErrorMessageOf([&] { ImportIctModel(scratch); }).find("vertex_indices.json: file does not exist"), std::string::npos);
+  EXPECT_NE(testing::ErrorMessageOf([&] { ImportIctModel(scratch); }).find("vertex_indices.json: file does not exist"),
+            std::string::npos);
   WriteText(scratch / "vertex_indices.json", "{\"expressions\": [\"jawOpen\"]");
-  EXPECT_NE(testing::ErrorMessageOf([&] { ImportIctModel(scratch); }).find("vertex_indices.json: [json.exception.parse_error"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              ImportIctModel(scratch);
+            }).find("vertex_indices.json: [json.exception.parse_error"),
             std::string::npos);
-  WriteText(scratch / "vertex_indices.json", "{\"expressions\": [\"../../etc/passwd\"], \"idx_to_landmark_verts\": []}");
-  EXPECT_NE(testing::ErrorMessageOf([&] { ImportIctModel(scratch); }).find("expression name \"../../etc/passwd\" is not a plain identifier"),
+  WriteText(scratch / "vertex_indices.json",
+            "{\"expressions\": [\"../../etc/passwd\"], \"idx_to_landmark_verts\": []}");
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              ImportIctModel(scratch);
+            }).find("expression name \"../../etc/passwd\" is not a plain identifier"),
             std::string::npos);
   WriteText(scratch / "vertex_indices.json", FakeVertexIndices());
-  EXPECT_NE(testing::ErrorMessageOf([&] { ImportIctModel(scratch); }).find("missing generic_neutral_mesh.obj"), std::string::npos);
+  EXPECT_NE(testing::ErrorMessageOf([&] { ImportIctModel(scratch); }).find("missing generic_neutral_mesh.obj"),
+            std::string::npos);
 }
 
 TEST(IctImport, CorruptObjNamesFileAndLine) {
@@ -192,31 +201,38 @@ TEST(IctImport, CorruptObjNamesFileAndLine) {
   WriteText(dir / "generic_neutral_mesh.obj", "# neutral\nv 1 2 3\nv 1 abc 3\n");
   WriteText(dir / "identity000.obj", "v 1 2 3\n");
   WriteText(dir / "jawOpen.obj", "v 1 2 3\n");
-  EXPECT_NE(testing::ErrorMessageOf([&] { ImportIctModel(scratch, options); })
-                .find("generic_neutral_mesh.obj:3: cannot read the y coordinate from 'abc 3'"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              ImportIctModel(scratch, options);
+            }).find("generic_neutral_mesh.obj:3: cannot read the y coordinate from 'abc 3'"),
             std::string::npos);
   // A file cut in the middle of a line.
   WriteText(dir / "generic_neutral_mesh.obj", "v 1 2 3\nv 4 5");
-  EXPECT_NE(testing::ErrorMessageOf([&] { ImportIctModel(scratch, options); })
-                .find("generic_neutral_mesh.obj:2: line ends before the z coordinate"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              ImportIctModel(scratch, options);
+            }).find("generic_neutral_mesh.obj:2: line ends before the z coordinate"),
             std::string::npos);
   WriteText(dir / "generic_neutral_mesh.obj", "v 1 2 3\nv 4 5 6\nf 1 2 7\n");
-  EXPECT_NE(testing::ErrorMessageOf([&] { ImportIctModel(scratch, options); })
-                .find("generic_neutral_mesh.obj:3: vertex index 7 is outside the 2 defined so far"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              ImportIctModel(scratch, options);
+            }).find("generic_neutral_mesh.obj:3: vertex index 7 is outside the 2 defined so far"),
             std::string::npos);
   // A file cut at a line boundary: too few vertices for the ICT topology.
   WriteText(dir / "generic_neutral_mesh.obj", FakeObj(100));
-  EXPECT_NE(testing::ErrorMessageOf([&] { ImportIctModel(scratch, options); })
-                .find("generic_neutral_mesh.obj: 100 vertices, but the ICT-FaceKit light topology has 26719"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              ImportIctModel(scratch, options);
+            }).find("generic_neutral_mesh.obj: 100 vertices, but the ICT-FaceKit light topology has 26719"),
             std::string::npos);
   // A valid neutral mesh and a broken shape file: the shape file and line are named.
   WriteText(dir / "generic_neutral_mesh.obj", FakeObj(26719));
   WriteText(dir / "identity000.obj", "v 1 2 3\nv 1 2 3\nv 1 2 3 \nv 1 2 x\n");
-  EXPECT_NE(testing::ErrorMessageOf([&] { ImportIctModel(scratch, options); }).find("identity000.obj:4: cannot read the z coordinate"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              ImportIctModel(scratch, options);
+            }).find("identity000.obj:4: cannot read the z coordinate"),
             std::string::npos);
   WriteText(dir / "identity000.obj", FakeObj(26000));
-  EXPECT_NE(testing::ErrorMessageOf([&] { ImportIctModel(scratch, options); })
-                .find("identity000.obj: 26000 vertices, but the neutral mesh has 26719"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              ImportIctModel(scratch, options);
+            }).find("identity000.obj: 26000 vertices, but the neutral mesh has 26719"),
             std::string::npos);
   // With every file whole, the fake model imports (the landmarks are vertices 0..67 of the face).
   WriteText(dir / "identity000.obj", FakeObj(26719));
@@ -234,7 +250,8 @@ TEST(IctImport, TruncatedXzIsNamed) {
   const std::vector<uint8_t> bytes = ReadFileBytes(source);
   const auto cut = scratch / "cut.obj.xz";
   WriteFileAtomically(cut, std::span(bytes).first(bytes.size() / 2));
-  EXPECT_NE(testing::ErrorMessageOf([&] { detail::ReadMaybeXzFile(cut); }).find("cut.obj.xz: truncated xz data"), std::string::npos);
+  EXPECT_NE(testing::ErrorMessageOf([&] { detail::ReadMaybeXzFile(cut); }).find("cut.obj.xz: truncated xz data"),
+            std::string::npos);
   // The whole file decompresses to the documented topology.
   const auto mesh = detail::ParseObj(detail::ReadMaybeXzFile(source), source.string(), false);
   EXPECT_EQ(mesh.num_vertices(), 26719);
@@ -249,9 +266,13 @@ TEST(ObjReader, SplitsPolygonsAndReadsAllIndexForms) {
   EXPECT_EQ(mesh.num_vertices(), 4);
   EXPECT_EQ(mesh.triangle_vertices, (std::vector<int>{0, 1, 2, 0, 2, 3, 0, 2, 3}));
   EXPECT_EQ(mesh.triangle_uvs, (std::vector<int>{0, 1, 2, 0, 2, 3, 0, 2, 3}));
-  EXPECT_NE(testing::ErrorMessageOf([] { detail::ParseObj("v 0 0 0\nf 1 1/1 1\n", "m.obj", false); }).find("m.obj:2: texture coordinate index 1 is outside the 0"),
+  EXPECT_NE(testing::ErrorMessageOf([] {
+              detail::ParseObj("v 0 0 0\nf 1 1/1 1\n", "m.obj", false);
+            }).find("m.obj:2: texture coordinate index 1 is outside the 0"),
             std::string::npos);
-  EXPECT_NE(testing::ErrorMessageOf([] { detail::ParseObj("v 0 0 0\nv 0 0 0\nf 1 2\n", "m.obj", false); }).find("m.obj:3: a face needs at least 3"),
+  EXPECT_NE(testing::ErrorMessageOf([] {
+              detail::ParseObj("v 0 0 0\nv 0 0 0\nf 1 2\n", "m.obj", false);
+            }).find("m.obj:3: a face needs at least 3"),
             std::string::npos);
 }
 

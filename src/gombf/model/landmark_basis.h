@@ -36,8 +36,8 @@ class LandmarkBasis {
   // Neutral + B_id·α for the sub-basis points, 3S×1, for building a PersonalizedLandmarkBasis.
   Eigen::VectorXd IdentityPoints(const Eigen::VectorXd& identity) const;
 
-  const Eigen::VectorXd& neutral() const { return neutral_; }              // 3S
-  const Eigen::MatrixXd& identity_basis() const { return identity_basis_; }  // 3S × m_id
+  const Eigen::VectorXd& neutral() const { return neutral_; }                    // 3S
+  const Eigen::MatrixXd& identity_basis() const { return identity_basis_; }      // 3S × m_id
   const Eigen::MatrixXd& expression_basis() const { return expression_basis_; }  // 3S × m_exp
 
  private:

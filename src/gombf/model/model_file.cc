@@ -28,10 +28,9 @@ namespace gombf {
 //   FPRT  u64 FaceModel::Fingerprint() (version 2; absent in version 1)
 namespace {
 
-constexpr char kMeta[] = "META", kNeutral[] = "NEUT", kIdentity[] = "IDBS", kExpression[] = "EXBS",
-               kStddev[] = "IDSD", kNames[] = "EXNM", kTriangles[] = "TRIS", kUvs[] = "UVCO",
-               kTriangleUvs[] = "TRUV", kParts[] = "PART", kLandmarks[] = "LMKS", kContour[] = "CNTR",
-               kFingerprint[] = "FPRT";
+constexpr char kMeta[] = "META", kNeutral[] = "NEUT", kIdentity[] = "IDBS", kExpression[] = "EXBS", kStddev[] = "IDSD",
+               kNames[] = "EXNM", kTriangles[] = "TRIS", kUvs[] = "UVCO", kTriangleUvs[] = "TRUV", kParts[] = "PART",
+               kLandmarks[] = "LMKS", kContour[] = "CNTR", kFingerprint[] = "FPRT";
 
 }  // namespace
 
@@ -131,7 +130,8 @@ FaceModel DecodeFaceModel(std::span<const uint8_t> bytes, const std::string& nam
   {
     ByteReader r = container.SectionReader(kNames, name);
     const uint64_t count = r.Get<uint64_t>();
-    GOMBF_CHECK(count == static_cast<uint64_t>(m_exp), "{}: {} expression names for {} expressions", name, count, m_exp);
+    GOMBF_CHECK(count == static_cast<uint64_t>(m_exp), "{}: {} expression names for {} expressions", name, count,
+                m_exp);
     for (uint64_t i = 0; i < count; ++i) model.expression_names.push_back(r.GetString());
     r.ExpectEnd();
   }

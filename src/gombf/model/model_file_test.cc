@@ -67,10 +67,13 @@ TEST(ModelFile, TheStoredFingerprintIsTheModelsAndVersionOneFilesStillRead) {
   // A version-2 file without it, or with a cut one, is refused naming the section.
   Container cut = DecodeContainer(bytes, kFaceModelMagic, 1, kFaceModelVersion, "tiny");
   cut.sections.back().bytes.resize(4);
-  EXPECT_NE(testing::ErrorMessageOf([&] { DecodeFaceModel(EncodeContainer(cut), "cut.gfm"); }).find("cut.gfm section FPRT"),
-            std::string::npos);
+  EXPECT_NE(
+      testing::ErrorMessageOf([&] { DecodeFaceModel(EncodeContainer(cut), "cut.gfm"); }).find("cut.gfm section FPRT"),
+      std::string::npos);
   cut.sections.pop_back();
-  EXPECT_NE(testing::ErrorMessageOf([&] { DecodeFaceModel(EncodeContainer(cut), "cut.gfm"); }).find("required section 'FPRT' is missing"),
+  EXPECT_NE(testing::ErrorMessageOf([&] {
+              DecodeFaceModel(EncodeContainer(cut), "cut.gfm");
+            }).find("required section 'FPRT' is missing"),
             std::string::npos);
 }
 
@@ -106,8 +109,8 @@ TEST(ModelFile, LoadsFast) {
     const double cpu_start = ThreadCpuMilliseconds();
     const FaceModel loaded = ReadFaceModel(dir / "ict.gfm");
     best_cpu_ms = std::min(best_cpu_ms, ThreadCpuMilliseconds() - cpu_start);
-    best_wall_ms =
-        std::min(best_wall_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    best_wall_ms = std::min(
+        best_wall_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
     EXPECT_EQ(loaded.num_vertices(), model.num_vertices());
   }
   std::printf("ReadFaceModel: %.1f ms CPU, %.1f ms wall for %.1f MB (best of 3)\n", best_cpu_ms, best_wall_ms,
@@ -127,7 +130,8 @@ TEST(ModelFile, EveryTruncationIsRejectedNamingTheFile) {
     } catch (const Error& e) {
       const std::string message = e.what();
       EXPECT_EQ(message.rfind("cut.gfm: ", 0), 0u) << message;
-      EXPECT_TRUE(message.find("truncated") != std::string::npos || message.find("not a gombf file") != std::string::npos)
+      EXPECT_TRUE(message.find("truncated") != std::string::npos ||
+                  message.find("not a gombf file") != std::string::npos)
           << message;
     }
   }
@@ -197,8 +201,9 @@ TEST(ModelFile, InconsistentContentIsRejected) {
 
   container = DecodeContainer(good, kFaceModelMagic, 1, kFaceModelVersion, "tiny");
   container.version = kFaceModelVersion + 1;
-  EXPECT_NE(decode_error(container).find(fmt::format("bad.gfm: format version {} is not supported", kFaceModelVersion + 1)),
-            std::string::npos)
+  EXPECT_NE(
+      decode_error(container).find(fmt::format("bad.gfm: format version {} is not supported", kFaceModelVersion + 1)),
+      std::string::npos)
       << decode_error(container);
 
   // Writing validates first: a broken model never reaches a file.
@@ -226,7 +231,8 @@ TEST(ModelFile, NonFiniteOrNonPositiveValuesAreNamedWithTheirIndex) {
     return container;
   };
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (const auto& [sigma, shown] : std::vector<std::pair<float, std::string>>{{nan, "nan"}, {0.0f, "0"}, {-1.0f, "-1"}}) {
+  for (const auto& [sigma, shown] :
+       std::vector<std::pair<float, std::string>>{{nan, "nan"}, {0.0f, "0"}, {-1.0f, "-1"}}) {
     ByteWriter w;
     w.PutVector(std::vector<float>{1.0f, sigma});
     EXPECT_EQ(decode_error(with_section("IDSD", std::move(w))),
@@ -244,16 +250,19 @@ TEST(ModelFile, NonFiniteOrNonPositiveValuesAreNamedWithTheirIndex) {
     Eigen::MatrixXf basis = Eigen::MatrixXf::Constant(12, 2, 0.25f);
     basis(7, 1) = nan;
     w.PutMatrix(basis);
-    EXPECT_EQ(decode_error(with_section("IDBS", std::move(w))), "bad.gfm: face model: identity_basis[7, 1] = nan is not finite");
+    EXPECT_EQ(decode_error(with_section("IDBS", std::move(w))),
+              "bad.gfm: face model: identity_basis[7, 1] = nan is not finite");
   }
 }
 
 TEST(ModelFile, IdentityCoefficientsBeyondTenSigmaAreRefusedWithTheModel) {
   FaceModel model = TinyFaceModel();
   model.identity_stddev << 1.0f, 0.5f;
-  EXPECT_EQ(testing::ErrorMessageOf([&] { CheckIdentityWithinModel(Eigen::Vector2d(9.5, -4.9), model, "s"); }), "(no error)");
-  EXPECT_EQ(testing::ErrorMessageOf([&] { CheckIdentityWithinModel(Eigen::Vector2d(0, -5.5), model, "x.gds sample 3"); }),
-            "x.gds sample 3: identity[1] = -5.5 is not in [-5, 5] (10 standard deviations of the model)");
+  EXPECT_EQ(testing::ErrorMessageOf([&] { CheckIdentityWithinModel(Eigen::Vector2d(9.5, -4.9), model, "s"); }),
+            "(no error)");
+  EXPECT_EQ(
+      testing::ErrorMessageOf([&] { CheckIdentityWithinModel(Eigen::Vector2d(0, -5.5), model, "x.gds sample 3"); }),
+      "x.gds sample 3: identity[1] = -5.5 is not in [-5, 5] (10 standard deviations of the model)");
   EXPECT_EQ(testing::ErrorMessageOf([&] { CheckIdentityWithinModel(Eigen::Vector3d(0, 0, 0), model, "s"); }),
             "s: 3 identity coefficients, the face model has 2");
 }

@@ -21,7 +21,8 @@ Landmarks2D ProjectModelLandmarks(const PersonalizedLandmarkBasis& basis, const 
     *selection = chosen;
   }
   Landmarks2D landmarks;
-  for (int i = 0; i < kNumLandmarks; ++i) landmarks.col(i) = camera.Project(Eigen::Vector3d(work.points_in_cam.col(chosen[i])));
+  for (int i = 0; i < kNumLandmarks; ++i)
+    landmarks.col(i) = camera.Project(Eigen::Vector3d(work.points_in_cam.col(chosen[i])));
   return landmarks;
 }
 

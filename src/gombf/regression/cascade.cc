@@ -72,7 +72,8 @@ void CascadeOptions::Serialize(ByteWriter& writer, uint32_t format_version) cons
 CascadeOptions CascadeOptions::Deserialize(ByteReader& reader, uint32_t format_version) {
   CascadeOptions options;
   const uint8_t kind = reader.Get<uint8_t>();
-  GOMBF_CHECK(kind <= static_cast<uint8_t>(RegressorKind::kEsr), "{}: unknown regressor kind {}", reader.context(), kind);
+  GOMBF_CHECK(kind <= static_cast<uint8_t>(RegressorKind::kEsr), "{}: unknown regressor kind {}", reader.context(),
+              kind);
   options.stage.kind = static_cast<RegressorKind>(kind);
   options.stage.ferns_per_modality = reader.Get<int32_t>();
   options.stage.ferns = reader.Get<int32_t>();
@@ -126,8 +127,9 @@ void CascadeRegressor::AddStage(Stage stage) {
 
 void CascadeRegressor::PrepareBasis(const PersonalizedLandmarkBasis& basis, Workspace& workspace) const {
   const LandmarkBasis& full = basis.basis();
-  GOMBF_CHECK(full.num_expressions() == num_expressions_, "cascade: the landmark basis has {} expressions, the tracker {}",
-              full.num_expressions(), num_expressions_);
+  GOMBF_CHECK(full.num_expressions() == num_expressions_,
+              "cascade: the landmark basis has {} expressions, the tracker {}", full.num_expressions(),
+              num_expressions_);
   if (workspace.cached_basis == &full && workspace.cached_identity.size() == basis.identity().size() &&
       workspace.cached_identity == basis.identity())
     return;
@@ -149,7 +151,8 @@ void CascadeRegressor::PrepareBasis(const PersonalizedLandmarkBasis& basis, Work
   const Eigen::VectorXd identity_points = full.IdentityPoints(basis.identity());
   workspace.identity_points_f.assign(padded, 0.f);
   for (int i = 0; i < S; ++i)
-    for (int d = 0; d < 3; ++d) workspace.identity_points_f[row_of(i, d)] = static_cast<float>(identity_points[3 * i + d]);
+    for (int d = 0; d < 3; ++d)
+      workspace.identity_points_f[row_of(i, d)] = static_cast<float>(identity_points[3 * i + d]);
   workspace.image_x.assign(padded_points, 0.f);
   workspace.image_y.assign(padded_points, 0.f);
   workspace.depth.assign(padded_points, 0.f);
@@ -181,8 +184,8 @@ Landmarks2D CascadeRegressor::ProjectModelPoints(const float* points, const Pers
   const int stride = workspace.padded_points;
   regression_detail::ProjectPoints(projection, points, points + stride, points + 2 * stride, full.num_points(),
                                    workspace.image_x.data(), workspace.image_y.data(), workspace.depth.data());
-  const LandmarkSelection chosen = SelectLandmarkPointsInImage(full, workspace.image_x.data(), workspace.image_y.data(),
-                                                               workspace.depth.data(), R);
+  const LandmarkSelection chosen =
+      SelectLandmarkPointsInImage(full, workspace.image_x.data(), workspace.image_y.data(), workspace.depth.data(), R);
   if (selection) *selection = chosen;
   Landmarks2D landmarks;
   for (int i = 0; i < kNumLandmarks; ++i) {
@@ -223,7 +226,8 @@ void CascadeRegressor::StageTarget(const Eigen::Ref<const Eigen::VectorXd>& trut
   const double current_depth = std::max(current[depth], kMinDepthCm);
   const double cm_per_pixel = current_depth / camera.focal_length_px;
   target[depth] = static_cast<float>((truth[depth] - current[depth]) / current_depth);
-  const int disp = motion_layout.offset(Modality::kDisplacement), length = motion_layout.length(Modality::kDisplacement);
+  const int disp = motion_layout.offset(Modality::kDisplacement),
+            length = motion_layout.length(Modality::kDisplacement);
   for (int k = disp; k < disp + length; ++k) target[k] = static_cast<float>((truth[k] - current[k]) * cm_per_pixel);
 }
 
@@ -236,7 +240,8 @@ void CascadeRegressor::AddStageOutput(const float* delta, const PinholeCamera& c
     return;
   }
   const int depth = motion_layout.offset(Modality::kTranslation) + 2;
-  const int disp = motion_layout.offset(Modality::kDisplacement), length = motion_layout.length(Modality::kDisplacement);
+  const int disp = motion_layout.offset(Modality::kDisplacement),
+            length = motion_layout.length(Modality::kDisplacement);
   // Both scales from the state before this stage, as StageTarget measured them.
   const double current_depth = std::max(motion_flat[depth], kMinDepthCm);
   const double pixels_per_cm = camera.focal_length_px / current_depth;
@@ -287,8 +292,8 @@ void CascadeRegressor::BatchModelPoints(const Eigen::MatrixXd& results, int begi
 }
 
 void CascadeRegressor::RunStartsStageByStage(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
-                                             const PinholeCamera& camera, Eigen::MatrixXd& results, int begin,
-                                             int end, Workspace& workspace, Landmarks2D* final_landmarks) const {
+                                             const PinholeCamera& camera, Eigen::MatrixXd& results, int begin, int end,
+                                             Workspace& workspace, Landmarks2D* final_landmarks) const {
   const int count = end - begin;
   if (count <= 0) return;
   const int P = layout().size();

@@ -31,8 +31,8 @@ struct CascadeOptions {
     options.ridge_lambda = 10.0;
     return options;
   }();
-  int stages = 10;           // T
-  int num_features = 600;    // M shape-indexed feature points per stage
+  int stages = 10;         // T
+  int num_features = 600;  // M shape-indexed feature points per stage
   // Feature points are sampled in a disc of this radius around a landmark of the mean shape, in
   // outer-eye distances (see shape_indexed_features.h).
   double feature_radius = 0.25;
@@ -40,7 +40,7 @@ struct CascadeOptions {
   int random_expression_starts = 30;
   int random_rotation_starts = 8;
   int random_translation_starts = 8;
-  double rotation_sigma_deg = 5.0;     // σ of each Euler angle perturbation
+  double rotation_sigma_deg = 5.0;  // σ of each Euler angle perturbation
   // σ of the x and y translation perturbation in cm (a face is ~9 cm between the outer eye corners, so
   // this is a fixed fraction of the face size at any distance); z is perturbed by
   // N(0, translation_depth_sigma_fraction · t_z), i.e. a relative change of the face's image scale.
@@ -55,12 +55,10 @@ struct CascadeOptions {
   // 115 px wide applies unchanged to one 60 px wide. False: D in pixels and t_z in cm (formats 1–2).
   bool scale_free_targets = true;
   uint64_t seed = 1;
-  int threads = 0;           // 0: all cores; results do not depend on it
-  void Validate() const;     // fails naming the bad option
+  int threads = 0;        // 0: all cores; results do not depend on it
+  void Validate() const;  // fails naming the bad option
 
-  int starts_per_image() const {
-    return random_expression_starts + random_rotation_starts + random_translation_starts;
-  }
+  int starts_per_image() const { return random_expression_starts + random_rotation_starts + random_translation_starts; }
   // `format_version`: the .gmbf version being written / read (version 1 has no λ candidates; version 3
   // added global_refit and scale_free_targets, which read as true and false from older files).
   void Serialize(ByteWriter& writer, uint32_t format_version) const;
@@ -79,13 +77,13 @@ class CascadeRegressor {
   // PredictMany allocate nothing. One per thread.
   struct Workspace {
     ProjectionWorkspace projection;
-    Eigen::VectorXd expression;     // m_exp
-    Eigen::Matrix3Xd points_in_cam; // 3×S
-    std::vector<uint8_t> pixels;    // M
-    std::vector<float> delta;       // P
-    Eigen::VectorXd current;        // P
-    Eigen::VectorXd sum;            // P, for PredictMany
-    Eigen::MatrixXd results;        // P × L, for PredictMany (each start's result, in start order)
+    Eigen::VectorXd expression;         // m_exp
+    Eigen::Matrix3Xd points_in_cam;     // 3×S
+    std::vector<uint8_t> pixels;        // M
+    std::vector<float> delta;           // P
+    Eigen::VectorXd current;            // P
+    Eigen::VectorXd sum;                // P, for PredictMany
+    Eigen::MatrixXd results;            // P × L, for PredictMany (each start's result, in start order)
     std::vector<Workspace> per_thread;  // PredictMany's workers when threads > 1
     // A single-precision copy of the personalised landmark basis, rebuilt when the basis or the
     // identity changes: the model points are one (3S × m_exp) matrix-vector product per stage and start
@@ -93,12 +91,12 @@ class CascadeRegressor {
     const LandmarkBasis* cached_basis = nullptr;
     Eigen::VectorXd cached_identity;
     // Rows are coordinate-major: the S x's, the S y's, the S z's, each block padded to padded_points.
-    int padded_points = 0;                   // S rounded up
-    int padded_rows = 0;                     // 3 · padded_points
-    std::vector<float> expression_basis_f;   // padded_rows × m_exp, column-major
-    std::vector<float> identity_points_f;    // padded_rows
-    std::vector<float> expression_f;         // m_exp per start
-    std::vector<float> points_f;             // padded_rows per start
+    int padded_points = 0;                       // S rounded up
+    int padded_rows = 0;                         // 3 · padded_points
+    std::vector<float> expression_basis_f;       // padded_rows × m_exp, column-major
+    std::vector<float> identity_points_f;        // padded_rows
+    std::vector<float> expression_f;             // m_exp per start
+    std::vector<float> points_f;                 // padded_rows per start
     std::vector<float> image_x, image_y, depth;  // padded_points: the points projected
     // PredictMany's stage-by-stage pass over a batch of starts.
     std::vector<uint8_t> batch_pixels;  // starts × M
@@ -122,9 +120,9 @@ class CascadeRegressor {
   // of the current P (projected model landmarks, contour re-selected for the current pose, plus D), the
   // stage's pixels at them, P += the stage's ΔP. `selection` (may be null) receives the contour choice,
   // re-selected for the returned P. `max_stages` < 0 runs every stage.
-  MotionVector Predict(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
-                       const PinholeCamera& camera, const MotionVector& start, LandmarkSelection* selection,
-                       Workspace* workspace = nullptr, int max_stages = -1) const;
+  MotionVector Predict(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis, const PinholeCamera& camera,
+                       const MotionVector& start, LandmarkSelection* selection, Workspace* workspace = nullptr,
+                       int max_stages = -1) const;
 
   // The mean of Predict over several starts (the tracker's L starts, paper IV.C.2). Euler angles are
   // averaged component-wise (the results of one frame differ by a few degrees at most). `selection`

@@ -33,8 +33,14 @@ struct BenchSetup {
 // solve over 320 × 32 leaves each) would make the setup take minutes.
 TrainedTracker TrainSmall(const BenchSetup& setup, RegressorKind kind) {
   CascadeTrainerOptions trainer;
-  trainer.cascade = CascadeWithSizes({.stages = 1, .ferns_per_modality = 80, .ferns = 320, .depth = 5, .features = 600,
-                                      .expression_starts = 6, .rotation_starts = 3, .translation_starts = 3},
+  trainer.cascade = CascadeWithSizes({.stages = 1,
+                                      .ferns_per_modality = 80,
+                                      .ferns = 320,
+                                      .depth = 5,
+                                      .features = 600,
+                                      .expression_starts = 6,
+                                      .rotation_starts = 3,
+                                      .translation_starts = 3},
                                      kind);
   const LabelledImages images{&setup.data.set, setup.data.grey};
   TrainedTracker tracker = TrainCascade(setup.model, images, nullptr, trainer);
@@ -42,8 +48,9 @@ TrainedTracker TrainSmall(const BenchSetup& setup, RegressorKind kind) {
   options.stages = 10;
   CascadeRegressor cascade(options, tracker.cascade.reference(), tracker.cascade.num_expressions());
   for (int s = 0; s < options.stages; ++s)
-    cascade.AddStage({ShapeIndexedFeatures::Sample(cascade.reference(), options.num_features, options.feature_radius, s),
-                      tracker.cascade.stages()[0].regressor});
+    cascade.AddStage(
+        {ShapeIndexedFeatures::Sample(cascade.reference(), options.num_features, options.feature_radius, s),
+         tracker.cascade.stages()[0].regressor});
   tracker.cascade = std::move(cascade);
   tracker.training.stages_planned = options.stages;
   tracker.training.stage_ridge_lambdas.assign(options.stages, tracker.training.stage_ridge_lambdas.front());
@@ -119,8 +126,8 @@ void PredictFrame(benchmark::State& state, const TrainedTracker& tracker) {
   CascadeRegressor::Workspace workspace;
   LandmarkSelection selection{};
   for (auto _ : state) {
-    MotionVector result = tracker.cascade.PredictMany(s.data.grey[1], personal, camera, starts, &selection, &workspace,
-                                                      nullptr, threads);
+    MotionVector result =
+        tracker.cascade.PredictMany(s.data.grey[1], personal, camera, starts, &selection, &workspace, nullptr, threads);
     benchmark::DoNotOptimize(result.flat().data());
   }
   state.counters["P"] = tracker.cascade.layout().size();

@@ -9,12 +9,12 @@ namespace gombf {
 
 // Each size defaults to CascadeOptions' own.
 struct CascadeSizes {
-  int stages = CascadeOptions{}.stages;                                  // T
-  int ferns_per_modality = CascadeOptions{}.stage.ferns_per_modality;    // K per modality (GoMBF)
-  int ferns = CascadeOptions{}.stage.ferns;                              // K in total (ESR)
-  int depth = CascadeOptions{}.stage.depth;                              // F
-  int features = CascadeOptions{}.num_features;                          // M
-  int expression_starts = CascadeOptions{}.random_expression_starts;     // training starts per image
+  int stages = CascadeOptions{}.stages;                                // T
+  int ferns_per_modality = CascadeOptions{}.stage.ferns_per_modality;  // K per modality (GoMBF)
+  int ferns = CascadeOptions{}.stage.ferns;                            // K in total (ESR)
+  int depth = CascadeOptions{}.stage.depth;                            // F
+  int features = CascadeOptions{}.num_features;                        // M
+  int expression_starts = CascadeOptions{}.random_expression_starts;   // training starts per image
   int rotation_starts = CascadeOptions{}.random_rotation_starts;
   int translation_starts = CascadeOptions{}.random_translation_starts;
 };

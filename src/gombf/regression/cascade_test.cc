@@ -18,8 +18,13 @@ namespace gombf {
 namespace {
 
 CascadeOptions SmallOptions(RegressorKind kind, int stages) {
-  CascadeOptions options = CascadeWithSizes({.stages = stages, .ferns_per_modality = 12, .ferns = 48, .depth = 4,
-                                             .features = 200, .expression_starts = 8, .rotation_starts = 4,
+  CascadeOptions options = CascadeWithSizes({.stages = stages,
+                                             .ferns_per_modality = 12,
+                                             .ferns = 48,
+                                             .depth = 4,
+                                             .features = 200,
+                                             .expression_starts = 8,
+                                             .rotation_starts = 4,
                                              .translation_starts = 4},
                                             kind);
   options.seed = 5;
@@ -130,8 +135,9 @@ TEST(Cascade, PredictMatchesTrainingAndSurvivesSaveLoad) {
     LandmarkSelection reference{};
     const Landmarks2D expected = ProjectLandmarks(personal, p, camera, &reference, true);
     // (single-precision model points: agreement far below a pixel)
-    EXPECT_LT((tracker.cascade.CurrentLandmarks(personal, camera, p.flat(), workspace) - expected).cwiseAbs().maxCoeff(),
-              1e-3);
+    EXPECT_LT(
+        (tracker.cascade.CurrentLandmarks(personal, camera, p.flat(), workspace) - expected).cwiseAbs().maxCoeff(),
+        1e-3);
     EXPECT_EQ(a, reference);
     sum_before += NormalizedLandmarkError(ProjectLandmarks(personal, start, camera, nullptr), sample.landmarks_px);
     sum_after += NormalizedLandmarkError(expected, sample.landmarks_px);
@@ -165,8 +171,8 @@ TEST(Cascade, PredictManyIsTheMeanOfPredict) {
   std::vector<MotionVector> each;
   std::vector<Landmarks2D> each_landmarks;
   CascadeRegressor::Workspace workspace;
-  const MotionVector parallel = tracker.cascade.PredictMany(data.validation.grey[0], personal, camera, starts,
-                                                            nullptr, &workspace, &each, 2, &each_landmarks);
+  const MotionVector parallel = tracker.cascade.PredictMany(data.validation.grey[0], personal, camera, starts, nullptr,
+                                                            &workspace, &each, 2, &each_landmarks);
   EXPECT_EQ(parallel.flat(), many.flat());
   ASSERT_EQ(each.size(), starts.size());
   ASSERT_EQ(each_landmarks.size(), starts.size());
@@ -215,8 +221,10 @@ TEST(Cascade, ChoosesTheRidgeLambdaOfEveryStageOnTheValidationPairs) {
     // The candidates are judged by the validation pairs' landmark error after the stage: the chosen
     // one's score is the error the log measures once the stage is applied.
     ASSERT_EQ(report.validation_score_per_lambda.size(), 3u);
-    const auto best = std::min_element(report.validation_score_per_lambda.begin(), report.validation_score_per_lambda.end());
-    EXPECT_EQ(report.ridge_lambda, options.stage.ridge_lambda_candidates[best - report.validation_score_per_lambda.begin()]);
+    const auto best =
+        std::min_element(report.validation_score_per_lambda.begin(), report.validation_score_per_lambda.end());
+    EXPECT_EQ(report.ridge_lambda,
+              options.stage.ridge_lambda_candidates[best - report.validation_score_per_lambda.begin()]);
     EXPECT_EQ(tracker.training.stage_ridge_lambdas[s], report.ridge_lambda);
     ASSERT_TRUE(trained.logs[s + 1].validation.has_value());
     EXPECT_EQ(*best, trained.logs[s + 1].validation->landmark_error_mean);
@@ -280,8 +288,13 @@ TEST(TrackerFile, ReadsVersionOneFiles) {
 // Every option that changes what training produces survives a save and load (issue: global_refit was
 // not stored before format 3).
 TEST(TrackerFile, EveryCascadeOptionRoundTrips) {
-  CascadeOptions options = CascadeWithSizes({.stages = 7, .ferns_per_modality = 7, .ferns = 33, .depth = 4,
-                                             .features = 321, .expression_starts = 11, .rotation_starts = 5,
+  CascadeOptions options = CascadeWithSizes({.stages = 7,
+                                             .ferns_per_modality = 7,
+                                             .ferns = 33,
+                                             .depth = 4,
+                                             .features = 321,
+                                             .expression_starts = 11,
+                                             .rotation_starts = 5,
                                              .translation_starts = 6});
   options.stage.shrinkage = 123.5;
   options.stage.ridge_lambda = 2.5;
@@ -311,8 +324,10 @@ TEST(TrackerFile, EveryCascadeOptionRoundTrips) {
   // Each flag on its own changes the bytes (so --resume sees a change of it).
   for (int flag = 0; flag < 2; ++flag) {
     CascadeOptions changed = options;
-    if (flag == 0) changed.stage.global_refit = true;
-    else changed.scale_free_targets = true;
+    if (flag == 0)
+      changed.stage.global_refit = true;
+    else
+      changed.scale_free_targets = true;
     ByteWriter other;
     changed.Serialize(other, kTrackerVersion);
     EXPECT_NE(other.bytes(), writer.bytes()) << flag;

@@ -32,8 +32,6 @@ constexpr uint64_t kStreamValidationStarts = 0x7102;
 constexpr uint64_t kStreamStageFeatures = 0x7103;
 constexpr uint64_t kStreamStageRegressor = 0x7104;
 
-
-
 // The pairs of one labelled set and the per-image data prediction needs.
 struct PairSet {
   const LabelledImages* images = nullptr;
@@ -105,15 +103,17 @@ PairErrors MeasurePairs(const CascadeRegressor& cascade, const PairSet& pairs, i
   // Squared errors per pair and modality, summed serially afterwards: the result does not depend on
   // the thread count.
   Eigen::Matrix4Xd squared(4, n);
-  ForEachPair(pairs, threads, [&](int k, int image, const Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
-    errors[k] = PairLandmarkError(cascade, pairs, image, current, workspace);
-    for (Modality modality : kAllModalities) {
-      const int offset = layout.offset(modality), length = layout.length(modality);
-      const double scale = modality == Modality::kRotation ? 1.0 / kRadiansPerDegree : 1.0;
-      squared(static_cast<int>(modality), k) =
-          ((pairs.truth.col(image).segment(offset, length) - current.segment(offset, length)) * scale).squaredNorm();
-    }
-  });
+  ForEachPair(pairs, threads,
+              [&](int k, int image, const Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
+                errors[k] = PairLandmarkError(cascade, pairs, image, current, workspace);
+                for (Modality modality : kAllModalities) {
+                  const int offset = layout.offset(modality), length = layout.length(modality);
+                  const double scale = modality == Modality::kRotation ? 1.0 / kRadiansPerDegree : 1.0;
+                  squared(static_cast<int>(modality), k) =
+                      ((pairs.truth.col(image).segment(offset, length) - current.segment(offset, length)) * scale)
+                          .squaredNorm();
+                }
+              });
   PairErrors result;
   result.pairs = n;
   result.landmark_error_mean = Mean(errors);
@@ -175,14 +175,16 @@ void ExtractStageProblem(const CascadeRegressor& cascade, const ShapeIndexedFeat
   const int P = cascade.layout().size();
   pixels = FeatureMatrix(n, features.size());
   targets.resize(n, P);
-  ForEachPair(pairs, threads, [&](int k, int image, const Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
-    const Landmarks2D landmarks = cascade.CurrentLandmarks(pairs.bases[image], pairs.cameras[image], current, workspace);
-    features.Extract(pairs.images->grey[image], landmarks, pixels.row(k));
-    float target[kMaxStageOutputs];
-    cascade.StageTarget(pairs.truth.col(image), current, pairs.cameras[image], target);
-    for (int p = 0; p < P; ++p) targets(k, p) = target[p];
-    if (progress && (k & 255) == 0) progress->Advance(std::min(256, n - k));
-  });
+  ForEachPair(pairs, threads,
+              [&](int k, int image, const Eigen::VectorXd& current, CascadeRegressor::Workspace& workspace) {
+                const Landmarks2D landmarks =
+                    cascade.CurrentLandmarks(pairs.bases[image], pairs.cameras[image], current, workspace);
+                features.Extract(pairs.images->grey[image], landmarks, pixels.row(k));
+                float target[kMaxStageOutputs];
+                cascade.StageTarget(pairs.truth.col(image), current, pairs.cameras[image], target);
+                for (int p = 0; p < P; ++p) targets(k, p) = target[p];
+                if (progress && (k & 255) == 0) progress->Advance(std::min(256, n - k));
+              });
 }
 
 }  // namespace
@@ -252,7 +254,7 @@ uint64_t TrainingDataFingerprint(const TrainingSet& set) {
 }
 
 TrainedTracker TrainCascade(const FaceModel& model, const LabelledImages& training, const LabelledImages* validation,
-                     const CascadeTrainerOptions& trainer_options, const TrainedTracker* resume) {
+                            const CascadeTrainerOptions& trainer_options, const TrainedTracker* resume) {
   const CascadeOptions& options = trainer_options.cascade;
   options.Validate();
   GOMBF_CHECK(training.set && training.grey.size() == training.set->samples.size(),
@@ -273,10 +275,10 @@ TrainedTracker TrainCascade(const FaceModel& model, const LabelledImages& traini
   // α against the model's own σ (the .gds reader could only refuse absurd values).
   const auto check_identities = [&](const TrainingSet& labels, const char* kind) {
     for (size_t i = 0; i < labels.samples.size(); ++i)
-      CheckIdentityWithinModel(labels.samples[i].identity, model,
-                               fmt::format("cascade training: {} sample {} ({})", kind, i,
-                                           labels.samples[i].image.empty() ? labels.samples[i].source
-                                                                           : labels.samples[i].image.string()));
+      CheckIdentityWithinModel(
+          labels.samples[i].identity, model,
+          fmt::format("cascade training: {} sample {} ({})", kind, i,
+                      labels.samples[i].image.empty() ? labels.samples[i].source : labels.samples[i].image.string()));
   };
   check_identities(set, "training");
   if (validation) check_identities(*validation->set, "validation");
@@ -297,8 +299,8 @@ TrainedTracker TrainCascade(const FaceModel& model, const LabelledImages& traini
   if (validation)
     for (const auto& sample : validation->set->samples)
       GOMBF_CHECK(sample.pixel_origin == pixel_origin,
-                  "cascade training: validation sample {} has pixel origin {}, the training set {}", sample.image.string(),
-                  sample.pixel_origin, pixel_origin);
+                  "cascade training: validation sample {} has pixel origin {}, the training set {}",
+                  sample.image.string(), sample.pixel_origin, pixel_origin);
 
   TrainedTracker tracker;
   tracker.model_fingerprint = model_fingerprint;
@@ -331,8 +333,8 @@ TrainedTracker TrainCascade(const FaceModel& model, const LabelledImages& traini
   }
   const int resumed_stages = tracker.cascade.num_stages();
 
-  PairSet train_pairs = MakePairSet(training, basis, tracker.training_expressions, true, options,
-                                    kStreamTrainingStarts, "training");
+  PairSet train_pairs =
+      MakePairSet(training, basis, tracker.training_expressions, true, options, kStreamTrainingStarts, "training");
   std::optional<PairSet> validation_pairs;
   if (validation)
     validation_pairs = MakePairSet(*validation, basis, tracker.training_expressions, false, options,
@@ -365,9 +367,9 @@ TrainedTracker TrainCascade(const FaceModel& model, const LabelledImages& traini
     log.stage = s + 1;
     Stopwatch clock;
     CascadeRegressor::Stage stage;
-    stage.features = ShapeIndexedFeatures::Sample(tracker.cascade.reference(), options.num_features,
-                                                  options.feature_radius,
-                                                  SeedForItem(options.seed, kStreamStageFeatures, s));
+    stage.features =
+        ShapeIndexedFeatures::Sample(tracker.cascade.reference(), options.num_features, options.feature_radius,
+                                     SeedForItem(options.seed, kStreamStageFeatures, s));
     FeatureMatrix pixels;
     Eigen::MatrixXf targets;
     {

@@ -36,7 +36,7 @@ uint64_t TrainingDataFingerprint(const TrainingSet& set);
 // Errors of a set of pairs at one point of training.
 struct PairErrors {
   int pairs = 0;
-  double landmark_error_mean = 0;    // normalised 66-point error (core/landmarks.h) of P incl. D
+  double landmark_error_mean = 0;  // normalised 66-point error (core/landmarks.h) of P incl. D
   double landmark_error_median = 0;
   // RMS of P̂ − P per modality: δ (weights), θ (degrees), t (cm), D (pixels).
   std::array<double, 4> rmse{};
@@ -46,16 +46,16 @@ struct StageLog {
   int stage = 0;  // 0: the starts, before any stage
   PairErrors training;
   std::optional<PairErrors> validation;
-  double seconds_features = 0;  // extraction + targets
-  double seconds_regressor = 0; // StageRegressor::Train
-  double seconds_apply = 0;     // prediction on all pairs (and validation)
+  double seconds_features = 0;   // extraction + targets
+  double seconds_regressor = 0;  // StageRegressor::Train
+  double seconds_apply = 0;      // prediction on all pairs (and validation)
   StageTrainingReport report;
 };
 
 struct CascadeTrainerOptions {
   CascadeOptions cascade;
-  std::filesystem::path checkpoint;      // written after every stage when not empty
-  std::vector<std::string> data_files;   // recorded in the tracker file
+  std::filesystem::path checkpoint;     // written after every stage when not empty
+  std::vector<std::string> data_files;  // recorded in the tracker file
   bool show_progress = false;
   // Called after every stage (and once for stage 0, the starts) with the log line.
   std::function<void(const StageLog&)> on_stage;
@@ -66,6 +66,6 @@ struct CascadeTrainerOptions {
 // Trains (or, with `resume`, continues) a cascade. `validation` may be null. The returned tracker has
 // the stages trained so far (fewer than planned if stopped).
 TrainedTracker TrainCascade(const FaceModel& model, const LabelledImages& training, const LabelledImages* validation,
-                     const CascadeTrainerOptions& options, const TrainedTracker* resume = nullptr);
+                            const CascadeTrainerOptions& options, const TrainedTracker* resume = nullptr);
 
 }  // namespace gombf

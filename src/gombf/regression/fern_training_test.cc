@@ -46,7 +46,8 @@ TEST(FernTraining, SelectsTheMostCorrelatedDifference) {
   for (int n = 0; n < 2000; ++n)
     for (int m = 0; m < 9; ++m) cov[m] += (y[n] - y_mean) * pixels.row(n)[m] / 2000.0;
   EXPECT_EQ(SelectPixelPair(cov, stats.covariance, 2000), std::make_pair(2, 5));
-  EXPECT_EQ(SelectPixelPair(-cov, stats.covariance, 2000), std::make_pair(2, 5));  // |corr|: the sign is the threshold's
+  EXPECT_EQ(SelectPixelPair(-cov, stats.covariance, 2000),
+            std::make_pair(2, 5));  // |corr|: the sign is the threshold's
 }
 
 TEST(FernTraining, IdenticalPixelsAreNeverSelected) {
@@ -150,20 +151,20 @@ TEST(FernTraining, RidgeRefitOfOneFernIsTheShrunkLeafMean) {
     targets(n, 1) = static_cast<float>(-2.0 * leaf[n]);
   }
   for (const double ridge : {0.2, 0.005}) {  // factorised in float, and in double (relative λ < 0.01)
-  const std::vector<float> w = GlobalLeafRefit(leaf, 1, depth, targets, ridge);
-  const double lambda = ridge * N / 8;
-  for (int l = 0; l < 8; ++l) {
-    double sum0 = 0, sum1 = 0;
-    int count = 0;
-    for (int n = 0; n < N; ++n)
-      if (leaf[n] == l) {
-        sum0 += targets(n, 0);
-        sum1 += targets(n, 1);
-        ++count;
-      }
-    EXPECT_NEAR(w[l * 2 + 0], sum0 / (count + lambda), 1e-4);
-    EXPECT_NEAR(w[l * 2 + 1], sum1 / (count + lambda), 1e-4);
-  }
+    const std::vector<float> w = GlobalLeafRefit(leaf, 1, depth, targets, ridge);
+    const double lambda = ridge * N / 8;
+    for (int l = 0; l < 8; ++l) {
+      double sum0 = 0, sum1 = 0;
+      int count = 0;
+      for (int n = 0; n < N; ++n)
+        if (leaf[n] == l) {
+          sum0 += targets(n, 0);
+          sum1 += targets(n, 1);
+          ++count;
+        }
+      EXPECT_NEAR(w[l * 2 + 0], sum0 / (count + lambda), 1e-4);
+      EXPECT_NEAR(w[l * 2 + 1], sum1 / (count + lambda), 1e-4);
+    }
   }
 }
 

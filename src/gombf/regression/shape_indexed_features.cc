@@ -93,8 +93,8 @@ FeatureReference FeatureReference::FromMeanShape(const Landmarks2D& mean_normali
   // coincide are merged, so map every vertex back by its id.
   std::vector<int> landmark_of_vertex(4 + kNumLandmarks, -1);
   for (int i = 0; i < kNumLandmarks; ++i) {
-    const int vertex = subdiv.insert(cv::Point2f(static_cast<float>(mean_normalised(0, i)),
-                                                 static_cast<float>(mean_normalised(1, i))));
+    const int vertex = subdiv.insert(
+        cv::Point2f(static_cast<float>(mean_normalised(0, i)), static_cast<float>(mean_normalised(1, i))));
     if (vertex >= 0 && vertex < static_cast<int>(landmark_of_vertex.size()) && landmark_of_vertex[vertex] < 0)
       landmark_of_vertex[vertex] = i;
   }
@@ -134,8 +134,9 @@ FeatureReference FeatureReference::Deserialize(ByteReader& reader) {
   reference.mean_landmarks = reader.GetMatrix<double>(2, kNumLandmarks, "mean landmarks");
   // Normalised coordinates (outer-eye distances about the centroid): a few units; 1000 is absurd.
   for (int i = 0; i < reference.mean_landmarks.size(); ++i)
-    GOMBF_CHECK(std::abs(reference.mean_landmarks.data()[i]) <= 1000, "{}: mean landmarks[{}] = {} is not in [-1000, 1000]",
-                reader.context(), i, reference.mean_landmarks.data()[i]);
+    GOMBF_CHECK(std::abs(reference.mean_landmarks.data()[i]) <= 1000,
+                "{}: mean landmarks[{}] = {} is not in [-1000, 1000]", reader.context(), i,
+                reference.mean_landmarks.data()[i]);
   reference.triangles = reader.GetVector<std::array<uint8_t, 3>>();
   GOMBF_CHECK(!reference.triangles.empty(), "{}: no Delaunay triangles", reader.context());
   for (const auto& t : reference.triangles)
@@ -166,7 +167,8 @@ ShapeIndexedFeatures ShapeIndexedFeatures::Sample(const FeatureReference& refere
       const auto w = Barycentric(p, a, b, c);
       double distance = 0;
       if (w[0] < 0 || w[1] < 0 || w[2] < 0)
-        distance = std::min({PointSegmentDistance(p, a, b), PointSegmentDistance(p, b, c), PointSegmentDistance(p, c, a)});
+        distance =
+            std::min({PointSegmentDistance(p, a, b), PointSegmentDistance(p, b, c), PointSegmentDistance(p, c, a)});
       if (distance < best_distance) {
         best_distance = distance;
         best = t;
@@ -213,8 +215,12 @@ struct GreyImage {
   float max_x, max_y;
 
   explicit GreyImage(const cv::Mat& grey)
-      : data(grey.data), stride(grey.step[0]), width(grey.cols), height(grey.rows),
-        max_x(static_cast<float>(grey.cols - 1)), max_y(static_cast<float>(grey.rows - 1)) {}
+      : data(grey.data),
+        stride(grey.step[0]),
+        width(grey.cols),
+        height(grey.rows),
+        max_x(static_cast<float>(grey.cols - 1)),
+        max_y(static_cast<float>(grey.rows - 1)) {}
 };
 
 // One point: barycentric position from the landmarks, clamped to the image, bilinear grey value
@@ -247,9 +253,11 @@ void ExtractBaseline(const GreyImage& image, const float* lx, const float* ly, c
 // past the image's last byte take SamplePoint.
 // No contraction into FMA (GCC's default for C++ where the target has it): the vector kernels must
 // round exactly as SamplePoint does on baseline x86-64.
-__attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractAvx2(const GreyImage& image, const float* lx, const float* ly,
-                                                     const int32_t* const corner[3], const float* const weight[3],
-                                                     int count, uint8_t* pixels) {
+__attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractAvx2(const GreyImage& image,
+                                                                                  const float* lx, const float* ly,
+                                                                                  const int32_t* const corner[3],
+                                                                                  const float* const weight[3],
+                                                                                  int count, uint8_t* pixels) {
   const size_t last_byte = (image.height - 1) * image.stride + image.width - 1;
   if (last_byte > static_cast<size_t>(std::numeric_limits<int32_t>::max()) - 8)
     return ExtractBaseline(image, lx, ly, corner, weight, 0, count, pixels);
@@ -287,9 +295,12 @@ __attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractAvx
     }
     const __m256 fx = _mm256_sub_ps(x, _mm256_cvtepi32_ps(x0)), fy = _mm256_sub_ps(y, _mm256_cvtepi32_ps(y0));
     const __m256i row0 = _mm256_i32gather_epi32(base, start0, 1), row1 = _mm256_i32gather_epi32(base, start1, 1);
-    const __m256i p00 = _mm256_and_si256(row0, byte_mask), p01 = _mm256_and_si256(_mm256_srli_epi32(row0, 8), byte_mask);
-    const __m256i p10 = _mm256_and_si256(row1, byte_mask), p11 = _mm256_and_si256(_mm256_srli_epi32(row1, 8), byte_mask);
-    const __m256 top = _mm256_add_ps(_mm256_cvtepi32_ps(p00), _mm256_mul_ps(fx, _mm256_cvtepi32_ps(_mm256_sub_epi32(p01, p00))));
+    const __m256i p00 = _mm256_and_si256(row0, byte_mask),
+                  p01 = _mm256_and_si256(_mm256_srli_epi32(row0, 8), byte_mask);
+    const __m256i p10 = _mm256_and_si256(row1, byte_mask),
+                  p11 = _mm256_and_si256(_mm256_srli_epi32(row1, 8), byte_mask);
+    const __m256 top =
+        _mm256_add_ps(_mm256_cvtepi32_ps(p00), _mm256_mul_ps(fx, _mm256_cvtepi32_ps(_mm256_sub_epi32(p01, p00))));
     const __m256 bottom =
         _mm256_add_ps(_mm256_cvtepi32_ps(p10), _mm256_mul_ps(fx, _mm256_cvtepi32_ps(_mm256_sub_epi32(p11, p10))));
     const __m256 value = _mm256_add_ps(_mm256_add_ps(top, _mm256_mul_ps(fy, _mm256_sub_ps(bottom, top))), half);
@@ -306,7 +317,8 @@ __attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractAvx
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 // Looks up table[index] for 16 indices < 80 held in 5 registers (the 68 landmark coordinates, padded):
 // three register permutes instead of a memory gather.
-__attribute__((target("avx512f"), optimize("fp-contract=off"))) inline __m512 LookUp80(const __m512 table[5], __m512i index) {
+__attribute__((target("avx512f"), optimize("fp-contract=off"))) inline __m512 LookUp80(const __m512 table[5],
+                                                                                       __m512i index) {
   __m512 value = _mm512_permutex2var_ps(table[0], index, table[1]);
   value = _mm512_mask_mov_ps(value, _mm512_cmpge_epi32_mask(index, _mm512_set1_epi32(32)),
                              _mm512_permutex2var_ps(table[2], index, table[3]));
@@ -315,10 +327,9 @@ __attribute__((target("avx512f"), optimize("fp-contract=off"))) inline __m512 Lo
 }
 
 // 16 points per step; the same operations as SamplePoint (see ExtractAvx2 for the pixel reads).
-__attribute__((target("avx512f,avx512bw,avx512vl"), optimize("fp-contract=off"))) void ExtractAvx512(const GreyImage& image, const float* lx,
-                                                                      const float* ly, const int32_t* const corner[3],
-                                                                      const float* const weight[3], int count,
-                                                                      uint8_t* pixels) {
+__attribute__((target("avx512f,avx512bw,avx512vl"), optimize("fp-contract=off"))) void ExtractAvx512(
+    const GreyImage& image, const float* lx, const float* ly, const int32_t* const corner[3],
+    const float* const weight[3], int count, uint8_t* pixels) {
   const size_t last_byte = (image.height - 1) * image.stride + image.width - 1;
   if (last_byte > static_cast<size_t>(std::numeric_limits<int32_t>::max()) - 8)
     return ExtractBaseline(image, lx, ly, corner, weight, 0, count, pixels);
@@ -345,12 +356,12 @@ __attribute__((target("avx512f,avx512bw,avx512vl"), optimize("fp-contract=off"))
       w[k] = _mm512_loadu_ps(weight[k] + m);
       c[k] = _mm512_loadu_si512(corner[k] + m);
     }
-    __m512 x = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(w[0], LookUp80(table_x, c[0])),
-                                           _mm512_mul_ps(w[1], LookUp80(table_x, c[1]))),
-                             _mm512_mul_ps(w[2], LookUp80(table_x, c[2])));
-    __m512 y = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(w[0], LookUp80(table_y, c[0])),
-                                           _mm512_mul_ps(w[1], LookUp80(table_y, c[1]))),
-                             _mm512_mul_ps(w[2], LookUp80(table_y, c[2])));
+    __m512 x = _mm512_add_ps(
+        _mm512_add_ps(_mm512_mul_ps(w[0], LookUp80(table_x, c[0])), _mm512_mul_ps(w[1], LookUp80(table_x, c[1]))),
+        _mm512_mul_ps(w[2], LookUp80(table_x, c[2])));
+    __m512 y = _mm512_add_ps(
+        _mm512_add_ps(_mm512_mul_ps(w[0], LookUp80(table_y, c[0])), _mm512_mul_ps(w[1], LookUp80(table_y, c[1]))),
+        _mm512_mul_ps(w[2], LookUp80(table_y, c[2])));
     x = _mm512_min_ps(_mm512_max_ps(x, zero), max_x);
     y = _mm512_min_ps(_mm512_max_ps(y, zero), max_y);
     const __m512i x0 = _mm512_cvttps_epi32(x), y0 = _mm512_cvttps_epi32(y);
@@ -364,9 +375,12 @@ __attribute__((target("avx512f,avx512bw,avx512vl"), optimize("fp-contract=off"))
     const __m512 fx = _mm512_sub_ps(x, _mm512_cvtepi32_ps(x0)), fy = _mm512_sub_ps(y, _mm512_cvtepi32_ps(y0));
     const __m512i row0 = _mm512_i32gather_epi32(start0, image.data, 1);
     const __m512i row1 = _mm512_i32gather_epi32(start1, image.data, 1);
-    const __m512i p00 = _mm512_and_si512(row0, byte_mask), p01 = _mm512_and_si512(_mm512_srli_epi32(row0, 8), byte_mask);
-    const __m512i p10 = _mm512_and_si512(row1, byte_mask), p11 = _mm512_and_si512(_mm512_srli_epi32(row1, 8), byte_mask);
-    const __m512 top = _mm512_add_ps(_mm512_cvtepi32_ps(p00), _mm512_mul_ps(fx, _mm512_cvtepi32_ps(_mm512_sub_epi32(p01, p00))));
+    const __m512i p00 = _mm512_and_si512(row0, byte_mask),
+                  p01 = _mm512_and_si512(_mm512_srli_epi32(row0, 8), byte_mask);
+    const __m512i p10 = _mm512_and_si512(row1, byte_mask),
+                  p11 = _mm512_and_si512(_mm512_srli_epi32(row1, 8), byte_mask);
+    const __m512 top =
+        _mm512_add_ps(_mm512_cvtepi32_ps(p00), _mm512_mul_ps(fx, _mm512_cvtepi32_ps(_mm512_sub_epi32(p01, p00))));
     const __m512 bottom =
         _mm512_add_ps(_mm512_cvtepi32_ps(p10), _mm512_mul_ps(fx, _mm512_cvtepi32_ps(_mm512_sub_epi32(p11, p10))));
     const __m512 value = _mm512_add_ps(_mm512_add_ps(top, _mm512_mul_ps(fy, _mm512_sub_ps(bottom, top))), half);

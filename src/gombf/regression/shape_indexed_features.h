@@ -21,8 +21,8 @@ namespace gombf {
 // The mean training shape in a normalised frame (similarity-aligned: centroid at the origin, outer eye
 // corners 1 unit apart, eyes horizontal) and its Delaunay triangulation.
 struct FeatureReference {
-  Landmarks2D mean_landmarks = Landmarks2D::Zero();   // normalised frame (unit outer-eye distance)
-  std::vector<std::array<uint8_t, 3>> triangles;      // landmark indices, from cv::Subdiv2D
+  Landmarks2D mean_landmarks = Landmarks2D::Zero();  // normalised frame (unit outer-eye distance)
+  std::vector<std::array<uint8_t, 3>> triangles;     // landmark indices, from cv::Subdiv2D
 
   // Generalised Procrustes mean of the given shapes (each in pixels), then Delaunay.
   static FeatureReference FromShapes(const std::vector<Landmarks2D>& shapes_px);

@@ -81,7 +81,8 @@ TEST(ShapeIndexedFeatures, ExtractionIsInvariantToSimilarityTransforms) {
   cv::warpAffine(canvas, warped, affine, canvas.size(), cv::INTER_CUBIC);
   Eigen::Matrix2d A;
   A << affine.at<double>(0, 0), affine.at<double>(0, 1), affine.at<double>(1, 0), affine.at<double>(1, 1);
-  const Landmarks2D moved = (A * in_canvas).colwise() + Eigen::Vector2d(affine.at<double>(0, 2), affine.at<double>(1, 2));
+  const Landmarks2D moved =
+      (A * in_canvas).colwise() + Eigen::Vector2d(affine.at<double>(0, 2), affine.at<double>(1, 2));
   std::vector<uint8_t> before(600), after(600);
   features.Extract(canvas, in_canvas, before.data());
   features.Extract(warped, moved, after.data());
@@ -111,15 +112,15 @@ TEST(ShapeIndexedFeatures, ExtractClampsToTheImageAndReadsKnownValues) {
   Landmarks2D landmarks = Landmarks2D::Zero();
   landmarks.col(0) << 10.25, 20;
   landmarks.col(1) << 40.75, 30;
-  landmarks.col(2) << -50, 10;   // outside: clamps to x = 0
-  landmarks.col(3) << 500, 10;   // outside: clamps to x = 99
+  landmarks.col(2) << -50, 10;  // outside: clamps to x = 0
+  landmarks.col(3) << 500, 10;  // outside: clamps to x = 99
   std::vector<ShapeIndexedPoint> points(4);
   for (int k = 0; k < 4; ++k) points[k] = ShapeIndexedPoint{{uint8_t(k), 4, 5}, {1.f, 0.f, 0.f}};
   const ShapeIndexedFeatures features(points);
   uint8_t pixels[4];
   features.Extract(ramp, landmarks, pixels);
-  EXPECT_EQ(pixels[0], 21);   // 20.5 rounded
-  EXPECT_EQ(pixels[1], 82);   // 81.5 rounded
+  EXPECT_EQ(pixels[0], 21);  // 20.5 rounded
+  EXPECT_EQ(pixels[1], 82);  // 81.5 rounded
   EXPECT_EQ(pixels[2], 0);
   EXPECT_EQ(pixels[3], 198);
 }

@@ -26,8 +26,6 @@ constexpr uint32_t kStageVersion = 1;
 // Randomness streams of the boosted ferns: ESR's one, then one per modality (stream 1 + modality).
 constexpr uint64_t kEsrStream = 0x45535200;
 
-
-
 // Σ over leaves of one fern's row into an accumulator, for each leaf representation.
 template <typename Leaf, typename Accumulator>
 inline __attribute__((always_inline)) void AddRow(const Leaf* __restrict row, Accumulator* __restrict acc, int count) {
@@ -89,7 +87,8 @@ inline __attribute__((always_inline)) void AccumulateLeaves(const StageRegressor
         if (fern_leaf_of[n] != common)
           AddRowDifference(fern_rows + fern_leaf_of[n] * P, common_row, acc + static_cast<size_t>(n) * acc_stride, P);
     } else {
-      for (int n = 0; n < count; ++n) AddRow(fern_rows + fern_leaf_of[n] * P, acc + static_cast<size_t>(n) * acc_stride, P);
+      for (int n = 0; n < count; ++n)
+        AddRow(fern_rows + fern_leaf_of[n] * P, acc + static_cast<size_t>(n) * acc_stride, P);
     }
   }
   if constexpr (kShareCommonLeaves)
@@ -116,8 +115,9 @@ __attribute__((target("avx2"))) void AccumulateAvx2(const StageRegressor& stage,
 
 template <typename Leaf, typename Accumulator>
 __attribute__((target("avx512f,avx512bw,avx512vl"))) void AccumulateAvx512(const StageRegressor& stage,
-                                                                          const Leaf* leaves, const uint8_t* leaf_of,
-                                                                          int count, Accumulator* acc, int acc_stride) {
+                                                                           const Leaf* leaves, const uint8_t* leaf_of,
+                                                                           int count, Accumulator* acc,
+                                                                           int acc_stride) {
   AccumulateLeaves(stage, leaves, leaf_of, count, acc, acc_stride);
 }
 
@@ -148,9 +148,9 @@ constexpr int kLeafIndexLanes = 16;
 typedef uint8_t ByteLanes __attribute__((vector_size(kLeafIndexLanes), aligned(1)));
 typedef int16_t WordLanes __attribute__((vector_size(2 * kLeafIndexLanes)));
 
-inline __attribute__((always_inline)) void BatchLeafIndices(const StageRegressor::NodeTest* tests, int ferns,
-                                                            int depth, const uint8_t* feature_major, int stride,
-                                                            int count, uint8_t* leaf_of) {
+inline __attribute__((always_inline)) void BatchLeafIndices(const StageRegressor::NodeTest* tests, int ferns, int depth,
+                                                            const uint8_t* feature_major, int stride, int count,
+                                                            uint8_t* leaf_of) {
   for (int n0 = 0; n0 < count; n0 += kLeafIndexLanes) {
     const int width = std::min(kLeafIndexLanes, count - n0);
     for (int k = 0; k < ferns; ++k) {
@@ -173,7 +173,8 @@ inline __attribute__((always_inline)) void BatchLeafIndices(const StageRegressor
   }
 }
 
-using BatchLeafIndicesFunction = void (*)(const StageRegressor::NodeTest*, int, int, const uint8_t*, int, int, uint8_t*);
+using BatchLeafIndicesFunction = void (*)(const StageRegressor::NodeTest*, int, int, const uint8_t*, int, int,
+                                          uint8_t*);
 
 void BatchLeafIndicesBaseline(const StageRegressor::NodeTest* tests, int ferns, int depth, const uint8_t* feature_major,
                               int stride, int count, uint8_t* leaf_of) {
@@ -186,9 +187,11 @@ __attribute__((target("avx2"))) void BatchLeafIndicesAvx2(const StageRegressor::
   BatchLeafIndices(tests, ferns, depth, feature_major, stride, count, leaf_of);
 }
 
-__attribute__((target("avx512f,avx512bw,avx512vl"))) void BatchLeafIndicesAvx512(
-    const StageRegressor::NodeTest* tests, int ferns, int depth, const uint8_t* feature_major, int stride, int count,
-    uint8_t* leaf_of) {
+__attribute__((target("avx512f,avx512bw,avx512vl"))) void BatchLeafIndicesAvx512(const StageRegressor::NodeTest* tests,
+                                                                                 int ferns, int depth,
+                                                                                 const uint8_t* feature_major,
+                                                                                 int stride, int count,
+                                                                                 uint8_t* leaf_of) {
   BatchLeafIndices(tests, ferns, depth, feature_major, stride, count, leaf_of);
 }
 
@@ -240,7 +243,8 @@ double RelativeValidationError(const std::vector<float>& leaves, const std::vect
     for (int n = 0; n < count; ++n) {
       std::fill(prediction.begin(), prediction.end(), 0.f);
       for (int k = 0; k < num_ferns; ++k) {
-        const float* row = leaves.data() + (static_cast<size_t>(k) * L + leaf_of[static_cast<size_t>(k) * count + n]) * P;
+        const float* row =
+            leaves.data() + (static_cast<size_t>(k) * L + leaf_of[static_cast<size_t>(k) * count + n]) * P;
         for (int p = 0; p < P; ++p) prediction[p] += row[p];
       }
       for (Modality m : kAllModalities) {
@@ -280,10 +284,14 @@ constexpr std::array<EnumName<LeafPrecision>, 3> kLeafPrecisionNames{
 }  // namespace
 
 std::string_view RegressorKindName(RegressorKind kind) { return NameOf(kRegressorKindNames, kind); }
-RegressorKind ParseRegressorKind(std::string_view name) { return ValueNamed(kRegressorKindNames, name, "regressor kind"); }
+RegressorKind ParseRegressorKind(std::string_view name) {
+  return ValueNamed(kRegressorKindNames, name, "regressor kind");
+}
 
 std::string_view LeafPrecisionName(LeafPrecision precision) { return NameOf(kLeafPrecisionNames, precision); }
-LeafPrecision ParseLeafPrecision(std::string_view name) { return ValueNamed(kLeafPrecisionNames, name, "leaf precision"); }
+LeafPrecision ParseLeafPrecision(std::string_view name) {
+  return ValueNamed(kLeafPrecisionNames, name, "leaf precision");
+}
 
 void StageOptions::Validate() const {
   GOMBF_CHECK(kind == RegressorKind::kGombf || kind == RegressorKind::kEsr, "stage options: unknown regressor kind {}",
@@ -293,8 +301,8 @@ void StageOptions::Validate() const {
   GOMBF_CHECK(ferns >= 1 && ferns <= kMaxFerns, "stage options: ferns = {} (expected 1..{})", ferns, kMaxFerns);
   GOMBF_CHECK(depth >= 1 && depth <= kMaxFernDepth, "stage options: fern depth = {} (expected 1..{})", depth,
               kMaxFernDepth);
-  GOMBF_CHECK(std::isfinite(shrinkage) && shrinkage >= 0, "stage options: shrinkage = {} (expected a finite value >= 0)",
-              shrinkage);
+  GOMBF_CHECK(std::isfinite(shrinkage) && shrinkage >= 0,
+              "stage options: shrinkage = {} (expected a finite value >= 0)", shrinkage);
   GOMBF_CHECK(std::isfinite(ridge_lambda) && ridge_lambda > 0,
               "stage options: ridge lambda = {} (expected a finite value > 0)", ridge_lambda);
   GOMBF_CHECK(leaf_precision == LeafPrecision::kFloat32 || leaf_precision == LeafPrecision::kInt16 ||
@@ -339,7 +347,8 @@ float StageRegressor::LeafValue(int fern, int leaf, int output) const {
 void StageRegressor::LeafIndices(const uint8_t* pixels, int count, uint8_t* leaf_of) const {
   for (int n = 0; n < count; ++n) {
     const uint8_t* sample = pixels + static_cast<size_t>(n) * num_features_;
-    for (int k = 0; k < num_ferns_; ++k) leaf_of[static_cast<size_t>(k) * count + n] = static_cast<uint8_t>(LeafIndex(k, sample));
+    for (int k = 0; k < num_ferns_; ++k)
+      leaf_of[static_cast<size_t>(k) * count + n] = static_cast<uint8_t>(LeafIndex(k, sample));
   }
 }
 
@@ -352,11 +361,14 @@ void StageRegressor::AccumulateAndAdd(const uint8_t* leaf_of, int count, Accumul
     for (int n = 0; n < count; ++n)
       for (int p = 0; p < P; ++p) delta[static_cast<size_t>(n) * P + p] += acc[static_cast<size_t>(n) * stride + p];
   } else {
-    if (precision_ == LeafPrecision::kInt16) Accumulate(*this, leaves_i16_.data(), leaf_of, count, acc, stride);
-    else Accumulate(*this, leaves_i8_.data(), leaf_of, count, acc, stride);
+    if (precision_ == LeafPrecision::kInt16)
+      Accumulate(*this, leaves_i16_.data(), leaf_of, count, acc, stride);
+    else
+      Accumulate(*this, leaves_i8_.data(), leaf_of, count, acc, stride);
     for (int n = 0; n < count; ++n)
       for (int p = 0; p < P; ++p)
-        delta[static_cast<size_t>(n) * P + p] += leaf_scale_[p] * static_cast<float>(acc[static_cast<size_t>(n) * stride + p]);
+        delta[static_cast<size_t>(n) * P + p] +=
+            leaf_scale_[p] * static_cast<float>(acc[static_cast<size_t>(n) * stride + p]);
   }
 }
 
@@ -423,8 +435,8 @@ Eigen::MatrixXf StageRegressor::PredictAll(const FeatureMatrix& pixels, int thre
 }
 
 StageRegressor StageRegressor::WithLeafPrecision(LeafPrecision precision) const {
-  GOMBF_CHECK(precision_ == LeafPrecision::kFloat32, "stage regressor: re-quantising needs float32 leaves, this stage has {}",
-              LeafPrecisionName(precision_));
+  GOMBF_CHECK(precision_ == LeafPrecision::kFloat32,
+              "stage regressor: re-quantising needs float32 leaves, this stage has {}", LeafPrecisionName(precision_));
   StageRegressor copy = *this;
   copy.Quantize(leaves_f32_, precision);
   return copy;
@@ -484,11 +496,13 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
     GOMBF_CHECK(validation->pixels && validation->targets, "stage training: validation without pixels or targets");
     const FeatureMatrix& v = *validation->pixels;
     GOMBF_CHECK(v.num_samples >= 1 && v.num_features == M && v.values.size() == static_cast<size_t>(v.num_samples) * M,
-                "stage training: the validation features are {} × {}, expected N_v × {}", v.num_samples, v.num_features, M);
+                "stage training: the validation features are {} × {}, expected N_v × {}", v.num_samples, v.num_features,
+                M);
     GOMBF_CHECK(validation->targets->rows() == v.num_samples && validation->targets->cols() == P,
                 "stage training: validation targets are {}×{}, expected {}×{}", validation->targets->rows(),
                 validation->targets->cols(), v.num_samples, P);
-    GOMBF_CHECK(validation->targets->allFinite(), "stage training: the validation targets contain NaN or infinite values");
+    GOMBF_CHECK(validation->targets->allFinite(),
+                "stage training: the validation targets contain NaN or infinite values");
   }
   GOMBF_CHECK(options.ridge_lambda_candidates.empty() || validation,
               "stage training: choosing the ridge λ among {} candidates needs validation samples",
@@ -501,8 +515,8 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
   } else {
     for (Modality m : kAllModalities)
       if (layout.length(m) > 0)
-        modules.push_back({layout.offset(m), layout.length(m), options.ferns_per_modality,
-                           1 + static_cast<uint64_t>(m)});
+        modules.push_back(
+            {layout.offset(m), layout.length(m), options.ferns_per_modality, 1 + static_cast<uint64_t>(m)});
   }
   fern_detail::FernTrainingOptions fern_options;
   fern_options.depth = options.depth;
@@ -582,9 +596,8 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
       module = {};
     }
     fern_detail::RidgeSystem system;
-    fern_detail::ParallelTasks(threads, [&] {
-      system = fern_detail::BuildRidgeSystem(training_leaf, K, options.depth, targets);
-    });
+    fern_detail::ParallelTasks(
+        threads, [&] { system = fern_detail::BuildRidgeSystem(training_leaf, K, options.depth, targets); });
     training_leaf = {};
     const std::vector<double>& candidates = options.ridge_lambda_candidates;
     if (candidates.empty()) {
@@ -635,11 +648,12 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
     double ignored = 0;
     FillRmse(target_squares, layout, N, ignored, local_report.modality_target_rms);
     *report = local_report;
-    spdlog::debug("stage {} (K = {}, F = {}, N = {}, M = {}): statistics {:.2f} s, ferns {:.2f} s, global {:.2f} s, "
-                  "training RMSE {:.5g} → {:.5g}",
-                  RegressorKindName(options.kind), K, options.depth, N, M, local_report.seconds_statistics,
-                  local_report.seconds_ferns, local_report.seconds_global, local_report.training_rmse_before_global,
-                  local_report.training_rmse);
+    spdlog::debug(
+        "stage {} (K = {}, F = {}, N = {}, M = {}): statistics {:.2f} s, ferns {:.2f} s, global {:.2f} s, "
+        "training RMSE {:.5g} → {:.5g}",
+        RegressorKindName(options.kind), K, options.depth, N, M, local_report.seconds_statistics,
+        local_report.seconds_ferns, local_report.seconds_global, local_report.training_rmse_before_global,
+        local_report.training_rmse);
   }
   return stage;
 }
@@ -690,7 +704,8 @@ StageRegressor StageRegressor::Deserialize(ByteReader& reader) {
   GOMBF_CHECK(kind <= static_cast<uint8_t>(RegressorKind::kEsr), "{}: unknown regressor kind {}", where, kind);
   stage.kind_ = static_cast<RegressorKind>(kind);
   const uint8_t precision = r.Get<uint8_t>();
-  GOMBF_CHECK(precision <= static_cast<uint8_t>(LeafPrecision::kInt8), "{}: unknown leaf precision {}", where, precision);
+  GOMBF_CHECK(precision <= static_cast<uint8_t>(LeafPrecision::kInt8), "{}: unknown leaf precision {}", where,
+              precision);
   stage.precision_ = static_cast<LeafPrecision>(precision);
   stage.output_size_ = r.Get<int32_t>();
   stage.num_features_ = r.Get<int32_t>();
@@ -733,8 +748,7 @@ StageRegressor StageRegressor::Deserialize(ByteReader& reader) {
     case LeafPrecision::kInt16:
       stage.leaves_i16_ = r.GetVector<int16_t>();
       stored = stage.leaves_i16_.size();
-      for (int16_t v : stage.leaves_i16_)
-        GOMBF_CHECK(v >= -32767, "{}: int16 leaf value {} outside ±32767", where, v);
+      for (int16_t v : stage.leaves_i16_) GOMBF_CHECK(v >= -32767, "{}: int16 leaf value {} outside ±32767", where, v);
       break;
     case LeafPrecision::kInt8:
       stage.leaves_i8_ = r.GetVector<int8_t>();
@@ -742,8 +756,8 @@ StageRegressor StageRegressor::Deserialize(ByteReader& reader) {
       for (int8_t v : stage.leaves_i8_) GOMBF_CHECK(v >= -127, "{}: int8 leaf value {} outside ±127", where, v);
       break;
   }
-  GOMBF_CHECK(stored == num_leaves, "{}: {} leaf values, expected {} ferns × 2^{} leaves × {} outputs", where, stored, K,
-              F, P);
+  GOMBF_CHECK(stored == num_leaves, "{}: {} leaf values, expected {} ferns × 2^{} leaves × {} outputs", where, stored,
+              K, F, P);
   r.ExpectEnd();
   return stage;
 }

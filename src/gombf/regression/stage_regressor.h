@@ -47,15 +47,15 @@ std::string_view RegressorKindName(RegressorKind kind);
 RegressorKind ParseRegressorKind(std::string_view name);  // "gombf" or "esr"; fails otherwise
 
 enum class LeafPrecision { kFloat32, kInt16, kInt8 };
-std::string_view LeafPrecisionName(LeafPrecision precision);   // "float32", "int16", "int8"
-LeafPrecision ParseLeafPrecision(std::string_view name);        // fails naming the accepted values
+std::string_view LeafPrecisionName(LeafPrecision precision);  // "float32", "int16", "int8"
+LeafPrecision ParseLeafPrecision(std::string_view name);      // fails naming the accepted values
 
 // ESR's threshold range: uniform in [−0.2, 0.2] · max over the training samples of |x_a − x_b|.
 inline constexpr double kThresholdFraction = 0.2;
-inline constexpr int kMaxFernDepth = 8;        // leaf indices are stored in 8 bits while training
-inline constexpr int kMaxStageOutputs = 4096;  // P; PredictAdd accumulates on the stack
-inline constexpr int kMaxFerns = 16384;        // K (GoMBF: 4 × 4096 per modality); leaf indices on the stack
-inline constexpr int kMaxGlobalLeaves = 20480; // K · 2^F of the GoMBF ridge system (dense, 8 bytes each)
+inline constexpr int kMaxFernDepth = 8;         // leaf indices are stored in 8 bits while training
+inline constexpr int kMaxStageOutputs = 4096;   // P; PredictAdd accumulates on the stack
+inline constexpr int kMaxFerns = 16384;         // K (GoMBF: 4 × 4096 per modality); leaf indices on the stack
+inline constexpr int kMaxGlobalLeaves = 20480;  // K · 2^F of the GoMBF ridge system (dense, 8 bytes each)
 
 struct StageOptions {
   RegressorKind kind = RegressorKind::kGombf;
@@ -74,8 +74,8 @@ struct StageOptions {
   // GoMBF only: false keeps the modular ferns' own leaves (Eq. 7 without the Eq. 8 re-fit), for
   // ablations and the tests that show what the global step adds.
   bool global_refit = true;
-  int threads = 0;              // 0: all cores; results do not depend on it
-  void Validate() const;        // fails naming the bad option
+  int threads = 0;        // 0: all cores; results do not depend on it
+  void Validate() const;  // fails naming the bad option
 
   int total_ferns() const { return kind == RegressorKind::kGombf ? 4 * ferns_per_modality : ferns; }
 };

@@ -68,7 +68,9 @@ void BM_StagePredictAdd(benchmark::State& state) {
   state.counters["rmse_vs_float32"] =
       std::sqrt((predicted - reference).cast<double>().squaredNorm() / static_cast<double>(reference.size()));
   state.counters["leaf_bytes_per_prediction"] = static_cast<double>(stage.num_ferns()) * stage.output_size() *
-                                                (precision == LeafPrecision::kFloat32 ? 4 : precision == LeafPrecision::kInt16 ? 2 : 1);
+                                                (precision == LeafPrecision::kFloat32 ? 4
+                                                 : precision == LeafPrecision::kInt16 ? 2
+                                                                                      : 1);
 }
 BENCHMARK(BM_StagePredictAdd)
     ->Arg(static_cast<int>(LeafPrecision::kFloat32))

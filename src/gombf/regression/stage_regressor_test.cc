@@ -126,8 +126,8 @@ TEST(StageRegressor, GlobalStepLowersTheErrorOfTheModularFerns) {
   for (int m = 0; m < 4; ++m) EXPECT_NEAR(report.modality_rmse[m], per_modality[m], 1e-4 * per_modality[m]);
   // Same ferns (same node tests), different leaves.
   ASSERT_EQ(refined.node_tests().size(), modular.node_tests().size());
-  EXPECT_EQ(std::memcmp(refined.node_tests().data(), modular.node_tests().data(),
-                        refined.node_tests().size_bytes()), 0);
+  EXPECT_EQ(std::memcmp(refined.node_tests().data(), modular.node_tests().data(), refined.node_tests().size_bytes()),
+            0);
 
   // And on held-out samples, for every modality.
   const auto rms = ModalityRms(test);
@@ -202,9 +202,9 @@ TEST(StageRegressor, AScoreCallbackJudgesTheCandidatesAsTheyWouldBeStored) {
       StageRegressor::Train(train.pixels, train.targets, train.layout, options, 9, &report, &held_out);
   ASSERT_EQ(shown.size(), 3u);
   ASSERT_EQ(report.validation_score_per_lambda.size(), 3u);
-  const size_t best = std::min_element(report.validation_score_per_lambda.begin(),
-                                       report.validation_score_per_lambda.end()) -
-                      report.validation_score_per_lambda.begin();
+  const size_t best =
+      std::min_element(report.validation_score_per_lambda.begin(), report.validation_score_per_lambda.end()) -
+      report.validation_score_per_lambda.begin();
   EXPECT_EQ(report.ridge_lambda, options.ridge_lambda_candidates[best]);
   EXPECT_EQ(Bytes(chosen), shown[best]);
   for (size_t i = 0; i < 3; ++i) {
@@ -405,11 +405,18 @@ TEST(StageRegressor, BadOptionsAreRejectedNamingTheOption) {
   EXPECT_EQ(message([](StageOptions& o) { o.ridge_lambda = std::nan(""); }),
             "stage options: ridge lambda = nan (expected a finite value > 0)");
   EXPECT_EQ(message([](StageOptions& o) { o.threads = -1; }), "stage options: threads = -1 (0 means all cores)");
-  EXPECT_EQ(message([](StageOptions& o) { o.ferns_per_modality = 200; o.depth = 6; }),
+  EXPECT_EQ(message([](StageOptions& o) {
+              o.ferns_per_modality = 200;
+              o.depth = 6;
+            }),
             "stage options: GoMBF's global optimisation would solve for 51200 leaves (4 × 200 ferns × 2^6), at most "
             "20480 fit a dense ridge system");
   // ESR has no global step, so the same fern count is fine there.
-  EXPECT_EQ(message([](StageOptions& o) { o.kind = RegressorKind::kEsr; o.ferns_per_modality = 200; o.depth = 6; }),
+  EXPECT_EQ(message([](StageOptions& o) {
+              o.kind = RegressorKind::kEsr;
+              o.ferns_per_modality = 200;
+              o.depth = 6;
+            }),
             "(no error)");
   EXPECT_EQ(ErrorMessageOf([] { ParseRegressorKind("ferns"); }),
             "unknown regressor kind 'ferns' (expected gombf or esr)");
@@ -423,18 +430,13 @@ TEST(StageRegressor, BadTrainingInputsAreRejected) {
   SyntheticFernProblem problem = Problem(100, 71);
   const StageOptions options = SmallOptions(RegressorKind::kEsr);
   const Eigen::MatrixXf short_targets = problem.targets.topRows(99);
-  EXPECT_EQ(ErrorMessageOf([&] {
-              StageRegressor::Train(problem.pixels, short_targets, problem.layout, options, 1);
-            }),
+  EXPECT_EQ(ErrorMessageOf([&] { StageRegressor::Train(problem.pixels, short_targets, problem.layout, options, 1); }),
             "stage training: targets are 99×148, expected 100×148 (N × P)");
-  EXPECT_EQ(ErrorMessageOf([&] {
-              StageRegressor::Train(problem.pixels, problem.targets, MotionLayout{5}, options, 1);
-            }),
-            "stage training: targets are 100×148, expected 100×147 (N × P)");
+  EXPECT_EQ(
+      ErrorMessageOf([&] { StageRegressor::Train(problem.pixels, problem.targets, MotionLayout{5}, options, 1); }),
+      "stage training: targets are 100×148, expected 100×147 (N × P)");
   problem.targets(3, 4) = std::numeric_limits<float>::quiet_NaN();
-  EXPECT_EQ(ErrorMessageOf([&] {
-              StageRegressor::Train(problem.pixels, problem.targets, problem.layout, options, 1);
-            }),
+  EXPECT_EQ(ErrorMessageOf([&] { StageRegressor::Train(problem.pixels, problem.targets, problem.layout, options, 1); }),
             "stage training: the targets contain NaN or infinite values");
 }
 
@@ -442,7 +444,8 @@ TEST(StageRegressor, CorruptedBytesAreRejected) {
   const SyntheticFernProblem train = Problem(800, 81);
   StageOptions options = SmallOptions(RegressorKind::kEsr);
   options.ferns = 4;
-  const std::vector<uint8_t> bytes = Bytes(StageRegressor::Train(train.pixels, train.targets, train.layout, options, 2));
+  const std::vector<uint8_t> bytes =
+      Bytes(StageRegressor::Train(train.pixels, train.targets, train.layout, options, 2));
   // Every single flipped byte is caught: in the size prefix as an overrun or mismatch, elsewhere by the CRC.
   for (size_t i = 0; i < bytes.size(); i += 97) {
     std::vector<uint8_t> corrupted = bytes;
@@ -451,8 +454,9 @@ TEST(StageRegressor, CorruptedBytesAreRejected) {
   }
   std::vector<uint8_t> flipped = bytes;
   flipped[40] ^= 1;
-  EXPECT_EQ(ErrorMessageOf([&] { FromBytes(flipped); }),
-            fmt::format("test bytes: stage regressor: checksum mismatch ({} bytes; corrupted data)", bytes.size() - 12));
+  EXPECT_EQ(
+      ErrorMessageOf([&] { FromBytes(flipped); }),
+      fmt::format("test bytes: stage regressor: checksum mismatch ({} bytes; corrupted data)", bytes.size() - 12));
   const std::vector<uint8_t> truncated(bytes.begin(), bytes.end() - 3);
   EXPECT_EQ(ErrorMessageOf([&] { FromBytes(truncated); }).substr(0, 11), "test bytes:");
   // A payload with a valid checksum but inconsistent content is still rejected by the field checks.

@@ -80,8 +80,7 @@ SyntheticFernProblem MakeSyntheticFernProblem(const SyntheticFernProblemOptions&
       for (int b = 0; b < 8 && m + b < M; ++b, bits >>= 8) x[m + b] = static_cast<uint8_t>(bits);
     }
     std::array<double, kLatents> z;
-    for (int j = 0; j < kLatents; ++j)
-      z[j] = std::tanh((int{x[order[2 * j]]} - int{x[order[2 * j + 1]]}) / 40.0);
+    for (int j = 0; j < kLatents; ++j) z[j] = std::tanh((int{x[order[2 * j]]} - int{x[order[2 * j + 1]]}) / 40.0);
     for (int p = 0; p < P; ++p) {
       double value = interaction[p] * z[interaction_pair[p][0]] * z[interaction_pair[p][1]];
       for (int j = 0; j < kLatents; ++j) value += weights(p, j) * z[j];

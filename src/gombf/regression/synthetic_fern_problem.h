@@ -23,8 +23,8 @@ struct SyntheticFernProblemOptions {
   int features = 64;        // M ≥ 24 (the latents use 24 distinct feature indices)
   int num_expressions = 8;  // P = num_expressions + 3 + 3 + 136
   double noise = 0.05;
-  uint64_t seed = 1;        // the hidden function
-  uint64_t sample_seed = 2; // the samples (draw held-out sets with another value)
+  uint64_t seed = 1;         // the hidden function
+  uint64_t sample_seed = 2;  // the samples (draw held-out sets with another value)
   int threads = 0;
 };
 

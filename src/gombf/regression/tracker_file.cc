@@ -14,9 +14,10 @@ std::vector<uint8_t> EncodeTrackerFile(const TrainedTracker& tracker) {
   GOMBF_CHECK(static_cast<int>(tracker.expression_names.size()) == cascade.num_expressions(),
               "tracker: {} expression names for {} expressions", tracker.expression_names.size(),
               cascade.num_expressions());
-  GOMBF_CHECK(tracker.training_expressions.rows() == cascade.num_expressions() && tracker.training_expressions.cols() > 0,
-              "tracker: the training expression set is {}x{}, expected {} rows and at least one column",
-              tracker.training_expressions.rows(), tracker.training_expressions.cols(), cascade.num_expressions());
+  GOMBF_CHECK(
+      tracker.training_expressions.rows() == cascade.num_expressions() && tracker.training_expressions.cols() > 0,
+      "tracker: the training expression set is {}x{}, expected {} rows and at least one column",
+      tracker.training_expressions.rows(), tracker.training_expressions.cols(), cascade.num_expressions());
   Container container;
   container.magic = kTrackerMagic;
   container.version = kTrackerVersion;
@@ -77,7 +78,8 @@ void WriteTrackerFile(const std::filesystem::path& path, const TrainedTracker& t
 
 TrainedTracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& name) {
   // Section views into `bytes` (no copy of the 40 MB): each section is decoded straight from the file.
-  const ContainerView container = DecodeContainerView(bytes, kTrackerMagic, kOldestTrackerVersion, kTrackerVersion, name);
+  const ContainerView container =
+      DecodeContainerView(bytes, kTrackerMagic, kOldestTrackerVersion, kTrackerVersion, name);
   TrainedTracker tracker;
   {
     ByteReader r = container.SectionReader("HEAD", name);
@@ -157,8 +159,8 @@ TrainedTracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::stri
                   "{} section TRST: {} stage λ values for {} stages", name, tracker.training.stage_ridge_lambdas.size(),
                   stages);
       for (double lambda : tracker.training.stage_ridge_lambdas)
-        GOMBF_CHECK(std::isfinite(lambda) && lambda >= 0, "{} section TRST: stage λ {} is not a finite value >= 0", name,
-                    lambda);
+        GOMBF_CHECK(std::isfinite(lambda) && lambda >= 0, "{} section TRST: stage λ {} is not a finite value >= 0",
+                    name, lambda);
     } else {
       const bool refit = options.stage.kind == RegressorKind::kGombf && options.stage.global_refit;
       tracker.training.stage_ridge_lambdas.assign(stages, refit ? options.stage.ridge_lambda : 0.0);
@@ -187,8 +189,8 @@ void CheckTrackerMatchesModel(const TrainedTracker& tracker, const FaceModel& mo
               "the training labels were made with",
               name, tracker.model_fingerprint, fingerprint);
   GOMBF_CHECK(tracker.expression_names == model.expression_names,
-              "{}: the tracker's {} expression names differ from the model's {}", name,
-              tracker.expression_names.size(), model.expression_names.size());
+              "{}: the tracker's {} expression names differ from the model's {}", name, tracker.expression_names.size(),
+              model.expression_names.size());
 }
 
 TrainedTracker ReadTrackerFile(const std::filesystem::path& path, const FaceModel& model) {

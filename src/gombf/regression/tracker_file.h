@@ -38,7 +38,7 @@ inline constexpr uint32_t kOldestTrackerVersion = 1;
 // What `--resume` needs beyond the stages: the pairs are re-generated from the options' seed and the
 // earlier stages re-applied, so nothing per pair is stored.
 struct TrackerTrainingState {
-  int stages_planned = 0;             // T asked for
+  int stages_planned = 0;                  // T asked for
   uint64_t training_data_fingerprint = 0;  // of the labels and image paths used (see cascade_trainer.h)
   int training_images = 0;
   std::vector<std::string> data_files;  // the .gds files, as given
@@ -54,7 +54,7 @@ struct TrainedTracker {
   uint64_t model_fingerprint = 0;             // FaceModel::Fingerprint() of the training labels' model
   std::vector<std::string> expression_names;  // the model's, in δ order
   CascadeRegressor cascade;
-  Eigen::MatrixXd training_expressions;       // m_exp × N_images: every training δ (L-nearest init)
+  Eigen::MatrixXd training_expressions;  // m_exp × N_images: every training δ (L-nearest init)
   TrackerTrainingState training;
 
   // False for a checkpoint that stopped before its planned stages.

@@ -21,8 +21,14 @@ const TrainedTracker& TinyTracker() {
     const FaceModel model = testing::ProceduralFaceModel();
     const testing::ProceduralSet train = testing::MakeProceduralSet(model, 12, 3, 64, 64, "values");
     CascadeTrainerOptions options;
-    options.cascade = CascadeWithSizes({.stages = 1, .ferns_per_modality = 1, .ferns = 3, .depth = 2, .features = 12,
-                                        .expression_starts = 2, .rotation_starts = 1, .translation_starts = 1});
+    options.cascade = CascadeWithSizes({.stages = 1,
+                                        .ferns_per_modality = 1,
+                                        .ferns = 3,
+                                        .depth = 2,
+                                        .features = 12,
+                                        .expression_starts = 2,
+                                        .rotation_starts = 1,
+                                        .translation_starts = 1});
     options.cascade.threads = 1;
     const LabelledImages images{&train.set, train.grey};
     return TrainCascade(model, images, nullptr, options);
@@ -42,7 +48,8 @@ TEST(TrackerFileValues, TrainingExpressionsOutsideZeroToOneAreRefused) {
   tracker.training.training_images = -3;
   EXPECT_EQ(testing::ErrorMessageOf([&] { DecodeTrackerFile(EncodeTrackerFile(tracker), "t.gmbf"); }),
             "t.gmbf section TRST: -3 training images");
-  EXPECT_EQ(testing::ErrorMessageOf([&] { DecodeTrackerFile(EncodeTrackerFile(TinyTracker()), "t.gmbf"); }), "(no error)");
+  EXPECT_EQ(testing::ErrorMessageOf([&] { DecodeTrackerFile(EncodeTrackerFile(TinyTracker()), "t.gmbf"); }),
+            "(no error)");
 }
 
 }  // namespace

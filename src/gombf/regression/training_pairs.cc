@@ -14,7 +14,6 @@ MotionVector TruthMotion(const TrainingSample& sample) {
   return truth;
 }
 
-
 Eigen::MatrixXd ExpressionPool(const TrainingSet& set) {
   GOMBF_CHECK(!set.samples.empty(), "training set: no samples");
   const int m = static_cast<int>(set.samples.front().expression.size());
@@ -63,7 +62,8 @@ TrainingStarts MakeTrainingStarts(const TrainingSet& set, const Eigen::MatrixXd&
         if (options.expression_start_pose_fraction > 0) {
           const double share = options.expression_start_pose_fraction;
           for (int k = 0; k < 3; ++k) start.rotation()[k] += share * sigma_theta * StandardNormal(rng);
-          for (int k = 0; k < 2; ++k) start.translation_cm()[k] += share * options.translation_sigma_cm * StandardNormal(rng);
+          for (int k = 0; k < 2; ++k)
+            start.translation_cm()[k] += share * options.translation_sigma_cm * StandardNormal(rng);
           start.translation_cm()[2] +=
               share * options.translation_depth_sigma_fraction * truth.translation_cm()[2] * StandardNormal(rng);
         }
@@ -74,7 +74,8 @@ TrainingStarts MakeTrainingStarts(const TrainingSet& set, const Eigen::MatrixXd&
         kind = StartKind::kRandomTranslation;
         start.translation_cm()[0] += options.translation_sigma_cm * StandardNormal(rng);
         start.translation_cm()[1] += options.translation_sigma_cm * StandardNormal(rng);
-        start.translation_cm()[2] += options.translation_depth_sigma_fraction * truth.translation_cm()[2] * StandardNormal(rng);
+        start.translation_cm()[2] +=
+            options.translation_depth_sigma_fraction * truth.translation_cm()[2] * StandardNormal(rng);
       }
       starts.image[n] = i;
       starts.kind[n] = kind;
@@ -83,6 +84,5 @@ TrainingStarts MakeTrainingStarts(const TrainingSet& set, const Eigen::MatrixXd&
   }
   return starts;
 }
-
 
 }  // namespace gombf

@@ -23,9 +23,9 @@ namespace gombf {
 enum class StartKind : uint8_t { kRandomExpression = 0, kRandomRotation = 1, kRandomTranslation = 2 };
 
 struct TrainingStarts {
-  std::vector<int> image;        // training image of each pair
+  std::vector<int> image;  // training image of each pair
   std::vector<StartKind> kind;
-  Eigen::MatrixXd motion;        // P × N: the start P⁰ of each pair (the cascade updates it in place)
+  Eigen::MatrixXd motion;  // P × N: the start P⁰ of each pair (the cascade updates it in place)
   int size() const { return static_cast<int>(image.size()); }
 };
 

@@ -21,14 +21,16 @@ cv::Mat SampleView(const cv::Mat& file_image, const TrainingSample& sample) {
     cv::flip(file_image, view, 1);
   }
   const PinholeCamera& camera = sample.camera;
-  const bool resized = camera.width > 0 && camera.height > 0 && (view.cols != camera.width || view.rows != camera.height);
+  const bool resized =
+      camera.width > 0 && camera.height > 0 && (view.cols != camera.width || view.rows != camera.height);
   if (!resized) return view;
   const double scale_x = static_cast<double>(camera.width) / view.cols;
   GOMBF_CHECK(std::abs(scale_x - sample.image_scale) <= 1.0 / view.cols + 1e-9,
               "training image {}: the label is for a {}x{} view, the file is {}x{} (image scale {})",
               sample.image.string(), camera.width, camera.height, view.cols, view.rows, sample.image_scale);
   cv::Mat scaled;
-  cv::resize(view, scaled, cv::Size(camera.width, camera.height), 0, 0, scale_x < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+  cv::resize(view, scaled, cv::Size(camera.width, camera.height), 0, 0,
+             scale_x < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
   return scaled;
 }
 

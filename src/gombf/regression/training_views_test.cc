@@ -28,10 +28,8 @@ TEST(TrainingViews, ScaledSampleKeepsTheFitExact) {
     EXPECT_EQ(view.camera.height, 64);
     EXPECT_DOUBLE_EQ(view.image_scale, 0.4);
     const PersonalizedLandmarkBasis person(basis, view.identity);
-    const Landmarks2D original =
-        ProjectLandmarks(person, TruthMotion(sample), sample.camera, nullptr, true);
-    const Landmarks2D scaled =
-        ProjectLandmarks(person, TruthMotion(view), view.camera, nullptr, true);
+    const Landmarks2D original = ProjectLandmarks(person, TruthMotion(sample), sample.camera, nullptr, true);
+    const Landmarks2D scaled = ProjectLandmarks(person, TruthMotion(view), view.camera, nullptr, true);
     EXPECT_LT((original - sample.landmarks_px).cwiseAbs().maxCoeff(), 1e-6);
     EXPECT_LT((scaled - view.landmarks_px).cwiseAbs().maxCoeff(), 1e-6) << "origin " << origin;
     EXPECT_NEAR(OuterEyeCornerDistance(view.landmarks_px), 0.4 * OuterEyeCornerDistance(sample.landmarks_px), 1e-9);
@@ -82,7 +80,8 @@ TEST(TrainingViews, ScaledViewsAreSeededAndInRange) {
   EXPECT_EQ(views.samples.size() - scaled, data.set.samples.size());  // the originals; no view enlarges
   const TrainingSet again = AddScaledViews(data.set, options);
   ASSERT_EQ(again.samples.size(), views.samples.size());
-  for (size_t i = 0; i < views.samples.size(); ++i) EXPECT_EQ(again.samples[i].landmarks_px, views.samples[i].landmarks_px);
+  for (size_t i = 0; i < views.samples.size(); ++i)
+    EXPECT_EQ(again.samples[i].landmarks_px, views.samples[i].landmarks_px);
   options.copies = 0;
   EXPECT_EQ(AddScaledViews(data.set, options).samples.size(), data.set.samples.size());
   options.min_eye_px = 50;

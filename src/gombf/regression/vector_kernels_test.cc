@@ -60,16 +60,16 @@ TEST(VectorKernels, AffineColumnCombinationMatchesDoublePrecisionOnEveryLevel) {
 
 TEST(VectorKernels, AffineColumnCombinationRejectsUnpaddedRows) {
   std::vector<float> values(64 * 2, 1.f), out(64, 0.f);
-  EXPECT_EQ(testing::ErrorMessageOf([&] {
-              AffineColumnCombination(values.data(), 33, 1, values.data(), 1, values.data(), out.data());
-            }),
+  EXPECT_EQ(testing::ErrorMessageOf(
+                [&] { AffineColumnCombination(values.data(), 33, 1, values.data(), 1, values.data(), out.data()); }),
             "vector kernels: 33 rows is not a multiple of 32");
 }
 
 TEST(VectorKernels, ProjectPointsIsThePinholeProjectionOfTheMovedPoints) {
   const int n = 77;
   const std::vector<float> x = RandomValues(n, 11, 5), y = RandomValues(n, 12, 5), z = RandomValues(n, 13, 3);
-  RigidProjection projection{{0.96f, -0.28f, 0.f, 0.28f, 0.96f, 0.f, 0.f, 0.f, 1.f}, {1.f, -2.f, 60.f}, 1000.f, 320.f, 240.f};
+  RigidProjection projection{
+      {0.96f, -0.28f, 0.f, 0.28f, 0.96f, 0.f, 0.f, 0.f, 1.f}, {1.f, -2.f, 60.f}, 1000.f, 320.f, 240.f};
   std::vector<float> u(n), v(n), depth(n);
   ProjectPoints(projection, x.data(), y.data(), z.data(), n, u.data(), v.data(), depth.data());
   for (int i = 0; i < n; ++i) {

@@ -70,9 +70,12 @@ Eigen::Matrix3Xf FaceAlbedo(const FaceModel& model, const FacePalette& palette, 
       const Eigen::Vector3f direction = (vertices.col(i) - centre).normalized();
       const float cosine = direction.z();
       Eigen::Vector3f color = palette.sclera;
-      if (cosine > std::cos(Radians(13.0))) color = palette.pupil;
-      else if (cosine > std::cos(Radians(30.0))) color = palette.iris;
-      else if (cosine > std::cos(Radians(33.0))) color = 0.5f * (palette.iris + palette.sclera);  // limbus
+      if (cosine > std::cos(Radians(13.0)))
+        color = palette.pupil;
+      else if (cosine > std::cos(Radians(30.0)))
+        color = palette.iris;
+      else if (cosine > std::cos(Radians(33.0)))
+        color = 0.5f * (palette.iris + palette.sclera);  // limbus
       albedo.col(part.first_vertex + i) = color;
     }
   }
@@ -110,8 +113,7 @@ std::vector<uint8_t> FaceAreaTriangles(const FaceModel& model, const std::vector
   return triangles;
 }
 
-FaceRenderer::FaceRenderer(const FaceModel& model, const RenderOptions& options)
-    : model_(model), rasterizer_(options) {
+FaceRenderer::FaceRenderer(const FaceModel& model, const RenderOptions& options) : model_(model), rasterizer_(options) {
   GOMBF_CHECK(model.num_vertices() > 0 && model.num_triangles() > 0, "face renderer: the model has no mesh");
   default_albedo_ = FaceAlbedo(model);
   vertex_parts_ = VertexPartKinds(model);
@@ -124,10 +126,12 @@ FaceRenderer::FaceRenderer(const FaceModel& model, const RenderOptions& options)
 
 const RenderMesh& FaceRenderer::Pose(const FaceRenderRequest& request) {
   const Eigen::Index V = model_.num_vertices(), rows = 3 * V;
-  GOMBF_CHECK(request.identity.size() <= model_.num_identities(), "face renderer: {} identity coefficients, model has {}",
-              request.identity.size(), model_.num_identities());
+  GOMBF_CHECK(request.identity.size() <= model_.num_identities(),
+              "face renderer: {} identity coefficients, model has {}", request.identity.size(),
+              model_.num_identities());
   GOMBF_CHECK(request.expression.size() <= model_.num_expressions(),
-              "face renderer: {} expression weights, model has {}", request.expression.size(), model_.num_expressions());
+              "face renderer: {} expression weights, model has {}", request.expression.size(),
+              model_.num_expressions());
   GOMBF_CHECK(request.identity.allFinite() && request.expression.allFinite() && request.R_cam_from_model.allFinite() &&
                   request.translation_cm.allFinite(),
               "face renderer: non-finite coefficients or pose");
@@ -173,8 +177,10 @@ const RenderMesh& FaceRenderer::Pose(const FaceRenderRequest& request) {
   GOMBF_CHECK(!request.triangle_mask || static_cast<int>(request.triangle_mask->size()) == model_.num_triangles(),
               "face renderer: {} triangle-mask flags for {} triangles",
               request.triangle_mask ? request.triangle_mask->size() : 0, model_.num_triangles());
-  if (request.triangle_mask) mesh_.draw_mask = *request.triangle_mask;
-  else mesh_.draw_mask.clear();
+  if (request.triangle_mask)
+    mesh_.draw_mask = *request.triangle_mask;
+  else
+    mesh_.draw_mask.clear();
   return mesh_;
 }
 

@@ -50,7 +50,7 @@ struct FaceRenderRequest {
   Eigen::VectorXf expression;  // δ
   Eigen::Matrix3d R_cam_from_model = Eigen::Matrix3d::Identity();
   Eigen::Vector3d translation_cm{0.0, 0.0, 60.0};
-  const Eigen::Matrix3Xf* albedo = nullptr;  // 3×V linear RGB; nullptr: FaceAlbedo(model)
+  const Eigen::Matrix3Xf* albedo = nullptr;             // 3×V linear RGB; nullptr: FaceAlbedo(model)
   const std::vector<uint8_t>* triangle_mask = nullptr;  // per triangle, 0 = not drawn; nullptr: all
 };
 

@@ -28,8 +28,8 @@ Scene MakeScene(const FaceModel& model, double yaw_degrees, double pitch_degrees
   scene.request.identity[2] = -0.8f;
   scene.request.expression = Eigen::VectorXf::Zero(model.num_expressions());
   scene.request.R_cam_from_model = CameraFromModelRotation(scene.rotation);
-  scene.request.translation_cm = TranslationForDistance(model, scene.request.R_cam_from_model,
-                                                        DistanceForFaceSpan(model, scene.camera, 0.5));
+  scene.request.translation_cm =
+      TranslationForDistance(model, scene.request.R_cam_from_model, DistanceForFaceSpan(model, scene.camera, 0.5));
   return scene;
 }
 
@@ -53,9 +53,9 @@ TEST(FaceRenderer, LandmarkVerticesAreDrawnWhereTheCameraProjectsThem) {
     RenderTarget target;
     renderer.Render(scene.request, TestLight(), scene.camera, target);
     LandmarkSelection selection;
-    const Landmarks2D landmarks = ExactLandmarks(*basis, scene.request.identity.cast<double>(),
-                                                 scene.request.expression.cast<double>(), scene.rotation,
-                                                 scene.request.translation_cm, scene.camera, &selection);
+    const Landmarks2D landmarks =
+        ExactLandmarks(*basis, scene.request.identity.cast<double>(), scene.request.expression.cast<double>(),
+                       scene.rotation, scene.request.translation_cm, scene.camera, &selection);
     int checked = 0, incident_count = 0;
     for (int i = 0; i < kNumLandmarks; ++i) {
       const int vertex = basis->vertex_ids()[selection[i]];

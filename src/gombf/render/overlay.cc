@@ -40,7 +40,8 @@ void DrawLandmarks(cv::Mat& image, const Landmarks2D& landmarks_px, const Landma
 }
 
 FaceWireframe FaceWireframe::Build(const FaceModel& model, double spacing_cm) {
-  GOMBF_CHECK(spacing_cm > 0 && std::isfinite(spacing_cm), "face wireframe: spacing {} cm must be positive", spacing_cm);
+  GOMBF_CHECK(spacing_cm > 0 && std::isfinite(spacing_cm), "face wireframe: spacing {} cm must be positive",
+              spacing_cm);
   const int V = model.num_vertices();
   std::vector<FacePartKind> kinds = VertexPartKinds(model);
   const std::vector<uint8_t> area = FaceAreaVertices(model);
@@ -204,7 +205,8 @@ cv::Mat ContactSheet(const std::vector<cv::Mat>& images, const std::vector<std::
     const int y = row * (cell_height + caption_height) + (cell_height - size.height) / 2;
     scaled.copyTo(sheet(cv::Rect(x, y, size.width, size.height)));
     if (!captions.empty())
-      cv::putText(sheet, captions[i], cv::Point(column * cell_width + 4, row * (cell_height + caption_height) + cell_height + 13),
+      cv::putText(sheet, captions[i],
+                  cv::Point(column * cell_width + 4, row * (cell_height + caption_height) + cell_height + 13),
                   cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
   }
   return sheet;

@@ -20,7 +20,7 @@ namespace gombf {
 struct LandmarkStyle {
   cv::Scalar color{0, 255, 0};  // BGR
   double radius_px = 2.0;
-  bool draw_indices = false;   // 1-based iBUG numbers beside the dots
+  bool draw_indices = false;  // 1-based iBUG numbers beside the dots
   double font_scale = 0.3;
   cv::Scalar index_color{255, 255, 255};
 };

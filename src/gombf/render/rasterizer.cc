@@ -24,9 +24,7 @@ constexpr double kGuardBandSamples = double(1 << 21);
 int64_t CeilShift(int64_t value) { return -((-value) >> kSubBits); }  // ceil(value / 256)
 int64_t FloorShift(int64_t value) { return value >> kSubBits; }       // floor(value / 256)
 
-
 }  // namespace
-
 
 void RenderOptions::Validate() const {
   GOMBF_CHECK(supersampling >= 1 && supersampling <= 4, "render options: supersampling {} must be 1, 2, 3 or 4",
@@ -80,7 +78,8 @@ void ComputeVertexNormals(const Eigen::Matrix3Xf& positions, const Eigen::Matrix
 #pragma omp parallel for schedule(static)
   for (Eigen::Index v = 0; v < V; ++v) {
     Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-    for (int i = adjacency.offsets[v]; i < adjacency.offsets[v + 1]; ++i) sum += face_normals.col(adjacency.triangles[i]);
+    for (int i = adjacency.offsets[v]; i < adjacency.offsets[v + 1]; ++i)
+      sum += face_normals.col(adjacency.triangles[i]);
     const float norm = sum.norm();
     normals.col(v) = norm > 0 ? Eigen::Vector3f(sum / norm) : Eigen::Vector3f(0, 0, -1);
   }
@@ -190,7 +189,8 @@ void Rasterizer::Render(const RenderMesh& mesh, const Lighting& given_lighting, 
   for (Eigen::Index t = 0; t < T; ++t) {
     const detail::RasterTriangle& s = setups_[t];
     if (!s.valid) continue;
-    for (int band = s.min_y / kBandRows; band <= s.max_y / kBandRows; ++band) bins_[band].push_back(static_cast<int>(t));
+    for (int band = s.min_y / kBandRows; band <= s.max_y / kBandRows; ++band)
+      bins_[band].push_back(static_cast<int>(t));
     const int x0 = s.min_x / S, x1 = s.max_x / S;
     for (int y = s.min_y / S; y <= s.max_y / S; ++y) {
       row_span_min_[y] = std::min(row_span_min_[y], x0);

@@ -37,7 +37,7 @@ enum class Sidedness : uint8_t { kDefault = 0, kTwoSided = 1, kInsideOut = 2 };
 enum class ShadingRate { kPerVertex, kPerPixel };
 
 struct RenderOptions {
-  int supersampling = 2;       // samples per pixel side: 1 (aliased), 2 (4 samples), 3 (9) or 4 (16)
+  int supersampling = 2;  // samples per pixel side: 1 (aliased), 2 (4 samples), 3 (9) or 4 (16)
   CullMode cull = CullMode::kBack;
   ShadingRate shading = ShadingRate::kPerVertex;
   float near_plane_cm = 1.0f;  // triangles with a vertex nearer than this (or behind the camera) are dropped
@@ -65,7 +65,7 @@ struct RenderMesh {
 
 // Which triangles touch each vertex (CSR): built once per topology, reused for every pose.
 struct VertexTriangles {
-  std::vector<int> offsets;   // V + 1
+  std::vector<int> offsets;    // V + 1
   std::vector<int> triangles;  // incident triangles of vertex v: [offsets[v], offsets[v + 1])
   static VertexTriangles Build(const Eigen::Matrix3Xi& triangles, Eigen::Index num_vertices);
 };
@@ -92,7 +92,7 @@ namespace detail {
 // One triangle after setup (see rasterizer.cc).
 struct RasterTriangle {
   bool valid = false;
-  bool flip_normal = false;  // a two-sided triangle seen from its back
+  bool flip_normal = false;                              // a two-sided triangle seen from its back
   int32_t min_x = 0, max_x = -1, min_y = 0, max_y = -1;  // sample bounding box, inclusive
   int64_t x[3], y[3];          // fixed-point sample coordinates, ordered with positive screen area
   int64_t bias[3];             // 0 or −1: the tie rule for samples exactly on edge k (opposite vertex k)
@@ -114,9 +114,9 @@ class Rasterizer {
  private:
   RenderOptions options_;
   std::vector<detail::RasterTriangle> setups_;
-  std::vector<Eigen::Vector3f> screen_;  // per vertex: x, y (pixels), 1/z
-  std::vector<int> row_span_min_, row_span_max_;  // per pixel row: columns that may be covered
-  std::vector<uint8_t> vertex_use_;       // per vertex: 1 seen from the front, 2 from the back (bits)
+  std::vector<Eigen::Vector3f> screen_;              // per vertex: x, y (pixels), 1/z
+  std::vector<int> row_span_min_, row_span_max_;     // per pixel row: columns that may be covered
+  std::vector<uint8_t> vertex_use_;                  // per vertex: 1 seen from the front, 2 from the back (bits)
   Eigen::Matrix3Xf front_radiance_, back_radiance_;  // per-vertex shading
   std::vector<std::vector<int>> bins_;
   std::vector<float> sample_inverse_depth_;

@@ -18,8 +18,10 @@ namespace {
 const FaceModel* BenchModel() {
   static std::unique_ptr<FaceModel> model = []() -> std::unique_ptr<FaceModel> {
     std::filesystem::path file;
-    if (const char* env = std::getenv("GOMBF_MODEL")) file = env;
-    else if (const char* home = std::getenv("HOME")) file = std::filesystem::path(home) / ".cache/gombf/ict-face-model.gfm";
+    if (const char* env = std::getenv("GOMBF_MODEL"))
+      file = env;
+    else if (const char* home = std::getenv("HOME"))
+      file = std::filesystem::path(home) / ".cache/gombf/ict-face-model.gfm";
     if (file.empty() || !std::filesystem::exists(file)) return nullptr;
     return std::make_unique<FaceModel>(ReadFaceModel(file));
   }();

@@ -47,8 +47,10 @@ RenderMesh PixelTriangle(const PinholeCamera& camera, const Eigen::Matrix<double
   const double cross = (corners(0, 1) - corners(0, 0)) * (corners(1, 2) - corners(1, 0)) -
                        (corners(1, 1) - corners(1, 0)) * (corners(0, 2) - corners(0, 0));
   Eigen::Matrix3Xi triangles(3, 1);
-  if (cross < 0) triangles << 0, 1, 2;
-  else triangles << 0, 2, 1;
+  if (cross < 0)
+    triangles << 0, 1, 2;
+  else
+    triangles << 0, 2, 1;
   return MeshFrom(positions, triangles);
 }
 
@@ -107,8 +109,8 @@ TEST(Rasterizer, BackFacesAreCulledUnlessTwoSided) {
 RenderMesh Cube(const Eigen::Matrix3f& rotation, const Eigen::Vector3f& centre, float half) {
   Eigen::Matrix3Xf corners(3, 8);
   for (int i = 0; i < 8; ++i)
-    corners.col(i) = rotation * Eigen::Vector3f((i & 1) ? half : -half, (i & 2) ? half : -half, (i & 4) ? half : -half) +
-                     centre;
+    corners.col(i) =
+        rotation * Eigen::Vector3f((i & 1) ? half : -half, (i & 2) ? half : -half, (i & 4) ? half : -half) + centre;
   Eigen::Matrix3Xi triangles(3, 12);
   // Faces as quads (outward CCW in a right-handed frame), split in two.
   const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
@@ -208,7 +210,8 @@ TEST(Rasterizer, PerspectiveCorrectInterpolation) {
   }
   EXPECT_NEAR(crossing, expected_v, 0.6);
   // Affine (wrong) interpolation would put it at the middle of the projected square's rows instead.
-  const double top = camera.cy - camera.focal_length_px * 2 / 20.0, bottom = camera.cy + camera.focal_length_px * 2 / 60.0;
+  const double top = camera.cy - camera.focal_length_px * 2 / 20.0,
+               bottom = camera.cy + camera.focal_length_px * 2 / 60.0;
   EXPECT_GT(std::abs(crossing - 0.5 * (top + bottom)), 10.0);
 }
 
@@ -219,7 +222,8 @@ TEST(Rasterizer, DeterministicAndThreadCountIndependent) {
   Eigen::Matrix3Xf positions(3, 0);
   Eigen::Matrix3Xi triangles(3, 0);
   for (int i = 0; i < 20; ++i) {
-    const Eigen::Matrix3f rotation = Eigen::AngleAxisf(0.3f * i, Eigen::Vector3f(1, 2, 3).normalized()).toRotationMatrix();
+    const Eigen::Matrix3f rotation =
+        Eigen::AngleAxisf(0.3f * i, Eigen::Vector3f(1, 2, 3).normalized()).toRotationMatrix();
     const RenderMesh cube = Cube(rotation, {float(i % 5) - 2.0f, float(i / 5) - 1.5f, 20.0f + i % 3}, 1.2f);
     const Eigen::Index offset = positions.cols();
     positions.conservativeResize(3, offset + 8);

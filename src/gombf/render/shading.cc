@@ -125,8 +125,7 @@ SphericalHarmonicsLight ProjectEnvironmentToSh(const cv::Mat& environment, float
 Eigen::Vector3f Lighting::Shade(const Eigen::Vector3f& albedo, const Eigen::Vector3f& normal,
                                 const Eigen::Vector3f& to_viewer) const {
   switch (model) {
-    case ShadingModel::kUnlit:
-      return albedo;
+    case ShadingModel::kUnlit: return albedo;
     case ShadingModel::kPhong: {
       const Eigen::Vector3f& l = phong.direction_to_light;
       const float n_dot_l = normal.dot(l);
@@ -148,7 +147,8 @@ Eigen::Vector3f Lighting::Shade(const Eigen::Vector3f& albedo, const Eigen::Vect
         const float n_dot_l = normal.dot(l);
         if (n_dot_l > 0.0f) {
           const float r_dot_v = (2.0f * n_dot_l * normal - l).dot(to_viewer);
-          if (r_dot_v > specular_cutoff_) color += Eigen::Vector3f::Constant(sh.specular * std::pow(r_dot_v, sh.shininess));
+          if (r_dot_v > specular_cutoff_)
+            color += Eigen::Vector3f::Constant(sh.specular * std::pow(r_dot_v, sh.shininess));
         }
       }
       return color.cwiseMax(0.0f);

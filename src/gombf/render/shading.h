@@ -21,9 +21,9 @@ struct PhongLight {
   // Unit vector from the surface toward the light. {0, 0, -1} lights the face from the camera.
   Eigen::Vector3f direction_to_light{0.0f, 0.0f, -1.0f};
   Eigen::Vector3f color{1.0f, 1.0f, 1.0f};
-  float ambient = 0.35f;   // k_a: fraction of albedo lit regardless of orientation
-  float diffuse = 0.65f;   // k_d
-  float specular = 0.15f;  // k_s (white highlight)
+  float ambient = 0.35f;    // k_a: fraction of albedo lit regardless of orientation
+  float diffuse = 0.65f;    // k_d
+  float specular = 0.15f;   // k_s (white highlight)
   float shininess = 20.0f;  // Phong exponent
   void Validate() const;
 };
@@ -68,7 +68,9 @@ struct Lighting {
 
   static Lighting Unlit() { return Make(ShadingModel::kUnlit, {}, {}); }
   static Lighting Phong(const PhongLight& light) { return Make(ShadingModel::kPhong, light, {}); }
-  static Lighting Sh(const SphericalHarmonicsLight& light) { return Make(ShadingModel::kSphericalHarmonics, {}, light); }
+  static Lighting Sh(const SphericalHarmonicsLight& light) {
+    return Make(ShadingModel::kSphericalHarmonics, {}, light);
+  }
   static Lighting Make(ShadingModel model, const PhongLight& phong, const SphericalHarmonicsLight& sh) {
     Lighting lighting;
     lighting.model = model;

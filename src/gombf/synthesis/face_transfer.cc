@@ -20,7 +20,8 @@ Eigen::Vector3f SampleLinear(const cv::Mat& photo, double x, double y) {
   const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, photo.cols - 1);
   const int y0 = std::clamp(static_cast<int>(std::floor(y)), 0, photo.rows - 1);
   const int x1 = std::min(x0 + 1, photo.cols - 1), y1 = std::min(y0 + 1, photo.rows - 1);
-  const float fx = static_cast<float>(std::clamp(x - x0, 0.0, 1.0)), fy = static_cast<float>(std::clamp(y - y0, 0.0, 1.0));
+  const float fx = static_cast<float>(std::clamp(x - x0, 0.0, 1.0)),
+              fy = static_cast<float>(std::clamp(y - y0, 0.0, 1.0));
   auto at = [&](int xx, int yy) {
     const cv::Vec3b c = photo.at<cv::Vec3b>(yy, xx);
     return Eigen::Vector3f(LinearFromSrgbByte(c[2]), LinearFromSrgbByte(c[1]), LinearFromSrgbByte(c[0]));
@@ -41,7 +42,8 @@ cv::Mat PiecewiseAffineWarp(const cv::Mat& image, const std::vector<cv::Point2f>
   // The border stays where it is.
   for (int i = 0; i <= 4; ++i) {
     const float fx = (W - 1) * i / 4.0f, fy = (H - 1) * i / 4.0f;
-    for (const cv::Point2f p : {cv::Point2f(fx, 0), cv::Point2f(fx, float(H - 1)), cv::Point2f(0, fy), cv::Point2f(float(W - 1), fy)}) {
+    for (const cv::Point2f p :
+         {cv::Point2f(fx, 0), cv::Point2f(fx, float(H - 1)), cv::Point2f(0, fy), cv::Point2f(float(W - 1), fy)}) {
       source.push_back(p);
       target.push_back(p);
     }
@@ -73,8 +75,10 @@ cv::Mat PiecewiseAffineWarp(const cv::Mat& image, const std::vector<cv::Point2f>
     bool ok = true;
     for (int k = 0; k < 3; ++k) {
       const auto it = index_of.find({t[2 * k], t[2 * k + 1]});
-      if (it == index_of.end()) ok = false;
-      else ids[k] = it->second;
+      if (it == index_of.end())
+        ok = false;
+      else
+        ids[k] = it->second;
     }
     if (!ok) continue;  // a triangle with one of Subdiv2D's virtual outer vertices
     const cv::Point2f dst[3] = {target[ids[0]], target[ids[1]], target[ids[2]]};
@@ -127,7 +131,8 @@ FaceTransfer::FaceTransfer(const FaceModel& model, const LandmarkBasis& basis) :
   const float centre_x = static_cast<float>(FaceCentreInModel(model).x());
   constexpr float kCell = 0.5f;
   auto cell_of = [](const Eigen::Vector3f& p) {
-    return std::array<int, 3>{int(std::floor(p.x() / kCell)), int(std::floor(p.y() / kCell)), int(std::floor(p.z() / kCell))};
+    return std::array<int, 3>{int(std::floor(p.x() / kCell)), int(std::floor(p.y() / kCell)),
+                              int(std::floor(p.z() / kCell))};
   };
   std::map<std::array<int, 3>, std::vector<int>> grid;
   for (int v = 0; v < V; ++v)
@@ -155,7 +160,8 @@ FaceTransfer::FaceTransfer(const FaceModel& model, const LandmarkBasis& basis) :
   }
   // Forehead points for the warp: 3.5 cm above brow landmarks, snapped to the nearest area vertex.
   for (const int brow : {17, 19, 21, 22, 24, 26}) {
-    const Eigen::Vector3f target = model.neutral_vertices.col(model.landmark_vertex_ids[brow]) + Eigen::Vector3f(0, 3.5f, 0);
+    const Eigen::Vector3f target =
+        model.neutral_vertices.col(model.landmark_vertex_ids[brow]) + Eigen::Vector3f(0, 3.5f, 0);
     int best_vertex = -1;
     float best = std::numeric_limits<float>::infinity();
     for (int v = 0; v < V; ++v) {
@@ -229,9 +235,11 @@ Eigen::Matrix3Xf FaceTransfer::SampleColours(FaceRenderer& renderer, const cv::M
   }
   // Unseen eyes and mouth interior: palette colours at the photo's brightness.
   const float palette_luminance = Luminance(FacePalette{}.skin);
-  const float brightness = skin_count > 0 ? std::clamp(float(skin_luminance / skin_count) / palette_luminance, 0.2f, 2.0f) : 1.0f;
+  const float brightness =
+      skin_count > 0 ? std::clamp(float(skin_luminance / skin_count) / palette_luminance, 0.2f, 2.0f) : 1.0f;
   for (int v = 0; v < V; ++v)
-    if (!known[v] && kinds[v] != FacePartKind::kFace) colours.col(v) = (renderer.default_albedo().col(v) * brightness).cwiseMin(1.0f);
+    if (!known[v] && kinds[v] != FacePartKind::kFace)
+      colours.col(v) = (renderer.default_albedo().col(v) * brightness).cwiseMin(1.0f);
   if (visible_out) *visible_out = std::move(visible);
   return colours;
 }
@@ -269,7 +277,8 @@ cv::Mat FaceTransfer::Transfer(FaceRenderer& renderer, const cv::Mat& photo, con
   // Feather the face's outline over a few pixels so the seam does not show.
   cv::Mat alpha;
   const int feather = std::max(2, camera.width / 150);
-  cv::erode(render.coverage, alpha, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * feather + 1, 2 * feather + 1)));
+  cv::erode(render.coverage, alpha,
+            cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * feather + 1, 2 * feather + 1)));
   cv::GaussianBlur(alpha, alpha, cv::Size(0, 0), feather);
   cv::Mat out = background.clone();
   for (int y = 0; y < out.rows; ++y) {

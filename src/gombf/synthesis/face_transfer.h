@@ -62,7 +62,8 @@ class FaceTransfer {
   const std::vector<int>& mirror() const { return mirror_; }
 
  private:
-  std::vector<cv::Point2f> DriverPoints(FaceRenderer& renderer, const FaceState& state, const PinholeCamera& camera) const;
+  std::vector<cv::Point2f> DriverPoints(FaceRenderer& renderer, const FaceState& state,
+                                        const PinholeCamera& camera) const;
 
   const FaceModel& model_;
   const LandmarkBasis& basis_;

@@ -27,7 +27,15 @@ namespace {
 
 constexpr int kSlotsPerHead = 30, kLightsPerHead = 4, kImagesPerHead = kSlotsPerHead * kLightsPerHead;
 // Random streams (SeedForItem's `stream`), one per kind of choice.
-enum Stream : uint64_t { kIdentity = 11, kAppearance, kLightChoice, kPoseSlot, kBackground, kTransferItem, kPhongTable };
+enum Stream : uint64_t {
+  kIdentity = 11,
+  kAppearance,
+  kLightChoice,
+  kPoseSlot,
+  kBackground,
+  kTransferItem,
+  kPhongTable
+};
 
 Eigen::VectorXf SampleIdentity(Rng& rng, const FaceModel& model) {
   Eigen::VectorXf identity(model.num_identities());
@@ -49,8 +57,9 @@ PoseSet LoadPoseSet(const std::filesystem::path& file, const FaceModel& model) {
   GOMBF_CHECK(training.expression_names == model.expression_names,
               "--poses {}: its expression names differ from the model's", file.string());
   for (const TrainingSample& sample : training.samples) {
-    GOMBF_CHECK(sample.expression.size() == model.num_expressions(), "--poses {}: a sample has {} expression weights, the model {}",
-                file.string(), sample.expression.size(), model.num_expressions());
+    GOMBF_CHECK(sample.expression.size() == model.num_expressions(),
+                "--poses {}: a sample has {} expression weights, the model {}", file.string(), sample.expression.size(),
+                model.num_expressions());
     set.rotations.push_back(sample.rotation);
     set.expressions.push_back(sample.expression.cast<float>().cwiseMax(0.0f).cwiseMin(1.0f));
   }
@@ -69,7 +78,8 @@ void SampleSlot(Rng& rng, const FaceModel& model, const PoseSet& poses, int slot
     rotation = sampled_pose;
     expression = Eigen::VectorXf::Zero(model.num_expressions());
   } else if (slot < 20) {
-    rotation = {Radians(UniformDouble(rng, -5, 5)), Radians(UniformDouble(rng, -5, 5)), Radians(UniformDouble(rng, -5, 5))};
+    rotation = {Radians(UniformDouble(rng, -5, 5)), Radians(UniformDouble(rng, -5, 5)),
+                Radians(UniformDouble(rng, -5, 5))};
     expression = sampled_expression;
   } else {
     rotation = sampled_pose;
@@ -135,7 +145,8 @@ void ImageSynthesisOptions::Validate() const {
   GOMBF_CHECK(supersampling >= 1 && supersampling <= 4, "supersampling {} must be 1..4", supersampling);
   GOMBF_CHECK(image_extension == ".jpg" || image_extension == ".png", "image extension '{}' must be .jpg or .png",
               image_extension);
-  GOMBF_CHECK(style != SynthStyle::kTransfer || !source.empty(), "--style transfer needs --source (a labelled .gds with images)");
+  GOMBF_CHECK(style != SynthStyle::kTransfer || !source.empty(),
+              "--style transfer needs --source (a labelled .gds with images)");
   GOMBF_CHECK(style == SynthStyle::kIbl || (backgrounds.empty() && environments.empty()),
               "--backgrounds and --env apply to --style ibl only");
 }
@@ -149,8 +160,9 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
   const Stopwatch clock;
   const LandmarkBasis basis(model);
   const PoseSet poses = LoadPoseSet(options.poses, model);
-  const std::vector<std::filesystem::path> backgrounds =
-      options.backgrounds.empty() ? std::vector<std::filesystem::path>{} : ListImages(options.backgrounds, "--backgrounds");
+  const std::vector<std::filesystem::path> backgrounds = options.backgrounds.empty()
+                                                             ? std::vector<std::filesystem::path>{}
+                                                             : ListImages(options.backgrounds, "--backgrounds");
   const std::vector<std::filesystem::path> environments =
       options.environments.empty() ? std::vector<std::filesystem::path>{} : ListImages(options.environments, "--env");
   std::vector<TrainingSample> sources;
@@ -163,7 +175,8 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
       if (!sample.image.empty() && sample.identity.size() <= model.num_identities() &&
           sample.expression.size() == model.num_expressions())
         sources.push_back(sample);
-    GOMBF_CHECK(!sources.empty(), "--source {}: no samples with an image and model coefficients", options.source.string());
+    GOMBF_CHECK(!sources.empty(), "--source {}: no samples with an image and model coefficients",
+                options.source.string());
   }
   std::optional<FaceTransfer> transfer;
   if (options.style == SynthStyle::kTransfer) transfer.emplace(model, basis);
@@ -225,7 +238,8 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
           Rng choice(SeedForItem(options.seed, kLightChoice, head));
           std::vector<int> order(phong_table.size());
           for (size_t k = 0; k < order.size(); ++k) order[k] = static_cast<int>(k);
-          for (int k = 0; k < kLightsPerHead; ++k) std::swap(order[k], order[UniformInt(choice, k, int(order.size()) - 1)]);
+          for (int k = 0; k < kLightsPerHead; ++k)
+            std::swap(order[k], order[UniformInt(choice, k, int(order.size()) - 1)]);
           lighting = Lighting::Phong(phong_table[order[light]]);
           image = NoiseBackground(background_rng, camera.width, camera.height);
         } else {
@@ -259,8 +273,8 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
       sample.rotation = state.rotation;
       sample.translation_cm = state.translation_cm;
       sample.displacement_px.setZero();
-      sample.landmarks_px = ExactLandmarks(basis, sample.identity, sample.expression, state.rotation,
-                                           state.translation_cm, camera);
+      sample.landmarks_px =
+          ExactLandmarks(basis, sample.identity, sample.expression, state.rotation, state.translation_cm, camera);
       sample.fit_residual = 0;
       sample.source = source_tag;
       sample.pixel_origin = 0;  // the renderer's 0-based pixel centres
@@ -297,8 +311,9 @@ ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthes
       style.radius_px = std::max(1.0, image.cols / 300.0);
       DrawLandmarks(image, sample.landmarks_px, style);
       shown.push_back(image);
-      captions.push_back(fmt::format("{} y{:.0f} p{:.0f} r{:.0f}", sample.image.stem().string(), Degrees(sample.rotation.yaw),
-                                     Degrees(sample.rotation.pitch), Degrees(sample.rotation.roll)));
+      captions.push_back(fmt::format("{} y{:.0f} p{:.0f} r{:.0f}", sample.image.stem().string(),
+                                     Degrees(sample.rotation.yaw), Degrees(sample.rotation.pitch),
+                                     Degrees(sample.rotation.roll)));
     }
     report.contact_sheet = options.out_dir / "contact-sheet.png";
     WriteImage(report.contact_sheet, ContactSheet(shown, captions, 6, 225, 225));

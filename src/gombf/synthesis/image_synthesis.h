@@ -49,12 +49,12 @@ struct ImageSynthesisReport {
   int images = 0;
   double seconds = 0;
   double images_per_second = 0;
-  std::filesystem::path training_set;  // out_dir/train.gds
+  std::filesystem::path training_set;   // out_dir/train.gds
   std::filesystem::path contact_sheet;  // out_dir/contact-sheet.png: 24 images with their landmarks
 };
 
-// Writes out_dir/images/NNNNNN.<ext>, out_dir/train.gds and out_dir/contact-sheet.png. Stops cleanly on Ctrl-C (the set then holds
-// the images finished so far).
+// Writes out_dir/images/NNNNNN.<ext>, out_dir/train.gds and out_dir/contact-sheet.png. Stops cleanly on Ctrl-C (the set
+// then holds the images finished so far).
 ImageSynthesisReport SynthesizeImages(const FaceModel& model, const ImageSynthesisOptions& options);
 // What SynthesizeImages writes into out_dir (images/, train.gds, contact-sheet.png; after an interrupt
 // the images so far go to train.interrupted.gds instead of train.gds).

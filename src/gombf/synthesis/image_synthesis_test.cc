@@ -164,9 +164,9 @@ TEST(VideoSynthesis, WritesThe300VwLayoutWithExactLabelsAndSmoothMotion) {
     std::snprintf(name, sizeof name, "%06d", f + 1);
     EXPECT_TRUE(std::filesystem::exists(options.out_dir / "imgs" / (std::string(name) + ".jpg")));
     const Landmarks2D pts = ReadPts(options.out_dir / "annot" / (std::string(name) + ".pts"));
-    const Landmarks2D exact = ExactLandmarks(*testing::TestLandmarkBasis(), states[f].identity.cast<double>(),
-                                             states[f].expression.cast<double>(), states[f].rotation,
-                                             states[f].translation_cm, camera);
+    const Landmarks2D exact =
+        ExactLandmarks(*testing::TestLandmarkBasis(), states[f].identity.cast<double>(),
+                       states[f].expression.cast<double>(), states[f].rotation, states[f].translation_cm, camera);
     EXPECT_LT((pts - exact).cwiseAbs().maxCoeff(), 1e-9);
     if (f > 0) {
       // 25 fps: the head turns by at most a few degrees per frame.

@@ -104,7 +104,8 @@ std::vector<PhongLight> PhongLightTable(uint64_t seed) {
     for (const double azimuth : azimuths)
       for (int variant = 0; variant < 4; ++variant, ++index) {
         Rng rng(SeedForItem(seed, 0x9a0e, index));
-        const double az = Radians(azimuth + UniformDouble(rng, -6, 6)), el = Radians(elevation + UniformDouble(rng, -6, 6));
+        const double az = Radians(azimuth + UniformDouble(rng, -6, 6)),
+                     el = Radians(elevation + UniformDouble(rng, -6, 6));
         PhongLight light;
         light.direction_to_light = Eigen::Vector3f(float(std::sin(az) * std::cos(el)), float(-std::sin(el)),
                                                    float(-std::cos(az) * std::cos(el)))
@@ -129,9 +130,10 @@ SphericalHarmonicsLight SampleShLighting(Rng& rng) {
   // A small float panorama: sky above, ground below, and one or two soft bright lobes.
   constexpr int W = 64, H = 32;
   cv::Mat environment(H, W, CV_32FC3);
-  const Eigen::Vector3f sky(float(UniformDouble(rng, 0.5, 1.0)), float(UniformDouble(rng, 0.5, 1.0)), float(UniformDouble(rng, 0.6, 1.1)));
-  const Eigen::Vector3f ground = Eigen::Vector3f(float(UniformDouble(rng, 0.1, 0.4)), float(UniformDouble(rng, 0.1, 0.35)),
-                                                 float(UniformDouble(rng, 0.08, 0.3)));
+  const Eigen::Vector3f sky(float(UniformDouble(rng, 0.5, 1.0)), float(UniformDouble(rng, 0.5, 1.0)),
+                            float(UniformDouble(rng, 0.6, 1.1)));
+  const Eigen::Vector3f ground = Eigen::Vector3f(
+      float(UniformDouble(rng, 0.1, 0.4)), float(UniformDouble(rng, 0.1, 0.35)), float(UniformDouble(rng, 0.08, 0.3)));
   const int lobes = UniformInt(rng, 1, 2);
   std::vector<Eigen::Vector3f> lobe_direction, lobe_color;
   std::vector<float> lobe_width;
@@ -141,7 +143,8 @@ SphericalHarmonicsLight SampleShLighting(Rng& rng) {
     lobe_direction.emplace_back(float(std::sin(polar) * std::sin(longitude)), float(-std::cos(polar)),
                                 float(-std::sin(polar) * std::cos(longitude)));
     const float warmth = float(UniformDouble(rng, -0.25, 0.25));
-    lobe_color.push_back(Eigen::Vector3f(1.0f + warmth, 1.0f, 1.0f - warmth) * float(UniformDouble(rng, 4, 14) / (k + 1)));
+    lobe_color.push_back(Eigen::Vector3f(1.0f + warmth, 1.0f, 1.0f - warmth) *
+                         float(UniformDouble(rng, 4, 14) / (k + 1)));
     lobe_width.push_back(float(UniformDouble(rng, 0.15, 0.4)));
   }
   for (int v = 0; v < H; ++v)
@@ -167,8 +170,10 @@ SphericalHarmonicsLight ShFromEnvironment(Rng& rng, const cv::Mat& environment, 
   // Rotate about the vertical axis: a horizontal roll of the panorama; mirror half the time.
   cv::Mat rotated;
   const int shift = UniformInt(rng, 0, environment.cols - 1);
-  if (shift == 0) rotated = environment.clone();
-  else cv::hconcat(environment.colRange(shift, environment.cols), environment.colRange(0, shift), rotated);
+  if (shift == 0)
+    rotated = environment.clone();
+  else
+    cv::hconcat(environment.colRange(shift, environment.cols), environment.colRange(0, shift), rotated);
   if (UniformDouble(rng) < 0.5) cv::flip(rotated, rotated, 1);
   SphericalHarmonicsLight light = ProjectEnvironmentToSh(rotated, 1.0f, name);
   NormaliseShExposure(light, float(UniformDouble(rng, 0.75, 1.1)));
@@ -188,13 +193,16 @@ cv::Mat NoiseBackground(Rng& rng, int width, int height) {
 
 cv::Mat ProceduralBackground(Rng& rng, int width, int height) {
   cv::Mat image(height, width, CV_32FC3);
-  const cv::Vec3f a(float(UniformDouble(rng, 0.1, 0.9)), float(UniformDouble(rng, 0.1, 0.9)), float(UniformDouble(rng, 0.1, 0.9)));
-  const cv::Vec3f b(float(UniformDouble(rng, 0.05, 0.8)), float(UniformDouble(rng, 0.05, 0.8)), float(UniformDouble(rng, 0.05, 0.8)));
+  const cv::Vec3f a(float(UniformDouble(rng, 0.1, 0.9)), float(UniformDouble(rng, 0.1, 0.9)),
+                    float(UniformDouble(rng, 0.1, 0.9)));
+  const cv::Vec3f b(float(UniformDouble(rng, 0.05, 0.8)), float(UniformDouble(rng, 0.05, 0.8)),
+                    float(UniformDouble(rng, 0.05, 0.8)));
   const double angle = UniformDouble(rng, 0, 2 * M_PI);
   const float gx = float(std::cos(angle)), gy = float(std::sin(angle));
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
-      const float t = std::clamp(0.5f + (gx * (x - width / 2.0f) + gy * (y - height / 2.0f)) / float(width + height), 0.0f, 1.0f);
+      const float t =
+          std::clamp(0.5f + (gx * (x - width / 2.0f) + gy * (y - height / 2.0f)) / float(width + height), 0.0f, 1.0f);
       image.at<cv::Vec3f>(y, x) = a + t * (b - a);
     }
   cv::RNG cv_rng(rng());
@@ -209,7 +217,8 @@ cv::Mat ProceduralBackground(Rng& rng, int width, int height) {
   for (int k = 0; k < rectangles; ++k) {
     const int w = UniformInt(rng, width / 10, width / 2), h = UniformInt(rng, height / 10, height / 2);
     const cv::Rect rect(UniformInt(rng, -w / 2, width - w / 2), UniformInt(rng, -h / 2, height - h / 2), w, h);
-    const cv::Scalar color(UniformDouble(rng, 0.05, 0.95), UniformDouble(rng, 0.05, 0.95), UniformDouble(rng, 0.05, 0.95));
+    const cv::Scalar color(UniformDouble(rng, 0.05, 0.95), UniformDouble(rng, 0.05, 0.95),
+                           UniformDouble(rng, 0.05, 0.95));
     cv::Mat layer = image.clone();
     cv::rectangle(layer, rect, color, cv::FILLED);
     cv::addWeighted(image, 0.4, layer, 0.6, 0, image);

@@ -54,7 +54,8 @@ float ValueNoise3(const Eigen::Vector3f& point, float frequency, uint64_t seed) 
   const Eigen::Vector3f q = point * frequency;
   const Eigen::Vector3f base = q.array().floor();
   const Eigen::Vector3f f = q - base;
-  const int64_t x = static_cast<int64_t>(base.x()), y = static_cast<int64_t>(base.y()), z = static_cast<int64_t>(base.z());
+  const int64_t x = static_cast<int64_t>(base.x()), y = static_cast<int64_t>(base.y()),
+                z = static_cast<int64_t>(base.z());
   const float u = Smooth(f.x()), v = Smooth(f.y()), w = Smooth(f.z());
   float corners[8];
   for (int c = 0; c < 8; ++c) corners[c] = Hash01(x + (c & 1), y + ((c >> 1) & 1), z + (c >> 2), seed);
@@ -70,10 +71,12 @@ SkinAppearance SkinAppearance::Sample(Rng& rng) {
   const Eigen::Vector3f light(0.80f, 0.58f, 0.47f), medium(0.52f, 0.32f, 0.22f), dark(0.16f, 0.085f, 0.055f);
   const float tone = static_cast<float>(UniformDouble(rng));
   a.skin = tone < 0.5f ? Mix(light, medium, tone * 2.0f) : Mix(medium, dark, (tone - 0.5f) * 2.0f);
-  a.skin = a.skin.cwiseProduct(Eigen::Vector3f(float(UniformDouble(rng, 0.93, 1.07)), float(UniformDouble(rng, 0.95, 1.05)),
-                                               float(UniformDouble(rng, 0.9, 1.1))));
-  a.lips = a.skin.cwiseProduct(Eigen::Vector3f(float(UniformDouble(rng, 0.72, 0.9)), float(UniformDouble(rng, 0.42, 0.6)),
-                                               float(UniformDouble(rng, 0.45, 0.62))));
+  a.skin =
+      a.skin.cwiseProduct(Eigen::Vector3f(float(UniformDouble(rng, 0.93, 1.07)), float(UniformDouble(rng, 0.95, 1.05)),
+                                          float(UniformDouble(rng, 0.9, 1.1))));
+  a.lips =
+      a.skin.cwiseProduct(Eigen::Vector3f(float(UniformDouble(rng, 0.72, 0.9)), float(UniformDouble(rng, 0.42, 0.6)),
+                                          float(UniformDouble(rng, 0.45, 0.62))));
   const Eigen::Vector3f hair_colours[] = {{0.02f, 0.015f, 0.012f}, {0.06f, 0.035f, 0.02f}, {0.16f, 0.09f, 0.045f},
                                           {0.42f, 0.30f, 0.16f},   {0.30f, 0.10f, 0.04f},  {0.35f, 0.34f, 0.33f}};
   a.hair = hair_colours[UniformInt(rng, 0, 5)] * float(UniformDouble(rng, 0.8, 1.2));
@@ -81,14 +84,16 @@ SkinAppearance SkinAppearance::Sample(Rng& rng) {
   a.cheek_redness = static_cast<float>(UniformDouble(rng, 0.0, 0.35));
   a.brow_density = static_cast<float>(UniformDouble(rng, 0.5, 1.0));
   a.stubble = UniformDouble(rng) < 0.3 ? static_cast<float>(UniformDouble(rng, 0.3, 0.9)) : 0.0f;
-  a.freckles = UniformDouble(rng) < (tone < 0.4f ? 0.35 : 0.08) ? static_cast<float>(UniformDouble(rng, 0.3, 1.0)) : 0.0f;
+  a.freckles =
+      UniformDouble(rng) < (tone < 0.4f ? 0.35 : 0.08) ? static_cast<float>(UniformDouble(rng, 0.3, 1.0)) : 0.0f;
   a.scalp_hair = UniformDouble(rng) < 0.8;
   a.noise_seed = rng();
   return a;
 }
 
 Eigen::Matrix3Xf ProceduralFaceAlbedo(const FaceModel& model, const SkinAppearance& a) {
-  GOMBF_CHECK(a.skin.allFinite() && a.skin.minCoeff() >= 0 && a.skin.maxCoeff() <= 1, "skin appearance: skin colour outside [0, 1]");
+  GOMBF_CHECK(a.skin.allFinite() && a.skin.minCoeff() >= 0 && a.skin.maxCoeff() <= 1,
+              "skin appearance: skin colour outside [0, 1]");
   const Eigen::Matrix3Xf& vertices = model.neutral_vertices;
   auto landmark = [&](int i) -> Eigen::Vector3f { return vertices.col(model.landmark_vertex_ids[i]); };
   auto xy = [](const Eigen::Vector3f& p) { return Eigen::Vector2f(p.x(), p.y()); };
@@ -133,7 +138,8 @@ Eigen::Matrix3Xf ProceduralFaceAlbedo(const FaceModel& model, const SkinAppearan
     // Neck a little darker and less red.
     if (p.y() < chin_y - 1.0f) color *= 0.92f;
     // Freckles: sparse dark spots over nose and cheeks.
-    if (front && a.freckles > 0 && p.y() < brow_y && p.y() > nose_bottom_y - 1.5f && std::abs(p.x() - face_centre_x) < eye_outer_x + 1.0f) {
+    if (front && a.freckles > 0 && p.y() < brow_y && p.y() > nose_bottom_y - 1.5f &&
+        std::abs(p.x() - face_centre_x) < eye_outer_x + 1.0f) {
       const float n = ValueNoise3(p, 5.0f, seed + 3);
       const float threshold = 0.75f - 0.3f * a.freckles;
       if (n > threshold) color *= 1.0f - 0.22f * SmoothStep(threshold, threshold + 0.12f, n);
@@ -142,7 +148,8 @@ Eigen::Matrix3Xf ProceduralFaceAlbedo(const FaceModel& model, const SkinAppearan
     if (a.stubble > 0 && front && p.y() < nose_bottom_y - 0.3f && p.y() > chin_y - 4.5f) {
       const float x_fraction = std::min(1.0f, std::abs(p.x() - face_centre_x) / std::max(half_width, 1e-3f));
       const float top = nose_bottom_y - 0.3f - (1.0f - x_fraction) * 0.0f + x_fraction * 1.2f;
-      float w = SmoothStep(top, top - 0.8f, p.y()) * SmoothStep(half_width + 0.5f, half_width - 0.5f, std::abs(p.x() - face_centre_x));
+      float w = SmoothStep(top, top - 0.8f, p.y()) *
+                SmoothStep(half_width + 0.5f, half_width - 0.5f, std::abs(p.x() - face_centre_x));
       w *= SmoothStep(chin_y - 4.5f, chin_y - 2.5f, p.y());
       const float grain = 0.5f + 0.5f * ValueNoise3(p, 6.0f, seed + 4);
       w *= a.stubble * (0.55f + 0.45f * grain);
@@ -162,7 +169,8 @@ Eigen::Matrix3Xf ProceduralFaceAlbedo(const FaceModel& model, const SkinAppearan
         const float half_thickness = 0.18f + 0.22f * along;
         float w = SmoothStep(half_thickness + 0.12f, half_thickness - 0.08f, d);
         if (w <= 0) continue;
-        const float grain = 0.5f + 0.5f * ValueNoise3(Eigen::Vector3f(p.x() * 1.5f, p.y() * 5.0f, p.z()), 2.5f, seed + 6);
+        const float grain =
+            0.5f + 0.5f * ValueNoise3(Eigen::Vector3f(p.x() * 1.5f, p.y() * 5.0f, p.z()), 2.5f, seed + 6);
         w *= a.brow_density * (0.6f + 0.4f * grain);
         color = Mix(color, a.hair, std::clamp(w, 0.0f, 0.92f));
       }

@@ -15,15 +15,15 @@
 namespace gombf {
 
 struct SkinAppearance {
-  Eigen::Vector3f skin{0.55f, 0.36f, 0.27f};   // base tone, linear RGB
+  Eigen::Vector3f skin{0.55f, 0.36f, 0.27f};  // base tone, linear RGB
   Eigen::Vector3f lips{0.45f, 0.17f, 0.16f};
   Eigen::Vector3f hair{0.05f, 0.035f, 0.025f};  // brows, stubble, scalp
-  float blotchiness = 0.08f;     // amplitude of the low-frequency tone noise (relative)
-  float cheek_redness = 0.15f;   // 0..1
-  float brow_density = 0.8f;     // 0..1
-  float stubble = 0.0f;          // 0 (none) .. 1 (dark)
-  float freckles = 0.0f;         // 0 (none) .. 1 (many)
-  bool scalp_hair = true;        // colour the top and back of the head as short hair
+  float blotchiness = 0.08f;                    // amplitude of the low-frequency tone noise (relative)
+  float cheek_redness = 0.15f;                  // 0..1
+  float brow_density = 0.8f;                    // 0..1
+  float stubble = 0.0f;                         // 0 (none) .. 1 (dark)
+  float freckles = 0.0f;                        // 0 (none) .. 1 (many)
+  bool scalp_hair = true;                       // colour the top and back of the head as short hair
   uint64_t noise_seed = 1;
 
   // A random appearance: tone from very light to very dark, random hair colour, features on or off.

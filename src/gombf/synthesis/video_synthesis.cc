@@ -53,7 +53,8 @@ struct SmoothSignal {
 // Event start times from a renewal process with gaps in [min_gap, max_gap].
 std::vector<double> EventTimes(Rng& rng, double duration, double min_gap, double max_gap) {
   std::vector<double> times;
-  for (double t = UniformDouble(rng, 0.2, max_gap); t < duration; t += UniformDouble(rng, min_gap, max_gap)) times.push_back(t);
+  for (double t = UniformDouble(rng, 0.2, max_gap); t < duration; t += UniformDouble(rng, min_gap, max_gap))
+    times.push_back(t);
   return times;
 }
 
@@ -70,8 +71,8 @@ std::string CsvNumber(double value) { return fmt::format("{:.6g}", value); }
 
 void VideoSynthesisOptions::Validate() const {
   GOMBF_CHECK(style == SynthStyle::kPhong || style == SynthStyle::kIbl, "synth video: style must be phong or ibl");
-  GOMBF_CHECK(width >= 32 && height >= 32 && width <= 4096 && height <= 4096, "synth video: size {}x{} outside [32, 4096]",
-              width, height);
+  GOMBF_CHECK(width >= 32 && height >= 32 && width <= 4096 && height <= 4096,
+              "synth video: size {}x{} outside [32, 4096]", width, height);
   GOMBF_CHECK(frames > 0, "synth video: --frames {} must be positive", frames);
   GOMBF_CHECK(std::isfinite(fps) && fps > 0, "synth video: --fps {} must be positive", fps);
   GOMBF_CHECK(!out_dir.empty(), "synth video: --out is required");
@@ -83,7 +84,8 @@ std::vector<FaceState> SampleVideoTrajectory(const FaceModel& model, const Pinho
                                              const VideoSynthesisOptions& options) {
   Rng identity_rng(SeedForItem(options.identity_seed, kVideoIdentity));
   Eigen::VectorXf identity(model.num_identities());
-  for (int k = 0; k < model.num_identities(); ++k) identity[k] = float(StandardNormal(identity_rng)) * model.identity_stddev[k];
+  for (int k = 0; k < model.num_identities(); ++k)
+    identity[k] = float(StandardNormal(identity_rng)) * model.identity_stddev[k];
   Rng rng(SeedForItem(options.seed, kMotion));
   const SmoothSignal yaw(rng, 3, 10), pitch(rng, 3, 9), roll(rng, 4, 12), shift_x(rng, 4, 12), shift_y(rng, 4, 12),
       depth(rng, 5, 15), smile(rng, 4, 10);
@@ -107,7 +109,8 @@ std::vector<FaceState> SampleVideoTrajectory(const FaceModel& model, const Pinho
   const int jaw_open = index("jawOpen"), funnel = index("mouthFunnel"), pucker = index("mouthPucker"),
             close = index("mouthClose"), blink_l = index("eyeBlink_L"), blink_r = index("eyeBlink_R"),
             smile_l = index("mouthSmile_L"), smile_r = index("mouthSmile_R"), brow_in_l = index("browInnerUp_L"),
-            brow_in_r = index("browInnerUp_R"), brow_out_l = index("browOuterUp_L"), brow_out_r = index("browOuterUp_R");
+            brow_in_r = index("browInnerUp_R"), brow_out_l = index("browOuterUp_L"),
+            brow_out_r = index("browOuterUp_R");
   auto set = [](Eigen::VectorXf& e, int j, double w) {
     if (j >= 0) e[j] = static_cast<float>(std::clamp(std::max<double>(e[j], w), 0.0, 1.0));
   };
@@ -152,8 +155,8 @@ std::vector<FaceState> SampleVideoTrajectory(const FaceModel& model, const Pinho
 }
 
 OutputFolderLayout SynthVideoOutputLayout() {
-  return {{"imgs/", "annot/", "preview.mp4", "preview.partial.mp4", "ground_truth.csv", "identity.json",
-           "*.partial.*"}};
+  return {
+      {"imgs/", "annot/", "preview.mp4", "preview.partial.mp4", "ground_truth.csv", "identity.json", "*.partial.*"}};
 }
 
 VideoSynthesisReport SynthesizeVideo(const FaceModel& model, const VideoSynthesisOptions& options) {
@@ -258,23 +261,27 @@ VideoSynthesisReport SynthesizeVideo(const FaceModel& model, const VideoSynthesi
     const FaceState& s = states[f];
     csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}", f + 1, CsvNumber(Degrees(s.rotation.yaw)),
                        CsvNumber(Degrees(s.rotation.pitch)), CsvNumber(Degrees(s.rotation.roll)),
-                       CsvNumber(s.translation_cm.x()), CsvNumber(s.translation_cm.y()), CsvNumber(s.translation_cm.z()),
-                       CsvNumber(camera.focal_length_px), CsvNumber(camera.cx), CsvNumber(camera.cy), camera.width,
-                       camera.height);
+                       CsvNumber(s.translation_cm.x()), CsvNumber(s.translation_cm.y()),
+                       CsvNumber(s.translation_cm.z()), CsvNumber(camera.focal_length_px), CsvNumber(camera.cx),
+                       CsvNumber(camera.cy), camera.width, camera.height);
     for (int j = 0; j < model.num_expressions(); ++j) csv += "," + CsvNumber(s.expression[j]);
     csv += "\n";
   }
   WriteTextFileAtomically(options.out_dir / "ground_truth.csv", csv);
   nlohmann::json info;
-  info["identity"] = std::vector<float>(states[0].identity.data(), states[0].identity.data() + states[0].identity.size());
+  info["identity"] =
+      std::vector<float>(states[0].identity.data(), states[0].identity.data() + states[0].identity.size());
   info["identity_seed"] = options.identity_seed;
   info["seed"] = options.seed;
   info["style"] = std::string(SynthStyleName(options.style));
   info["frames"] = finished;
   info["complete"] = finished == options.frames;  // false after an interrupt: the frames so far
   info["fps"] = options.fps;
-  info["camera"] = {{"focal_length_px", camera.focal_length_px}, {"cx", camera.cx}, {"cy", camera.cy},
-                    {"width", camera.width}, {"height", camera.height}};
+  info["camera"] = {{"focal_length_px", camera.focal_length_px},
+                    {"cx", camera.cx},
+                    {"cy", camera.cy},
+                    {"width", camera.width},
+                    {"height", camera.height}};
   info["model_fingerprint"] = fmt::format("{:016x}", model.Fingerprint());
   info["expression_names"] = model.expression_names;
   info["pts_pixel_origin"] = "0-based: (0, 0) is the centre of the top-left pixel (gombf's camera convention)";

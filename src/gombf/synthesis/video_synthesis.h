@@ -28,7 +28,7 @@ struct VideoSynthesisOptions {
   int width = 640, height = 480;
   int frames = 250;
   double fps = 25;
-  uint64_t seed = 1;             // motion, lighting, background
+  uint64_t seed = 1;              // motion, lighting, background
   uint64_t identity_seed = 1000;  // identity and skin
   std::filesystem::path out_dir;
   std::filesystem::path backgrounds;  // ibl: photo folder (else procedural)

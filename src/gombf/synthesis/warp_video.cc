@@ -43,7 +43,8 @@ class SmoothPath {
   }
   double At(double frame) const {
     double value = 0;
-    for (const auto& wave : waves_) value += wave.weight * std::sin(2.0 * std::numbers::pi * frame / wave.period + wave.phase);
+    for (const auto& wave : waves_)
+      value += wave.weight * std::sin(2.0 * std::numbers::pi * frame / wave.period + wave.phase);
     return value;
   }
 
@@ -91,8 +92,9 @@ cv::Mat AffineMat(const Eigen::Matrix<double, 2, 3>& m) {
 }  // namespace
 
 namespace {
-constexpr std::array<EnumName<WarpBorder>, 3> kWarpBorderNames{
-    {{WarpBorder::kFlippedBlur, "flipped-blur"}, {WarpBorder::kReflect, "reflect"}, {WarpBorder::kReplicate, "replicate"}}};
+constexpr std::array<EnumName<WarpBorder>, 3> kWarpBorderNames{{{WarpBorder::kFlippedBlur, "flipped-blur"},
+                                                                {WarpBorder::kReflect, "reflect"},
+                                                                {WarpBorder::kReplicate, "replicate"}}};
 }  // namespace
 
 WarpBorder ParseWarpBorder(const std::string& name) { return ValueNamed(kWarpBorderNames, name, "border mode"); }
@@ -147,7 +149,8 @@ std::string WarpVideoOptions::Describe() const {
   return fmt::format(
       "frames: {}\nwidth: {}\nheight: {}\neye_distance_px: {},{}\nface_share: {}{}\nmax_translation: {}\n"
       "max_rotation_deg: {}\nmax_scale_change: {}\nmax_brightness_change: {}\nmin_period_frames: {}\n"
-      "mean_motion: {}{}\nnoise_sigma: {}\nphoto_extent: {}\npts_origin: {}\nborder: {}\nformat: {}\njpeg_quality: {}\nseed: {}\n",
+      "mean_motion: {}{}\nnoise_sigma: {}\nphoto_extent: {}\npts_origin: {}\nborder: {}\nformat: {}\njpeg_quality: "
+      "{}\nseed: {}\n",
       frames, width, height, min_eye_distance_px, max_eye_distance_px, face_share,
       uses_eye_distance() ? " (not used: eye distance)" : "", max_translation, max_rotation_deg, max_scale_change,
       max_brightness_change, min_period_frames, mean_motion, mean_motion > 0 ? "" : " (nominal rate)", noise_sigma,
@@ -177,8 +180,10 @@ std::vector<WarpFrameParameters> MakeWarpTrajectory(const Landmarks2D& source_la
   const double source_eye = OuterEyeCornerDistance(source);
   double base_scale = options.face_share * options.height / face_height;
   if (options.uses_eye_distance()) {
-    GOMBF_CHECK(source_eye > 1, "warp video: outer eye corners (points 37, 46) are {:.2f} px apart (degenerate "
-                                "annotation)", source_eye);
+    GOMBF_CHECK(source_eye > 1,
+                "warp video: outer eye corners (points 37, 46) are {:.2f} px apart (degenerate "
+                "annotation)",
+                source_eye);
     Rng size_rng(SeedForItem(options.seed, kSizeStream));
     const double eye = options.min_eye_distance_px == options.max_eye_distance_px
                            ? options.min_eye_distance_px
@@ -228,8 +233,10 @@ std::vector<WarpFrameParameters> MakeWarpTrajectory(const Landmarks2D& source_la
     // The motion is 0 at k = 0 and continuous in k, but not proportional to it (a larger k also covers
     // a longer stretch of the path), so bracket the target and bisect.
     const double nominal = MeasureWarpMotion(frames).mean;
-    GOMBF_CHECK(nominal > 0, "warp video: the path does not move (all motion limits are 0): --mean-motion {} cannot "
-                             "be reached", options.mean_motion);
+    GOMBF_CHECK(nominal > 0,
+                "warp video: the path does not move (all motion limits are 0): --mean-motion {} cannot "
+                "be reached",
+                options.mean_motion);
     auto motion_at = [&](double step) { return MeasureWarpMotion(sample(step)).mean; };
     double low = 0, high = options.mean_motion / nominal;
     for (int grow = 0; motion_at(high) < options.mean_motion; ++grow) {
@@ -262,14 +269,14 @@ WarpBackground MakeWarpBackground(const cv::Mat& source_bgr, const WarpVideoOpti
   // Enlarged to cover the frame (centred), blurred at 1/8 of the frame size (the same as a very wide
   // blur at full size, and cheap), then brought back up.
   const cv::Size small((options.width + 7) / 8, (options.height + 7) / 8);
-  const double cover = std::max(static_cast<double>(small.width) / flipped.cols,
-                                static_cast<double>(small.height) / flipped.rows);
+  const double cover =
+      std::max(static_cast<double>(small.width) / flipped.cols, static_cast<double>(small.height) / flipped.rows);
   cv::Mat enlarged;
   cv::resize(flipped, enlarged, cv::Size(), cover, cover, cv::INTER_AREA);
   const int x0 = std::max(0, (enlarged.cols - small.width) / 2), y0 = std::max(0, (enlarged.rows - small.height) / 2);
-  cv::Mat covered = enlarged(cv::Rect(x0, y0, std::min(small.width, enlarged.cols - x0),
-                                      std::min(small.height, enlarged.rows - y0)))
-                        .clone();
+  cv::Mat covered =
+      enlarged(cv::Rect(x0, y0, std::min(small.width, enlarged.cols - x0), std::min(small.height, enlarged.rows - y0)))
+          .clone();
   if (covered.size() != small) cv::resize(covered, covered, small, 0, 0, cv::INTER_LINEAR);
   // σ = 10% of the frame diagonal (80 px at 640×480), and the contrast halved around the mean colour:
   // the upside-down face leaves no pattern Haar takes for a face. (With σ = 5% and full contrast, boxes
@@ -323,8 +330,7 @@ cv::Mat WarpFrameImage(const cv::Mat& source_bgr, const WarpFrameParameters& fra
     cv::Mat photo;
     cv::warpAffine(source_bgr, photo, matrix, size, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
     cv::Mat mask;
-    cv::warpAffine(background->feather_mask, mask, matrix, size, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-                   cv::Scalar(0));
+    cv::warpAffine(background->feather_mask, mask, matrix, size, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
     const int channels = source_bgr.channels();
     GOMBF_CHECK(channels == 1 || channels == 3, "warp video: source has {} channels (expected 1 or 3)", channels);
     cv::Mat photo_f, background_f, mask3 = mask;

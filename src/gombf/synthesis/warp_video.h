@@ -5,11 +5,11 @@
 // annot/NNNNNN.pts, frames from 000001) plus trajectory.csv with each frame's transform and landmark
 // motion, and source.txt with every option and the seed.
 //
-// Webcam scale by default (the sizes the project brief gives for 640×480 webcams): the outer-eye distance (points 37–46) at scale 1 is
-// drawn per video in [55, 85] px of a 640×480 frame, and the path's time axis is rescaled so that the
-// mean per-frame landmark motion is exactly `mean_motion` outer-eye distances (gentle 0.02 ≈ 300VW;
-// fast 0.09). The frame beyond the photo is the same photo turned upside down, enlarged to cover the
-// frame and strongly blurred, under a feathered edge: no second (mirrored) face a detector could find.
+// Webcam scale by default (the sizes the project brief gives for 640×480 webcams): the outer-eye distance (points
+// 37–46) at scale 1 is drawn per video in [55, 85] px of a 640×480 frame, and the path's time axis is rescaled so that
+// the mean per-frame landmark motion is exactly `mean_motion` outer-eye distances (gentle 0.02 ≈ 300VW; fast 0.09). The
+// frame beyond the photo is the same photo turned upside down, enlarged to cover the frame and strongly blurred, under
+// a feathered edge: no second (mirrored) face a detector could find.
 //
 // Coordinates: the transform acts on 0-based pixel centres (OpenCV's convention); .pts values are
 // shifted by `pts_origin` (1 for iBUG's Matlab convention) before and after, so landmarks and pixels
@@ -51,9 +51,9 @@ struct WarpVideoOptions {
   double min_eye_distance_px = 55.0, max_eye_distance_px = 85.0;
   // Height of the landmark box over the frame height at scale 1 (used when the eye distances are 0).
   double face_share = 0.4;
-  double max_translation = 0.15;      // face-centre offset, as a share of the frame width / height
-  double max_rotation_deg = 18.0;     // in-plane
-  double max_scale_change = 0.15;     // scale within [1/(1+s), 1+s] of the base scale
+  double max_translation = 0.15;        // face-centre offset, as a share of the frame width / height
+  double max_rotation_deg = 18.0;       // in-plane
+  double max_scale_change = 0.15;       // scale within [1/(1+s), 1+s] of the base scale
   double max_brightness_change = 0.15;  // gain within [1-b, 1+b]
   // Shortest period of the path's sinusoids, in frames, at the nominal rate.
   double min_period_frames = 40.0;
@@ -61,14 +61,14 @@ struct WarpVideoOptions {
   // |p(t) − p(t−1)| / outer-eye distance at t): the path's time axis is rescaled so that the video's
   // mean is exactly this. 0: the path at its nominal rate (min_period_frames decides the speed).
   double mean_motion = kGentleMeanMotion;
-  double noise_sigma = 3.0;           // additive Gaussian noise, grey levels (0: none)
+  double noise_sigma = 3.0;  // additive Gaussian noise, grey levels (0: none)
   // With the flipped-blur background: the photo shows only an ellipse around the face, this many times the
   // landmark box (centred 0.15 of its height above it, for the forehead), feathered; other people of a
   // group photo's crop stay out of the frame, so the annotated face is the only one (0: the whole crop).
   double photo_extent = 1.8;
-  double pts_origin = 1.0;            // pixel-centre coordinate of the top-left pixel in the .pts files
+  double pts_origin = 1.0;  // pixel-centre coordinate of the top-left pixel in the .pts files
   WarpBorder border = WarpBorder::kFlippedBlur;
-  bool png = false;                   // imgs/ as PNG (lossless) instead of JPEG
+  bool png = false;  // imgs/ as PNG (lossless) instead of JPEG
   int jpeg_quality = 80;
   // WriteWarpVideos: only faces in the fixed hold-out (IsHeldOutImage, io/training_set.h), which
   // `gombf train --exclude-holdout` / `--validation-holdout` keep out of training.
@@ -84,14 +84,14 @@ struct WarpVideoOptions {
 };
 
 struct WarpFrameParameters {
-  int64_t number = 0;                      // 300VW frame number, from 1
+  int64_t number = 0;                                        // 300VW frame number, from 1
   Eigen::Vector2d translation_px = Eigen::Vector2d::Zero();  // face-centre offset from the frame centre
   double rotation_rad = 0;
-  double scale = 1;                        // relative to the base scale
+  double scale = 1;  // relative to the base scale
   double brightness_gain = 1;
   Eigen::Matrix<double, 2, 3> frame_from_source;  // 0-based pixel centres, source photo → frame
-  double path_time = 0;                    // where on the (time-scaled) path this frame is, nominal frames
-  double eye_distance_px = 0;              // outer-eye distance of this frame's landmarks
+  double path_time = 0;                           // where on the (time-scaled) path this frame is, nominal frames
+  double eye_distance_px = 0;                     // outer-eye distance of this frame's landmarks
   // Mean over the 68 landmarks of |p(t) − p(t−1)| / eye_distance_px (0 for the first frame).
   double motion = 0;
 };
@@ -126,7 +126,7 @@ std::vector<WarpFrameParameters> WriteWarpVideo(const std::filesystem::path& ima
                                                 const std::filesystem::path& out, const WarpVideoOptions& options);
 
 struct WarpFolderResult {
-  std::vector<std::filesystem::path> videos;  // the video folders written (fewer when interrupted)
+  std::vector<std::filesystem::path> videos;          // the video folders written (fewer when interrupted)
   std::vector<std::filesystem::path> skipped_images;  // images without .pts
 };
 // One pseudo-video per face of a 300-W style folder (io/face_folder.h): `count` faces spread evenly

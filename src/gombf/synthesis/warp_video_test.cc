@@ -36,7 +36,8 @@ Still MakeStill() {
   cv::GaussianBlur(still.image, still.image, cv::Size(0, 0), 4.0);
   cv::normalize(still.image, still.image, 30, 220, cv::NORM_MINMAX);
   Rng rng(5);
-  for (int i = 0; i < kNumLandmarks; ++i) still.points.col(i) << UniformDouble(rng, 60, 140), UniformDouble(rng, 50, 150);
+  for (int i = 0; i < kNumLandmarks; ++i)
+    still.points.col(i) << UniformDouble(rng, 60, 140), UniformDouble(rng, 50, 150);
   still.points.col(kRightEyeOuterCorner) << 70, 80;  // 60 px apart
   still.points.col(kLeftEyeOuterCorner) << 130, 80;
   return still;
@@ -62,10 +63,10 @@ WarpVideoOptions TestOptions() {
   options.width = 320;
   options.height = 240;
   options.max_rotation_deg = 30;
-  options.min_period_frames = 6;  // move a lot within a short test video
-  options.mean_motion = 0;        // at the path's nominal rate
+  options.min_period_frames = 6;                                   // move a lot within a short test video
+  options.mean_motion = 0;                                         // at the path's nominal rate
   options.min_eye_distance_px = options.max_eye_distance_px = 58;  // about the source's 60 px
-  options.noise_sigma = 0;        // pixel checks below are exact up to interpolation
+  options.noise_sigma = 0;                                         // pixel checks below are exact up to interpolation
   options.png = true;
   options.seed = 9;
   return options;
@@ -106,7 +107,8 @@ TEST(WarpVideo, AnnotationsAreTheTransformedOriginal) {
     const Landmarks2D& written = annotations.at(frame.number);
     for (int i = 0; i < kNumLandmarks; ++i) {
       const Eigen::Vector2d p = still.points.col(i).array() - 1.0;
-      const Eigen::Vector2d expected = s * R * (p - 0.5 * (low + high)) + centre + frame.translation_px + Eigen::Vector2d(1, 1);
+      const Eigen::Vector2d expected =
+          s * R * (p - 0.5 * (low + high)) + centre + frame.translation_px + Eigen::Vector2d(1, 1);
       EXPECT_LT((written.col(i) - expected).norm(), 1e-6) << "frame " << frame.number << " point " << i;
     }
     max_rotation = std::max(max_rotation, std::abs(frame.rotation_rad));
@@ -256,7 +258,8 @@ TEST(WarpVideo, NoBlackBorders) {
       cv::cvtColor(warped, gray, cv::COLOR_BGR2GRAY);
       double min_value = 0;
       cv::minMaxLoc(gray, &min_value);
-      EXPECT_GT(min_value, 10.0) << WarpBorderName(border) << " frame " << frame.number;  // source in [30, 220] × gain ≥ 0.85
+      EXPECT_GT(min_value, 10.0) << WarpBorderName(border) << " frame "
+                                 << frame.number;  // source in [30, 220] × gain ≥ 0.85
     }
   }
 }
@@ -353,8 +356,8 @@ HaarCounts CountHaarFaces(const FaceFolderListing& listing, WarpBorder border) {
       for (int r = 0; r < 2; ++r)
         for (int c = 0; c < 3; ++c) matrix.at<double>(r, c) = trajectory[f].frame_from_source(r, c);
       cv::Mat footprint;
-      cv::warpAffine(cv::Mat(source.size(), CV_8U, cv::Scalar(255)), footprint, matrix, image.size(),
-                     cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+      cv::warpAffine(cv::Mat(source.size(), CV_8U, cv::Scalar(255)), footprint, matrix, image.size(), cv::INTER_NEAREST,
+                     cv::BORDER_CONSTANT, cv::Scalar(0));
       ++counts.frames;
       int on_face = 0;
       for (const cv::Rect& d : detector.Detect(image)) {
@@ -369,9 +372,9 @@ HaarCounts CountHaarFaces(const FaceFolderListing& listing, WarpBorder border) {
           ++counts.in_background;
           if (border == WarpBorder::kFlippedBlur)
             std::printf("  %s frame %lld: a box over the background at %dx%d+%d+%d (the real face near %dx%d+%d+%d)\n",
-                        face.image.filename().c_str(), static_cast<long long>(trajectory[f].number), d.width,
-                        d.height, d.x, d.y, cv::Rect(expected).width, cv::Rect(expected).height,
-                        cv::Rect(expected).x, cv::Rect(expected).y);
+                        face.image.filename().c_str(), static_cast<long long>(trajectory[f].number), d.width, d.height,
+                        d.x, d.y, cv::Rect(expected).width, cv::Rect(expected).height, cv::Rect(expected).x,
+                        cv::Rect(expected).y);
         } else {
           ++counts.elsewhere_in_photo;  // another person in the photo, or a false alarm on its content
         }
@@ -392,13 +395,16 @@ TEST(WarpVideo, HaarFindsNoFaceInTheBackgroundOfSharedFaces) {
     // The reflected layout for comparison, on one set (Haar is slow).
     const HaarCounts reflected =
         std::string(set) == "data/faces/helen-train" ? CountHaarFaces(listing, WarpBorder::kReflect) : HaarCounts{};
-    std::printf("%s, Haar alt2 on %d webcam-scale frames of 12 faces: flipped-blur: %d on the face, %d in the "
-                "background, %d elsewhere in the photo, %d frames with two on the face\n",
-                set, blurred.frames, blurred.on_face, blurred.in_background, blurred.elsewhere_in_photo,
-                blurred.frames_with_two_on_face);
+    std::printf(
+        "%s, Haar alt2 on %d webcam-scale frames of 12 faces: flipped-blur: %d on the face, %d in the "
+        "background, %d elsewhere in the photo, %d frames with two on the face\n",
+        set, blurred.frames, blurred.on_face, blurred.in_background, blurred.elsewhere_in_photo,
+        blurred.frames_with_two_on_face);
     if (reflected.frames > 0)
-      std::printf("  the same frames with --border reflect: %d on the face, %d in the background, %d elsewhere in the "
-                  "photo\n", reflected.on_face, reflected.in_background, reflected.elsewhere_in_photo);
+      std::printf(
+          "  the same frames with --border reflect: %d on the face, %d in the background, %d elsewhere in the "
+          "photo\n",
+          reflected.on_face, reflected.in_background, reflected.elsewhere_in_photo);
     // Haar is not perfect on any background: a rare large box partly over the background remains
     // (measured: helen 0, afw 2 of 36 frames), against one or two face copies per frame when reflected.
     EXPECT_LE(blurred.in_background, blurred.frames / 12) << set;
@@ -413,7 +419,8 @@ TEST(WarpVideo, FolderOfFacesAndBadOptions) {
   const Still still = MakeStill();
   for (const char* name : {"x/one", "x/two", "three"}) {
     std::filesystem::create_directories((dir / "faces" / name).parent_path());
-    WriteStill(dir / "faces" / std::filesystem::path(name).parent_path(), still, std::filesystem::path(name).filename());
+    WriteStill(dir / "faces" / std::filesystem::path(name).parent_path(), still,
+               std::filesystem::path(name).filename());
   }
   WarpVideoOptions options = TestOptions();
   options.frames = 3;
@@ -424,9 +431,11 @@ TEST(WarpVideo, FolderOfFacesAndBadOptions) {
   EXPECT_EQ(ReadFrameLandmarks(dir / "out" / "x_one" / "annot").size(), 3u);
   // A face's video does not depend on how many were asked for.
   WriteWarpVideos(dir / "faces", dir / "all", 0, options);
-  EXPECT_EQ(ReadFileBytes(dir / "all" / "x_one" / "trajectory.csv"), ReadFileBytes(dir / "out" / "x_one" / "trajectory.csv"));
+  EXPECT_EQ(ReadFileBytes(dir / "all" / "x_one" / "trajectory.csv"),
+            ReadFileBytes(dir / "out" / "x_one" / "trajectory.csv"));
   options.frames = 0;
-  EXPECT_NE(testing::ErrorMessageOf([&] { options.Validate(); }).find("--frames must be at least 1"), std::string::npos);
+  EXPECT_NE(testing::ErrorMessageOf([&] { options.Validate(); }).find("--frames must be at least 1"),
+            std::string::npos);
   EXPECT_NE(testing::ErrorMessageOf([] { ParseWarpBorder("black"); }).find("unknown border mode 'black'"),
             std::string::npos);
   EXPECT_NE(testing::ErrorMessageOf([] { MotionPreset("slow"); }).find("unknown motion preset 'slow'"),

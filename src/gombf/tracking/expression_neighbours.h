@@ -44,9 +44,9 @@ class ExpressionNeighbourIndex {
   // The 68 landmarks (model frame, cm) of an expression, as a 3·68 vector x0,y0,z0,x1,...
   Eigen::VectorXd LandmarkPoints(const Eigen::VectorXd& expression) const;
 
-  Eigen::MatrixXd expressions_;                   // m_exp × N distinct
-  Eigen::MatrixXd landmark_expression_basis_;     // (3·68) × m_exp: rows x0,y0,z0,x1,... of the 68 landmarks
-  Eigen::VectorXd landmark_identity_points_;      // 3·68: neutral + B_id α at the landmarks
+  Eigen::MatrixXd expressions_;                // m_exp × N distinct
+  Eigen::MatrixXd landmark_expression_basis_;  // (3·68) × m_exp: rows x0,y0,z0,x1,... of the 68 landmarks
+  Eigen::VectorXd landmark_identity_points_;   // 3·68: neutral + B_id α at the landmarks
   // Structure of arrays: column n holds the 68 x (y, z) coordinates of expression n.
   Eigen::ArrayXXf x_, y_, z_;
 };

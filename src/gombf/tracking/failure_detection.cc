@@ -47,15 +47,16 @@ Eigen::Matrix<double, 2, 3> SimilarityOnto(const Landmarks2D& from, const Landma
 }  // namespace
 
 void FailureDetectionOptions::Validate() const {
-  GOMBF_CHECK(spread_good >= 0 && spread_bad > spread_good, "failure detection: need 0 <= spread_good < spread_bad (got {}, {})",
-              spread_good, spread_bad);
+  GOMBF_CHECK(spread_good >= 0 && spread_bad > spread_good,
+              "failure detection: need 0 <= spread_good < spread_bad (got {}, {})", spread_good, spread_bad);
   GOMBF_CHECK(appearance_bad >= -1 && appearance_good > appearance_bad && appearance_good <= 1,
               "failure detection: need -1 <= appearance_bad < appearance_good <= 1 (got {}, {})", appearance_bad,
               appearance_good);
   GOMBF_CHECK(appearance_learning_frames >= 1, "failure detection: appearance_learning_frames must be >= 1 (got {})",
               appearance_learning_frames);
   GOMBF_CHECK(appearance_learning_min_score >= 0 && appearance_learning_min_score <= 1,
-              "failure detection: appearance_learning_min_score must be in [0, 1] (got {})", appearance_learning_min_score);
+              "failure detection: appearance_learning_min_score must be in [0, 1] (got {})",
+              appearance_learning_min_score);
   GOMBF_CHECK(patch_size >= 16 && patch_size <= 256, "failure detection: patch_size must be in [16, 256] (got {})",
               patch_size);
   GOMBF_CHECK(min_eye_distance_px > 0, "failure detection: min_eye_distance_px must be > 0 (got {})",
@@ -92,7 +93,8 @@ std::string SanityProblem(const MotionVector& motion, const Landmarks2D& landmar
   if (!motion.AllFinite() || !landmarks_px.allFinite()) return "non-finite motion or landmarks";
   if (motion.translation_cm().z() <= 0) return "face behind the camera";
   const double yaw = Degrees(motion.rotation()[0]), pitch = Degrees(motion.rotation()[1]);
-  if (std::abs(yaw) > options.max_abs_yaw_deg) return fmt::format("yaw {:.0f}° beyond ±{:.0f}°", yaw, options.max_abs_yaw_deg);
+  if (std::abs(yaw) > options.max_abs_yaw_deg)
+    return fmt::format("yaw {:.0f}° beyond ±{:.0f}°", yaw, options.max_abs_yaw_deg);
   if (std::abs(pitch) > options.max_abs_pitch_deg)
     return fmt::format("pitch {:.0f}° beyond ±{:.0f}°", pitch, options.max_abs_pitch_deg);
   const double eye = OuterEyeCornerDistance(landmarks_px);
@@ -117,8 +119,7 @@ cv::Mat AppearanceModel::CanonicalPatch(const cv::Mat& grey, const Landmarks2D& 
   if (!has_layout_) {
     // The first face seen, rotated upright (eye line horizontal) and scaled so the 68 points span 80%
     // of the patch, centred.
-    const Eigen::Vector2d eye_vector =
-        landmarks_px.col(kLeftEyeOuterCorner) - landmarks_px.col(kRightEyeOuterCorner);
+    const Eigen::Vector2d eye_vector = landmarks_px.col(kLeftEyeOuterCorner) - landmarks_px.col(kRightEyeOuterCorner);
     const double angle = std::atan2(eye_vector.y(), eye_vector.x());
     Eigen::Matrix2d upright;
     upright << std::cos(-angle), -std::sin(-angle), std::sin(-angle), std::cos(-angle);

@@ -28,13 +28,13 @@
 namespace gombf {
 
 struct FailureDetectionOptions {
-  double spread_good = 0.02;  // spread (eye distances) at or below which score_a = 1
-  double spread_bad = 0.15;   // at or above which score_a = 0
-  double appearance_good = 0.70;  // NCC at or above which score_b = 1
-  double appearance_bad = 0.30;   // at or below which score_b = 0
-  int appearance_learning_frames = 12;   // frames averaged into the mean patch
+  double spread_good = 0.02;                   // spread (eye distances) at or below which score_a = 1
+  double spread_bad = 0.15;                    // at or above which score_a = 0
+  double appearance_good = 0.70;               // NCC at or above which score_b = 1
+  double appearance_bad = 0.30;                // at or below which score_b = 0
+  int appearance_learning_frames = 12;         // frames averaged into the mean patch
   double appearance_learning_min_score = 0.5;  // only frames whose spread score is at least this teach it
-  int patch_size = 40;                    // canonical patch side, pixels
+  int patch_size = 40;                         // canonical patch side, pixels
   double min_eye_distance_px = 8.0;
   double max_eye_distance_fraction = 0.9;  // of the image's larger side
   double min_inside_fraction = 0.7;        // of the 68 landmarks inside the image
@@ -45,13 +45,13 @@ struct FailureDetectionOptions {
 
 // Every piece of evidence, kept for the CSV's diagnostics and the tests.
 struct ConfidenceParts {
-  double spread = 0;            // (a), eye distances; 0 with a single start
+  double spread = 0;  // (a), eye distances; 0 with a single start
   double spread_score = 1;
-  double appearance_ncc = 1;    // (b), 1 while no mean patch exists yet
+  double appearance_ncc = 1;  // (b), 1 while no mean patch exists yet
   double appearance_score = 1;
   bool appearance_known = false;  // false until the mean patch has at least one frame
-  bool sane = true;             // (c)
-  std::string insane_reason;    // why (c) failed, for logs
+  bool sane = true;               // (c)
+  std::string insane_reason;      // why (c) failed, for logs
   double confidence = 0;
 };
 

@@ -1,6 +1,5 @@
 #include "gombf/tracking/frame_prefetcher.h"
 
-
 #include "gombf/core/error.h"
 #include "gombf/core/stopwatch.h"
 #include "gombf/tracking/frame_result.h"

@@ -39,8 +39,8 @@ class FramePrefetcher {
   mutable std::mutex mutex_;
   std::condition_variable changed_;
   std::deque<Frame> queue_;
-  bool finished_ = false;   // the source ended or threw
-  bool stopping_ = false;   // the consumer is gone
+  bool finished_ = false;  // the source ended or threw
+  bool stopping_ = false;  // the consumer is gone
   std::exception_ptr error_;
   double decode_seconds_ = 0;
   double decode_cpu_seconds_ = 0;

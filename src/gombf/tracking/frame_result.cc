@@ -17,9 +17,12 @@ std::string_view ResultOriginName(ResultOrigin source) { return NameOf(kResultOr
 
 namespace {
 nlohmann::json PartJson(const PartTiming& part) {
-  return {{"seconds", part.seconds},        {"cpu_seconds", part.cpu_seconds},
-          {"frames", part.frames},          {"ms_per_frame", part.ms_per_frame()},
-          {"cpu_ms_per_frame", part.cpu_ms_per_frame()}, {"fps", part.fps()}};
+  return {{"seconds", part.seconds},
+          {"cpu_seconds", part.cpu_seconds},
+          {"frames", part.frames},
+          {"ms_per_frame", part.ms_per_frame()},
+          {"cpu_ms_per_frame", part.cpu_ms_per_frame()},
+          {"fps", part.fps()}};
 }
 }  // namespace
 
@@ -50,8 +53,8 @@ std::string FormatSummary(const TrackingSummary& s) {
   std::string text = fmt::format(
       "frames {}, tracked {} ({:.1f}%), initialised {}, re-initialisations {}, detector calls {}, losses {} "
       "(false starts {}){}\n",
-      s.frames, s.tracked, 100.0 * s.share_tracked(), s.initialized_frames, s.reinitializations,
-      s.detection_attempts, s.losses, s.false_starts, s.interrupted ? " (interrupted)" : "");
+      s.frames, s.tracked, 100.0 * s.share_tracked(), s.initialized_frames, s.reinitializations, s.detection_attempts,
+      s.losses, s.false_starts, s.interrupted ? " (interrupted)" : "");
   text += fmt::format("wall {:.2f} s: {:.1f} fps overall, {:.1f} fps steady (initialisation frames aside)\n",
                       s.wall_seconds, s.wall_seconds > 0 ? s.frames / s.wall_seconds : 0.0, s.steady_fps());
   auto line = [&](const char* name, const PartTiming& p) {

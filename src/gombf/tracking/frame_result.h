@@ -18,17 +18,18 @@ enum class ResultOrigin { kNone, kTracked, kInitialized };
 std::string_view ResultOriginName(ResultOrigin source);  // "none", "tracked", "initialised"
 
 struct FrameResult {
-  int64_t frame_number = 0;   // the frame's own number (FrameNumber: file name, else 1-based order); = landmarks/NNNNNN.pts
-  double timestamp_ms = 0;    // the source's timestamp (video position, camera clock, or index / fps)
-  bool success = false;       // false: no usable face; motion and landmarks are then meaningless
+  int64_t frame_number =
+      0;  // the frame's own number (FrameNumber: file name, else 1-based order); = landmarks/NNNNNN.pts
+  double timestamp_ms = 0;                    // the source's timestamp (video position, camera clock, or index / fps)
+  bool success = false;                       // false: no usable face; motion and landmarks are then meaningless
   ResultOrigin source = ResultOrigin::kNone;  // how the values were obtained
   // Confidence of the candidate in [0, 1]; kept for failed frames when a candidate was evaluated
   // (so the CSV shows how close it came), 0 when there was none.
   double confidence = 0;
   bool confidence_known = false;
   ConfidenceParts parts;
-  std::string failure_reason;  // why success is false, empty otherwise
-  MotionVector motion;         // δ, θ (radians), t (cm, camera frame), D (px)
+  std::string failure_reason;                      // why success is false, empty otherwise
+  MotionVector motion;                             // δ, θ (radians), t (cm, camera frame), D (px)
   Landmarks2D landmarks_px = Landmarks2D::Zero();  // projected model landmarks + D
   LandmarkSelection selection{};
 };
@@ -52,16 +53,16 @@ struct PartTiming {
 };
 
 struct TrackingSummary {
-  int64_t frames = 0;             // frames read
-  int64_t tracked = 0;            // success = 1
+  int64_t frames = 0;              // frames read
+  int64_t tracked = 0;             // success = 1
   int64_t initialized_frames = 0;  // frames whose values came from the initializer
-  int64_t reinitializations = 0;  // successful initializations after the first
+  int64_t reinitializations = 0;   // successful initializations after the first
   int64_t detection_attempts = 0;  // initializer calls (found or not)
-  int64_t losses = 0;             // times the tracker went from tracking to lost
-  int64_t false_starts = 0;       // losses soon after an initialization, before the mean face patch was
-                                  // complete: appearance (and an identity from that start) discarded
+  int64_t losses = 0;              // times the tracker went from tracking to lost
+  int64_t false_starts = 0;        // losses soon after an initialization, before the mean face patch was
+                                   // complete: appearance (and an identity from that start) discarded
   bool interrupted = false;
-  double wall_seconds = 0;        // the whole loop
+  double wall_seconds = 0;  // the whole loop
   // Parts of the loop. `regression` is the per-frame tracking (neighbours, L cascades, mean, contour,
   // confidence) on frames tracked from the previous frame; `init` is every initializer call.
   // `decode` runs on its own thread (overlapping the rest), so the parts do not add up to the wall time.

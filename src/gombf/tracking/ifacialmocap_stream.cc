@@ -11,8 +11,8 @@
 namespace gombf {
 
 std::string IFacialMocapName(std::string_view arkit_name) {
-  GOMBF_CHECK(ArkitBlendshapeIndex(arkit_name) >= 0, "IFacialMocapName: '{}' is not one of the 52 ARKit blendshape names",
-              arkit_name);
+  GOMBF_CHECK(ArkitBlendshapeIndex(arkit_name) >= 0,
+              "IFacialMocapName: '{}' is not one of the 52 ARKit blendshape names", arkit_name);
   // jawLeft/jawRight/mouthLeft/mouthRight name a direction of motion, not a side of the face.
   if (arkit_name == "jawLeft" || arkit_name == "jawRight" || arkit_name == "mouthLeft" || arkit_name == "mouthRight")
     return std::string(arkit_name);
@@ -31,7 +31,8 @@ UdpDestination IFacialMocapStreamOptions::Destination() const {
 
 IFacialMocapStream::IFacialMocapStream(const IFacialMocapStreamOptions& options,
                                        const std::vector<std::string>& model_expression_names)
-    : BlendshapeUdpStream(model_expression_names, "--ifacialmocap", IFacialMocapName, detail::Validated(options).Destination()) {}
+    : BlendshapeUdpStream(model_expression_names, "--ifacialmocap", IFacialMocapName,
+                          detail::Validated(options).Destination()) {}
 
 IFacialMocapStream::~IFacialMocapStream() = default;
 

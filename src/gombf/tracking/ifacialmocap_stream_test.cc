@@ -19,7 +19,6 @@ using testing::IctIndexInArkitTableOrder;
 using testing::IctNamesInArkitTableOrder;
 using testing::UdpTestReceiver;
 
-
 std::vector<std::string> Split(const std::string& text, char separator) {
   std::vector<std::string> parts;
   std::stringstream stream(text);
@@ -46,15 +45,15 @@ FrameResult TrackedFrame() {
 
 // The 52 names of the iPhone app's own example datagram (ifacialmocap.com, "for developer").
 const std::set<std::string> kAppNames = {
-    "mouthSmile_R",    "eyeLookOut_L",   "mouthUpperUp_L",  "eyeWide_R",       "mouthClose",      "mouthPucker",
-    "mouthRollLower",  "eyeBlink_R",     "eyeLookDown_L",   "cheekSquint_R",   "eyeBlink_L",      "tongueOut",
-    "jawRight",        "eyeLookIn_R",    "cheekSquint_L",   "mouthDimple_L",   "mouthPress_L",    "eyeSquint_L",
-    "mouthRight",      "mouthShrugLower", "eyeLookUp_R",    "eyeLookOut_R",    "mouthPress_R",    "cheekPuff",
-    "jawForward",      "mouthLowerDown_L", "mouthFrown_L",  "mouthShrugUpper", "browOuterUp_L",   "browInnerUp",
-    "mouthDimple_R",   "browDown_R",     "mouthUpperUp_R",  "mouthRollUpper",  "mouthFunnel",     "mouthStretch_R",
-    "mouthFrown_R",    "eyeLookDown_R",  "jawOpen",         "jawLeft",         "browDown_L",      "mouthSmile_L",
-    "noseSneer_R",     "mouthLowerDown_R", "noseSneer_L",   "eyeWide_L",       "mouthStretch_L",  "browOuterUp_R",
-    "eyeLookIn_L",     "eyeSquint_R",    "eyeLookUp_L",     "mouthLeft"};
+    "mouthSmile_R",   "eyeLookOut_L",     "mouthUpperUp_L", "eyeWide_R",       "mouthClose",     "mouthPucker",
+    "mouthRollLower", "eyeBlink_R",       "eyeLookDown_L",  "cheekSquint_R",   "eyeBlink_L",     "tongueOut",
+    "jawRight",       "eyeLookIn_R",      "cheekSquint_L",  "mouthDimple_L",   "mouthPress_L",   "eyeSquint_L",
+    "mouthRight",     "mouthShrugLower",  "eyeLookUp_R",    "eyeLookOut_R",    "mouthPress_R",   "cheekPuff",
+    "jawForward",     "mouthLowerDown_L", "mouthFrown_L",   "mouthShrugUpper", "browOuterUp_L",  "browInnerUp",
+    "mouthDimple_R",  "browDown_R",       "mouthUpperUp_R", "mouthRollUpper",  "mouthFunnel",    "mouthStretch_R",
+    "mouthFrown_R",   "eyeLookDown_R",    "jawOpen",        "jawLeft",         "browDown_L",     "mouthSmile_L",
+    "noseSneer_R",    "mouthLowerDown_R", "noseSneer_L",    "eyeWide_L",       "mouthStretch_L", "browOuterUp_R",
+    "eyeLookIn_L",    "eyeSquint_R",      "eyeLookUp_L",    "mouthLeft"};
 
 TEST(IFacialMocapStream, NamesAreTheAppsNames) {
   EXPECT_EQ(IFacialMocapName("eyeBlinkLeft"), "eyeBlink_L");
@@ -131,8 +130,9 @@ TEST(IFacialMocapStream, TheDatagramHasTheAppsFormat) {
 
 TEST(IFacialMocapStream, BadDestinationsAreNamed) {
   EXPECT_EQ(ParseUdpDestination("10.0.0.2", kIFacialMocapDefaultPort, "--ifacialmocap").port, 49983);
-  EXPECT_EQ(ErrorMessageOf([] { IFacialMocapStream stream({.destination = "10.0.0.2:70000"}, IctNamesInArkitTableOrder()); }),
-            "--ifacialmocap: '10.0.0.2:70000' is not HOST[:PORT] (port 70000 is not in [1, 65535])");
+  EXPECT_EQ(
+      ErrorMessageOf([] { IFacialMocapStream stream({.destination = "10.0.0.2:70000"}, IctNamesInArkitTableOrder()); }),
+      "--ifacialmocap: '10.0.0.2:70000' is not HOST[:PORT] (port 70000 is not in [1, 65535])");
 }
 
 }  // namespace

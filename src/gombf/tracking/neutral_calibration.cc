@@ -95,11 +95,12 @@ NeutralFace NeutralCalibration::neutral() const {
 
 void WriteNeutralFaceFile(const std::filesystem::path& path, const NeutralFace& neutral) {
   neutral.Validate(path.string());
-  nlohmann::json json = {{"format", kFormatName},
-                         {"version", kNeutralFileVersion},
-                         {"frames", neutral.frames},
-                         {"expression_names", neutral.expression_names},
-                         {"neutral", std::vector<double>(neutral.weights.data(), neutral.weights.data() + neutral.weights.size())}};
+  nlohmann::json json = {
+      {"format", kFormatName},
+      {"version", kNeutralFileVersion},
+      {"frames", neutral.frames},
+      {"expression_names", neutral.expression_names},
+      {"neutral", std::vector<double>(neutral.weights.data(), neutral.weights.data() + neutral.weights.size())}};
   WriteTextFileAtomically(path, json.dump(2) + "\n");
 }
 
@@ -116,21 +117,23 @@ NeutralFace ReadNeutralFaceFile(const std::filesystem::path& path) {
   } catch (const nlohmann::json::exception& e) {
     Fail("{}: not JSON ({})", name, e.what());
   }
-  GOMBF_CHECK(json.is_object(), "{}: not a neutral face file (a JSON object with \"format\": \"{}\")", name, kFormatName);
+  GOMBF_CHECK(json.is_object(), "{}: not a neutral face file (a JSON object with \"format\": \"{}\")", name,
+              kFormatName);
   GOMBF_CHECK(json.contains("format") && json["format"].is_string() && json["format"] == kFormatName,
               "{}: \"format\" must be \"{}\" (not a neutral face file)", name, kFormatName);
-  GOMBF_CHECK(json.contains("version") && json["version"].is_number_integer(), "{}: \"version\" is missing or not an integer",
-              name);
+  GOMBF_CHECK(json.contains("version") && json["version"].is_number_integer(),
+              "{}: \"version\" is missing or not an integer", name);
   GOMBF_CHECK(json["version"].get<int64_t>() == kNeutralFileVersion,
               "{}: version {} is not supported (this gombf reads version {})", name, json["version"].get<int64_t>(),
               kNeutralFileVersion);
-  GOMBF_CHECK(json.contains("frames") && json["frames"].is_number_integer(), "{}: \"frames\" is missing or not an integer",
-              name);
+  GOMBF_CHECK(json.contains("frames") && json["frames"].is_number_integer(),
+              "{}: \"frames\" is missing or not an integer", name);
   const int64_t frames = json["frames"].get<int64_t>();
   GOMBF_CHECK(frames >= 1 && frames <= 1000000000, "{}: \"frames\" = {} is not in [1, 1000000000]", name, frames);
   GOMBF_CHECK(json.contains("expression_names") && json["expression_names"].is_array(),
               "{}: \"expression_names\" is missing or not an array", name);
-  GOMBF_CHECK(json.contains("neutral") && json["neutral"].is_array(), "{}: \"neutral\" is missing or not an array", name);
+  GOMBF_CHECK(json.contains("neutral") && json["neutral"].is_array(), "{}: \"neutral\" is missing or not an array",
+              name);
   NeutralFace neutral;
   neutral.frames = static_cast<int>(frames);
   const auto& names = json["expression_names"];

@@ -65,8 +65,8 @@ class NeutralCalibration {
   std::vector<std::string> expression_names_;
   int frames_to_record_ = 0;
   int frames_recorded_ = 0;
-  Eigen::VectorXd sum_;       // while recording
-  Eigen::VectorXd neutral_;   // clamped mean
+  Eigen::VectorXd sum_;      // while recording
+  Eigen::VectorXd neutral_;  // clamped mean
 };
 
 // Written atomically; validates first.

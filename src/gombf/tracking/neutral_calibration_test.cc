@@ -73,10 +73,13 @@ TEST(NeutralCalibration, FileRoundTrip) {
   EXPECT_EQ(back.frames, 30);
   NeutralCalibration calibration(back);
   EXPECT_FALSE(calibration.recording());
-  EXPECT_TRUE(calibration.Apply(WithExpression(1, {0.125, 0.5, 0.95})).motion.expression().isApprox(
-      Eigen::Vector3d(0.0, 0.5, 0.5)));
+  EXPECT_TRUE(calibration.Apply(WithExpression(1, {0.125, 0.5, 0.95}))
+                  .motion.expression()
+                  .isApprox(Eigen::Vector3d(0.0, 0.5, 0.5)));
   EXPECT_EQ(ErrorMessageOf([&] { back.CheckNames(kNames, "me.json"); }), "(no error)");
-  EXPECT_EQ(ErrorMessageOf([&] { back.CheckNames({"jawOpen", "mouthSmileRight", "browInnerUp"}, "me.json"); }),
+  EXPECT_EQ(ErrorMessageOf([&] {
+              back.CheckNames({"jawOpen", "mouthSmileRight", "browInnerUp"}, "me.json");
+            }),
             "me.json: expression 1 is 'mouthSmileLeft' in the rest face but 'mouthSmileRight' in the model (recorded "
             "with another model?)");
   EXPECT_EQ(ErrorMessageOf([&] { back.CheckNames({"jawOpen"}, "me.json"); }),
@@ -93,11 +96,15 @@ TEST(NeutralCalibration, BadFilesAreNamedWithTheField) {
   const std::vector<Case> cases = {
       {"{", f + ": not JSON ("},
       {"[1, 2]", f + ": not a neutral face file (a JSON object with \"format\": \"gombf-neutral-face\")"},
-      {R"({"format": "gombf-tracker", "version": 1})", f + ": \"format\" must be \"gombf-neutral-face\" (not a neutral face file)"},
+      {R"({"format": "gombf-tracker", "version": 1})",
+       f + ": \"format\" must be \"gombf-neutral-face\" (not a neutral face file)"},
       {R"({"format": "gombf-neutral-face"})", f + ": \"version\" is missing or not an integer"},
-      {R"({"format": "gombf-neutral-face", "version": 2})", f + ": version 2 is not supported (this gombf reads version 1)"},
-      {R"({"format": "gombf-neutral-face", "version": 1, "frames": 0})", f + ": \"frames\" = 0 is not in [1, 1000000000]"},
-      {R"({"format": "gombf-neutral-face", "version": 1, "frames": 2.5})", f + ": \"frames\" is missing or not an integer"},
+      {R"({"format": "gombf-neutral-face", "version": 2})",
+       f + ": version 2 is not supported (this gombf reads version 1)"},
+      {R"({"format": "gombf-neutral-face", "version": 1, "frames": 0})",
+       f + ": \"frames\" = 0 is not in [1, 1000000000]"},
+      {R"({"format": "gombf-neutral-face", "version": 1, "frames": 2.5})",
+       f + ": \"frames\" is missing or not an integer"},
       {R"({"format": "gombf-neutral-face", "version": 1, "frames": 3, "neutral": [0, 0, 0]})",
        f + ": \"expression_names\" is missing or not an array"},
       {R"({"format": "gombf-neutral-face", "version": 1, "frames": 3, )" + good_names + "}",

@@ -38,7 +38,8 @@ void OneEuroParameters::Validate(std::string_view channel) const {
 }
 
 nlohmann::json OneEuroParameters::ToJson() const {
-  return {{"min_cutoff_hz", min_cutoff_hz}, {"beta", beta}, {"d_cutoff_hz", derivative_cutoff_hz}, {"predict", predict}};
+  return {
+      {"min_cutoff_hz", min_cutoff_hz}, {"beta", beta}, {"d_cutoff_hz", derivative_cutoff_hz}, {"predict", predict}};
 }
 
 double OneEuroAlpha(double cutoff_hz, double dt_seconds) {
@@ -63,7 +64,8 @@ Eigen::VectorXd OneEuroFilter::Filter(const Eigen::VectorXd& x, double dt_second
     has_state_ = true;
     return value_;
   }
-  GOMBF_CHECK(std::isfinite(dt_seconds) && dt_seconds > 0, "OneEuroFilter: time step {} s must be positive", dt_seconds);
+  GOMBF_CHECK(std::isfinite(dt_seconds) && dt_seconds > 0, "OneEuroFilter: time step {} s must be positive",
+              dt_seconds);
   GOMBF_CHECK(std::isfinite(speed_unit) && speed_unit > 0, "OneEuroFilter: speed unit {} must be positive", speed_unit);
   const double derivative_alpha = OneEuroAlpha(parameters_.derivative_cutoff_hz, dt_seconds);
   for (int g = 0; g < x.size(); g += group_size_) {
@@ -96,7 +98,9 @@ void LandmarkOneEuroFilter::Reset() {
 
 namespace {
 // RMS distance of centred points from their centroid (at least 1e-9 px, so a degenerate face divides safely).
-double RmsRadius(const Landmarks2D& centred) { return std::max(std::sqrt(centred.colwise().squaredNorm().mean()), 1e-9); }
+double RmsRadius(const Landmarks2D& centred) {
+  return std::max(std::sqrt(centred.colwise().squaredNorm().mean()), 1e-9);
+}
 Eigen::Matrix2d PlaneRotation(double angle) { return Eigen::Rotation2Dd(angle).toRotationMatrix(); }
 }  // namespace
 
@@ -115,7 +119,8 @@ Landmarks2D LandmarkOneEuroFilter::Filter(const Landmarks2D& points, double dt_s
   }
   // Procrustes angle from the reference to this frame, unwrapped to the nearest turn of the last one.
   const double cross = (reference_centred_.row(0).array() * centred.row(1).array() -
-                        reference_centred_.row(1).array() * centred.row(0).array()).sum();
+                        reference_centred_.row(1).array() * centred.row(0).array())
+                           .sum();
   const double dot = (reference_centred_.array() * centred.array()).sum();
   double angle = std::atan2(cross, dot);
   angle = previous_angle_ + std::remainder(angle - previous_angle_, 2 * std::numbers::pi);
@@ -124,8 +129,8 @@ Landmarks2D LandmarkOneEuroFilter::Filter(const Landmarks2D& points, double dt_s
   const Landmarks2D shape = PlaneRotation(-angle) * centred * (s0 / scale);
   const Eigen::Vector4d motion(centroid.x(), centroid.y(), s0 * angle, s0 * std::log(scale / s0));
   // The shape is at the reference scale: its speed unit is the eye distance at that scale.
-  const Eigen::VectorXd shape_out =
-      shape_.Filter(Eigen::Map<const Eigen::VectorXd>(shape.data(), shape.size()), dt_seconds, eye_distance_px * s0 / scale);
+  const Eigen::VectorXd shape_out = shape_.Filter(Eigen::Map<const Eigen::VectorXd>(shape.data(), shape.size()),
+                                                  dt_seconds, eye_distance_px * s0 / scale);
   const Eigen::VectorXd motion_out = motion_.Filter(motion, dt_seconds, eye_distance_px);
   if (first) return points;
   const Landmarks2D filtered_shape = Eigen::Map<const Landmarks2D>(shape_out.data());
@@ -178,7 +183,8 @@ void OutputSmoothingOptions::Validate() const {
 
 nlohmann::json OutputSmoothingOptions::ToJson() const {
   nlohmann::json json = {{"filter", "one-euro"}};
-  for (const SmoothingGroup& group : kSmoothingGroups) json[std::string(group.name)] = (this->*group.parameters).ToJson();
+  for (const SmoothingGroup& group : kSmoothingGroups)
+    json[std::string(group.name)] = (this->*group.parameters).ToJson();
   return json;
 }
 
@@ -231,9 +237,9 @@ FrameResult OutputSmoother::Apply(const FrameResult& raw, double timestamp_ms) {
   const Eigen::Matrix3d rotation = rotation_.Filter(RotationFromEuler(raw.motion.euler()), dt_seconds);
   out.motion.rotation() = EulerFromRotation(rotation).AsVector();
   out.landmarks_px = landmarks_.Filter(raw.landmarks_px, dt_seconds, eye_distance_px);
-  const Eigen::VectorXd displacement = displacement_.Filter(
-      Eigen::Map<const Eigen::VectorXd>(raw.motion.displacement_px().data(), 2 * kNumLandmarks), dt_seconds,
-      eye_distance_px);
+  const Eigen::VectorXd displacement =
+      displacement_.Filter(Eigen::Map<const Eigen::VectorXd>(raw.motion.displacement_px().data(), 2 * kNumLandmarks),
+                           dt_seconds, eye_distance_px);
   out.motion.displacement_px() = Eigen::Map<const Landmarks2D>(displacement.data());
   has_state_ = true;
   previous_timestamp_ms_ = timestamp_ms;

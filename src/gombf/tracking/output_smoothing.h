@@ -132,7 +132,7 @@ struct OutputSmoothingOptions {
   OneEuroParameters translation{.min_cutoff_hz = 0.5, .beta = 1.8, .derivative_cutoff_hz = 1.0};
   OneEuroParameters landmarks{.min_cutoff_hz = 0.5, .beta = 16.0, .derivative_cutoff_hz = 1.0};
   OneEuroParameters face_motion{.min_cutoff_hz = 2.0, .beta = 16.0, .derivative_cutoff_hz = 16.0, .predict = true};
-  void Validate() const;  // fails naming the group and the parameter
+  void Validate() const;          // fails naming the group and the parameter
   nlohmann::json ToJson() const;  // {"filter": "one-euro", "expression": {...}, ..., "face_motion": {...}}
 };
 

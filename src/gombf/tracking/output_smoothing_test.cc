@@ -187,7 +187,8 @@ TEST(LandmarkOneEuroFilter, FollowsASteadilyMovingFaceAndCutsTheShapeJitter) {
     Landmarks2D raw = truth;
     // From frame 60 on, ±1 px of alternating jitter on every point (the tracker's shape noise).
     if (n >= 60)
-      for (int i = 0; i < kNumLandmarks; ++i) raw.col(i) += Eigen::Vector2d(i % 2 ? 1 : -1, i % 3 ? -1 : 1) * (n % 2 ? 1 : -1);
+      for (int i = 0; i < kNumLandmarks; ++i)
+        raw.col(i) += Eigen::Vector2d(i % 2 ? 1 : -1, i % 3 ? -1 : 1) * (n % 2 ? 1 : -1);
     const Landmarks2D out = filter.Filter(raw, dt, 60);
     if (n == 0) EXPECT_EQ(out, raw);  // the first sample passes through
     const double error = (out - truth).colwise().norm().mean();
@@ -219,8 +220,11 @@ TEST(LandmarkOneEuroFilter, RefusesNonFiniteInput) {
   LandmarkOneEuroFilter filter(defaults.landmarks, defaults.face_motion);
   Landmarks2D points = MovedShape({320, 240}, 0, 1);
   points(1, 7) = std::nan("");
-  EXPECT_EQ(ErrorMessageOf([&] { filter.Filter(points, 1.0 / 30, 60); }), "LandmarkOneEuroFilter: the landmarks are not finite");
-  EXPECT_EQ(ErrorMessageOf([&] { filter.Filter(MovedShape({320, 240}, 0, 1), 1.0 / 30, 0); }),
+  EXPECT_EQ(ErrorMessageOf([&] { filter.Filter(points, 1.0 / 30, 60); }),
+            "LandmarkOneEuroFilter: the landmarks are not finite");
+  EXPECT_EQ(ErrorMessageOf([&] {
+              filter.Filter(MovedShape({320, 240}, 0, 1), 1.0 / 30, 0);
+            }),
             "LandmarkOneEuroFilter: eye distance 0 px must be positive");
 }
 
@@ -249,7 +253,8 @@ TEST(RotationOneEuroFilter, ConstantRotationPassesAndStepConverges) {
   const double alpha = OneEuroAlpha(1, 1.0 / 30), start = RotationAngleBetween(a, b);
   for (int n = 1; n <= 90; ++n) {
     // Along the geodesic, the remaining angle shrinks by (1 − α) per sample like the scalar filter.
-    EXPECT_NEAR(RotationAngleBetween(filter.Filter(b, 1.0 / 30), b), start * std::pow(1 - alpha, n), 1e-7);  // acos near 0: ~1e-8
+    EXPECT_NEAR(RotationAngleBetween(filter.Filter(b, 1.0 / 30), b), start * std::pow(1 - alpha, n),
+                1e-7);  // acos near 0: ~1e-8
   }
 }
 
@@ -330,7 +335,8 @@ TEST(OutputSmootherOptions, ValidateNamesTheGroupAndParameter) {
   EXPECT_EQ(ErrorMessageOf([&] { options.Validate(); }), "smoothing: landmarks min_cutoff 0 Hz is not in (0, 1000]");
   options = {};
   options.rotation.beta = -1;
-  EXPECT_EQ(ErrorMessageOf([&] { OutputSmoother smoother(options); }), "smoothing: rotation beta -1 is not in [0, 1e+06]");
+  EXPECT_EQ(ErrorMessageOf([&] { OutputSmoother smoother(options); }),
+            "smoothing: rotation beta -1 is not in [0, 1e+06]");
   options = {};
   options.expression.derivative_cutoff_hz = std::nan("");
   EXPECT_EQ(ErrorMessageOf([&] { options.Validate(); }), "smoothing: expression d_cutoff nan Hz is not in (0, 1000]");

@@ -31,7 +31,8 @@ UdpDestination ParseUdpDestination(std::string_view text, int default_port, std:
     }
   } else {
     const size_t first_colon = text.find(':');
-    const bool bare_ipv6 = first_colon != std::string_view::npos && text.find(':', first_colon + 1) != std::string_view::npos;
+    const bool bare_ipv6 =
+        first_colon != std::string_view::npos && text.find(':', first_colon + 1) != std::string_view::npos;
     if (first_colon == std::string_view::npos || bare_ipv6) {
       destination.host = std::string(text);
     } else {

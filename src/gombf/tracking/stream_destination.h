@@ -7,8 +7,8 @@
 namespace gombf {
 
 struct UdpDestination {
-  std::string host;  // a name or a numeric IPv4 / IPv6 address (without brackets)
-  int port = 0;      // 1..65535
+  std::string host;              // a name or a numeric IPv4 / IPv6 address (without brackets)
+  int port = 0;                  // 1..65535
   std::string ToString() const;  // "host:port", "[v6]:port"
 };
 

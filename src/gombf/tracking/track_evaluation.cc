@@ -199,7 +199,8 @@ GroundTruthComparison CompareWithGroundTruth(const std::filesystem::path& track_
   // Expression j of the tracker ↔ column map[j] of the ground truth, by ARKit name.
   std::vector<int> truth_column(tracked.expression_names.size());
   for (size_t j = 0; j < tracked.expression_names.size(); ++j) {
-    const auto it = std::find(truth.expression_names.begin(), truth.expression_names.end(), tracked.expression_names[j]);
+    const auto it =
+        std::find(truth.expression_names.begin(), truth.expression_names.end(), tracked.expression_names[j]);
     GOMBF_CHECK(it != truth.expression_names.end(), "{}: expression '{}' of the tracking has no ground truth column",
                 (video_dir / "ground_truth.csv").string(), tracked.expression_names[j]);
     truth_column[j] = static_cast<int>(it - truth.expression_names.begin());
@@ -217,11 +218,12 @@ GroundTruthComparison CompareWithGroundTruth(const std::filesystem::path& track_
     e.tracked = row.success;
     if (row.success) {
       e.landmark_error = NormalizedLandmarkError(row.landmarks_px, a->second);
-      e.rotation_deg =
-          Degrees(RotationAngleBetween(RotationFromDegrees(row.rotation_deg), RotationFromDegrees(t->second->rotation_deg)));
+      e.rotation_deg = Degrees(
+          RotationAngleBetween(RotationFromDegrees(row.rotation_deg), RotationFromDegrees(t->second->rotation_deg)));
       e.translation_cm = (row.translation_cm - t->second->translation_cm).norm();
       double sum = 0;
-      for (size_t j = 0; j < truth_column.size(); ++j) sum += std::abs(row.expression[j] - t->second->expression[truth_column[j]]);
+      for (size_t j = 0; j < truth_column.size(); ++j)
+        sum += std::abs(row.expression[j] - t->second->expression[truth_column[j]]);
       e.expression_mae = truth_column.empty() ? 0 : sum / truth_column.size();
     }
     comparison.frames.push_back(e);
@@ -329,8 +331,8 @@ void AddSmoothness(MethodFrames& m, const std::vector<std::optional<Landmarks2D>
   const auto points = LandmarkIndices(LandmarkSubset::k66);
   for (size_t t = 1; t + 1 < reported.size(); ++t) {
     if (!reported[t - 1] || !reported[t] || !reported[t + 1]) continue;
-    const Landmarks2D second = (*reported[t - 1] - *truth[t - 1]) - 2 * (*reported[t] - *truth[t]) +
-                               (*reported[t + 1] - *truth[t + 1]);
+    const Landmarks2D second =
+        (*reported[t - 1] - *truth[t - 1]) - 2 * (*reported[t] - *truth[t]) + (*reported[t + 1] - *truth[t + 1]);
     double sum = 0;
     for (int i : points) sum += second.col(i).norm();
     m.residual_jitter.push_back(sum / points.size() / OuterEyeCornerDistance(*truth[t]));
@@ -411,8 +413,7 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
   for (const auto& extra : extra_dlib) {
     GOMBF_CHECK(extra.predictor != nullptr && !extra.name.empty(), "track-vs-dlib: extra dlib predictor without {}",
                 extra.predictor ? "a name" : "a predictor");
-    for (const auto& t : trackers)
-      GOMBF_CHECK(t.name != extra.name, "track-vs-dlib: two methods named {}", extra.name);
+    for (const auto& t : trackers) GOMBF_CHECK(t.name != extra.name, "track-vs-dlib: two methods named {}", extra.name);
     for (const auto& d : dlib_columns)
       GOMBF_CHECK(d.name != extra.name, "track-vs-dlib: two methods named {}", extra.name);
     dlib_columns.push_back(extra);
@@ -480,13 +481,13 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
         TrackerFrameState state;
         if (result.success)
           state = result.source == ResultOrigin::kTracked ? TrackerFrameState::kTracked
-                  : had_result                           ? TrackerFrameState::kReinitialized
-                                                         : TrackerFrameState::kInitialized;
+                  : had_result                            ? TrackerFrameState::kReinitialized
+                                                          : TrackerFrameState::kInitialized;
         else
           state = had_result ? TrackerFrameState::kLost : TrackerFrameState::kNotFound;
         // A decision frame: the estimate of the frame before was dropped here.
-        const bool decision = state != TrackerFrameState::kTracked && state != TrackerFrameState::kInitialized &&
-                              was_success_before;
+        const bool decision =
+            state != TrackerFrameState::kTracked && state != TrackerFrameState::kInitialized && was_success_before;
         m.held_errors_66.push_back(decision ? NormalizedLandmarkError(*last_reported[k], t->second) : nan);
         m.states.push_back(state);
         m.errors_66.push_back(result.success ? NormalizedLandmarkError(result.landmarks_px, t->second) : inf);
@@ -506,8 +507,7 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
           const Stopwatch smoothing_clock;
           const FrameResult smoothed = smoothers[k * variants + s].Apply(result, frame.timestamp_ms);
           // The smoothed column's time: the tracker's plus the filter's.
-          v.methods[column].seconds +=
-              track_seconds + smoothing_clock.WallSeconds();
+          v.methods[column].seconds += track_seconds + smoothing_clock.WallSeconds();
           record(column, smoothed);
         }
       }
@@ -578,8 +578,11 @@ std::string Percent(double share) { return std::isnan(share) ? "–" : fmt::form
 
 nlohmann::json FiguresJson(const ErrorFigures& f) {
   auto number = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
-  return {{"frames", f.frames},           {"with_result", f.with_result}, {"mean", number(f.mean)},
-          {"median", number(f.median)},   {"failure_share", number(f.failure_share)},
+  return {{"frames", f.frames},
+          {"with_result", f.with_result},
+          {"mean", number(f.mean)},
+          {"median", number(f.median)},
+          {"failure_share", number(f.failure_share)},
           {"auc", number(f.auc)}};
 }
 
@@ -599,7 +602,9 @@ nlohmann::json MethodJson(const MethodFrames& m, const DlibComparisonOptions& op
                       {"ms_per_frame", m.ms_per_frame()},
                       {"error_66", FiguresJson(SummariseErrorList(m.errors_66, options.failure_threshold))},
                       {"error_68", FiguresJson(SummariseErrorList(m.errors_68, options.failure_threshold))}};
-  auto finite_or_null = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  auto finite_or_null = [](double v) -> nlohmann::json {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+  };
   j["shake_66"] = finite_or_null(MeanOrNan(m.shake_66));
   j["residual_jitter"] = finite_or_null(MeanOrNan(m.residual_jitter));
   if (m.is_tracker) j["lag_frames"] = finite_or_null(LagFrames(m));
@@ -607,34 +612,42 @@ nlohmann::json MethodJson(const MethodFrames& m, const DlibComparisonOptions& op
   if (m.is_tracker) {
     const LostFlagFigures f = EvaluateLostFlag(m, options);
     auto number = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
-    j["lost_flag"] = {{"judged", f.judged},       {"truly_off", f.truly_off},       {"flagged", f.flagged},
-                      {"flagged_off", f.flagged_off}, {"precision", number(f.precision)}, {"recall", number(f.recall)},
-                      {"reported_off_face", f.reported_off_face}, {"reinitialisations", f.reinitializations}};
+    j["lost_flag"] = {{"judged", f.judged},
+                      {"truly_off", f.truly_off},
+                      {"flagged", f.flagged},
+                      {"flagged_off", f.flagged_off},
+                      {"precision", number(f.precision)},
+                      {"recall", number(f.recall)},
+                      {"reported_off_face", f.reported_off_face},
+                      {"reinitialisations", f.reinitializations}};
   }
   return j;
 }
 
 // The columns of ErrorRow, the first one named `label`.
 std::vector<std::string> ErrorHeader(const std::string& label, const DlibComparisonOptions& options) {
-  return {label, "frames", "with result", "median", "mean", "failures", fmt::format("AUC@{}", options.failure_threshold),
-          "median (68)", "mean (68)", "failures (68)", "AUC (68)", "ms/frame"};
+  return {label,
+          "frames",
+          "with result",
+          "median",
+          "mean",
+          "failures",
+          fmt::format("AUC@{}", options.failure_threshold),
+          "median (68)",
+          "mean (68)",
+          "failures (68)",
+          "AUC (68)",
+          "ms/frame"};
 }
 
-std::vector<std::string> ErrorRow(const std::string& label, const MethodFrames& m, const DlibComparisonOptions& options) {
+std::vector<std::string> ErrorRow(const std::string& label, const MethodFrames& m,
+                                  const DlibComparisonOptions& options) {
   const ErrorFigures a = SummariseErrorList(m.errors_66, options.failure_threshold);
   const ErrorFigures b = SummariseErrorList(m.errors_68, options.failure_threshold);
-  return {label,
-          std::to_string(a.frames),
-          std::to_string(a.with_result),
-          Figure(a.median),
-          Figure(a.mean),
-          Percent(a.failure_share),
-          Figure(a.auc, "{:.3f}"),
-          Figure(b.median),
-          Figure(b.mean),
-          Percent(b.failure_share),
-          Figure(b.auc, "{:.3f}"),
-          fmt::format("{:.2f}", m.ms_per_frame())};
+  return {
+      label,          std::to_string(a.frames), std::to_string(a.with_result), Figure(a.median),
+      Figure(a.mean), Percent(a.failure_share), Figure(a.auc, "{:.3f}"),       Figure(b.median),
+      Figure(b.mean), Percent(b.failure_share), Figure(b.auc, "{:.3f}"),       fmt::format("{:.2f}", m.ms_per_frame())};
 }
 
 }  // namespace
@@ -656,12 +669,14 @@ std::string FormatDlibComparison(const std::vector<VideoComparison>& videos, con
                       Figure(f.precision, "{:.3f}"), Figure(f.recall, "{:.3f}"), std::to_string(f.reinitializations),
                       std::to_string(f.reported_off_face)});
     }
-    text += fmt::format("\n## Failure detection (truly off: error > {}; judged: tracked frames and the frames where the "
-                        "tracker dropped its estimate)\n\n",
-                        options.off_threshold) +
-            MarkdownTable({"tracker", "judged", "truly off", "flagged lost", "precision", "recall", "re-initialisations",
-                           fmt::format("reported tracked but off the face (> {})", options.off_face_threshold)},
-                          rows, MarkdownAlignment::kLeft);
+    text +=
+        fmt::format(
+            "\n## Failure detection (truly off: error > {}; judged: tracked frames and the frames where the "
+            "tracker dropped its estimate)\n\n",
+            options.off_threshold) +
+        MarkdownTable({"tracker", "judged", "truly off", "flagged lost", "precision", "recall", "re-initialisations",
+                       fmt::format("reported tracked but off the face (> {})", options.off_face_threshold)},
+                      rows, MarkdownAlignment::kLeft);
   }
   text +=
       "\n## Smoothness\n\nShake: mean |e(t−1) − 2e(t) + e(t+1)| of the 66-point error e over three frames in a row "
@@ -672,14 +687,16 @@ std::string FormatDlibComparison(const std::vector<VideoComparison>& videos, con
       "tracker's.\n\n";
   std::vector<std::vector<std::string>> smoothness;
   for (const auto& m : pooled)
-    smoothness.push_back({m.name, Figure(MeanOrNan(m.shake_66), "{:.5f}"), Figure(MeanOrNan(m.residual_jitter), "{:.5f}"),
+    smoothness.push_back({m.name, Figure(MeanOrNan(m.shake_66), "{:.5f}"),
+                          Figure(MeanOrNan(m.residual_jitter), "{:.5f}"),
                           m.is_tracker ? Figure(LagFrames(m), "{:.2f}") : std::string()});
   text += MarkdownTable({"method", "shake", "residual jitter", "lag behind the truth (frames)"}, smoothness,
                         MarkdownAlignment::kLeft);
   std::vector<std::vector<std::string>> per_video;
   for (const auto& v : videos)
     for (const auto& m : v.methods) per_video.push_back(ErrorRow(v.name + " / " + m.name, m, options));
-  text += "\n## Per video\n\n" + MarkdownTable(ErrorHeader("video / method", options), per_video, MarkdownAlignment::kLeft);
+  text +=
+      "\n## Per video\n\n" + MarkdownTable(ErrorHeader("video / method", options), per_video, MarkdownAlignment::kLeft);
   return text;
 }
 
@@ -712,10 +729,10 @@ std::string PooledComparisonCsv(const std::vector<VideoComparison>& videos, cons
   for (const auto& m : PoolComparison(videos)) {
     const ErrorFigures a = SummariseErrorList(m.errors_66, options.failure_threshold);
     const ErrorFigures b = SummariseErrorList(m.errors_68, options.failure_threshold);
-    text += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{:.3f}", m.name, m.is_tracker ? "tracker" : "dlib",
-                        a.frames, a.with_result, number(a.median), number(a.mean), number(a.failure_share),
-                        number(a.auc), number(b.median), number(b.mean), number(b.failure_share), number(b.auc),
-                        m.ms_per_frame());
+    text +=
+        fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{:.3f}", m.name, m.is_tracker ? "tracker" : "dlib", a.frames,
+                    a.with_result, number(a.median), number(a.mean), number(a.failure_share), number(a.auc),
+                    number(b.median), number(b.mean), number(b.failure_share), number(b.auc), m.ms_per_frame());
     if (m.is_tracker) {
       const LostFlagFigures f = EvaluateLostFlag(m, options);
       text += fmt::format(",{},{},{},{},{},{}", number(f.precision), number(f.recall), f.truly_off, f.flagged,

@@ -57,10 +57,10 @@ GroundTruthCsv ReadGroundTruthCsv(const std::filesystem::path& path);
 struct FrameErrors {
   int64_t frame = 0;
   bool tracked = false;
-  double landmark_error = 0;   // 66-point error / outer-eye distance (core/landmarks.h)
-  double rotation_deg = 0;     // geodesic angle between tracked and true head rotation
-  double translation_cm = 0;   // |t − t̂|
-  double expression_mae = 0;   // mean |δ_j − δ̂_j|
+  double landmark_error = 0;  // 66-point error / outer-eye distance (core/landmarks.h)
+  double rotation_deg = 0;    // geodesic angle between tracked and true head rotation
+  double translation_cm = 0;  // |t − t̂|
+  double expression_mae = 0;  // mean |δ_j − δ̂_j|
 };
 struct ErrorSummary {
   int frames = 0, tracked = 0;
@@ -97,11 +97,11 @@ ErrorFigures SummariseErrorList(const std::vector<double>& errors, double failur
 
 // What a tracker reported on a frame.
 enum class TrackerFrameState : char {
-  kTracked = 't',          // success, regressed from the previous frame
-  kInitialized = 'i',      // success from the initializer, before any earlier result in the video
-  kReinitialized = 'r',    // success from the initializer after an earlier result (the track was dropped)
-  kLost = 'l',             // success = 0 after an earlier result
-  kNotFound = 'n',         // success = 0 before any result
+  kTracked = 't',        // success, regressed from the previous frame
+  kInitialized = 'i',    // success from the initializer, before any earlier result in the video
+  kReinitialized = 'r',  // success from the initializer after an earlier result (the track was dropped)
+  kLost = 'l',           // success = 0 after an earlier result
+  kNotFound = 'n',       // success = 0 before any result
 };
 
 // Failure detection: does the tracker drop its estimate exactly when it is off? A frame is truly off
@@ -123,8 +123,9 @@ struct MethodFrames {  // one method on one video (or pooled)
   bool is_tracker = false;
   std::vector<double> errors_66, errors_68;  // per frame; +inf: no result
   std::vector<TrackerFrameState> states;     // trackers only
-  std::vector<double> held_errors_66;        // trackers: error of the last reported landmarks at decision frames (NaN elsewhere)
-  double seconds = 0;                        // time in this method (wall)
+  std::vector<double>
+      held_errors_66;  // trackers: error of the last reported landmarks at decision frames (NaN elsewhere)
+  double seconds = 0;  // time in this method (wall)
   // Smoothness, one term per three frames in a row with results, within a video: shake |e(t−1) − 2e(t) +
   // e(t+1)| of the 66-point error, and the residual jitter, the mean over the 66 points of the same second
   // difference of the landmark's offset from the truth (over the truth's outer-eye distance).
@@ -155,7 +156,7 @@ std::vector<double> SecondDifferences(const std::vector<double>& series);
 double LagAtLeastCost(const std::vector<double>& sum, const std::vector<double>& count);
 
 struct DlibComparisonOptions {
-  int max_frames = -1;              // per video; −1: all
+  int max_frames = -1;  // per video; −1: all
   std::vector<SmoothingVariant> smoothing;
   double failure_threshold = 0.08;  // failure share and AUC
   double off_threshold = 0.2;       // "truly off" for the lost flag
@@ -201,7 +202,8 @@ std::vector<MethodFrames> PoolComparison(const std::vector<VideoComparison>& vid
 // Markdown: the pooled table (66 and 68 points), the lost-flag table, then one row per video and method.
 std::string FormatDlibComparison(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options = {});
 // The pooled figures (and per video) for scripts.
-nlohmann::json DlibComparisonJson(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options = {});
+nlohmann::json DlibComparisonJson(const std::vector<VideoComparison>& videos,
+                                  const DlibComparisonOptions& options = {});
 // One line per method, pooled (for scripts without a JSON parser): method,kind,frames,with_result,
 // median_66,mean_66,failure_share_66,auc_66,median_68,mean_68,failure_share_68,auc_68,ms_per_frame,
 // lost_precision,lost_recall,truly_off,flagged,reported_off_face,reinitializations (empty: undefined / dlib),

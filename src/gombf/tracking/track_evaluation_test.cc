@@ -32,7 +32,7 @@ TEST(TrackEvaluation, ErrorFiguresCountMissingFramesAsFailuresAndInTheMedian) {
 }
 
 MethodFrames TrainedTracker(const std::vector<std::pair<TrackerFrameState, double>>& frames,
-                     const std::vector<double>& held) {
+                            const std::vector<double>& held) {
   MethodFrames m;
   m.name = "t";
   m.is_tracker = true;
@@ -51,19 +51,19 @@ TEST(TrackEvaluation, LostFlagPrecisionAndRecall) {
   // l: dropped while the held estimate was off (right); r: re-initialized while it was fine (wrong);
   // l, l: waiting for the detector (not judged).
   const MethodFrames m = TrainedTracker({{S::kNotFound, kInf},
-                                  {S::kInitialized, 0.03},
-                                  {S::kTracked, 0.04},
-                                  {S::kTracked, 0.30},
-                                  {S::kLost, kInf},
-                                  {S::kLost, kInf},
-                                  {S::kReinitialized, 0.02},
-                                  {S::kTracked, 0.05},
-                                  {S::kReinitialized, 0.02},
-                                  {S::kTracked, 0.60}},
-                                 {kNaN, kNaN, kNaN, kNaN, 0.35, kNaN, kNaN, kNaN, 0.06, kNaN});
+                                         {S::kInitialized, 0.03},
+                                         {S::kTracked, 0.04},
+                                         {S::kTracked, 0.30},
+                                         {S::kLost, kInf},
+                                         {S::kLost, kInf},
+                                         {S::kReinitialized, 0.02},
+                                         {S::kTracked, 0.05},
+                                         {S::kReinitialized, 0.02},
+                                         {S::kTracked, 0.60}},
+                                        {kNaN, kNaN, kNaN, kNaN, 0.35, kNaN, kNaN, kNaN, 0.06, kNaN});
   DlibComparisonOptions options;
   const LostFlagFigures f = EvaluateLostFlag(m, options);
-  EXPECT_EQ(f.judged, 6);     // 4 tracked + 2 decision frames
+  EXPECT_EQ(f.judged, 6);  // 4 tracked + 2 decision frames
   EXPECT_EQ(f.flagged, 2);
   EXPECT_EQ(f.flagged_off, 1);
   EXPECT_EQ(f.truly_off, 3);  // 0.30, 0.60 tracked, 0.35 held

@@ -14,7 +14,7 @@ namespace gombf {
 
 std::vector<std::string> TrackingCsvWriter::Header(const std::vector<std::string>& expression_names) {
   std::vector<std::string> columns = {"frame", "timestamp_ms", "success", "confidence", "source", "yaw",
-                                      "pitch", "roll", "tx", "ty", "tz"};
+                                      "pitch", "roll",         "tx",      "ty",         "tz"};
   columns.insert(columns.end(), expression_names.begin(), expression_names.end());
   for (int i = 0; i < kNumLandmarks; ++i) columns.push_back(fmt::format("x_{}", i));
   for (int i = 0; i < kNumLandmarks; ++i) columns.push_back(fmt::format("y_{}", i));
@@ -75,7 +75,8 @@ void TrackingCsvWriter::Write(const FrameResult& frame) {
 }
 
 namespace {
-constexpr std::array<EnumName<MeshFrame>, 2> kMeshFrameNames{{{MeshFrame::kCamera, "camera"}, {MeshFrame::kModel, "model"}}};
+constexpr std::array<EnumName<MeshFrame>, 2> kMeshFrameNames{
+    {{MeshFrame::kCamera, "camera"}, {MeshFrame::kModel, "model"}}};
 }  // namespace
 
 std::string_view MeshFrameName(MeshFrame frame) { return NameOf(kMeshFrameNames, frame); }
@@ -123,8 +124,11 @@ void TrackOutputs::WriteIdentity(const Eigen::VectorXd& identity, const PinholeC
                                  const std::string& tracker_file, const std::vector<int64_t>& identity_frames) {
   nlohmann::json json;
   json["identity"] = std::vector<double>(identity.data(), identity.data() + identity.size());
-  json["camera"] = {{"focal_length_px", camera.focal_length_px}, {"cx", camera.cx}, {"cy", camera.cy},
-                    {"width", camera.width}, {"height", camera.height}};
+  json["camera"] = {{"focal_length_px", camera.focal_length_px},
+                    {"cx", camera.cx},
+                    {"cy", camera.cy},
+                    {"width", camera.width},
+                    {"height", camera.height}};
   json["model_fingerprint"] = fmt::format("{:016x}", model_.Fingerprint());
   json["model_source"] = model_.source_description;
   json["expression_names"] = model_.expression_names;

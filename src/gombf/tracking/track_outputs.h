@@ -62,7 +62,7 @@ MeshFrame ParseMeshFrame(std::string_view name);  // "camera" or "model"; fails 
 struct TrackOutputOptions {
   std::filesystem::path dir;
   bool write_pts = true;
-  int obj_every = 0;                    // 0: no meshes
+  int obj_every = 0;  // 0: no meshes
   MeshFrame obj_frame = MeshFrame::kCamera;
   void Validate() const;
 };

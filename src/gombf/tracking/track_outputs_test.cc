@@ -84,7 +84,7 @@ TEST(TrackOutputs, CsvHasOneWellFormedRowPerFrame) {
   EXPECT_NEAR(std::stod(tracked[10]), 55.0, 1e-3);  // tz
   EXPECT_NEAR(std::stod(tracked[11 + 2]), 0.25, 1e-5);
   EXPECT_NEAR(std::stod(tracked[11 + model.num_expressions() + 67]), 167.0, 1e-3);  // x_67
-  EXPECT_NEAR(std::stod(tracked.back()), 233.5, 1e-3);                               // y_67
+  EXPECT_NEAR(std::stod(tracked.back()), 233.5, 1e-3);                              // y_67
 
   const auto lost = SplitCsv(lines[2]);
   EXPECT_EQ(lost[2], "0");
@@ -122,7 +122,8 @@ TEST(TrackOutputs, ObjInCameraFrameIsThePosedMesh) {
   };
   const Eigen::Vector3d in_model = first_vertex(dir / "model.obj");
   const Eigen::Vector3d in_cam = first_vertex(dir / "cam.obj");
-  const Eigen::Vector3d expected = frame.motion.R_cam_from_model() * in_model + Eigen::Vector3d(frame.motion.translation_cm());
+  const Eigen::Vector3d expected =
+      frame.motion.R_cam_from_model() * in_model + Eigen::Vector3d(frame.motion.translation_cm());
   EXPECT_LT((in_cam - expected).norm(), 1e-3);
   const Eigen::Vector3f truth =
       model.Vertices(identity.cast<float>(), Eigen::VectorXd(frame.motion.expression()).cast<float>()).col(0);

@@ -61,8 +61,10 @@ void TrackSessionOptions::Validate() const {
   GOMBF_CHECK(prefetch_frames >= 1, "track: prefetch must be >= 1 frame (got {})", prefetch_frames);
   if (smoothing) smoothing->Validate();
   GOMBF_CHECK(neutral_frames >= 0, "track: --neutral-frames must be at least 0 (got {})", neutral_frames);
-  GOMBF_CHECK(!(neutral_frames > 0 && neutral), "track: give --neutral-frames N (record) or --neutral FILE (read), not both");
-  GOMBF_CHECK(neutral_save.empty() || neutral_frames > 0, "track: --neutral-save needs --neutral-frames N (what to record)");
+  GOMBF_CHECK(!(neutral_frames > 0 && neutral),
+              "track: give --neutral-frames N (record) or --neutral FILE (read), not both");
+  GOMBF_CHECK(neutral_save.empty() || neutral_frames > 0,
+              "track: --neutral-save needs --neutral-frames N (what to record)");
   if (neutral) neutral->Validate("track: --neutral");
 }
 
@@ -86,8 +88,9 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
   if (options.show) cv::namedWindow(window, cv::WINDOW_AUTOSIZE);
 
   const int64_t announced = source.FrameCount();
-  const int64_t expected = options.max_frames > 0 && announced > 0 ? std::min(announced, options.max_frames)
-                                                                   : (options.max_frames > 0 ? options.max_frames : announced);
+  const int64_t expected = options.max_frames > 0 && announced > 0
+                               ? std::min(announced, options.max_frames)
+                               : (options.max_frames > 0 ? options.max_frames : announced);
   std::optional<Progress> progress;
   if (!options.quiet && expected > 0) progress.emplace("tracking", static_cast<size_t>(expected));
 
@@ -175,8 +178,8 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
     const double frame_cpu_end = ThreadCpuSeconds();
     if (!initializer_ran) tracker.summary().steady.Add(frame_seconds, frame_cpu_end - frame_cpu_start);
     frame_cpu_start = frame_cpu_end;
-    recent_fps = recent_fps < 0 ? 1.0 / std::max(frame_seconds, 1e-6)
-                                : 0.9 * recent_fps + 0.1 / std::max(frame_seconds, 1e-6);
+    recent_fps =
+        recent_fps < 0 ? 1.0 / std::max(frame_seconds, 1e-6) : 0.9 * recent_fps + 0.1 / std::max(frame_seconds, 1e-6);
     if (progress) progress->Advance();
     if (InterruptRequested()) tracker.summary().interrupted = true;
     if (tracker.summary().interrupted) break;
@@ -190,8 +193,7 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
   bool overlay_complete = false;
   if (overlay_writer.isOpened()) {
     overlay_writer.release();  // writes the mp4 index: the file is playable from here on
-    std::filesystem::rename(options.outputs.dir / kOverlayVideoTemporaryName,
-                            options.outputs.dir / kOverlayVideoName);
+    std::filesystem::rename(options.outputs.dir / kOverlayVideoTemporaryName, options.outputs.dir / kOverlayVideoName);
     overlay_complete = true;
   }
   if (options.show) cv::destroyWindow(window);
@@ -206,7 +208,8 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
       spdlog::warn("no frame with a face: no rest face recorded, {} not written", options.neutral_save.string());
     save_neutral();
   }
-  nlohmann::json extra = {{"input", options.input_description}, {"tracker_file", options.tracker_file},
+  nlohmann::json extra = {{"input", options.input_description},
+                          {"tracker_file", options.tracker_file},
                           {"starts", tracker.options().starts},
                           {"confidence_threshold", tracker.options().confidence_threshold},
                           {"redetect_interval", tracker.options().redetect_interval},
@@ -234,7 +237,8 @@ TrackingSummary RunTrackSession(FrameSource& source, FaceTracker& tracker, const
   nlohmann::json files = {{"tracking.csv", {{"rows", summary.frames}, {"complete", complete}}}};
   if (options.outputs.write_pts) files["landmarks"] = {{"files", summary.tracked}, {"complete", complete}};
   files["identity.json"] = {{"written", tracker.has_identity()}};
-  if (options.overlay_video) files[kOverlayVideoName] = {{"written", overlay_complete}, {"complete", complete && overlay_complete}};
+  if (options.overlay_video)
+    files[kOverlayVideoName] = {{"written", overlay_complete}, {"complete", complete && overlay_complete}};
   extra["outputs"] = files;
   for (const FrameSink* sink : options.sinks) {
     if (nlohmann::json report = sink->Summary(); !report.is_null()) extra["streams"].push_back(std::move(report));

@@ -44,22 +44,22 @@ class TrackOverlay {
 
 struct TrackSessionOptions {
   TrackOutputOptions outputs;
-  bool overlay_video = false;   // DIR/overlay.mp4
-  bool show = false;            // a window with the overlay and the fps (needs a display)
-  int64_t max_frames = -1;      // stop after this many frames; −1: all
-  int prefetch_frames = 4;      // decoded ahead (1 for live cameras)
-  std::string tracker_file;     // recorded in identity.json and summary.json
+  bool overlay_video = false;  // DIR/overlay.mp4
+  bool show = false;           // a window with the overlay and the fps (needs a display)
+  int64_t max_frames = -1;     // stop after this many frames; −1: all
+  int prefetch_frames = 4;     // decoded ahead (1 for live cameras)
+  std::string tracker_file;    // recorded in identity.json and summary.json
   std::string input_description;
-  bool quiet = false;           // no progress lines
+  bool quiet = false;  // no progress lines
   // Live streams and other consumers (not owned): each gets every frame's result, the one the files get,
   // right after the files are written; their Summary() goes into summary.json "streams".
   std::vector<FrameSink*> sinks;
   // Post-processing of each frame's result before every output (CSV, .pts, meshes, overlay, sinks), in
   // this order; the tracker's own state never sees it. None by default (the paper).
   std::optional<OutputSmoothingOptions> smoothing;  // One Euro filter per channel (output_smoothing.h)
-  int neutral_frames = 0;                 // > 0: record the rest face over the first N frames with a face
-  std::optional<NeutralFace> neutral;     // a rest face read from a file (not with neutral_frames)
-  std::filesystem::path neutral_save;     // write the recorded rest face here (needs neutral_frames)
+  int neutral_frames = 0;                           // > 0: record the rest face over the first N frames with a face
+  std::optional<NeutralFace> neutral;               // a rest face read from a file (not with neutral_frames)
+  std::filesystem::path neutral_save;               // write the recorded rest face here (needs neutral_frames)
   void Validate() const;
 };
 

@@ -55,7 +55,8 @@ TEST(TrackSession, EverySinkGetsTheFramesTheFilesGet) {
   const TrainedTracker trained = testing::TrainTinyProceduralTracker(model, 30, 2);
   const LandmarkFitter fitter(model, basis);
   // The face leaves the frame for frames 8..11 (0-based): lost frames reach the sinks too.
-  const auto video = testing::MakeProceduralVideo(model, basis, 16, 160, 120, 9, [](int i) { return i >= 8 && i < 12; });
+  const auto video =
+      testing::MakeProceduralVideo(model, basis, 16, 160, 120, 9, [](int i) { return i >= 8 && i < 12; });
   FaceTracker tracker(model, basis, trained, testing::GroundTruthInitializer(video, fitter), {});
   MemoryFrames source(video.frames_bgr);
   RecordingSink first, second;

@@ -77,24 +77,23 @@ struct FaceTracker::Scratch {
 FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const TrainedTracker& trained,
                          FrameInitializer initializer, TrackerOptions options, const LandmarkFitter* fitter)
     : FaceTracker(model, basis, trained,
-                  initializer ? NumberedFrameInitializer(
-                                    [initializer = std::move(initializer)](
-                                        const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
-                                        const Eigen::VectorXd* identity, int64_t) {
-                                      return initializer(bgr, grey, camera, identity);
-                                    })
-                              : NumberedFrameInitializer(),
+                  initializer
+                      ? NumberedFrameInitializer([initializer = std::move(initializer)](
+                                                     const cv::Mat& bgr, const cv::Mat& grey,
+                                                     const PinholeCamera& camera, const Eigen::VectorXd* identity,
+                                                     int64_t) { return initializer(bgr, grey, camera, identity); })
+                      : NumberedFrameInitializer(),
                   std::move(options), fitter) {}
 
 FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const TrainedTracker& trained,
                          NumberedFrameInitializer initializer, TrackerOptions options, const LandmarkFitter* fitter)
     : FaceTracker(model, basis, trained,
-                  initializer ? HintedFrameInitializer(
-                                    [initializer = std::move(initializer)](
-                                        const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
-                                        const Eigen::VectorXd* identity, int64_t frame, const FaceSearchHint*) {
-                                      return initializer(bgr, grey, camera, identity, frame);
-                                    })
+                  initializer ? HintedFrameInitializer([initializer = std::move(initializer)](
+                                                           const cv::Mat& bgr, const cv::Mat& grey,
+                                                           const PinholeCamera& camera, const Eigen::VectorXd* identity,
+                                                           int64_t frame, const FaceSearchHint*) {
+                    return initializer(bgr, grey, camera, identity, frame);
+                  })
                               : HintedFrameInitializer(),
                   std::move(options), fitter) {}
 
@@ -113,12 +112,13 @@ FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, con
   GOMBF_CHECK(trained_.cascade.num_expressions() == basis_.num_expressions(),
               "tracker: the cascade regresses {} expressions, the face model has {}",
               trained_.cascade.num_expressions(), basis_.num_expressions());
-  GOMBF_CHECK(trained_.training_expressions.rows() == basis_.num_expressions() &&
-                  trained_.training_expressions.cols() > 0,
-              "tracker: the tracker file's training expressions are {}×{}, expected {}×N (N > 0)",
-              trained_.training_expressions.rows(), trained_.training_expressions.cols(), basis_.num_expressions());
+  GOMBF_CHECK(
+      trained_.training_expressions.rows() == basis_.num_expressions() && trained_.training_expressions.cols() > 0,
+      "tracker: the tracker file's training expressions are {}×{}, expected {}×N (N > 0)",
+      trained_.training_expressions.rows(), trained_.training_expressions.cols(), basis_.num_expressions());
   GOMBF_CHECK(options_.identity_frames == 1 || fitter_ != nullptr,
-              "tracker: identity_frames = {} needs a landmark fitter for the joint identity fit", options_.identity_frames);
+              "tracker: identity_frames = {} needs a landmark fitter for the joint identity fit",
+              options_.identity_frames);
   const int threads = ResolveThreadCount(options_.threads);
   scratch_->workspaces.resize(std::max(1, threads));
 }
@@ -166,7 +166,8 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
       Accept(grey, result);
     } else {
       if (!verified)
-        result.failure_reason = fmt::format("no face found where the track is in {} checks in a row", verification_misses_);
+        result.failure_reason =
+            fmt::format("no face found where the track is in {} checks in a row", verification_misses_);
       else
         result.failure_reason = result.parts.sane ? fmt::format("confidence {:.2f} below {:.2f}", result.confidence,
                                                                 options_.confidence_threshold)
@@ -217,8 +218,8 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
       }
       summary_.init.Add(init_clock.WallSeconds(), init_clock.CpuSeconds());
     } else if (result.failure_reason.empty()) {
-      result.failure_reason = fmt::format("lost (next face detection within {} frames)",
-                                          redetect_wait_ - frames_since_attempt_);
+      result.failure_reason =
+          fmt::format("lost (next face detection within {} frames)", redetect_wait_ - frames_since_attempt_);
     }
     ++frames_since_attempt_;
   }
@@ -264,8 +265,7 @@ void FaceTracker::Regress(const cv::Mat& grey, FrameResult& result) {
   cascade.PredictMany(grey, *person_, camera_, s.starts, nullptr, &s.workspaces[0], &s.results, threads, &s.landmarks);
   const MotionVector mean = MeanOfAgreeingStarts(s.results, s.landmarks, options_.outlier_start_distance);
   result.motion = mean;
-  result.landmarks_px =
-      cascade.CurrentLandmarks(*person_, camera_, mean.flat(), s.mean_workspace, &result.selection);
+  result.landmarks_px = cascade.CurrentLandmarks(*person_, camera_, mean.flat(), s.mean_workspace, &result.selection);
 
   result.parts = {};
   result.parts.spread = StartSpread(s.landmarks);
@@ -333,9 +333,9 @@ bool FaceTracker::Initialize(const cv::Mat& image, const cv::Mat& grey, FrameRes
   result.confidence = result.parts.confidence;
   result.confidence_known = true;
   if (result.confidence < options_.confidence_threshold) {
-    result.failure_reason = result.parts.sane ? fmt::format("detected face rejected: appearance {:.2f}",
-                                                            result.parts.appearance_ncc)
-                                              : "detected face rejected: " + result.parts.insane_reason;
+    result.failure_reason = result.parts.sane
+                                ? fmt::format("detected face rejected: appearance {:.2f}", result.parts.appearance_ncc)
+                                : "detected face rejected: " + result.parts.insane_reason;
     spdlog::debug("frame {}: {}", result.frame_number, result.failure_reason);
     return false;
   }
@@ -358,9 +358,8 @@ void FaceTracker::Accept(const cv::Mat& grey, FrameResult& result) {
   previous_ = result.motion;
   last_landmarks_ = result.landmarks_px;
   // Teach the mean face patch with frames the starts agree on (and the initializer's own frames).
-  if (appearance_.learning() &&
-      (result.source == ResultOrigin::kInitialized ||
-       result.parts.spread_score >= options_.failure.appearance_learning_min_score))
+  if (appearance_.learning() && (result.source == ResultOrigin::kInitialized ||
+                                 result.parts.spread_score >= options_.failure.appearance_learning_min_score))
     appearance_.Learn(appearance_.CanonicalPatch(grey, result.landmarks_px));
   if (!identity_final_) {
     identity_landmarks_.push_back(result.landmarks_px);

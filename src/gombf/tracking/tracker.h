@@ -45,14 +45,14 @@
 namespace gombf {
 
 struct TrackerOptions {
-  int starts = 20;                     // L (paper: 20)
-  double confidence_threshold = 0.3;   // below: the frame fails and the tracker re-detects
-  int redetect_interval = 5;           // K: while lost, run the initializer at most every K frames
+  int starts = 20;                    // L (paper: 20)
+  double confidence_threshold = 0.3;  // below: the frame fails and the tracker re-detects
+  int redetect_interval = 5;          // K: while lost, run the initializer at most every K frames
   // While the face stays lost, each failed detection doubles the wait, up to this many frames (≤ K: no
   // back-off). A full-frame search that finds nothing costs ~20–40 webcam frames' tracking, so a camera
   // without a face should not pay it five times a second; a face that comes back is found within this.
   int redetect_max_interval = 20;
-  int identity_frames = 1;             // 1: α from the first frame; N > 1: joint fit over N tracked frames
+  int identity_frames = 1;  // 1: α from the first frame; N > 1: joint fit over N tracked frames
   // OpenMP threads for the L starts; 0: all cores. 1 by default: on 2 cores the decoder thread takes the
   // other core, and a per-frame barrier across threads measured 2× slower on this (shared) machine.
   int threads = 1;
@@ -72,15 +72,15 @@ struct TrackerOptions {
   int verify_every = 0;
   int verify_misses = 2;
   FailureDetectionOptions failure;
-  CameraSpec camera;                   // intrinsics; default: PinholeCamera::Default for the frame size
-  void Validate() const;               // fails naming the bad option
+  CameraSpec camera;      // intrinsics; default: PinholeCamera::Default for the frame size
+  void Validate() const;  // fails naming the bad option
 };
 
 // What an initializer returns for a face it found and fitted.
 struct Initialization {
-  LandmarkFit fit;             // α, P = [δ; θ; t; D], camera, selection (fitting/landmark_fit.h)
-  Landmarks2D detected_px;     // the detector's 68 landmarks the fit was made to
-  cv::Rect face_box;           // the face detector's box
+  LandmarkFit fit;          // α, P = [δ; θ; t; D], camera, selection (fitting/landmark_fit.h)
+  Landmarks2D detected_px;  // the detector's 68 landmarks the fit was made to
+  cv::Rect face_box;        // the face detector's box
 };
 
 // Finds the largest face in a frame and fits the model to it; nullopt when there is none. With
@@ -91,9 +91,9 @@ using FrameInitializer = std::function<std::optional<Initialization>(
     const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera, const Eigen::VectorXd* identity)>;
 // The same, also told the 1-based number of the frame (FrameResult::frame_number): for initializers that
 // look the frame up, e.g. in a video folder's annotations (`gombf track --init-from-annotations`).
-using NumberedFrameInitializer = std::function<std::optional<Initialization>(
-    const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera, const Eigen::VectorXd* identity,
-    int64_t frame_number)>;
+using NumberedFrameInitializer =
+    std::function<std::optional<Initialization>(const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
+                                                const Eigen::VectorXd* identity, int64_t frame_number)>;
 // The same, also given where the face was when the track was lost (the last accepted frame's
 // landmarks; null on the first detection and after a false start): the fitting layer's FaceInitializer
 // searches there first and prefers the face that continues the track (fitting/face_search.h).
@@ -117,9 +117,10 @@ class FaceTracker {
   FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const TrainedTracker& trained,
               HintedFrameInitializer initializer, TrackerOptions options = {}, const LandmarkFitter* fitter = nullptr);
   FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const TrainedTracker& trained,
-              NumberedFrameInitializer initializer, TrackerOptions options = {}, const LandmarkFitter* fitter = nullptr);
-  FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const TrainedTracker& trained, FrameInitializer initializer,
-              TrackerOptions options = {}, const LandmarkFitter* fitter = nullptr);
+              NumberedFrameInitializer initializer, TrackerOptions options = {},
+              const LandmarkFitter* fitter = nullptr);
+  FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const TrainedTracker& trained,
+              FrameInitializer initializer, TrackerOptions options = {}, const LandmarkFitter* fitter = nullptr);
   ~FaceTracker();
 
   // The check for TrackerOptions::verify_every (the tracker does not verify without one).
@@ -176,7 +177,7 @@ class FaceTracker {
   std::unique_ptr<ExpressionNeighbourIndex> neighbours_;
 
   bool tracking_ = false;
-  int64_t track_length_ = 0;             // frames accepted since the current track's initialization
+  int64_t track_length_ = 0;  // frames accepted since the current track's initialization
   bool identity_from_current_track_ = false;
   FaceVerifier verifier_;
   int64_t frames_since_verification_ = 0;

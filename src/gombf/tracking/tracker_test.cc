@@ -137,8 +137,8 @@ TEST(FaceTracker, AFalseStartOnTheBackgroundIsDiscardedAndTheRealFaceTracked) {
   const NumberedFrameInitializer truth = testing::GroundTruthInitializer(video, f.fitter);
   // The first detection is a false positive: a "face" fitted to landmarks on the background.
   const NumberedFrameInitializer fooled = [&](const cv::Mat& bgr, const cv::Mat& grey, const PinholeCamera& camera,
-                                      const Eigen::VectorXd* identity,
-                                      int64_t frame) -> std::optional<Initialization> {
+                                              const Eigen::VectorXd* identity,
+                                              int64_t frame) -> std::optional<Initialization> {
     if (calls++ > 0) return truth(bgr, grey, camera, identity, frame);
     Landmarks2D wrong = video.truth_landmarks[frame - 1];
     wrong.row(0).array() += wrong.row(0).maxCoeff() > 128 ? -110.0 : 110.0;

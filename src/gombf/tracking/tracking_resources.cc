@@ -34,10 +34,10 @@ HintedFrameInitializer MakeDetectorInitializer(std::shared_ptr<FaceInitializer> 
 }
 
 // The parts that do not need each other, started first. dlib's predictor is built on the caller's thread
-// and the tracker and HOG detector on worker threads: its ~240,000 small allocations, made on a worker, grew that thread's
-// malloc arena a page at a time (an mprotect each, every one stalling the other threads' page faults), so
-// the parallel load took as long as the sequential one. A std::async future's destructor blocks, so no
-// thread outlives a failed load, whichever part throws.
+// and the tracker and HOG detector on worker threads: its ~240,000 small allocations, made on a worker, grew that
+// thread's malloc arena a page at a time (an mprotect each, every one stalling the other threads' page faults), so the
+// parallel load took as long as the sequential one. A std::async future's destructor blocks, so no thread outlives a
+// failed load, whichever part throws.
 struct TrackingResources::ParallelLoads {
   Stopwatch clock;  // started with the loads
   std::future<int> hog;
@@ -58,12 +58,12 @@ struct TrackingResources::ParallelLoads {
   }
 };
 
-TrackingResources::TrackingResources(const std::filesystem::path& model_path,
-                                     const std::filesystem::path& tracker_path, const TrackingLoadOptions& options)
+TrackingResources::TrackingResources(const std::filesystem::path& model_path, const std::filesystem::path& tracker_path,
+                                     const TrackingLoadOptions& options)
     : TrackingResources(nullptr, &model_path, tracker_path, options) {}
 
-TrackingResources::TrackingResources(std::shared_ptr<const FaceModel> model,
-                                     const std::filesystem::path& tracker_path, const TrackingLoadOptions& options)
+TrackingResources::TrackingResources(std::shared_ptr<const FaceModel> model, const std::filesystem::path& tracker_path,
+                                     const TrackingLoadOptions& options)
     : TrackingResources(std::move(model), nullptr, tracker_path, options) {}
 
 // `model_path` is read when `loaded_model` is null. dlib's predictor and then the model are built on this
@@ -72,17 +72,20 @@ TrackingResources::TrackingResources(std::shared_ptr<const FaceModel> model,
 // faster than reading it on a worker, in an A/B on a loaded 2-core machine). Every future is waited for
 // before the constructor returns.
 TrackingResources::TrackingResources(std::shared_ptr<const FaceModel> loaded_model,
-                                     const std::filesystem::path* model_path,
-                                     const std::filesystem::path& tracker_path, const TrackingLoadOptions& options)
+                                     const std::filesystem::path* model_path, const std::filesystem::path& tracker_path,
+                                     const TrackingLoadOptions& options)
     : loads_(std::make_unique<ParallelLoads>(tracker_path, options, times)),
       landmark_detector_storage_(Timed(times.landmark_detector_ms,
                                        [&] { return std::make_unique<LandmarkDetector>(options.shape_predictor); })),
-      model_storage_(loaded_model ? std::move(loaded_model) : Timed(times.model_ms, [&] {
-        uint64_t fingerprint = 0;
-        auto read = std::make_shared<const FaceModel>(ReadFaceModel(*model_path, &fingerprint));
-        model_fingerprint_ = fingerprint;
-        return read;
-      })),
+      model_storage_(loaded_model ? std::move(loaded_model)
+                                  : Timed(times.model_ms,
+                                          [&] {
+                                            uint64_t fingerprint = 0;
+                                            auto read = std::make_shared<const FaceModel>(
+                                                ReadFaceModel(*model_path, &fingerprint));
+                                            model_fingerprint_ = fingerprint;
+                                            return read;
+                                          })),
       model(*model_storage_) {
   basis = Timed(times.basis_ms, [&] { return LandmarkBasis(model); });
   fitter = Timed(times.fitter_ms, [&] { return std::make_unique<LandmarkFitter>(model, basis); });

@@ -72,7 +72,7 @@ class TrackingResources {
                     const std::filesystem::path& tracker_path, const TrackingLoadOptions& options);
   std::unique_ptr<ParallelLoads> loads_;  // running while dlib's predictor builds; done when construction ends
   std::unique_ptr<LandmarkDetector> landmark_detector_storage_;  // built while the others load
-  std::optional<uint64_t> model_fingerprint_;  // as stored in the model file (set when it is read)
+  std::optional<uint64_t> model_fingerprint_;                    // as stored in the model file (set when it is read)
   std::shared_ptr<const FaceModel> model_storage_;
 
  public:

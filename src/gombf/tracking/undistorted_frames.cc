@@ -24,8 +24,8 @@ class UndistortedFrameSource : public FrameSource {
     frame.file = distorted_.file;
     GOMBF_CHECK(distorted_.image_bgr.size() == source_->FrameSize(),
                 "{}: frame {} is {}x{}, the first was {}x{} (undistortion needs one size)", source_->Description(),
-                distorted_.index + 1, distorted_.image_bgr.cols, distorted_.image_bgr.rows,
-                source_->FrameSize().width, source_->FrameSize().height);
+                distorted_.index + 1, distorted_.image_bgr.cols, distorted_.image_bgr.rows, source_->FrameSize().width,
+                source_->FrameSize().height);
     undistorter_.Apply(distorted_.image_bgr, frame.image_bgr);
     return true;
   }

@@ -9,8 +9,8 @@
 namespace gombf {
 namespace {
 
-constexpr int kMinBundleBytes = 256;     // room for the largest message (Bone/Pos, 68 bytes) with margin
-constexpr int kMaxBundleBytes = 65507;   // the largest UDP payload over IPv4
+constexpr int kMinBundleBytes = 256;    // room for the largest message (Bone/Pos, 68 bytes) with margin
+constexpr int kMaxBundleBytes = 65507;  // the largest UDP payload over IPv4
 
 // The float sent for a value: −0 becomes +0 (x + 0 is +0 for x = −0), so a frontal pose always sends
 // the same bytes whatever sign the arithmetic left on a zero.
@@ -66,8 +66,13 @@ std::vector<std::vector<uint8_t>> VmcStream::EncodeFrame(const FrameResult& resu
     messages.push_back(bone.Encode());
     messages.push_back(OscMessage("/VMC/Ext/Root/Pos")
                            .AddString("root")
-                           .AddFloat(0).AddFloat(0).AddFloat(0)
-                           .AddFloat(0).AddFloat(0).AddFloat(0).AddFloat(1)
+                           .AddFloat(0)
+                           .AddFloat(0)
+                           .AddFloat(0)
+                           .AddFloat(0)
+                           .AddFloat(0)
+                           .AddFloat(0)
+                           .AddFloat(1)
                            .Encode());
   }
   messages.push_back(OscMessage("/VMC/Ext/OK").AddInt(tracked ? 1 : 0).Encode());

@@ -55,8 +55,8 @@ struct VmcStreamOptions {
 };
 
 struct UnityPose {
-  Eigen::Vector3d position_m;    // in U (see the header comment)
-  Eigen::Quaterniond rotation;   // head-local → U, unit, w ≥ 0
+  Eigen::Vector3d position_m;   // in U (see the header comment)
+  Eigen::Quaterniond rotation;  // head-local → U, unit, w ≥ 0
 };
 UnityPose HeadPoseInUnity(const MotionVector& motion);
 

@@ -17,15 +17,14 @@ namespace {
 
 using testing::DecodeOscBundle;
 using testing::ErrorMessageOf;
-using testing::OscBundleDecoded;
-using testing::OscDecoded;
 using testing::IctIndexInArkitTableOrder;
 using testing::IctNamesInArkitTableOrder;
+using testing::OscBundleDecoded;
+using testing::OscDecoded;
 using testing::UdpTestReceiver;
 using Bytes = std::vector<uint8_t>;
 
 Bytes BytesOf(std::string_view text) { return Bytes(text.begin(), text.end()); }
-
 
 FrameResult Frame(double timestamp_ms, bool success = true) {
   FrameResult frame;
@@ -44,10 +43,10 @@ FrameResult ExactFrame() {
   auto delta = frame.motion.expression();
   delta[IctIndexInArkitTableOrder("jawOpen")] = 0.5;
   delta[IctIndexInArkitTableOrder("eyeBlink_L")] = 0.25;
-  delta[IctIndexInArkitTableOrder("eyeBlink_R")] = 1.5;        // clamped to 1
-  delta[IctIndexInArkitTableOrder("cheekPuff_L")] = 0.5;       // cheekPuff = mean 0.375
+  delta[IctIndexInArkitTableOrder("eyeBlink_R")] = 1.5;   // clamped to 1
+  delta[IctIndexInArkitTableOrder("cheekPuff_L")] = 0.5;  // cheekPuff = mean 0.375
   delta[IctIndexInArkitTableOrder("cheekPuff_R")] = 0.25;
-  delta[IctIndexInArkitTableOrder("mouthSmile_L")] = -0.25;    // clamped to 0
+  delta[IctIndexInArkitTableOrder("mouthSmile_L")] = -0.25;  // clamped to 0
   return frame;
 }
 
@@ -68,7 +67,8 @@ Bytes Expected(const ExpectedMessage& message) {
   Bytes out;
   PutPadded(out, message.address);
   std::string tags = ",";
-  for (const auto& argument : message.arguments) tags += argument.index() == 0 ? 'i' : argument.index() == 1 ? 'f' : 's';
+  for (const auto& argument : message.arguments)
+    tags += argument.index() == 0 ? 'i' : argument.index() == 1 ? 'f' : 's';
   PutPadded(out, tags);
   for (const auto& argument : message.arguments) {
     if (argument.index() == 0) PutWord(out, static_cast<uint32_t>(std::get<int32_t>(argument)));
@@ -105,11 +105,14 @@ TEST(OscEncoding, OneMessageGoldenBytes) {
   // Address "/VMC/Ext/Blend/Val" (18 bytes + 2 NULs), tags ",sf" + NUL, "JawOpen" + NUL, 0.5f big-endian.
   EXPECT_EQ(OscMessage("/VMC/Ext/Blend/Val").AddString("JawOpen").AddFloat(0.5f).Encode(),
             BytesOf(std::string_view("/VMC/Ext/Blend/Val\0\0,sf\0JawOpen\0\x3f\0\0\0", 36)));
-  EXPECT_EQ(OscMessage("/VMC/Ext/OK").AddInt(1).Encode(), BytesOf(std::string_view("/VMC/Ext/OK\0,i\0\0\0\0\0\x01", 20)));
+  EXPECT_EQ(OscMessage("/VMC/Ext/OK").AddInt(1).Encode(),
+            BytesOf(std::string_view("/VMC/Ext/OK\0,i\0\0\0\0\0\x01", 20)));
   EXPECT_EQ(OscMessage("/VMC/Ext/Blend/Apply").Encode(),
             BytesOf(std::string_view("/VMC/Ext/Blend/Apply\0\0\0\0,\0\0\0", 28)));
   EXPECT_EQ(OscMessage("/a").AddInt(-2).AddString("abcd").Encode(),
-            BytesOf(std::string_view("/a\0\0,is\0\xff\xff\xff\xfe" "abcd\0\0\0\0", 20)));
+            BytesOf(std::string_view("/a\0\0,is\0\xff\xff\xff\xfe"
+                                     "abcd\0\0\0\0",
+                                     20)));
   EXPECT_EQ(ErrorMessageOf([] { OscMessage("VMC"); }), "OSC address 'VMC' does not start with '/'");
 }
 
@@ -155,8 +158,11 @@ TEST(VmcStream, AFrameIsTwoBundlesWithTheExpectedBytes) {
   const auto names = ArkitBlendshapeNames();
   for (int i = 0; i < kArkitBlendshapeCount; ++i) {
     const std::string_view name = names[i];
-    const float value = name == "jawOpen" ? 0.5f : name == "eyeBlinkLeft" ? 0.25f : name == "eyeBlinkRight" ? 1.0f
-                        : name == "cheekPuff" ? 0.375f : 0.0f;
+    const float value = name == "jawOpen"         ? 0.5f
+                        : name == "eyeBlinkLeft"  ? 0.25f
+                        : name == "eyeBlinkRight" ? 1.0f
+                        : name == "cheekPuff"     ? 0.375f
+                                                  : 0.0f;
     expected.push_back({"/VMC/Ext/Blend/Val", {PerfectSyncName(name), value}});
   }
   expected.push_back({"/VMC/Ext/Blend/Apply", {}});
@@ -317,17 +323,17 @@ TEST(VmcStream, DestinationsAreParsedOrRefusedByName) {
               VmcStream stream({.destination = "127.0.0.1", .max_bundle_bytes = 100}, IctNamesInArkitTableOrder());
             }),
             "VMC stream: max_bundle_bytes 100 is not in [256, 65507]");
-  const std::string unresolved = ErrorMessageOf([] {
-    VmcStream stream({.destination = "no-such-host.invalid:39539"}, IctNamesInArkitTableOrder());
-  });
+  const std::string unresolved = ErrorMessageOf(
+      [] { VmcStream stream({.destination = "no-such-host.invalid:39539"}, IctNamesInArkitTableOrder()); });
   EXPECT_EQ(unresolved.rfind("--vmc: cannot resolve host 'no-such-host.invalid' (", 0), 0u) << unresolved;
   CheckUdpDestinationResolves(plain, "--vmc");
   // A model with other expression names is refused before anything is sent.
-  EXPECT_EQ(ErrorMessageOf([] { VmcStream stream({.destination = "127.0.0.1"}, {"smile"}); }).rfind(
-                "--vmc: the face model's expressions cannot be streamed as ARKit blendshapes: ARKit blendshape map: "
-                "the model's 1 expression names do not match the ICT/ARKit table (missing: eyeBlink_L, ",
-                0),
-            0u);
+  EXPECT_EQ(
+      ErrorMessageOf([] { VmcStream stream({.destination = "127.0.0.1"}, {"smile"}); })
+          .rfind("--vmc: the face model's expressions cannot be streamed as ARKit blendshapes: ARKit blendshape map: "
+                 "the model's 1 expression names do not match the ICT/ARKit table (missing: eyeBlink_L, ",
+                 0),
+      0u);
 }
 
 TEST(VmcStream, NothingListeningIsNotAnError) {

@@ -20,24 +20,65 @@ ExperimentSizes SizesFor(ExperimentSize size, const ExperimentOptions& overrides
   ExperimentSizes s;
   switch (size) {
     case ExperimentSize::kTiny:
-      s = {.name = "tiny", .train_images = 16, .validation_images = 8, .stages = 1, .ferns_per_modality = 3,
-           .depth = 3, .features = 30, .expression_starts = 2, .rotation_starts = 1, .translation_starts = 1,
-           .pseudo_videos = 1, .pseudo_frames = 5, .synth_videos = 1, .synth_frames = 5, .video_width = 320,
-           .video_height = 240, .syn_images = 12, .syn_size = 200, .supersampling = 1, .tracker_starts = 2};
+      s = {.name = "tiny",
+           .train_images = 16,
+           .validation_images = 8,
+           .stages = 1,
+           .ferns_per_modality = 3,
+           .depth = 3,
+           .features = 30,
+           .expression_starts = 2,
+           .rotation_starts = 1,
+           .translation_starts = 1,
+           .pseudo_videos = 1,
+           .pseudo_frames = 5,
+           .synth_videos = 1,
+           .synth_frames = 5,
+           .video_width = 320,
+           .video_height = 240,
+           .syn_images = 12,
+           .syn_size = 200,
+           .supersampling = 1,
+           .tracker_starts = 2};
       break;
     case ExperimentSize::kQuick:
-      s = {.name = "quick", .train_images = 80, .validation_images = 40, .stages = 3, .ferns_per_modality = 10,
-           .depth = 4, .features = 150, .expression_starts = 8, .rotation_starts = 3, .translation_starts = 3,
-           .pseudo_videos = 3, .pseudo_frames = 30, .synth_videos = 1, .synth_frames = 30, .syn_images = 80,
+      s = {.name = "quick",
+           .train_images = 80,
+           .validation_images = 40,
+           .stages = 3,
+           .ferns_per_modality = 10,
+           .depth = 4,
+           .features = 150,
+           .expression_starts = 8,
+           .rotation_starts = 3,
+           .translation_starts = 3,
+           .pseudo_videos = 3,
+           .pseudo_frames = 30,
+           .synth_videos = 1,
+           .synth_frames = 30,
+           .syn_images = 80,
            .tracker_starts = 5};
       break;
     case ExperimentSize::kDefault:
       // The paper's T, F and L; fewer images, starts, ferns and features than the paper's (6,461 images,
       // 46 starts, K = 4 × 80, M = 600) so that each experiment fits well under an hour on 2 busy cores.
-      s = {.name = "default", .train_images = 200, .validation_images = 100, .stages = 10, .ferns_per_modality = 40,
-           .depth = 5, .features = 200, .expression_starts = 10, .rotation_starts = 4, .translation_starts = 4,
-           .pseudo_videos = 8, .pseudo_frames = 60, .synth_videos = 2, .synth_frames = 100, .syn_images = 200,
-           .tracker_starts = 20, .label_all = true};
+      s = {.name = "default",
+           .train_images = 200,
+           .validation_images = 100,
+           .stages = 10,
+           .ferns_per_modality = 40,
+           .depth = 5,
+           .features = 200,
+           .expression_starts = 10,
+           .rotation_starts = 4,
+           .translation_starts = 4,
+           .pseudo_videos = 8,
+           .pseudo_frames = 60,
+           .synth_videos = 2,
+           .synth_frames = 100,
+           .syn_images = 200,
+           .tracker_starts = 20,
+           .label_all = true};
       break;
   }
   if (overrides.train_images > 0) s.train_images = overrides.train_images;
@@ -61,9 +102,11 @@ namespace {
 // The labels of FACES_ROOT/FOLDER (its first `limit` faces, 0: all) in the shared cache; returns the .gds.
 fs::path LabelFaces(ExperimentContext& ctx, const std::string& folder, int limit) {
   const fs::path faces = ctx.options.faces_root / folder;
-  const fs::path gds = ctx.shared.root() / "labels" / fmt::format("{}-{}.gds", folder, limit > 0 ? std::to_string(limit) : "all");
+  const fs::path gds =
+      ctx.shared.root() / "labels" / fmt::format("{}-{}.gds", folder, limit > 0 ? std::to_string(limit) : "all");
   ctx.shared.Run(fmt::format("label {} {}", folder, limit),
-                 fmt::format("{} {} {:016x}", fs::absolute(faces).string(), limit, ctx.model.Fingerprint()), {gds}, [&] {
+                 fmt::format("{} {} {:016x}", fs::absolute(faces).string(), limit, ctx.model.Fingerprint()), {gds},
+                 [&] {
                    GOMBF_CHECK(fs::is_directory(faces),
                                "experiment: {} is missing (give --faces-root, or the labels with --real-labels / "
                                "--validation-labels)",
@@ -81,7 +124,6 @@ fs::path LabelFaces(ExperimentContext& ctx, const std::string& folder, int limit
   return gds;
 }
 
-
 }  // namespace
 
 void PrepareSharedData(ExperimentContext& ctx) {
@@ -94,7 +136,8 @@ void PrepareSharedData(ExperimentContext& ctx) {
                               : LabelFaces(ctx, "afw", s.label_all ? 0 : s.validation_images);
   // afw pseudo-videos (exact landmarks by construction).
   const fs::path afw = ctx.options.faces_root / "afw";
-  const fs::path pseudo_root = ctx.shared.root() / "test" / fmt::format("afw-pseudo-{}x{}", s.pseudo_videos, s.pseudo_frames);
+  const fs::path pseudo_root =
+      ctx.shared.root() / "test" / fmt::format("afw-pseudo-{}x{}", s.pseudo_videos, s.pseudo_frames);
   WarpVideoOptions warp = WarpVideoOptions::CropScale();  // the videos the documented figures used
   warp.frames = s.pseudo_frames;
   warp.width = s.video_width;
@@ -154,12 +197,15 @@ fs::path SyntheticSet(ExperimentContext& ctx, SynthStyle style) {
 
 CascadeOptions BaseCascade(const ExperimentContext& ctx, RegressorKind kind) {
   const ExperimentSizes& s = ctx.sizes;
-  CascadeOptions cascade = CascadeWithSizes(
-      {.stages = s.stages, .ferns_per_modality = s.ferns_per_modality,
-       .ferns = 4 * s.ferns_per_modality,  // the same number of ferns in total
-       .depth = s.depth, .features = s.features, .expression_starts = s.expression_starts,
-       .rotation_starts = s.rotation_starts, .translation_starts = s.translation_starts},
-      kind);
+  CascadeOptions cascade = CascadeWithSizes({.stages = s.stages,
+                                             .ferns_per_modality = s.ferns_per_modality,
+                                             .ferns = 4 * s.ferns_per_modality,  // the same number of ferns in total
+                                             .depth = s.depth,
+                                             .features = s.features,
+                                             .expression_starts = s.expression_starts,
+                                             .rotation_starts = s.rotation_starts,
+                                             .translation_starts = s.translation_starts},
+                                            kind);
   cascade.stage.threads = ctx.options.threads;
   cascade.seed = 1;
   cascade.threads = ctx.options.threads;

@@ -49,7 +49,8 @@ std::string SetupText(const ExperimentContext& ctx) {
 }  // namespace
 
 std::string TrackerId(const fs::path& file) {
-  return fmt::format("{} {} {}", file.string(), fs::file_size(file), fs::last_write_time(file).time_since_epoch().count());
+  return fmt::format("{} {} {}", file.string(), fs::file_size(file),
+                     fs::last_write_time(file).time_since_epoch().count());
 }
 
 ModelScore ScoreTracker(ExperimentContext& ctx, const std::string& name, const TrainedTracker& tracker,
@@ -112,29 +113,39 @@ ModelScore ScoreTracker(ExperimentContext& ctx, const std::string& name, const T
 
 ModelScore ScoreTrainingRun(ExperimentContext& ctx, const TrainingRun& run, const std::string& name,
                             int tracker_starts) {
-  ModelScore score =
-      ScoreTracker(ctx, name, run.tracker, TrackerId(ctx.options.out / "models" / (run.name + ".gmbf")), tracker_starts);
-  if (!run.logs.empty() && run.logs.back().validation) score.validation_error = run.logs.back().validation->landmark_error_mean;
+  ModelScore score = ScoreTracker(ctx, name, run.tracker, TrackerId(ctx.options.out / "models" / (run.name + ".gmbf")),
+                                  tracker_starts);
+  if (!run.logs.empty() && run.logs.back().validation)
+    score.validation_error = run.logs.back().validation->landmark_error_mean;
   score.training_seconds = run.seconds;
   return score;
 }
 
 std::string ScoresTable(const std::vector<ModelScore>& scores, bool with_validation) {
-  std::vector<std::string> header = {"model", "frames", "tracked", "mean error", "median", "AUC@0.08", "failure share",
-                                     "rotation err (°, synth)", "expression MAE (synth)", "ms / frame"};
+  std::vector<std::string> header = {"model",
+                                     "frames",
+                                     "tracked",
+                                     "mean error",
+                                     "median",
+                                     "AUC@0.08",
+                                     "failure share",
+                                     "rotation err (°, synth)",
+                                     "expression MAE (synth)",
+                                     "ms / frame"};
   if (with_validation) header.insert(header.begin() + 1, "validation error (afw stills)");
   std::vector<std::vector<std::string>> rows;
   for (const ModelScore& s : scores) {
-    std::vector<std::string> row = {s.name,
-                                    std::to_string(s.stats.frames),
-                                    FormatValue(1.0 - static_cast<double>(s.stats.missing) / std::max<size_t>(1, s.stats.frames), 3),
-                                    FormatValue(s.stats.mean),
-                                    FormatValue(s.stats.median),
-                                    FormatValue(s.stats.auc, 3),
-                                    FormatValue(s.stats.failure_share, 3),
-                                    FormatValue(s.rotation_mean_deg, 2),
-                                    FormatValue(s.expression_mae, 4),
-                                    FormatValue(s.ms_per_frame, 2)};
+    std::vector<std::string> row = {
+        s.name,
+        std::to_string(s.stats.frames),
+        FormatValue(1.0 - static_cast<double>(s.stats.missing) / std::max<size_t>(1, s.stats.frames), 3),
+        FormatValue(s.stats.mean),
+        FormatValue(s.stats.median),
+        FormatValue(s.stats.auc, 3),
+        FormatValue(s.stats.failure_share, 3),
+        FormatValue(s.rotation_mean_deg, 2),
+        FormatValue(s.expression_mae, 4),
+        FormatValue(s.ms_per_frame, 2)};
     if (with_validation) row.insert(row.begin() + 1, FormatValue(s.validation_error));
     rows.push_back(row);
   }
@@ -148,7 +159,8 @@ std::string PerVideoTable(const std::vector<ModelScore>& scores) {
   for (size_t v = 0; v < scores.front().videos.size(); ++v) {
     std::vector<std::string> row = {scores.front().videos[v].video};
     for (const ModelScore& s : scores)
-      row.push_back(FormatValue(s.videos[v].stats.mean) + (s.videos[v].stats.missing ? fmt::format(" ({} lost)", s.videos[v].stats.missing) : ""));
+      row.push_back(FormatValue(s.videos[v].stats.mean) +
+                    (s.videos[v].stats.missing ? fmt::format(" ({} lost)", s.videos[v].stats.missing) : ""));
     rows.push_back(row);
   }
   return MarkdownTable(header, rows);
@@ -177,10 +189,11 @@ std::string ScorePlots(const fs::path& out, const std::vector<ModelScore>& score
 }
 
 std::string ReportHeader(const ExperimentContext& ctx, const std::string& title) {
-  return fmt::format("# Experiment `{}`: {}\n\nCommand: `gombf experiment {} --size {}`. Labels: `{}` (training), `{}` "
-                     "(validation). Shared data: `{}`.\n\n",
-                     ctx.options.name, title, ctx.options.name, ctx.sizes.name, ctx.real_labels.string(),
-                     ctx.validation_labels.string(), ctx.shared.root().string()) +
+  return fmt::format(
+             "# Experiment `{}`: {}\n\nCommand: `gombf experiment {} --size {}`. Labels: `{}` (training), `{}` "
+             "(validation). Shared data: `{}`.\n\n",
+             ctx.options.name, title, ctx.options.name, ctx.sizes.name, ctx.real_labels.string(),
+             ctx.validation_labels.string(), ctx.shared.root().string()) +
          SetupText(ctx);
 }
 

@@ -104,7 +104,8 @@ dlib::vector<float, 2> PixelForEncoding(const dlib::matrix<float, 0, 1>& initial
   const dlib::vector<float, 2> landmark = dlib::impl::location(initial_shape, anchor);
   const dlib::vector<float, 2> guess = landmark + offset;
   auto nudged = [](float value, int steps) {
-    const float direction = steps > 0 ? std::numeric_limits<float>::infinity() : -std::numeric_limits<float>::infinity();
+    const float direction =
+        steps > 0 ? std::numeric_limits<float>::infinity() : -std::numeric_limits<float>::infinity();
     for (int i = 0; i < std::abs(steps); ++i) value = std::nextafter(value, direction);
     return value;
   };
@@ -165,8 +166,7 @@ std::optional<dlib::shape_predictor> ReadCache(const std::filesystem::path& cach
     r.ExpectEnd();
     const ShapePredictorSizes& n = view.sizes;
     GOMBF_CHECK(n.parts >= 1 && n.parts <= 1000 && n.cascades >= 1 && n.cascades <= 1000 && n.trees >= 1 &&
-                    n.trees <= 100000 && n.splits >= 1 && n.splits <= 65535 && n.features >= 1 &&
-                    n.features <= 1000000,
+                    n.trees <= 100000 && n.splits >= 1 && n.splits <= 65535 && n.features >= 1 && n.features <= 1000000,
                 "{} section SIZE: {} parts, {} cascades, {} trees, {} splits, {} features", name, n.parts, n.cascades,
                 n.trees, n.splits, n.features);
     const size_t trees = size_t{n.cascades} * n.trees;
@@ -199,8 +199,8 @@ void WriteCache(const std::filesystem::path& cache_file, const std::filesystem::
     container.version = kVersion;
     container.sections.push_back({"SRCE", SourceStamp(predictor_file)});
     ByteWriter sizes;
-    for (uint32_t value : {arrays.sizes.parts, arrays.sizes.cascades, arrays.sizes.trees, arrays.sizes.splits,
-                           arrays.sizes.features})
+    for (uint32_t value :
+         {arrays.sizes.parts, arrays.sizes.cascades, arrays.sizes.trees, arrays.sizes.splits, arrays.sizes.features})
       sizes.Put<uint32_t>(value);
     container.sections.push_back({"SIZE", sizes.bytes()});
     container.sections.push_back(ArraySection("INIT", arrays.initial_shape));

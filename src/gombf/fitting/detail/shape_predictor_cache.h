@@ -27,12 +27,12 @@ struct ShapePredictorSizes {
 
 struct ShapePredictorView {
   ShapePredictorSizes sizes;
-  std::span<const float> initial_shape;       // 2 × parts: x0, y0, x1, y1, …
-  std::span<const uint32_t> split_features;   // cascades × trees × splits × (idx1, idx2)
-  std::span<const float> split_thresholds;    // cascades × trees × splits
-  std::span<const float> leaf_values;         // cascades × trees × (splits + 1) × 2 parts
-  std::span<const uint32_t> anchors;          // cascades × features
-  std::span<const float> anchor_offsets;      // cascades × features × (x, y)
+  std::span<const float> initial_shape;      // 2 × parts: x0, y0, x1, y1, …
+  std::span<const uint32_t> split_features;  // cascades × trees × splits × (idx1, idx2)
+  std::span<const float> split_thresholds;   // cascades × trees × splits
+  std::span<const float> leaf_values;        // cascades × trees × (splits + 1) × 2 parts
+  std::span<const uint32_t> anchors;         // cascades × features
+  std::span<const float> anchor_offsets;     // cascades × features × (x, y)
 };
 
 struct ShapePredictorArrays {

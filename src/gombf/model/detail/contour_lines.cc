@@ -53,9 +53,8 @@ std::vector<ContourLine> ComputeContourLines(const FaceModel& model, const Conto
     for (int v : best)
       if (v >= 0) candidates.push_back(v);
     // Ordered by distance from the landmark vertex, so the line reads from the jaw inward.
-    std::sort(candidates.begin(), candidates.end(), [&](int a, int b) {
-      return (X.col(a) - start).squaredNorm() < (X.col(b) - start).squaredNorm();
-    });
+    std::sort(candidates.begin(), candidates.end(),
+              [&](int a, int b) { return (X.col(a) - start).squaredNorm() < (X.col(b) - start).squaredNorm(); });
     // Keep the line monotone in depth: each candidate lies in front of (larger z than) the one before.
     // On the turning-away side the silhouette then slides inward smoothly, and on the side turning
     // toward the camera the frontal vertex stays outermost for any yaw (outward there is

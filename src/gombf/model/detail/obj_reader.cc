@@ -36,11 +36,11 @@ std::string DecompressXz(const std::vector<uint8_t>& compressed, const std::stri
   const size_t produced = text.size() - stream.avail_out;
   lzma_end(&stream);
   if (ret != LZMA_STREAM_END) {
-    const char* reason = ret == LZMA_BUF_ERROR    ? "truncated xz data"
-                         : ret == LZMA_DATA_ERROR ? "corrupt xz data"
+    const char* reason = ret == LZMA_BUF_ERROR      ? "truncated xz data"
+                         : ret == LZMA_DATA_ERROR   ? "corrupt xz data"
                          : ret == LZMA_FORMAT_ERROR ? "not xz data"
-                         : ret == LZMA_MEM_ERROR  ? "out of memory while decompressing"
-                                                  : "xz decoder error";
+                         : ret == LZMA_MEM_ERROR    ? "out of memory while decompressing"
+                                                    : "xz decoder error";
     Fail("{}: {} (liblzma code {}) after {} decompressed bytes", name, reason, static_cast<int>(ret), produced);
   }
   text.resize(produced);
@@ -118,7 +118,8 @@ ObjMesh ParseObj(std::string_view text, const std::string& name, bool positions_
     const char c1 = parser.p + 1 < content_end ? parser.p[1] : ' ';
     if (c0 == 'v' && IsSpace(c1)) {
       parser.p += 1;
-      for (int k = 0; k < 3; ++k) mesh.positions.push_back(parser.Float(k == 0 ? "x coordinate" : k == 1 ? "y coordinate" : "z coordinate"));
+      for (int k = 0; k < 3; ++k)
+        mesh.positions.push_back(parser.Float(k == 0 ? "x coordinate" : k == 1 ? "y coordinate" : "z coordinate"));
       // A fourth value (w or a colour) is allowed and ignored.
     } else if (positions_only) {
       continue;

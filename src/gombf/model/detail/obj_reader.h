@@ -11,8 +11,8 @@
 namespace gombf::detail {
 
 struct ObjMesh {
-  std::vector<float> positions;      // 3 per vertex
-  std::vector<float> uvs;            // 2 per texture coordinate
+  std::vector<float> positions;        // 3 per vertex
+  std::vector<float> uvs;              // 2 per texture coordinate
   std::vector<int> triangle_vertices;  // 3 per triangle, 0-based
   std::vector<int> triangle_uvs;       // 3 per triangle, 0-based; empty if the faces carry no UVs
   int num_vertices() const { return static_cast<int>(positions.size() / 3); }

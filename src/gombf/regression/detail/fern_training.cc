@@ -85,9 +85,12 @@ inline __attribute__((always_inline)) void FlushNarrow(uint16_t* __restrict narr
   pending[leaf] = 0;
 }
 
-inline __attribute__((always_inline)) void FernPassChunkBody(int begin, int end, int M, int Q, int L, const uint8_t* __restrict pixel_rows,
-                   float* __restrict residual, const float* __restrict previous_leaves,
-                   const uint8_t* __restrict previous_leaf_of, const uint8_t* __restrict leaf_of, ChunkSums& s) {
+inline __attribute__((always_inline)) void FernPassChunkBody(int begin, int end, int M, int Q, int L,
+                                                             const uint8_t* __restrict pixel_rows,
+                                                             float* __restrict residual,
+                                                             const float* __restrict previous_leaves,
+                                                             const uint8_t* __restrict previous_leaf_of,
+                                                             const uint8_t* __restrict leaf_of, ChunkSums& s) {
   std::fill(s.count.begin(), s.count.end(), 0);
   std::fill(s.pixel_sum.begin(), s.pixel_sum.end(), 0);
   std::fill(s.residual_sum.begin(), s.residual_sum.end(), 0.0);
@@ -113,9 +116,9 @@ inline __attribute__((always_inline)) void FernPassChunkBody(int begin, int end,
     if (pending[l]) FlushNarrow(narrow.data(), pixel_sum, l, M, pending.data());
 }
 
-#define GOMBF_FERN_PASS_ARGS                                                                                  \
-  int begin, int end, int M, int Q, int L, const uint8_t *__restrict pixel_rows, float *__restrict residual,       \
-      const float *__restrict previous_leaves, const uint8_t *__restrict previous_leaf_of,                        \
+#define GOMBF_FERN_PASS_ARGS                                                                                 \
+  int begin, int end, int M, int Q, int L, const uint8_t *__restrict pixel_rows, float *__restrict residual, \
+      const float *__restrict previous_leaves, const uint8_t *__restrict previous_leaf_of,                   \
       const uint8_t *__restrict leaf_of, ChunkSums &s
 void FernPassChunkBaseline(GOMBF_FERN_PASS_ARGS) {
   FernPassChunkBody(begin, end, M, Q, L, pixel_rows, residual, previous_leaves, previous_leaf_of, leaf_of, s);
@@ -167,8 +170,7 @@ void NegatedLowerGram(const float* x, int rows, int M, Eigen::MatrixXf& product)
 // increments rarely wait on one another; measured 15–20 % less CPU than one fern per pass with four
 // interleaved histograms, the increments themselves, ~1.5 cycles each, being the floor). Integer
 // counts: the result does not depend on the order.
-inline void CountFernRowBody(const uint8_t* __restrict all_leaves, int N, int depth,
-                                                            int j, Eigen::MatrixXf& gram) {
+inline void CountFernRowBody(const uint8_t* __restrict all_leaves, int N, int depth, int j, Eigen::MatrixXf& gram) {
   const int L = 1 << depth;
   const int bins = L * L;
   const uint8_t* __restrict lj = all_leaves + static_cast<size_t>(j) * N;
@@ -376,9 +378,9 @@ std::pair<int, int> SelectPixelPair(const Eigen::VectorXd& cov_with_target, cons
   return chosen;
 }
 
-BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistics& stats, const Eigen::MatrixXf& targets,
-                               int first_output, int num_outputs, const FernTrainingOptions& options, uint64_t seed,
-                               uint64_t stream) {
+BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistics& stats,
+                               const Eigen::MatrixXf& targets, int first_output, int num_outputs,
+                               const FernTrainingOptions& options, uint64_t seed, uint64_t stream) {
   const int N = pixels.num_samples;
   const int M = pixels.num_features;
   const int Q = num_outputs;
@@ -444,7 +446,7 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
   Eigen::VectorXd cov_with_target(M);
 
   float* residual_data = residual.data();
-  const float* previous_leaves = nullptr;   // the fern whose update the next pass applies
+  const float* previous_leaves = nullptr;  // the fern whose update the next pass applies
   const uint8_t* previous_leaf_of = nullptr;
   for (int k = 0; k < K; ++k) {
     Rng rng(SeedForItem(seed, stream, static_cast<uint64_t>(k)));
@@ -490,8 +492,7 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
         w[static_cast<size_t>(l) * Q + q] =
             denominator > 0 ? static_cast<float>(leaf_residual_sum(q, l) / denominator) : 0.f;
     }
-    const Eigen::MatrixXd w_double =
-        Eigen::Map<const RowMajorMatrixXf>(w, L, Q).cast<double>();  // L × Q as used
+    const Eigen::MatrixXd w_double = Eigen::Map<const RowMajorMatrixXf>(w, L, Q).cast<double>();  // L × Q as used
     const Eigen::MatrixXd pixel_sum =
         Eigen::Map<const Eigen::Matrix<int64_t, Eigen::Dynamic, Eigen::Dynamic>>(leaf_pixel_sum.data(), M, L)
             .cast<double>();
@@ -528,8 +529,8 @@ void BlockedCholeskyImpl(Matrix& matrix, const char* what) {
     const int j0 = start(j), bj = size(j);
     Eigen::Ref<Dense> diagonal = matrix.block(j0, j0, bj, bj);
     Eigen::LLT<Eigen::Ref<Dense>, Eigen::Lower> llt(diagonal);  // in place, lower triangle
-    GOMBF_CHECK(llt.info() == Eigen::Success, "{}: the matrix is not positive definite (diagonal block {} of {})",
-                what, j + 1, blocks);
+    GOMBF_CHECK(llt.info() == Eigen::Success, "{}: the matrix is not positive definite (diagonal block {} of {})", what,
+                j + 1, blocks);
     // Panel L_ij = A_ij · L_jj^{-T}, as a product with the explicit inverse so it runs on the fast kernel
     // (the diagonal blocks are well conditioned: their condition number is the square root of A_jj's).
     Dense inverse_transpose = Dense::Identity(bj, bj);
@@ -592,8 +593,12 @@ void CholeskySolveInPlaceImpl(const Matrix& factor, Matrix& rhs) {
 
 void BlockedCholesky(Eigen::MatrixXd& matrix, const char* what) { BlockedCholeskyImpl(matrix, what); }
 void BlockedCholesky(Eigen::MatrixXf& matrix, const char* what) { BlockedCholeskyImpl(matrix, what); }
-void CholeskySolveInPlace(const Eigen::MatrixXd& factor, Eigen::MatrixXd& rhs) { CholeskySolveInPlaceImpl(factor, rhs); }
-void CholeskySolveInPlace(const Eigen::MatrixXf& factor, Eigen::MatrixXf& rhs) { CholeskySolveInPlaceImpl(factor, rhs); }
+void CholeskySolveInPlace(const Eigen::MatrixXd& factor, Eigen::MatrixXd& rhs) {
+  CholeskySolveInPlaceImpl(factor, rhs);
+}
+void CholeskySolveInPlace(const Eigen::MatrixXf& factor, Eigen::MatrixXf& rhs) {
+  CholeskySolveInPlaceImpl(factor, rhs);
+}
 
 RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
                              const Eigen::MatrixXf& targets) {
@@ -602,8 +607,8 @@ RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_
   const int K = num_ferns;
   const int L = 1 << depth;
   const int D = K * L;
-  GOMBF_CHECK(training_leaf.size() == static_cast<size_t>(K) * N, "global refit: {} leaf indices for {} ferns × {} samples",
-              training_leaf.size(), K, N);
+  GOMBF_CHECK(training_leaf.size() == static_cast<size_t>(K) * N,
+              "global refit: {} leaf indices for {} ferns × {} samples", training_leaf.size(), K, N);
   // Wall and process CPU time for the debug log: on a shared machine the wall time says little.
   Stopwatch clock;
 

@@ -29,9 +29,9 @@ void ParallelTasks(int threads, const std::function<void()>& work);
 struct PixelStatistics {
   int num_samples = 0;
   int num_features = 0;
-  Eigen::VectorXd sum;                // Σ_n x_n (exact)
-  Eigen::MatrixXd covariance;         // M × M population covariance of the pixels
-  std::vector<uint8_t> by_feature;    // M × N feature-major copy, for scans over one feature
+  Eigen::VectorXd sum;              // Σ_n x_n (exact)
+  Eigen::MatrixXd covariance;       // M × M population covariance of the pixels
+  std::vector<uint8_t> by_feature;  // M × N feature-major copy, for scans over one feature
   const uint8_t* column(int feature) const { return by_feature.data() + static_cast<size_t>(feature) * num_samples; }
 };
 PixelStatistics ComputePixelStatistics(const FeatureMatrix& pixels);
@@ -44,11 +44,11 @@ std::pair<int, int> SelectPixelPair(const Eigen::VectorXd& cov_with_target, cons
 
 struct BoostedFerns {
   int depth = 0;
-  int num_outputs = 0;                  // Q: the width of the target block
-  std::vector<NodeTest> tests;          // K × F
-  std::vector<float> leaves;            // K × 2^F × Q
-  std::vector<uint8_t> training_leaf;   // K × N: the leaf of every training sample in every fern
-  Eigen::VectorXd residual_sum_squares; // Q: Σ_n residual² after all K ferns
+  int num_outputs = 0;                   // Q: the width of the target block
+  std::vector<NodeTest> tests;           // K × F
+  std::vector<float> leaves;             // K × 2^F × Q
+  std::vector<uint8_t> training_leaf;    // K × N: the leaf of every training sample in every fern
+  Eigen::VectorXd residual_sum_squares;  // Q: Σ_n residual² after all K ferns
   int num_ferns() const { return depth ? static_cast<int>(tests.size()) / depth : 0; }
 };
 
@@ -62,9 +62,9 @@ struct FernTrainingOptions {
 // Boosted ferns (ESR's second level) fitted to columns [first_output, first_output + num_outputs) of
 // `targets`: each fern fits the residual left by the ones before it. Fern k draws its randomness from
 // SeedForItem(seed, stream, k).
-BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistics& stats, const Eigen::MatrixXf& targets,
-                               int first_output, int num_outputs, const FernTrainingOptions& options, uint64_t seed,
-                               uint64_t stream);
+BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistics& stats,
+                               const Eigen::MatrixXf& targets, int first_output, int num_outputs,
+                               const FernTrainingOptions& options, uint64_t seed, uint64_t stream);
 
 // Eq. 8: re-fits every leaf of the concatenated ferns to all P targets by ridge regression,
 // (ΦᵀΦ + λI) W = ΦᵀY with λ = ridge_lambda · N / 2^F (the mean diagonal of ΦᵀΦ). `training_leaf` is

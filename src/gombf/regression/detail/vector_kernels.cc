@@ -79,19 +79,23 @@ void CombineBaseline(const float* basis, int rows, int cols, const float* weight
   Combine<4>(basis, rows, cols, weights, count, offset, out);
 }
 
-__attribute__((target("avx2,fma"), optimize("fp-contract=fast"))) void CombineAvx2(
-    const float* basis, int rows, int cols, const float* weights, int count, const float* offset, float* out) {
+__attribute__((target("avx2,fma"), optimize("fp-contract=fast"))) void CombineAvx2(const float* basis, int rows,
+                                                                                   int cols, const float* weights,
+                                                                                   int count, const float* offset,
+                                                                                   float* out) {
   Combine<8>(basis, rows, cols, weights, count, offset, out);
 }
 
-__attribute__((target("avx512f"), optimize("fp-contract=fast"))) void CombineAvx512(
-    const float* basis, int rows, int cols, const float* weights, int count, const float* offset, float* out) {
+__attribute__((target("avx512f"), optimize("fp-contract=fast"))) void CombineAvx512(const float* basis, int rows,
+                                                                                    int cols, const float* weights,
+                                                                                    int count, const float* offset,
+                                                                                    float* out) {
   Combine<16>(basis, rows, cols, weights, count, offset, out);
 }
 
 inline __attribute__((always_inline)) void ProjectBody(const RigidProjection& q, const float* __restrict x_cm,
-                                                       const float* __restrict y_cm, const float* __restrict z_cm, int n,
-                                                       float* __restrict x_px, float* __restrict y_px,
+                                                       const float* __restrict y_cm, const float* __restrict z_cm,
+                                                       int n, float* __restrict x_px, float* __restrict y_px,
                                                        float* __restrict depth_cm) {
   const RigidProjection p = q;  // local copy: no aliasing with the outputs
   for (int i = 0; i < n; ++i) {
@@ -109,9 +113,11 @@ void ProjectBaseline(const RigidProjection& p, const float* x_cm, const float* y
   ProjectBody(p, x_cm, y_cm, z_cm, n, x_px, y_px, depth_cm);
 }
 
-__attribute__((target("avx2,fma"), optimize("fp-contract=fast"))) void ProjectAvx2(
-    const RigidProjection& p, const float* x_cm, const float* y_cm, const float* z_cm, int n, float* x_px, float* y_px,
-    float* depth_cm) {
+__attribute__((target("avx2,fma"), optimize("fp-contract=fast"))) void ProjectAvx2(const RigidProjection& p,
+                                                                                   const float* x_cm, const float* y_cm,
+                                                                                   const float* z_cm, int n,
+                                                                                   float* x_px, float* y_px,
+                                                                                   float* depth_cm) {
   ProjectBody(p, x_cm, y_cm, z_cm, n, x_px, y_px, depth_cm);
 }
 
@@ -121,8 +127,8 @@ __attribute__((target("avx512f"), optimize("fp-contract=fast"))) void ProjectAvx
   ProjectBody(p, x_cm, y_cm, z_cm, n, x_px, y_px, depth_cm);
 }
 
-void Run(SimdLevel level, const float* basis, int rows, int cols, const float* weights, int count,
-         const float* offset, float* out) {
+void Run(SimdLevel level, const float* basis, int rows, int cols, const float* weights, int count, const float* offset,
+         float* out) {
   GOMBF_CHECK(rows % kCombineRowAlignment == 0, "vector kernels: {} rows is not a multiple of {}", rows,
               kCombineRowAlignment);
   switch (level) {

@@ -7,7 +7,8 @@ namespace gombf::detail {
 
 namespace {
 
-ArkitBlendshapeMap StreamBlendshapeMap(const std::vector<std::string>& model_expression_names, std::string_view option) {
+ArkitBlendshapeMap StreamBlendshapeMap(const std::vector<std::string>& model_expression_names,
+                                       std::string_view option) {
   try {
     return ArkitBlendshapeMap(model_expression_names);
   } catch (const Error& e) {

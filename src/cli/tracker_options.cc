@@ -21,6 +21,29 @@ void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
                    "Confidence below which a frame fails and the face is re-detected")
       ->capture_default_str()
       ->check(NumberIn(0, 1));
+  // Failure detection's ramps (tracking/failure_detection.h): confidence = min(spread score, appearance score).
+  command
+      ->add_option("--spread-good", options.failure.spread_good,
+                   "Failure detection: starts' spread (outer-eye distances) at or below which the frame is fully "
+                   "trusted")
+      ->capture_default_str()
+      ->check(NumberIn(0, 1));
+  command
+      ->add_option("--spread-bad", options.failure.spread_bad,
+                   "Failure detection: starts' spread at or above which the spread score is 0")
+      ->capture_default_str()
+      ->check(NumberIn(0, 1));
+  command
+      ->add_option("--appearance-good", options.failure.appearance_good,
+                   "Failure detection: correlation with the track's learnt face patch at or above which the frame "
+                   "is fully trusted")
+      ->capture_default_str()
+      ->check(NumberIn(-1, 1));
+  command
+      ->add_option("--appearance-bad", options.failure.appearance_bad,
+                   "Failure detection: correlation at or below which the appearance score is 0")
+      ->capture_default_str()
+      ->check(NumberIn(-1, 1));
   command
       ->add_option("--redetect-every", options.redetect_interval,
                    "While lost, run the face detector at most every K frames")

@@ -283,6 +283,9 @@ void MethodFrames::Append(const MethodFrames& other) {
   errors_66.insert(errors_66.end(), other.errors_66.begin(), other.errors_66.end());
   errors_68.insert(errors_68.end(), other.errors_68.begin(), other.errors_68.end());
   states.insert(states.end(), other.states.begin(), other.states.end());
+  confidences.insert(confidences.end(), other.confidences.begin(), other.confidences.end());
+  spreads.insert(spreads.end(), other.spreads.begin(), other.spreads.end());
+  appearance_nccs.insert(appearance_nccs.end(), other.appearance_nccs.begin(), other.appearance_nccs.end());
   held_errors_66.insert(held_errors_66.end(), other.held_errors_66.begin(), other.held_errors_66.end());
   seconds += other.seconds;
   shake_66.insert(shake_66.end(), other.shake_66.begin(), other.shake_66.end());
@@ -490,6 +493,10 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
             state != TrackerFrameState::kTracked && state != TrackerFrameState::kInitialized && was_success_before;
         m.held_errors_66.push_back(decision ? NormalizedLandmarkError(*last_reported[k], t->second) : nan);
         m.states.push_back(state);
+        m.confidences.push_back(result.success ? result.confidence : nan);
+        m.spreads.push_back(result.success ? result.parts.spread : nan);
+        m.appearance_nccs.push_back(result.success && result.parts.appearance_known ? result.parts.appearance_ncc
+                                                                                    : nan);
         m.errors_66.push_back(result.success ? NormalizedLandmarkError(result.landmarks_px, t->second) : inf);
         m.errors_68.push_back(
             result.success ? NormalizedLandmarkError(result.landmarks_px, t->second, LandmarkSubset::k68) : inf);
@@ -751,7 +758,7 @@ void WriteDlibComparisonCsv(const std::filesystem::path& path, const std::vector
   if (!videos.empty())
     for (const auto& m : videos.front().methods) {
       text += fmt::format(",{}_66,{}_68", m.name, m.name);
-      if (m.is_tracker) text += fmt::format(",{}_state", m.name);
+      if (m.is_tracker) text += fmt::format(",{0}_state,{0}_confidence,{0}_spread,{0}_appearance", m.name);
     }
   text += "\n";
   auto field = [](double e) { return std::isfinite(e) ? fmt::format("{:.5f}", e) : std::string(); };
@@ -760,7 +767,9 @@ void WriteDlibComparisonCsv(const std::filesystem::path& path, const std::vector
       text += fmt::format("{},{}", v.name, v.frame_numbers[f]);
       for (const auto& m : v.methods) {
         text += fmt::format(",{},{}", field(m.errors_66[f]), field(m.errors_68[f]));
-        if (m.is_tracker) text += fmt::format(",{}", static_cast<char>(m.states[f]));
+        if (m.is_tracker)
+          text += fmt::format(",{},{},{},{}", static_cast<char>(m.states[f]), field(m.confidences[f]),
+                              field(m.spreads[f]), field(m.appearance_nccs[f]));
       }
       text += "\n";
     }

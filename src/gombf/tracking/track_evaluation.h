@@ -123,6 +123,8 @@ struct MethodFrames {  // one method on one video (or pooled)
   bool is_tracker = false;
   std::vector<double> errors_66, errors_68;  // per frame; +inf: no result
   std::vector<TrackerFrameState> states;     // trackers only
+  // Trackers: the frame's failure-detection evidence (FrameResult::parts; NaN on frames without a result).
+  std::vector<double> confidences, spreads, appearance_nccs;
   std::vector<double>
       held_errors_66;  // trackers: error of the last reported landmarks at decision frames (NaN elsewhere)
   double seconds = 0;  // time in this method (wall)
@@ -209,7 +211,8 @@ nlohmann::json DlibComparisonJson(const std::vector<VideoComparison>& videos,
 // lost_precision,lost_recall,truly_off,flagged,reported_off_face,reinitializations (empty: undefined / dlib),
 // shake_66,residual_jitter,lag_frames (trackers: behind the truth, LagAtLeastCost).
 std::string PooledComparisonCsv(const std::vector<VideoComparison>& videos, const DlibComparisonOptions& options = {});
-// video,frame, per method <name>_66,<name>_68 (empty: no result), per tracker <name>_state (t/i/r/l/n).
+// video,frame, per method <name>_66,<name>_68 (empty: no result), per tracker <name>_state (t/i/r/l/n),
+// <name>_confidence, <name>_spread, <name>_appearance (failure_detection.h; empty without a result).
 void WriteDlibComparisonCsv(const std::filesystem::path& path, const std::vector<VideoComparison>& videos);
 
 }  // namespace gombf

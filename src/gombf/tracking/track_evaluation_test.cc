@@ -31,8 +31,8 @@ TEST(TrackEvaluation, ErrorFiguresCountMissingFramesAsFailuresAndInTheMedian) {
   EXPECT_NEAR(SummariseErrorList({0.0, 0.0}).auc, 1.0, 1e-12);
 }
 
-MethodFrames TrainedTracker(const std::vector<std::pair<TrackerFrameState, double>>& frames,
-                            const std::vector<double>& held) {
+MethodFrames TrackerColumn(const std::vector<std::pair<TrackerFrameState, double>>& frames,
+                           const std::vector<double>& held) {
   MethodFrames m;
   m.name = "t";
   m.is_tracker = true;
@@ -41,6 +41,11 @@ MethodFrames TrainedTracker(const std::vector<std::pair<TrackerFrameState, doubl
     m.errors_66.push_back(frames[i].second);
     m.errors_68.push_back(frames[i].second);
     m.held_errors_66.push_back(held[i]);
+    // Failure-detection evidence on frames with a result: a confident, tidy frame, appearance not yet known.
+    const bool has_result = std::isfinite(frames[i].second);
+    m.confidences.push_back(has_result ? 0.9 : std::nan(""));
+    m.spreads.push_back(has_result ? 0.01 : std::nan(""));
+    m.appearance_nccs.push_back(std::nan(""));
   }
   return m;
 }
@@ -50,17 +55,17 @@ TEST(TrackEvaluation, LostFlagPrecisionAndRecall) {
   // n: not found yet; i: first initialization; t: tracked (one off at 0.3, one off the face at 0.6);
   // l: dropped while the held estimate was off (right); r: re-initialized while it was fine (wrong);
   // l, l: waiting for the detector (not judged).
-  const MethodFrames m = TrainedTracker({{S::kNotFound, kInf},
-                                         {S::kInitialized, 0.03},
-                                         {S::kTracked, 0.04},
-                                         {S::kTracked, 0.30},
-                                         {S::kLost, kInf},
-                                         {S::kLost, kInf},
-                                         {S::kReinitialized, 0.02},
-                                         {S::kTracked, 0.05},
-                                         {S::kReinitialized, 0.02},
-                                         {S::kTracked, 0.60}},
-                                        {kNaN, kNaN, kNaN, kNaN, 0.35, kNaN, kNaN, kNaN, 0.06, kNaN});
+  const MethodFrames m = TrackerColumn({{S::kNotFound, kInf},
+                                        {S::kInitialized, 0.03},
+                                        {S::kTracked, 0.04},
+                                        {S::kTracked, 0.30},
+                                        {S::kLost, kInf},
+                                        {S::kLost, kInf},
+                                        {S::kReinitialized, 0.02},
+                                        {S::kTracked, 0.05},
+                                        {S::kReinitialized, 0.02},
+                                        {S::kTracked, 0.60}},
+                                       {kNaN, kNaN, kNaN, kNaN, 0.35, kNaN, kNaN, kNaN, 0.06, kNaN});
   DlibComparisonOptions options;
   const LostFlagFigures f = EvaluateLostFlag(m, options);
   EXPECT_EQ(f.judged, 6);  // 4 tracked + 2 decision frames
@@ -77,7 +82,7 @@ TEST(TrackEvaluation, LostFlagPrecisionAndRecall) {
   EXPECT_EQ(strict.flagged_off, 0);
   EXPECT_NEAR(strict.precision, 0.0, 1e-12);
   EXPECT_NEAR(strict.recall, 0.0, 1e-12);
-  EXPECT_TRUE(std::isnan(EvaluateLostFlag(TrainedTracker({{S::kTracked, 0.01}}, {kNaN}), options).precision));
+  EXPECT_TRUE(std::isnan(EvaluateLostFlag(TrackerColumn({{S::kTracked, 0.01}}, {kNaN}), options).precision));
 }
 
 TEST(TrackEvaluation, PooledTablesJsonAndCsv) {
@@ -89,8 +94,8 @@ TEST(TrackEvaluation, PooledTablesJsonAndCsv) {
   b.frames = 1;
   a.frame_numbers = {1, 2};
   b.frame_numbers = {7};
-  a.methods.push_back(TrainedTracker({{S::kInitialized, 0.02}, {S::kTracked, 0.04}}, {kNaN, kNaN}));
-  b.methods.push_back(TrainedTracker({{S::kNotFound, kInf}}, {kNaN}));
+  a.methods.push_back(TrackerColumn({{S::kInitialized, 0.02}, {S::kTracked, 0.04}}, {kNaN, kNaN}));
+  b.methods.push_back(TrackerColumn({{S::kNotFound, kInf}}, {kNaN}));
   MethodFrames dlib;
   dlib.name = "dlib";
   dlib.errors_66 = dlib.errors_68 = {0.03, kInf};
@@ -117,10 +122,10 @@ TEST(TrackEvaluation, PooledTablesJsonAndCsv) {
   std::stringstream text;
   text << in.rdbuf();
   EXPECT_EQ(text.str(),
-            "video,frame,t_66,t_68,t_state,dlib_66,dlib_68\n"
-            "a,1,0.02000,0.02000,i,0.03000,0.03000\n"
-            "a,2,0.04000,0.04000,t,,\n"
-            "b,7,,,n,0.20000,0.20000\n");
+            "video,frame,t_66,t_68,t_state,t_confidence,t_spread,t_appearance,dlib_66,dlib_68\n"
+            "a,1,0.02000,0.02000,i,0.90000,0.01000,,0.03000,0.03000\n"
+            "a,2,0.04000,0.04000,t,0.90000,0.01000,,,\n"
+            "b,7,,,n,,,,0.20000,0.20000\n");
 }
 
 }  // namespace

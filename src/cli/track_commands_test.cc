@@ -294,7 +294,10 @@ TEST(TrackCommand, TrackVsDlibComparesTrackersOnTheSameFrames) {
   for (const char* key : {"median", "mean", "failure_share", "auc"}) EXPECT_TRUE(pooled[0]["error_68"].contains(key));
   const auto lines = ReadLines(out / "errors.csv");
   ASSERT_EQ(lines.size(), 7u);
-  EXPECT_EQ(lines[0], "video,frame,t_66,t_68,t_state,t-2_66,t-2_68,t-2_state,t-3_66,t-3_68,t-3_state,dlib_66,dlib_68");
+  EXPECT_EQ(lines[0],
+            "video,frame,t_66,t_68,t_state,t_confidence,t_spread,t_appearance,t-2_66,t-2_68,t-2_state,t-2_confidence,"
+            "t-2_spread,t-2_appearance,t-3_66,t-3_68,t-3_state,t-3_confidence,t-3_spread,t-3_appearance,dlib_66,"
+            "dlib_68");
   EXPECT_EQ(lines[1].substr(0, lines[1].find(',')), "vs_dlib_video");
   const auto pooled_csv = ReadLines(out / "pooled.csv");
   ASSERT_EQ(pooled_csv.size(), 5u);
@@ -334,16 +337,18 @@ TEST(TrackCommand, TrackVsDlibAddsAColumnPerDlibPredictor) {
   const auto lines = ReadLines(out / "errors.csv");
   ASSERT_EQ(lines.size(), 6u);
   EXPECT_EQ(lines[0],
-            "video,frame,t_66,t_68,t_state,dlib_66,dlib_68,shape_predictor_68_face_landmarks_66,"
+            "video,frame,t_66,t_68,t_state,t_confidence,t_spread,t_appearance,dlib_66,dlib_68,"
+            "shape_predictor_68_face_landmarks_66,"
             "shape_predictor_68_face_landmarks_68,shape_predictor_68_face_landmarks-2_66,"
             "shape_predictor_68_face_landmarks-2_68");
   for (size_t r = 1; r < lines.size(); ++r) {
     std::vector<std::string> fields;
     std::stringstream row(lines[r]);
     for (std::string field; std::getline(row, field, ',');) fields.push_back(field);
-    fields.resize(11);
-    EXPECT_EQ(fields[7], fields[5]) << lines[r];
-    EXPECT_EQ(fields[9], fields[5]) << lines[r];
+    // t's six columns (66, 68, state, confidence, spread, appearance) first, then dlib's and each predictor's.
+    fields.resize(14);
+    EXPECT_EQ(fields[10], fields[8]) << lines[r];
+    EXPECT_EQ(fields[12], fields[8]) << lines[r];
   }
   EXPECT_EQ(ReadLines(out / "pooled.csv").size(), 5u);
   std::ifstream md(out / "comparison.md");

@@ -57,12 +57,12 @@ const CommandRegistration kRegistration(90, [](CLI::App& app) {
   CLI::App* demo = app.add_subcommand(
       "demo",
       "End-to-end demo: render the model, synthesise training data, train a GoMBF-Cascade, track a held-out "
-      "synthetic video and report the errors (re-runs skip finished stages)");
+      "synthetic video and report the errors (re-runs skip finished steps)");
   DemoOptions& options = args->options;
   demo->add_option("--model", options.model,
                    "Face model (.gfm); default $GOMBF_MODEL or ~/.cache/gombf/ict-face-model.gfm");
   demo->add_option("--out", options.out,
-                   "Output folder: new, empty, or an earlier demo's (continued: finished stages are kept)")
+                   "Output folder: new, empty, or an earlier demo's (continued: finished steps are kept)")
       ->capture_default_str();
   AddOverwriteFlag(demo, options.overwrite)
       ->description(

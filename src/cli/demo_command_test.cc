@@ -1,5 +1,5 @@
 // `gombf demo --tiny` and `gombf experiment … --size tiny` end to end: the outputs exist, the errors are
-// finite and plausible, the report is well-formed, and a re-run keeps the finished stages.
+// finite and plausible, the report is well-formed, and a re-run keeps the finished steps.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -37,7 +37,7 @@ TEST(DemoCommand, TinyDemoTracksTheHeldOutVideoAndReports) {
   const std::string args = "demo --tiny --model " + ModelFile().string() + " --out " + out.string() + " --threads 2";
   const testing::CliResult run = testing::RunGombf(args);
   ASSERT_EQ(run.status, 0) << run.output;
-  EXPECT_NE(run.output.find("demo stage 6/6"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("demo step 6/6"), std::string::npos) << run.output;
 
   for (const char* file :
        {"overlay.mp4", "tracking.csv", "report.md", "errors.csv", "landmark-error.png", "rotation-error.png",

@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (gombf::InterruptRequested()) {
-    std::fprintf(stderr, "gombf: interrupted; finished stages were kept\n");
+    std::fprintf(stderr, "gombf: interrupted; what was finished is kept\n");
     return 130;
   }
   return 0;

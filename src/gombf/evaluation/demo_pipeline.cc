@@ -230,7 +230,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   const bool real = !options.faces.empty();
   int step = 0;
   const int steps = real ? 6 + (options.videos.empty() ? 0 : 1) : 6;
-  auto announce = [&](const std::string& what) { spdlog::info("demo stage {}/{}: {}", ++step, steps, what); };
+  auto announce = [&](const std::string& what) { spdlog::info("demo step {}/{}: {}", ++step, steps, what); };
 
   const FaceModel model = ReadFaceModel(options.model);
   const LandmarkBasis basis(model);

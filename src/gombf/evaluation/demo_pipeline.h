@@ -11,8 +11,8 @@
 // tracked and scored, and the real clips in `videos` are tracked (no ground truth: tracked share,
 // confidence and speed).
 //
-// Every stage's outputs are written atomically and stamped (pipeline_steps.h StepCache): a re-run
-// skips finished stages, an interrupted stage runs again, `fresh` redoes everything.
+// Every step's outputs are written atomically and stamped (pipeline_steps.h StepCache): a re-run
+// skips finished steps, an interrupted step runs again, `fresh` redoes everything.
 #pragma once
 
 #include <filesystem>
@@ -29,7 +29,7 @@ struct DemoOptions {
   std::filesystem::path out = "out/demo";
   bool fresh = false;
   // `out` may be empty, an earlier demo (continued) or, with overwrite, anything: gombf's entries
-  // (DemoOutputLayout) are deleted first and every stage runs again.
+  // (DemoOutputLayout) are deleted first and every step runs again.
   bool overwrite = false;
   std::filesystem::path faces;                // optional: a 300-W style folder (real training data)
   std::vector<std::filesystem::path> videos;  // optional: real clips to track (with `faces`)

@@ -96,7 +96,7 @@ fs::path RunExperiment(const ExperimentOptions& given) {
   const std::string report = FindExperiment(options.name)->run(ctx);
   const double seconds = clock.WallSeconds();
   const fs::path file = options.out / "report.md";
-  WriteTextFileAtomically(file, report + fmt::format("\n_This run took {:.0f} s (stages finished in earlier runs were "
+  WriteTextFileAtomically(file, report + fmt::format("\n_This run took {:.0f} s (steps finished in earlier runs were "
                                                      "kept)._\n",
                                                      seconds));
   spdlog::info("experiment {} finished in {:.0f} s: {}", options.name, seconds, file.string());

@@ -11,7 +11,7 @@
 //                  default on the same train/test split.
 //
 // Shared data (labels, pseudo-videos, synthetic videos and sets) live in `cache` (default
-// OUT/../cache) and are re-used by every experiment; every step is a resumable stage (pipeline_steps.h).
+// OUT/../cache) and are re-used by every experiment; every step is resumable (pipeline_steps.h).
 // Test videos are initialized from their annotation (an oracle detector) so that the experiments
 // compare regressors, not the face detector; the tracker's own failure detection stays on.
 #pragma once

@@ -90,7 +90,7 @@ bool PreparePipelineFolder(const fs::path& out, std::string_view option, bool ov
 }
 
 void ThrowIfInterrupted(const std::string& where) {
-  if (InterruptRequested()) Fail("interrupted during {} (finished stages are kept; run again to continue)", where);
+  if (InterruptRequested()) Fail("interrupted during {} (finished steps are kept; run again to continue)", where);
 }
 
 StepCache::StepCache(fs::path root, bool fresh) : root_(std::move(root)), fresh_(fresh) {
@@ -120,7 +120,7 @@ bool StepCache::Run(const std::string& name, const std::string& parameters, cons
       try {
         ok = valid();
       } catch (const std::exception& e) {
-        spdlog::warn("{}: cached output is not valid ({}); running the stage again", name, e.what());
+        spdlog::warn("{}: cached output is not valid ({}); running the step again", name, e.what());
         ok = false;
       }
     }

@@ -1,4 +1,4 @@
-// Building blocks of the demo and the experiments (demo_pipeline.h, experiments.h): resumable stages,
+// Building blocks of the demo and the experiments (demo_pipeline.h, experiments.h): resumable steps,
 // training a tracker with its per-stage log, tracking a video folder with a chosen initializer, and
 // scoring the result against ground truth. Everything calls the same library functions as the CLI
 // commands (`gombf synth`, `gombf train`, `gombf track`, `gombf track-eval`, `gombf eval`).
@@ -26,17 +26,19 @@
 
 namespace gombf {
 
-// Resumable stages. A stage is done when its stamp ROOT/.stages/<name>.stamp holds the same parameter
-// text as now and every output it listed exists (and passes `valid`, when given). A stage's outputs are
-// written atomically by the library functions, and the stamp is written last, so an interrupted stage
-// simply runs again. `fresh` ignores every stamp (each stage re-runs and overwrites its outputs).
+// Resumable steps. A step is done when its stamp ROOT/.stages/<name>.stamp holds the same parameter
+// text as now and every output it listed exists (and passes `valid`, when given). A step's outputs are
+// written atomically by the library functions, and the stamp is written last, so an interrupted step
+// simply runs again. `fresh` ignores every stamp (each step re-runs and overwrites its outputs). The
+// stamp folder keeps its name `.stages/` so that earlier runs are still continued ("stage" otherwise
+// means a cascade stage only).
 class StepCache {
  public:
   StepCache(std::filesystem::path root, bool fresh);
 
-  // Runs `work` unless the stage is done; returns true when it ran. After an interrupt during `work`
+  // Runs `work` unless the step is done; returns true when it ran. After an interrupt during `work`
   // (InterruptRequested()) the stamp is not written and gombf::Error("interrupted") is thrown, so the
-  // pipeline stops with the finished stages kept.
+  // pipeline stops with the finished steps kept.
   bool Run(const std::string& name, const std::string& parameters, const std::vector<std::filesystem::path>& outputs,
            const std::function<void()>& work, const std::function<bool()>& valid = {});
   bool IsDone(const std::string& name, const std::string& parameters,
@@ -50,9 +52,9 @@ class StepCache {
 };
 
 // The output policy (core/output_paths.h) for a resumable pipeline's folder (the demo, the experiments):
-// a folder holding .stages/ is an earlier run and is continued (finished stages are kept; a stage that
+// a folder holding .stages/ is an earlier run and is continued (finished steps are kept; a step that
 // runs again first clears what it writes); any other non-empty folder is refused unless `overwrite`,
-// which deletes what `layout` owns first (.stages/ included, so every stage runs again). Returns true
+// which deletes what `layout` owns first (.stages/ included, so every step runs again). Returns true
 // when an earlier run is continued.
 bool PreparePipelineFolder(const std::filesystem::path& out, std::string_view option, bool overwrite,
                            const OutputFolderLayout& layout, const std::vector<std::filesystem::path>& inputs);

@@ -30,11 +30,11 @@ namespace gombf {
 struct FailureDetectionOptions {
   double spread_good = 0.02;  // spread (eye distances) at or below which score_a = 1
   double spread_bad = 0.15;   // at or above which score_a = 0
-  // NCC at or above which score_b = 1, and at or below which it is 0. Session 9 (docs/tracking.md): 0.85 / 0.65
-  // instead of 0.70 / 0.30 drops tracks that slid off a half-profile face (afw gentle: failures 14.3 → 13.0%,
-  // off-face frames 75 → 48) and leaves the GRID clips and the helen check set as they were.
-  double appearance_good = 0.85;
-  double appearance_bad = 0.65;
+  // NCC at or above which score_b = 1, and at or below which it is 0. A steeper 0.65–0.85 ramp was measured
+  // in session 9 (docs/tracking.md, "Tuning the appearance ramp"): its gain came from one afw video, and it
+  // dropped a correct track on the demo's rendered video (NCC 0.68), so these stay.
+  double appearance_good = 0.70;
+  double appearance_bad = 0.30;
   int appearance_learning_frames = 12;         // frames averaged into the mean patch
   double appearance_learning_min_score = 0.5;  // only frames whose spread score is at least this teach it
   int patch_size = 40;                         // canonical patch side, pixels

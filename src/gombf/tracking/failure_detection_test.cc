@@ -57,7 +57,7 @@ TEST(FailureDetection, RampAndCombination) {
   parts.appearance_ncc = 0.9;
   CombineConfidence(parts, options);
   EXPECT_NEAR(parts.confidence, 0.5, 1e-12);  // the weaker evidence
-  parts.appearance_ncc = 0.7;                 // a quarter of the way from 0.65 to 0.85
+  parts.appearance_ncc = 0.4;                 // a quarter of the way from 0.30 to 0.70
   CombineConfidence(parts, options);
   EXPECT_NEAR(parts.confidence, 0.25, 1e-12);
   parts.sane = false;

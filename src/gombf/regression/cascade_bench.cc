@@ -33,15 +33,12 @@ struct BenchSetup {
 // solve over 320 × 32 leaves each) would make the setup take minutes.
 TrainedTracker TrainSmall(const BenchSetup& setup, RegressorKind kind) {
   CascadeTrainerOptions trainer;
-  trainer.cascade = CascadeWithSizes({.stages = 1,
-                                      .ferns_per_modality = 80,
-                                      .ferns = 320,
-                                      .depth = 5,
-                                      .features = 600,
-                                      .expression_starts = 6,
-                                      .rotation_starts = 3,
-                                      .translation_starts = 3},
-                                     kind);
+  // The sizes as one table in two lines.
+  // clang-format off
+  trainer.cascade = CascadeWithSizes(
+      {.stages = 1, .ferns_per_modality = 80, .ferns = 320, .depth = 5, .features = 600,
+       .expression_starts = 6, .rotation_starts = 3, .translation_starts = 3}, kind);
+  // clang-format on
   const LabelledImages images{&setup.data.set, setup.data.grey};
   TrainedTracker tracker = TrainCascade(setup.model, images, nullptr, trainer);
   CascadeOptions options = tracker.cascade.options();

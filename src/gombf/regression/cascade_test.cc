@@ -18,15 +18,12 @@ namespace gombf {
 namespace {
 
 CascadeOptions SmallOptions(RegressorKind kind, int stages) {
-  CascadeOptions options = CascadeWithSizes({.stages = stages,
-                                             .ferns_per_modality = 12,
-                                             .ferns = 48,
-                                             .depth = 4,
-                                             .features = 200,
-                                             .expression_starts = 8,
-                                             .rotation_starts = 4,
-                                             .translation_starts = 4},
-                                            kind);
+  // The sizes as one table in two lines.
+  // clang-format off
+  CascadeOptions options = CascadeWithSizes(
+      {.stages = stages, .ferns_per_modality = 12, .ferns = 48, .depth = 4, .features = 200,
+       .expression_starts = 8, .rotation_starts = 4, .translation_starts = 4}, kind);
+  // clang-format on
   options.seed = 5;
   options.threads = 2;
   return options;
@@ -288,14 +285,12 @@ TEST(TrackerFile, ReadsVersionOneFiles) {
 // Every option that changes what training produces survives a save and load (issue: global_refit was
 // not stored before format 3).
 TEST(TrackerFile, EveryCascadeOptionRoundTrips) {
-  CascadeOptions options = CascadeWithSizes({.stages = 7,
-                                             .ferns_per_modality = 7,
-                                             .ferns = 33,
-                                             .depth = 4,
-                                             .features = 321,
-                                             .expression_starts = 11,
-                                             .rotation_starts = 5,
-                                             .translation_starts = 6});
+  // The sizes as one table in two lines.
+  // clang-format off
+  CascadeOptions options = CascadeWithSizes(
+      {.stages = 7, .ferns_per_modality = 7, .ferns = 33, .depth = 4, .features = 321,
+       .expression_starts = 11, .rotation_starts = 5, .translation_starts = 6});
+  // clang-format on
   options.stage.shrinkage = 123.5;
   options.stage.ridge_lambda = 2.5;
   options.stage.global_refit = false;

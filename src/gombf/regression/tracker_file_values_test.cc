@@ -21,14 +21,12 @@ const TrainedTracker& TinyTracker() {
     const FaceModel model = testing::ProceduralFaceModel();
     const testing::ProceduralSet train = testing::MakeProceduralSet(model, 12, 3, 64, 64, "values");
     CascadeTrainerOptions options;
-    options.cascade = CascadeWithSizes({.stages = 1,
-                                        .ferns_per_modality = 1,
-                                        .ferns = 3,
-                                        .depth = 2,
-                                        .features = 12,
-                                        .expression_starts = 2,
-                                        .rotation_starts = 1,
-                                        .translation_starts = 1});
+    // The sizes as one table in two lines.
+    // clang-format off
+    options.cascade = CascadeWithSizes(
+        {.stages = 1, .ferns_per_modality = 1, .ferns = 3, .depth = 2, .features = 12,
+         .expression_starts = 2, .rotation_starts = 1, .translation_starts = 1});
+    // clang-format on
     options.cascade.threads = 1;
     const LabelledImages images{&train.set, train.grey};
     return TrainCascade(model, images, nullptr, options);

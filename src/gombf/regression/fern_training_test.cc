@@ -1,7 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <omp.h>
+
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
+
+#include <algorithm>
+#include <vector>
 
 #include "error_message.h"
 #include "gombf/core/random.h"
@@ -110,6 +115,27 @@ TEST(FernTraining, SinglePrecisionBlockedCholeskyMatchesEigen) {
   indefinite(300, 300) = -1;
   EXPECT_EQ(testing::ErrorMessageOf([&] { BlockedCholesky(indefinite, "test matrix"); }),
             "test matrix: the matrix is not positive definite (diagonal block 2 of 3)");
+}
+
+// libgomp runs a taskloop of more than 64 tasks per thread serially on the thread that meets it; the
+// ridge system's 320 fern rows and the Cholesky's hundreds of tiles once did. TaskLoop must spread
+// hundreds of items over the team and still do each exactly once.
+TEST(FernTraining, TaskLoopSpreadsHundredsOfItemsOverBothThreads) {
+  constexpr int kItems = 780;  // the tiles of the first step of a 10,240² factorisation
+  std::vector<int> thread_of(kItems, -1);
+  std::vector<int> done(kItems, 0);
+  ParallelTasks(2, [&] {
+    TaskLoop(kItems, [&](int i) {
+      const double until = omp_get_wtime() + 50e-6;  // work long enough for the second thread to join
+      while (omp_get_wtime() < until) {
+      }
+      thread_of[i] = omp_get_thread_num();
+      ++done[i];
+    });
+  });
+  EXPECT_EQ(std::count(done.begin(), done.end(), 1), kItems);
+  EXPECT_GT(std::count(thread_of.begin(), thread_of.end(), 0), 0);
+  EXPECT_GT(std::count(thread_of.begin(), thread_of.end(), 1), 0) << "every item ran on the thread that met the loop";
 }
 
 TEST(FernTraining, RidgeSystemEqualsADirectCountForAnyThreadCount) {

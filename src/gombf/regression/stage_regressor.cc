@@ -541,7 +541,9 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
                                                       modules[i].num_outputs, module_options, seed, modules[i].stream);
         }
       }
-#pragma omp taskwait
+      // No taskwait: a thread waiting there runs only its own child tasks, never the sample-chunk tasks a
+      // module spawns, so it sat idle while the last module ran (ESR's one module went on one core).
+      // ParallelTasks' closing barrier completes the modules, and every thread there takes any task.
     });
     const TimeSpan ferns_time = clock.Elapsed();
     local_report.seconds_statistics = statistics_time.wall_seconds;

@@ -279,6 +279,8 @@ void LeafTargetSums(const uint8_t* all_leaves, int N, int K, int depth, int g, c
 
 }  // namespace
 
+int TaskCount(int items) { return std::max(1, std::min(items, kTasksPerThread * omp_get_num_threads())); }
+
 void ParallelTasks(int threads, const std::function<void()>& work) {
   const int eigen_threads = Eigen::nbThreads();
   const bool eigen_automatic = eigen_threads == omp_get_max_threads();
@@ -313,8 +315,7 @@ PixelStatistics ComputePixelStatistics(const FeatureMatrix& pixels) {
   std::vector<Eigen::MatrixXf> products(team, Eigen::MatrixXf(M, M));
   const int chunks = NumChunks(N, kMomentChunk);
   uint8_t* by_feature = stats.by_feature.data();
-#pragma omp taskloop grainsize(4) default(shared)
-  for (int c = 0; c < chunks; ++c) {
+  TaskLoop(chunks, [&](int c) {
     const int thread = omp_get_thread_num();
     const int begin = c * kMomentChunk;
     const int rows = std::min(kMomentChunk, N - begin);
@@ -334,7 +335,7 @@ PixelStatistics ComputePixelStatistics(const FeatureMatrix& pixels) {
       uint8_t* column = by_feature + static_cast<size_t>(m) * N + begin;
       for (int r = 0; r < rows; ++r) column[r] = pixels.row(begin + r)[m];
     }
-  }
+  });
   Eigen::MatrixXd moment = Eigen::MatrixXd::Zero(M, M);
   stats.sum = Eigen::VectorXd::Zero(M);
   for (int t = 0; t < team; ++t) {
@@ -409,8 +410,7 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
   {
     std::vector<Eigen::MatrixXd> partial(chunks);
     std::vector<Eigen::VectorXd> partial_total(chunks);
-#pragma omp taskloop grainsize(1) default(shared)
-    for (int c = 0; c < chunks; ++c) {
+    TaskLoop(chunks, [&](int c) {
       const int begin = c * kSampleChunk;
       const int rows = std::min(kSampleChunk, N - begin);
       RowMajorMatrixXf x(rows, M);
@@ -425,7 +425,7 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
                      {r_block.data() + static_cast<size_t>(p0) * Q, Q, 1}, M, Q, std::min(kMomentChunk, rows - p0));
       partial[c] = -product.cast<double>();
       partial_total[c] = r_block.colwise().sum().transpose().cast<double>();
-    }
+    });
     for (int c = 0; c < chunks; ++c) {
       pixel_residual += partial[c];
       residual_total += partial_total[c];
@@ -468,10 +468,10 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
     }
 
     // One pass over the samples: apply the previous fern to the residual, then sum this fern's leaves.
-#pragma omp taskloop grainsize(1) default(shared)
-    for (int c = 0; c < chunks; ++c)
+    TaskLoop(chunks, [&](int c) {
       FernPassChunk(c * kSampleChunk, std::min(N, (c + 1) * kSampleChunk), M, Q, L, pixels.values.data(), residual_data,
                     previous_leaves, previous_leaf_of, leaf_of, chunk_sums[c]);
+    });
     std::fill(leaf_count.begin(), leaf_count.end(), 0);
     std::fill(leaf_pixel_sum.begin(), leaf_pixel_sum.end(), 0);
     leaf_residual_sum.setZero();
@@ -503,10 +503,10 @@ BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistic
   }
 
   // Apply the last fern and measure what is left.
-#pragma omp taskloop grainsize(1) default(shared)
-  for (int c = 0; c < chunks; ++c)
+  TaskLoop(chunks, [&](int c) {
     FinalPassChunk(c * kSampleChunk, std::min(N, (c + 1) * kSampleChunk), Q, residual_data, previous_leaves,
                    previous_leaf_of, chunk_sums[c]);
+  });
   out.residual_sum_squares = Eigen::VectorXd::Zero(Q);
   for (int c = 0; c < chunks; ++c)
     out.residual_sum_squares += Eigen::Map<const Eigen::VectorXd>(chunk_sums[c].squares.data(), Q);
@@ -536,24 +536,23 @@ void BlockedCholeskyImpl(Matrix& matrix, const char* what) {
     Dense inverse_transpose = Dense::Identity(bj, bj);
     matrix.block(j0, j0, bj, bj).template triangularView<Eigen::Lower>().solveInPlace(inverse_transpose);
     inverse_transpose = (-inverse_transpose.transpose()).eval();  // −L_jj^{-T}: GemmSubtract subtracts
-#pragma omp taskloop grainsize(1) default(shared)
-    for (int i = j + 1; i < blocks; ++i) {
+    TaskLoop(blocks - (j + 1), [&](int item) {
+      const int i = j + 1 + item;
       const int i0 = start(i), bi = size(i);
       Dense panel = Dense::Zero(bi, bj);
       GemmSubtract(panel.data(), bi, {&matrix(i0, j0), 1, ld}, {inverse_transpose.data(), 1, bj}, bi, bj, bj);
       matrix.block(i0, j0, bi, bj) = panel;
-    }
+    });
     // Trailing update of the lower triangle: A_ik −= L_ij · L_kjᵀ, one task per tile.
     tiles.clear();
     for (int i = j + 1; i < blocks; ++i)
       for (int k = j + 1; k <= i; ++k) tiles.emplace_back(i, k);
     const int num_tiles = static_cast<int>(tiles.size());
-#pragma omp taskloop grainsize(1) default(shared)
-    for (int t = 0; t < num_tiles; ++t) {
+    TaskLoop(num_tiles, [&](int t) {
       const int i = tiles[t].first, k = tiles[t].second;
       GemmSubtract(&matrix(start(i), start(k)), ld, {&matrix(start(i), j0), 1, ld}, {&matrix(start(k), j0), ld, 1},
                    size(i), size(k), bj);
-    }
+    });
   }
 }
 
@@ -568,8 +567,7 @@ void CholeskySolveInPlaceImpl(const Matrix& factor, Matrix& rhs) {
   auto start = [](int block) { return block * kCholeskyBlock; };
   auto size = [n](int block) { return std::min(kCholeskyBlock, n - block * kCholeskyBlock); };
   // Block forward then backward substitution; the off-diagonal products run on the fast kernel.
-#pragma omp taskloop grainsize(1) default(shared)
-  for (int g = 0; g < groups; ++g) {
+  TaskLoop(groups, [&](int g) {
     const int c0 = static_cast<int>(static_cast<int64_t>(columns) * g / groups);
     const int nc = static_cast<int>(static_cast<int64_t>(columns) * (g + 1) / groups) - c0;
     for (int i = 0; i < blocks; ++i) {  // L Z = B
@@ -586,7 +584,7 @@ void CholeskySolveInPlaceImpl(const Matrix& factor, Matrix& rhs) {
       auto x = rhs.block(i0, c0, bi, nc);
       factor.block(i0, i0, bi, bi).template triangularView<Eigen::Lower>().transpose().solveInPlace(x);
     }
-  }
+  });
 }
 
 }  // namespace
@@ -619,8 +617,7 @@ RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_
   system.depth = depth;
   system.gram = Eigen::MatrixXf::Zero(D, D);
   Eigen::MatrixXf& gram = system.gram;
-#pragma omp taskloop grainsize(1) default(shared)
-  for (int j = 0; j < K; ++j) CountFernRow(training_leaf.data(), N, depth, j, gram);
+  TaskLoop(K, [&](int i) { CountFernRow(training_leaf.data(), N, depth, K - 1 - i, gram); });  // costliest rows first
 
   const TimeSpan gram_time = clock.Lap();
   // ΦᵀY: per fern, the sum of the targets over each leaf. Samples row-major so a leaf adds whole rows;
@@ -629,8 +626,7 @@ RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_
   system.rhs.resize(D, P);
   Eigen::MatrixXd& rhs = system.rhs;
   const int groups = NumChunks(K, kRhsFernGroup);
-#pragma omp taskloop grainsize(1) default(shared)
-  for (int g = 0; g < groups; ++g) LeafTargetSums(training_leaf.data(), N, K, depth, g, target_rows, rhs);
+  TaskLoop(groups, [&](int g) { LeafTargetSums(training_leaf.data(), N, K, depth, g, target_rows, rhs); });
 
   const TimeSpan rhs_time = clock.Lap();
   system.target_squares = targets.cast<double>().colwise().squaredNorm().transpose();

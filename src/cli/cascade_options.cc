@@ -104,4 +104,26 @@ void AddScaledViewOptions(CLI::App* command, ScaledViewOptions& views, ScaledVie
   command->add_flag("--no-scaled-views", flags.none, "Train on the images at their own size only");
 }
 
+void AddPhotometricViewOptions(CLI::App* command, PhotometricViewOptions& options) {
+  command
+      ->add_option("--photometric-share", options.share,
+                   "Share of the training views degraded like a webcam frame: contrast, blur, noise, JPEG (0: none)")
+      ->capture_default_str()
+      ->check(NumberIn(0, 1));
+  command->add_option("--photometric-contrast", options.max_contrast_change, "Degraded views: largest contrast change")
+      ->capture_default_str()
+      ->check(NumberIn(0, 0.99));
+  command->add_option("--photometric-blur", options.max_blur_sigma, "Degraded views: largest Gaussian blur σ, px")
+      ->capture_default_str()
+      ->check(NumberIn(0, 10));
+  command->add_option("--photometric-noise", options.max_noise_sigma, "Degraded views: largest noise σ, grey levels")
+      ->capture_default_str()
+      ->check(NumberIn(0, 64));
+  command
+      ->add_option("--photometric-jpeg", options.min_jpeg_quality,
+                   "Degraded views: lowest JPEG quality (uniform up to 95; 100: no re-encoding)")
+      ->capture_default_str()
+      ->check(IntegerIn(1, 100));
+}
+
 }  // namespace gombf::cli

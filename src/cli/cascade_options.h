@@ -58,5 +58,7 @@ struct ScaledViewFlags {
 
 // --scale-copies (onto views.copies), --train-eye-px MIN,MAX and --no-scaled-views.
 void AddScaledViewOptions(CLI::App* command, ScaledViewOptions& views, ScaledViewFlags& flags);
+// --photometric-share, -contrast, -blur, -noise, -jpeg onto PhotometricViewOptions (its seed is the caller's).
+void AddPhotometricViewOptions(CLI::App* command, PhotometricViewOptions& options);
 
 }  // namespace gombf::cli

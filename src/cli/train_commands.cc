@@ -35,6 +35,7 @@ struct TrainArguments {
   CascadeFlags cascade_flags;
   ScaledViewOptions views;
   ScaledViewFlags view_flags;
+  PhotometricViewOptions photometric;
   int max_images = 0;
   bool resume = false, exclude_holdout = false, validation_holdout = false;
 };
@@ -231,7 +232,15 @@ void RunTrain(const TrainArguments& args) {
                checkpoint->training.stages_planned);
   }
 
-  const LabelledImages training_images = LoadGreyImages(training, true);
+  PhotometricViewOptions photometric = args.photometric;
+  photometric.seed = args.cascade.seed;
+  if (photometric.active())
+    fmt::print(
+        "photometric views: {:g}% of the {} training views degraded (contrast ±{:g}, blur σ ≤ {:g} px, noise σ ≤ "
+        "{:g}, JPEG quality ≥ {})\n",
+        100 * photometric.share, training.samples.size(), photometric.max_contrast_change, photometric.max_blur_sigma,
+        photometric.max_noise_sigma, photometric.min_jpeg_quality);
+  const LabelledImages training_images = LoadGreyImages(training, true, &photometric);
   std::optional<LabelledImages> validation_images;
   if (validation) validation_images = LoadGreyImages(*validation, true);
 
@@ -290,6 +299,7 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   train->add_flag("--validation-holdout", args->validation_holdout,
                   "Validate on the hold-out faces of --data (and train on the rest) instead of a --validation file");
   AddScaledViewOptions(train, args->views, args->view_flags);
+  AddPhotometricViewOptions(train, args->photometric);
   AddThreadsOption(train, args->cascade.threads);
   train->add_option("--out", args->out, "Output tracker (.gmbf), rewritten as a checkpoint after every stage")
       ->required();

@@ -189,7 +189,8 @@ void ExtractStageProblem(const CascadeRegressor& cascade, const ShapeIndexedFeat
 
 }  // namespace
 
-LabelledImages LoadGreyImages(const TrainingSet& set, bool show_progress) {
+LabelledImages LoadGreyImages(const TrainingSet& set, bool show_progress, const PhotometricViewOptions* photometric) {
+  if (photometric) photometric->Validate();
   LabelledImages images;
   images.set = &set;
   images.grey.resize(set.samples.size());
@@ -206,6 +207,7 @@ LabelledImages LoadGreyImages(const TrainingSet& set, bool show_progress) {
     try {
       grey = ReadImage(sample.image, ImageColor::kGray);
       grey = SampleView(grey, sample);
+      if (photometric && photometric->active()) grey = PhotometricView(grey, *photometric, i);
     } catch (const std::exception& e) {
       failures[i] = e.what();
     }

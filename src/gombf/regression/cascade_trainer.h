@@ -18,6 +18,7 @@
 #include "gombf/model/face_model.h"
 #include "gombf/regression/cascade.h"
 #include "gombf/regression/tracker_file.h"
+#include "gombf/regression/training_views.h"
 
 namespace gombf {
 
@@ -28,7 +29,10 @@ struct LabelledImages {
 };
 // Decodes every sample's image (in parallel); fails naming an unreadable file or a size that differs
 // from the sample's camera.
-LabelledImages LoadGreyImages(const TrainingSet& set, bool show_progress = false);
+// `photometric` (optional): a share of the views degraded as training_views.h says (view i draws with
+// index i).
+LabelledImages LoadGreyImages(const TrainingSet& set, bool show_progress = false,
+                              const PhotometricViewOptions* photometric = nullptr);
 
 // A fingerprint of the labels and image paths, stored in the checkpoint so --resume refuses other data.
 uint64_t TrainingDataFingerprint(const TrainingSet& set);

@@ -1,5 +1,6 @@
 #include "gombf/regression/training_views.h"
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
@@ -12,6 +13,8 @@ namespace gombf {
 
 namespace {
 constexpr uint64_t kScaledViewStream = 0x5ca1e;
+constexpr uint64_t kPhotometricViewStream = 0x9407;
+constexpr int kMaxJpegQuality = 95;
 }  // namespace
 
 cv::Mat SampleView(const cv::Mat& file_image, const TrainingSample& sample) {
@@ -90,6 +93,51 @@ TrainingSet AddScaledViews(const TrainingSet& set, const ScaledViewOptions& opti
     }
   }
   return out;
+}
+
+void PhotometricViewOptions::Validate() const {
+  GOMBF_CHECK(std::isfinite(share) && share >= 0 && share <= 1, "photometric views: share {} must be in [0, 1]", share);
+  GOMBF_CHECK(std::isfinite(max_contrast_change) && max_contrast_change >= 0 && max_contrast_change < 1,
+              "photometric views: contrast change {} must be in [0, 1)", max_contrast_change);
+  GOMBF_CHECK(std::isfinite(max_blur_sigma) && max_blur_sigma >= 0 && max_blur_sigma <= 10,
+              "photometric views: blur σ {} must be in [0, 10] px", max_blur_sigma);
+  GOMBF_CHECK(std::isfinite(max_noise_sigma) && max_noise_sigma >= 0 && max_noise_sigma <= 64,
+              "photometric views: noise σ {} must be in [0, 64] grey levels", max_noise_sigma);
+  GOMBF_CHECK((min_jpeg_quality >= 1 && min_jpeg_quality <= kMaxJpegQuality) || min_jpeg_quality == 100,
+              "photometric views: JPEG quality {} must be in [1, {}], or 100 for none", min_jpeg_quality,
+              kMaxJpegQuality);
+}
+
+cv::Mat PhotometricView(const cv::Mat& grey, const PhotometricViewOptions& options, uint64_t index) {
+  GOMBF_CHECK(grey.type() == CV_8UC1, "photometric view: expected an 8-bit grey image");
+  Rng rng(SeedForItem(options.seed, kPhotometricViewStream, index));
+  if (!(UniformDouble(rng, 0, 1) < options.share)) return grey;
+  // Every draw is made whatever the options, so changing one range leaves the others' draws alone.
+  const double gain = UniformDouble(rng, 1 - options.max_contrast_change, 1 + options.max_contrast_change);
+  const double blur_sigma = UniformDouble(rng, 0, options.max_blur_sigma);
+  const double noise_sigma = UniformDouble(rng, 0, options.max_noise_sigma);
+  const int quality = UniformInt(rng, std::min(options.min_jpeg_quality, kMaxJpegQuality), kMaxJpegQuality);
+  const uint64_t noise_seed = rng();
+
+  cv::Mat view;
+  const double mean = cv::mean(grey)[0];
+  grey.convertTo(view, CV_32F, gain, (1 - gain) * mean);
+  if (blur_sigma > 0.05) cv::GaussianBlur(view, view, cv::Size(0, 0), blur_sigma, blur_sigma, cv::BORDER_REFLECT_101);
+  if (noise_sigma > 0) {
+    cv::Mat noise(view.size(), CV_32F);
+    cv::RNG noise_rng(noise_seed);
+    noise_rng.fill(noise, cv::RNG::NORMAL, 0.0, noise_sigma);
+    view += noise;
+  }
+  cv::Mat degraded;
+  view.convertTo(degraded, CV_8U);  // rounds and saturates
+  if (options.min_jpeg_quality < 100) {
+    std::vector<uint8_t> bytes;
+    GOMBF_CHECK(cv::imencode(".jpg", degraded, bytes, {cv::IMWRITE_JPEG_QUALITY, quality}),
+                "photometric view: JPEG encoding failed");
+    degraded = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+  }
+  return degraded;
 }
 
 }  // namespace gombf

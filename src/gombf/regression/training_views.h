@@ -36,4 +36,24 @@ struct ScaledViewOptions {
 // The set with scaled views added (or substituted). Deterministic in the seed, whatever the thread count.
 TrainingSet AddScaledViews(const TrainingSet& set, const ScaledViewOptions& options);
 
+// Photometric variation of the training views. Webcam frames are noisier, softer, compressed and lit
+// differently from the annotated photos, and every node test of a fern compares two pixels, so what it
+// learnt on clean photos flips on a noisy frame. A share of the views is degraded, each with its own
+// draw: contrast about the view's mean grey, then Gaussian blur, additive Gaussian noise, JPEG
+// re-encoding. The geometry (labels) is unchanged.
+struct PhotometricViewOptions {
+  double share = 0;                  // of the views degraded (0: none, the paper's clean images)
+  double max_contrast_change = 0.3;  // gain uniform in [1 − c, 1 + c] about the mean grey
+  double max_blur_sigma = 1.0;       // σ uniform in [0, this] px (0: no blur)
+  double max_noise_sigma = 6.0;      // σ uniform in [0, this] grey levels (0: no noise)
+  int min_jpeg_quality = 40;         // quality uniform in [this, 95]; 100: no re-encoding
+  uint64_t seed = 1;
+  void Validate() const;  // fails naming the bad option
+  bool active() const { return share > 0; }
+};
+
+// View `index` of a set, degraded when its draw falls in options.share (the same result for the same
+// seed and index, whatever the thread count); the view itself otherwise.
+cv::Mat PhotometricView(const cv::Mat& grey, const PhotometricViewOptions& options, uint64_t index);
+
 }  // namespace gombf

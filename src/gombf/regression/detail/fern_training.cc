@@ -281,6 +281,11 @@ void LeafTargetSums(const uint8_t* all_leaves, int N, int K, int depth, int g, c
 
 int TaskCount(int items) { return std::max(1, std::min(items, kTasksPerThread * omp_get_num_threads())); }
 
+void TaskLoop(int items, const std::function<void(int)>& body) {
+#pragma omp taskloop num_tasks(TaskCount(items)) default(shared)
+  for (int i = 0; i < items; ++i) body(i);
+}
+
 void ParallelTasks(int threads, const std::function<void()>& work) {
   const int eigen_threads = Eigen::nbThreads();
   const bool eigen_automatic = eigen_threads == omp_get_max_threads();

@@ -36,11 +36,7 @@ int TaskCount(int items);
 
 // body(i) for every i in [0, items), as at most TaskCount(items) OpenMP tasks of the calling team (inside
 // ParallelTasks; elsewhere on the calling thread). Returns when every item is done.
-template <typename Body>
-void TaskLoop(int items, const Body& body) {
-#pragma omp taskloop num_tasks(TaskCount(items)) default(shared)
-  for (int i = 0; i < items; ++i) body(i);
-}
+void TaskLoop(int items, const std::function<void(int)>& body);
 
 // Statistics of one stage's pixels shared by every boosted ferns of the stage.
 struct PixelStatistics {

@@ -56,7 +56,7 @@ struct DetectBenchArgs {
 // "+norefine" turns the roll refinement off, "+noangles" the rotated fallbacks, "+noverify" the HOG
 // verification, "+verifyT" sets its threshold to T, "+vsizeR" / "+vcentreC" its size and centre tolerances, "+cverifyT"
 // the coarse pass's threshold (FaceSearchOptions::verify_size_ratio, verify_centre_fraction), "+coarse" / "+coarseS" /
-// "+nocoarse" the coarse pass (scale 0.5, S, none).
+// "+nocoarse" the coarse pass (scale 0.5, S, none), "+equalize" / "+clahe" / "+rawgrey" the Haar passes' contrast.
 FaceSearchOptions MethodOptions(const std::string& method) {
   if (method == "haar") return FaceSearchOptions::UprightOnly();
   GOMBF_CHECK(method.rfind("search", 0) == 0,
@@ -85,6 +85,10 @@ FaceSearchOptions MethodOptions(const std::string& method) {
       o.coarse_scale = std::stod(part.substr(6));
     else if (part == "nohog")
       o.hog = false;
+    else if (part == "equalize" || part == "clahe" || part == "rawgrey")
+      o.detector.contrast = part == "equalize" ? HaarContrast::kEqualize
+                            : part == "clahe"  ? HaarContrast::kClahe
+                                               : HaarContrast::kNone;
     else if (part.rfind("hogmin", 0) == 0 && part.size() > 6)
       o.hog = true, o.hog_min_face_px = std::stod(part.substr(6));
     else if (part.rfind("cverify", 0) == 0 && part.size() > 7)
@@ -307,11 +311,13 @@ const CommandRegistration registration(92, [](CLI::App& app) {
   detect->add_option("--aflw", args->aflw, "Folder of AFLW2000-3D .mat + images (default: none, the part is skipped)");
   detect->add_option("--angles", args->angles, "Comma-separated in-plane turns in degrees")
       ->check(NumberListIn(-180, 180));
-  detect->add_option("--methods", args->methods,
-                     "Comma-separated: haar, search, search+hog, search+profile, search+norefine, search+noangles, "
-                     "search+noverify, search+verifyT (HOG verification threshold T), search+vsizeR / search+vcentreC "
-                     "(its size and centre tolerances), search+cverifyT (the coarse pass's threshold), search+coarse / "
-                     "search+coarseS / search+nocoarse, search+hogminP (HOG on, faces from P px)");
+  detect->add_option(
+      "--methods", args->methods,
+      "Comma-separated: haar, search, search+hog, search+profile, search+norefine, search+noangles, "
+      "search+noverify, search+verifyT (HOG verification threshold T), search+vsizeR / search+vcentreC "
+      "(its size and centre tolerances), search+cverifyT (the coarse pass's threshold), search+coarse / "
+      "search+coarseS / search+nocoarse, search+hogminP (HOG on, faces from P px), search+equalize / search+clahe / "
+      "search+rawgrey (the Haar passes' contrast)");
   detect->add_option("--limit", args->limit, "Faces per folder (sampled evenly)")->check(IntegerIn(1, 1000000));
   detect->add_option("--timing-faces", args->timing_faces, "640×480 frames for the timing (0: none)")
       ->check(IntegerIn(0, 100000));

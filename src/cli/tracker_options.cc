@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <sstream>
+#include <string>
 
 #include "gombf/core/error.h"
 
@@ -85,6 +86,22 @@ void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
       ->check(PositiveUpTo(100));
 }
 
+namespace {
+// A Haar contrast name (kHaarContrastNames) turned into the enum's number for CLI11 to store.
+CLI::Validator HaarContrastName() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        for (const auto& entry : kHaarContrastNames)
+          if (text == entry.name) {
+            text = std::to_string(static_cast<int>(entry.value));
+            return {};
+          }
+        return fmt::format("'{}' is not one of {{{}}}", text, EnumNameList(kHaarContrastNames));
+      },
+      "equalize|clahe|none");
+}
+}  // namespace
+
 void AddFaceSearchOptions(CLI::App* command, FaceSearchOptions& options) {
   command
       ->add_flag("--hog,!--no-hog", options.hog,
@@ -115,6 +132,17 @@ void AddFaceSearchOptions(CLI::App* command, FaceSearchOptions& options) {
                    "HOG score above which a box of the down-scaled pass is confirmed (see --coarse-scale)")
       ->capture_default_str()
       ->check(NumberIn(-2, 2));
+  command
+      ->add_option("--hog-threshold", options.hog_threshold,
+                   "HOG score above which the whole-frame HOG pass keeps a face (dlib's own threshold: 0)")
+      ->capture_default_str()
+      ->check(NumberIn(-2, 2));
+  command
+      ->add_option("--haar-contrast", options.detector.contrast,
+                   "Face detection: the grey image's contrast before each Haar pass: equalize (the whole image's "
+                   "histogram), clahe (8 × 8 tiles on their own) or none")
+      ->transform(HaarContrastName())
+      ->default_str(std::string(NameOf(kHaarContrastNames, options.detector.contrast)));
   command
       ->add_option("--coarse-scale", options.coarse_scale,
                    "Face detection without a hint: search the frame down-scaled by this first, then at full "

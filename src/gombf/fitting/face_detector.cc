@@ -50,9 +50,13 @@ std::vector<cv::Rect> FaceDetector::Detect(const cv::Mat& image, cv::Size min_si
     cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
   else
     gray = image;
-  if (options_.equalize_histogram) {
+  if (options_.contrast != HaarContrast::kNone) {
     cv::Mat equalized;  // never in place: `gray` may share the caller's pixels
-    cv::equalizeHist(gray, equalized);
+    if (options_.contrast == HaarContrast::kClahe) {
+      cv::createCLAHE(2.0, cv::Size(8, 8))->apply(gray, equalized);
+    } else {
+      cv::equalizeHist(gray, equalized);
+    }
     gray = equalized;
   }
   std::vector<cv::Rect> faces;

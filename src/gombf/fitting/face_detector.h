@@ -5,24 +5,35 @@
 #include <opencv2/core.hpp>
 #include <opencv2/objdetect.hpp>
 
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "gombf/core/enum_names.h"
 
 namespace gombf {
 
 // Where Debian's opencv-data installs the cascades.
 std::filesystem::path DefaultHaarCascadeDir();
 
+enum class HaarContrast { kEqualize, kClahe, kNone };
+inline constexpr std::array<EnumName<HaarContrast>, 3> kHaarContrastNames{
+    {{HaarContrast::kEqualize, "equalize"}, {HaarContrast::kClahe, "clahe"}, {HaarContrast::kNone, "none"}}};
+
 struct FaceDetectorOptions {
   // A file, or a bare name looked up in DefaultHaarCascadeDir(). alt2 found the most faces on the
   // shared HELEN/AFW crops (see the fitting notes for the per-cascade rates).
   std::filesystem::path cascade = "haarcascade_frontalface_alt2.xml";
-  double scale_factor = 1.1;       // image pyramid step
-  int min_neighbors = 3;           // overlapping detections needed to accept a face
-  int min_size_px = 40;            // smallest face side searched
-  bool equalize_histogram = true;  // on the grey image before detection
+  double scale_factor = 1.1;  // image pyramid step
+  int min_neighbors = 3;      // overlapping detections needed to accept a face
+  int min_size_px = 40;       // smallest face side searched
+  // What the grey image gets before detection. Global equalisation (the OpenCV samples', and ours until
+  // session 10) lets a 640×480 frame's background set the face's contrast: on the afw tracking benchmark
+  // four faces were never found in 80 frames. CLAHE equalises 8 × 8 tiles (clip 2) on their own: failures
+  // 14.3 → 11.8% (gentle) and 13.6 → 13.0% (fast), frames tracked off the face 75 → 0 (docs/fitting.md).
+  HaarContrast contrast = HaarContrast::kClahe;
 
   void Validate() const;
   // The cascade file this refers to (fails naming it when it does not exist).

@@ -105,6 +105,8 @@ void FaceSearchOptions::Validate() const {
               "face search: coarse scale {} must be in [0.2, 1] (1: no coarse pass)", coarse_scale);
   GOMBF_CHECK(std::isfinite(hog_min_face_px) && hog_min_face_px >= 30 && hog_min_face_px <= 400,
               "face search: HOG min face {} px must be in [30, 400]", hog_min_face_px);
+  GOMBF_CHECK(std::isfinite(hog_threshold) && std::abs(hog_threshold) <= 2,
+              "face search: HOG threshold {} must be in [-2, 2]", hog_threshold);
   GOMBF_CHECK(std::isfinite(verify_face_px) && verify_face_px >= 80 && verify_face_px <= 200,
               "face search: verification face size {} px must be in [80, 200] (HOG's window is 80 px)", verify_face_px);
   GOMBF_CHECK(std::isfinite(verify_threshold) && std::abs(verify_threshold) <= 2,
@@ -356,7 +358,7 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
     cv::Mat search = grey;
     if (enlarge > 1) cv::resize(grey, search, cv::Size(), enlarge, enlarge, cv::INTER_LINEAR);
     const dlib::cv_image<unsigned char> view(search);
-    for (const dlib::rectangle& r : impl_->hog(view)) {
+    for (const dlib::rectangle& r : impl_->hog(view, options_.hog_threshold)) {
       FaceCandidate c;
       c.side = static_cast<double>(std::max(r.width(), r.height())) / kHogSideOverHaar / enlarge;
       const Eigen::Vector2d centre = (Eigen::Vector2d(0.5 * (r.left() + r.right()), 0.5 * (r.top() + r.bottom())) +

@@ -72,6 +72,7 @@ struct FaceSearchOptions {
   // (c) extra detectors in the upright full-frame pass, after the frontal cascade found nothing
   bool hog = true;              // dlib's HOG frontal_face_detector (frontal and half-profile)
   double hog_min_face_px = 80;  // smallest HOG box found: the frame is enlarged by 80 / this (HOG's window is 80 px)
+  double hog_threshold = 0;     // HOG detection score above which the whole-frame pass keeps a face (dlib's own: 0)
   bool profile = false;         // haarcascade_profileface.xml on the frame and its mirror
   std::filesystem::path profile_cascade = "haarcascade_profileface.xml";
   // (d) rotated full-frame fallbacks (empty: none)

@@ -307,5 +307,36 @@ TEST(FaceSearch, CoarseBoxesBelowTheirThresholdAreLeftToTheLaterPasses) {
   FindThrough(strict, frame, FaceSearchPass::kHog, 0.08);
 }
 
+// The Haar passes' contrast (FaceDetectorOptions::contrast): a webcam-sized face on a smooth frame that
+// is mostly a narrow band of bright grey, as the tracking benchmark's blurred borders are. Global
+// equalisation spreads the background's few levels over the whole range and squeezes the face's into a
+// few, and the cascade misses it (OpenCV 4.6: found on a plain frame and on darker or brighter bands, not
+// on this one); CLAHE equalises each tile on its own, so the face keeps its contrast.
+TEST(FaceSearch, TileEqualisationFindsAFaceOnASmoothBrightFrame) {
+  GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
+  detail::AnnotatedImage frame = HelenFaceInFrame(helen, 70, {320, 240});
+  const Eigen::Vector2d centre = frame.landmarks_px.rowwise().mean();
+  const double radius = 1.3 * (frame.landmarks_px.col(45) - frame.landmarks_px.col(36)).norm();
+  const auto found_with = [&](HaarContrast contrast) {
+    FaceDetectorOptions options;
+    options.contrast = contrast;
+    FaceDetector detector(options);
+    int found = 0;
+    for (const cv::Rect& box : detector.Detect(frame.image))
+      found += (Eigen::Vector2d(box.x + 0.5 * box.width, box.y + 0.5 * box.height) - centre).norm() < 0.5 * radius;
+    return found;
+  };
+  for (HaarContrast contrast : {HaarContrast::kEqualize, HaarContrast::kClahe, HaarContrast::kNone})
+    EXPECT_EQ(found_with(contrast), 1) << "plain frame, " << NameOf(kHaarContrastNames, contrast);
+  // Everything outside the face's disc: a ramp from 180 to 244 grey levels across the frame.
+  for (int y = 0; y < frame.image.rows; ++y)
+    for (int x = 0; x < frame.image.cols; ++x)
+      if (std::hypot(x - centre.x(), y - centre.y()) > radius)
+        frame.image.at<cv::Vec3b>(y, x) = cv::Vec3b::all(static_cast<uint8_t>(180 + x / 10));
+  EXPECT_EQ(found_with(HaarContrast::kClahe), 1);
+  EXPECT_EQ(found_with(HaarContrast::kNone), 1);
+  RecordProperty("global_equalisation_found", found_with(HaarContrast::kEqualize));  // 0 with OpenCV 4.6
+}
+
 }  // namespace
 }  // namespace gombf

@@ -347,6 +347,7 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
     compare->tracker_options.Validate();
     compare->search_options.Validate();
     compare->comparison.run_dlib = !compare->no_dlib;
+    compare->comparison.detector = compare->search_options.detector;  // dlib's Haar boxes as the trackers find faces
     if (compare->smooth) compare->comparison.smoothing.push_back({"smoothed", compare->smoothing});
     for (const std::string& spec : compare->smoothing_variants) {
       std::string name = spec;

@@ -29,11 +29,12 @@ struct FaceDetectorOptions {
   double scale_factor = 1.1;  // image pyramid step
   int min_neighbors = 3;      // overlapping detections needed to accept a face
   int min_size_px = 40;       // smallest face side searched
-  // What the grey image gets before detection. Global equalisation (the OpenCV samples', and ours until
-  // session 10) lets a 640×480 frame's background set the face's contrast: on the afw tracking benchmark
-  // four faces were never found in 80 frames. CLAHE equalises 8 × 8 tiles (clip 2) on their own: failures
-  // 14.3 → 11.8% (gentle) and 13.6 → 13.0% (fast), frames tracked off the face 75 → 0 (docs/fitting.md).
-  HaarContrast contrast = HaarContrast::kClahe;
+  // What the grey image gets before detection. Whole-image equalisation (the OpenCV samples') suits an
+  // image that is mostly face, as the annotated crops `label --detect` reads are (CLAHE found fewer of
+  // them: afw 289 → 277, helen 813 → 772). On a 640×480 frame it lets the background set the face's
+  // contrast, so the face search of the trackers uses CLAHE, 8 × 8 tiles equalised on their own
+  // (FaceSearchOptions::detector, docs/fitting.md "The Haar passes' contrast").
+  HaarContrast contrast = HaarContrast::kEqualize;
 
   void Validate() const;
   // The cascade file this refers to (fails naming it when it does not exist).

@@ -58,7 +58,14 @@ struct FaceSearchHint {
 };
 
 struct FaceSearchOptions {
-  FaceDetectorOptions detector;  // the frontal cascade, used by every Haar pass
+  // The frontal cascade, used by every Haar pass, on CLAHE-equalised frames: on the afw tracking benchmark
+  // failures 14.3 → 11.8% (gentle), 13.6 → 13.0% (fast) and frames tracked off the face 75 → 0 against
+  // whole-frame equalisation (docs/fitting.md).
+  FaceDetectorOptions detector = [] {
+    FaceDetectorOptions options;
+    options.contrast = HaarContrast::kClahe;
+    return options;
+  }();
   // (a) the hint's region of interest
   double hint_roi_scale = 2.4;   // ROI side / the expected Haar box side
   double hint_face_px = 64;      // the expected Haar box side after scaling the ROI

@@ -243,7 +243,7 @@ TEST(FaceInitializer, UprightFacesKeepThePapersPath) {
   GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
   const detail::AnnotatedImage face = HelenFace(helen);
   const LandmarkDetector landmarks;
-  FaceDetector detector;
+  FaceDetector detector(FaceSearchOptions{}.detector);  // the search's cascade and contrast
   const std::optional<cv::Rect> haar = detector.DetectLargest(face.image);
   ASSERT_TRUE(haar.has_value());
   const Landmarks2D direct = landmarks.Detect(face.image, DlibBoxFromHaarBox(cv::Rect2d(*haar)));

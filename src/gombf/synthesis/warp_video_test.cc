@@ -12,6 +12,7 @@
 #include "gombf/core/binary_file.h"
 #include "gombf/core/random.h"
 #include "gombf/fitting/face_detector.h"
+#include "gombf/fitting/face_search.h"
 #include "gombf/io/face_folder.h"
 #include "gombf/io/image_io.h"
 #include "gombf/io/pts.h"
@@ -329,8 +330,8 @@ struct HaarCounts {
   int frames = 0, on_face = 0, in_background = 0, elsewhere_in_photo = 0, frames_with_two_on_face = 0;
 };
 HaarCounts CountHaarFaces(const FaceFolderListing& listing, WarpBorder border) {
-  FaceDetector detector;
-  WarpVideoOptions options;  // the defaults: webcam scale, noise, gentle motion
+  FaceDetector detector(FaceSearchOptions{}.detector);  // alt2 on CLAHE, as the face search runs it
+  WarpVideoOptions options;                             // the defaults: webcam scale, noise, gentle motion
   options.border = border;
   options.frames = 60;
   HaarCounts counts;

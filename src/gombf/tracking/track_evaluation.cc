@@ -424,7 +424,7 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
   constexpr double inf = std::numeric_limits<double>::infinity();
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   std::vector<VideoComparison> results;
-  FaceDetector detector;
+  FaceDetector detector(options.detector);
   Progress progress("track-vs-dlib videos", videos.size());
   for (const auto& path : videos) {
     const VideoFolder folder = OpenVideoFolder(path);

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "gombf/core/landmarks.h"
+#include "gombf/fitting/face_search.h"
 #include "gombf/fitting/landmark_detector.h"
 #include "gombf/model/face_model.h"
 #include "gombf/tracking/output_smoothing.h"
@@ -164,6 +165,9 @@ struct DlibComparisonOptions {
   double off_threshold = 0.2;       // "truly off" for the lost flag
   double off_face_threshold = 0.5;  // "off the face" for frames reported tracked
   bool run_dlib = true;
+  // The Haar detector of the dlib columns: the trackers' face-search detector by default (CLAHE), so both
+  // sides find faces alike (track-vs-dlib passes its --haar-contrast to both).
+  FaceDetectorOptions detector = FaceSearchOptions{}.detector;
   void Validate() const;
 };
 LostFlagFigures EvaluateLostFlag(const MethodFrames& tracker, const DlibComparisonOptions& options);

@@ -133,15 +133,18 @@ TEST(TrainingViews, PhotometricViewsAreSeededAndOnlyTheirShareIsDegraded) {
   for (int i = 0; i < 20; ++i) EXPECT_EQ(MeanAbsDifference(PhotometricView(grey, options, i), grey), 0.0);
 }
 
+// Every view drawn (share 1) with every degradation off: each test turns one on.
+PhotometricViewOptions EveryViewUntouched() {
+  // clang-format off
+  return {.share = 1, .max_contrast_change = 0, .max_blur_sigma = 0, .max_noise_sigma = 0, .min_jpeg_quality = 100};
+  // clang-format on
+}
+
 // Contrast alone is gain · x + (1 − gain) · mean: the mean grey stays, differences scale by the gain.
 TEST(TrainingViews, PhotometricContrastKeepsTheMeanAndScalesDifferences) {
   const cv::Mat grey = TexturedGrey();
-  PhotometricViewOptions options;
-  options.share = 1;
+  PhotometricViewOptions options = EveryViewUntouched();
   options.max_contrast_change = 0.3;
-  options.max_blur_sigma = 0;
-  options.max_noise_sigma = 0;
-  options.min_jpeg_quality = 100;
   for (int i = 0; i < 10; ++i) {
     const cv::Mat view = PhotometricView(grey, options, i);
     EXPECT_NEAR(cv::mean(view)[0], cv::mean(grey)[0], 0.6) << i;
@@ -155,12 +158,7 @@ TEST(TrainingViews, PhotometricContrastKeepsTheMeanAndScalesDifferences) {
 // Noise alone has a σ within the range; blur alone smooths the checker's edges; JPEG alone changes pixels.
 TEST(TrainingViews, PhotometricNoiseBlurAndJpegEachDegrade) {
   const cv::Mat grey = TexturedGrey();
-  PhotometricViewOptions none;
-  none.share = 1;
-  none.max_contrast_change = 0;
-  none.max_blur_sigma = 0;
-  none.max_noise_sigma = 0;
-  none.min_jpeg_quality = 100;
+  const PhotometricViewOptions none = EveryViewUntouched();
   EXPECT_EQ(MeanAbsDifference(PhotometricView(grey, none, 3), grey), 0.0);
   PhotometricViewOptions noise = none;
   noise.max_noise_sigma = 8;

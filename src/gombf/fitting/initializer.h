@@ -35,9 +35,9 @@ struct FaceInitialization {
 // fitter are shared and must outlive it.
 class FaceInitializer {
  public:
-  // The default FaceSearchOptions with these detector options.
+  // The default FaceSearchOptions with these detector options (by default the search's own: CLAHE).
   FaceInitializer(const LandmarkFitter& fitter, const LandmarkDetector& landmark_detector,
-                  FaceDetectorOptions detector_options = {});
+                  FaceDetectorOptions detector_options = FaceSearchOptions{}.detector);
   FaceInitializer(const LandmarkFitter& fitter, const LandmarkDetector& landmark_detector,
                   FaceSearchOptions search_options);
 

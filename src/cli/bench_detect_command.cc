@@ -85,10 +85,10 @@ FaceSearchOptions MethodOptions(const std::string& method) {
       o.coarse_scale = std::stod(part.substr(6));
     else if (part == "nohog")
       o.hog = false;
-    else if (part == "equalize" || part == "clahe" || part == "rawgrey")
-      o.detector.contrast = part == "equalize" ? HaarContrast::kEqualize
-                            : part == "clahe"  ? HaarContrast::kClahe
-                                               : HaarContrast::kNone;
+    else if (part == "equalize" || part == "clahe")
+      o.detector.contrast = ValueNamed(kHaarContrastNames, part, "Haar contrast");
+    else if (part == "rawgrey")  // "+none" would read as no search at all
+      o.detector.contrast = HaarContrast::kNone;
     else if (part.rfind("hogmin", 0) == 0 && part.size() > 6)
       o.hog = true, o.hog_min_face_px = std::stod(part.substr(6));
     else if (part.rfind("cverify", 0) == 0 && part.size() > 7)

@@ -36,6 +36,10 @@ constexpr double kSinglePrecisionMinLambda = 0.01;
 
 int NumChunks(int count, int chunk) { return (count + chunk - 1) / chunk; }
 
+// TaskLoop's tasks per thread (fern_training.h says why).
+constexpr int kTasksPerThread = 32;
+int TaskCount(int items) { return std::max(1, std::min(items, kTasksPerThread * omp_get_num_threads())); }
+
 using RowMajorMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // Per-chunk partial sums of one fern pass (reused across ferns).
@@ -278,8 +282,6 @@ void LeafTargetSums(const uint8_t* all_leaves, int N, int K, int depth, int g, c
 }
 
 }  // namespace
-
-int TaskCount(int items) { return std::max(1, std::min(items, kTasksPerThread * omp_get_num_threads())); }
 
 void TaskLoop(int items, const std::function<void(int)>& body) {
 #pragma omp taskloop num_tasks(TaskCount(items)) default(shared)

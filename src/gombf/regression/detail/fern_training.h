@@ -25,17 +25,12 @@ using NodeTest = StageRegressor::NodeTest;
 // the thread count, and our tasks already keep the cores busy.
 void ParallelTasks(int threads, const std::function<void()>& work);
 
-// libgomp runs a whole taskloop on the thread that meets it, one task after another, when the team
-// would then hold more than 64 tasks per thread (GOMP_taskloop's throttle): a taskloop over hundreds of
-// items (ΦᵀΦ's 320 fern rows, the Cholesky's 780 tiles, the statistics' chunks) silently ran on one
-// core. Each taskloop asks for at most this many tasks per thread instead: half the throttle, so four
-// modules' loops at once stay below it too. The work of each item, and so every result, does not depend
-// on how items are grouped into tasks.
-constexpr int kTasksPerThread = 32;
-int TaskCount(int items);
-
-// body(i) for every i in [0, items), as at most TaskCount(items) OpenMP tasks of the calling team (inside
-// ParallelTasks; elsewhere on the calling thread). Returns when every item is done.
+// body(i) for every i in [0, items), as OpenMP tasks of the calling team (inside ParallelTasks; elsewhere on
+// the calling thread), at most 32 per thread: libgomp runs a whole taskloop of more than 64 tasks per
+// thread serially on the thread that meets it (GOMP_taskloop's throttle), which once put ΦᵀΦ's 320 fern
+// rows, the Cholesky's 780 tiles and the statistics' chunks on one core. Half the throttle keeps four
+// modules' loops at once below it too. The work of each item, and so every result, does not depend on how
+// items are grouped into tasks. Returns when every item is done.
 void TaskLoop(int items, const std::function<void(int)>& body);
 
 // Statistics of one stage's pixels shared by every boosted ferns of the stage.

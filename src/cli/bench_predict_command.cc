@@ -40,6 +40,7 @@ struct PredictBenchArgs {
   std::string dlib_predictor = DefaultShapePredictorPath().string();
   bool dlib_baseline = true;
   int starts = 20;
+  int merge_starts_after = 0;  // TrackerOptions::merge_starts_after
   int max_images = 0;
   int rounds = 3;
   double rotation_sigma_deg = 3.0;
@@ -144,12 +145,16 @@ void RunPredictBench(const PredictBenchArgs& args) {
       {"data", args.data},
       {"images", count},
       {"starts", args.starts},
+      {"merge_starts_after", args.merge_starts_after},
       {"stages", cascade.num_stages()},
       {"simd", std::string(SimdLevelName(HostSimdLevel()))},
       {"leaf_precision", std::string(LeafPrecisionName(cascade.stages()[0].regressor.leaf_precision()))}};
-  fmt::print("bench predict: {} images of {}, L = {} starts, T = {} stages, {} kernels, {} leaves\n", count, args.data,
-             args.starts, cascade.num_stages(), SimdLevelName(HostSimdLevel()),
-             LeafPrecisionName(cascade.stages()[0].regressor.leaf_precision()));
+  fmt::print("bench predict: {} images of {}, L = {} starts, T = {} stages{}, {} kernels, {} leaves\n", count,
+             args.data, args.starts, cascade.num_stages(),
+             args.merge_starts_after > 0 && args.merge_starts_after < cascade.num_stages()
+                 ? fmt::format(" (starts merged after stage {})", args.merge_starts_after)
+                 : "",
+             SimdLevelName(HostSimdLevel()), LeafPrecisionName(cascade.stages()[0].regressor.leaf_precision()));
 
   // The same frames one start at a time (CascadeRegressor::Predict per start, then the mean): the path
   // without the batched stage-by-stage kernels, as a baseline measured in this run.
@@ -177,6 +182,17 @@ void RunPredictBench(const PredictBenchArgs& args) {
                                      {"max_difference", max_difference}};
   }
 
+  // The frame as the tracker runs it: all starts through the cascade, or through the first stages and
+  // then their mean through the rest (--merge-starts-after; the plain mean, as at L = 20 here).
+  const int merged_stage =
+      args.merge_starts_after > 0 && args.merge_starts_after < cascade.num_stages() ? args.merge_starts_after : -1;
+  const auto predict = [&](const cv::Mat& grey, const Frame& frame, CascadeRegressor::Workspace& workspace,
+                           int threads) {
+    const MotionVector mean = cascade.PredictMany(grey, *frame.basis, frame.camera, frame.starts, nullptr, &workspace,
+                                                  nullptr, threads, nullptr, merged_stage);
+    if (merged_stage < 0) return mean;
+    return cascade.Predict(grey, *frame.basis, frame.camera, mean, nullptr, &workspace, -1, merged_stage);
+  };
   std::vector<double> end_errors(count), end_errors_68(count);
   double cascade_one_thread_cpu_ms = -1;  // the cascade's side of the dlib ratio
   for (int threads : thread_counts) {
@@ -188,16 +204,14 @@ void RunPredictBench(const PredictBenchArgs& args) {
     // converted for the kernels) is not timed, the next `rounds` calls are.
     for (int i = 0; i < count; ++i) {
       const Frame& frame = frames[i];
-      const MotionVector mean = cascade.PredictMany(images.grey[i], *frame.basis, frame.camera, frame.starts, nullptr,
-                                                    &workspace, nullptr, threads);
+      const MotionVector mean = predict(images.grey[i], frame, workspace, threads);
       const Landmarks2D landmarks = cascade.CurrentLandmarks(*frame.basis, frame.camera, mean.flat(), workspace);
       end_errors[i] = NormalizedLandmarkError(landmarks, set.samples[i].landmarks_px);
       end_errors_68[i] = NormalizedLandmarkError(landmarks, set.samples[i].landmarks_px, LandmarkSubset::k68);
       for (int round = 0; round < args.rounds; ++round) {
         const Stopwatch wall_clock;
         const double cpu_start = ThreadCpuSeconds();
-        cascade.PredictMany(images.grey[i], *frame.basis, frame.camera, frame.starts, nullptr, &workspace, nullptr,
-                            threads);
+        predict(images.grey[i], frame, workspace, threads);
         cpu_ms.push_back(1e3 * (ThreadCpuSeconds() - cpu_start));
         wall_ms.push_back(1e3 * wall_clock.WallSeconds());
         progress.Advance();
@@ -271,6 +285,10 @@ const CommandRegistration registration(91, [](CLI::App& app) {
   predict->add_option("--data", args->data, "Labelled images (.gds, e.g. from gombf label)")->required();
   predict->add_option("--starts", args->starts, "L: starts per frame (the tracker's default is 20)")
       ->check(IntegerIn(1, 1000));
+  predict
+      ->add_option("--merge-starts-after", args->merge_starts_after,
+                   "Run the starts through this many stages, then their mean through the rest (0: all stages)")
+      ->check(IntegerIn(0, 1000));
   predict->add_option("--threads", args->threads, "Comma-separated thread counts to time, e.g. 1,2")
       ->check(IntegerListIn(1, kMaxThreads));
   predict->add_option("--images", args->max_images, "Use the first N images only (0: all)")

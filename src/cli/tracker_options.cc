@@ -84,6 +84,12 @@ void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
                    "shape are left out of the frame's mean")
       ->capture_default_str()
       ->check(PositiveUpTo(100));
+  command
+      ->add_option("--merge-starts-after", options.merge_starts_after,
+                   "Run the L starts through this many stages, then their agreeing mean through the rest (0: every "
+                   "start through every stage, the paper)")
+      ->capture_default_str()
+      ->check(IntegerIn(0, 1000));
 }
 
 namespace {

@@ -43,8 +43,8 @@ class ByteWriter {
     const auto* bytes = reinterpret_cast<const uint8_t*>(values.data());
     buffer_.insert(buffer_.end(), bytes, bytes + values.size_bytes());
   }
-  template <typename T>
-  void PutVector(const std::vector<T>& values) {
+  template <typename T, typename Allocator>
+  void PutVector(const std::vector<T, Allocator>& values) {
     PutArray(std::span<const T>(values));
   }
   // Any dense Eigen matrix: rows, cols, then the coefficients in column-major order.
@@ -80,12 +80,12 @@ class ByteReader {
   std::string GetString();
   // The next `count` raw bytes (a view into the buffer), bounds-checked.
   std::span<const uint8_t> GetBytes(size_t count);
-  template <typename T>
-  requires std::is_trivially_copyable_v<T> std::vector<T> GetVector() {
+  template <typename T, typename Allocator = std::allocator<T>>
+  requires std::is_trivially_copyable_v<T> std::vector<T, Allocator> GetVector() {
     const uint64_t count = Get<uint64_t>();
     GOMBF_CHECK(count <= Remaining() / std::max<size_t>(sizeof(T), 1),
                 "{}: array of {} elements does not fit in the {} bytes left", context_, count, Remaining());
-    std::vector<T> values(count);
+    std::vector<T, Allocator> values(count);
     // memcpy from/to the null data() of an empty array is undefined behaviour (found by training_set_fuzz).
     if (count > 0) std::memcpy(values.data(), bytes_.data() + offset_, count * sizeof(T));
     offset_ += count * sizeof(T);

@@ -265,15 +265,17 @@ void CascadeRegressor::ApplyStage(int stage, const cv::Mat& grey_image, const Pe
 
 MotionVector CascadeRegressor::Predict(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
                                        const PinholeCamera& camera, const MotionVector& start,
-                                       LandmarkSelection* selection, Workspace* workspace, int max_stages) const {
+                                       LandmarkSelection* selection, Workspace* workspace, int max_stages,
+                                       int first_stage) const {
   GOMBF_CHECK(start.num_expressions() == num_expressions_, "cascade: the start has {} expressions, the tracker {}",
               start.num_expressions(), num_expressions_);
   GOMBF_CHECK(grey_image.type() == CV_8UC1 && !grey_image.empty(), "cascade: the image must be 8-bit grey");
   Workspace local;
   Workspace& work = workspace ? *workspace : local;
   work.current = start.flat();
+  GOMBF_CHECK(first_stage >= 0, "cascade: first stage {} (expected >= 0)", first_stage);
   const int count = max_stages < 0 ? num_stages() : std::min(max_stages, num_stages());
-  for (int s = 0; s < count; ++s) ApplyStage(s, grey_image, basis, camera, work.current, work);
+  for (int s = first_stage; s < count; ++s) ApplyStage(s, grey_image, basis, camera, work.current, work);
   if (selection) CurrentLandmarks(basis, camera, work.current, work, selection);
   return MotionVector(num_expressions_, work.current);
 }
@@ -293,13 +295,14 @@ void CascadeRegressor::BatchModelPoints(const Eigen::MatrixXd& results, int begi
 
 void CascadeRegressor::RunStartsStageByStage(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
                                              const PinholeCamera& camera, Eigen::MatrixXd& results, int begin, int end,
-                                             Workspace& workspace, Landmarks2D* final_landmarks) const {
+                                             int end_stage, Workspace& workspace, Landmarks2D* final_landmarks) const {
   const int count = end - begin;
   if (count <= 0) return;
   const int P = layout().size();
   PrepareBasis(basis, workspace);
   const size_t rows = workspace.padded_rows;
-  for (const Stage& stage : stages_) {
+  for (int stage_index = 0; stage_index < end_stage; ++stage_index) {
+    const Stage& stage = stages_[stage_index];
     // All the batch's model points in one pass over the basis, then each start's landmarks and pixels.
     BatchModelPoints(results, begin, end, workspace);
     const int M = stage.features.size();
@@ -327,7 +330,7 @@ MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const Pers
                                            const PinholeCamera& camera, std::span<const MotionVector> starts,
                                            LandmarkSelection* selection, Workspace* workspace,
                                            std::vector<MotionVector>* results_per_start, int threads,
-                                           std::vector<Landmarks2D>* landmarks_per_start) const {
+                                           std::vector<Landmarks2D>* landmarks_per_start, int end_stage) const {
   GOMBF_CHECK(!starts.empty(), "cascade: PredictMany needs at least one start");
   GOMBF_CHECK(grey_image.type() == CV_8UC1 && !grey_image.empty(), "cascade: the image must be 8-bit grey");
   for (const MotionVector& start : starts)
@@ -335,6 +338,7 @@ MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const Pers
                 start.num_expressions(), num_expressions_);
   Workspace local;
   Workspace& work = workspace ? *workspace : local;
+  const int stages_to_run = end_stage < 0 ? num_stages() : std::min(end_stage, num_stages());
   const int count = static_cast<int>(starts.size());
   const int workers = std::max(1, std::min(ResolveThreadCount(threads), count));
   work.results.resize(layout().size(), count);
@@ -343,7 +347,7 @@ MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const Pers
   if (landmarks_per_start) landmarks_per_start->resize(count);
   Landmarks2D* final_landmarks = landmarks_per_start ? landmarks_per_start->data() : nullptr;
   if (workers == 1) {
-    RunStartsStageByStage(grey_image, basis, camera, work.results, 0, count, work, final_landmarks);
+    RunStartsStageByStage(grey_image, basis, camera, work.results, 0, count, stages_to_run, work, final_landmarks);
   } else {
     // Each worker takes a contiguous share of the starts. Exceptions must not leave an OpenMP region:
     // keep the first message and rethrow after it.
@@ -352,7 +356,7 @@ MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const Pers
     for (int w = 0; w < workers; ++w) {
       try {
         RunStartsStageByStage(grey_image, basis, camera, work.results, w * count / workers, (w + 1) * count / workers,
-                              work.per_thread[w], final_landmarks);
+                              stages_to_run, work.per_thread[w], final_landmarks);
       } catch (const std::exception& e) {
 #pragma omp critical(gombf_predict_many)
         if (failure.empty()) failure = e.what();

@@ -119,10 +119,11 @@ class CascadeRegressor {
   // Runs all stages from `start` on a grey 8-bit image and returns the result: per stage, the landmarks
   // of the current P (projected model landmarks, contour re-selected for the current pose, plus D), the
   // stage's pixels at them, P += the stage's ΔP. `selection` (may be null) receives the contour choice,
-  // re-selected for the returned P. `max_stages` < 0 runs every stage.
+  // re-selected for the returned P. Runs stages [first_stage, max_stages) (`max_stages` < 0: to the
+  // last), so a start merged from others part-way (PredictMany's `end_stage`) can finish the cascade.
   MotionVector Predict(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis, const PinholeCamera& camera,
                        const MotionVector& start, LandmarkSelection* selection, Workspace* workspace = nullptr,
-                       int max_stages = -1) const;
+                       int max_stages = -1, int first_stage = 0) const;
 
   // The mean of Predict over several starts (the tracker's L starts, paper IV.C.2). Euler angles are
   // averaged component-wise (the results of one frame differ by a few degrees at most). `selection`
@@ -136,11 +137,14 @@ class CascadeRegressor {
   // of all of them in one pass over the basis and sums the leaves fern by fern over all of them
   // (StageRegressor::PredictAddBatch). Each start's arithmetic is Predict's, so every result equals
   // Predict's bit for bit; it is 2-3 times faster than L calls of Predict (README, "Results").
+  //
+  // `end_stage` ≥ 0 stops every start after that many stages (the first part of merged starts: the
+  // caller averages the part-way results and finishes with Predict from `end_stage`).
   MotionVector PredictMany(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
                            const PinholeCamera& camera, std::span<const MotionVector> starts,
                            LandmarkSelection* selection, Workspace* workspace = nullptr,
                            std::vector<MotionVector>* results_per_start = nullptr, int threads = 1,
-                           std::vector<Landmarks2D>* landmarks_per_start = nullptr) const;
+                           std::vector<Landmarks2D>* landmarks_per_start = nullptr, int end_stage = -1) const;
 
   // A stage's regression target for a pair at `current` with truth `truth` (P values): P̂ − P, with
   // D and t_z in the face's scale when options().scale_free_targets. For θ this is the difference of
@@ -169,12 +173,12 @@ class CascadeRegressor {
   Landmarks2D ProjectModelPoints(const float* points, const PersonalizedLandmarkBasis& basis,
                                  const PinholeCamera& camera, const Eigen::Ref<const Eigen::VectorXd>& motion_flat,
                                  Workspace& workspace, LandmarkSelection* selection) const;
-  // Runs results' columns [begin, end) (each a start's flat P) through every stage, stage by stage:
+  // Runs results' columns [begin, end) (each a start's flat P) through stages [0, end_stage), stage by stage:
   // all the batch's pixels, then one batched leaf pass (StageRegressor::PredictAddBatch). Each start's
   // arithmetic is Predict's, so the results equal Predict's bit for bit. final_landmarks (if not
   // null) gets the landmarks of results' columns [begin, end) at the end, at indices [begin, end).
   void RunStartsStageByStage(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
-                             const PinholeCamera& camera, Eigen::MatrixXd& results, int begin, int end,
+                             const PinholeCamera& camera, Eigen::MatrixXd& results, int begin, int end, int end_stage,
                              Workspace& workspace, Landmarks2D* final_landmarks) const;
   // The model points of results' columns [begin, end) into workspace.points_f (PrepareBasis first).
   void BatchModelPoints(const Eigen::MatrixXd& results, int begin, int end, Workspace& workspace) const;

@@ -180,6 +180,47 @@ TEST(Cascade, PredictManyIsTheMeanOfPredict) {
   }
 }
 
+// Merged starts (TrackerOptions::merge_starts_after) split the cascade: the first stages for every start,
+// the rest for one state. Each part must be exactly the corresponding stages of the whole.
+TEST(Cascade, StagesRunInTwoPartsGiveTheWholeCascadesResult) {
+  const Data& data = TestData();
+  const TrainedTracker& tracker = GombfTracker().tracker;
+  ASSERT_GE(tracker.cascade.num_stages(), 3);
+  const LandmarkBasis basis(data.model);
+  const TrainingSample& sample = data.validation.set.samples[1];
+  const PersonalizedLandmarkBasis personal(basis, sample.identity);
+  const cv::Mat& grey = data.validation.grey[1];
+  std::vector<MotionVector> starts;
+  for (int k = 0; k < 6; ++k) {
+    MotionVector start = TruthMotion(sample);
+    start.displacement_px().setZero();
+    start.expression() = tracker.training_expressions.col(k);
+    starts.push_back(start);
+  }
+  const CascadeRegressor& cascade = tracker.cascade;
+  for (int split : {1, 2}) {
+    const MotionVector part = cascade.Predict(grey, personal, sample.camera, starts[0], nullptr, nullptr, split);
+    EXPECT_NE(part.flat(), starts[0].flat());
+    const MotionVector rest = cascade.Predict(grey, personal, sample.camera, part, nullptr, nullptr, -1, split);
+    EXPECT_EQ(rest.flat(), cascade.Predict(grey, personal, sample.camera, starts[0], nullptr).flat());
+    // PredictMany stopped after `split` stages: each start's part-way result, and their mean.
+    std::vector<MotionVector> each;
+    std::vector<Landmarks2D> each_landmarks;
+    CascadeRegressor::Workspace workspace;
+    const MotionVector mean = cascade.PredictMany(grey, personal, sample.camera, starts, nullptr, &workspace, &each, 1,
+                                                  &each_landmarks, split);
+    Eigen::VectorXd sum = Eigen::VectorXd::Zero(mean.flat().size());
+    for (size_t k = 0; k < starts.size(); ++k) {
+      const MotionVector expected = cascade.Predict(grey, personal, sample.camera, starts[k], nullptr, nullptr, split);
+      EXPECT_EQ(each[k].flat(), expected.flat()) << "start " << k << ", split " << split;
+      EXPECT_EQ(each_landmarks[k], cascade.CurrentLandmarks(personal, sample.camera, expected.flat(), workspace));
+      sum += expected.flat();
+    }
+    EXPECT_LT((mean.flat() - sum / starts.size()).cwiseAbs().maxCoeff(), 1e-12);
+  }
+  EXPECT_THROW(cascade.Predict(grey, personal, sample.camera, starts[0], nullptr, nullptr, -1, -1), Error);
+}
+
 TEST(Cascade, ResumeFromACheckpointGivesTheUninterruptedResult) {
   const CascadeOptions options = SmallOptions(RegressorKind::kGombf, 3);
   const auto checkpoint = testing::ScratchDir("cascade_resume") / "partial.gmbf";

@@ -39,6 +39,30 @@ inline __attribute__((always_inline)) void AddRowDifference(const Leaf* __restri
   for (int p = 0; p < count; ++p) acc[p] += static_cast<Accumulator>(add[p]) - static_cast<Accumulator>(subtract[p]);
 }
 
+// The leaf most of `count` samples reached (ties: the lowest index). Any choice gives the same sums (see
+// AccumulateLeaves); the most frequent one means the fewest row differences. With up to 32 leaves and
+// 255 samples the counts are 32 byte lanes of one vector, so no count waits on the store of the one
+// before (a scalar histogram did: the tracker's starts mostly reach the same leaf).
+inline __attribute__((always_inline)) int MostFrequentLeaf(const uint8_t* leaf_of, int count, int leaves) {
+  typedef uint8_t LeafCounts __attribute__((vector_size(32)));
+  if (leaves <= 32 && count <= 255) {
+    LeafCounts counts = {};
+    const LeafCounts index = {0,  1,  2,  3,  4,  5,  6,  7,  8,  9,  10, 11, 12, 13, 14, 15,
+                              16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31};
+    for (int n = 0; n < count; ++n) counts -= reinterpret_cast<LeafCounts>(index == leaf_of[n]);  // lanes −1 or 0
+    int common = 0;
+    for (int leaf = 1; leaf < leaves; ++leaf)
+      if (counts[leaf] > counts[common]) common = leaf;
+    return common;
+  }
+  uint16_t votes[256] = {};
+  int common = 0;
+  for (int n = 0; n < count; ++n) ++votes[leaf_of[n]];
+  for (int leaf = 1; leaf < leaves; ++leaf)
+    if (votes[leaf] > votes[common]) common = leaf;
+  return common;
+}
+
 // The leaf sums of `count` samples, ferns outer and samples inner. `leaf_of` holds each fern's leaf per
 // sample (fern-major: leaf_of[k · count + n]); sample n's sums go to acc[n · acc_stride, + P), and
 // acc has count + 1 rows (the last is scratch).
@@ -70,17 +94,13 @@ inline __attribute__((always_inline)) void AccumulateLeaves(const StageRegressor
       for (size_t offset = 0; offset < row_bytes; offset += 64) __builtin_prefetch(bytes + offset);
     }
   };
-  uint16_t votes[256] = {};
   for (int k = 0; k < std::min(kAhead, K); ++k) prefetch_fern(k);
   for (int k = 0; k < K; ++k) {
     if (k + kAhead < K) prefetch_fern(k + kAhead);
     const Leaf* fern_rows = leaves + k * rows_per_fern * P;
     const uint8_t* fern_leaf_of = leaf_of + static_cast<size_t>(k) * count;
     if constexpr (kShareCommonLeaves) {
-      int common = fern_leaf_of[0];  // the most frequent leaf; ties go to the first reached
-      for (int n = 0; n < count; ++n)
-        if (++votes[fern_leaf_of[n]] > votes[common]) common = fern_leaf_of[n];
-      for (int n = 0; n < count; ++n) votes[fern_leaf_of[n]] = 0;
+      const int common = MostFrequentLeaf(fern_leaf_of, count, static_cast<int>(rows_per_fern));
       const Leaf* common_row = fern_rows + common * P;
       AddRow(common_row, common_sum, P);
       for (int n = 0; n < count; ++n)
@@ -442,14 +462,14 @@ StageRegressor StageRegressor::WithLeafPrecision(LeafPrecision precision) const 
   return copy;
 }
 
-void StageRegressor::Quantize(const std::vector<float>& leaves, LeafPrecision precision) {
+void StageRegressor::Quantize(std::span<const float> leaves, LeafPrecision precision) {
   precision_ = precision;
   leaves_f32_.clear();
   leaves_i16_.clear();
   leaves_i8_.clear();
   leaf_scale_.clear();
   if (precision == LeafPrecision::kFloat32) {
-    leaves_f32_ = leaves;
+    leaves_f32_.assign(leaves.begin(), leaves.end());
     return;
   }
   const int P = output_size_;
@@ -743,17 +763,17 @@ StageRegressor StageRegressor::Deserialize(ByteReader& reader) {
   size_t stored = 0;
   switch (stage.precision_) {
     case LeafPrecision::kFloat32:
-      stage.leaves_f32_ = r.GetVector<float>();
+      stage.leaves_f32_ = r.GetVector<float, HugePageAllocator<float>>();
       stored = stage.leaves_f32_.size();
       for (float v : stage.leaves_f32_) GOMBF_CHECK(std::isfinite(v), "{}: a leaf value is not finite", where);
       break;
     case LeafPrecision::kInt16:
-      stage.leaves_i16_ = r.GetVector<int16_t>();
+      stage.leaves_i16_ = r.GetVector<int16_t, HugePageAllocator<int16_t>>();
       stored = stage.leaves_i16_.size();
       for (int16_t v : stage.leaves_i16_) GOMBF_CHECK(v >= -32767, "{}: int16 leaf value {} outside ±32767", where, v);
       break;
     case LeafPrecision::kInt8:
-      stage.leaves_i8_ = r.GetVector<int8_t>();
+      stage.leaves_i8_ = r.GetVector<int8_t, HugePageAllocator<int8_t>>();
       stored = stage.leaves_i8_.size();
       for (int8_t v : stage.leaves_i8_) GOMBF_CHECK(v >= -127, "{}: int8 leaf value {} outside ±127", where, v);
       break;

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "gombf/core/binary_file.h"
+#include "gombf/core/huge_page_allocator.h"
 #include "gombf/geometry/motion_vector.h"
 
 namespace gombf {
@@ -180,7 +181,7 @@ class StageRegressor {
 
  private:
   friend struct StageRegressorBuilder;
-  void Quantize(const std::vector<float>& leaves, LeafPrecision precision);
+  void Quantize(std::span<const float> leaves, LeafPrecision precision);
   // Leaf sums for leaf_of (see LeafIndices) into acc (count rows, padded), then delta += scaled sums.
   template <typename Accumulator>
   void AccumulateAndAdd(const uint8_t* leaf_of, int count, Accumulator* acc, float* delta) const;
@@ -193,9 +194,12 @@ class StageRegressor {
   LeafPrecision precision_ = LeafPrecision::kFloat32;
   std::vector<NodeTest> tests_;
   // Leaves, fern-major, leaf, then output: ferns × 2^depth × P. Quantised forms keep one scale per output.
-  std::vector<float> leaves_f32_;
-  std::vector<int16_t> leaves_i16_;
-  std::vector<int8_t> leaves_i8_;
+  // Megabytes per stage, read a few rows at a time: on huge pages (core/huge_page_allocator.h).
+  template <typename T>
+  using LeafTable = std::vector<T, HugePageAllocator<T>>;
+  LeafTable<float> leaves_f32_;
+  LeafTable<int16_t> leaves_i16_;
+  LeafTable<int8_t> leaves_i8_;
   std::vector<float> leaf_scale_;
 };
 

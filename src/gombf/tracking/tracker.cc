@@ -58,6 +58,8 @@ void TrackerOptions::Validate() const {
               verify_every);
   GOMBF_CHECK(verify_misses >= 1 && verify_misses <= 1000, "tracker: --verify-misses must be in [1, 1000] (got {})",
               verify_misses);
+  GOMBF_CHECK(merge_starts_after >= 0 && merge_starts_after <= 1000,
+              "tracker: --merge-starts-after must be in [0, 1000] stages (got {})", merge_starts_after);
   GOMBF_CHECK(std::isfinite(outlier_start_distance) && outlier_start_distance > 0,
               "tracker: outlier start distance must be > 0 outer-eye distances (got {})", outlier_start_distance);
   failure.Validate();
@@ -262,8 +264,15 @@ void FaceTracker::Regress(const cv::Mat& grey, FrameResult& result) {
   const int threads = static_cast<int>(s.workspaces.size());
   // The cascade runs the starts (in parallel when threads > 1); each start's result feeds the spread
   // score, and the starts that agree are averaged in start order (the same for any thread count).
-  cascade.PredictMany(grey, *person_, camera_, s.starts, nullptr, &s.workspaces[0], &s.results, threads, &s.landmarks);
-  const MotionVector mean = MeanOfAgreeingStarts(s.results, s.landmarks, options_.outlier_start_distance);
+  // With merged starts, the starts stop after merge_starts_after stages and their agreeing mean finishes.
+  const int merged_stage = options_.merge_starts_after > 0 && options_.merge_starts_after < cascade.num_stages()
+                               ? options_.merge_starts_after
+                               : -1;
+  cascade.PredictMany(grey, *person_, camera_, s.starts, nullptr, &s.workspaces[0], &s.results, threads, &s.landmarks,
+                      merged_stage);
+  MotionVector mean = MeanOfAgreeingStarts(s.results, s.landmarks, options_.outlier_start_distance);
+  if (merged_stage > 0)
+    mean = cascade.Predict(grey, *person_, camera_, mean, nullptr, &s.mean_workspace, -1, merged_stage);
   result.motion = mean;
   result.landmarks_px = cascade.CurrentLandmarks(*person_, camera_, mean.flat(), s.mean_workspace, &result.selection);
 

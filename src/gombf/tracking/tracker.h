@@ -65,6 +65,11 @@ struct TrackerOptions {
   // The frame's result is the mean of the starts that agree: a start whose landmarks lie further than
   // this many outer-eye distances (and 3× the median spread) from the starts' median shape is left out.
   double outlier_start_distance = 0.05;
+  // Merged starts: the L starts run the first `merge_starts_after` stages, then the mean of those that
+  // agree (the outlier rule above; their spread feeds failure detection) runs the remaining stages
+  // once. 0 runs every start through the whole cascade (the paper). The late stages make small local
+  // corrections that L starts barely improve on; see README "Tracking benchmark" for what each value costs.
+  int merge_starts_after = 0;
   // Track verification (needs a FaceVerifier): every `verify_every` tracked frames (0: never) the face
   // detector looks for a face where the track is; after `verify_misses` checks in a row without one the
   // track is dropped as lost and the face re-detected. A track that settled on a false detection (a box on

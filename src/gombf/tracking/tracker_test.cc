@@ -262,6 +262,34 @@ TEST(FaceTracker, MeanOfAgreeingStartsLeavesOutAStrayStart) {
   EXPECT_DOUBLE_EQ(MeanOfAgreeingStarts(results, landmarks, 1.0).flat()[0], (0 + 1 + 2 + 3 + 100) / 5.0);
 }
 
+// Merged starts: the L starts run the first stage, their agreeing mean the rest. The tiny tracker's
+// five stages leave the per-frame result close to the full cascade's and still on the face.
+TEST(FaceTracker, MergedStartsTrackTheVideoCloseToTheFullCascade) {
+  const Fixture& f = Shared();
+  ASSERT_GE(f.trained.cascade.num_stages(), 2);
+  const auto video = testing::MakeProceduralVideo(f.model, f.basis, 20, 192, 192, 5);
+  const TrackRun full = TrackVideo(video);
+  TrackerOptions options;
+  options.merge_starts_after = 1;
+  const TrackRun merged = TrackVideo(video, options);
+  EXPECT_EQ(merged.summary.tracked, 20);
+  double full_error = 0, merged_error = 0;
+  bool any_different = false;
+  for (int i = 1; i < 20; ++i) {
+    ASSERT_TRUE(merged.results[i].success) << "frame " << i + 1 << ": " << merged.results[i].failure_reason;
+    full_error += NormalizedLandmarkError(full.results[i].landmarks_px, video.truth_landmarks[i]) / 19;
+    merged_error += NormalizedLandmarkError(merged.results[i].landmarks_px, video.truth_landmarks[i]) / 19;
+    any_different = any_different || merged.results[i].motion.flat() != full.results[i].motion.flat();
+  }
+  EXPECT_TRUE(any_different) << "merging after stage 1 of " << f.trained.cascade.num_stages() << " changed nothing";
+  EXPECT_LT(merged_error, 0.08);
+  EXPECT_LT(merged_error, 1.5 * full_error + 0.005);
+  // Merging after the last stage (or beyond it) is the full cascade, bit for bit.
+  options.merge_starts_after = f.trained.cascade.num_stages();
+  const TrackRun late = TrackVideo(video, options);
+  for (int i = 0; i < 20; ++i) EXPECT_EQ(late.results[i].motion.flat(), full.results[i].motion.flat());
+}
+
 TEST(FaceTracker, OptionsAndInputsAreValidated) {
   const Fixture& f = Shared();
   TrackerOptions options;
@@ -276,6 +304,14 @@ TEST(FaceTracker, OptionsAndInputsAreValidated) {
   options = {};
   options.outlier_start_distance = 0;
   EXPECT_THROW(options.Validate(), Error);
+  options = {};
+  options.merge_starts_after = -1;
+  try {
+    options.Validate();
+    FAIL() << "a negative merge stage must fail";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--merge-starts-after"), std::string::npos) << e.what();
+  }
   options = {};
   options.identity_frames = 3;  // needs a fitter
   auto none = [](const cv::Mat&, const cv::Mat&, const PinholeCamera&, const Eigen::VectorXd*) {

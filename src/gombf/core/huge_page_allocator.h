@@ -1,0 +1,44 @@
+// A std::allocator for large, hot, read-mostly arrays (the cascade's leaf tables): blocks of 2 MiB and
+// more are 2 MiB-aligned and advised to the kernel as transparent huge pages. A frame reads a few
+// hundred rows scattered over tens of megabytes of leaves; with 4 KiB pages nearly every row was a TLB
+// miss, and the leaf sums waited on page walks (docs/stage-regressor.md, "Session 11"). Smaller blocks
+// come from operator new as usual. Where the kernel gives no huge pages the memory works all the same.
+#pragma once
+
+#include <cstddef>
+#include <new>
+
+namespace gombf {
+
+namespace detail {
+inline constexpr std::size_t kHugePageBytes = std::size_t{2} << 20;
+void* AllocateHugePageBlock(std::size_t bytes);  // bytes ≥ kHugePageBytes; throws std::bad_alloc
+void FreeHugePageBlock(void* block) noexcept;
+}  // namespace detail
+
+template <typename T>
+struct HugePageAllocator {
+  using value_type = T;
+  HugePageAllocator() noexcept = default;
+  template <typename U>
+  HugePageAllocator(const HugePageAllocator<U>&) noexcept {}
+
+  T* allocate(std::size_t count) {
+    if (count > static_cast<std::size_t>(-1) / sizeof(T)) throw std::bad_array_new_length();
+    const std::size_t bytes = count * sizeof(T);
+    if (bytes < detail::kHugePageBytes) return static_cast<T*>(::operator new(bytes));
+    return static_cast<T*>(detail::AllocateHugePageBlock(bytes));
+  }
+  void deallocate(T* block, std::size_t count) noexcept {
+    if (count * sizeof(T) < detail::kHugePageBytes)
+      ::operator delete(block);
+    else
+      detail::FreeHugePageBlock(block);
+  }
+  template <typename U>
+  bool operator==(const HugePageAllocator<U>&) const noexcept {
+    return true;
+  }
+};
+
+}  // namespace gombf

@@ -303,18 +303,20 @@ void CascadeRegressor::RunStartsStageByStage(const cv::Mat& grey_image, const Pe
   const size_t rows = workspace.padded_rows;
   for (int stage_index = 0; stage_index < end_stage; ++stage_index) {
     const Stage& stage = stages_[stage_index];
-    // All the batch's model points in one pass over the basis, then each start's landmarks and pixels.
+    // All the batch's model points in one pass over the basis, each start's landmarks, then all their
+    // pixels at once, feature-major as the stage's node tests read them.
     BatchModelPoints(results, begin, end, workspace);
-    const int M = stage.features.size();
-    workspace.batch_pixels.resize(static_cast<size_t>(count) * M);
-    for (int k = 0; k < count; ++k) {
-      const Landmarks2D landmarks = ProjectModelPoints(workspace.points_f.data() + k * rows, basis, camera,
-                                                       results.col(begin + k), workspace, nullptr);
-      stage.features.Extract(grey_image, landmarks, workspace.batch_pixels.data() + static_cast<size_t>(k) * M);
-    }
+    workspace.batch_landmarks.resize(count);
+    for (int k = 0; k < count; ++k)
+      workspace.batch_landmarks[k] = ProjectModelPoints(workspace.points_f.data() + k * rows, basis, camera,
+                                                        results.col(begin + k), workspace, nullptr);
+    const int stride = StageRegressor::FeatureMajorStride(count);
+    workspace.batch_pixels.resize(static_cast<size_t>(stage.features.size()) * stride);
+    stage.features.ExtractBatch(grey_image, workspace.batch_landmarks, workspace.batch_pixels.data(), stride,
+                                workspace.feature_scratch);
     workspace.batch_delta.assign(static_cast<size_t>(count) * P, 0.f);
-    stage.regressor.PredictAddBatch(workspace.batch_pixels.data(), count, workspace.batch_delta.data(),
-                                    workspace.scratch);
+    stage.regressor.PredictAddFeatureMajor(workspace.batch_pixels.data(), stride, count, workspace.batch_delta.data(),
+                                           workspace.scratch);
     for (int k = 0; k < count; ++k)
       AddStageOutput(workspace.batch_delta.data() + static_cast<size_t>(k) * P, camera, results.col(begin + k));
   }

@@ -99,8 +99,10 @@ class CascadeRegressor {
     std::vector<float> points_f;                 // padded_rows per start
     std::vector<float> image_x, image_y, depth;  // padded_points: the points projected
     // PredictMany's stage-by-stage pass over a batch of starts.
-    std::vector<uint8_t> batch_pixels;  // starts × M
-    std::vector<float> batch_delta;     // starts × P
+    std::vector<Landmarks2D> batch_landmarks;  // starts
+    std::vector<uint8_t> batch_pixels;         // M × stride, feature-major (ExtractBatch)
+    std::vector<float> batch_delta;            // starts × P
+    ShapeIndexedFeatures::BatchScratch feature_scratch;
     StageRegressor::PredictionScratch scratch;
   };
 

@@ -225,10 +225,7 @@ struct GreyImage {
 
 // One point: barycentric position from the landmarks, clamped to the image, bilinear grey value
 // rounded to 8 bits. The vector kernel performs exactly these float operations in this order.
-inline uint8_t SamplePoint(const GreyImage& image, const float* lx, const float* ly, const int32_t* const corner[3],
-                           const float* const weight[3], int m) {
-  float x = weight[0][m] * lx[corner[0][m]] + weight[1][m] * lx[corner[1][m]] + weight[2][m] * lx[corner[2][m]];
-  float y = weight[0][m] * ly[corner[0][m]] + weight[1][m] * ly[corner[1][m]] + weight[2][m] * ly[corner[2][m]];
+inline uint8_t SampleAt(const GreyImage& image, float x, float y) {
   // Clamping also maps NaN (a diverged shape) to the border: std::clamp would keep it.
   x = x > 0.f ? (x < image.max_x ? x : image.max_x) : 0.f;
   y = y > 0.f ? (y < image.max_y ? y : image.max_y) : 0.f;
@@ -240,6 +237,13 @@ inline uint8_t SamplePoint(const GreyImage& image, const float* lx, const float*
   const float top = row0[x0] + fx * (row0[x1] - row0[x0]);
   const float bottom = row1[x0] + fx * (row1[x1] - row1[x0]);
   return static_cast<uint8_t>(top + fy * (bottom - top) + 0.5f);
+}
+
+inline uint8_t SamplePoint(const GreyImage& image, const float* lx, const float* ly, const int32_t* const corner[3],
+                           const float* const weight[3], int m) {
+  const float x = weight[0][m] * lx[corner[0][m]] + weight[1][m] * lx[corner[1][m]] + weight[2][m] * lx[corner[2][m]];
+  const float y = weight[0][m] * ly[corner[0][m]] + weight[1][m] * ly[corner[1][m]] + weight[2][m] * ly[corner[2][m]];
+  return SampleAt(image, x, y);
 }
 
 void ExtractBaseline(const GreyImage& image, const float* lx, const float* ly, const int32_t* const corner[3],
@@ -309,6 +313,67 @@ __attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractAvx
     _mm_storel_epi64(reinterpret_cast<__m128i*>(pixels + m), _mm_packus_epi16(words, words));
   }
   ExtractBaseline(image, lx, ly, corner, weight, m, count, pixels);
+}
+
+// ExtractBatch's kernel: 8 shapes per step of one point. lx / ly hold the landmarks landmark-major
+// (lx[i · lanes + n], lanes a multiple of 8), so a point's corners are three plain loads per coordinate
+// where ExtractAvx2 gathers them. The float operations per value are SamplePoint's, in its order; a
+// group whose last read would run past the image's last byte takes SampleAt lane by lane.
+__attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractBatchAvx2(
+    const GreyImage& image, const float* lx, const float* ly, int lanes, const int32_t* const corner[3],
+    const float* const weight[3], int points, uint8_t* pixels, int stride) {
+  const size_t last_byte = (image.height - 1) * image.stride + image.width - 1;
+  const bool offsets_fit = last_byte <= static_cast<size_t>(std::numeric_limits<int32_t>::max()) - 8;
+  const __m256 zero = _mm256_setzero_ps(), half = _mm256_set1_ps(0.5f);
+  const __m256 max_x = _mm256_set1_ps(image.max_x), max_y = _mm256_set1_ps(image.max_y);
+  const __m256i last_row = _mm256_set1_epi32(image.height - 1), one = _mm256_set1_epi32(1);
+  const __m256i stride_bytes = _mm256_set1_epi32(static_cast<int32_t>(image.stride));
+  const __m256i last_safe_start = _mm256_set1_epi32(offsets_fit ? static_cast<int32_t>(last_byte) - 3 : -1);
+  const __m256i byte_mask = _mm256_set1_epi32(0xff);
+  const int* base = reinterpret_cast<const int*>(image.data);
+  for (int m = 0; m < points; ++m) {
+    const __m256 w0 = _mm256_set1_ps(weight[0][m]), w1 = _mm256_set1_ps(weight[1][m]),
+                 w2 = _mm256_set1_ps(weight[2][m]);
+    const size_t a = static_cast<size_t>(corner[0][m]) * lanes, b = static_cast<size_t>(corner[1][m]) * lanes,
+                 c = static_cast<size_t>(corner[2][m]) * lanes;
+    uint8_t* out = pixels + static_cast<size_t>(m) * stride;
+    for (int n = 0; n < lanes; n += 8) {
+      const __m256 x_raw = _mm256_add_ps(
+          _mm256_add_ps(_mm256_mul_ps(w0, _mm256_loadu_ps(lx + a + n)), _mm256_mul_ps(w1, _mm256_loadu_ps(lx + b + n))),
+          _mm256_mul_ps(w2, _mm256_loadu_ps(lx + c + n)));
+      const __m256 y_raw = _mm256_add_ps(
+          _mm256_add_ps(_mm256_mul_ps(w0, _mm256_loadu_ps(ly + a + n)), _mm256_mul_ps(w1, _mm256_loadu_ps(ly + b + n))),
+          _mm256_mul_ps(w2, _mm256_loadu_ps(ly + c + n)));
+      // max(v, 0) returns 0 for NaN (the second operand), as SampleAt's comparisons do.
+      const __m256 x = _mm256_min_ps(_mm256_max_ps(x_raw, zero), max_x);
+      const __m256 y = _mm256_min_ps(_mm256_max_ps(y_raw, zero), max_y);
+      const __m256i x0 = _mm256_cvttps_epi32(x), y0 = _mm256_cvttps_epi32(y);
+      const __m256i y1 = _mm256_min_epi32(_mm256_add_epi32(y0, one), last_row);
+      const __m256i start0 = _mm256_add_epi32(_mm256_mullo_epi32(y0, stride_bytes), x0);
+      const __m256i start1 = _mm256_add_epi32(_mm256_mullo_epi32(y1, stride_bytes), x0);
+      if (!offsets_fit || _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(start1, last_safe_start))) != 0) {
+        alignas(32) float xs[8], ys[8];
+        _mm256_store_ps(xs, x_raw);
+        _mm256_store_ps(ys, y_raw);
+        for (int j = 0; j < 8; ++j) out[n + j] = SampleAt(image, xs[j], ys[j]);
+        continue;
+      }
+      const __m256 fx = _mm256_sub_ps(x, _mm256_cvtepi32_ps(x0)), fy = _mm256_sub_ps(y, _mm256_cvtepi32_ps(y0));
+      const __m256i row0 = _mm256_i32gather_epi32(base, start0, 1), row1 = _mm256_i32gather_epi32(base, start1, 1);
+      const __m256i p00 = _mm256_and_si256(row0, byte_mask),
+                    p01 = _mm256_and_si256(_mm256_srli_epi32(row0, 8), byte_mask);
+      const __m256i p10 = _mm256_and_si256(row1, byte_mask),
+                    p11 = _mm256_and_si256(_mm256_srli_epi32(row1, 8), byte_mask);
+      const __m256 top =
+          _mm256_add_ps(_mm256_cvtepi32_ps(p00), _mm256_mul_ps(fx, _mm256_cvtepi32_ps(_mm256_sub_epi32(p01, p00))));
+      const __m256 bottom =
+          _mm256_add_ps(_mm256_cvtepi32_ps(p10), _mm256_mul_ps(fx, _mm256_cvtepi32_ps(_mm256_sub_epi32(p11, p10))));
+      const __m256 value = _mm256_add_ps(_mm256_add_ps(top, _mm256_mul_ps(fy, _mm256_sub_ps(bottom, top))), half);
+      const __m256i rounded = _mm256_cvttps_epi32(value);
+      const __m128i words = _mm_packus_epi32(_mm256_castsi256_si128(rounded), _mm256_extracti128_si256(rounded, 1));
+      _mm_storel_epi64(reinterpret_cast<__m128i*>(out + n), _mm_packus_epi16(words, words));
+    }
+  }
 }
 
 // GCC 12's AVX-512 headers start conversions from _mm512_undefined_*(), which -Wmaybe-uninitialized
@@ -414,6 +479,45 @@ void ShapeIndexedFeatures::Extract(SimdLevel level, const cv::Mat& grey, const L
     case SimdLevel::kAvx2: return ExtractAvx2(image, lx, ly, corner, weight, size(), pixels);
     case SimdLevel::kBaseline: return ExtractBaseline(image, lx, ly, corner, weight, 0, size(), pixels);
   }
+}
+
+void ShapeIndexedFeatures::ExtractBatch(const cv::Mat& grey, std::span<const Landmarks2D> landmarks_px, uint8_t* pixels,
+                                        int stride, BatchScratch& scratch) const {
+  ExtractBatch(HostSimdLevel(), grey, landmarks_px, pixels, stride, scratch);
+}
+
+void ShapeIndexedFeatures::ExtractBatch(SimdLevel level, const cv::Mat& grey, std::span<const Landmarks2D> landmarks_px,
+                                        uint8_t* pixels, int stride, BatchScratch& scratch) const {
+  const int count = static_cast<int>(landmarks_px.size());
+  const int lanes = (count + 7) / 8 * 8;
+  GOMBF_CHECK(stride >= lanes, "shape-indexed features: stride {} for {} shapes (needs at least {})", stride, count,
+              lanes);
+  if (count == 0) return;
+  if (level != SimdLevel::kAvx2) {
+    // The per-shape kernel of the level (AVX-512's looks the landmarks up in registers already), then
+    // the transpose.
+    const int M = size();
+    scratch.rows.resize(static_cast<size_t>(count) * M);
+    for (int n = 0; n < count; ++n)
+      Extract(level, grey, landmarks_px[n], scratch.rows.data() + static_cast<size_t>(n) * M);
+    for (int n = 0; n < count; ++n)
+      for (int m = 0; m < M; ++m)
+        pixels[static_cast<size_t>(m) * stride + n] = scratch.rows[static_cast<size_t>(n) * M + m];
+    return;
+  }
+  GOMBF_CHECK(grey.type() == CV_8UC1 && !grey.empty(), "shape-indexed features: the image must be 8-bit grey");
+  GOMBF_CHECK(CpuSupports(level), "shape-indexed features: this CPU cannot run the {} kernel", SimdLevelName(level));
+  // Padding lanes at (0, 0): in the image, and their values are never read.
+  scratch.x.assign(static_cast<size_t>(kNumLandmarks) * lanes, 0.f);
+  scratch.y.assign(static_cast<size_t>(kNumLandmarks) * lanes, 0.f);
+  for (int n = 0; n < count; ++n)
+    for (int i = 0; i < kNumLandmarks; ++i) {
+      scratch.x[static_cast<size_t>(i) * lanes + n] = static_cast<float>(landmarks_px[n](0, i));
+      scratch.y[static_cast<size_t>(i) * lanes + n] = static_cast<float>(landmarks_px[n](1, i));
+    }
+  const int32_t* const corner[3] = {columns_.corner[0].data(), columns_.corner[1].data(), columns_.corner[2].data()};
+  const float* const weight[3] = {columns_.weight[0].data(), columns_.weight[1].data(), columns_.weight[2].data()};
+  ExtractBatchAvx2(GreyImage(grey), scratch.x.data(), scratch.y.data(), lanes, corner, weight, size(), pixels, stride);
 }
 
 void ShapeIndexedFeatures::Serialize(ByteWriter& writer) const {

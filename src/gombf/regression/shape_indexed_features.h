@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "gombf/core/binary_file.h"
@@ -60,6 +61,21 @@ class ShapeIndexedFeatures {
   // the same bytes (the same float operations in the same order).
   void Extract(const cv::Mat& grey, const Landmarks2D& landmarks_px, uint8_t* pixels) const;
   void Extract(SimdLevel level, const cv::Mat& grey, const Landmarks2D& landmarks_px, uint8_t* pixels) const;
+
+  // Buffers of ExtractBatch, reused between calls (one per thread).
+  struct BatchScratch {
+    std::vector<float> x, y;    // the shapes' landmarks, landmark-major: x[i · lanes + n]
+    std::vector<uint8_t> rows;  // levels without the batch kernel: shape-major pixels before transposing
+  };
+  // Extract for several shapes of one image (the tracker's starts), written feature-major:
+  // pixels[m · stride + n] is point m of shape n, with stride ≥ the shape count rounded up to 8 (the
+  // lanes past the count get unspecified values). Every byte equals Extract's for that shape and level.
+  // The AVX2 kernel takes 8 shapes per point, so the landmark coordinates are plain vector loads
+  // instead of gathers, and the stage's node tests read the layout as it is (no transpose).
+  void ExtractBatch(const cv::Mat& grey, std::span<const Landmarks2D> landmarks_px, uint8_t* pixels, int stride,
+                    BatchScratch& scratch) const;
+  void ExtractBatch(SimdLevel level, const cv::Mat& grey, std::span<const Landmarks2D> landmarks_px, uint8_t* pixels,
+                    int stride, BatchScratch& scratch) const;
 
   void Serialize(ByteWriter& writer) const;
   static ShapeIndexedFeatures Deserialize(ByteReader& reader);

@@ -150,6 +150,31 @@ TEST(ShapeIndexedFeatures, EveryVectorLevelGivesTheBaselineBytes) {
         EXPECT_EQ(vector, baseline) << SimdLevelName(level) << ", shape " << k << ", " << grey.cols << " columns";
       }
     }
+    // All shapes at once, feature-major (the cascade's batch of starts): 11 shapes, so the last group of
+    // 8 lanes is partly padding; the stride leaves room after it.
+    std::vector<Landmarks2D> batch;
+    for (int n = 0; n < 11; ++n) batch.push_back(shapes[n % shapes.size()]);
+    const int stride = 19;
+    ShapeIndexedFeatures::BatchScratch scratch;
+    for (SimdLevel level : {SimdLevel::kBaseline, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+      if (!CpuSupports(level)) continue;
+      std::vector<uint8_t> feature_major(static_cast<size_t>(features.size()) * stride);
+      features.ExtractBatch(level, grey, batch, feature_major.data(), stride, scratch);
+      for (int n = 0; n < 11; ++n) {
+        std::vector<uint8_t> baseline(features.size());
+        features.Extract(SimdLevel::kBaseline, grey, batch[n], baseline.data());
+        for (int m = 0; m < features.size(); ++m)
+          ASSERT_EQ(feature_major[static_cast<size_t>(m) * stride + n], baseline[m])
+              << SimdLevelName(level) << " batch, shape " << n << ", point " << m << ", " << grey.cols << " columns";
+      }
+    }
+    std::vector<uint8_t> too_small(static_cast<size_t>(features.size()) * 15);
+    try {
+      features.ExtractBatch(image, batch, too_small.data(), 15, scratch);
+      FAIL() << "a stride below 16 for 11 shapes must fail";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("stride 15 for 11 shapes"), std::string::npos) << e.what();
+    }
   }
 }
 

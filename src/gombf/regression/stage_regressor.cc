@@ -50,10 +50,26 @@ inline __attribute__((always_inline)) int MostFrequentLeaf(const uint8_t* leaf_o
     const LeafCounts index = {0,  1,  2,  3,  4,  5,  6,  7,  8,  9,  10, 11, 12, 13, 14, 15,
                               16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31};
     for (int n = 0; n < count; ++n) counts -= reinterpret_cast<LeafCounts>(index == leaf_of[n]);  // lanes −1 or 0
-    int common = 0;
-    for (int leaf = 1; leaf < leaves; ++leaf)
-      if (counts[leaf] > counts[common]) common = leaf;
-    return common;
+    // The largest count in every lane (halving shuffles), then the first lane that has it. Lanes at and
+    // past `leaves` hold 0 and a leaf was reached, so they are never chosen.
+    LeafCounts top = counts;
+    const auto keep_larger = [&top](LeafCounts other) { top = top > other ? top : other; };
+    keep_larger(__builtin_shufflevector(top, top, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 0, 1,
+                                        2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
+    keep_larger(__builtin_shufflevector(top, top, 8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7, 24, 25, 26, 27,
+                                        28, 29, 30, 31, 16, 17, 18, 19, 20, 21, 22, 23));
+    keep_larger(__builtin_shufflevector(top, top, 4, 5, 6, 7, 0, 1, 2, 3, 12, 13, 14, 15, 8, 9, 10, 11, 20, 21, 22, 23,
+                                        16, 17, 18, 19, 28, 29, 30, 31, 24, 25, 26, 27));
+    keep_larger(__builtin_shufflevector(top, top, 2, 3, 0, 1, 6, 7, 4, 5, 10, 11, 8, 9, 14, 15, 12, 13, 18, 19, 16, 17,
+                                        22, 23, 20, 21, 26, 27, 24, 25, 30, 31, 28, 29));
+    keep_larger(__builtin_shufflevector(top, top, 1, 0, 3, 2, 5, 4, 7, 6, 9, 8, 11, 10, 13, 12, 15, 14, 17, 16, 19, 18,
+                                        21, 20, 23, 22, 25, 24, 27, 26, 29, 28, 31, 30));
+    const LeafCounts is_top = reinterpret_cast<LeafCounts>(counts == top);
+    uint64_t words[4];
+    std::memcpy(words, &is_top, sizeof(words));
+    for (int w = 0; w < 4; ++w)
+      if (words[w] != 0) return 8 * w + __builtin_ctzll(words[w]) / 8;
+    return 0;
   }
   uint16_t votes[256] = {};
   int common = 0;
@@ -412,16 +428,37 @@ void StageRegressor::PredictAddBatch(const uint8_t* pixels, int count, float* de
   if (count < kMinBatchForVectorTests) {
     LeafIndices(pixels, count, scratch.leaf_of.data());
   } else {
-    const int stride = (count + kLeafIndexLanes - 1) / kLeafIndexLanes * kLeafIndexLanes;
+    const int stride = FeatureMajorStride(count);
     scratch.feature_major.assign(static_cast<size_t>(num_features_) * stride, 0);
     for (int n = 0; n < count; ++n) {
       const uint8_t* sample = pixels + static_cast<size_t>(n) * num_features_;
       for (int m = 0; m < num_features_; ++m) scratch.feature_major[static_cast<size_t>(m) * stride + n] = sample[m];
     }
-    static const BatchLeafIndicesFunction batch_leaf_indices = ChooseBatchLeafIndices();
-    batch_leaf_indices(tests_.data(), num_ferns_, depth_, scratch.feature_major.data(), stride, count,
-                       scratch.leaf_of.data());
+    BatchLeafIndicesOf(scratch.feature_major.data(), stride, count, scratch.leaf_of.data());
   }
+  AccumulateBatch(count, delta, scratch);
+}
+
+int StageRegressor::FeatureMajorStride(int count) {
+  return (count + kLeafIndexLanes - 1) / kLeafIndexLanes * kLeafIndexLanes;
+}
+
+void StageRegressor::PredictAddFeatureMajor(const uint8_t* feature_major, int stride, int count, float* delta,
+                                            PredictionScratch& scratch) const {
+  if (count <= 0) return;
+  GOMBF_CHECK(stride >= FeatureMajorStride(count), "stage regressor: feature-major stride {} for {} samples", stride,
+              count);
+  scratch.leaf_of.resize(static_cast<size_t>(count) * num_ferns_);
+  BatchLeafIndicesOf(feature_major, stride, count, scratch.leaf_of.data());
+  AccumulateBatch(count, delta, scratch);
+}
+
+void StageRegressor::BatchLeafIndicesOf(const uint8_t* feature_major, int stride, int count, uint8_t* leaf_of) const {
+  static const BatchLeafIndicesFunction batch_leaf_indices = ChooseBatchLeafIndices();
+  batch_leaf_indices(tests_.data(), num_ferns_, depth_, feature_major, stride, count, leaf_of);
+}
+
+void StageRegressor::AccumulateBatch(int count, float* delta, PredictionScratch& scratch) const {
   const size_t acc_size = static_cast<size_t>(count + 1) * AccumulatorStride(output_size_);
   if (precision_ == LeafPrecision::kFloat32) {
     scratch.float_sums.resize(acc_size);

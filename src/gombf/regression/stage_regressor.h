@@ -156,6 +156,12 @@ class StageRegressor {
   // row's result is bit-identical to PredictAdd's; ferns are the outer loop, so a leaf row that several
   // samples reach (the tracker's L starts of one frame) is read from memory once.
   void PredictAddBatch(const uint8_t* pixels, int count, float* delta, PredictionScratch& scratch) const;
+  // The same for pixels already feature-major, feature_major[m · stride + n] for sample n (what
+  // ShapeIndexedFeatures::ExtractBatch writes), with stride ≥ FeatureMajorStride(count).
+  void PredictAddFeatureMajor(const uint8_t* feature_major, int stride, int count, float* delta,
+                              PredictionScratch& scratch) const;
+  // The least stride of a feature-major batch: the node tests read 16 samples at a time.
+  static int FeatureMajorStride(int count);
   Eigen::VectorXf Predict(const uint8_t* pixels) const;
   // Predictions for every row of `pixels` (N × P), in parallel over samples (threads: 0 = all cores).
   Eigen::MatrixXf PredictAll(const FeatureMatrix& pixels, int threads = 0) const;
@@ -185,6 +191,10 @@ class StageRegressor {
   // Leaf sums for leaf_of (see LeafIndices) into acc (count rows, padded), then delta += scaled sums.
   template <typename Accumulator>
   void AccumulateAndAdd(const uint8_t* leaf_of, int count, Accumulator* acc, float* delta) const;
+  // The batch paths' parts: every fern's leaf for feature-major pixels, then delta += the leaf sums of
+  // scratch.leaf_of.
+  void BatchLeafIndicesOf(const uint8_t* feature_major, int stride, int count, uint8_t* leaf_of) const;
+  void AccumulateBatch(int count, float* delta, PredictionScratch& scratch) const;
 
   RegressorKind kind_ = RegressorKind::kGombf;
   int output_size_ = 0;

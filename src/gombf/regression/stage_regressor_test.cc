@@ -369,13 +369,22 @@ TEST(StageRegressor, PredictAddBatchEqualsPredictAddBitForBit) {
   for (LeafPrecision precision : {LeafPrecision::kFloat32, LeafPrecision::kInt16, LeafPrecision::kInt8}) {
     const StageRegressor stage = precision == LeafPrecision::kFloat32 ? exact : exact.WithLeafPrecision(precision);
     StageRegressor::PredictionScratch scratch;
-    for (int count : {1, 3, 4, 17, 40}) {
+    // 300: more samples than the byte-lane leaf counts take (MostFrequentLeaf's histogram path).
+    for (int count : {1, 3, 4, 17, 40, 300}) {
       // Rows repeat (as the tracker's starts reach the same leaves): every third is row 0.
       std::vector<uint8_t> pixels(static_cast<size_t>(count) * M);
       for (int n = 0; n < count; ++n)
         std::copy_n(train.pixels.row(n % 3 == 0 ? 0 : n), M, pixels.begin() + static_cast<size_t>(n) * M);
       std::vector<float> batch(static_cast<size_t>(count) * P, 0.5f);
       stage.PredictAddBatch(pixels.data(), count, batch.data(), scratch);
+      // The same pixels feature-major, with a stride above the least one.
+      const int stride = StageRegressor::FeatureMajorStride(count) + 16;
+      std::vector<uint8_t> feature_major(static_cast<size_t>(M) * stride, 0);
+      for (int n = 0; n < count; ++n)
+        for (int m = 0; m < M; ++m) feature_major[static_cast<size_t>(m) * stride + n] = pixels[n * M + m];
+      std::vector<float> from_columns(static_cast<size_t>(count) * P, 0.5f);
+      stage.PredictAddFeatureMajor(feature_major.data(), stride, count, from_columns.data(), scratch);
+      EXPECT_EQ(from_columns, batch) << LeafPrecisionName(precision) << ", " << count << " samples";
       for (int n = 0; n < count; ++n) {
         std::vector<float> one(P, 0.5f);
         stage.PredictAdd(pixels.data() + static_cast<size_t>(n) * M, one.data());
@@ -383,6 +392,9 @@ TEST(StageRegressor, PredictAddBatchEqualsPredictAddBitForBit) {
             << LeafPrecisionName(precision) << ", sample " << n << " of " << count;
       }
     }
+    std::vector<uint8_t> columns(static_cast<size_t>(M) * 16);
+    std::vector<float> delta(static_cast<size_t>(17) * P);
+    EXPECT_THROW(stage.PredictAddFeatureMajor(columns.data(), 16, 17, delta.data(), scratch), Error);
   }
 }
 

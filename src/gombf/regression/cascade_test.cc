@@ -143,6 +143,18 @@ TEST(Cascade, PredictMatchesTrainingAndSurvivesSaveLoad) {
   EXPECT_LT(sum_after, 0.7 * sum_before);
 }
 
+// `count` starts as the tracker makes them: the sample's true pose, D = 0, the first training expressions.
+std::vector<MotionVector> StartsAtThePose(const TrainingSample& sample, const TrainedTracker& tracker, int count) {
+  std::vector<MotionVector> starts;
+  for (int k = 0; k < count; ++k) {
+    MotionVector start = TruthMotion(sample);
+    start.displacement_px().setZero();
+    start.expression() = tracker.training_expressions.col(k);
+    starts.push_back(start);
+  }
+  return starts;
+}
+
 TEST(Cascade, PredictManyIsTheMeanOfPredict) {
   const Data& data = TestData();
   const TrainedTracker& tracker = GombfTracker().tracker;
@@ -150,13 +162,7 @@ TEST(Cascade, PredictManyIsTheMeanOfPredict) {
   const TrainingSample& sample = data.validation.set.samples[0];
   const PersonalizedLandmarkBasis personal(basis, sample.identity);
   const PinholeCamera camera = sample.camera;
-  std::vector<MotionVector> starts;
-  for (int k = 0; k < 9; ++k) {
-    MotionVector start = TruthMotion(sample);
-    start.displacement_px().setZero();
-    start.expression() = tracker.training_expressions.col(k);
-    starts.push_back(start);
-  }
+  const std::vector<MotionVector> starts = StartsAtThePose(sample, tracker, 9);
   Eigen::VectorXd mean = Eigen::VectorXd::Zero(starts[0].flat().size());
   for (const auto& start : starts)
     mean += tracker.cascade.Predict(data.validation.grey[0], personal, camera, start, nullptr).flat();
@@ -190,13 +196,7 @@ TEST(Cascade, StagesRunInTwoPartsGiveTheWholeCascadesResult) {
   const TrainingSample& sample = data.validation.set.samples[1];
   const PersonalizedLandmarkBasis personal(basis, sample.identity);
   const cv::Mat& grey = data.validation.grey[1];
-  std::vector<MotionVector> starts;
-  for (int k = 0; k < 6; ++k) {
-    MotionVector start = TruthMotion(sample);
-    start.displacement_px().setZero();
-    start.expression() = tracker.training_expressions.col(k);
-    starts.push_back(start);
-  }
+  const std::vector<MotionVector> starts = StartsAtThePose(sample, tracker, 6);
   const CascadeRegressor& cascade = tracker.cascade;
   for (int split : {1, 2}) {
     const MotionVector part = cascade.Predict(grey, personal, sample.camera, starts[0], nullptr, nullptr, split);

@@ -251,52 +251,45 @@ void ExtractBaseline(const GreyImage& image, const float* lx, const float* ly, c
   for (int m = begin; m < count; ++m) pixels[m] = SamplePoint(image, lx, ly, corner, weight, m);
 }
 
-// 8 points per step: landmark coordinates and pixel pairs by gathers. A 32-bit gather at (y, x0) reads
-// the pixels x0 and x0 + 1 of a row; at x0 = width − 1 the second is the next row's first, but fx = 0
-// there, so it does not change the value (as x1 = x0 in SamplePoint). Groups whose last read would run
-// past the image's last byte take SamplePoint.
+// SampleAt for 8 positions at once, as the AVX2 kernels share it: the clamp, the bilinear weights and the
+// pixel pairs by one 32-bit gather per row. A 32-bit gather at (y, x0) reads the pixels x0 and x0 + 1 of a
+// row; at x0 = width − 1 the second is the next row's first, but fx = 0 there, so it does not change the
+// value (as x1 = x0 in SampleAt). Returns false, writing nothing, when the last read would run past the
+// image's last byte (or offsets do not fit 32 bits): the caller then takes the scalar code.
 // No contraction into FMA (GCC's default for C++ where the target has it): the vector kernels must
-// round exactly as SamplePoint does on baseline x86-64.
-__attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractAvx2(const GreyImage& image,
-                                                                                  const float* lx, const float* ly,
-                                                                                  const int32_t* const corner[3],
-                                                                                  const float* const weight[3],
-                                                                                  int count, uint8_t* pixels) {
-  const size_t last_byte = (image.height - 1) * image.stride + image.width - 1;
-  if (last_byte > static_cast<size_t>(std::numeric_limits<int32_t>::max()) - 8)
-    return ExtractBaseline(image, lx, ly, corner, weight, 0, count, pixels);
-  const __m256 zero = _mm256_setzero_ps(), half = _mm256_set1_ps(0.5f);
-  const __m256 max_x = _mm256_set1_ps(image.max_x), max_y = _mm256_set1_ps(image.max_y);
-  const __m256i last_row = _mm256_set1_epi32(image.height - 1), one = _mm256_set1_epi32(1);
-  const __m256i stride = _mm256_set1_epi32(static_cast<int32_t>(image.stride));
-  const __m256i last_safe_start = _mm256_set1_epi32(static_cast<int32_t>(last_byte) - 3);
-  const __m256i byte_mask = _mm256_set1_epi32(0xff);
-  const int* base = reinterpret_cast<const int*>(image.data);
-  int m = 0;
-  for (; m + 8 <= count; m += 8) {
-    __m256 w[3];
-    __m256i c[3];
-    for (int k = 0; k < 3; ++k) {
-      w[k] = _mm256_loadu_ps(weight[k] + m);
-      c[k] = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(corner[k] + m));
-    }
-    __m256 x = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(w[0], _mm256_i32gather_ps(lx, c[0], 4)),
-                                           _mm256_mul_ps(w[1], _mm256_i32gather_ps(lx, c[1], 4))),
-                             _mm256_mul_ps(w[2], _mm256_i32gather_ps(lx, c[2], 4)));
-    __m256 y = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(w[0], _mm256_i32gather_ps(ly, c[0], 4)),
-                                           _mm256_mul_ps(w[1], _mm256_i32gather_ps(ly, c[1], 4))),
-                             _mm256_mul_ps(w[2], _mm256_i32gather_ps(ly, c[2], 4)));
-    // max(v, 0) returns 0 for NaN (the second operand), as SamplePoint's comparisons do.
-    x = _mm256_min_ps(_mm256_max_ps(x, zero), max_x);
-    y = _mm256_min_ps(_mm256_max_ps(y, zero), max_y);
+// round exactly as SampleAt does on baseline x86-64.
+struct EightSamplesAvx2 {
+  bool offsets_fit;
+  __m256 zero, half, max_x, max_y;
+  __m256i last_row, one, stride, last_safe_start, byte_mask;
+  const int* base;
+
+  __attribute__((target("avx2,fma"))) explicit EightSamplesAvx2(const GreyImage& image) {
+    const size_t last_byte = (image.height - 1) * image.stride + image.width - 1;
+    offsets_fit = last_byte <= static_cast<size_t>(std::numeric_limits<int32_t>::max()) - 8;
+    zero = _mm256_setzero_ps();
+    half = _mm256_set1_ps(0.5f);
+    max_x = _mm256_set1_ps(image.max_x);
+    max_y = _mm256_set1_ps(image.max_y);
+    last_row = _mm256_set1_epi32(image.height - 1);
+    one = _mm256_set1_epi32(1);
+    stride = _mm256_set1_epi32(static_cast<int32_t>(image.stride));
+    last_safe_start = _mm256_set1_epi32(offsets_fit ? static_cast<int32_t>(last_byte) - 3 : -1);
+    byte_mask = _mm256_set1_epi32(0xff);
+    base = reinterpret_cast<const int*>(image.data);
+  }
+
+  __attribute__((target("avx2,fma"), optimize("fp-contract=off"), always_inline)) inline bool Sample(
+      __m256 x_raw, __m256 y_raw, uint8_t* out) const {
+    if (!offsets_fit) return false;
+    // max(v, 0) returns 0 for NaN (the second operand), as SampleAt's comparisons do.
+    const __m256 x = _mm256_min_ps(_mm256_max_ps(x_raw, zero), max_x);
+    const __m256 y = _mm256_min_ps(_mm256_max_ps(y_raw, zero), max_y);
     const __m256i x0 = _mm256_cvttps_epi32(x), y0 = _mm256_cvttps_epi32(y);
     const __m256i y1 = _mm256_min_epi32(_mm256_add_epi32(y0, one), last_row);
     const __m256i start0 = _mm256_add_epi32(_mm256_mullo_epi32(y0, stride), x0);
     const __m256i start1 = _mm256_add_epi32(_mm256_mullo_epi32(y1, stride), x0);
-    if (_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(start1, last_safe_start))) != 0) {
-      ExtractBaseline(image, lx, ly, corner, weight, m, m + 8, pixels);
-      continue;
-    }
+    if (_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(start1, last_safe_start))) != 0) return false;
     const __m256 fx = _mm256_sub_ps(x, _mm256_cvtepi32_ps(x0)), fy = _mm256_sub_ps(y, _mm256_cvtepi32_ps(y0));
     const __m256i row0 = _mm256_i32gather_epi32(base, start0, 1), row1 = _mm256_i32gather_epi32(base, start1, 1);
     const __m256i p00 = _mm256_and_si256(row0, byte_mask),
@@ -310,27 +303,46 @@ __attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractAvx
     const __m256 value = _mm256_add_ps(_mm256_add_ps(top, _mm256_mul_ps(fy, _mm256_sub_ps(bottom, top))), half);
     const __m256i rounded = _mm256_cvttps_epi32(value);
     const __m128i words = _mm_packus_epi32(_mm256_castsi256_si128(rounded), _mm256_extracti128_si256(rounded, 1));
-    _mm_storel_epi64(reinterpret_cast<__m128i*>(pixels + m), _mm_packus_epi16(words, words));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_packus_epi16(words, words));
+    return true;
+  }
+};
+
+// 8 points per step: the landmark coordinates of their corners by gathers, then EightSamplesAvx2; a group
+// it refuses takes SamplePoint.
+__attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractAvx2(const GreyImage& image,
+                                                                                  const float* lx, const float* ly,
+                                                                                  const int32_t* const corner[3],
+                                                                                  const float* const weight[3],
+                                                                                  int count, uint8_t* pixels) {
+  const EightSamplesAvx2 sampler(image);
+  int m = 0;
+  for (; m + 8 <= count; m += 8) {
+    __m256 w[3];
+    __m256i c[3];
+    for (int k = 0; k < 3; ++k) {
+      w[k] = _mm256_loadu_ps(weight[k] + m);
+      c[k] = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(corner[k] + m));
+    }
+    const __m256 x = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(w[0], _mm256_i32gather_ps(lx, c[0], 4)),
+                                                 _mm256_mul_ps(w[1], _mm256_i32gather_ps(lx, c[1], 4))),
+                                   _mm256_mul_ps(w[2], _mm256_i32gather_ps(lx, c[2], 4)));
+    const __m256 y = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(w[0], _mm256_i32gather_ps(ly, c[0], 4)),
+                                                 _mm256_mul_ps(w[1], _mm256_i32gather_ps(ly, c[1], 4))),
+                                   _mm256_mul_ps(w[2], _mm256_i32gather_ps(ly, c[2], 4)));
+    if (!sampler.Sample(x, y, pixels + m)) ExtractBaseline(image, lx, ly, corner, weight, m, m + 8, pixels);
   }
   ExtractBaseline(image, lx, ly, corner, weight, m, count, pixels);
 }
 
 // ExtractBatch's kernel: 8 shapes per step of one point. lx / ly hold the landmarks landmark-major
 // (lx[i · lanes + n], lanes a multiple of 8), so a point's corners are three plain loads per coordinate
-// where ExtractAvx2 gathers them. The float operations per value are SamplePoint's, in its order; a
-// group whose last read would run past the image's last byte takes SampleAt lane by lane.
+// where ExtractAvx2 gathers them; the weighted sum is SamplePoint's, in its order. A group
+// EightSamplesAvx2 refuses takes SampleAt lane by lane.
 __attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractBatchAvx2(
     const GreyImage& image, const float* lx, const float* ly, int lanes, const int32_t* const corner[3],
     const float* const weight[3], int points, uint8_t* pixels, int stride) {
-  const size_t last_byte = (image.height - 1) * image.stride + image.width - 1;
-  const bool offsets_fit = last_byte <= static_cast<size_t>(std::numeric_limits<int32_t>::max()) - 8;
-  const __m256 zero = _mm256_setzero_ps(), half = _mm256_set1_ps(0.5f);
-  const __m256 max_x = _mm256_set1_ps(image.max_x), max_y = _mm256_set1_ps(image.max_y);
-  const __m256i last_row = _mm256_set1_epi32(image.height - 1), one = _mm256_set1_epi32(1);
-  const __m256i stride_bytes = _mm256_set1_epi32(static_cast<int32_t>(image.stride));
-  const __m256i last_safe_start = _mm256_set1_epi32(offsets_fit ? static_cast<int32_t>(last_byte) - 3 : -1);
-  const __m256i byte_mask = _mm256_set1_epi32(0xff);
-  const int* base = reinterpret_cast<const int*>(image.data);
+  const EightSamplesAvx2 sampler(image);
   for (int m = 0; m < points; ++m) {
     const __m256 w0 = _mm256_set1_ps(weight[0][m]), w1 = _mm256_set1_ps(weight[1][m]),
                  w2 = _mm256_set1_ps(weight[2][m]);
@@ -338,40 +350,17 @@ __attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractBat
                  c = static_cast<size_t>(corner[2][m]) * lanes;
     uint8_t* out = pixels + static_cast<size_t>(m) * stride;
     for (int n = 0; n < lanes; n += 8) {
-      const __m256 x_raw = _mm256_add_ps(
+      const __m256 x = _mm256_add_ps(
           _mm256_add_ps(_mm256_mul_ps(w0, _mm256_loadu_ps(lx + a + n)), _mm256_mul_ps(w1, _mm256_loadu_ps(lx + b + n))),
           _mm256_mul_ps(w2, _mm256_loadu_ps(lx + c + n)));
-      const __m256 y_raw = _mm256_add_ps(
+      const __m256 y = _mm256_add_ps(
           _mm256_add_ps(_mm256_mul_ps(w0, _mm256_loadu_ps(ly + a + n)), _mm256_mul_ps(w1, _mm256_loadu_ps(ly + b + n))),
           _mm256_mul_ps(w2, _mm256_loadu_ps(ly + c + n)));
-      // max(v, 0) returns 0 for NaN (the second operand), as SampleAt's comparisons do.
-      const __m256 x = _mm256_min_ps(_mm256_max_ps(x_raw, zero), max_x);
-      const __m256 y = _mm256_min_ps(_mm256_max_ps(y_raw, zero), max_y);
-      const __m256i x0 = _mm256_cvttps_epi32(x), y0 = _mm256_cvttps_epi32(y);
-      const __m256i y1 = _mm256_min_epi32(_mm256_add_epi32(y0, one), last_row);
-      const __m256i start0 = _mm256_add_epi32(_mm256_mullo_epi32(y0, stride_bytes), x0);
-      const __m256i start1 = _mm256_add_epi32(_mm256_mullo_epi32(y1, stride_bytes), x0);
-      if (!offsets_fit || _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(start1, last_safe_start))) != 0) {
-        alignas(32) float xs[8], ys[8];
-        _mm256_store_ps(xs, x_raw);
-        _mm256_store_ps(ys, y_raw);
-        for (int j = 0; j < 8; ++j) out[n + j] = SampleAt(image, xs[j], ys[j]);
-        continue;
-      }
-      const __m256 fx = _mm256_sub_ps(x, _mm256_cvtepi32_ps(x0)), fy = _mm256_sub_ps(y, _mm256_cvtepi32_ps(y0));
-      const __m256i row0 = _mm256_i32gather_epi32(base, start0, 1), row1 = _mm256_i32gather_epi32(base, start1, 1);
-      const __m256i p00 = _mm256_and_si256(row0, byte_mask),
-                    p01 = _mm256_and_si256(_mm256_srli_epi32(row0, 8), byte_mask);
-      const __m256i p10 = _mm256_and_si256(row1, byte_mask),
-                    p11 = _mm256_and_si256(_mm256_srli_epi32(row1, 8), byte_mask);
-      const __m256 top =
-          _mm256_add_ps(_mm256_cvtepi32_ps(p00), _mm256_mul_ps(fx, _mm256_cvtepi32_ps(_mm256_sub_epi32(p01, p00))));
-      const __m256 bottom =
-          _mm256_add_ps(_mm256_cvtepi32_ps(p10), _mm256_mul_ps(fx, _mm256_cvtepi32_ps(_mm256_sub_epi32(p11, p10))));
-      const __m256 value = _mm256_add_ps(_mm256_add_ps(top, _mm256_mul_ps(fy, _mm256_sub_ps(bottom, top))), half);
-      const __m256i rounded = _mm256_cvttps_epi32(value);
-      const __m128i words = _mm_packus_epi32(_mm256_castsi256_si128(rounded), _mm256_extracti128_si256(rounded, 1));
-      _mm_storel_epi64(reinterpret_cast<__m128i*>(out + n), _mm_packus_epi16(words, words));
+      if (sampler.Sample(x, y, out + n)) continue;
+      alignas(32) float xs[8], ys[8];
+      _mm256_store_ps(xs, x);
+      _mm256_store_ps(ys, y);
+      for (int j = 0; j < 8; ++j) out[n + j] = SampleAt(image, xs[j], ys[j]);
     }
   }
 }

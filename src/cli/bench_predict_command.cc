@@ -30,6 +30,7 @@
 #include "gombf/regression/cascade_trainer.h"
 #include "gombf/regression/training_pairs.h"
 #include "gombf/tracking/expression_neighbours.h"
+#include "gombf/tracking/tracker.h"
 
 namespace gombf::cli {
 
@@ -40,7 +41,7 @@ struct PredictBenchArgs {
   std::string dlib_predictor = DefaultShapePredictorPath().string();
   bool dlib_baseline = true;
   int starts = 20;
-  int merge_starts_after = 0;  // TrackerOptions::merge_starts_after
+  int merge_starts_after = TrackerOptions{}.merge_starts_after;  // as the tracker runs the frame by default
   int max_images = 0;
   int rounds = 3;
   double rotation_sigma_deg = 3.0;
@@ -287,7 +288,9 @@ const CommandRegistration registration(91, [](CLI::App& app) {
       ->check(IntegerIn(1, 1000));
   predict
       ->add_option("--merge-starts-after", args->merge_starts_after,
-                   "Run the starts through this many stages, then their mean through the rest (0: all stages)")
+                   "Run the starts through this many stages, then their mean through the rest (0: all stages, "
+                   "the paper)")
+      ->capture_default_str()
       ->check(IntegerIn(0, 1000));
   predict->add_option("--threads", args->threads, "Comma-separated thread counts to time, e.g. 1,2")
       ->check(IntegerListIn(1, kMaxThreads));

@@ -31,7 +31,11 @@ struct CascadeOptions {
     options.ridge_lambda = 10.0;
     return options;
   }();
-  int stages = 10;         // T
+  // T. The paper's 10 stopped short on real faces in motion: 15 (with the tracker's starts merged after
+  // stage 8, TrackerOptions::merge_starts_after) lowered the afw tracking benchmark's failures from 11.8 /
+  // 13.0% to 10.1 / 10.1% and raised AUC@0.08 from 0.402 / 0.410 to 0.413 / 0.428 (gentle / fast), and
+  // did so on the helen hold-out videos too (README "Tracking benchmark"); 20 added ≤ 0.006 AUC.
+  int stages = 15;
   int num_features = 600;  // M shape-indexed feature points per stage
   // Feature points are sampled in a disc of this radius around a landmark of the mean shape, in
   // outer-eye distances (see shape_indexed_features.h).

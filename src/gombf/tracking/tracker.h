@@ -67,9 +67,12 @@ struct TrackerOptions {
   double outlier_start_distance = 0.05;
   // Merged starts: the L starts run the first `merge_starts_after` stages, then the mean of those that
   // agree (the outlier rule above; their spread feeds failure detection) runs the remaining stages
-  // once. 0 runs every start through the whole cascade (the paper). The late stages make small local
-  // corrections that L starts barely improve on; see README "Tracking benchmark" for what each value costs.
-  int merge_starts_after = 0;
+  // once; a tracker of at most this many stages runs whole. 0 runs every start through the whole cascade
+  // (the paper). The late stages make small local corrections that L starts barely improve on: with the
+  // 15-stage default tracker, 8 cost 17% less than the 10-stage cascade of L starts and tracked better
+  // than all 15 stages of L starts on failures; on a 10-stage tracker it costs ≤ 0.003 AUC (README
+  // "Tracking benchmark").
+  int merge_starts_after = 8;
   // Track verification (needs a FaceVerifier): every `verify_every` tracked frames (0: never) the face
   // detector looks for a face where the track is; after `verify_misses` checks in a row without one the
   // track is dropped as lost and the face re-detected. A track that settled on a false detection (a box on

@@ -85,6 +85,12 @@ void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
       ->capture_default_str()
       ->check(PositiveUpTo(100));
   command
+      ->add_option("--starts-after-merge", options.starts_after_merge,
+                   "Starts that go on after the merge stage (1: the agreeing mean alone; more: those nearest the "
+                   "starts' median shape, averaged)")
+      ->capture_default_str()
+      ->check(IntegerIn(1, 1000));
+  command
       ->add_option("--merge-starts-after", options.merge_starts_after,
                    "Run the L starts through this many stages, then their agreeing mean through the rest (0: every "
                    "start through every stage, the paper)")

@@ -222,6 +222,7 @@ const std::vector<std::pair<std::string, TrackerField>>& TrackerFields() {
       {"spread_starts_over_pose", &TrackerOptions::spread_starts_over_pose},
       {"outlier_start_distance", &TrackerOptions::outlier_start_distance},
       {"merge_starts_after", &TrackerOptions::merge_starts_after},
+      {"starts_after_merge", &TrackerOptions::starts_after_merge},
       {"verify_every", &TrackerOptions::verify_every},
       {"verify_misses", &TrackerOptions::verify_misses},
   };
@@ -608,8 +609,8 @@ PYBIND11_MODULE(gombf, m) {
            py::arg("model"), py::arg("tracker_path"),
            "FaceTracker(model, tracker_path, **options). Options (tracking/tracker.h TrackerOptions): starts, "
            "confidence_threshold, redetect_interval, redetect_max_interval, identity_frames, threads, "
-           "velocity_damping, spread_starts_over_pose, outlier_start_distance, merge_starts_after, verify_every, "
-           "verify_misses; the "
+           "velocity_damping, spread_starts_over_pose, outlier_start_distance, merge_starts_after, "
+           "starts_after_merge, verify_every, verify_misses; the "
            "camera: focal_length_px, principal_point_px=(x, y), calibration_file; shape_predictor (dlib's .dat); "
            "smooth=True (One Euro filtering of the outputs), or smooth={group: {parameter: value}} to change groups "
            "(expression, rotation, translation, landmarks, face_motion; min_cutoff_hz, beta, d_cutoff_hz, predict).")

@@ -295,13 +295,14 @@ void CascadeRegressor::BatchModelPoints(const Eigen::MatrixXd& results, int begi
 
 void CascadeRegressor::RunStartsStageByStage(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
                                              const PinholeCamera& camera, Eigen::MatrixXd& results, int begin, int end,
-                                             int end_stage, Workspace& workspace, Landmarks2D* final_landmarks) const {
+                                             int first_stage, int end_stage, Workspace& workspace,
+                                             Landmarks2D* final_landmarks) const {
   const int count = end - begin;
   if (count <= 0) return;
   const int P = layout().size();
   PrepareBasis(basis, workspace);
   const size_t rows = workspace.padded_rows;
-  for (int stage_index = 0; stage_index < end_stage; ++stage_index) {
+  for (int stage_index = first_stage; stage_index < end_stage; ++stage_index) {
     const Stage& stage = stages_[stage_index];
     // All the batch's model points in one pass over the basis, each start's landmarks, then all their
     // pixels at once, feature-major as the stage's node tests read them.
@@ -332,7 +333,8 @@ MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const Pers
                                            const PinholeCamera& camera, std::span<const MotionVector> starts,
                                            LandmarkSelection* selection, Workspace* workspace,
                                            std::vector<MotionVector>* results_per_start, int threads,
-                                           std::vector<Landmarks2D>* landmarks_per_start, int end_stage) const {
+                                           std::vector<Landmarks2D>* landmarks_per_start, int end_stage,
+                                           int first_stage) const {
   GOMBF_CHECK(!starts.empty(), "cascade: PredictMany needs at least one start");
   GOMBF_CHECK(grey_image.type() == CV_8UC1 && !grey_image.empty(), "cascade: the image must be 8-bit grey");
   for (const MotionVector& start : starts)
@@ -340,6 +342,7 @@ MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const Pers
                 start.num_expressions(), num_expressions_);
   Workspace local;
   Workspace& work = workspace ? *workspace : local;
+  GOMBF_CHECK(first_stage >= 0, "cascade: first stage {} (expected >= 0)", first_stage);
   const int stages_to_run = end_stage < 0 ? num_stages() : std::min(end_stage, num_stages());
   const int count = static_cast<int>(starts.size());
   const int workers = std::max(1, std::min(ResolveThreadCount(threads), count));
@@ -349,7 +352,8 @@ MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const Pers
   if (landmarks_per_start) landmarks_per_start->resize(count);
   Landmarks2D* final_landmarks = landmarks_per_start ? landmarks_per_start->data() : nullptr;
   if (workers == 1) {
-    RunStartsStageByStage(grey_image, basis, camera, work.results, 0, count, stages_to_run, work, final_landmarks);
+    RunStartsStageByStage(grey_image, basis, camera, work.results, 0, count, first_stage, stages_to_run, work,
+                          final_landmarks);
   } else {
     // Each worker takes a contiguous share of the starts. Exceptions must not leave an OpenMP region:
     // keep the first message and rethrow after it.
@@ -358,7 +362,7 @@ MotionVector CascadeRegressor::PredictMany(const cv::Mat& grey_image, const Pers
     for (int w = 0; w < workers; ++w) {
       try {
         RunStartsStageByStage(grey_image, basis, camera, work.results, w * count / workers, (w + 1) * count / workers,
-                              stages_to_run, work.per_thread[w], final_landmarks);
+                              first_stage, stages_to_run, work.per_thread[w], final_landmarks);
       } catch (const std::exception& e) {
 #pragma omp critical(gombf_predict_many)
         if (failure.empty()) failure = e.what();

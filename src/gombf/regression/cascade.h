@@ -144,13 +144,14 @@ class CascadeRegressor {
   // (StageRegressor::PredictAddBatch). Each start's arithmetic is Predict's, so every result equals
   // Predict's bit for bit; it is 2-3 times faster than L calls of Predict (README, "Results").
   //
-  // `end_stage` ≥ 0 stops every start after that many stages (the first part of merged starts: the
-  // caller averages the part-way results and finishes with Predict from `end_stage`).
+  // Only stages [first_stage, end_stage) run (`end_stage` < 0: to the last), for merged starts: every
+  // start stops part-way, and the caller continues from the starts it keeps.
   MotionVector PredictMany(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
                            const PinholeCamera& camera, std::span<const MotionVector> starts,
                            LandmarkSelection* selection, Workspace* workspace = nullptr,
                            std::vector<MotionVector>* results_per_start = nullptr, int threads = 1,
-                           std::vector<Landmarks2D>* landmarks_per_start = nullptr, int end_stage = -1) const;
+                           std::vector<Landmarks2D>* landmarks_per_start = nullptr, int end_stage = -1,
+                           int first_stage = 0) const;
 
   // A stage's regression target for a pair at `current` with truth `truth` (P values): P̂ − P, with
   // D and t_z in the face's scale when options().scale_free_targets. For θ this is the difference of
@@ -179,13 +180,14 @@ class CascadeRegressor {
   Landmarks2D ProjectModelPoints(const float* points, const PersonalizedLandmarkBasis& basis,
                                  const PinholeCamera& camera, const Eigen::Ref<const Eigen::VectorXd>& motion_flat,
                                  Workspace& workspace, LandmarkSelection* selection) const;
-  // Runs results' columns [begin, end) (each a start's flat P) through stages [0, end_stage), stage by stage:
+  // Runs results' columns [begin, end) (each a start's flat P) through stages [first_stage, end_stage),
+  // stage by stage:
   // all the batch's pixels, then one batched leaf pass (StageRegressor::PredictAddBatch). Each start's
   // arithmetic is Predict's, so the results equal Predict's bit for bit. final_landmarks (if not
   // null) gets the landmarks of results' columns [begin, end) at the end, at indices [begin, end).
   void RunStartsStageByStage(const cv::Mat& grey_image, const PersonalizedLandmarkBasis& basis,
-                             const PinholeCamera& camera, Eigen::MatrixXd& results, int begin, int end, int end_stage,
-                             Workspace& workspace, Landmarks2D* final_landmarks) const;
+                             const PinholeCamera& camera, Eigen::MatrixXd& results, int begin, int end, int first_stage,
+                             int end_stage, Workspace& workspace, Landmarks2D* final_landmarks) const;
   // The model points of results' columns [begin, end) into workspace.points_f (PrepareBasis first).
   void BatchModelPoints(const Eigen::MatrixXd& results, int begin, int end, Workspace& workspace) const;
 

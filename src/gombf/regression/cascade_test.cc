@@ -217,6 +217,11 @@ TEST(Cascade, StagesRunInTwoPartsGiveTheWholeCascadesResult) {
       sum += expected.flat();
     }
     EXPECT_LT((mean.flat() - sum / starts.size()).cwiseAbs().maxCoeff(), 1e-12);
+    // And the rest of the stages for the part-way results: each start's whole-cascade result.
+    std::vector<MotionVector> finished;
+    cascade.PredictMany(grey, personal, sample.camera, each, nullptr, &workspace, &finished, 1, nullptr, -1, split);
+    for (size_t k = 0; k < starts.size(); ++k)
+      EXPECT_EQ(finished[k].flat(), cascade.Predict(grey, personal, sample.camera, starts[k], nullptr).flat());
   }
   EXPECT_THROW(cascade.Predict(grey, personal, sample.camera, starts[0], nullptr, nullptr, -1, -1), Error);
 }

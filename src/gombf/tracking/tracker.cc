@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <numeric>
 #include <cmath>
 
 #include "gombf/core/error.h"
@@ -13,11 +14,9 @@
 
 namespace gombf {
 
-MotionVector MeanOfAgreeingStarts(const std::vector<MotionVector>& results, const std::vector<Landmarks2D>& landmarks,
-                                  double outlier_distance) {
-  GOMBF_CHECK(!results.empty() && results.size() == landmarks.size(), "tracker: {} start results for {} landmark sets",
-              results.size(), landmarks.size());
-  const int count = static_cast<int>(results.size());
+std::vector<double> DistancesFromMedianShape(const std::vector<Landmarks2D>& landmarks) {
+  GOMBF_CHECK(!landmarks.empty(), "tracker: no start landmarks");
+  const int count = static_cast<int>(landmarks.size());
   // The coordinate-wise median shape: robust to a minority of starts that went astray.
   Landmarks2D median;
   std::vector<double> values(count);
@@ -30,7 +29,27 @@ MotionVector MeanOfAgreeingStarts(const std::vector<MotionVector>& results, cons
   const double eye = std::max(OuterEyeCornerDistance(median), 1e-6);
   std::vector<double> distance(count);
   for (int k = 0; k < count; ++k) distance[k] = (landmarks[k] - median).colwise().norm().mean() / eye;
-  values = distance;
+  return distance;
+}
+
+std::vector<int> StartsNearestTheMedianShape(const std::vector<Landmarks2D>& landmarks, int count) {
+  const std::vector<double> distance = DistancesFromMedianShape(landmarks);
+  std::vector<int> order(distance.size());
+  std::iota(order.begin(), order.end(), 0);
+  const int kept = std::clamp(count, 1, static_cast<int>(order.size()));
+  std::partial_sort(order.begin(), order.begin() + kept, order.end(),
+                    [&](int a, int b) { return distance[a] < distance[b] || (distance[a] == distance[b] && a < b); });
+  order.resize(kept);
+  return order;
+}
+
+MotionVector MeanOfAgreeingStarts(const std::vector<MotionVector>& results, const std::vector<Landmarks2D>& landmarks,
+                                  double outlier_distance) {
+  GOMBF_CHECK(!results.empty() && results.size() == landmarks.size(), "tracker: {} start results for {} landmark sets",
+              results.size(), landmarks.size());
+  const int count = static_cast<int>(results.size());
+  const std::vector<double> distance = DistancesFromMedianShape(landmarks);
+  std::vector<double> values = distance;
   std::nth_element(values.begin(), values.begin() + count / 2, values.end());
   const double limit = std::max(outlier_distance, 3.0 * values[count / 2]);
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(results.front().flat().size());
@@ -58,6 +77,8 @@ void TrackerOptions::Validate() const {
               verify_every);
   GOMBF_CHECK(verify_misses >= 1 && verify_misses <= 1000, "tracker: --verify-misses must be in [1, 1000] (got {})",
               verify_misses);
+  GOMBF_CHECK(starts_after_merge >= 1 && starts_after_merge <= 1000,
+              "tracker: --starts-after-merge must be in [1, 1000] (got {})", starts_after_merge);
   GOMBF_CHECK(merge_starts_after >= 0 && merge_starts_after <= 1000,
               "tracker: --merge-starts-after must be in [0, 1000] stages (got {})", merge_starts_after);
   GOMBF_CHECK(std::isfinite(outlier_start_distance) && outlier_start_distance > 0,
@@ -70,6 +91,7 @@ void TrackerOptions::Validate() const {
 struct FaceTracker::Scratch {
   std::vector<CascadeRegressor::Workspace> workspaces;
   std::vector<MotionVector> starts;
+  std::vector<MotionVector> merged_starts;  // the starts kept after the merge stage
   std::vector<MotionVector> results;
   std::vector<Landmarks2D> landmarks;
   std::vector<int> nearest;
@@ -271,8 +293,16 @@ void FaceTracker::Regress(const cv::Mat& grey, FrameResult& result) {
   cascade.PredictMany(grey, *person_, camera_, s.starts, nullptr, &s.workspaces[0], &s.results, threads, &s.landmarks,
                       merged_stage);
   MotionVector mean = MeanOfAgreeingStarts(s.results, s.landmarks, options_.outlier_start_distance);
-  if (merged_stage > 0)
+  if (merged_stage > 0 && options_.starts_after_merge <= 1) {
     mean = cascade.Predict(grey, *person_, camera_, mean, nullptr, &s.mean_workspace, -1, merged_stage);
+  } else if (merged_stage > 0) {
+    // The starts nearest the median shape go on; their mean is the frame's result.
+    const std::vector<int> kept = StartsNearestTheMedianShape(s.landmarks, options_.starts_after_merge);
+    s.merged_starts.clear();
+    for (int k : kept) s.merged_starts.push_back(s.results[k]);
+    mean = cascade.PredictMany(grey, *person_, camera_, s.merged_starts, nullptr, &s.workspaces[0], nullptr, threads,
+                               nullptr, -1, merged_stage);
+  }
   result.motion = mean;
   result.landmarks_px = cascade.CurrentLandmarks(*person_, camera_, mean.flat(), s.mean_workspace, &result.selection);
 

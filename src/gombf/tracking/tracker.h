@@ -73,6 +73,10 @@ struct TrackerOptions {
   // than all 15 stages of L starts on failures; on a 10-stage tracker it costs ≤ 0.003 AUC (README
   // "Tracking benchmark").
   int merge_starts_after = 8;
+  // How many starts go on after the merge stage: 1 continues the agreeing mean alone; more continue the
+  // starts nearest the starts' median shape and average them (the late stages' noise averages out:
+  // less frame-to-frame shake).
+  int starts_after_merge = 1;
   // Track verification (needs a FaceVerifier): every `verify_every` tracked frames (0: never) the face
   // detector looks for a face where the track is; after `verify_misses` checks in a row without one the
   // track is dropped as lost and the face re-detected. A track that settled on a false detection (a box on
@@ -114,6 +118,10 @@ using HintedFrameInitializer = std::function<std::optional<Initialization>(
 // median shape (the median start always stays). Summed in start order.
 MotionVector MeanOfAgreeingStarts(const std::vector<MotionVector>& results, const std::vector<Landmarks2D>& landmarks,
                                   double outlier_distance);
+// Each start's mean landmark distance from the starts' coordinate-wise median shape, in outer-eye
+// distances of that shape; and the `count` starts nearest it (ties: the lower index), nearest first.
+std::vector<double> DistancesFromMedianShape(const std::vector<Landmarks2D>& landmarks);
+std::vector<int> StartsNearestTheMedianShape(const std::vector<Landmarks2D>& landmarks, int count);
 
 // Whether a face is where the hint says (the CLI passes FaceInitializer::FaceNearHint).
 using FaceVerifier = std::function<bool(const cv::Mat& grey, const FaceSearchHint& hint)>;

@@ -260,6 +260,13 @@ TEST(FaceTracker, MeanOfAgreeingStartsLeavesOutAStrayStart) {
   EXPECT_DOUBLE_EQ(mean.flat()[0], 1.5);  // (0 + 1 + 2 + 3) / 4
   // A limit wider than the stray start keeps every start: the plain mean.
   EXPECT_DOUBLE_EQ(MeanOfAgreeingStarts(results, landmarks, 1.0).flat()[0], (0 + 1 + 2 + 3 + 100) / 5.0);
+  // The starts' shapes lie 0, 0.3, 0.6, 0.9 px and 30 px right of the first: the median shape is the
+  // third, so the nearest are 2, then 1 and 3 (a tie, the lower index first), then 0; the stray is last.
+  const std::vector<double> distance = DistancesFromMedianShape(landmarks);
+  EXPECT_NEAR(distance[4], (30.0 - 0.6) / 60.0, 1e-12);
+  EXPECT_EQ(StartsNearestTheMedianShape(landmarks, 4), (std::vector<int>{2, 1, 3, 0}));
+  EXPECT_EQ(StartsNearestTheMedianShape(landmarks, 99).size(), 5u);
+  EXPECT_EQ(StartsNearestTheMedianShape(landmarks, 0), (std::vector<int>{2}));
 }
 
 // Merged starts: the L starts run the first stage, their agreeing mean the rest. The tiny tracker's
@@ -268,8 +275,9 @@ TEST(FaceTracker, MergedStartsTrackTheVideoCloseToTheFullCascade) {
   const Fixture& f = Shared();
   ASSERT_GE(f.trained.cascade.num_stages(), 2);
   const auto video = testing::MakeProceduralVideo(f.model, f.basis, 20, 192, 192, 5);
-  const TrackRun full = TrackVideo(video);
   TrackerOptions options;
+  options.merge_starts_after = 0;
+  const TrackRun full = TrackVideo(video, options);
   options.merge_starts_after = 1;
   const TrackRun merged = TrackVideo(video, options);
   EXPECT_EQ(merged.summary.tracked, 20);
@@ -284,6 +292,18 @@ TEST(FaceTracker, MergedStartsTrackTheVideoCloseToTheFullCascade) {
   EXPECT_TRUE(any_different) << "merging after stage 1 of " << f.trained.cascade.num_stages() << " changed nothing";
   EXPECT_LT(merged_error, 0.08);
   EXPECT_LT(merged_error, 1.5 * full_error + 0.005);
+  // Several starts on after the merge: also on the face, and not the single mean's result.
+  options.starts_after_merge = 4;
+  const TrackRun four = TrackVideo(video, options);
+  EXPECT_EQ(four.summary.tracked, 20);
+  double four_error = 0;
+  bool four_different = false;
+  for (int i = 1; i < 20; ++i) {
+    four_error += NormalizedLandmarkError(four.results[i].landmarks_px, video.truth_landmarks[i]) / 19;
+    four_different = four_different || four.results[i].motion.flat() != merged.results[i].motion.flat();
+  }
+  EXPECT_TRUE(four_different);
+  EXPECT_LT(four_error, 1.5 * full_error + 0.005);
   // Merging after the last stage (or beyond it) is the full cascade, bit for bit.
   options.merge_starts_after = f.trained.cascade.num_stages();
   const TrackRun late = TrackVideo(video, options);
@@ -303,6 +323,9 @@ TEST(FaceTracker, OptionsAndInputsAreValidated) {
   EXPECT_THROW(options.Validate(), Error);
   options = {};
   options.outlier_start_distance = 0;
+  EXPECT_THROW(options.Validate(), Error);
+  options = {};
+  options.starts_after_merge = 0;
   EXPECT_THROW(options.Validate(), Error);
   options = {};
   options.merge_starts_after = -1;

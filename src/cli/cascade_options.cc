@@ -40,7 +40,9 @@ void AddStageOptions(CLI::App* command, StageOptions& options) {
 }
 
 void AddCascadeSizeOptions(CLI::App* command, CascadeOptions& options, CascadeFlags& flags, bool with_regressor) {
-  command->add_option("--stages", options.stages, "Cascade stages T")->check(IntegerIn(1, 1000));
+  command->add_option("--stages", options.stages, "Cascade stages T (the paper: 10)")
+      ->capture_default_str()
+      ->check(IntegerIn(1, 1000));
   command
       ->add_option("--ferns", flags.ferns,
                    with_regressor ? "Ferns per modality for gombf (default 80), in total for esr (default 320)"

@@ -150,11 +150,12 @@ void RunPredictBench(const PredictBenchArgs& args) {
       {"stages", cascade.num_stages()},
       {"simd", std::string(SimdLevelName(HostSimdLevel()))},
       {"leaf_precision", std::string(LeafPrecisionName(cascade.stages()[0].regressor.leaf_precision()))}};
+  // The frame as the tracker runs it: all starts through the cascade, or through the first stages and
+  // then their mean through the rest (--merge-starts-after; the plain mean, as at L = 20 here).
+  const int merged_stage = MergedStage(args.merge_starts_after, cascade.num_stages());
   fmt::print("bench predict: {} images of {}, L = {} starts, T = {} stages{}, {} kernels, {} leaves\n", count,
              args.data, args.starts, cascade.num_stages(),
-             args.merge_starts_after > 0 && args.merge_starts_after < cascade.num_stages()
-                 ? fmt::format(" (starts merged after stage {})", args.merge_starts_after)
-                 : "",
+             merged_stage > 0 ? fmt::format(" (starts merged after stage {})", merged_stage) : "",
              SimdLevelName(HostSimdLevel()), LeafPrecisionName(cascade.stages()[0].regressor.leaf_precision()));
 
   // The same frames one start at a time (CascadeRegressor::Predict per start, then the mean): the path
@@ -183,10 +184,6 @@ void RunPredictBench(const PredictBenchArgs& args) {
                                      {"max_difference", max_difference}};
   }
 
-  // The frame as the tracker runs it: all starts through the cascade, or through the first stages and
-  // then their mean through the rest (--merge-starts-after; the plain mean, as at L = 20 here).
-  const int merged_stage =
-      args.merge_starts_after > 0 && args.merge_starts_after < cascade.num_stages() ? args.merge_starts_after : -1;
   const auto predict = [&](const cv::Mat& grey, const Frame& frame, CascadeRegressor::Workspace& workspace,
                            int threads) {
     const MotionVector mean = cascade.PredictMany(grey, *frame.basis, frame.camera, frame.starts, nullptr, &workspace,

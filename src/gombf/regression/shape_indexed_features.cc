@@ -308,6 +308,13 @@ struct EightSamplesAvx2 {
   }
 };
 
+// w0·a + w1·b + w2·c for 8 lanes, in SamplePoint's order (no FMA, see EightSamplesAvx2): one place for
+// the order both AVX2 kernels must keep to give its bytes.
+__attribute__((target("avx2,fma"), optimize("fp-contract=off"), always_inline)) inline __m256 WeightedCorners(
+    __m256 w0, __m256 a, __m256 w1, __m256 b, __m256 w2, __m256 c) {
+  return _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(w0, a), _mm256_mul_ps(w1, b)), _mm256_mul_ps(w2, c));
+}
+
 // 8 points per step: the landmark coordinates of their corners by gathers, then EightSamplesAvx2; a group
 // it refuses takes SamplePoint.
 __attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractAvx2(const GreyImage& image,
@@ -324,12 +331,10 @@ __attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractAvx
       w[k] = _mm256_loadu_ps(weight[k] + m);
       c[k] = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(corner[k] + m));
     }
-    const __m256 x = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(w[0], _mm256_i32gather_ps(lx, c[0], 4)),
-                                                 _mm256_mul_ps(w[1], _mm256_i32gather_ps(lx, c[1], 4))),
-                                   _mm256_mul_ps(w[2], _mm256_i32gather_ps(lx, c[2], 4)));
-    const __m256 y = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(w[0], _mm256_i32gather_ps(ly, c[0], 4)),
-                                                 _mm256_mul_ps(w[1], _mm256_i32gather_ps(ly, c[1], 4))),
-                                   _mm256_mul_ps(w[2], _mm256_i32gather_ps(ly, c[2], 4)));
+    const __m256 x = WeightedCorners(w[0], _mm256_i32gather_ps(lx, c[0], 4), w[1], _mm256_i32gather_ps(lx, c[1], 4),
+                                     w[2], _mm256_i32gather_ps(lx, c[2], 4));
+    const __m256 y = WeightedCorners(w[0], _mm256_i32gather_ps(ly, c[0], 4), w[1], _mm256_i32gather_ps(ly, c[1], 4),
+                                     w[2], _mm256_i32gather_ps(ly, c[2], 4));
     if (!sampler.Sample(x, y, pixels + m)) ExtractBaseline(image, lx, ly, corner, weight, m, m + 8, pixels);
   }
   ExtractBaseline(image, lx, ly, corner, weight, m, count, pixels);
@@ -350,12 +355,10 @@ __attribute__((target("avx2,fma"), optimize("fp-contract=off"))) void ExtractBat
                  c = static_cast<size_t>(corner[2][m]) * lanes;
     uint8_t* out = pixels + static_cast<size_t>(m) * stride;
     for (int n = 0; n < lanes; n += 8) {
-      const __m256 x = _mm256_add_ps(
-          _mm256_add_ps(_mm256_mul_ps(w0, _mm256_loadu_ps(lx + a + n)), _mm256_mul_ps(w1, _mm256_loadu_ps(lx + b + n))),
-          _mm256_mul_ps(w2, _mm256_loadu_ps(lx + c + n)));
-      const __m256 y = _mm256_add_ps(
-          _mm256_add_ps(_mm256_mul_ps(w0, _mm256_loadu_ps(ly + a + n)), _mm256_mul_ps(w1, _mm256_loadu_ps(ly + b + n))),
-          _mm256_mul_ps(w2, _mm256_loadu_ps(ly + c + n)));
+      const __m256 x = WeightedCorners(w0, _mm256_loadu_ps(lx + a + n), w1, _mm256_loadu_ps(lx + b + n), w2,
+                                       _mm256_loadu_ps(lx + c + n));
+      const __m256 y = WeightedCorners(w0, _mm256_loadu_ps(ly + a + n), w1, _mm256_loadu_ps(ly + b + n), w2,
+                                       _mm256_loadu_ps(ly + c + n));
       if (sampler.Sample(x, y, out + n)) continue;
       alignas(32) float xs[8], ys[8];
       _mm256_store_ps(xs, x);

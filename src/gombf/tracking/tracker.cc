@@ -4,8 +4,8 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <numeric>
 #include <cmath>
+#include <numeric>
 
 #include "gombf/core/error.h"
 #include "gombf/core/landmarks.h"
@@ -13,6 +13,10 @@
 #include "gombf/core/thread_count.h"
 
 namespace gombf {
+
+int MergedStage(int merge_starts_after, int num_stages) {
+  return merge_starts_after > 0 && merge_starts_after < num_stages ? merge_starts_after : -1;
+}
 
 std::vector<double> DistancesFromMedianShape(const std::vector<Landmarks2D>& landmarks) {
   GOMBF_CHECK(!landmarks.empty(), "tracker: no start landmarks");
@@ -287,9 +291,7 @@ void FaceTracker::Regress(const cv::Mat& grey, FrameResult& result) {
   // The cascade runs the starts (in parallel when threads > 1); each start's result feeds the spread
   // score, and the starts that agree are averaged in start order (the same for any thread count).
   // With merged starts, the starts stop after merge_starts_after stages and their agreeing mean finishes.
-  const int merged_stage = options_.merge_starts_after > 0 && options_.merge_starts_after < cascade.num_stages()
-                               ? options_.merge_starts_after
-                               : -1;
+  const int merged_stage = MergedStage(options_.merge_starts_after, cascade.num_stages());
   cascade.PredictMany(grey, *person_, camera_, s.starts, nullptr, &s.workspaces[0], &s.results, threads, &s.landmarks,
                       merged_stage);
   MotionVector mean = MeanOfAgreeingStarts(s.results, s.landmarks, options_.outlier_start_distance);

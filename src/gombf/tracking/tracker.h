@@ -118,6 +118,9 @@ using HintedFrameInitializer = std::function<std::optional<Initialization>(
 // median shape (the median start always stays). Summed in start order.
 MotionVector MeanOfAgreeingStarts(const std::vector<MotionVector>& results, const std::vector<Landmarks2D>& landmarks,
                                   double outlier_distance);
+// The stage after which the starts merge (TrackerOptions::merge_starts_after) in a cascade of
+// `num_stages`, or −1 when every start runs the whole cascade (0, or a cascade of at most that many stages).
+int MergedStage(int merge_starts_after, int num_stages);
 // Each start's mean landmark distance from the starts' coordinate-wise median shape, in outer-eye
 // distances of that shape; and the `count` starts nearest it (ties: the lower index), nearest first.
 std::vector<double> DistancesFromMedianShape(const std::vector<Landmarks2D>& landmarks);

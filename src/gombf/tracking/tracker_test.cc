@@ -267,6 +267,11 @@ TEST(FaceTracker, MeanOfAgreeingStartsLeavesOutAStrayStart) {
   EXPECT_EQ(StartsNearestTheMedianShape(landmarks, 4), (std::vector<int>{2, 1, 3, 0}));
   EXPECT_EQ(StartsNearestTheMedianShape(landmarks, 99).size(), 5u);
   EXPECT_EQ(StartsNearestTheMedianShape(landmarks, 0), (std::vector<int>{2}));
+  // Merging needs a stage left after it; 0 is the whole cascade.
+  EXPECT_EQ(MergedStage(8, 15), 8);
+  EXPECT_EQ(MergedStage(0, 15), -1);
+  EXPECT_EQ(MergedStage(15, 15), -1);
+  EXPECT_EQ(MergedStage(20, 15), -1);
 }
 
 // Merged starts: the L starts run the first stage, their agreeing mean the rest. The tiny tracker's

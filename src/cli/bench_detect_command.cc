@@ -254,6 +254,7 @@ void RunDetectBench(const DetectBenchArgs& args) {
 
   // (iii) time per detection on 640×480 frames, one thread
   if (args.timing_faces > 0 && !all.empty()) {
+    const ScopedOpenCvThreads one_core(1);  // else OpenCV's workers do part of the Haar work unmeasured
     Rng rng(1);
     std::map<std::string, Tally> tallies;
     const cv::Size canvas(640, 480);

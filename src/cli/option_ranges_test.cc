@@ -171,6 +171,7 @@ const std::vector<Case>& BadValues() {
       {TrackVsDlib(), "--off-threshold", "0"},
       {TrackVsDlib(), "--off-face-threshold", "inf"},
       {TrackVsDlib(), "--threads", "100000"},
+      {TrackVsDlib(), "--opencv-threads", "-1"},
       {TrackVsDlib(), "--starts", "-1"},
       // eval
       {Eval(), "--threshold", "0"},

@@ -337,6 +337,11 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
         "GROUP=MIN_CUTOFF,BETA[,D_CUTOFF[,PREDICT]][;GROUP=...], groups "
         "expression|rotation|translation|landmarks|face_motion, PREDICT 0|1, the others as the --smooth-* flags")
       ->check(SmoothingVariantSpec());
+  vs->add_option("--opencv-threads", compare->comparison.opencv_threads,
+                 "OpenCV's threads (the face searches' and dlib's Haar passes, resizes): 1 puts every column on one "
+                 "core, as the ms/frame ratios claim; 0: OpenCV's default, every core")
+      ->capture_default_str()
+      ->check(IntegerIn(0, kMaxThreads));
   vs->add_flag("--no-dlib", compare->no_dlib, "No column for the shipped dlib model (--dlib-predictor columns stay)");
   vs->add_option(
       "--dlib-predictor", compare->dlib_predictors,

@@ -12,6 +12,18 @@ namespace gombf {
 
 std::filesystem::path DefaultHaarCascadeDir() { return "/usr/share/opencv4/haarcascades"; }
 
+ScopedOpenCvThreads::ScopedOpenCvThreads(int threads) {
+  GOMBF_CHECK(threads >= 0, "OpenCV threads must be 0 (OpenCV's setting) or positive, got {}", threads);
+  if (threads == 0) return;
+  previous_ = cv::getNumThreads();
+  changed_ = true;
+  cv::setNumThreads(threads);
+}
+
+ScopedOpenCvThreads::~ScopedOpenCvThreads() {
+  if (changed_) cv::setNumThreads(previous_);
+}
+
 std::filesystem::path FaceDetectorOptions::ResolvedCascade() const {
   GOMBF_CHECK(!cascade.empty(), "face detector: no cascade file given");
   std::filesystem::path path = cascade;

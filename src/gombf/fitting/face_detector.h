@@ -41,6 +41,21 @@ struct FaceDetectorOptions {
   std::filesystem::path ResolvedCascade() const;
 };
 
+// OpenCV's worker threads (its parallel_for_, which the Haar cascades, resizes and warps use) while this
+// object lives; `threads` 0 keeps OpenCV's setting. OpenCV's default is every core: a measurement that
+// claims one core (track-vs-dlib, bench detect) sets 1 for both sides of its ratio.
+class ScopedOpenCvThreads {
+ public:
+  explicit ScopedOpenCvThreads(int threads);
+  ~ScopedOpenCvThreads();
+  ScopedOpenCvThreads(const ScopedOpenCvThreads&) = delete;
+  ScopedOpenCvThreads& operator=(const ScopedOpenCvThreads&) = delete;
+
+ private:
+  int previous_ = 0;
+  bool changed_ = false;
+};
+
 // Not thread-safe (cv::CascadeClassifier keeps scratch state): one detector per thread.
 class FaceDetector {
  public:

@@ -9,8 +9,11 @@
 #include <limits>
 #include <numbers>
 
+#include <spdlog/spdlog.h>
+
 #include "gombf/core/enum_names.h"
 #include "gombf/core/error.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/fitting/detail/frontal_face_detector.h"
 
 namespace gombf {
@@ -321,13 +324,27 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
   if (hint) hint->Validate();
   const cv::Mat grey = Grey(image);
   std::vector<FaceCandidate> found;
+  size_t boxes_found = 0;  // boxes the current pass's detector returned, before verification
   auto add = [&](const std::vector<cv::Rect>& boxes, const SearchFrame& frame, FaceSearchPass pass) {
     for (const cv::Rect& box : boxes) found.push_back(frame.CandidateFromBox(box, pass));
+    boxes_found += boxes.size();
+  };
+  // `-v` traces each pass's cost: where a (re-)initialisation's time goes.
+  Stopwatch pass_clock(CpuClock::kThread);
+  auto trace = [&](const char* pass) {
+    if (spdlog::should_log(spdlog::level::debug))
+      spdlog::debug("face search: {} pass {:.2f} ms CPU, {} boxes, {} kept", pass, 1e3 * pass_clock.CpuSeconds(),
+                    boxes_found, found.size());
+    boxes_found = 0;
+    pass_clock.Restart();
   };
 
   // (a) the hint's region, upright, at the cascade's comfortable size
   if (hint) {
-    found = Verified(grey, HintCandidates(grey, *hint));
+    std::vector<FaceCandidate> candidates = HintCandidates(grey, *hint);
+    boxes_found = candidates.size();
+    found = Verified(grey, std::move(candidates));
+    trace("hint");
     if (!found.empty()) return found;
   }
 
@@ -340,6 +357,7 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
     const SearchFrame coarse = SearchFrame::WholeImage(grey.size(), 0, options_.coarse_scale);
     add(impl_->frontal.Detect(coarse.Warp(grey)), coarse, FaceSearchPass::kUpright);
     found = Verified(grey, std::move(found), options_.coarse_verify_threshold);
+    trace("coarse upright");
     if (!found.empty()) return found;
     // Faces up to a little above the coarse pass's smallest (its boxes near the minimum are the unsure ones).
     const int largest = static_cast<int>(std::ceil(1.25 * min_side / options_.coarse_scale));
@@ -349,6 +367,7 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
     add(impl_->frontal.Detect(grey), identity, FaceSearchPass::kUpright);
   }
   found = Verified(grey, std::move(found));
+  trace("upright");
   if (!found.empty()) return found;
 
   // (c) extra detectors
@@ -368,7 +387,9 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
       c.centre = centre - Eigen::Vector2d(0, kHogBelowHaar * c.side);
       c.pass = FaceSearchPass::kHog;
       found.push_back(c);
+      ++boxes_found;
     }
+    trace("HOG");
     if (!found.empty()) return found;
   }
   if (impl_->profile) {
@@ -378,6 +399,7 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
     std::vector<cv::Rect> boxes = impl_->profile->Detect(mirrored);
     for (cv::Rect& box : boxes) box.x = grey.cols - box.x - box.width;
     add(boxes, identity, FaceSearchPass::kProfile);
+    trace("profile");
     if (!found.empty()) return found;
   }
 
@@ -393,6 +415,7 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
     const SearchFrame frame = SearchFrame::WholeImage(grey.size(), angle * kDegree, scale);
     add(impl_->frontal.Detect(frame.Warp(grey)), frame, FaceSearchPass::kRotated);
     found = Verified(grey, std::move(found));
+    trace("rotated");
     if (!found.empty()) return found;
   }
   return found;
@@ -471,7 +494,9 @@ std::optional<FoundFace> FaceSearch::Find(const cv::Mat& image, const FaceSearch
   const std::vector<FaceCandidate> candidates = Candidates(image, hint);
   if (candidates.empty()) return std::nullopt;
   const FaceCandidate* chosen = &Choose(candidates, hint, options_.continue_size_ratio);
+  const Stopwatch landmarks_clock(CpuClock::kThread);
   FoundFace face = Landmarks(image, *chosen);
+  spdlog::debug("face search: landmarks {:.2f} ms CPU", 1e3 * landmarks_clock.CpuSeconds());
   face.faces_found = static_cast<int>(candidates.size());
   return face;
 }

@@ -123,6 +123,23 @@ TEST(FaceSearch, ChoosesTheFaceThatContinuesTheTrack) {
   EXPECT_EQ(&FaceSearch::Choose(candidates, &hint, 1.6), &candidates[0]);  // none continues: the largest
 }
 
+TEST(ScopedOpenCvThreads, SetsOpenCvsThreadsAndRestoresThem) {
+  const int original = cv::getNumThreads();
+  cv::setNumThreads(2);
+  {
+    const ScopedOpenCvThreads one_core(1);
+    EXPECT_EQ(cv::getNumThreads(), 1);
+    {
+      const ScopedOpenCvThreads unchanged(0);  // 0 keeps what is set
+      EXPECT_EQ(cv::getNumThreads(), 1);
+    }
+    EXPECT_EQ(cv::getNumThreads(), 1);
+  }
+  EXPECT_EQ(cv::getNumThreads(), 2);
+  EXPECT_THROW(ScopedOpenCvThreads(-1), Error);
+  cv::setNumThreads(original);
+}
+
 TEST(FaceSearchOptions, ValidatesUpFront) {
   FaceSearchOptions o;
   EXPECT_NO_THROW(o.Validate());

@@ -1,6 +1,9 @@
 #include "gombf/fitting/initializer.h"
 
+#include <spdlog/spdlog.h>
+
 #include "gombf/core/error.h"
+#include "gombf/core/stopwatch.h"
 
 namespace gombf {
 
@@ -36,8 +39,11 @@ std::optional<FaceInitialization> FaceInitializer::TryInitialize(const cv::Mat& 
   const PinholeCamera used = camera ? *camera : PinholeCamera::Default(image.cols, image.rows);
   FaceInitialization init;
   init.detection = *detection;
+  const Stopwatch fit_clock(CpuClock::kThread);
   init.fit = identity ? fitter_->FitWithIdentity(detection->landmarks_px, used, *identity)
                       : fitter_->Fit(detection->landmarks_px, used);
+  spdlog::debug("initialisation: model fit {:.2f} ms CPU ({})", 1e3 * fit_clock.CpuSeconds(),
+                identity ? "identity kept" : "identity fitted");
   return init;
 }
 

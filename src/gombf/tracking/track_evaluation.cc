@@ -369,6 +369,8 @@ void DlibComparisonOptions::Validate() const {
   GOMBF_CHECK(failure_threshold > 0, "track-vs-dlib: failure threshold {} must be positive", failure_threshold);
   GOMBF_CHECK(off_threshold > 0, "track-vs-dlib: --off-threshold {} must be positive", off_threshold);
   GOMBF_CHECK(off_face_threshold > 0, "track-vs-dlib: --off-face-threshold {} must be positive", off_face_threshold);
+  GOMBF_CHECK(opencv_threads >= 0, "track-vs-dlib: --opencv-threads must be 0 (every core) or positive, got {}",
+              opencv_threads);
 }
 
 LostFlagFigures EvaluateLostFlag(const MethodFrames& tracker, const DlibComparisonOptions& options) {
@@ -408,6 +410,7 @@ std::vector<VideoComparison> CompareWithDlib(const std::vector<std::filesystem::
                                              const LandmarkDetector& dlib, const DlibComparisonOptions& options,
                                              const std::vector<DlibPredictorUnderTest>& extra_dlib) {
   options.Validate();
+  const ScopedOpenCvThreads opencv_threads(options.opencv_threads);
   GOMBF_CHECK(!trackers.empty() || options.run_dlib || !extra_dlib.empty(),
               "track-vs-dlib: nothing to compare (no tracker, no dlib)");
   // The dlib columns in order: the shipped "dlib", then the extra predictors.

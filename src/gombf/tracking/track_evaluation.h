@@ -165,6 +165,10 @@ struct DlibComparisonOptions {
   double off_threshold = 0.2;       // "truly off" for the lost flag
   double off_face_threshold = 0.5;  // "off the face" for frames reported tracked
   bool run_dlib = true;
+  // OpenCV's threads during the run (ScopedOpenCvThreads; 0: OpenCV's default, every core). 1: the trackers'
+  // face search and dlib's Haar pass each on one core, as the ms/frame ratios claim (the trackers' own
+  // work is single-threaded by TrackerOptions::threads).
+  int opencv_threads = 1;
   // The Haar detector of the dlib columns: the trackers' face-search detector by default (CLAHE), so both
   // sides find faces alike (track-vs-dlib passes its --haar-contrast to both).
   FaceDetectorOptions detector = FaceSearchOptions{}.detector;

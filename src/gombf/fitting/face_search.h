@@ -71,11 +71,13 @@ struct FaceSearchOptions {
   double hint_face_px = 64;      // the expected Haar box side after scaling the ROI
   double hint_size_range = 1.6;  // boxes from 1/range to range times the expected side
   // (b) the upright full frame: first down-scaled by this (faces from min_size_px / coarse_scale original
-  // pixels up, at a quarter of the cost for 0.5), then, when that finds no confirmed face, at full
+  // pixels up: 100 px, a webcam face's size, for 0.4), then, when that finds no confirmed face, at full
   // resolution for the smaller faces only (1: one full-resolution pass, the paper's). 0.5 measured 2.3×
-  // faster (29 vs 66 ms per 640×480 frame) with the same found/correct shares on stills, and on the
-  // tracking benchmark with fewer failures once its boxes need coarse_verify_threshold (docs/fitting.md).
-  double coarse_scale = 0.5;
+  // faster than 1 (29 vs 66 ms per 640×480 frame) with the same found/correct shares on stills, and on
+  // the tracking benchmark with fewer failures once its boxes need coarse_verify_threshold; 0.4 (session
+  // 12, one core) 0.75× the time of 0.5 for an upright webcam face with as many found and correct on
+  // stills and frames, and as few failures on both tracking benchmarks (docs/fitting.md).
+  double coarse_scale = 0.4;
   // (c) extra detectors in the upright full-frame pass, after the frontal cascade found nothing
   bool hog = true;              // dlib's HOG frontal_face_detector (frontal and half-profile)
   double hog_min_face_px = 80;  // smallest HOG box found: the frame is enlarged by 80 / this (HOG's window is 80 px)

@@ -348,30 +348,8 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
     if (!found.empty()) return found;
   }
 
-  // (b) the full frame, upright: down-scaled first (large faces at a fraction of the cost), then at full
-  // resolution only for the faces the coarse pass could not see
-  SearchFrame identity;
-  identity.size = grey.size();
-  const int min_side = options_.detector.min_size_px;
-  if (options_.coarse_scale < 1) {
-    const SearchFrame coarse = SearchFrame::WholeImage(grey.size(), 0, options_.coarse_scale);
-    add(impl_->frontal.Detect(coarse.Warp(grey)), coarse, FaceSearchPass::kUpright);
-    found = Verified(grey, std::move(found), options_.coarse_verify_threshold);
-    trace("coarse upright");
-    if (!found.empty()) return found;
-    // Faces up to a little above the coarse pass's smallest (its boxes near the minimum are the unsure ones).
-    const int largest = static_cast<int>(std::ceil(1.25 * min_side / options_.coarse_scale));
-    add(impl_->frontal.Detect(grey, cv::Size(min_side, min_side), cv::Size(largest, largest)), identity,
-        FaceSearchPass::kUpright);
-  } else {
-    add(impl_->frontal.Detect(grey), identity, FaceSearchPass::kUpright);
-  }
-  found = Verified(grey, std::move(found));
-  trace("upright");
-  if (!found.empty()) return found;
-
-  // (c) extra detectors
-  if (options_.hog) {
+  // (c) dlib's HOG detector on the whole frame (frontal, half-profile and rolled faces)
+  auto hog_pass = [&] {
     // Enlarged so faces of hog_min_face_px reach HOG's 80 px window; boxes are mapped back (0-based centres).
     const double enlarge = std::max(1.0, kHogWindowPx / options_.hog_min_face_px);
     cv::Mat search = grey;
@@ -390,8 +368,36 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
       ++boxes_found;
     }
     trace("HOG");
+    return !found.empty();
+  };
+
+  // (b) the full frame, upright: down-scaled first (large faces at a fraction of the cost); then (c) HOG,
+  // which finds the rolled and half-profile faces of that size; then at full resolution only for the faces
+  // too small for both. Without the coarse pass: the full-resolution pass, then HOG.
+  SearchFrame identity;
+  identity.size = grey.size();
+  const int min_side = options_.detector.min_size_px;
+  const bool coarse_first = options_.coarse_scale < 1;
+  if (coarse_first) {
+    const SearchFrame coarse = SearchFrame::WholeImage(grey.size(), 0, options_.coarse_scale);
+    add(impl_->frontal.Detect(coarse.Warp(grey)), coarse, FaceSearchPass::kUpright);
+    found = Verified(grey, std::move(found), options_.coarse_verify_threshold);
+    trace("coarse upright");
     if (!found.empty()) return found;
+    if (options_.hog && hog_pass()) return found;
+    // Faces up to a little above the coarse pass's smallest (its boxes near the minimum are the unsure ones).
+    const int largest = static_cast<int>(std::ceil(1.25 * min_side / options_.coarse_scale));
+    add(impl_->frontal.Detect(grey, cv::Size(min_side, min_side), cv::Size(largest, largest)), identity,
+        FaceSearchPass::kUpright);
+  } else {
+    add(impl_->frontal.Detect(grey), identity, FaceSearchPass::kUpright);
   }
+  found = Verified(grey, std::move(found));
+  trace("upright");
+  if (!found.empty()) return found;
+  if (!coarse_first && options_.hog && hog_pass()) return found;
+
+  // (c) the profile cascade
   if (impl_->profile) {
     add(impl_->profile->Detect(grey), identity, FaceSearchPass::kProfile);
     cv::Mat mirrored;

@@ -8,9 +8,10 @@
 //                 so the face is `hint_face_px` wide (cv::warpAffine of the region only), searched for
 //                 boxes within a factor `hint_size_range` of the expected size.
 //   (b) upright:  the full frame, upright (the FaceDetector as configured): the paper's detector; by
-//                 option (`coarse_scale` < 1) first on the frame down-scaled (large faces, cheaply), then at
-//                 full resolution for faces too small for that.
-//   (c) extras:   optionally dlib's HOG frontal detector and/or the profile cascade (and its mirror).
+//                 option (`coarse_scale` < 1) first on the frame down-scaled (large faces, cheaply), then,
+//                 after the HOG pass of (c), at full resolution for faces too small for both.
+//   (c) extras:   optionally dlib's HOG frontal detector (after the coarse pass, or after the single
+//                 full-resolution pass without one) and/or the profile cascade (and its mirror).
 //   (d) rotated:  the full frame rotated by each of `fallback_angles_deg` (nearest the hint's roll first),
 //                 down-scaled so faces of `fallback_min_face_px` meet the cascade's minimum size; the
 //                 first angle that finds a face ends the search.
@@ -78,8 +79,11 @@ struct FaceSearchOptions {
   // 12, one core) 0.75× the time of 0.5 for an upright webcam face with as many found and correct on
   // stills and frames, and as few failures on both tracking benchmarks (docs/fitting.md).
   double coarse_scale = 0.4;
-  // (c) extra detectors in the upright full-frame pass, after the frontal cascade found nothing
-  bool hog = true;              // dlib's HOG frontal_face_detector (frontal and half-profile)
+  // (c) extra detectors in the upright full-frame pass, after the frontal cascade found nothing. HOG runs
+  // right after the coarse pass, before the full-resolution one for small faces: its rolled filters find
+  // a webcam face rolled by 30° there (session 12: such a frame's search 151 → 57 ms median on one core,
+  // found and correct shares unchanged on stills, frames and both tracking benchmarks).
+  bool hog = true;              // dlib's HOG frontal_face_detector (frontal, half-profile, rolled)
   double hog_min_face_px = 80;  // smallest HOG box found: the frame is enlarged by 80 / this (HOG's window is 80 px)
   double hog_threshold = 0;     // HOG detection score above which the whole-frame pass keeps a face (dlib's own: 0)
   bool profile = false;         // haarcascade_profileface.xml on the frame and its mirror

@@ -221,6 +221,42 @@ TEST(FaceSearch, FindsAFaceTurnedBy30Degrees) {
   }
 }
 
+// A webcam-sized face rolled by 30° and, elsewhere in the frame, a small upright face. HOG runs right
+// after the coarse pass, before the full-resolution pass for small faces, so it finds the rolled face
+// first; with the single full-resolution pass first (coarse_scale 1) the small face is found instead.
+TEST(FaceSearch, HogFindsARolledFaceBeforeTheSmallFacePass) {
+  GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
+  const LandmarkDetector landmarks;
+  const detail::AnnotatedImage upright_face = HelenFace(helen, 1);
+  const detail::AnnotatedImage rolled = detail::RotateAnnotated(upright_face.image, upright_face.landmarks_px, 30);
+  detail::AnnotatedImage frame = detail::EmbedAnnotated(rolled.image, rolled.landmarks_px, 70, {640, 480}, {10, 80});
+  const detail::AnnotatedImage small = HelenFace(helen, 2);
+  const double small_eye_px = 40;
+  const detail::AnnotatedImage right =
+      detail::EmbedAnnotated(small.image, small.landmarks_px, small_eye_px, {640, 480}, {430, 180});
+  const double f = small_eye_px / OuterEyeCornerDistance(small.landmarks_px);
+  const cv::Rect inside =
+      cv::Rect(430, 180, static_cast<int>(small.image.cols * f), static_cast<int>(small.image.rows * f)) &
+      cv::Rect(0, 0, 640, 480);
+  right.image(inside).copyTo(frame.image(inside));
+
+  FaceSearch search(landmarks);
+  const std::optional<FoundFace> found = search.Find(frame.image);
+  ASSERT_TRUE(found.has_value());
+  std::printf("default: pass %s, side %.0f\n", FaceSearchPassName(found->box.pass), found->box.side);
+  EXPECT_EQ(found->box.pass, FaceSearchPass::kHog);
+  EXPECT_LT(NormalizedLandmarkError(found->landmarks_px, frame.landmarks_px), 0.08);
+
+  FaceSearchOptions full_resolution_first;
+  full_resolution_first.coarse_scale = 1;
+  FaceSearch paper_order(landmarks, full_resolution_first);
+  const std::optional<FoundFace> small_found = paper_order.Find(frame.image);
+  ASSERT_TRUE(small_found.has_value());
+  std::printf("coarse 1: pass %s, side %.0f\n", FaceSearchPassName(small_found->box.pass), small_found->box.side);
+  EXPECT_EQ(small_found->box.pass, FaceSearchPass::kUpright);
+  EXPECT_LT(NormalizedLandmarkError(small_found->landmarks_px, right.landmarks_px), 0.1);
+}
+
 TEST(FaceSearch, HintedSearchFindsTheFaceNearTheHint) {
   GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
   const LandmarkDetector landmarks;

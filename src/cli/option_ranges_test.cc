@@ -147,6 +147,7 @@ const std::vector<Case>& BadValues() {
       {Track(), "--velocity-damping", "-0.5"},
       {Track(), "--verify-every", "-1"},
       {Track(), "--verify-misses", "0"},
+      {Track(), "--opencv-threads", "-2"},
       {Track(), "--outlier-start-distance", "0"},
       {Track(), "--verify-threshold", "5"},
       {Track(), "--spread-bad", "2"},

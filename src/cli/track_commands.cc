@@ -62,6 +62,7 @@ struct TrackArgs {
   OutputSmoothingOptions smoothing;
   int neutral_frames = 0;
   std::string neutral_file, neutral_save;
+  int opencv_threads = 0;
 };
 
 // For evaluation: initialize from the video folder's own annotations (annot/NNNNNN.pts of the frame)
@@ -252,11 +253,17 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   cmd->add_option("--neutral", args->neutral_file,
                   "Report blendshapes relative to the rest face in FILE (from --neutral-save)")
       ->excludes(neutral_frames);
+  cmd->add_option("--opencv-threads", args->opencv_threads,
+                  "OpenCV's threads (the face search's Haar passes, resizes, decoding); 1 keeps the whole loop "
+                  "on one core beside the frame reader; 0: OpenCV's default, every core")
+      ->capture_default_str()
+      ->check(IntegerIn(0, kMaxThreads));
   cmd->add_flag("--no-pts", args->no_pts, "Do not write landmarks/NNNNNN.pts");
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
   cmd->add_flag("--init-from-annotations", args->init_from_annotations,
                 "Evaluation: (re-)initialise from INPUT's annot/NNNNNN.pts instead of the face detector");
   cmd->callback([args] {
+    const ScopedOpenCvThreads opencv_threads(args->opencv_threads);
     const int code = RunTrack(*args);
     if (code != 0) std::exit(code);  // every file is closed by now
   });

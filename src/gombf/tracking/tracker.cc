@@ -294,16 +294,19 @@ void FaceTracker::Regress(const cv::Mat& grey, FrameResult& result) {
   const int merged_stage = MergedStage(options_.merge_starts_after, cascade.num_stages());
   cascade.PredictMany(grey, *person_, camera_, s.starts, nullptr, &s.workspaces[0], &s.results, threads, &s.landmarks,
                       merged_stage);
-  MotionVector mean = MeanOfAgreeingStarts(s.results, s.landmarks, options_.outlier_start_distance);
-  if (merged_stage > 0 && options_.starts_after_merge <= 1) {
-    mean = cascade.Predict(grey, *person_, camera_, mean, nullptr, &s.mean_workspace, -1, merged_stage);
-  } else if (merged_stage > 0) {
-    // The starts nearest the median shape go on; their mean is the frame's result.
+  MotionVector mean;
+  if (merged_stage > 0 && options_.starts_after_merge > 1) {
+    // The starts nearest the median shape go on; their mean is the frame's result (the agreeing mean
+    // would not be used).
     const std::vector<int> kept = StartsNearestTheMedianShape(s.landmarks, options_.starts_after_merge);
     s.merged_starts.clear();
     for (int k : kept) s.merged_starts.push_back(s.results[k]);
     mean = cascade.PredictMany(grey, *person_, camera_, s.merged_starts, nullptr, &s.workspaces[0], nullptr, threads,
                                nullptr, -1, merged_stage);
+  } else {
+    mean = MeanOfAgreeingStarts(s.results, s.landmarks, options_.outlier_start_distance);
+    if (merged_stage > 0)
+      mean = cascade.Predict(grey, *person_, camera_, mean, nullptr, &s.mean_workspace, -1, merged_stage);
   }
   result.motion = mean;
   result.landmarks_px = cascade.CurrentLandmarks(*person_, camera_, mean.flat(), s.mean_workspace, &result.selection);

@@ -254,7 +254,7 @@ const CommandRegistration registration(60, [](CLI::App& app) {
                   "Report blendshapes relative to the rest face in FILE (from --neutral-save)")
       ->excludes(neutral_frames);
   cmd->add_option("--opencv-threads", args->opencv_threads,
-                  "OpenCV's threads (the face search's Haar passes, resizes, decoding); 1 keeps the whole loop "
+                  "OpenCV's threads (the face search's Haar passes, resizes and warps); 1 keeps the tracking loop "
                   "on one core beside the frame reader; 0: OpenCV's default, every core")
       ->capture_default_str()
       ->check(IntegerIn(0, kMaxThreads));

@@ -63,7 +63,18 @@ struct TrackArgs {
   int neutral_frames = 0;
   std::string neutral_file, neutral_save;
   int opencv_threads = 0;
+  std::string init_landmarks = DefaultShapePredictorPath().string();
 };
+
+// The dlib shape predictor the initializer's 68 landmarks come from (gombf track and track-vs-dlib).
+void AddInitLandmarksOption(CLI::App* command, std::string& path) {
+  command
+      ->add_option("--init-landmarks", path,
+                   "dlib shape predictor (.dat) that places the 68 landmarks the first frame's model fit and every "
+                   "re-initialisation start from, e.g. one from gombf train-dlib")
+      ->capture_default_str()
+      ->check(CLI::ExistingFile);
+}
 
 // For evaluation: initialize from the video folder's own annotations (annot/NNNNNN.pts of the frame)
 // instead of the face detector, so an error measures the tracker alone. Frames without an annotation
@@ -123,6 +134,7 @@ struct TrackerResources : TrackingResources {
     auto search = std::make_shared<FaceInitializer>(*fitter, *landmark_detector, search_options);
     tracker->SetVerifier(
         [search](const cv::Mat& grey, const FaceSearchHint& hint) { return search->FaceNearHint(grey, hint); });
+    tracker->SetLandmarkObserver(MakeLandmarkObserver(*landmark_detector));
     return tracker;
   }
 };
@@ -174,7 +186,7 @@ int RunTrack(const TrackArgs& args) {
     tracker_options.camera.ForImage(size.width, size.height);
   if (args.camera_args.undistort) source = UndistortFrames(std::move(source), tracker_options.camera);
   const Stopwatch load_clock;
-  const TrackerResources resources(args.model, args.tracker);
+  const TrackerResources resources(args.model, args.tracker, {.shape_predictor = args.init_landmarks});
   std::filesystem::path init_annotations;
   if (args.init_from_annotations) {
     GOMBF_CHECK(!args.input.empty() && IsVideoFolder(args.input),
@@ -258,6 +270,7 @@ const CommandRegistration registration(60, [](CLI::App& app) {
                   "on one core beside the frame reader; 0: OpenCV's default, every core")
       ->capture_default_str()
       ->check(IntegerIn(0, kMaxThreads));
+  AddInitLandmarksOption(cmd, args->init_landmarks);
   cmd->add_flag("--no-pts", args->no_pts, "Do not write landmarks/NNNNNN.pts");
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
   cmd->add_flag("--init-from-annotations", args->init_from_annotations,
@@ -294,6 +307,7 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
   struct CompareArgs {
     std::vector<std::string> videos, trackers, dlib_predictors;
     std::string model, out;
+    std::string init_landmarks = DefaultShapePredictorPath().string();
     bool init_from_annotations = false, no_dlib = false, overwrite = false;
     bool smooth = false;
     OutputSmoothingOptions smoothing;
@@ -323,6 +337,7 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
       ->check(IntegerInOr(-1, 1, 1000000000));
   AddTrackerOptions(vs, compare->tracker_options);
   AddFaceSearchOptions(vs, compare->search_options);
+  AddInitLandmarksOption(vs, compare->init_landmarks);
   vs->add_flag("--init-from-annotations", compare->init_from_annotations,
                "(Re-)initialise the trackers from each video's annot/NNNNNN.pts instead of the face detector, so the "
                "errors measure the tracker alone (dlib keeps its Haar box)");
@@ -394,7 +409,8 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
     std::vector<std::unique_ptr<TrackerResources>> resources;
     std::vector<TrackerUnderTest> trackers;
     for (const auto& path : tracker_paths) {
-      resources.push_back(std::make_unique<TrackerResources>(compare->model, path));
+      resources.push_back(std::make_unique<TrackerResources>(
+          compare->model, path, TrackingLoadOptions{.shape_predictor = compare->init_landmarks}));
       std::string name = std::filesystem::path(path).stem().string();
       for (const auto& other : trackers)
         if (other.name == name) name += fmt::format("-{}", trackers.size() + 1);

@@ -96,6 +96,23 @@ void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
                    "start through every stage, the paper)")
       ->capture_default_str()
       ->check(IntegerIn(0, 1000));
+  command
+      ->add_option("--calibration-frames", options.calibration.frames,
+                   "Per-person landmark calibration: dlib's landmarks also on this many tracked frames, and their "
+                   "mean difference from the tracker's corrects every later frame (0: off)")
+      ->capture_default_str()
+      ->check(IntegerIn(0, 100000));
+  command
+      ->add_option("--calibration-weight", options.calibration.weight,
+                   "Share of the calibration's measured difference that is applied")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  command
+      ->add_option("--calibration-max-disagreement", options.calibration.max_disagreement,
+                   "Calibration frames where dlib and the tracker differ by more than this (mean, outer-eye "
+                   "distances) are left out: one of them is off the face")
+      ->capture_default_str()
+      ->check(PositiveUpTo(10));
 }
 
 namespace {

@@ -228,6 +228,16 @@ const std::vector<std::pair<std::string, TrackerField>>& TrackerFields() {
   };
   return fields;
 }
+// TrackerOptions::calibration's fields, as keywords calibration_<field>.
+using CalibrationField = std::variant<int LandmarkCalibrationOptions::*, double LandmarkCalibrationOptions::*>;
+const std::vector<std::pair<std::string, CalibrationField>>& CalibrationFields() {
+  static const std::vector<std::pair<std::string, CalibrationField>> fields = {
+      {"calibration_frames", &LandmarkCalibrationOptions::frames},
+      {"calibration_weight", &LandmarkCalibrationOptions::weight},
+      {"calibration_max_disagreement", &LandmarkCalibrationOptions::max_disagreement},
+  };
+  return fields;
+}
 
 // One entry per keyword of gombf.FaceTracker: the TrackerFields, the camera (CameraSpec), dlib's shape
 // predictor file, and the output smoothing.
@@ -245,6 +255,19 @@ const std::map<std::string, OptionSetter>& OptionSetters() {
                 o.tracker.*member = IntOption(k, v);
               else
                 o.tracker.*member = FloatOption(k, v);
+            },
+            field);
+      };
+    }
+    for (const auto& [name, field] : CalibrationFields()) {
+      s[name] = [field](TrackerSetup& o, const std::string& k, const py::handle& v) {
+        std::visit(
+            [&](auto member) {
+              using Value = std::remove_reference_t<decltype(o.tracker.calibration.*member)>;
+              if constexpr (std::is_same_v<Value, int>)
+                o.tracker.calibration.*member = IntOption(k, v);
+              else
+                o.tracker.calibration.*member = FloatOption(k, v);
             },
             field);
       };
@@ -441,6 +464,8 @@ class PyFaceTracker {
     py::dict d;
     for (const auto& [name, field] : TrackerFields())
       std::visit([&](auto member) { d[py::str(name)] = setup_.tracker.*member; }, field);
+    for (const auto& [name, field] : CalibrationFields())
+      std::visit([&](auto member) { d[py::str(name)] = setup_.tracker.calibration.*member; }, field);
     d["smooth"] = setup_.smoothing.has_value();
     // The parameters in use, {group: {min_cutoff_hz, beta, d_cutoff_hz, predict}}, or None.
     d["smoothing"] = setup_.smoothing ? py::module_::import("json").attr("loads")(setup_.smoothing->ToJson().dump())
@@ -610,7 +635,8 @@ PYBIND11_MODULE(gombf, m) {
            "FaceTracker(model, tracker_path, **options). Options (tracking/tracker.h TrackerOptions): starts, "
            "confidence_threshold, redetect_interval, redetect_max_interval, identity_frames, threads, "
            "velocity_damping, spread_starts_over_pose, outlier_start_distance, merge_starts_after, "
-           "starts_after_merge, verify_every, verify_misses; the "
+           "starts_after_merge, verify_every, verify_misses, calibration_frames, calibration_weight, "
+           "calibration_max_disagreement (the per-person landmark calibration); the "
            "camera: focal_length_px, principal_point_px=(x, y), calibration_file; shape_predictor (dlib's .dat); "
            "smooth=True (One Euro filtering of the outputs), or smooth={group: {parameter: value}} to change groups "
            "(expression, rotation, translation, landmarks, face_motion; min_cutoff_hz, beta, d_cutoff_hz, predict).")

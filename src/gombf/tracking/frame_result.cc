@@ -44,6 +44,7 @@ nlohmann::json SummaryToJson(const TrackingSummary& s) {
             {"regression", PartJson(s.regression)},
             {"init", PartJson(s.init)},
             {"verification", PartJson(s.verification)},
+            {"calibration", PartJson(s.calibration)},
             {"writing", PartJson(s.writing)},
             {"overlay", PartJson(s.overlay)},
             {"steady", PartJson(s.steady)}}}};
@@ -66,6 +67,7 @@ std::string FormatSummary(const TrackingSummary& s) {
   line("regression", s.regression);
   line("init", s.init);
   line("verify", s.verification);
+  line("calibrate", s.calibration);
   line("writing", s.writing);
   line("overlay", s.overlay);
   line("steady", s.steady);

@@ -69,6 +69,9 @@ struct TrackingSummary {
   PartTiming decode, regression, init, writing, overlay;
   // The periodic face checks (TrackerOptions::verify_every), a part of `regression`'s time.
   PartTiming verification;
+  // The landmark detector's runs for the per-person calibration (TrackerOptions::calibration), a part of
+  // `regression`'s time.
+  PartTiming calibration;
   // Wall time of the frames that needed no initializer call, end of one frame to end of the next
   // (waiting for the decoder included): the real speed of the steady loop.
   PartTiming steady;

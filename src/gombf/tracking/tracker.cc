@@ -87,6 +87,7 @@ void TrackerOptions::Validate() const {
               "tracker: --merge-starts-after must be in [0, 1000] stages (got {})", merge_starts_after);
   GOMBF_CHECK(std::isfinite(outlier_start_distance) && outlier_start_distance > 0,
               "tracker: outlier start distance must be > 0 outer-eye distances (got {})", outlier_start_distance);
+  calibration.Validate();
   failure.Validate();
   camera.Validate();
 }
@@ -133,6 +134,7 @@ FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, con
       initializer_(std::move(initializer)),
       options_((options.Validate(), std::move(options))),
       fitter_(fitter),
+      calibration_(options_.calibration),
       appearance_(options_.failure),
       scratch_(std::make_unique<Scratch>()) {
   GOMBF_CHECK(initializer_ != nullptr, "tracker: no initializer");
@@ -192,6 +194,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
       result.success = true;
       result.source = ResultOrigin::kTracked;
       Accept(grey, result);
+      ObserveForCalibration(image, result);
     } else {
       if (!verified)
         result.failure_reason =
@@ -207,6 +210,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
         ++summary_.false_starts;
         appearance_.Reset();
         last_landmarks_.reset();  // the track may have followed something else: no hint from it
+        if (calibration_from_current_track_) calibration_.Reset();
         if (identity_from_current_track_) {
           has_identity_ = false;
           identity_final_ = false;
@@ -234,6 +238,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
       FrameResult candidate = result;
       if (Initialize(image, grey, candidate)) {
         track_length_ = 0;
+        calibration_from_current_track_ = false;
         identity_from_current_track_ = !was_identified;
         result = candidate;
         result.success = true;
@@ -258,8 +263,28 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
     result.source = ResultOrigin::kNone;
   } else {
     ++summary_.tracked;
+    // Reported only: the tracker's own state (the next frame's starts, the appearance model, the hints)
+    // stays on the uncorrected landmarks the cascade produced. An initialised frame reports the
+    // detector's own landmarks, which need no correction.
+    if (result.source == ResultOrigin::kTracked && calibration_.ready())
+      result.landmarks_px += calibration_.Correction(result.motion.R_cam_from_model(),
+                                                     result.motion.translation_cm()[2], camera_.focal_length_px);
   }
   return result;
+}
+
+void FaceTracker::ObserveForCalibration(const cv::Mat& image, const FrameResult& result) {
+  if (!observer_ || !calibration_.collecting()) return;
+  const Stopwatch clock(CpuClock::kThread);
+  const std::optional<Landmarks2D> detected = observer_(image, result.landmarks_px);
+  if (detected && calibration_.Observe(*detected, result.landmarks_px, result.motion.R_cam_from_model(),
+                                       result.motion.translation_cm()[2], camera_.focal_length_px)) {
+    calibration_from_current_track_ = true;
+    if (calibration_.ready())
+      spdlog::debug("frame {}: landmark calibration complete over {} frames", result.frame_number,
+                    calibration_.observations());
+  }
+  summary_.calibration.Add(clock.WallSeconds(), clock.CpuSeconds());
 }
 
 void FaceTracker::Regress(const cv::Mat& grey, FrameResult& result) {

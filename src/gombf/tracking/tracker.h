@@ -41,6 +41,7 @@
 #include "gombf/tracking/expression_neighbours.h"
 #include "gombf/tracking/failure_detection.h"
 #include "gombf/tracking/frame_result.h"
+#include "gombf/tracking/landmark_calibration.h"
 
 namespace gombf {
 
@@ -83,6 +84,10 @@ struct TrackerOptions {
   // a cheek, on the background) keeps a high confidence, because its appearance model learnt that patch.
   int verify_every = 0;
   int verify_misses = 2;
+  // Per-person landmark calibration (tracking/landmark_calibration.h; needs a LandmarkObserver): the
+  // landmark detector also runs on the first `frames` tracked frames, and the mean difference from the
+  // tracker's landmarks corrects every later tracked frame.
+  LandmarkCalibrationOptions calibration;
   FailureDetectionOptions failure;
   CameraSpec camera;      // intrinsics; default: PinholeCamera::Default for the frame size
   void Validate() const;  // fails naming the bad option
@@ -128,6 +133,9 @@ std::vector<int> StartsNearestTheMedianShape(const std::vector<Landmarks2D>& lan
 
 // Whether a face is where the hint says (the CLI passes FaceInitializer::FaceNearHint).
 using FaceVerifier = std::function<bool(const cv::Mat& grey, const FaceSearchHint& hint)>;
+// The landmark detector's 68 points for the face whose tracked landmarks are `near_px` (the CLI passes
+// dlib's shape predictor on DlibBoxFromLandmarks(near_px)); nullopt when it has none.
+using LandmarkObserver = std::function<std::optional<Landmarks2D>(const cv::Mat& image, const Landmarks2D& near_px)>;
 
 class FaceTracker {
  public:
@@ -144,6 +152,8 @@ class FaceTracker {
 
   // The check for TrackerOptions::verify_every (the tracker does not verify without one).
   void SetVerifier(FaceVerifier verifier) { verifier_ = std::move(verifier); }
+  // The detector for TrackerOptions::calibration (the tracker does not calibrate without one).
+  void SetLandmarkObserver(LandmarkObserver observer) { observer_ = std::move(observer); }
 
   // Tracks one frame (BGR, or grey). Frames must come in order; their size must not change.
   // `frame_number` is the frame's own number (FrameNumber: from its file name in a 300VW folder), which
@@ -160,6 +170,8 @@ class FaceTracker {
   const Eigen::VectorXd& identity() const { return identity_; }
   // Frames (1-based numbers) whose landmarks determined α.
   const std::vector<int64_t>& identity_frames() const { return identity_frame_numbers_; }
+  // The per-person landmark correction (ready() once its frames are observed).
+  const LandmarkCalibration& calibration() const { return calibration_; }
   const PinholeCamera& camera() const { return camera_; }
 
  private:
@@ -175,6 +187,8 @@ class FaceTracker {
   bool Verify(const cv::Mat& grey, const FrameResult& result);
   void Accept(const cv::Mat& grey, FrameResult& result);
   void RefineIdentityIfDue();
+  // Observes a tracked frame for the calibration while it collects.
+  void ObserveForCalibration(const cv::Mat& image, const FrameResult& result);
 
   const FaceModel& model_;
   const LandmarkBasis& basis_;
@@ -199,6 +213,9 @@ class FaceTracker {
   int64_t track_length_ = 0;  // frames accepted since the current track's initialization
   bool identity_from_current_track_ = false;
   FaceVerifier verifier_;
+  LandmarkObserver observer_;
+  LandmarkCalibration calibration_;
+  bool calibration_from_current_track_ = false;  // observations were made on the current track
   int64_t frames_since_verification_ = 0;
   int verification_misses_ = 0;
   MotionVector previous_;

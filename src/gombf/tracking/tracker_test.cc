@@ -239,6 +239,44 @@ TEST(FaceTracker, ATrackWithoutAFaceAtItIsDroppedByTheFaceCheck) {
   }
 }
 
+// The calibration observes the first N tracked frames and then adds the mean detector-minus-tracker
+// offset to every later tracked frame, turned with the head; the cascade's own state is not moved by it.
+TEST(FaceTracker, LandmarkCalibrationCorrectsLaterFramesByTheObservedOffset) {
+  const Fixture& f = Shared();
+  const auto video = testing::MakeProceduralVideo(f.model, f.basis, 20, 192, 192, 3);
+  const TrackRun plain = TrackVideo(video);
+  TrackerOptions options;
+  options.calibration.frames = 4;
+  options.calibration.weight = 0.5;
+  FaceTracker tracker(f.model, f.basis, f.trained, testing::GroundTruthInitializer(video, f.fitter), options);
+  const Eigen::Vector2d offset_px(2.0, -1.0);
+  int observed = 0;
+  tracker.SetLandmarkObserver([&](const cv::Mat&, const Landmarks2D& near_px) -> std::optional<Landmarks2D> {
+    ++observed;
+    return Landmarks2D(near_px.colwise() + offset_px);
+  });
+  std::vector<FrameResult> results;
+  for (int i = 0; i < 20; ++i) results.push_back(tracker.Track(video.frames_bgr[i], 40.0 * i));
+  EXPECT_EQ(observed, 4);  // tracked frames 2–5; frame 1 is the initialisation
+  EXPECT_EQ(tracker.summary().calibration.frames, 4);
+  ASSERT_TRUE(tracker.calibration().ready());
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_TRUE(results[i].success && plain.results[i].success) << i;
+    // Motion is untouched: the same regression as without calibration.
+    EXPECT_EQ(results[i].motion.flat(), plain.results[i].motion.flat()) << i;
+    const Landmarks2D shift = results[i].landmarks_px - plain.results[i].landmarks_px;
+    if (i < 4) {  // frame 5 completes the calibration and is the first corrected
+      EXPECT_EQ(shift.cwiseAbs().maxCoeff(), 0.0) << "frame " << i + 1 << " is before the calibration is complete";
+      continue;
+    }
+    // Half the offset, turned and scaled by the pose change since the observed frames (a few degrees).
+    const Landmarks2D expected = tracker.calibration().Correction(
+        results[i].motion.R_cam_from_model(), results[i].motion.translation_cm()[2], tracker.camera().focal_length_px);
+    EXPECT_LT((shift - expected).cwiseAbs().maxCoeff(), 1e-9) << i;
+    EXPECT_LT((shift.colwise() - 0.5 * offset_px).cwiseAbs().maxCoeff(), 0.3) << i;
+  }
+}
+
 // The frame's result leaves out a start that went astray and averages the rest (known answer).
 TEST(FaceTracker, MeanOfAgreeingStartsLeavesOutAStrayStart) {
   const int m = 2;

@@ -112,7 +112,15 @@ std::unique_ptr<FaceTracker> TrackingResources::MakeTracker(const TrackerOptions
       std::make_unique<FaceTracker>(model, basis, trained, MakeDetectorInitializer(search), options, fitter.get());
   tracker->SetVerifier(
       [search](const cv::Mat& grey, const FaceSearchHint& hint) { return search->FaceNearHint(grey, hint); });
+  tracker->SetLandmarkObserver(MakeLandmarkObserver(*landmark_detector));
   return tracker;
+}
+
+LandmarkObserver MakeLandmarkObserver(const LandmarkDetector& detector) {
+  return [&detector](const cv::Mat& image, const Landmarks2D& near_px) -> std::optional<Landmarks2D> {
+    if (!near_px.allFinite()) return std::nullopt;
+    return detector.Detect(image, DlibBoxFromLandmarks(near_px));
+  };
 }
 
 }  // namespace gombf

@@ -42,6 +42,9 @@ struct TrackingLoadOptions {
 // kept on re-initialization). Re-detections get the last tracked face as a hint: searched near it
 // first, turned upright by its roll (fitting/face_search.h).
 HintedFrameInitializer MakeDetectorInitializer(std::shared_ptr<FaceInitializer> initializer);
+// dlib's shape predictor where the track is (DlibBoxFromLandmarks of the tracked landmarks): the
+// calibration's observer (TrackerOptions::calibration). `detector` must outlive it.
+LandmarkObserver MakeLandmarkObserver(const LandmarkDetector& detector);
 
 // Not movable: the basis and the fitter point into the model.
 class TrackingResources {

@@ -20,8 +20,10 @@ LandmarkCalibration::LandmarkCalibration(const LandmarkCalibrationOptions& optio
 
 bool LandmarkCalibration::Observe(const Landmarks2D& detected_px, const Landmarks2D& tracked_px,
                                   const Eigen::Matrix3d& R_cam_from_model, double depth_cm, double focal_length_px) {
-  if (!collecting() || !detected_px.allFinite() || !tracked_px.allFinite() || !R_cam_from_model.allFinite() ||
-      !(depth_cm > 0) || !(focal_length_px > 0))
+  if (!collecting()) return false;
+  ++attempts_;
+  if (!detected_px.allFinite() || !tracked_px.allFinite() || !R_cam_from_model.allFinite() || !(depth_cm > 0) ||
+      !(focal_length_px > 0))
     return false;
   if (NormalizedLandmarkError(detected_px, tracked_px, LandmarkSubset::k68) > options_.max_disagreement) return false;
   const double cm_per_px = depth_cm / focal_length_px;
@@ -46,6 +48,7 @@ Landmarks2D LandmarkCalibration::Correction(const Eigen::Matrix3d& R_cam_from_mo
 void LandmarkCalibration::Reset() {
   sum_in_model_cm_.setZero();
   count_ = 0;
+  attempts_ = 0;
 }
 
 }  // namespace gombf

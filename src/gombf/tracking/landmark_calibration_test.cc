@@ -31,7 +31,7 @@ Landmarks2D PersonOffsets() {
 }
 
 TEST(LandmarkCalibration, IsZeroUntilItsFramesAreObservedThenTheMeanDifference) {
-  LandmarkCalibration calibration({.frames = 3});
+  LandmarkCalibration calibration({.frames = 3, .weight = 1.0, .max_disagreement = 0.15});
   const Eigen::Matrix3d R = CameraFromModelRotation({});
   const Landmarks2D tracked = Face();
   EXPECT_TRUE(calibration.collecting());
@@ -52,7 +52,7 @@ TEST(LandmarkCalibration, IsZeroUntilItsFramesAreObservedThenTheMeanDifference) 
 }
 
 TEST(LandmarkCalibration, TheCorrectionTurnsAndScalesWithTheHead) {
-  LandmarkCalibration calibration({.frames = 1});
+  LandmarkCalibration calibration({.frames = 1, .weight = 1.0});
   const Eigen::Matrix3d R_observed = CameraFromModelRotation({.yaw = 0.1, .pitch = -0.05, .roll = 0.2});
   ASSERT_TRUE(calibration.Observe(Face() + PersonOffsets(), Face(), R_observed, 60, kFocalPx));
   // The same pose at twice the depth: half the pixels.
@@ -61,7 +61,8 @@ TEST(LandmarkCalibration, TheCorrectionTurnsAndScalesWithTheHead) {
   const Eigen::Matrix3d R_rolled = CameraFromModelRotation({.yaw = 0.1, .pitch = -0.05, .roll = 0.2 + Radians(30)});
   const Landmarks2D turned = calibration.Correction(R_rolled, 60, kFocalPx);
   for (int i = 0; i < kNumLandmarks; ++i) {
-    EXPECT_NEAR(turned.col(i).norm(), PersonOffsets().col(i).norm(), 0.35) << i;  // yaw/pitch change the length a little
+    EXPECT_NEAR(turned.col(i).norm(), PersonOffsets().col(i).norm(), 0.35)
+        << i;  // yaw/pitch change the length a little
   }
   // Exactly: R_rolled · R_observedᵀ applied to the camera-plane offsets.
   Landmarks3D offsets_cm = Landmarks3D::Zero();
@@ -78,7 +79,7 @@ TEST(LandmarkCalibration, WeightScalesTheCorrection) {
 }
 
 TEST(LandmarkCalibration, LeavesOutDisagreeingOrBrokenObservationsAndResets) {
-  LandmarkCalibration calibration({.frames = 2, .max_disagreement = 0.15});
+  LandmarkCalibration calibration({.frames = 2, .weight = 1.0, .max_disagreement = 0.15});
   const Eigen::Matrix3d R = CameraFromModelRotation({});
   // 20 px everywhere on a 70 px eye distance: 0.29, one of the two is off the face.
   EXPECT_FALSE(calibration.Observe(Face(340), Face(320), R, 60, kFocalPx));
@@ -87,15 +88,34 @@ TEST(LandmarkCalibration, LeavesOutDisagreeingOrBrokenObservationsAndResets) {
   EXPECT_FALSE(calibration.Observe(broken, Face(), R, 60, kFocalPx));
   EXPECT_FALSE(calibration.Observe(Face(), Face(), R, 0, kFocalPx));
   EXPECT_EQ(calibration.observations(), 0);
+  EXPECT_EQ(calibration.attempts(), 3);
   EXPECT_TRUE(calibration.Observe(Face() + PersonOffsets(), Face(), R, 60, kFocalPx));
   EXPECT_EQ(calibration.observations(), 1);
+  EXPECT_EQ(calibration.attempts(), 4);
+  // 4 = 2 × frames offered: observing ends, and one accepted of two is enough for a correction.
+  EXPECT_FALSE(calibration.collecting());
+  EXPECT_TRUE(calibration.ready());
+  EXPECT_FALSE(calibration.Observe(Face() + PersonOffsets(), Face(), R, 60, kFocalPx));
+  EXPECT_EQ(calibration.attempts(), 4);
   calibration.Reset();
   EXPECT_EQ(calibration.observations(), 0);
+  EXPECT_EQ(calibration.attempts(), 0);
   EXPECT_TRUE(calibration.collecting());
 }
 
-TEST(LandmarkCalibration, OffByDefaultAndBadOptionsAreRefusedByName) {
-  const LandmarkCalibration off;
+TEST(LandmarkCalibration, GivesUpAfterTwiceItsFramesWithTooFewAccepted) {
+  LandmarkCalibration calibration({.frames = 3, .weight = 1.0, .max_disagreement = 0.15});
+  const Eigen::Matrix3d R = CameraFromModelRotation({});
+  EXPECT_TRUE(calibration.Observe(Face() + PersonOffsets(), Face(), R, 60, kFocalPx));
+  for (int i = 0; i < 5; ++i) EXPECT_FALSE(calibration.Observe(Face(400), Face(320), R, 60, kFocalPx));
+  // Six offered, one accepted (< half of 3): no correction, and no further detector runs are wanted.
+  EXPECT_FALSE(calibration.collecting());
+  EXPECT_FALSE(calibration.ready());
+  EXPECT_TRUE((calibration.Correction(R, 60, kFocalPx).array() == 0).all());
+}
+
+TEST(LandmarkCalibration, OffWithoutFramesAndBadOptionsAreRefusedByName) {
+  const LandmarkCalibration off({.frames = 0});
   EXPECT_FALSE(off.collecting());
   EXPECT_FALSE(off.ready());
   EXPECT_TRUE((off.Correction(CameraFromModelRotation({}), 60, kFocalPx).array() == 0).all());

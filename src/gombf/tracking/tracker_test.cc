@@ -248,6 +248,7 @@ TEST(FaceTracker, LandmarkCalibrationCorrectsLaterFramesByTheObservedOffset) {
   TrackerOptions options;
   options.calibration.frames = 4;
   options.calibration.weight = 0.5;
+  options.calibration.max_disagreement = 0.15;
   FaceTracker tracker(f.model, f.basis, f.trained, testing::GroundTruthInitializer(video, f.fitter), options);
   const Eigen::Vector2d offset_px(2.0, -1.0);
   int observed = 0;

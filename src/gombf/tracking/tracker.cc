@@ -194,7 +194,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
       result.success = true;
       result.source = ResultOrigin::kTracked;
       Accept(grey, result);
-      ObserveForCalibration(image, result);
+      ObserveForCalibration(grey, result);
     } else {
       if (!verified)
         result.failure_reason =
@@ -273,10 +273,10 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
   return result;
 }
 
-void FaceTracker::ObserveForCalibration(const cv::Mat& image, const FrameResult& result) {
+void FaceTracker::ObserveForCalibration(const cv::Mat& grey, const FrameResult& result) {
   if (!observer_ || !calibration_.collecting()) return;
   const Stopwatch clock(CpuClock::kThread);
-  const std::optional<Landmarks2D> detected = observer_(image, result.landmarks_px);
+  const std::optional<Landmarks2D> detected = observer_(grey, result.landmarks_px);
   if (detected && calibration_.Observe(*detected, result.landmarks_px, result.motion.R_cam_from_model(),
                                        result.motion.translation_cm()[2], camera_.focal_length_px)) {
     calibration_from_current_track_ = true;

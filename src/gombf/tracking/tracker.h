@@ -187,8 +187,9 @@ class FaceTracker {
   bool Verify(const cv::Mat& grey, const FrameResult& result);
   void Accept(const cv::Mat& grey, FrameResult& result);
   void RefineIdentityIfDue();
-  // Observes a tracked frame for the calibration while it collects.
-  void ObserveForCalibration(const cv::Mat& image, const FrameResult& result);
+  // Observes a tracked frame for the calibration while it collects. Given the grey frame: dlib's predictor
+  // reads grey pixels directly, while on BGR it converts every pixel it reads.
+  void ObserveForCalibration(const cv::Mat& grey, const FrameResult& result);
 
   const FaceModel& model_;
   const LandmarkBasis& basis_;

@@ -409,6 +409,9 @@ TrackVideoResult TrackVideoStep(TrackingResources& resources, const TrainedTrack
     ++result.annotation_initializations;
     return init;
   };
+  // No landmark observer, so no per-person calibration (TrackerOptions::calibration): these videos are
+  // rendered from the face model, whose truth is the model's own landmark vertices, and pulling the track
+  // toward dlib's 300-W landmark convention would move it away from that truth.
   tracker = std::make_unique<FaceTracker>(resources.model, resources.basis, trained, initializer, request.tracker,
                                           resources.fitter.get());
   *current = tracker.get();

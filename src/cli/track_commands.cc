@@ -245,10 +245,6 @@ const CommandRegistration registration(60, [](CLI::App& app) {
   AddFaceSearchOptions(cmd, args->search_options);
   cmd->add_option("--max-frames", args->max_frames, "Stop after N frames (-1: all)")
       ->check(IntegerInOr(-1, 1, 1000000000000LL));
-  cmd->add_option("--identity-frames", args->tracker_options.identity_frames,
-                  "Fit the identity jointly over the first N tracked frames (1: the first frame only)")
-      ->capture_default_str()
-      ->check(IntegerIn(1, 1000));
   AddCameraOptions(cmd, args->camera_args, true);
   AddStreamOptions(cmd, args->streams);
   AddSmoothingOptions(cmd, args->smooth, args->smoothing);

@@ -97,6 +97,11 @@ void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
       ->capture_default_str()
       ->check(IntegerIn(0, 1000));
   command
+      ->add_option("--identity-frames", options.identity_frames,
+                   "Fit the identity jointly over the first N tracked frames (1: the first frame only)")
+      ->capture_default_str()
+      ->check(IntegerIn(1, 1000));
+  command
       ->add_option("--calibration-frames", options.calibration.frames,
                    "Per-person landmark calibration: dlib's landmarks also on this many tracked frames, and their "
                    "mean difference from the tracker's corrects every later frame (0: off)")

@@ -274,7 +274,9 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
 }
 
 void FaceTracker::ObserveForCalibration(const cv::Mat& grey, const FrameResult& result) {
-  if (!observer_ || !calibration_.collecting()) return;
+  // After a multi-frame identity fit (identity_frames > 1) only: offsets measured against landmarks of the
+  // α before the fit would no longer hold after it.
+  if (!observer_ || !calibration_.collecting() || !identity_final_) return;
   const Stopwatch clock(CpuClock::kThread);
   const std::optional<Landmarks2D> detected = observer_(grey, result.landmarks_px);
   if (detected && calibration_.Observe(*detected, result.landmarks_px, result.motion.R_cam_from_model(),

@@ -278,6 +278,28 @@ TEST(FaceTracker, LandmarkCalibrationCorrectsLaterFramesByTheObservedOffset) {
   }
 }
 
+// With a multi-frame identity fit the calibration waits for the final α: offsets measured against the
+// first frame's α would not hold after the joint fit.
+TEST(FaceTracker, LandmarkCalibrationStartsOnceTheIdentityIsFinal) {
+  const Fixture& f = Shared();
+  const auto video = testing::MakeProceduralVideo(f.model, f.basis, 12, 192, 192, 3);
+  TrackerOptions options;
+  options.identity_frames = 3;
+  options.calibration.frames = 4;
+  FaceTracker tracker(f.model, f.basis, f.trained, testing::GroundTruthInitializer(video, f.fitter), options,
+                      &f.fitter);
+  std::vector<int64_t> observed_frames;
+  tracker.SetLandmarkObserver([&](const cv::Mat&, const Landmarks2D& near_px) -> std::optional<Landmarks2D> {
+    EXPECT_TRUE(tracker.identity_final());
+    observed_frames.push_back(tracker.summary().frames);
+    return near_px;
+  });
+  for (int i = 0; i < 12; ++i) ASSERT_TRUE(tracker.Track(video.frames_bgr[i], 40.0 * i).success) << i;
+  // Frames 1 (the initialisation), 2 and 3 fix α; frame 3 is observed right after its joint fit.
+  EXPECT_EQ(observed_frames, (std::vector<int64_t>{3, 4, 5, 6}));
+  EXPECT_TRUE(tracker.calibration().ready());
+}
+
 // The frame's result leaves out a start that went astray and averages the rest (known answer).
 TEST(FaceTracker, MeanOfAgreeingStartsLeavesOutAStrayStart) {
   const int m = 2;

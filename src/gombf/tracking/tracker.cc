@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "gombf/core/error.h"
@@ -279,9 +280,13 @@ void FaceTracker::ObserveForCalibration(const cv::Mat& grey, const FrameResult& 
   if (!observer_ || !calibration_.collecting() || !identity_final_) return;
   const Stopwatch clock(CpuClock::kThread);
   const std::optional<Landmarks2D> detected = observer_(grey, result.landmarks_px);
-  if (detected && calibration_.Observe(*detected, result.landmarks_px, result.motion.R_cam_from_model(),
-                                       result.motion.translation_cm()[2], camera_.focal_length_px)) {
-    calibration_from_current_track_ = true;
+  // Even a rejected observation spends one of the calibration's offered frames, so a false start that
+  // offered any gives them back (the reset on a false start).
+  calibration_from_current_track_ = true;
+  // No landmarks from the detector counts as an offered frame too (non-finite points are refused).
+  const Landmarks2D observed = detected.value_or(Landmarks2D::Constant(std::numeric_limits<double>::quiet_NaN()));
+  if (calibration_.Observe(observed, result.landmarks_px, result.motion.R_cam_from_model(),
+                           result.motion.translation_cm()[2], camera_.focal_length_px)) {
     if (calibration_.ready())
       spdlog::debug("frame {}: landmark calibration complete over {} frames", result.frame_number,
                     calibration_.observations());

@@ -270,6 +270,14 @@ def test_options_reach_the_tracker(model, tracker_path):
     assert options["spread_starts_over_pose"] is True and options["smooth"] is False
     assert tracker.stages == 2 and tracker.pixel_origin in (0.0, 1.0)
     assert tracker.model is model and tracker.tracker_path == tracker_path
+    # The per-person landmark calibration: on by default, its fields by name.
+    assert options["calibration_frames"] == 10 and options["calibration_weight"] == 0.4
+    calibrated = gombf.FaceTracker(model, tracker_path, calibration_frames=0, calibration_weight=0.25,
+                                   calibration_max_disagreement=0.1).options
+    assert calibrated["calibration_frames"] == 0 and calibrated["calibration_weight"] == 0.25
+    assert calibrated["calibration_max_disagreement"] == 0.1
+    with pytest.raises(ValueError, match=r"--calibration-weight must be in \[0, 1\] \(got 2\)"):
+        gombf.FaceTracker(model, tracker_path, calibration_weight=2.0)
 
 
 def test_bad_options_raise_with_the_librarys_message(model, tracker_path):

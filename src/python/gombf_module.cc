@@ -239,6 +239,17 @@ const std::vector<std::pair<std::string, CalibrationField>>& CalibrationFields()
   return fields;
 }
 
+// A keyword's value into an option field, checked by the field's type (bool, int or floating point).
+template <typename Value>
+void AssignOption(Value& target, const std::string& key, const py::handle& value) {
+  if constexpr (std::is_same_v<Value, bool>)
+    target = BoolOption(key, value);
+  else if constexpr (std::is_same_v<Value, int>)
+    target = IntOption(key, value);
+  else
+    target = FloatOption(key, value);
+}
+
 // One entry per keyword of gombf.FaceTracker: the TrackerFields, the camera (CameraSpec), dlib's shape
 // predictor file, and the output smoothing.
 const std::map<std::string, OptionSetter>& OptionSetters() {
@@ -246,30 +257,12 @@ const std::map<std::string, OptionSetter>& OptionSetters() {
     std::map<std::string, OptionSetter> s;
     for (const auto& [name, field] : TrackerFields()) {
       s[name] = [field](TrackerSetup& o, const std::string& k, const py::handle& v) {
-        std::visit(
-            [&](auto member) {
-              using Value = std::remove_reference_t<decltype(o.tracker.*member)>;
-              if constexpr (std::is_same_v<Value, bool>)
-                o.tracker.*member = BoolOption(k, v);
-              else if constexpr (std::is_same_v<Value, int>)
-                o.tracker.*member = IntOption(k, v);
-              else
-                o.tracker.*member = FloatOption(k, v);
-            },
-            field);
+        std::visit([&](auto member) { AssignOption(o.tracker.*member, k, v); }, field);
       };
     }
     for (const auto& [name, field] : CalibrationFields()) {
       s[name] = [field](TrackerSetup& o, const std::string& k, const py::handle& v) {
-        std::visit(
-            [&](auto member) {
-              using Value = std::remove_reference_t<decltype(o.tracker.calibration.*member)>;
-              if constexpr (std::is_same_v<Value, int>)
-                o.tracker.calibration.*member = IntOption(k, v);
-              else
-                o.tracker.calibration.*member = FloatOption(k, v);
-            },
-            field);
+        std::visit([&](auto member) { AssignOption(o.tracker.calibration.*member, k, v); }, field);
       };
     }
     s["focal_length_px"] = [](TrackerSetup& o, const std::string& k, const py::handle& v) {

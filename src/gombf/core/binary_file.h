@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "gombf/core/error.h"
+#include "gombf/core/huge_page_allocator.h"
 
 namespace gombf {
 
@@ -98,6 +99,7 @@ class ByteReader {
     GOMBF_CHECK(rows < (1ull << 32) && cols < (1ull << 32) && rows * cols <= Remaining() / sizeof(Scalar),
                 "{}: matrix of {}x{} does not fit in the {} bytes left", context_, rows, cols, Remaining());
     Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> matrix(rows, cols);
+    AdviseHugePages(matrix.data(), rows * cols * sizeof(Scalar));  // before its pages are first written
     if (rows * cols > 0) std::memcpy(matrix.data(), bytes_.data() + offset_, rows * cols * sizeof(Scalar));
     offset_ += rows * cols * sizeof(Scalar);
     return matrix;

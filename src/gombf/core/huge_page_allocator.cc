@@ -2,6 +2,7 @@
 
 #include <sys/mman.h>
 
+#include <cstdint>
 #include <cstdlib>
 
 namespace gombf::detail {
@@ -19,3 +20,16 @@ void* AllocateHugePageBlock(std::size_t bytes) {
 void FreeHugePageBlock(void* block) noexcept { std::free(block); }
 
 }  // namespace gombf::detail
+
+namespace gombf {
+
+void AdviseHugePages(void* data, std::size_t bytes) noexcept {
+  using detail::kHugePageBytes;
+  if (bytes < 2 * kHugePageBytes) return;
+  const auto begin = reinterpret_cast<std::uintptr_t>(data);
+  const std::uintptr_t first = (begin + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
+  const std::uintptr_t last = (begin + bytes) / kHugePageBytes * kHugePageBytes;
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+}
+
+}  // namespace gombf

@@ -16,6 +16,13 @@ void* AllocateHugePageBlock(std::size_t bytes);  // bytes ≥ kHugePageBytes; th
 void FreeHugePageBlock(void* block) noexcept;
 }  // namespace detail
 
+// Advises the 2 MiB-aligned pages inside [data, data + bytes) as transparent huge pages, for a large
+// block that is about to be written for the first time (a model's basis read from its file): its pages
+// then fault in 2 MiB at a time. On a machine with slow page faults (a virtual machine's, 2 ms per MiB in
+// 4 KiB pages) the 42 MB face model took 130 ms to read, almost all of it faults. Advice only: a block
+// smaller than two huge pages, or a kernel without them, is left as it is.
+void AdviseHugePages(void* data, std::size_t bytes) noexcept;
+
 template <typename T>
 struct HugePageAllocator {
   using value_type = T;

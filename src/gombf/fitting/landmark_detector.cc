@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <variant>
 
 #include "gombf/core/error.h"
 #include "gombf/core/readable_file.h"
@@ -37,10 +38,10 @@ cv::Rect2d DlibBoxFromLandmarks(const Landmarks2D& landmarks_px) {
 }
 
 struct LandmarkDetector::Impl {
-  dlib::shape_predictor predictor;
+  detail::LoadedShapePredictor predictor;
 };
 
-LandmarkDetector::LandmarkDetector(const std::filesystem::path& model) : impl_(std::make_unique<Impl>()) {
+LandmarkDetector::LandmarkDetector(const std::filesystem::path& model) {
   GOMBF_CHECK(std::filesystem::exists(model), "landmark detector: {} not found (Debian package libdlib-data)",
               model.string());
   CheckReadableFile(model, "dlib shape predictor");
@@ -49,12 +50,15 @@ LandmarkDetector::LandmarkDetector(const std::filesystem::path& model) : impl_(s
     // small ones decode in milliseconds and are not worth a cache file each.
     constexpr uintmax_t kSmallestCachedBytes = 16u << 20;
     const bool cached = std::filesystem::file_size(model) >= kSmallestCachedBytes;
-    impl_->predictor = detail::LoadShapePredictor(model, cached ? detail::ShapePredictorCacheFile(model) : "");
+    impl_ = std::make_unique<Impl>(
+        Impl{detail::LoadShapePredictor(model, cached ? detail::ShapePredictorCacheFile(model) : "")});
   } catch (const std::exception& e) {
     Fail("landmark detector: {} is not a dlib shape predictor: {}", model.string(), e.what());
   }
-  GOMBF_CHECK(impl_->predictor.num_parts() == kNumLandmarks, "landmark detector: {} predicts {} points, expected {}",
-              model.string(), impl_->predictor.num_parts(), kNumLandmarks);
+  const unsigned long parts =
+      std::visit([](const auto& predictor) -> unsigned long { return predictor.num_parts(); }, impl_->predictor);
+  GOMBF_CHECK(parts == kNumLandmarks, "landmark detector: {} predicts {} points, expected {}", model.string(), parts,
+              kNumLandmarks);
 }
 
 LandmarkDetector::~LandmarkDetector() = default;
@@ -68,14 +72,12 @@ Landmarks2D LandmarkDetector::Detect(const cv::Mat& image, const cv::Rect2d& dli
   GOMBF_CHECK(dlib_box.width > 1 && dlib_box.height > 1 && std::isfinite(dlib_box.x) && std::isfinite(dlib_box.y),
               "landmark detector: degenerate face box {}x{}", dlib_box.width, dlib_box.height);
   const dlib::rectangle box = detail::DlibRectangle(dlib_box);
-  dlib::full_object_detection shape;
-  if (image.channels() == 3) {
-    const dlib::cv_image<dlib::bgr_pixel> view(image);  // wraps the pixels, no copy
-    shape = impl_->predictor(view, box);
-  } else {
-    const dlib::cv_image<unsigned char> view(image);
-    shape = impl_->predictor(view, box);
-  }
+  const auto predict = [&](const auto& view) {
+    return std::visit([&](const auto& predictor) { return predictor(view, box); }, impl_->predictor);
+  };
+  // The views wrap the pixels, no copy.
+  const dlib::full_object_detection shape = image.channels() == 3 ? predict(dlib::cv_image<dlib::bgr_pixel>(image))
+                                                                  : predict(dlib::cv_image<unsigned char>(image));
   Landmarks2D landmarks;
   for (int i = 0; i < kNumLandmarks; ++i) landmarks.col(i) = detail::PtsFromDlibPart(shape.part(i));
   return landmarks;

@@ -1,7 +1,10 @@
 #include "gombf/fitting/detail/shape_predictor_cache.h"
 
 #include <dlib/serialize.h>
+#include <dlib/opencv/cv_image.h>
 #include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
 
 #include <cstring>
 #include <fstream>
@@ -9,7 +12,10 @@
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/random.h"
+#include "gombf/fitting/detail/dlib_conversions.h"
 #include "gombf/fitting/landmark_detector.h"
+#include "gombf/io/face_folder.h"
+#include "gombf/io/image_io.h"
 #include "test_support.h"
 
 namespace gombf {
@@ -26,12 +32,16 @@ std::string Serialised(const dlib::shape_predictor& predictor) {
   return out.str();
 }
 
+std::string Serialised(const detail::LoadedShapePredictor& predictor) {
+  return Serialised(detail::ToDlibShapePredictor(predictor));
+}
+
 std::vector<uint8_t> Bytes(const std::string& text) { return {text.begin(), text.end()}; }
 
 // A small predictor made with dlib's own constructor: 5 parts, 3 cascades of 4 depth-2 trees, 7
 // feature pixels per cascade, random values (an infinity and a NaN among them, which dlib's float
 // encoding has special cases for).
-dlib::shape_predictor SmallPredictor(uint64_t seed) {
+dlib::shape_predictor SmallPredictor(uint64_t seed, bool with_special_values = true) {
   Rng rng(seed);
   const int parts = 5, cascades = 3, trees = 4, splits = 3, features = 7;
   dlib::matrix<float, 0, 1> initial(2 * parts);
@@ -50,8 +60,10 @@ dlib::shape_predictor SmallPredictor(uint64_t seed) {
         tree.leaf_values.push_back(leaf);
       }
     }
-  forests[0][0].leaf_values[0](0) = std::numeric_limits<float>::infinity();
-  forests[0][0].leaf_values[0](1) = std::numeric_limits<float>::quiet_NaN();
+  if (with_special_values) {
+    forests[0][0].leaf_values[0](0) = std::numeric_limits<float>::infinity();
+    forests[0][0].leaf_values[0](1) = std::numeric_limits<float>::quiet_NaN();
+  }
   std::vector<std::vector<dlib::vector<float, 2>>> pixels(cascades);
   for (auto& cascade : pixels)
     for (int f = 0; f < features; ++f)
@@ -135,6 +147,88 @@ TEST(ShapePredictorCache, SecondLoadReadsTheCacheAndGivesTheSamePredictor) {
   std::ofstream(file, std::ios::binary) << other;
   std::filesystem::last_write_time(file, written + std::chrono::seconds(5));
   EXPECT_EQ(Serialised(LoadShapePredictor(file, cache)), other);
+}
+
+detail::FlatShapePredictor FlatFrom(const dlib::shape_predictor& predictor) {
+  auto arrays = std::make_shared<const ShapePredictorArrays>(ParseDlibShapePredictor(Bytes(Serialised(predictor))));
+  const detail::ShapePredictorView view = arrays->View();
+  return detail::FlatShapePredictor(std::move(arrays), view);
+}
+
+std::vector<dlib::point> Parts(const dlib::full_object_detection& shape) {
+  std::vector<dlib::point> parts;
+  for (unsigned long i = 0; i < shape.num_parts(); ++i) parts.push_back(shape.part(i));
+  return parts;
+}
+
+// The flat predictor against dlib's own on random pixels, BGR and grey, with boxes inside, across and
+// far larger than the image (a 4,000 px box turns a difference of 1e-4 in the normalised shape into a
+// different pixel, so the rounded parts compare the float shapes closely).
+TEST(FlatShapePredictor, GivesDlibsLandmarksOnRandomImages) {
+  const dlib::shape_predictor original = SmallPredictor(12, /*with_special_values=*/false);
+  const detail::FlatShapePredictor flat = FlatFrom(original);
+  EXPECT_EQ(flat.num_parts(), 5u);
+  cv::Mat bgr(60, 80, CV_8UC3), grey;
+  cv::RNG noise(5);
+  noise.fill(bgr, cv::RNG::UNIFORM, 0, 256);
+  cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+  const dlib::cv_image<dlib::bgr_pixel> bgr_view(bgr);
+  const dlib::cv_image<unsigned char> grey_view(grey);
+  int compared = 0;
+  for (const dlib::rectangle& box : {dlib::rectangle(10, 5, 49, 44), dlib::rectangle(-20, 30, 39, 89),
+                                     dlib::rectangle(3, 2, 21, 20), dlib::rectangle(-2000, -1500, 2000, 2500)}) {
+    EXPECT_EQ(Parts(flat(bgr_view, box)), Parts(original(bgr_view, box))) << box;
+    EXPECT_EQ(Parts(flat(grey_view, box)), Parts(original(grey_view, box))) << box;
+    compared += 2;
+  }
+  EXPECT_EQ(compared, 8);
+}
+
+TEST(FlatShapePredictor, RefusesInconsistentArrays) {
+  const ShapePredictorArrays arrays = ParseDlibShapePredictor(Bytes(Serialised(SmallPredictor(13))));
+  auto flat_from = [](ShapePredictorArrays changed) {
+    auto owned = std::make_shared<const ShapePredictorArrays>(std::move(changed));
+    const detail::ShapePredictorView view = owned->View();
+    return detail::FlatShapePredictor(std::move(owned), view);
+  };
+  EXPECT_NO_THROW(flat_from(arrays));
+  ShapePredictorArrays short_leaves = arrays;
+  short_leaves.leaf_values.pop_back();
+  EXPECT_THROW(flat_from(short_leaves), Error);
+  ShapePredictorArrays bad_split = arrays;
+  bad_split.split_features[3] = arrays.sizes.features;
+  EXPECT_THROW(flat_from(bad_split), Error);
+  ShapePredictorArrays bad_anchor = arrays;
+  bad_anchor.anchors[2] = arrays.sizes.parts;
+  EXPECT_THROW(flat_from(bad_anchor), Error);
+}
+
+// Debian's predictor loaded from the cache (mapped, FlatShapePredictor) gives the landmarks dlib's
+// own decoding of the .dat gives, on 12 real afw faces in BGR and grey.
+TEST(FlatShapePredictor, DebiansPredictorFromTheCacheGivesDlibsLandmarksOnRealFaces) {
+  const std::filesystem::path file = DefaultShapePredictorPath();
+  if (!std::filesystem::exists(file)) GTEST_SKIP() << "missing " << file.string() << " (Debian package libdlib-data)";
+  GOMBF_REQUIRE_SHARED(afw, "data/faces/afw");
+  const std::filesystem::path cache = testing::ScratchDir("flat_shape_predictor") / "debian.gsp";
+  std::filesystem::remove(cache);
+  LoadShapePredictor(file, cache);  // the first load verifies the arrays and writes the cache
+  const detail::LoadedShapePredictor loaded = LoadShapePredictor(file, cache);
+  ASSERT_TRUE(std::holds_alternative<detail::FlatShapePredictor>(loaded));
+  const auto& flat = std::get<detail::FlatShapePredictor>(loaded);
+  dlib::shape_predictor original;
+  dlib::deserialize(file.string()) >> original;
+  const std::vector<AnnotatedFace> faces = LoadFaceAnnotations(ListFaceFolder(afw));
+  ASSERT_GE(faces.size(), 12u);
+  for (size_t i = 0; i < 12; ++i) {
+    const cv::Mat bgr = ReadImage(faces[i].image);
+    cv::Mat grey;
+    cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+    const dlib::rectangle box = detail::DlibRectangle(DlibBoxFromLandmarks(faces[i].landmarks_px));
+    const dlib::cv_image<dlib::bgr_pixel> bgr_view(bgr);
+    const dlib::cv_image<unsigned char> grey_view(grey);
+    EXPECT_EQ(Parts(flat(bgr_view, box)), Parts(original(bgr_view, box))) << faces[i].image;
+    EXPECT_EQ(Parts(flat(grey_view, box)), Parts(original(grey_view, box))) << faces[i].image;
+  }
 }
 
 TEST(ShapePredictorCache, DebiansPredictorRebuildsByteForByte) {

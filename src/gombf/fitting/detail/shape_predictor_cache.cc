@@ -148,12 +148,13 @@ std::vector<uint8_t> SourceStamp(const std::filesystem::path& predictor_file) {
   return w.bytes();
 }
 
-std::optional<dlib::shape_predictor> ReadCache(const std::filesystem::path& cache_file,
-                                               const std::filesystem::path& predictor_file) {
+// The predictor reads its arrays in the mapped file, which it keeps open.
+std::optional<FlatShapePredictor> ReadCache(const std::filesystem::path& cache_file,
+                                            const std::filesystem::path& predictor_file) {
   try {
-    const MappedFile mapped(cache_file);
+    auto mapped = std::make_shared<const MappedFile>(cache_file);
     const std::string name = cache_file.string();
-    const ContainerView container = DecodeContainerView(mapped.bytes(), kMagic, kVersion, kVersion, name);
+    const ContainerView container = DecodeContainerView(mapped->bytes(), kMagic, kVersion, kVersion, name);
     const auto& stamp = container.Section("SRCE", name).bytes;
     const std::vector<uint8_t> expected = SourceStamp(predictor_file);
     if (stamp.size() != expected.size() || !std::equal(stamp.begin(), stamp.end(), expected.begin())) {
@@ -176,7 +177,7 @@ std::optional<dlib::shape_predictor> ReadCache(const std::filesystem::path& cach
     view.leaf_values = SectionArray<float>(container, "LEAF", trees * (n.splits + 1) * 2 * n.parts, name);
     view.anchors = SectionArray<uint32_t>(container, "ANCH", size_t{n.cascades} * n.features, name);
     view.anchor_offsets = SectionArray<float>(container, "OFFS", size_t{n.cascades} * n.features * 2, name);
-    return BuildShapePredictor(view);
+    return FlatShapePredictor(std::move(mapped), view);
   } catch (const std::exception& e) {
     spdlog::warn("{}: not used, decoding {} again: {}", cache_file.string(), predictor_file.string(), e.what());
     return std::nullopt;
@@ -267,28 +268,10 @@ ShapePredictorArrays ParseDlibShapePredictor(std::span<const uint8_t> bytes) {
   return out;
 }
 
-namespace {
-// A view's arrays may start at any byte of a mapped cache file (found by UBSan: misaligned uint32_t loads),
-// so their scalars are read with memcpy.
-template <typename T>
-T LoadUnaligned(const T* address) {
-  T value;
-  std::memcpy(&value, address, sizeof(T));
-  return value;
-}
-}  // namespace
-
 dlib::shape_predictor BuildShapePredictor(const ShapePredictorView& p) {
+  CheckShapePredictorView(p);
   const ShapePredictorSizes& n = p.sizes;
-  const size_t trees = size_t{n.cascades} * n.trees;
   const size_t shape_size = 2 * size_t{n.parts};
-  GOMBF_CHECK(p.initial_shape.size() == shape_size && p.split_features.size() == trees * n.splits * 2 &&
-                  p.split_thresholds.size() == trees * n.splits &&
-                  p.leaf_values.size() == trees * (n.splits + 1) * shape_size &&
-                  p.anchors.size() == size_t{n.cascades} * n.features &&
-                  p.anchor_offsets.size() == 2 * p.anchors.size(),
-              "shape predictor: array sizes do not match {} cascades × {} trees × {} splits, {} features, {} parts",
-              n.cascades, n.trees, n.splits, n.features, n.parts);
   dlib::matrix<float, 0, 1> initial_shape(static_cast<long>(shape_size));
   std::memcpy(&initial_shape(0), p.initial_shape.data(), shape_size * sizeof(float));
 
@@ -301,10 +284,8 @@ dlib::shape_predictor BuildShapePredictor(const ShapePredictorView& p) {
     for (auto& tree : forest) {
       tree.splits.resize(n.splits);
       for (auto& node : tree.splits) {
-        const uint32_t feature1 = LoadUnaligned(split), feature2 = LoadUnaligned(split + 1);
-        GOMBF_CHECK(feature1 < n.features && feature2 < n.features, "shape predictor: split feature out of range");
-        node.idx1 = feature1;
-        node.idx2 = feature2;
+        node.idx1 = LoadUnaligned(split);
+        node.idx2 = LoadUnaligned(split + 1);
         node.thresh = LoadUnaligned(threshold++);
         split += 2;
       }
@@ -322,7 +303,6 @@ dlib::shape_predictor BuildShapePredictor(const ShapePredictorView& p) {
     for (uint32_t f = 0; f < n.features; ++f) {
       const size_t i = size_t{c} * n.features + f;
       const uint32_t anchor = LoadUnaligned(p.anchors.data() + i);  // no span[]: a reference must be aligned
-      GOMBF_CHECK(anchor < n.parts, "shape predictor: anchor landmark {} of {}", anchor, n.parts);
       const float* offset = p.anchor_offsets.data() + 2 * i;
       pixels[c][f] = PixelForEncoding(initial_shape, anchor, {LoadUnaligned(offset), LoadUnaligned(offset + 1)});
     }
@@ -338,8 +318,8 @@ std::filesystem::path ShapePredictorCacheFile(const std::filesystem::path& predi
   return dir / fmt::format("dlib-shape-predictor-{:016x}.gsp", key);
 }
 
-dlib::shape_predictor LoadShapePredictor(const std::filesystem::path& predictor_file,
-                                         const std::filesystem::path& cache_file) {
+LoadedShapePredictor LoadShapePredictor(const std::filesystem::path& predictor_file,
+                                        const std::filesystem::path& cache_file) {
   if (!cache_file.empty() && std::filesystem::exists(cache_file))
     if (auto cached = ReadCache(cache_file, predictor_file)) return std::move(*cached);
   const std::vector<uint8_t> bytes = ReadFileBytes(predictor_file);
@@ -347,14 +327,14 @@ dlib::shape_predictor LoadShapePredictor(const std::filesystem::path& predictor_
     // gombf's reader and the rebuild are trusted only when dlib writes the rebuilt predictor back as
     // exactly the file's bytes; otherwise dlib decodes it as always and nothing is cached.
     try {
-      ShapePredictorArrays arrays = ParseDlibShapePredictor(bytes);
-      dlib::shape_predictor rebuilt = BuildShapePredictor(arrays.View());
+      auto arrays = std::make_shared<const ShapePredictorArrays>(ParseDlibShapePredictor(bytes));
       std::ostringstream reserialised;
-      dlib::serialize(rebuilt, reserialised);
+      dlib::serialize(BuildShapePredictor(arrays->View()), reserialised);
       const std::string text = reserialised.str();
       if (text.size() == bytes.size() && std::memcmp(text.data(), bytes.data(), bytes.size()) == 0) {
-        WriteCache(cache_file, predictor_file, arrays);
-        return rebuilt;
+        WriteCache(cache_file, predictor_file, *arrays);
+        const ShapePredictorView view = arrays->View();
+        return FlatShapePredictor(std::move(arrays), view);
       }
       spdlog::debug("{}: the rebuilt predictor differs from the file; not cached", predictor_file.string());
     } catch (const std::exception& e) {
@@ -365,6 +345,11 @@ dlib::shape_predictor LoadShapePredictor(const std::filesystem::path& predictor_
   std::istringstream in(std::string(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
   dlib::deserialize(predictor, in);
   return predictor;
+}
+
+dlib::shape_predictor ToDlibShapePredictor(const LoadedShapePredictor& predictor) {
+  if (const auto* flat = std::get_if<FlatShapePredictor>(&predictor)) return BuildShapePredictor(flat->view());
+  return std::get<dlib::shape_predictor>(predictor);
 }
 
 }  // namespace gombf::detail

@@ -231,30 +231,44 @@ void RunPredictBench(const PredictBenchArgs& args) {
   }
   if (args.dlib_baseline) {
     // dlib aligns each face from the box the tracker's initialization would give it (the Haar
-    // convention made from the label, then DlibBoxFromHaarBox), in the same grey image, one thread.
-    const LandmarkDetector dlib(args.dlib_predictor);
-    std::vector<double> cpu_ms, errors(count);
-    for (int i = 0; i < count; ++i) {
-      const cv::Rect2d box = DlibBoxFromLandmarks(set.samples[i].landmarks_px);
-      errors[i] = NormalizedLandmarkError(dlib.Detect(images.grey[i], box), set.samples[i].landmarks_px);
-      for (int round = 0; round < args.rounds; ++round) {
-        const double cpu_start = ThreadCpuSeconds();
-        dlib.Detect(images.grey[i], box);
-        cpu_ms.push_back(1e3 * (ThreadCpuSeconds() - cpu_start));
+    // convention made from the label, then DlibBoxFromHaarBox), in the same grey image, one thread: once
+    // as dlib's own object (the baseline) and once as gombf runs it, on the cached arrays in place.
+    struct Alignment {
+      double thread_cpu_ms_median;
+      std::vector<double> errors;
+    };
+    auto align_all = [&](const LandmarkDetector& dlib) {
+      std::vector<double> cpu_ms, errors(count);
+      for (int i = 0; i < count; ++i) {
+        const cv::Rect2d box = DlibBoxFromLandmarks(set.samples[i].landmarks_px);
+        errors[i] = NormalizedLandmarkError(dlib.Detect(images.grey[i], box), set.samples[i].landmarks_px);
+        for (int round = 0; round < args.rounds; ++round) {
+          const double cpu_start = ThreadCpuSeconds();
+          dlib.Detect(images.grey[i], box);
+          cpu_ms.push_back(1e3 * (ThreadCpuSeconds() - cpu_start));
+        }
       }
-    }
-    const double dlib_ms = Percentile(cpu_ms, 0.5);
+      return Alignment{Percentile(cpu_ms, 0.5), std::move(errors)};
+    };
+    const Alignment dlib =
+        align_all(LandmarkDetector(args.dlib_predictor, LandmarkDetector::Implementation::kDlibObject));
+    const Alignment in_place = align_all(LandmarkDetector(args.dlib_predictor));
     fmt::print(
         "  dlib's shape predictor on the same images (one thread, from the initialisation's box): thread CPU "
-        "median {:.3f} ms, error mean {:.4f}, median {:.4f}",
-        dlib_ms, Mean(errors), Percentile(errors, 0.5));
+        "median {:.3f} ms (gombf's in-place run of it {:.3f} ms, {:.2f}x), error mean {:.4f}, median {:.4f}{}",
+        dlib.thread_cpu_ms_median, in_place.thread_cpu_ms_median,
+        dlib.thread_cpu_ms_median / in_place.thread_cpu_ms_median, Mean(dlib.errors), Percentile(dlib.errors, 0.5),
+        in_place.errors == dlib.errors ? "" : " (the in-place run's errors DIFFER)");
     report["dlib"] = {{"predictor", args.dlib_predictor},
-                      {"thread_cpu_ms_median", dlib_ms},
-                      {"error_mean", Mean(errors)},
-                      {"error_median", Percentile(errors, 0.5)}};
+                      {"thread_cpu_ms_median", dlib.thread_cpu_ms_median},
+                      {"in_place_thread_cpu_ms_median", in_place.thread_cpu_ms_median},
+                      {"in_place_errors_identical", in_place.errors == dlib.errors},
+                      {"error_mean", Mean(dlib.errors)},
+                      {"error_median", Percentile(dlib.errors, 0.5)}};
     if (cascade_one_thread_cpu_ms > 0) {
-      fmt::print("; cascade / dlib (thread CPU, one thread) = {:.2f}", cascade_one_thread_cpu_ms / dlib_ms);
-      report["dlib"]["cascade_over_dlib"] = cascade_one_thread_cpu_ms / dlib_ms;
+      fmt::print("; cascade / dlib (thread CPU, one thread) = {:.2f}",
+                 cascade_one_thread_cpu_ms / dlib.thread_cpu_ms_median);
+      report["dlib"]["cascade_over_dlib"] = cascade_one_thread_cpu_ms / dlib.thread_cpu_ms_median;
     }
     fmt::print("\n");
   }

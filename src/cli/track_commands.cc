@@ -198,6 +198,7 @@ int RunTrack(const TrackArgs& args) {
   if (session.neutral) session.neutral->CheckNames(resources.model.expression_names, args.neutral_file);
 
   session.input_description = source->Description();
+  session.outputs.model_fingerprint = resources.stored_model_fingerprint();
   spdlog::info("tracking {} ({}×{}, {} frames announced) with {} ({} stages, L = {}); loaded in {:.2f} s",
                source->Description(), source->FrameSize().width, source->FrameSize().height, source->FrameCount(),
                args.tracker, resources.trained.cascade.num_stages(), tracker_options.starts, load_clock.WallSeconds());

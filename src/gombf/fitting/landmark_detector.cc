@@ -41,7 +41,7 @@ struct LandmarkDetector::Impl {
   detail::LoadedShapePredictor predictor;
 };
 
-LandmarkDetector::LandmarkDetector(const std::filesystem::path& model) {
+LandmarkDetector::LandmarkDetector(const std::filesystem::path& model, Implementation implementation) {
   GOMBF_CHECK(std::filesystem::exists(model), "landmark detector: {} not found (Debian package libdlib-data)",
               model.string());
   CheckReadableFile(model, "dlib shape predictor");
@@ -49,7 +49,8 @@ LandmarkDetector::LandmarkDetector(const std::filesystem::path& model) {
     // Large predictors (Debian's is 99 MB, 0.7 s to decode) are kept decoded in the cache folder;
     // small ones decode in milliseconds and are not worth a cache file each.
     constexpr uintmax_t kSmallestCachedBytes = 16u << 20;
-    const bool cached = std::filesystem::file_size(model) >= kSmallestCachedBytes;
+    const bool cached =
+        implementation == Implementation::kCachedArrays && std::filesystem::file_size(model) >= kSmallestCachedBytes;
     impl_ = std::make_unique<Impl>(
         Impl{detail::LoadShapePredictor(model, cached ? detail::ShapePredictorCacheFile(model) : "")});
   } catch (const std::exception& e) {

@@ -40,7 +40,12 @@ cv::Rect2d DlibBoxFromLandmarks(const Landmarks2D& landmarks_px);
 // The shape predictor. Prediction is const and thread-safe: one instance serves all threads.
 class LandmarkDetector {
  public:
-  explicit LandmarkDetector(const std::filesystem::path& model = DefaultShapePredictorPath());
+  // How the predictor runs: on its cached arrays in place (the default; the same landmarks bit for bit,
+  // loaded in milliseconds; dlib's object only when the file cannot be cached), or as dlib's own decoded
+  // object always (the reference for timing against dlib; about a second to load Debian's file).
+  enum class Implementation { kCachedArrays, kDlibObject };
+  explicit LandmarkDetector(const std::filesystem::path& model = DefaultShapePredictorPath(),
+                            Implementation implementation = Implementation::kCachedArrays);
   ~LandmarkDetector();
   LandmarkDetector(LandmarkDetector&&) noexcept;
   LandmarkDetector& operator=(LandmarkDetector&&) noexcept;

@@ -21,10 +21,10 @@ std::vector<int64_t> RoundedKey(const Eigen::VectorXd& expression) {
 
 }  // namespace
 
-ExpressionNeighbourIndex::ExpressionNeighbourIndex(const PersonalizedLandmarkBasis& basis,
-                                                   const Eigen::MatrixXd& training_expressions) {
-  const LandmarkBasis& full = basis.basis();
-  const int m_exp = full.num_expressions();
+ExpressionNeighbourIndex::ExpressionNeighbourIndex(const LandmarkBasis& basis,
+                                                   const Eigen::MatrixXd& training_expressions)
+    : basis_(&basis) {
+  const int m_exp = basis.num_expressions();
   GOMBF_CHECK(training_expressions.cols() > 0, "expression neighbours: the tracker holds no training expressions");
   GOMBF_CHECK(training_expressions.rows() == m_exp,
               "expression neighbours: training expressions have {} coefficients, the face model has {}",
@@ -39,29 +39,47 @@ ExpressionNeighbourIndex::ExpressionNeighbourIndex(const PersonalizedLandmarkBas
   for (size_t k = 0; k < kept.size(); ++k) expressions_.col(k) = training_expressions.col(kept[k]);
 
   landmark_expression_basis_.resize(3 * kNumLandmarks, m_exp);
-  const Eigen::Matrix3Xd identity_points = basis.Points(Eigen::VectorXd::Zero(m_exp));
-  landmark_identity_points_.resize(3 * kNumLandmarks);
-  for (int i = 0; i < kNumLandmarks; ++i) {
-    const int point = full.landmark_points()[i];
-    landmark_expression_basis_.middleRows<3>(3 * i) = full.expression_basis().middleRows<3>(3 * point);
-    landmark_identity_points_.segment<3>(3 * i) = identity_points.col(point);
-  }
+  for (int i = 0; i < kNumLandmarks; ++i)
+    landmark_expression_basis_.middleRows<3>(3 * i) =
+        basis.expression_basis().middleRows<3>(3 * basis.landmark_points()[i]);
+  // Allocated (and their pages touched) here, with the tracker, not on a face's first frame.
+  x_.setZero(kNumLandmarks, size());
+  y_.setZero(kNumLandmarks, size());
+  z_.setZero(kNumLandmarks, size());
+}
 
-  const int count = size();
-  x_.resize(kNumLandmarks, count);
-  y_.resize(kNumLandmarks, count);
-  z_.resize(kNumLandmarks, count);
-  for (int n = 0; n < count; ++n) {
-    const Eigen::VectorXd points = LandmarkPoints(expressions_.col(n));
-    for (int i = 0; i < kNumLandmarks; ++i) {
-      x_(i, n) = static_cast<float>(points[3 * i]);
-      y_(i, n) = static_cast<float>(points[3 * i + 1]);
-      z_(i, n) = static_cast<float>(points[3 * i + 2]);
-    }
+ExpressionNeighbourIndex::ExpressionNeighbourIndex(const PersonalizedLandmarkBasis& basis,
+                                                   const Eigen::MatrixXd& training_expressions)
+    : ExpressionNeighbourIndex(basis.basis(), training_expressions) {
+  SetPerson(basis);
+}
+
+void ExpressionNeighbourIndex::SetPerson(const PersonalizedLandmarkBasis& person) {
+  GOMBF_CHECK(&person.basis() == basis_, "expression neighbours: the person's basis is not the index's");
+  const Eigen::Matrix3Xd identity_points = person.Points(Eigen::VectorXd::Zero(num_expressions()));
+  landmark_identity_points_.resize(3 * kNumLandmarks);
+  for (int i = 0; i < kNumLandmarks; ++i)
+    landmark_identity_points_.segment<3>(3 * i) = identity_points.col(basis_->landmark_points()[i]);
+  // The landmarks of a block of expressions per product, in a buffer that stays in cache (one column
+  // at a time took 11 ms; all columns at once faulted in 3 MB of fresh pages).
+  constexpr int kBlock = 64;
+  Eigen::MatrixXd points(3 * kNumLandmarks, kBlock);
+  for (int first = 0; first < size(); first += kBlock) {
+    const int count = std::min(kBlock, size() - first);
+    points.leftCols(count).noalias() = landmark_expression_basis_ * expressions_.middleCols(first, count);
+    points.leftCols(count).colwise() += landmark_identity_points_;
+    for (int n = 0; n < count; ++n)
+      for (int i = 0; i < kNumLandmarks; ++i) {
+        x_(i, first + n) = static_cast<float>(points(3 * i, n));
+        y_(i, first + n) = static_cast<float>(points(3 * i + 1, n));
+        z_(i, first + n) = static_cast<float>(points(3 * i + 2, n));
+      }
   }
+  has_person_ = true;
 }
 
 Eigen::VectorXd ExpressionNeighbourIndex::LandmarkPoints(const Eigen::VectorXd& expression) const {
+  GOMBF_CHECK(has_person_, "expression neighbours: no person set (SetPerson) before a query");
   GOMBF_CHECK(expression.size() == num_expressions(), "expression neighbours: query has {} coefficients, expected {}",
               expression.size(), num_expressions());
   Eigen::VectorXd points = landmark_identity_points_;

@@ -2,9 +2,11 @@
 //
 // Distance between two expressions = mean Euclidean distance (cm) of their 68 3D landmarks on the
 // personalised landmark basis, at the frontal landmark points (the contour choice depends on the pose,
-// not on the expression, so it is left out of an expression distance). The 3D landmarks of every
-// training expression are computed once per identity; a query is one pass over a structure-of-arrays
-// table (68 × N floats per coordinate), vectorised, followed by a partial sort.
+// not on the expression, so it is left out of an expression distance). The distinct expressions and the
+// landmark rows of the expression basis are taken once per tracker; the 3D landmarks of every training
+// expression are computed once per identity (SetPerson, on the first frame of a face: 1958 expressions
+// in 1-2 ms); a query is one pass over a structure-of-arrays table (68 × N floats per coordinate),
+// vectorised, followed by a partial sort.
 //
 // Identical training expressions (many real faces are fitted to the same neutral δ) are merged when
 // the index is built: L copies of one start would cost L regressions and fake a zero spread.
@@ -23,7 +25,13 @@ class ExpressionNeighbourIndex {
   ExpressionNeighbourIndex() = default;
   // `training_expressions`: m_exp × N, one training expression per column. Fails if it is empty,
   // its row count differs from the basis's expressions, or it holds a non-finite value.
+  // The same, without a person yet: SetPerson must come before a query.
+  ExpressionNeighbourIndex(const LandmarkBasis& basis, const Eigen::MatrixXd& training_expressions);
   ExpressionNeighbourIndex(const PersonalizedLandmarkBasis& basis, const Eigen::MatrixXd& training_expressions);
+
+  // The person the distances are measured on (its basis must be the one the index was built with).
+  void SetPerson(const PersonalizedLandmarkBasis& person);
+  bool has_person() const { return has_person_; }
 
   // Distinct training expressions kept (after merging duplicates).
   int size() const { return static_cast<int>(expressions_.cols()); }
@@ -49,6 +57,8 @@ class ExpressionNeighbourIndex {
   Eigen::VectorXd landmark_identity_points_;   // 3·68: neutral + B_id α at the landmarks
   // Structure of arrays: column n holds the 68 x (y, z) coordinates of expression n.
   Eigen::ArrayXXf x_, y_, z_;
+  const LandmarkBasis* basis_ = nullptr;
+  bool has_person_ = false;
 };
 
 }  // namespace gombf

@@ -19,6 +19,33 @@ Eigen::MatrixXd RandomExpressions(int m_exp, int count, uint64_t seed) {
   return e;
 }
 
+// The tracker builds the index once and sets each new person on it: the same answers as an index built
+// for that person, and no answer before a person is set.
+TEST(ExpressionNeighbours, APersonSetLaterGivesTheIndexBuiltForThatPerson) {
+  const FaceModel model = testing::TinyTestFaceModel();
+  const LandmarkBasis basis(model);
+  const Eigen::MatrixXd training = RandomExpressions(model.num_expressions(), 150, 4);
+  const Eigen::VectorXd query = RandomExpressions(model.num_expressions(), 1, 98).col(0);
+  ExpressionNeighbourIndex index(basis, training);
+  EXPECT_FALSE(index.has_person());
+  std::vector<int> nearest;
+  EXPECT_THROW(index.Nearest(query, 5, nearest), Error);
+  for (double alpha : {0.5, -1.5}) {
+    const PersonalizedLandmarkBasis person(basis, Eigen::VectorXd::Constant(model.num_identities(), alpha));
+    index.SetPerson(person);
+    const ExpressionNeighbourIndex built_for_person(person, training);
+    std::vector<int> expected;
+    std::vector<float> distances, expected_distances;
+    index.Nearest(query, 20, nearest, &distances);
+    built_for_person.Nearest(query, 20, expected, &expected_distances);
+    EXPECT_EQ(nearest, expected) << "alpha " << alpha;
+    EXPECT_EQ(distances, expected_distances) << "alpha " << alpha;
+  }
+  const LandmarkBasis other_basis(model);
+  EXPECT_THROW(index.SetPerson(PersonalizedLandmarkBasis(other_basis, Eigen::VectorXd::Zero(model.num_identities()))),
+               Error);
+}
+
 TEST(ExpressionNeighbours, MatchesBruteForceOrderAndDistances) {
   const FaceModel model = testing::TinyTestFaceModel();
   const LandmarkBasis basis(model);

@@ -129,7 +129,8 @@ void TrackOutputs::WriteIdentity(const Eigen::VectorXd& identity, const PinholeC
                     {"cy", camera.cy},
                     {"width", camera.width},
                     {"height", camera.height}};
-  json["model_fingerprint"] = fmt::format("{:016x}", model_.Fingerprint());
+  json["model_fingerprint"] =
+      fmt::format("{:016x}", options_.model_fingerprint ? *options_.model_fingerprint : model_.Fingerprint());
   json["model_source"] = model_.source_description;
   json["expression_names"] = model_.expression_names;
   json["tracker_file"] = tracker_file;

@@ -16,6 +16,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,9 @@ struct TrackOutputOptions {
   bool write_pts = true;
   int obj_every = 0;  // 0: no meshes
   MeshFrame obj_frame = MeshFrame::kCamera;
+  // The model's fingerprint for identity.json, as its file stores it; unset: computed from the model
+  // (an FNV-1a pass over its 42 MB, about 50 ms inside the tracking loop).
+  std::optional<uint64_t> model_fingerprint;
   void Validate() const;
 };
 

@@ -1,5 +1,6 @@
 #include "gombf/tracking/track_outputs.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -149,12 +150,19 @@ TEST(TrackOutputs, JsonFilesAndBadInput) {
   const auto id = nlohmann::json::parse(identity);
   EXPECT_EQ(id["identity"].size(), static_cast<size_t>(model.num_identities()));
   EXPECT_EQ(id["camera"]["focal_length_px"], 1000.0);
+  EXPECT_EQ(id["model_fingerprint"], fmt::format("{:016x}", model.Fingerprint()));
   std::ifstream summary_file(dir / "summary.json");
   const auto s = nlohmann::json::parse(summary_file);
   EXPECT_EQ(s["frames"], 10);
   EXPECT_NEAR(s["share_tracked"].get<double>(), 0.8, 1e-12);
   EXPECT_EQ(s["input"], "clip.mpg");
   EXPECT_NEAR(s["parts"]["regression"]["fps"].get<double>(), 50.0, 1e-9);
+  // The fingerprint the model file stores is written as given (it is not computed again).
+  const auto stored_dir = testing::ScratchDir("track_outputs_stored_fingerprint");
+  TrackOutputs({.dir = stored_dir, .model_fingerprint = 0x0123456789abcdefull}, model)
+      .WriteIdentity(Eigen::VectorXd::Zero(model.num_identities()), PinholeCamera::Default(640, 480), "t.gmbf", {1});
+  std::ifstream stored_identity(stored_dir / "identity.json");
+  EXPECT_EQ(nlohmann::json::parse(stored_identity)["model_fingerprint"], "0123456789abcdef");
   EXPECT_THROW(TrackOutputs({.dir = ""}, model), Error);
   EXPECT_THROW(TrackOutputs({.dir = dir, .obj_every = -1}, model), Error);
   EXPECT_THROW(ParseMeshFrame("world"), Error);

@@ -152,6 +152,9 @@ FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, con
               options_.identity_frames);
   const int threads = ResolveThreadCount(options_.threads);
   scratch_->workspaces.resize(std::max(1, threads));
+  // The identity-independent part of the start index (merging 3,844 training expressions took 5 ms of
+  // the first frame); SetIdentity adds the person.
+  neighbours_ = std::make_unique<ExpressionNeighbourIndex>(basis_, trained_.training_expressions);
 }
 
 FaceTracker::~FaceTracker() = default;
@@ -161,7 +164,7 @@ void FaceTracker::SetIdentity(const Eigen::VectorXd& identity) {
   has_identity_ = true;
   person_ = std::make_unique<PersonalizedLandmarkBasis>(basis_, identity_);
   // Once per identity: the 3D landmarks of every training expression on this person's basis.
-  neighbours_ = std::make_unique<ExpressionNeighbourIndex>(*person_, trained_.training_expressions);
+  neighbours_->SetPerson(*person_);
 }
 
 FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_t frame_number) {

@@ -66,6 +66,8 @@ class TrackingResources {
                                            const FaceSearchOptions& search_options = {}) const;
 
   const std::shared_ptr<const FaceModel>& shared_model() const { return model_storage_; }
+  // As the model file stores it (unset for a model given already loaded, or an old file without one).
+  std::optional<uint64_t> stored_model_fingerprint() const { return model_fingerprint_; }
 
   StartupTimes times;  // first: the parallel loads started before the model write into it
 

@@ -76,8 +76,8 @@ dlib::full_object_detection FlatShapePredictor::Predict(const Image& image, cons
   dlib::matrix<float, 0, 1> current_shape = initial_shape_;
   std::vector<float> feature_pixels;
   for (uint32_t c = 0; c < view_.sizes.cascades; ++c) {
-    dlib::impl::extract_feature_pixel_values(image, box, current_shape, initial_shape_, anchors_[c],
-                                             anchor_offsets_[c], feature_pixels);
+    dlib::impl::extract_feature_pixel_values(image, box, current_shape, initial_shape_, anchors_[c], anchor_offsets_[c],
+                                             feature_pixels);
     AddLeaves(c, feature_pixels, &current_shape(0));
   }
   const dlib::point_transform_affine to_image = dlib::impl::unnormalizing_tform(box);

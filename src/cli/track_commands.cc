@@ -395,7 +395,7 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
     std::vector<DlibPredictorUnderTest> extra_dlib;
     for (const auto& path : predictor_paths) {
       GOMBF_CHECK(std::filesystem::is_regular_file(path), "track-vs-dlib: --dlib-predictor {}: file not found", path);
-      predictors.push_back(std::make_unique<LandmarkDetector>(path));
+      predictors.push_back(std::make_unique<LandmarkDetector>(path, LandmarkDetector::Implementation::kDlibObject));
       extra_dlib.push_back({std::filesystem::path(path).stem().string(), predictors.back().get()});
     }
     std::vector<std::filesystem::path> folders;
@@ -434,8 +434,14 @@ const CommandRegistration evaluation_registration(61, [](CLI::App& app) {
       const std::string stem = extra_dlib[i].name;
       for (int k = 2; taken(extra_dlib[i].name); ++k) extra_dlib[i].name = fmt::format("{}-{}", stem, k);
     }
+    // The "dlib" column runs dlib's own predictor object (the baseline), not the trackers' in-place
+    // run of the same predictor (same landmarks, 1.5x faster).
+    std::optional<LandmarkDetector> dlib_reference;
+    if (compare->comparison.run_dlib)
+      dlib_reference.emplace(compare->init_landmarks, LandmarkDetector::Implementation::kDlibObject);
     const auto results =
-        CompareWithDlib(folders, trackers, *resources.front()->landmark_detector, compare->comparison, extra_dlib);
+        CompareWithDlib(folders, trackers, dlib_reference ? *dlib_reference : *resources.front()->landmark_detector,
+                        compare->comparison, extra_dlib);
     const std::string table = FormatDlibComparison(results, compare->comparison);
     const std::filesystem::path out = compare->out;
     PrepareOutputFolder(out, "--out", compare->overwrite, layout, inputs);

@@ -492,6 +492,13 @@ struct Fit2DProblem {
     GOMBF_CHECK(!targets.empty(), "landmark fit: no frames to fit");
     const auto indices = LandmarkIndices(options.subset);
     const int F = static_cast<int>(targets.size());
+    // The identity prior counts once per frame, like the data: one detector's landmarks of one face err
+    // alike on every frame, so F frames are not F times the evidence against the prior. Counted once, a
+    // 10-frame fit kept a tenth of the prior and over-fitted α (tracking benchmark: median 0.0426 with
+    // --identity-frames 10, 0.0394 so, 0.0386 from the first frame alone). F copies of one frame now fit as
+    // that frame alone.
+    FitOptions shape_options = options;
+    shape_options.identity_weight *= F;
     const int m_exp = basis.num_expressions();
     std::vector<Eigen::Matrix2Xd> target_subset(F);
     std::vector<double> weight(F);
@@ -556,7 +563,7 @@ struct Fit2DProblem {
       x.head(n_id) = identity.head(n_id);
       for (int f = 0, offset = n_id; f < F; offset += m_exp + frames[f].pose_parameters(), ++f)
         x.segment(offset, m_exp) = state[f].expression;
-      solver_iterations += MinimizeShape(frames, n_id, m_exp, inverse_variance, options, x);
+      solver_iterations += MinimizeShape(frames, n_id, m_exp, inverse_variance, shape_options, x);
       identity.head(n_id) = x.head(n_id);
       for (int f = 0, offset = n_id; f < F; offset += m_exp + frames[f].pose_parameters(), ++f) {
         state[f].expression = x.segment(offset, m_exp);
@@ -597,7 +604,8 @@ struct Fit2DProblem {
       result.frames.push_back(std::move(fit));
     }
     const double prior =
-        n_id > 0 ? options.identity_weight * identity.head(n_id).cwiseAbs2().cwiseProduct(inverse_variance).sum() : 0;
+        n_id > 0 ? shape_options.identity_weight * identity.head(n_id).cwiseAbs2().cwiseProduct(inverse_variance).sum()
+                 : 0;
     result.summary.outer_iterations = options.outer_iterations;
     result.summary.solver_iterations = solver_iterations;
     result.summary.landmark_energy = landmark_energy;

@@ -101,7 +101,8 @@ class LandmarkFitter {
   // Same with α fixed (a known person): fits δ, θ, t only.
   LandmarkFit FitWithIdentity(const Landmarks2D& landmarks_px, const PinholeCamera& camera,
                               const Eigen::VectorXd& identity, const MotionVector* initial = nullptr) const;
-  // One α shared by all frames, δ, θ, t per frame.
+  // One α shared by all frames, δ, θ, t per frame. The identity prior is weighted by the number of frames
+  // (as if each frame brought its own), so F copies of one frame give that frame's own fit.
   JointFit FitJointly(std::span<const Landmarks2D> frames_px, const PinholeCamera& camera) const;
   // The 300W-3D processing: α, δ fitted to 3D landmarks (any similarity frame: world space of the
   // data set, any scale and units), then θ, t by PnP against the 2D landmarks and D from them. The 3D

@@ -141,6 +141,27 @@ TEST(LandmarkFit, JointFitSharesOneIdentityAcrossFrames) {
   }
 }
 
+// The prior counts per frame like the data, so a joint fit of F copies of one frame minimises F times that
+// frame's own objective: the same α and pose as the single-frame fit (up to the solver's tolerance), not an
+// α over-fitted under a prior F times weaker. Noisy landmarks, where the prior matters.
+TEST(LandmarkFit, JointFitOfCopiesOfOneFrameIsThatFramesFit) {
+  GOMBF_REQUIRE_FACE_MODEL(model);
+  const LandmarkBasis& basis = *testing::TestLandmarkBasis();
+  const PinholeCamera camera = PinholeCamera::Default(640, 480);
+  const LandmarkFitter fitter(model, basis);
+  SyntheticFace face = MakeFace(model, basis, camera, 210, 70);
+  Rng noise(5);
+  for (int i = 0; i < face.landmarks_px.size(); ++i) face.landmarks_px.data()[i] += 1.5 * StandardNormal(noise);
+  const LandmarkFit single = fitter.Fit(face.landmarks_px, camera);
+  const std::vector<Landmarks2D> copies(5, face.landmarks_px);
+  const JointFit joint = fitter.FitJointly(copies, camera);
+  const double identity_scale = single.identity.norm();
+  ASSERT_GT(identity_scale, 0.1);
+  EXPECT_LT((joint.identity - single.identity).norm(), 0.02 * identity_scale)
+      << "joint α " << joint.identity.head(4).transpose() << " vs single " << single.identity.head(4).transpose();
+  for (const LandmarkFit& frame : joint.frames) EXPECT_LT(RotationErrorDegrees(frame.motion, single.motion), 0.1);
+}
+
 TEST(LandmarkFit, ThreeDimensionalVariantInAMirroredSimilarityFrame) {
   GOMBF_REQUIRE_FACE_MODEL(model);
   const LandmarkBasis& basis = *testing::TestLandmarkBasis();

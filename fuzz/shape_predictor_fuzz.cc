@@ -1,13 +1,15 @@
 // libFuzzer target for gombf's reader of dlib-serialised shape predictors (the start-up cache of
 // fitting/detail/shape_predictor_cache.h): any input must either parse or fail with gombf::Error —
 // never crash, hang or read out of bounds; what parses must rebuild a dlib predictor (or fail
-// cleanly) whose dlib serialisation parses back to the same arrays.
+// cleanly) whose dlib serialisation parses back to the same arrays, and the in-place predictor
+// (flat_shape_predictor.h) must accept the arrays whenever that rebuild does.
 #include <dlib/serialize.h>
 
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <sstream>
 #include <span>
 
@@ -35,12 +37,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   } catch (const gombf::Error&) {
     return 0;
   }
+  bool flat_accepted = true;
+  try {
+    auto owned = std::make_shared<const ShapePredictorArrays>(arrays);
+    const ShapePredictorView view = owned->View();
+    const FlatShapePredictor flat(std::move(owned), view);
+  } catch (const gombf::Error&) {
+    flat_accepted = false;
+  }
   dlib::shape_predictor rebuilt;
   try {
     rebuilt = BuildShapePredictor(arrays.View());
   } catch (const gombf::Error&) {
     return 0;  // e.g. an anchor no feature pixel encodes to: the loader then falls back to dlib
   }
+  if (!flat_accepted) std::abort();  // the rebuild checks the same view first
   std::ostringstream out;
   dlib::serialize(rebuilt, out);
   const std::string bytes = out.str();

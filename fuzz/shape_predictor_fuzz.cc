@@ -19,8 +19,13 @@
 namespace {
 
 bool SameArrays(const gombf::detail::ShapePredictorArrays& a, const gombf::detail::ShapePredictorArrays& b) {
+  // Bit for bit, except that −0 and +0 are one value: dlib's float encoding has no negative zero, so a
+  // negative value that underflows to −0 when decoded (as dlib decodes it too) is written back as +0.
   auto same_floats = [](const std::vector<float>& x, const std::vector<float>& y) {
-    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(float)) == 0;
+    if (x.size() != y.size()) return false;
+    for (size_t i = 0; i < x.size(); ++i)
+      if (std::memcmp(&x[i], &y[i], sizeof(float)) != 0 && !(x[i] == 0 && y[i] == 0)) return false;
+    return true;
   };
   return a.sizes == b.sizes && same_floats(a.initial_shape, b.initial_shape) && a.split_features == b.split_features &&
          a.anchors == b.anchors && same_floats(a.split_thresholds, b.split_thresholds) &&

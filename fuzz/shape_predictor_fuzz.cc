@@ -9,7 +9,6 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
-#include <memory>
 #include <sstream>
 #include <span>
 
@@ -44,9 +43,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   bool flat_accepted = true;
   try {
-    auto owned = std::make_shared<const ShapePredictorArrays>(arrays);
-    const ShapePredictorView view = owned->View();
-    const FlatShapePredictor flat(std::move(owned), view);
+    const FlatShapePredictor flat(arrays);
   } catch (const gombf::Error&) {
     flat_accepted = false;
   }

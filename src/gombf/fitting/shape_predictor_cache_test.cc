@@ -150,9 +150,7 @@ TEST(ShapePredictorCache, SecondLoadReadsTheCacheAndGivesTheSamePredictor) {
 }
 
 detail::FlatShapePredictor FlatFrom(const dlib::shape_predictor& predictor) {
-  auto arrays = std::make_shared<const ShapePredictorArrays>(ParseDlibShapePredictor(Bytes(Serialised(predictor))));
-  const detail::ShapePredictorView view = arrays->View();
-  return detail::FlatShapePredictor(std::move(arrays), view);
+  return detail::FlatShapePredictor(ParseDlibShapePredictor(Bytes(Serialised(predictor))));
 }
 
 std::vector<dlib::point> Parts(const dlib::full_object_detection& shape) {
@@ -186,11 +184,7 @@ TEST(FlatShapePredictor, GivesDlibsLandmarksOnRandomImages) {
 
 TEST(FlatShapePredictor, RefusesInconsistentArrays) {
   const ShapePredictorArrays arrays = ParseDlibShapePredictor(Bytes(Serialised(SmallPredictor(13))));
-  auto flat_from = [](ShapePredictorArrays changed) {
-    auto owned = std::make_shared<const ShapePredictorArrays>(std::move(changed));
-    const detail::ShapePredictorView view = owned->View();
-    return detail::FlatShapePredictor(std::move(owned), view);
-  };
+  auto flat_from = [](ShapePredictorArrays changed) { return detail::FlatShapePredictor(std::move(changed)); };
   EXPECT_NO_THROW(flat_from(arrays));
   ShapePredictorArrays short_leaves = arrays;
   short_leaves.leaf_values.pop_back();

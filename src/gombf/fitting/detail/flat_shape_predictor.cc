@@ -51,6 +51,12 @@ FlatShapePredictor::FlatShapePredictor(std::shared_ptr<const void> storage, cons
   }
 }
 
+FlatShapePredictor::FlatShapePredictor(ShapePredictorArrays arrays)
+    : FlatShapePredictor(std::make_shared<const ShapePredictorArrays>(std::move(arrays))) {}
+
+FlatShapePredictor::FlatShapePredictor(const std::shared_ptr<const ShapePredictorArrays>& arrays)
+    : FlatShapePredictor(arrays, arrays->View()) {}
+
 void FlatShapePredictor::AddLeaves(uint32_t cascade, const std::vector<float>& feature_pixels,
                                    float* current_shape) const {
   const ShapePredictorSizes& n = view_.sizes;

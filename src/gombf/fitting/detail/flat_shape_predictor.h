@@ -68,6 +68,8 @@ class FlatShapePredictor {
   // Predicts with `view`'s arrays, which `storage` owns (a mapped file or a ShapePredictorArrays) and
   // keeps alive. Checks the sizes and every index (a split's feature pixels, an anchor's landmark).
   FlatShapePredictor(std::shared_ptr<const void> storage, const ShapePredictorView& view);
+  // Predicts with arrays it owns (a parsed file's).
+  explicit FlatShapePredictor(ShapePredictorArrays arrays);
 
   uint32_t num_parts() const { return view_.sizes.parts; }
   const ShapePredictorView& view() const { return view_; }
@@ -78,6 +80,7 @@ class FlatShapePredictor {
   dlib::full_object_detection operator()(const dlib::cv_image<unsigned char>& image, const dlib::rectangle& box) const;
 
  private:
+  explicit FlatShapePredictor(const std::shared_ptr<const ShapePredictorArrays>& arrays);
   template <typename Image>
   dlib::full_object_detection Predict(const Image& image, const dlib::rectangle& box) const;
   // current_shape += the leaf each tree of `cascade` reaches on these feature pixels, tree by tree.

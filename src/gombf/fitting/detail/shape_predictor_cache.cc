@@ -327,14 +327,13 @@ LoadedShapePredictor LoadShapePredictor(const std::filesystem::path& predictor_f
     // gombf's reader and the rebuild are trusted only when dlib writes the rebuilt predictor back as
     // exactly the file's bytes; otherwise dlib decodes it as always and nothing is cached.
     try {
-      auto arrays = std::make_shared<const ShapePredictorArrays>(ParseDlibShapePredictor(bytes));
+      ShapePredictorArrays arrays = ParseDlibShapePredictor(bytes);
       std::ostringstream reserialised;
-      dlib::serialize(BuildShapePredictor(arrays->View()), reserialised);
+      dlib::serialize(BuildShapePredictor(arrays.View()), reserialised);
       const std::string text = reserialised.str();
       if (text.size() == bytes.size() && std::memcmp(text.data(), bytes.data(), bytes.size()) == 0) {
-        WriteCache(cache_file, predictor_file, *arrays);
-        const ShapePredictorView view = arrays->View();
-        return FlatShapePredictor(std::move(arrays), view);
+        WriteCache(cache_file, predictor_file, arrays);
+        return FlatShapePredictor(std::move(arrays));
       }
       spdlog::debug("{}: the rebuilt predictor differs from the file; not cached", predictor_file.string());
     } catch (const std::exception& e) {

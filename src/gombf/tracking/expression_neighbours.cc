@@ -75,11 +75,10 @@ void ExpressionNeighbourIndex::SetPerson(const PersonalizedLandmarkBasis& person
         z_(i, first + n) = static_cast<float>(points(3 * i + 2, n));
       }
   }
-  has_person_ = true;
 }
 
 Eigen::VectorXd ExpressionNeighbourIndex::LandmarkPoints(const Eigen::VectorXd& expression) const {
-  GOMBF_CHECK(has_person_, "expression neighbours: no person set (SetPerson) before a query");
+  GOMBF_CHECK(has_person(), "expression neighbours: no person set (SetPerson) before a query");
   GOMBF_CHECK(expression.size() == num_expressions(), "expression neighbours: query has {} coefficients, expected {}",
               expression.size(), num_expressions());
   Eigen::VectorXd points = landmark_identity_points_;

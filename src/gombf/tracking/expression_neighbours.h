@@ -31,7 +31,7 @@ class ExpressionNeighbourIndex {
 
   // The person the distances are measured on (its basis must be the one the index was built with).
   void SetPerson(const PersonalizedLandmarkBasis& person);
-  bool has_person() const { return has_person_; }
+  bool has_person() const { return landmark_identity_points_.size() > 0; }
 
   // Distinct training expressions kept (after merging duplicates).
   int size() const { return static_cast<int>(expressions_.cols()); }
@@ -54,11 +54,10 @@ class ExpressionNeighbourIndex {
 
   Eigen::MatrixXd expressions_;                // m_exp × N distinct
   Eigen::MatrixXd landmark_expression_basis_;  // (3·68) × m_exp: rows x0,y0,z0,x1,... of the 68 landmarks
-  Eigen::VectorXd landmark_identity_points_;   // 3·68: neutral + B_id α at the landmarks
+  Eigen::VectorXd landmark_identity_points_;   // 3·68: neutral + B_id α at the landmarks (empty until SetPerson)
   // Structure of arrays: column n holds the 68 x (y, z) coordinates of expression n.
   Eigen::ArrayXXf x_, y_, z_;
   const LandmarkBasis* basis_ = nullptr;
-  bool has_person_ = false;
 };
 
 }  // namespace gombf

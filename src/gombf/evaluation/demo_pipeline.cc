@@ -232,7 +232,10 @@ DemoResult RunDemo(const DemoOptions& options) {
   const int steps = real ? 6 + (options.videos.empty() ? 0 : 1) : 6;
   auto announce = [&](const std::string& what) { spdlog::info("demo step {}/{}: {}", ++step, steps, what); };
 
-  const FaceModel model = ReadFaceModel(options.model);
+  // The fingerprint as the model file stores it: FaceModel::Fingerprint() hashes the 42 MB again on
+  // every call (about 50 ms), and the steps below name the model in each cache key.
+  uint64_t model_fingerprint = 0;
+  const FaceModel model = ReadFaceModel(options.model, &model_fingerprint);
   const LandmarkBasis basis(model);
   spdlog::info("demo: face model {} ({} vertices, {} identities, {} expressions) -> {}", options.model.string(),
                model.num_vertices(), model.num_identities(), model.num_expressions(), out.string());
@@ -241,7 +244,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   announce("render the face model in several expressions and poses");
   const fs::path gallery = out / "gallery";
   const std::string gallery_params =
-      fmt::format("gallery {} {} {:016x}", options.gallery_size, options.full_gallery, model.Fingerprint());
+      fmt::format("gallery {} {} {:016x}", options.gallery_size, options.full_gallery, model_fingerprint);
   cache.Run("gallery", gallery_params, {gallery / "contact-sheet.png"},
             [&] { RenderGallery(model, basis, gallery, options.gallery_size, options.full_gallery); });
   result.written.push_back(gallery / "contact-sheet.png");
@@ -268,7 +271,7 @@ DemoResult RunDemo(const DemoOptions& options) {
       cache.Run(
           fmt::format("synth {}", SynthStyleName(style)),
           fmt::format("{} {} {} {} {} {:016x}", SynthStyleName(style), count, synth.size, synth.seed,
-                      synth.supersampling, model.Fingerprint()),
+                      synth.supersampling, model_fingerprint),
           {gds}, [&] { SynthesizeImages(model, synth); },
           [&] { return static_cast<int>(ReadTrainingSet(gds).samples.size()) == count; });
       training_sets.push_back(gds);
@@ -276,22 +279,22 @@ DemoResult RunDemo(const DemoOptions& options) {
   } else {
     announce(fmt::format("label the annotated faces in {}", options.faces.string()));
     const fs::path labels = out / "labels" / "faces.gds";
-    cache.Run("label faces",
-              fmt::format("{} {} {:016x}", fs::absolute(options.faces).string(), options.max_real_images,
-                          model.Fingerprint()),
-              {labels}, [&] {
-                LabelOptions label;
-                label.source = LabelSource::kPts;
-                label.threads = options.threads;
-                label.limit = options.max_real_images;
-                const LabelReport report = LabelImages(model, basis, options.faces, label);
-                std::istringstream lines(FormatLabelReport(report));
-                for (std::string line; std::getline(lines, line);) spdlog::info("{}", line);
-                GOMBF_CHECK(report.set.samples.size() >= 2, "demo: only {} faces in {} could be labelled",
-                            report.set.samples.size(), options.faces.string());
-                fs::create_directories(labels.parent_path());
-                WriteTrainingSet(labels, report.set);
-              });
+    cache.Run(
+        "label faces",
+        fmt::format("{} {} {:016x}", fs::absolute(options.faces).string(), options.max_real_images, model_fingerprint),
+        {labels}, [&] {
+          LabelOptions label;
+          label.source = LabelSource::kPts;
+          label.threads = options.threads;
+          label.limit = options.max_real_images;
+          const LabelReport report = LabelImages(model, basis, options.faces, label);
+          std::istringstream lines(FormatLabelReport(report));
+          for (std::string line; std::getline(lines, line);) spdlog::info("{}", line);
+          GOMBF_CHECK(report.set.samples.size() >= 2, "demo: only {} faces in {} could be labelled",
+                      report.set.samples.size(), options.faces.string());
+          fs::create_directories(labels.parent_path());
+          WriteTrainingSet(labels, report.set);
+        });
     // Hold out a few faces (spread over the set) as pseudo-videos; train on the rest.
     const TrainingSet all = ReadTrainingSet(labels);
     const int n = static_cast<int>(all.samples.size());
@@ -354,7 +357,7 @@ DemoResult RunDemo(const DemoOptions& options) {
     video.supersampling = options.supersampling;
     cache.Run("test video",
               fmt::format("{}x{} {} {} {} {} {:016x}", video.width, video.height, video.frames, video.seed,
-                          video.identity_seed, video.supersampling, model.Fingerprint()),
+                          video.identity_seed, video.supersampling, model_fingerprint),
               {video.out_dir / "ground_truth.csv", video.out_dir / "annot"}, [&] { SynthesizeVideo(model, video); });
     synthetic_test_video = video.out_dir;
     test_videos.push_back(video.out_dir);

@@ -21,6 +21,7 @@ void CascadeFlags::Apply(CascadeOptions& options, std::string_view command) cons
       options.stage.ridge_lambda_candidates = lambda_values;
     }
   }
+  if (!leaf_precision.empty()) options.stage.leaf_precision = ParseLeafPrecision(leaf_precision);
   if (starts.empty()) return;
   const auto counts = SplitCommaList(starts);
   GOMBF_CHECK(counts.size() == 3, "{}: --starts wants three counts E,R,T (got \"{}\")", command, starts);
@@ -63,6 +64,12 @@ void AddCascadeOptions(CLI::App* command, CascadeOptions& options, CascadeFlags&
                    "stage choose the one with the lowest --validation error")
       ->default_str(fmt::format("{}", options.stage.ridge_lambda))
       ->check(NumberListIn(0, 1e9, true));
+  command
+      ->add_option("--leaf-precision", flags.leaf_precision,
+                   "Leaf values as stored and summed: int16 (the default), int8 (half the tracker's size, about 9% "
+                   "faster per frame, a little less accurate) or float32")
+      ->default_str(std::string(LeafPrecisionName(options.stage.leaf_precision)))
+      ->check(CLI::IsMember({"float32", "int16", "int8"}));
   command->add_option("--starts", flags.starts, "Starts per image: random expression, rotation, translation (E,R,T)")
       ->check(IntegerListIn(0, 10000, 3, 3));
   command

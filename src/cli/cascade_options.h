@@ -28,10 +28,12 @@ struct CascadeFlags {
   std::string lambda;
   // --starts E,R,T: the random expression, rotation and translation starts per image; empty: the options'.
   std::string starts;
+  // --leaf-precision: float32, int16 or int8; empty: the options' (int16).
+  std::string leaf_precision;
 
-  // Writes the flags into `options` (kind, ferns, λ or its candidates, the start counts). Fails starting
-  // with `command` (e.g. "train") and naming the flag for a malformed value. A λ list is refused for ESR;
-  // that it needs validation data is the command's to check.
+  // Writes the flags into `options` (kind, ferns, λ or its candidates, the start counts, the leaf precision). Fails
+  // starting with `command` (e.g. "train") and naming the flag for a malformed value. A λ list is refused for ESR; that
+  // it needs validation data is the command's to check.
   void Apply(CascadeOptions& options, std::string_view command) const;
 };
 

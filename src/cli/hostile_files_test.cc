@@ -82,6 +82,7 @@ std::vector<FileInput> FileInputs() {
   const std::string frames = in.set.parent_path().string();  // the set's images: an image folder
   return {
       {"tracker-info {}", "tracker file"},
+      {"tracker-convert {} --leaf-precision int8 -o " + (in.dir / "c.gmbf").string(), "tracker file"},
       {"model info {}", "face model file"},
       {"model render --model {} --out " + (in.dir / "r.png").string(), "face model file"},
       {fmt::format("fit {} --model {}", i, "{}"), "face model file"},

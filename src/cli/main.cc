@@ -32,7 +32,7 @@ struct CommandGroup {
 const std::vector<CommandGroup>& CommandGroups() {
   static const std::vector<CommandGroup> groups = {
       {"Face model and training data", {"model", "label", "fit", "synth"}},
-      {"Training", {"train", "train-dlib", "train-plot", "tracker-info"}},
+      {"Training", {"train", "train-dlib", "train-plot", "tracker-info", "tracker-convert"}},
       {"Tracking", {"track"}},
       {"Evaluation and benchmarks", {"track-eval", "track-vs-dlib", "eval", "eval-dlib", "bench", "experiment"}},
       {"Demo", {"demo"}},

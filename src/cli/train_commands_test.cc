@@ -17,6 +17,7 @@
 namespace gombf {
 namespace {
 
+namespace fs = std::filesystem;
 using CliRun = testing::CliResult;
 CliRun RunCli(const std::string& arguments, const std::string& environment = "") {
   return testing::RunGombf(arguments, environment);
@@ -111,6 +112,70 @@ TEST(TrainCommand, TrainsLogsPlotsAndRefusesAnotherModel) {
   const CliRun mismatch = RunCli("train --model " + (dir / "other.gfm").string() + rest + " --resume");
   EXPECT_EQ(mismatch.status, 1) << mismatch.output;
   EXPECT_NE(mismatch.output.find(fmt::format("{:016x}", other.Fingerprint())), std::string::npos) << mismatch.output;
+}
+
+TEST(TrainCommand, Int8LeavesFromTrainingOrFromTrackerConvert) {
+  const TrainingFiles files = WriteTrainingFiles("cli_train_int8", 3);
+  const auto& dir = files.dir;
+  const FaceModel model = ReadFaceModel(files.model);
+  const std::string train =
+      fmt::format("train --model {} --data {} {} ", files.model.string(), files.train_gds.string(), kSmallTraining);
+  const fs::path int16_path = dir / "int16.gmbf", int8_path = dir / "int8.gmbf", converted = dir / "converted.gmbf";
+  ASSERT_EQ(RunCli(train + "--out " + int16_path.string()).status, 0);
+  const CliRun trained_int8 = RunCli(train + "--leaf-precision int8 --out " + int8_path.string());
+  ASSERT_EQ(trained_int8.status, 0) << trained_int8.output;
+  const TrainedTracker int8_tracker = ReadTrackerFile(int8_path, model);
+  EXPECT_EQ(int8_tracker.cascade.options().stage.leaf_precision, LeafPrecision::kInt8);
+  for (const auto& stage : int8_tracker.cascade.stages())
+    EXPECT_EQ(stage.regressor.leaf_precision(), LeafPrecision::kInt8);
+
+  const CliRun convert =
+      RunCli(fmt::format("tracker-convert {} --leaf-precision int8 -o {}", int16_path.string(), converted.string()));
+  ASSERT_EQ(convert.status, 0) << convert.output;
+  EXPECT_NE(convert.output.find("int16 → int8 leaves"), std::string::npos) << convert.output;
+  const TrainedTracker original = ReadTrackerFile(int16_path, model), smaller = ReadTrackerFile(converted, model);
+  EXPECT_EQ(smaller.cascade.options().stage.leaf_precision, LeafPrecision::kInt8);
+  ASSERT_EQ(smaller.cascade.num_stages(), original.cascade.num_stages());
+  EXPECT_LT(fs::file_size(converted), fs::file_size(int16_path));
+  // The same ferns, leaves within one int8 step (max |leaf| / 127) of the int16 tracker's.
+  for (int s = 0; s < original.cascade.num_stages(); ++s) {
+    const StageRegressor& a = original.cascade.stages()[s].regressor;
+    const StageRegressor& b = smaller.cascade.stages()[s].regressor;
+    ASSERT_EQ(a.num_ferns(), b.num_ferns());
+    for (int p = 0; p < a.output_size(); p += 7) {
+      float max_leaf = 0;
+      for (int k = 0; k < a.num_ferns(); ++k)
+        for (int l = 0; l < (1 << a.depth()); ++l) max_leaf = std::max(max_leaf, std::abs(a.LeafValue(k, l, p)));
+      for (int k = 0; k < a.num_ferns(); ++k)
+        EXPECT_LE(std::abs(a.LeafValue(k, 3, p) - b.LeafValue(k, 3, p)), 0.5f * max_leaf / 127 * 1.001f);
+    }
+  }
+  // The converted tracker still aligns the validation faces.
+  const CliRun bench = RunCli(fmt::format(
+      "bench predict --model {} --tracker {} --data {} --threads 1 --rounds 1 "
+      "--no-dlib --json {}",
+      files.model.string(), converted.string(), files.validation_gds.string(), (dir / "bench.json").string()));
+  ASSERT_EQ(bench.status, 0) << bench.output;
+  const nlohmann::json figures = nlohmann::json::parse(ReadText(dir / "bench.json"));
+  EXPECT_EQ(figures["leaf_precision"], "int8");
+  EXPECT_LT(figures["error"]["mean"].get<double>(), figures["error"]["start_mean"].get<double>());
+
+  // Refused: a finer precision than the file's, a missing file, the input as the output.
+  const CliRun finer =
+      RunCli(fmt::format("tracker-convert {} --leaf-precision int16 -o {}", converted.string(), (dir / "x").string()));
+  EXPECT_EQ(finer.status, 1) << finer.output;
+  EXPECT_NE(finer.output.find("has int8 leaves; int16 is finer"), std::string::npos) << finer.output;
+  EXPECT_FALSE(fs::exists(dir / "x"));
+  const CliRun missing = RunCli(fmt::format("tracker-convert {} --leaf-precision int8 -o {}",
+                                            (dir / "none.gmbf").string(), (dir / "y.gmbf").string()));
+  EXPECT_EQ(missing.status, 1) << missing.output;
+  EXPECT_NE(missing.output.find("none.gmbf"), std::string::npos) << missing.output;
+  const auto size_before = fs::file_size(int16_path);
+  const CliRun onto_itself =
+      RunCli(fmt::format("tracker-convert {0} --leaf-precision int8 -o {0}", int16_path.string()));
+  EXPECT_EQ(onto_itself.status, 1) << onto_itself.output;
+  EXPECT_NE(onto_itself.output.find("is the same file as the input"), std::string::npos) << onto_itself.output;
+  EXPECT_EQ(fs::file_size(int16_path), size_before);
 }
 
 TEST(TrainCommand, ChoosesLambdaOnTheValidationSetAndLogsIt) {

@@ -1,5 +1,7 @@
-// A std::allocator for large, hot, read-mostly arrays (the cascade's leaf tables): blocks of 2 MiB and
-// more are 2 MiB-aligned and advised to the kernel as transparent huge pages. A frame reads a few
+// A std::allocator for large, hot, read-mostly arrays (the cascade's leaf tables): blocks of 1 MiB and
+// more are 2 MiB-aligned, rounded up to whole 2 MiB pages and advised to the kernel as transparent huge
+// pages (from 1 MiB, not 2: an int8 stage of 320 ferns, 32 leaves and 195 outputs is 1.9 MiB, and in
+// 4 KiB pages its tracker loaded slower than the int16 one twice its size). A frame reads a few
 // hundred rows scattered over tens of megabytes of leaves; with 4 KiB pages nearly every row was a TLB
 // miss, and the leaf sums waited on page walks (docs/stage-regressor.md, "Session 11"). Smaller blocks
 // come from operator new as usual. Where the kernel gives no huge pages the memory works all the same.
@@ -12,7 +14,8 @@ namespace gombf {
 
 namespace detail {
 inline constexpr std::size_t kHugePageBytes = std::size_t{2} << 20;
-void* AllocateHugePageBlock(std::size_t bytes);  // bytes ≥ kHugePageBytes; throws std::bad_alloc
+inline constexpr std::size_t kSmallestHugePageBlock = kHugePageBytes / 2;  // at most half a page unused
+void* AllocateHugePageBlock(std::size_t bytes);  // bytes ≥ kSmallestHugePageBlock; throws std::bad_alloc
 void FreeHugePageBlock(void* block) noexcept;
 }  // namespace detail
 
@@ -33,11 +36,11 @@ struct HugePageAllocator {
   T* allocate(std::size_t count) {
     if (count > static_cast<std::size_t>(-1) / sizeof(T)) throw std::bad_array_new_length();
     const std::size_t bytes = count * sizeof(T);
-    if (bytes < detail::kHugePageBytes) return static_cast<T*>(::operator new(bytes));
+    if (bytes < detail::kSmallestHugePageBlock) return static_cast<T*>(::operator new(bytes));
     return static_cast<T*>(detail::AllocateHugePageBlock(bytes));
   }
   void deallocate(T* block, std::size_t count) noexcept {
-    if (count * sizeof(T) < detail::kHugePageBytes)
+    if (count * sizeof(T) < detail::kSmallestHugePageBlock)
       ::operator delete(block);
     else
       detail::FreeHugePageBlock(block);

@@ -305,16 +305,6 @@ TrainedTracker TruncatedTracker(const TrainedTracker& tracker, int stages) {
   return copy;
 }
 
-TrainedTracker TrackerWithLeafPrecision(const TrainedTracker& tracker, LeafPrecision precision) {
-  TrainedTracker copy = tracker;
-  CascadeOptions options = tracker.cascade.options();
-  options.stage.leaf_precision = precision;
-  copy.cascade = CascadeRegressor(options, tracker.cascade.reference(), tracker.cascade.num_expressions());
-  for (const auto& stage : tracker.cascade.stages())
-    copy.cascade.AddStage({stage.features, stage.regressor.WithLeafPrecision(precision)});
-  return copy;
-}
-
 namespace {
 constexpr std::array<EnumName<InitializerKind>, 3> kInitializerKindNames{
     {{InitializerKind::kDetector, "detector (Haar + dlib + fit)"},

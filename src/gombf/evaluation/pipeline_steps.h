@@ -91,8 +91,6 @@ TrainingRun ReadTrainingRun(const std::filesystem::path& tracker_file, const Fac
 std::string DescribeTrainRequest(const TrainRequest& request);
 // A copy of the tracker with only its first `stages` stages (the T ablation: no re-training).
 TrainedTracker TruncatedTracker(const TrainedTracker& tracker, int stages);
-// A copy whose leaves are stored at another precision (needs float32 leaves).
-TrainedTracker TrackerWithLeafPrecision(const TrainedTracker& tracker, LeafPrecision precision);
 
 // Where the tracker's first frame (and re-initializations) come from.
 enum class InitializerKind {

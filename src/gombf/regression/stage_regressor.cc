@@ -492,10 +492,23 @@ Eigen::MatrixXf StageRegressor::PredictAll(const FeatureMatrix& pixels, int thre
 }
 
 StageRegressor StageRegressor::WithLeafPrecision(LeafPrecision precision) const {
-  GOMBF_CHECK(precision_ == LeafPrecision::kFloat32,
-              "stage regressor: re-quantising needs float32 leaves, this stage has {}", LeafPrecisionName(precision_));
+  // The enum runs from the finest to the coarsest precision.
+  GOMBF_CHECK(static_cast<int>(precision) >= static_cast<int>(precision_),
+              "stage regressor: {} leaves cannot be stored as {} (re-quantising cannot restore what the rounding to "
+              "{} took)",
+              LeafPrecisionName(precision_), LeafPrecisionName(precision), LeafPrecisionName(precision_));
   StageRegressor copy = *this;
-  copy.Quantize(leaves_f32_, precision);
+  if (precision == precision_) return copy;
+  if (precision_ == LeafPrecision::kFloat32) {
+    copy.Quantize(leaves_f32_, precision);
+    return copy;
+  }
+  std::vector<float> dequantized(static_cast<size_t>(num_ferns_) * (size_t{1} << depth_) * output_size_);
+  size_t index = 0;
+  for (int fern = 0; fern < num_ferns_; ++fern)
+    for (int leaf = 0; leaf < (1 << depth_); ++leaf)
+      for (int output = 0; output < output_size_; ++output) dequantized[index++] = LeafValue(fern, leaf, output);
+  copy.Quantize(dequantized, precision);
   return copy;
 }
 

@@ -165,8 +165,10 @@ class StageRegressor {
   Eigen::VectorXf Predict(const uint8_t* pixels) const;
   // Predictions for every row of `pixels` (N × P), in parallel over samples (threads: 0 = all cores).
   Eigen::MatrixXf PredictAll(const FeatureMatrix& pixels, int threads = 0) const;
-  // The same ferns with the leaves stored at another precision; needs a float32 stage (the exact
-  // leaves), so benchmarks can measure what quantisation alone costs.
+  // The same ferns with the leaves stored at the same or a coarser precision (float32 → int16 → int8),
+  // re-quantised from the leaves' values: from float32 the exact leaves, so benchmarks measure what
+  // quantisation alone costs; int16 → int8 makes a smaller tracker from a trained one. A finer precision
+  // than the stage's is refused: rounding cannot be undone.
   StageRegressor WithLeafPrecision(LeafPrecision precision) const;
 
   // Layout (inside the caller's container section; little-endian):

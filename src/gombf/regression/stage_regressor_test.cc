@@ -345,6 +345,46 @@ TEST(StageRegressor, QuantisedLeavesStayCloseToFloat) {
   }
 }
 
+TEST(StageRegressor, Int16LeavesRequantiseToInt8AndNeverToAFinerPrecision) {
+  const SyntheticFernProblem train = Problem(3000, 51);
+  const SyntheticFernProblem test = Problem(500, 52);
+  StageOptions options = SmallOptions(RegressorKind::kGombf);
+  options.leaf_precision = LeafPrecision::kInt16;
+  const StageRegressor i16 = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 8);
+  const StageRegressor i8 = i16.WithLeafPrecision(LeafPrecision::kInt8);
+  EXPECT_EQ(i8.leaf_precision(), LeafPrecision::kInt8);
+  // Each int8 leaf is the int16 leaf's value rounded to its output's int8 step (max |leaf| / 127).
+  for (int p = 0; p < train.layout.size(); ++p) {
+    float max_leaf = 0;
+    for (int k = 0; k < i16.num_ferns(); ++k)
+      for (int l = 0; l < (1 << i16.depth()); ++l) max_leaf = std::max(max_leaf, std::abs(i16.LeafValue(k, l, p)));
+    for (int k = 0; k < i16.num_ferns(); k += 5)
+      for (int l = 0; l < (1 << i16.depth()); ++l)
+        EXPECT_LE(std::abs(i8.LeafValue(k, l, p) - i16.LeafValue(k, l, p)), 0.5f * max_leaf / 127 * 1.001f)
+            << "output " << p << ", fern " << k << ", leaf " << l;
+  }
+  // Predicting as close to the int16 stage as int8 training is to float32 (the test above).
+  const Eigen::MatrixXf reference = i16.PredictAll(test.pixels);
+  const auto rms = ModalityRms(test);
+  for (Modality m : kAllModalities) {
+    const int first = test.layout.offset(m), count = test.layout.length(m);
+    const Eigen::MatrixXf diff = (i8.PredictAll(test.pixels) - reference).middleCols(first, count);
+    EXPECT_LT(std::sqrt(diff.cast<double>().squaredNorm() / diff.size()) / rms[static_cast<int>(m)], 0.1)
+        << ModalityName(m);
+  }
+  // The same precision is a copy; a finer one is refused, naming both.
+  EXPECT_EQ(i16.WithLeafPrecision(LeafPrecision::kInt16).PredictAll(test.pixels), reference);
+  for (const StageRegressor* stage : {&i16, &i8}) {
+    try {
+      (void)stage->WithLeafPrecision(LeafPrecision::kFloat32);
+      ADD_FAILURE() << "re-quantising to a finer precision was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("cannot be stored as float32"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW((void)i8.WithLeafPrecision(LeafPrecision::kInt16), Error);
+}
+
 TEST(StageRegressor, PredictAllMatchesPredictAndPredictAddAdds) {
   const SyntheticFernProblem train = Problem(1500, 61);
   StageOptions options = SmallOptions(RegressorKind::kEsr);

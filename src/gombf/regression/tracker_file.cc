@@ -76,6 +76,16 @@ void WriteTrackerFile(const std::filesystem::path& path, const TrainedTracker& t
   WriteFileAtomically(path, EncodeTrackerFile(tracker));
 }
 
+TrainedTracker TrackerWithLeafPrecision(const TrainedTracker& tracker, LeafPrecision precision) {
+  TrainedTracker copy = tracker;
+  CascadeOptions options = tracker.cascade.options();
+  options.stage.leaf_precision = precision;
+  copy.cascade = CascadeRegressor(options, tracker.cascade.reference(), tracker.cascade.num_expressions());
+  for (const auto& stage : tracker.cascade.stages())
+    copy.cascade.AddStage({stage.features, stage.regressor.WithLeafPrecision(precision)});
+  return copy;
+}
+
 TrainedTracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& name) {
   // Section views into `bytes` (no copy of the 40 MB): each section is decoded straight from the file.
   const ContainerView container =

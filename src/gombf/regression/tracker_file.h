@@ -62,6 +62,10 @@ struct TrainedTracker {
 };
 
 void WriteTrackerFile(const std::filesystem::path& path, const TrainedTracker& tracker);  // atomic
+
+// A copy whose leaves are stored at the same or a coarser precision (StageRegressor::WithLeafPrecision;
+// a finer one is refused). int16 → int8 halves the leaf tables; `gombf tracker-convert`.
+TrainedTracker TrackerWithLeafPrecision(const TrainedTracker& tracker, LeafPrecision precision);
 // Reads and validates (container checksum, section sizes, consistency of stages and options).
 TrainedTracker ReadTrackerFile(const std::filesystem::path& path);
 // Same, and fails naming both fingerprints when the tracker was trained with another face model

@@ -1,0 +1,53 @@
+// `gombf tracker-convert`: a trained tracker with its leaves stored at a coarser precision. int16 → int8
+// halves the leaf tables (the file and what start-up copies), and the frame's leaf sums read half the
+// bytes; the leaves are rounded once more, so the tracking is a little less accurate (README, "Speed").
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "cli/command_registry.h"
+#include "gombf/core/error.h"
+#include "gombf/core/output_paths.h"
+#include "gombf/regression/tracker_file.h"
+
+namespace gombf::cli {
+
+namespace {
+
+struct TrackerConvertArgs {
+  std::string tracker, out, leaf_precision;
+};
+
+void RunTrackerConvert(const TrackerConvertArgs& args) {
+  CheckOutputFile(args.out, "--out", {args.tracker});
+  const LeafPrecision precision = ParseLeafPrecision(args.leaf_precision);
+  const TrainedTracker tracker = ReadTrackerFile(args.tracker);
+  const LeafPrecision stored = tracker.cascade.options().stage.leaf_precision;
+  // LeafPrecision runs from the finest to the coarsest.
+  GOMBF_CHECK(static_cast<int>(precision) >= static_cast<int>(stored),
+              "tracker-convert: {} has {} leaves; {} is finer, and re-quantising cannot restore what the rounding "
+              "took (give {} or a coarser one)",
+              args.tracker, LeafPrecisionName(stored), LeafPrecisionName(precision), LeafPrecisionName(stored));
+  WriteTrackerFile(args.out, TrackerWithLeafPrecision(tracker, precision));
+  fmt::print("wrote {}: {} → {} leaves, {:.1f} → {:.1f} MB\n", args.out, LeafPrecisionName(stored),
+             LeafPrecisionName(precision), static_cast<double>(std::filesystem::file_size(args.tracker)) / 1e6,
+             static_cast<double>(std::filesystem::file_size(args.out)) / 1e6);
+}
+
+const CommandRegistration registration(56, [](CLI::App& app) {
+  auto args = std::make_shared<TrackerConvertArgs>();
+  CLI::App* convert = app.add_subcommand(
+      "tracker-convert", "Store a .gmbf tracker's leaves at a coarser precision (int16 → int8: half the size)");
+  convert->add_option("tracker", args->tracker, "A .gmbf tracker (or checkpoint)")->required();
+  convert->add_option("--leaf-precision", args->leaf_precision, "int8, int16 or float32 (not finer than the tracker's)")
+      ->required()
+      ->check(CLI::IsMember({"float32", "int16", "int8"}));
+  convert->add_option("-o,--out", args->out, "The converted tracker (.gmbf; written atomically)")->required();
+  convert->callback([args] { RunTrackerConvert(*args); });
+});
+
+}  // namespace
+
+}  // namespace gombf::cli

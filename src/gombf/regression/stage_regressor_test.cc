@@ -313,67 +313,67 @@ TEST(StageRegressor, SameSeedGivesIdenticalBytesWithOneOrTwoThreads) {
   omp_set_num_threads(saved);
 }
 
+// The quantisation tests' problem: 3,000 training and 500 test samples, a GoMBF stage per precision.
+struct QuantisationProblem {
+  SyntheticFernProblem train = Problem(3000, 51);
+  SyntheticFernProblem test = Problem(500, 52);
+  StageRegressor TrainAt(LeafPrecision precision) const {
+    StageOptions options = SmallOptions(RegressorKind::kGombf);
+    options.leaf_precision = precision;
+    return StageRegressor::Train(train.pixels, train.targets, train.layout, options, 8);
+  }
+  // RMS difference of `stage`'s test predictions from `reference` in modality m, over that modality's RMS.
+  double Deviation(const StageRegressor& stage, const Eigen::MatrixXf& reference, Modality m) const {
+    const Eigen::MatrixXf diff =
+        (stage.PredictAll(test.pixels) - reference).middleCols(test.layout.offset(m), test.layout.length(m));
+    return std::sqrt(diff.cast<double>().squaredNorm() / diff.size()) / ModalityRms(test)[static_cast<int>(m)];
+  }
+};
+
+// The largest |leaf| of output p over every fern and leaf: the quantisation step's scale.
+float LargestLeaf(const StageRegressor& stage, int p) {
+  float largest = 0;
+  for (int k = 0; k < stage.num_ferns(); ++k)
+    for (int l = 0; l < (1 << stage.depth()); ++l) largest = std::max(largest, std::abs(stage.LeafValue(k, l, p)));
+  return largest;
+}
+
 TEST(StageRegressor, QuantisedLeavesStayCloseToFloat) {
-  const SyntheticFernProblem train = Problem(3000, 51);
-  const SyntheticFernProblem test = Problem(500, 52);
-  StageOptions options = SmallOptions(RegressorKind::kGombf);
-  options.leaf_precision = LeafPrecision::kFloat32;
-  const StageRegressor f32 = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 8);
-  options.leaf_precision = LeafPrecision::kInt16;
-  const StageRegressor i16 = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 8);
-  options.leaf_precision = LeafPrecision::kInt8;
-  const StageRegressor i8 = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 8);
-  const Eigen::MatrixXf reference = f32.PredictAll(test.pixels);
-  const auto rms = ModalityRms(test);
+  const QuantisationProblem problem;
+  const StageRegressor f32 = problem.TrainAt(LeafPrecision::kFloat32);
+  const StageRegressor i16 = problem.TrainAt(LeafPrecision::kInt16);
+  const StageRegressor i8 = problem.TrainAt(LeafPrecision::kInt8);
+  const Eigen::MatrixXf reference = f32.PredictAll(problem.test.pixels);
   for (Modality m : kAllModalities) {
     SCOPED_TRACE(ModalityName(m));
-    const int first = test.layout.offset(m), count = test.layout.length(m);
-    auto deviation = [&](const StageRegressor& stage) {
-      const Eigen::MatrixXf diff = (stage.PredictAll(test.pixels) - reference).middleCols(first, count);
-      return std::sqrt(diff.cast<double>().squaredNorm() / diff.size()) / rms[static_cast<int>(m)];
-    };
-    EXPECT_LT(deviation(i16), 1e-3);
-    EXPECT_LT(deviation(i8), 0.1);
+    EXPECT_LT(problem.Deviation(i16, reference, m), 1e-3);
+    EXPECT_LT(problem.Deviation(i8, reference, m), 0.1);
   }
   // Every quantised leaf is within half a step of the float leaf.
-  for (int p = 0; p < train.layout.size(); p += 17) {
+  for (int p = 0; p < problem.train.layout.size(); p += 17) {
     const float step = std::abs(i16.LeafValue(0, 0, p) - f32.LeafValue(0, 0, p));
-    float max_leaf = 0;
-    for (int k = 0; k < f32.num_ferns(); ++k)
-      for (int l = 0; l < 16; ++l) max_leaf = std::max(max_leaf, std::abs(f32.LeafValue(k, l, p)));
-    EXPECT_LE(step, 0.5f * max_leaf / 32767 * 1.001f);
+    EXPECT_LE(step, 0.5f * LargestLeaf(f32, p) / 32767 * 1.001f);
   }
 }
 
 TEST(StageRegressor, Int16LeavesRequantiseToInt8AndNeverToAFinerPrecision) {
-  const SyntheticFernProblem train = Problem(3000, 51);
-  const SyntheticFernProblem test = Problem(500, 52);
-  StageOptions options = SmallOptions(RegressorKind::kGombf);
-  options.leaf_precision = LeafPrecision::kInt16;
-  const StageRegressor i16 = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 8);
+  const QuantisationProblem problem;
+  const StageRegressor i16 = problem.TrainAt(LeafPrecision::kInt16);
   const StageRegressor i8 = i16.WithLeafPrecision(LeafPrecision::kInt8);
   EXPECT_EQ(i8.leaf_precision(), LeafPrecision::kInt8);
   // Each int8 leaf is the int16 leaf's value rounded to its output's int8 step (max |leaf| / 127).
-  for (int p = 0; p < train.layout.size(); ++p) {
-    float max_leaf = 0;
-    for (int k = 0; k < i16.num_ferns(); ++k)
-      for (int l = 0; l < (1 << i16.depth()); ++l) max_leaf = std::max(max_leaf, std::abs(i16.LeafValue(k, l, p)));
+  for (int p = 0; p < problem.train.layout.size(); ++p) {
+    const float half_step = 0.5f * LargestLeaf(i16, p) / 127 * 1.001f;
     for (int k = 0; k < i16.num_ferns(); k += 5)
       for (int l = 0; l < (1 << i16.depth()); ++l)
-        EXPECT_LE(std::abs(i8.LeafValue(k, l, p) - i16.LeafValue(k, l, p)), 0.5f * max_leaf / 127 * 1.001f)
+        EXPECT_LE(std::abs(i8.LeafValue(k, l, p) - i16.LeafValue(k, l, p)), half_step)
             << "output " << p << ", fern " << k << ", leaf " << l;
   }
   // Predicting as close to the int16 stage as int8 training is to float32 (the test above).
-  const Eigen::MatrixXf reference = i16.PredictAll(test.pixels);
-  const auto rms = ModalityRms(test);
-  for (Modality m : kAllModalities) {
-    const int first = test.layout.offset(m), count = test.layout.length(m);
-    const Eigen::MatrixXf diff = (i8.PredictAll(test.pixels) - reference).middleCols(first, count);
-    EXPECT_LT(std::sqrt(diff.cast<double>().squaredNorm() / diff.size()) / rms[static_cast<int>(m)], 0.1)
-        << ModalityName(m);
-  }
+  const Eigen::MatrixXf reference = i16.PredictAll(problem.test.pixels);
+  for (Modality m : kAllModalities) EXPECT_LT(problem.Deviation(i8, reference, m), 0.1) << ModalityName(m);
   // The same precision is a copy; a finer one is refused, naming both.
-  EXPECT_EQ(i16.WithLeafPrecision(LeafPrecision::kInt16).PredictAll(test.pixels), reference);
+  EXPECT_EQ(i16.WithLeafPrecision(LeafPrecision::kInt16).PredictAll(problem.test.pixels), reference);
   for (const StageRegressor* stage : {&i16, &i8}) {
     try {
       (void)stage->WithLeafPrecision(LeafPrecision::kFloat32);

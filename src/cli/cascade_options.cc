@@ -65,6 +65,12 @@ void AddCascadeOptions(CLI::App* command, CascadeOptions& options, CascadeFlags&
       ->default_str(fmt::format("{}", options.stage.ridge_lambda))
       ->check(NumberListIn(0, 1e9, true));
   command
+      ->add_option("--lambda-displacement", options.stage.displacement_ridge_lambda,
+                   "Relative ridge λ of the 2D displacements D alone (gombf, with one --lambda; costs one more "
+                   "factorisation per stage; 0: D takes --lambda)")
+      ->capture_default_str()
+      ->check(NumberIn(0, 1e9));
+  command
       ->add_option("--leaf-precision", flags.leaf_precision,
                    "Leaf values as stored and summed: int16 (the default), int8 (half the tracker's size, about 9% "
                    "faster per frame, a little less accurate) or float32")

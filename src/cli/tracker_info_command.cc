@@ -41,6 +41,7 @@ nlohmann::json Describe(const std::filesystem::path& path, const TrainedTracker&
     json["ridge_lambda"] = stage.ridge_lambda;
     json["ridge_lambda_candidates"] = stage.ridge_lambda_candidates;
     json["ridge_lambda_per_stage"] = tracker.training.stage_ridge_lambdas;
+    json["displacement_ridge_lambda"] = stage.displacement_ridge_lambda;
   }
   json["stages_trained"] = tracker.cascade.num_stages();
   json["stages_planned"] = tracker.training.stages_planned;
@@ -80,7 +81,10 @@ void PrintDescription(const nlohmann::json& d) {
   } else if (gombf) {
     const auto candidates = d["ridge_lambda_candidates"].get<std::vector<double>>();
     const auto per_stage = d["ridge_lambda_per_stage"].get<std::vector<double>>();
-    if (candidates.empty())
+    const double lambda_d = d["displacement_ridge_lambda"].get<double>();
+    if (candidates.empty() && lambda_d > 0)
+      fmt::print("ridge λ:         {}, D's own {} (relative to N / 2^F)\n", d["ridge_lambda"].get<double>(), lambda_d);
+    else if (candidates.empty())
       fmt::print("ridge λ:         {} (relative to N / 2^F)\n", d["ridge_lambda"].get<double>());
     else
       fmt::print("ridge λ:         chosen per stage on validation data from {}: {}\n", fmt::join(candidates, ", "),

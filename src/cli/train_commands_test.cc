@@ -178,6 +178,39 @@ TEST(TrainCommand, Int8LeavesFromTrainingOrFromTrackerConvert) {
   EXPECT_EQ(fs::file_size(int16_path), size_before);
 }
 
+TEST(TrainCommand, DisplacementsTakeTheirOwnLambdaAndTrackerInfoSaysSo) {
+  const TrainingFiles files = WriteTrainingFiles("cli_train_lambda_d", 4);
+  const auto& dir = files.dir;
+  const std::string train = fmt::format("train --model {} --data {} {} --lambda 0.5 ", files.model.string(),
+                                        files.train_gds.string(), kSmallTraining);
+  const CliRun run = RunCli(train + "--lambda-displacement 5 --out " + (dir / "t.gmbf").string());
+  ASSERT_EQ(run.status, 0) << run.output;
+  const TrainedTracker tracker = ReadTrackerFile(dir / "t.gmbf", ReadFaceModel(files.model));
+  EXPECT_EQ(tracker.cascade.options().stage.displacement_ridge_lambda, 5.0);
+  EXPECT_EQ(tracker.cascade.options().stage.ridge_lambda, 0.5);
+  const CliRun info =
+      RunCli(fmt::format("tracker-info {} --json {}", (dir / "t.gmbf").string(), (dir / "info.json").string()));
+  ASSERT_EQ(info.status, 0) << info.output;
+  EXPECT_NE(info.output.find("ridge λ:         0.5, D's own 5"), std::string::npos) << info.output;
+  EXPECT_EQ(nlohmann::json::parse(ReadText(dir / "info.json"))["displacement_ridge_lambda"], 5.0);
+  // Not with λ candidates, and not for ESR.
+  const CliRun with_candidates =
+      RunCli(fmt::format("train --model {} --data {} --validation {} {} --lambda 1,3 "
+                         "--lambda-displacement 5 --out {}",
+                         files.model.string(), files.train_gds.string(), files.validation_gds.string(), kSmallTraining,
+                         (dir / "c.gmbf").string()));
+  EXPECT_EQ(with_candidates.status, 1) << with_candidates.output;
+  EXPECT_NE(with_candidates.output.find("needs one ridge λ, not 2 candidates"), std::string::npos)
+      << with_candidates.output;
+  const CliRun esr =
+      RunCli(fmt::format("train --model {} --data {} {} --regressor esr --lambda-displacement 5 --out {}",
+                         files.model.string(), files.train_gds.string(), kSmallTraining, (dir / "e.gmbf").string()));
+  EXPECT_EQ(esr.status, 1) << esr.output;
+  EXPECT_NE(esr.output.find("not to ESR"), std::string::npos) << esr.output;
+  EXPECT_FALSE(fs::exists(dir / "c.gmbf"));
+  EXPECT_FALSE(fs::exists(dir / "e.gmbf"));
+}
+
 TEST(TrainCommand, ChoosesLambdaOnTheValidationSetAndLogsIt) {
   const TrainingFiles files = WriteTrainingFiles("cli_train_lambda", 3);
   const auto& dir = files.dir;

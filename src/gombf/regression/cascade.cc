@@ -67,6 +67,7 @@ void CascadeOptions::Serialize(ByteWriter& writer, uint32_t format_version) cons
     writer.Put<uint8_t>(scale_free_targets ? 1 : 0);
     writer.Put<double>(expression_start_pose_fraction);
   }
+  if (format_version >= 4) writer.Put<double>(stage.displacement_ridge_lambda);
 }
 
 CascadeOptions CascadeOptions::Deserialize(ByteReader& reader, uint32_t format_version) {
@@ -108,6 +109,7 @@ CascadeOptions CascadeOptions::Deserialize(ByteReader& reader, uint32_t format_v
     options.scale_free_targets = scale_free == 1;
     options.expression_start_pose_fraction = reader.Get<double>();
   }
+  if (format_version >= 4) options.stage.displacement_ridge_lambda = reader.Get<double>();  // else 0: λ's
   try {
     options.Validate();
   } catch (const Error& e) {

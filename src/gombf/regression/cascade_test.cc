@@ -293,15 +293,15 @@ TEST(Cascade, ChoosesTheRidgeLambdaOfEveryStageOnTheValidationPairs) {
 }
 
 TEST(TrackerFile, ReadsVersionOneFiles) {
-  // A version 1 file is a version 3 file without the λ candidates and the v3 flags (OPTS: u8 re-fit,
-  // u8 scale-free targets, f64 expression-start pose share) and without the stages' λ and the pixel
-  // origin (TRST).
+  // A version 1 file is a version 4 file without the λ candidates, the v3 flags (OPTS: u8 re-fit,
+  // u8 scale-free targets, f64 expression-start pose share) and the v4 λ of D (f64), and without the
+  // stages' λ and the pixel origin (TRST).
   const TrainedTracker& tracker = GombfTracker().tracker;
   const std::vector<uint8_t> bytes = EncodeTrackerFile(tracker);
-  Container container = DecodeContainer(bytes, kTrackerMagic, kTrackerVersion, kTrackerVersion, "v3.gmbf");
+  Container container = DecodeContainer(bytes, kTrackerMagic, kTrackerVersion, kTrackerVersion, "v4.gmbf");
   container.version = 1;
   for (ContainerSection& section : container.sections) {
-    if (section.tag == "OPTS") section.bytes.resize(section.bytes.size() - 8 - 10);
+    if (section.tag == "OPTS") section.bytes.resize(section.bytes.size() - 8 - 10 - 8);
     if (section.tag == "TRST")
       section.bytes.resize(section.bytes.size() - 8 - 8 * tracker.training.stage_ridge_lambdas.size() - 8);
   }
@@ -314,6 +314,7 @@ TEST(TrackerFile, ReadsVersionOneFiles) {
   EXPECT_TRUE(old.cascade.options().stage.global_refit);
   EXPECT_FALSE(old.cascade.options().scale_free_targets);
   EXPECT_EQ(old.cascade.options().expression_start_pose_fraction, 0.0);
+  EXPECT_EQ(old.cascade.options().stage.displacement_ridge_lambda, 0.0);
   EXPECT_EQ(old.training.pixel_origin, 1.0);
   // Re-written and read again, it keeps those meanings (now stored explicitly).
   const TrainedTracker again = DecodeTrackerFile(EncodeTrackerFile(old), "rewritten.gmbf");
@@ -362,13 +363,23 @@ TEST(TrackerFile, EveryCascadeOptionRoundTrips) {
   EXPECT_EQ(read.stage.leaf_precision, LeafPrecision::kInt8);
   EXPECT_EQ(read.translation_depth_sigma_fraction, 0.07);
   EXPECT_EQ(read.seed, 99u);
+  // D's own λ (GoMBF with the global step only) survives too.
+  CascadeOptions refitted = options;
+  refitted.stage.global_refit = true;
+  refitted.stage.displacement_ridge_lambda = 7.5;
+  ByteWriter refitted_bytes;
+  refitted.Serialize(refitted_bytes, kTrackerVersion);
+  ByteReader refitted_reader(refitted_bytes.bytes(), "options");
+  EXPECT_EQ(CascadeOptions::Deserialize(refitted_reader, kTrackerVersion).stage.displacement_ridge_lambda, 7.5);
   // Each flag on its own changes the bytes (so --resume sees a change of it).
-  for (int flag = 0; flag < 2; ++flag) {
+  for (int flag = 0; flag < 3; ++flag) {
     CascadeOptions changed = options;
     if (flag == 0)
       changed.stage.global_refit = true;
-    else
+    else if (flag == 1)
       changed.scale_free_targets = true;
+    else
+      changed.stage.displacement_ridge_lambda = 10;
     ByteWriter other;
     changed.Serialize(other, kTrackerVersion);
     EXPECT_NE(other.bytes(), writer.bytes()) << flag;

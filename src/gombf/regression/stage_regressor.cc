@@ -353,6 +353,15 @@ void StageOptions::Validate() const {
   GOMBF_CHECK(ridge_lambda_candidates.empty() || (kind == RegressorKind::kGombf && global_refit),
               "stage options: choosing the ridge λ applies to GoMBF with its global optimisation only, not to {}",
               kind == RegressorKind::kEsr ? "ESR" : "GoMBF without the global step");
+  GOMBF_CHECK(std::isfinite(displacement_ridge_lambda) && displacement_ridge_lambda >= 0,
+              "stage options: displacement ridge lambda = {} (expected a finite value >= 0; 0: the ridge lambda)",
+              displacement_ridge_lambda);
+  GOMBF_CHECK(displacement_ridge_lambda == 0 || (kind == RegressorKind::kGombf && global_refit),
+              "stage options: a ridge λ of its own for D applies to GoMBF with its global optimisation only, not to {}",
+              kind == RegressorKind::kEsr ? "ESR" : "GoMBF without the global step");
+  GOMBF_CHECK(displacement_ridge_lambda == 0 || ridge_lambda_candidates.empty(),
+              "stage options: a ridge λ of its own for D needs one ridge λ, not {} candidates",
+              ridge_lambda_candidates.size());
   if (kind == RegressorKind::kGombf && global_refit) {
     const int64_t leaves = static_cast<int64_t>(total_ferns()) << depth;
     GOMBF_CHECK(leaves <= kMaxGlobalLeaves,
@@ -672,7 +681,23 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
         threads, [&] { system = fern_detail::BuildRidgeSystem(training_leaf, K, options.depth, targets); });
     training_leaf = {};
     const std::vector<double>& candidates = options.ridge_lambda_candidates;
-    if (candidates.empty()) {
+    const double lambda_d = options.displacement_ridge_lambda;
+    const int d_first = layout.offset(Modality::kDisplacement), d_count = layout.length(Modality::kDisplacement);
+    if (candidates.empty() && lambda_d > 0 && lambda_d != options.ridge_lambda && d_count > 0) {
+      // D's columns from their own factorisation (on a copy of the system), the rest from λ's.
+      std::vector<float> d_leaves;
+      Eigen::VectorXd d_sum_squares;
+      fern_detail::ParallelTasks(
+          threads, [&] { d_leaves = fern_detail::SolveRidgeSystem(system, lambda_d, true, &d_sum_squares); });
+      fern_detail::ParallelTasks(threads, [&] {
+        leaves = fern_detail::SolveRidgeSystem(system, options.ridge_lambda, false, &sum_squares_after);
+      });
+      const size_t P = static_cast<size_t>(layout.size());
+      for (size_t row = 0; row < leaves.size() / P; ++row)
+        std::copy_n(d_leaves.begin() + row * P + d_first, d_count, leaves.begin() + row * P + d_first);
+      sum_squares_after.segment(d_first, d_count) = d_sum_squares.segment(d_first, d_count);
+      local_report.ridge_lambda = options.ridge_lambda;
+    } else if (candidates.empty()) {
       fern_detail::ParallelTasks(threads, [&] {
         leaves = fern_detail::SolveRidgeSystem(system, options.ridge_lambda, false, &sum_squares_after);
       });

@@ -71,6 +71,12 @@ struct StageOptions {
   // λ and keeps the one with the lowest validation error (StageValidation, required then); ridge_lambda is
   // not used. Costs one Cholesky of the K·2^F system per candidate.
   std::vector<double> ridge_lambda_candidates;
+  // GoMBF only: the relative λ of the 2D displacements' outputs (D) alone; 0: ridge_lambda, as for every
+  // output. The ridge solution of each output column depends only on its own λ, so D's columns come from a
+  // second factorisation at this λ and the others are unchanged. On faces not in training D generalises
+  // least (its validation error stops falling after a few stages), so it may take a stronger prior.
+  // Not combined with ridge_lambda_candidates.
+  double displacement_ridge_lambda = 0;
   LeafPrecision leaf_precision = LeafPrecision::kInt16;
   // GoMBF only: false keeps the modular ferns' own leaves (Eq. 7 without the Eq. 8 re-fit), for
   // ablations and the tests that show what the global step adds.

@@ -238,6 +238,52 @@ TEST(StageRegressor, LambdaCandidatesNeedValidationAndTheGlobalStep) {
   EXPECT_NE(testing::ErrorMessageOf([&] { options.Validate(); }).find("candidate -2"), std::string::npos);
 }
 
+TEST(StageRegressor, DisplacementsTakeTheirOwnRidgeLambdaAndTheOtherOutputsKeepTheirs) {
+  const SyntheticFernProblem train = Problem(3000, 57);
+  StageOptions options = SmallOptions(RegressorKind::kGombf);
+  options.leaf_precision = LeafPrecision::kFloat32;  // the leaves as solved
+  options.ridge_lambda = 0.5;
+  const StageRegressor plain = StageRegressor::Train(train.pixels, train.targets, train.layout, options, 9);
+  StageOptions strong = options;
+  strong.ridge_lambda = 5;
+  const StageRegressor all_strong = StageRegressor::Train(train.pixels, train.targets, train.layout, strong, 9);
+  StageOptions split = options;
+  split.displacement_ridge_lambda = 5;
+  StageTrainingReport report;
+  const StageRegressor d_strong = StageRegressor::Train(train.pixels, train.targets, train.layout, split, 9, &report);
+  // D's columns are the λ = 5 solution's, every other column the λ = 0.5 solution's, exactly.
+  const int d_first = train.layout.offset(Modality::kDisplacement);
+  ASSERT_GT(train.layout.length(Modality::kDisplacement), 0);
+  int differs_from_plain = 0;
+  for (int k = 0; k < plain.num_ferns(); ++k)
+    for (int l = 0; l < (1 << plain.depth()); ++l)
+      for (int p = 0; p < train.layout.size(); ++p) {
+        const StageRegressor& expected = p >= d_first ? all_strong : plain;
+        ASSERT_EQ(d_strong.LeafValue(k, l, p), expected.LeafValue(k, l, p)) << k << " " << l << " " << p;
+        differs_from_plain += p >= d_first && d_strong.LeafValue(k, l, p) != plain.LeafValue(k, l, p);
+      }
+  EXPECT_GT(differs_from_plain, 0);
+  EXPECT_EQ(report.ridge_lambda, 0.5);
+  // The reported training RMSE is still what prediction gives.
+  EXPECT_NEAR(report.training_rmse, PredictedRmse(d_strong, train), 1e-4 * report.training_rmse);
+  // λ_D equal to λ is the plain stage, byte for byte.
+  split.displacement_ridge_lambda = options.ridge_lambda;
+  EXPECT_EQ(Bytes(StageRegressor::Train(train.pixels, train.targets, train.layout, split, 9)), Bytes(plain));
+  // Refused: for ESR, with λ candidates, negative.
+  split.displacement_ridge_lambda = 5;
+  split.kind = RegressorKind::kEsr;
+  EXPECT_NE(testing::ErrorMessageOf([&] { split.Validate(); }).find("its own for D applies to GoMBF"),
+            std::string::npos);
+  split.kind = RegressorKind::kGombf;
+  split.ridge_lambda_candidates = {1, 3};
+  EXPECT_NE(testing::ErrorMessageOf([&] { split.Validate(); }).find("needs one ridge λ, not 2 candidates"),
+            std::string::npos);
+  split.ridge_lambda_candidates.clear();
+  split.displacement_ridge_lambda = -1;
+  EXPECT_NE(testing::ErrorMessageOf([&] { split.Validate(); }).find("displacement ridge lambda = -1"),
+            std::string::npos);
+}
+
 TEST(StageRegressor, GombfFitsBetterThanEsrAtEqualFernBudget) {
   const SyntheticFernProblem train = Problem(4000, 21);
   const SyntheticFernProblem test = Problem(2000, 22);

@@ -32,7 +32,8 @@ inline constexpr char kTrackerMagic[] = "GOMBFTRK";
 // Version 3 added CascadeOptions' global_refit and scale_free_targets (OPTS) and the labels' pixel
 // origin (TRST); older files read as "re-fitted" (the only kind they could hold when written with the
 // re-fit), pixel targets, and origin 1.
-inline constexpr uint32_t kTrackerVersion = 3;
+// Version 4 added StageOptions' displacement_ridge_lambda (OPTS); older files read as 0 (D takes λ).
+inline constexpr uint32_t kTrackerVersion = 4;
 inline constexpr uint32_t kOldestTrackerVersion = 1;
 
 // What `--resume` needs beyond the stages: the pairs are re-generated from the options' seed and the

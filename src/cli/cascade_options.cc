@@ -71,9 +71,10 @@ void AddCascadeOptions(CLI::App* command, CascadeOptions& options, CascadeFlags&
       ->capture_default_str()
       ->check(NumberIn(0, 1e9));
   command
-      ->add_option("--leaf-precision", flags.leaf_precision,
-                   "Leaf values as stored and summed: int16 (the default), int8 (half the tracker's size, a few percent "
-                   "faster per frame, a little less accurate) or float32")
+      ->add_option(
+          "--leaf-precision", flags.leaf_precision,
+          "Leaf values as stored and summed: int16 (the default), int8 (half the tracker's size, a few percent "
+          "faster per frame, a little less accurate) or float32")
       ->default_str(std::string(LeafPrecisionName(options.stage.leaf_precision)))
       ->check(CLI::IsMember({"float32", "int16", "int8"}));
   command->add_option("--starts", flags.starts, "Starts per image: random expression, rotation, translation (E,R,T)")

@@ -25,8 +25,7 @@ void RunTrackerConvert(const TrackerConvertArgs& args) {
   const LeafPrecision precision = ParseLeafPrecision(args.leaf_precision);
   const TrainedTracker tracker = ReadTrackerFile(args.tracker);
   const LeafPrecision stored = tracker.cascade.options().stage.leaf_precision;
-  // LeafPrecision runs from the finest to the coarsest.
-  GOMBF_CHECK(static_cast<int>(precision) >= static_cast<int>(stored),
+  GOMBF_CHECK(CanRequantize(stored, precision),
               "tracker-convert: {} has {} leaves; {} is finer, and re-quantising cannot restore what the rounding "
               "took (give {} or a coarser one)",
               args.tracker, LeafPrecisionName(stored), LeafPrecisionName(precision), LeafPrecisionName(stored));

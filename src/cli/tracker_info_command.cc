@@ -82,10 +82,9 @@ void PrintDescription(const nlohmann::json& d) {
     const auto candidates = d["ridge_lambda_candidates"].get<std::vector<double>>();
     const auto per_stage = d["ridge_lambda_per_stage"].get<std::vector<double>>();
     const double lambda_d = d["displacement_ridge_lambda"].get<double>();
-    if (candidates.empty() && lambda_d > 0)
-      fmt::print("ridge λ:         {}, D's own {} (relative to N / 2^F)\n", d["ridge_lambda"].get<double>(), lambda_d);
-    else if (candidates.empty())
-      fmt::print("ridge λ:         {} (relative to N / 2^F)\n", d["ridge_lambda"].get<double>());
+    if (candidates.empty())
+      fmt::print("ridge λ:         {}{} (relative to N / 2^F)\n", d["ridge_lambda"].get<double>(),
+                 lambda_d > 0 ? fmt::format(", D's own {}", lambda_d) : "");
     else
       fmt::print("ridge λ:         chosen per stage on validation data from {}: {}\n", fmt::join(candidates, ", "),
                  fmt::join(per_stage, ", "));

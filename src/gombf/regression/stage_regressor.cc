@@ -501,17 +501,13 @@ Eigen::MatrixXf StageRegressor::PredictAll(const FeatureMatrix& pixels, int thre
 }
 
 StageRegressor StageRegressor::WithLeafPrecision(LeafPrecision precision) const {
-  // The enum runs from the finest to the coarsest precision.
-  GOMBF_CHECK(static_cast<int>(precision) >= static_cast<int>(precision_),
+  GOMBF_CHECK(CanRequantize(precision_, precision),
               "stage regressor: {} leaves cannot be stored as {} (re-quantising cannot restore what the rounding to "
               "{} took)",
               LeafPrecisionName(precision_), LeafPrecisionName(precision), LeafPrecisionName(precision_));
   StageRegressor copy = *this;
   if (precision == precision_) return copy;
-  if (precision_ == LeafPrecision::kFloat32) {
-    copy.Quantize(leaves_f32_, precision);
-    return copy;
-  }
+  // The leaves' values in the table's own order (float32 leaves are their own values).
   std::vector<float> dequantized(static_cast<size_t>(num_ferns_) * (size_t{1} << depth_) * output_size_);
   size_t index = 0;
   for (int fern = 0; fern < num_ferns_; ++fern)
@@ -681,26 +677,25 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
         threads, [&] { system = fern_detail::BuildRidgeSystem(training_leaf, K, options.depth, targets); });
     training_leaf = {};
     const std::vector<double>& candidates = options.ridge_lambda_candidates;
-    const double lambda_d = options.displacement_ridge_lambda;
-    const int d_first = layout.offset(Modality::kDisplacement), d_count = layout.length(Modality::kDisplacement);
-    if (candidates.empty() && lambda_d > 0 && lambda_d != options.ridge_lambda && d_count > 0) {
-      // D's columns from their own factorisation (on a copy of the system), the rest from λ's.
+    if (candidates.empty()) {
+      // D with a λ of its own: its columns from a second factorisation (first, on a copy of the system).
+      const double lambda_d = options.displacement_ridge_lambda;
+      const int d_first = layout.offset(Modality::kDisplacement), d_count = layout.length(Modality::kDisplacement);
+      const bool own_d_lambda = lambda_d > 0 && lambda_d != options.ridge_lambda && d_count > 0;
       std::vector<float> d_leaves;
       Eigen::VectorXd d_sum_squares;
-      fern_detail::ParallelTasks(
-          threads, [&] { d_leaves = fern_detail::SolveRidgeSystem(system, lambda_d, true, &d_sum_squares); });
+      if (own_d_lambda)
+        fern_detail::ParallelTasks(
+            threads, [&] { d_leaves = fern_detail::SolveRidgeSystem(system, lambda_d, true, &d_sum_squares); });
       fern_detail::ParallelTasks(threads, [&] {
         leaves = fern_detail::SolveRidgeSystem(system, options.ridge_lambda, false, &sum_squares_after);
       });
-      const size_t P = static_cast<size_t>(layout.size());
-      for (size_t row = 0; row < leaves.size() / P; ++row)
-        std::copy_n(d_leaves.begin() + row * P + d_first, d_count, leaves.begin() + row * P + d_first);
-      sum_squares_after.segment(d_first, d_count) = d_sum_squares.segment(d_first, d_count);
-      local_report.ridge_lambda = options.ridge_lambda;
-    } else if (candidates.empty()) {
-      fern_detail::ParallelTasks(threads, [&] {
-        leaves = fern_detail::SolveRidgeSystem(system, options.ridge_lambda, false, &sum_squares_after);
-      });
+      if (own_d_lambda) {
+        const size_t P = static_cast<size_t>(layout.size());
+        for (size_t row = 0; row < leaves.size() / P; ++row)
+          std::copy_n(d_leaves.begin() + row * P + d_first, d_count, leaves.begin() + row * P + d_first);
+        sum_squares_after.segment(d_first, d_count) = d_sum_squares.segment(d_first, d_count);
+      }
       local_report.ridge_lambda = options.ridge_lambda;
     } else {
       // The system is built once; each λ costs one factorisation. Ties keep the earlier candidate.

@@ -47,9 +47,14 @@ enum class RegressorKind { kGombf, kEsr };
 std::string_view RegressorKindName(RegressorKind kind);
 RegressorKind ParseRegressorKind(std::string_view name);  // "gombf" or "esr"; fails otherwise
 
-enum class LeafPrecision { kFloat32, kInt16, kInt8 };
+enum class LeafPrecision { kFloat32, kInt16, kInt8 };         // finest to coarsest
 std::string_view LeafPrecisionName(LeafPrecision precision);  // "float32", "int16", "int8"
 LeafPrecision ParseLeafPrecision(std::string_view name);      // fails naming the accepted values
+// Whether leaves stored at `stored` can be re-quantised to `target`: the same or a coarser precision
+// only, since rounding cannot be undone.
+inline bool CanRequantize(LeafPrecision stored, LeafPrecision target) {
+  return static_cast<int>(target) >= static_cast<int>(stored);
+}
 
 // ESR's threshold range: uniform in [−0.2, 0.2] · max over the training samples of |x_a − x_b|.
 inline constexpr double kThresholdFraction = 0.2;

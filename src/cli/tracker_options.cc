@@ -172,6 +172,12 @@ void AddFaceSearchOptions(CLI::App* command, FaceSearchOptions& options) {
       ->capture_default_str()
       ->check(NumberIn(-2, 2));
   command
+      ->add_option("--hog-min-face", options.hog_min_face_px,
+                   "Smallest face box (px) the whole-frame HOG pass finds: the frame is scaled by 80 / this for it "
+                   "(HOG's window is 80 px; above 80 it scans fewer pixels)")
+      ->capture_default_str()
+      ->check(NumberIn(30, 400));
+  command
       ->add_option("--haar-contrast", options.detector.contrast,
                    "Face detection: the grey image's contrast before each Haar pass: equalize (the whole image's "
                    "histogram), clahe (8 × 8 tiles on their own) or none")

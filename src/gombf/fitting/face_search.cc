@@ -350,10 +350,12 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
 
   // (c) dlib's HOG detector on the whole frame (frontal, half-profile and rolled faces)
   auto hog_pass = [&] {
-    // Enlarged so faces of hog_min_face_px reach HOG's 80 px window; boxes are mapped back (0-based centres).
-    const double enlarge = std::max(1.0, kHogWindowPx / options_.hog_min_face_px);
+    // Scaled so faces of hog_min_face_px just reach HOG's 80 px window (enlarged below 80 px, down-scaled
+    // above: fewer pixels to scan); boxes are mapped back (0-based centres).
+    const double enlarge = kHogWindowPx / options_.hog_min_face_px;
     cv::Mat search = grey;
     if (enlarge > 1) cv::resize(grey, search, cv::Size(), enlarge, enlarge, cv::INTER_LINEAR);
+    if (enlarge < 1) cv::resize(grey, search, cv::Size(), enlarge, enlarge, cv::INTER_AREA);
     const dlib::cv_image<unsigned char> view(search);
     for (const dlib::rectangle& r : impl_->hog(view, options_.hog_threshold)) {
       FaceCandidate c;

@@ -83,10 +83,14 @@ struct FaceSearchOptions {
   // right after the coarse pass, before the full-resolution one for small faces: its rolled filters find
   // a webcam face rolled by 30° there (session 12: such a frame's search 151 → 57 ms median on one core,
   // found and correct shares unchanged on stills, frames and both tracking benchmarks).
-  bool hog = true;              // dlib's HOG frontal_face_detector (frontal, half-profile, rolled)
-  double hog_min_face_px = 80;  // smallest HOG box found: the frame is enlarged by 80 / this (HOG's window is 80 px)
-  double hog_threshold = 0;     // HOG detection score above which the whole-frame pass keeps a face (dlib's own: 0)
-  bool profile = false;         // haarcascade_profileface.xml on the frame and its mirror
+  bool hog = true;  // dlib's HOG frontal_face_detector (frontal, half-profile, rolled)
+  // Smallest HOG box found: the frame is scaled by 80 / this for the HOG pass (HOG's window is 80 px), enlarged
+  // below 80 and down-scaled above. 110 makes a rolled webcam face's first search 34 → 25 ms on one core, but
+  // on the afw tracking benchmark 100 and 125 each started a track off the face (a false HOG box on a hard
+  // face the full-resolution pass boxes better; docs/fitting.md session 16), so 80 stays the default.
+  double hog_min_face_px = 80;
+  double hog_threshold = 0;  // HOG detection score above which the whole-frame pass keeps a face (dlib's own: 0)
+  bool profile = false;      // haarcascade_profileface.xml on the frame and its mirror
   std::filesystem::path profile_cascade = "haarcascade_profileface.xml";
   // (d) rotated full-frame fallbacks (empty: none)
   std::vector<double> fallback_angles_deg = {20, -20, 40, -40};

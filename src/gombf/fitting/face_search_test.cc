@@ -257,6 +257,37 @@ TEST(FaceSearch, HogFindsARolledFaceBeforeTheSmallFacePass) {
   EXPECT_LT(NormalizedLandmarkError(small_found->landmarks_px, right.landmarks_px), 0.1);
 }
 
+// hog_min_face_px above HOG's 80 px window scans the frame down-scaled: a webcam-sized rolled face is still
+// found by the HOG pass, with landmarks as good; a minimum above the face's size leaves it to a later pass.
+TEST(FaceSearch, HogPassOnADownScaledFrameFindsFacesAboveItsMinimum) {
+  GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
+  const LandmarkDetector landmarks;
+  const detail::AnnotatedImage face = HelenFace(helen, 1);
+  const detail::AnnotatedImage rolled = detail::RotateAnnotated(face.image, face.landmarks_px, 30);
+  const detail::AnnotatedImage frame =
+      detail::EmbedAnnotated(rolled.image, rolled.landmarks_px, 75, {640, 480}, {120, 60});
+  const auto find_with = [&](double hog_min_face_px) {
+    FaceSearchOptions options;
+    options.hog_min_face_px = hog_min_face_px;
+    FaceSearch search(landmarks, options);
+    return search.Find(frame.image);
+  };
+  const std::optional<FoundFace> full = find_with(80);
+  const std::optional<FoundFace> scaled = find_with(110);
+  ASSERT_TRUE(full.has_value() && scaled.has_value());
+  EXPECT_EQ(full->box.pass, FaceSearchPass::kHog);
+  EXPECT_EQ(scaled->box.pass, FaceSearchPass::kHog);
+  // The same face: box centres within a tenth of its side, sides within 15%, landmarks as good.
+  EXPECT_LT((scaled->box.centre - full->box.centre).norm(), 0.1 * full->box.side);
+  EXPECT_NEAR(scaled->box.side / full->box.side, 1.0, 0.15);
+  EXPECT_LT(NormalizedLandmarkError(scaled->landmarks_px, frame.landmarks_px), 0.08);
+  // A HOG minimum far above this face's box: the HOG pass finds nothing, a rotated pass finds the face.
+  const std::optional<FoundFace> later = find_with(300);
+  ASSERT_TRUE(later.has_value());
+  EXPECT_NE(later->box.pass, FaceSearchPass::kHog);
+  EXPECT_LT(NormalizedLandmarkError(later->landmarks_px, frame.landmarks_px), 0.1);
+}
+
 TEST(FaceSearch, HintedSearchFindsTheFaceNearTheHint) {
   GOMBF_REQUIRE_SHARED(helen, "data/faces/helen-train");
   const LandmarkDetector landmarks;

@@ -178,6 +178,53 @@ TEST(TrainCommand, Int8LeavesFromTrainingOrFromTrackerConvert) {
   EXPECT_EQ(fs::file_size(int16_path), size_before);
 }
 
+TEST(TrainCommand, TrackerConvertKeepsTheFirstStages) {
+  const TrainingFiles files = WriteTrainingFiles("cli_convert_stages", 5);
+  const auto& dir = files.dir;
+  const FaceModel model = ReadFaceModel(files.model);
+  const fs::path full_path = dir / "full.gmbf", first_path = dir / "first.gmbf", small_path = dir / "small.gmbf";
+  ASSERT_EQ(RunCli(fmt::format("train --model {} --data {} {} --out {}", files.model.string(), files.train_gds.string(),
+                               kSmallTraining, full_path.string()))
+                .status,
+            0);
+  const TrainedTracker full = ReadTrackerFile(full_path, model);
+  ASSERT_GE(full.cascade.num_stages(), 2);
+  const CliRun first =
+      RunCli(fmt::format("tracker-convert {} --stages 1 -o {}", full_path.string(), first_path.string()));
+  ASSERT_EQ(first.status, 0) << first.output;
+  EXPECT_NE(first.output.find(fmt::format("{} → 1 stages", full.cascade.num_stages())), std::string::npos)
+      << first.output;
+  const TrainedTracker kept = ReadTrackerFile(first_path, model);
+  EXPECT_EQ(kept.cascade.num_stages(), 1);
+  EXPECT_TRUE(kept.complete());
+  EXPECT_EQ(kept.cascade.options().stage.leaf_precision, full.cascade.options().stage.leaf_precision);
+  // The stage kept is the first one, unchanged: the same features and leaves.
+  const auto& a = full.cascade.stages()[0];
+  const auto& b = kept.cascade.stages()[0];
+  ASSERT_EQ(a.regressor.num_ferns(), b.regressor.num_ferns());
+  for (int k = 0; k < a.regressor.num_ferns(); k += 3)
+    for (int p = 0; p < a.regressor.output_size(); p += 11)
+      EXPECT_EQ(a.regressor.LeafValue(k, 1, p), b.regressor.LeafValue(k, 1, p));
+  // With a coarser precision at once; tracker-info reports the stages.
+  ASSERT_EQ(RunCli(fmt::format("tracker-convert {} --stages 1 --leaf-precision int8 -o {}", full_path.string(),
+                               small_path.string()))
+                .status,
+            0);
+  EXPECT_LT(fs::file_size(small_path), fs::file_size(first_path));
+  const CliRun info = RunCli("tracker-info " + small_path.string());
+  EXPECT_NE(info.output.find("1 of 1 planned"), std::string::npos) << info.output;
+  // Refused: more stages than the tracker has, nothing to convert; no output left behind.
+  const CliRun too_many = RunCli(fmt::format("tracker-convert {} --stages {} -o {}", full_path.string(),
+                                             full.cascade.num_stages() + 1, (dir / "x.gmbf").string()));
+  EXPECT_EQ(too_many.status, 1) << too_many.output;
+  EXPECT_NE(too_many.output.find(fmt::format("has {} stages", full.cascade.num_stages())), std::string::npos)
+      << too_many.output;
+  const CliRun nothing = RunCli(fmt::format("tracker-convert {} -o {}", full_path.string(), (dir / "y.gmbf").string()));
+  EXPECT_EQ(nothing.status, 1) << nothing.output;
+  EXPECT_NE(nothing.output.find("nothing to convert"), std::string::npos) << nothing.output;
+  EXPECT_FALSE(fs::exists(dir / "x.gmbf") || fs::exists(dir / "y.gmbf"));
+}
+
 TEST(TrainCommand, DisplacementsTakeTheirOwnLambdaAndTrackerInfoSaysSo) {
   const TrainingFiles files = WriteTrainingFiles("cli_train_lambda_d", 4);
   const auto& dir = files.dir;

@@ -86,6 +86,21 @@ TrainedTracker TrackerWithLeafPrecision(const TrainedTracker& tracker, LeafPreci
   return copy;
 }
 
+TrainedTracker TrackerWithFirstStages(const TrainedTracker& tracker, int stages) {
+  GOMBF_CHECK(stages >= 1 && stages <= tracker.cascade.num_stages(),
+              "tracker: keeping {} stages of a tracker with {} (expected 1..{})", stages, tracker.cascade.num_stages(),
+              tracker.cascade.num_stages());
+  TrainedTracker copy = tracker;
+  CascadeOptions options = tracker.cascade.options();
+  options.stages = stages;
+  copy.cascade = CascadeRegressor(options, tracker.cascade.reference(), tracker.cascade.num_expressions());
+  for (int s = 0; s < stages; ++s) copy.cascade.AddStage(tracker.cascade.stages()[s]);
+  copy.training.stages_planned = stages;
+  if (static_cast<int>(copy.training.stage_ridge_lambdas.size()) > stages)
+    copy.training.stage_ridge_lambdas.resize(stages);
+  return copy;
+}
+
 TrainedTracker DecodeTrackerFile(std::span<const uint8_t> bytes, const std::string& name) {
   // Section views into `bytes` (no copy of the 40 MB): each section is decoded straight from the file.
   const ContainerView container =

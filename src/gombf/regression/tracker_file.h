@@ -67,6 +67,9 @@ void WriteTrackerFile(const std::filesystem::path& path, const TrainedTracker& t
 // A copy whose leaves are stored at the same or a coarser precision (StageRegressor::WithLeafPrecision;
 // a finer one is refused). int16 → int8 halves the leaf tables; `gombf tracker-convert`.
 TrainedTracker TrackerWithLeafPrecision(const TrainedTracker& tracker, LeafPrecision precision);
+// A complete tracker of the first `stages` stages (1 ≤ stages ≤ the tracker's): the later stages'
+// small corrections dropped for a cheaper frame; `gombf tracker-convert --stages`.
+TrainedTracker TrackerWithFirstStages(const TrainedTracker& tracker, int stages);
 // Reads and validates (container checksum, section sizes, consistency of stages and options).
 TrainedTracker ReadTrackerFile(const std::filesystem::path& path);
 // Same, and fails naming both fingerprints when the tracker was trained with another face model

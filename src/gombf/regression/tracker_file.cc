@@ -1,6 +1,7 @@
 #include "gombf/regression/tracker_file.h"
 
 #include <cmath>
+#include <functional>
 
 #include "gombf/core/binary_file.h"
 #include "gombf/core/error.h"
@@ -76,25 +77,38 @@ void WriteTrackerFile(const std::filesystem::path& path, const TrainedTracker& t
   WriteFileAtomically(path, EncodeTrackerFile(tracker));
 }
 
+namespace {
+
+// A copy of `tracker` whose cascade has `options` and the first `stages` of its stages, each passed
+// through `convert`: what every tracker conversion shares.
+TrainedTracker WithConvertedStages(const TrainedTracker& tracker, const CascadeOptions& options, int stages,
+                                   const std::function<StageRegressor(const StageRegressor&)>& convert) {
+  TrainedTracker copy = tracker;  // every other part as it is
+  copy.cascade = CascadeRegressor(options, tracker.cascade.reference(), tracker.cascade.num_expressions());
+  for (int s = 0; s < stages; ++s) {
+    const CascadeRegressor::Stage& stage = tracker.cascade.stages()[s];
+    copy.cascade.AddStage({stage.features, convert(stage.regressor)});
+  }
+  return copy;
+}
+
+}  // namespace
+
 TrainedTracker TrackerWithLeafPrecision(const TrainedTracker& tracker, LeafPrecision precision) {
-  TrainedTracker copy = tracker;
   CascadeOptions options = tracker.cascade.options();
   options.stage.leaf_precision = precision;
-  copy.cascade = CascadeRegressor(options, tracker.cascade.reference(), tracker.cascade.num_expressions());
-  for (const auto& stage : tracker.cascade.stages())
-    copy.cascade.AddStage({stage.features, stage.regressor.WithLeafPrecision(precision)});
-  return copy;
+  return WithConvertedStages(tracker, options, tracker.cascade.num_stages(),
+                             [precision](const StageRegressor& stage) { return stage.WithLeafPrecision(precision); });
 }
 
 TrainedTracker TrackerWithFirstStages(const TrainedTracker& tracker, int stages) {
   GOMBF_CHECK(stages >= 1 && stages <= tracker.cascade.num_stages(),
               "tracker: keeping {} stages of a tracker with {} (expected 1..{})", stages, tracker.cascade.num_stages(),
               tracker.cascade.num_stages());
-  TrainedTracker copy = tracker;
   CascadeOptions options = tracker.cascade.options();
   options.stages = stages;
-  copy.cascade = CascadeRegressor(options, tracker.cascade.reference(), tracker.cascade.num_expressions());
-  for (int s = 0; s < stages; ++s) copy.cascade.AddStage(tracker.cascade.stages()[s]);
+  TrainedTracker copy =
+      WithConvertedStages(tracker, options, stages, [](const StageRegressor& stage) { return stage; });
   copy.training.stages_planned = stages;
   if (static_cast<int>(copy.training.stage_ridge_lambdas.size()) > stages)
     copy.training.stage_ridge_lambdas.resize(stages);

@@ -39,8 +39,10 @@ void RunTrackerConvert(const TrackerConvertArgs& args) {
               args.stages, args.tracker, stored_stages, stored_stages);
   if (args.stages > 0) tracker = TrackerWithFirstStages(tracker, args.stages);
   WriteTrackerFile(args.out, TrackerWithLeafPrecision(tracker, precision));
-  fmt::print("wrote {}: {} → {} leaves, {} → {} stages, {:.1f} → {:.1f} MB\n", args.out, LeafPrecisionName(stored),
-             LeafPrecisionName(precision), stored_stages, tracker.cascade.num_stages(),
+  const std::string stages_part =
+      args.stages > 0 ? fmt::format(", {} → {} stages", stored_stages, tracker.cascade.num_stages()) : "";
+  fmt::print("wrote {}: {} → {} leaves{}, {:.1f} → {:.1f} MB\n", args.out, LeafPrecisionName(stored),
+             LeafPrecisionName(precision), stages_part,
              static_cast<double>(std::filesystem::file_size(args.tracker)) / 1e6,
              static_cast<double>(std::filesystem::file_size(args.out)) / 1e6);
 }

@@ -27,6 +27,7 @@
 #include "gombf/core/error.h"
 #include "gombf/core/random.h"
 #include "gombf/core/simd_level.h"
+#include "gombf/core/stopwatch.h"
 #include "gombf/fitting/detail/test_faces.h"
 #include "gombf/fitting/face_search.h"
 #include "gombf/io/aflw_mat.h"
@@ -48,6 +49,9 @@ struct DetectBenchArgs {
   int limit = 100;        // faces per folder
   int timing_faces = 40;  // 640×480 frames for the timing
   int threads = 2;        // for the rates (the timing runs on one thread)
+  // OpenCV's threads for the timing: 1 (thread CPU time of the one core); more: wall time, as a search on
+  // an otherwise idle machine with `gombf track`'s default (OpenCV on every core) takes it.
+  int timing_opencv_threads = 1;
   double correct_below = 0.1;
   std::string json;
 };
@@ -150,11 +154,13 @@ struct Tally {
   }
 };
 
-Outcome Run(FaceSearch& search, const cv::Mat& image, const Landmarks2D& truth, const FaceSearchHint* hint = nullptr) {
-  const double start = ThreadCpuSeconds();
+// `wall`: the search's wall time (OpenCV's workers counted), else the calling thread's CPU time.
+Outcome Run(FaceSearch& search, const cv::Mat& image, const Landmarks2D& truth, const FaceSearchHint* hint = nullptr,
+            bool wall = false) {
+  const Stopwatch clock(CpuClock::kThread);
   const std::optional<FoundFace> face = search.Find(image, hint);
   Outcome o;
-  o.ms = 1e3 * (ThreadCpuSeconds() - start);
+  o.ms = wall ? clock.WallMilliseconds() : 1e3 * clock.CpuSeconds();
   if (face) {
     o.found = true;
     o.error = NormalizedLandmarkError(face->landmarks_px, truth);
@@ -254,7 +260,11 @@ void RunDetectBench(const DetectBenchArgs& args) {
 
   // (iii) time per detection on 640×480 frames, one thread
   if (args.timing_faces > 0 && !all.empty()) {
-    const ScopedOpenCvThreads one_core(1);  // else OpenCV's workers do part of the Haar work unmeasured
+    report["timing_opencv_threads"] = args.timing_opencv_threads;
+    // One thread: else OpenCV's workers would do part of the Haar work that thread CPU time misses; with
+    // more, the wall time is what counts.
+    const ScopedOpenCvThreads opencv_threads(args.timing_opencv_threads);
+    const bool wall = args.timing_opencv_threads > 1;
     Rng rng(1);
     std::map<std::string, Tally> tallies;
     const cv::Size canvas(640, 480);
@@ -278,20 +288,25 @@ void RunDetectBench(const DetectBenchArgs& args) {
       const FaceSearchHint hint = hint_for(frame.landmarks_px), turned_hint = hint_for(turned.landmarks_px);
       for (const auto& m : methods) {
         FaceSearch& s = *searchers[0][m];
-        tallies[m + " upright, no hint"].Add(Run(s, frame.image, frame.landmarks_px), args.correct_below);
-        tallies[m + " roll 30°, no hint"].Add(Run(s, turned.image, turned.landmarks_px), args.correct_below);
+        tallies[m + " upright, no hint"].Add(Run(s, frame.image, frame.landmarks_px, nullptr, wall),
+                                             args.correct_below);
+        tallies[m + " roll 30°, no hint"].Add(Run(s, turned.image, turned.landmarks_px, nullptr, wall),
+                                              args.correct_below);
         if (m == "haar") continue;  // the paper's detector takes no hint
-        tallies[m + " upright, hint"].Add(Run(s, frame.image, frame.landmarks_px, &hint), args.correct_below);
-        tallies[m + " roll 30°, hint"].Add(Run(s, turned.image, turned.landmarks_px, &turned_hint), args.correct_below);
+        tallies[m + " upright, hint"].Add(Run(s, frame.image, frame.landmarks_px, &hint, wall), args.correct_below);
+        tallies[m + " roll 30°, hint"].Add(Run(s, turned.image, turned.landmarks_px, &turned_hint, wall),
+                                           args.correct_below);
       }
     }
     fmt::print(
-        "\n640×480 frames, faces at 55–85 px outer-eye distance, {} frames, one thread (ms = median thread CPU "
-        "per detection incl. landmarks):\n",
-        count);
+        "\n640×480 frames, faces at 55–85 px outer-eye distance, {} frames, {} (ms = median {} per detection incl. "
+        "landmarks):\n",
+        count, wall ? fmt::format("OpenCV on {} threads", args.timing_opencv_threads) : std::string("one thread"),
+        wall ? "wall time" : "thread CPU");
     for (const auto& [name, t] : tallies) {
       fmt::print("  {:<36} {}  (mean {:.1f} ms)\n", name, t.Line(), Mean(t.ms));
       report["timing_640x480"][name] = t.Json();
+      report["timing_640x480"][name]["clock"] = wall ? "wall" : "thread_cpu";
     }
   }
   if (!args.json.empty()) {
@@ -323,6 +338,11 @@ const CommandRegistration registration(92, [](CLI::App& app) {
   detect->add_option("--timing-faces", args->timing_faces, "640×480 frames for the timing (0: none)")
       ->check(IntegerIn(0, 100000));
   detect->add_option("--threads", args->threads, "Threads for the rates (timing: one)")
+      ->check(IntegerIn(1, kMaxThreads));
+  detect
+      ->add_option("--timing-opencv-threads", args->timing_opencv_threads,
+                   "OpenCV's threads for the timing (1: one core, thread CPU time; more: wall time, as `gombf track` "
+                   "searches with OpenCV on every core)")
       ->check(IntegerIn(1, kMaxThreads));
   detect->add_option("--correct-below", args->correct_below, "Error below which a found face counts as correct")
       ->check(PositiveUpTo(10));

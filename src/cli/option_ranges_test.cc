@@ -208,6 +208,7 @@ const std::vector<Case>& BadValues() {
       {BenchDetect(), "--limit", "0"},
       {BenchDetect(), "--timing-faces", "-1"},
       {BenchDetect(), "--threads", "0"},
+      {BenchDetect(), "--timing-opencv-threads", "0"},
       {BenchDetect(), "--correct-below", "0"},
       {BenchPredict(), "--starts", "0"},
       {BenchPredict(), "--threads", "0,1"},

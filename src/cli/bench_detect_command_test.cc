@@ -15,10 +15,10 @@ namespace {
 namespace fs = std::filesystem;
 
 nlohmann::json BenchDetect(const fs::path& faces, const fs::path& json, int opencv_threads) {
-  const testing::CliResult run = testing::RunGombf(
-      fmt::format("bench detect --faces {} --limit 3 --methods search --timing-faces 3 --angles 0 "
-                  "--timing-opencv-threads {} --json {}",
-                  faces.string(), opencv_threads, json.string()));
+  const testing::CliResult run =
+      testing::RunGombf(fmt::format("bench detect --faces {} --limit 3 --methods search --timing-faces 3 --angles 0 "
+                                    "--timing-opencv-threads {} --json {}",
+                                    faces.string(), opencv_threads, json.string()));
   EXPECT_EQ(run.status, 0) << run.output;
   EXPECT_NE(run.output.find(opencv_threads > 1 ? "OpenCV on 2 threads (ms = median wall time"
                                                : "one thread (ms = median thread CPU"),

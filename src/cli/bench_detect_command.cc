@@ -48,7 +48,7 @@ struct DetectBenchArgs {
   std::string methods = "haar,search";
   int limit = 100;        // faces per folder
   int timing_faces = 40;  // 640×480 frames for the timing
-  int threads = 2;        // for the rates (the timing runs on one thread)
+  int threads = 2;        // for the rates (the timing: timing_opencv_threads)
   // OpenCV's threads for the timing: 1 (thread CPU time of the one core); more: wall time, as a search on
   // an otherwise idle machine with `gombf track`'s default (OpenCV on every core) takes it.
   int timing_opencv_threads = 1;
@@ -258,7 +258,7 @@ void RunDetectBench(const DetectBenchArgs& args) {
     }
   }
 
-  // (iii) time per detection on 640×480 frames, one thread
+  // (iii) time per detection on 640×480 frames, on one thread or with OpenCV on --timing-opencv-threads
   if (args.timing_faces > 0 && !all.empty()) {
     report["timing_opencv_threads"] = args.timing_opencv_threads;
     // One thread: else OpenCV's workers would do part of the Haar work that thread CPU time misses; with
@@ -337,7 +337,7 @@ const CommandRegistration registration(92, [](CLI::App& app) {
   detect->add_option("--limit", args->limit, "Faces per folder (sampled evenly)")->check(IntegerIn(1, 1000000));
   detect->add_option("--timing-faces", args->timing_faces, "640×480 frames for the timing (0: none)")
       ->check(IntegerIn(0, 100000));
-  detect->add_option("--threads", args->threads, "Threads for the rates (timing: one)")
+  detect->add_option("--threads", args->threads, "Threads for the rates (the timing: --timing-opencv-threads)")
       ->check(IntegerIn(1, kMaxThreads));
   detect
       ->add_option("--timing-opencv-threads", args->timing_opencv_threads,

@@ -38,7 +38,8 @@ void RunTrackerConvert(const TrackerConvertArgs& args) {
   GOMBF_CHECK(args.stages <= stored_stages, "tracker-convert: --stages {}: {} has {} stages (give at most {})",
               args.stages, args.tracker, stored_stages, stored_stages);
   if (args.stages > 0) tracker = TrackerWithFirstStages(tracker, args.stages);
-  WriteTrackerFile(args.out, TrackerWithLeafPrecision(tracker, precision));
+  if (precision != stored) tracker = TrackerWithLeafPrecision(tracker, precision);
+  WriteTrackerFile(args.out, tracker);
   const std::string stages_part =
       args.stages > 0 ? fmt::format(", {} → {} stages", stored_stages, tracker.cascade.num_stages()) : "";
   fmt::print("wrote {}: {} → {} leaves{}, {:.1f} → {:.1f} MB\n", args.out, LeafPrecisionName(stored),

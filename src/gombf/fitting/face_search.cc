@@ -354,8 +354,8 @@ std::vector<FaceCandidate> FaceSearch::Candidates(const cv::Mat& image, const Fa
     // above: fewer pixels to scan); boxes are mapped back (0-based centres).
     const double enlarge = kHogWindowPx / options_.hog_min_face_px;
     cv::Mat search = grey;
-    if (enlarge > 1) cv::resize(grey, search, cv::Size(), enlarge, enlarge, cv::INTER_LINEAR);
-    if (enlarge < 1) cv::resize(grey, search, cv::Size(), enlarge, enlarge, cv::INTER_AREA);
+    if (enlarge != 1)
+      cv::resize(grey, search, cv::Size(), enlarge, enlarge, enlarge > 1 ? cv::INTER_LINEAR : cv::INTER_AREA);
     const dlib::cv_image<unsigned char> view(search);
     for (const dlib::rectangle& r : impl_->hog(view, options_.hog_threshold)) {
       FaceCandidate c;

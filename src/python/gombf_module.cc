@@ -225,6 +225,9 @@ const std::vector<std::pair<std::string, TrackerField>>& TrackerFields() {
       {"starts_after_merge", &TrackerOptions::starts_after_merge},
       {"verify_every", &TrackerOptions::verify_every},
       {"verify_misses", &TrackerOptions::verify_misses},
+      {"mirror_track", &TrackerOptions::mirror_track},
+      {"mirror_max_disagreement", &TrackerOptions::mirror_max_disagreement},
+      {"mirror_starts", &TrackerOptions::mirror_starts},
   };
   return fields;
 }
@@ -628,7 +631,8 @@ PYBIND11_MODULE(gombf, m) {
            "FaceTracker(model, tracker_path, **options). Options (tracking/tracker.h TrackerOptions): starts, "
            "confidence_threshold, redetect_interval, redetect_max_interval, identity_frames, threads, "
            "velocity_damping, spread_starts_over_pose, outlier_start_distance, merge_starts_after, "
-           "starts_after_merge, verify_every, verify_misses, calibration_frames, calibration_weight, "
+           "starts_after_merge, verify_every, verify_misses, mirror_track, mirror_starts, mirror_max_disagreement (a "
+           "second track on the flipped frames), calibration_frames, calibration_weight, "
            "calibration_max_disagreement (the per-person landmark calibration); the "
            "camera: focal_length_px, principal_point_px=(x, y), calibration_file; shape_predictor (dlib's .dat); "
            "smooth=True (One Euro filtering of the outputs), or smooth={group: {parameter: value}} to change groups "

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "gombf/core/error.h"
+#include "gombf/core/landmarks.h"
 #include "gombf/core/random.h"
 #include "gombf/projection/face_projection.h"
 #include "gombf/regression/cascade_sizes.h"
@@ -73,15 +74,24 @@ TrainedTracker TrainTinyProceduralTracker(const FaceModel& model, int images, in
   return TrainCascade(model, labelled, nullptr, trainer);
 }
 
-NumberedFrameInitializer GroundTruthInitializer(const ProceduralVideo& video, const LandmarkFitter& fitter) {
-  return [&video, &fitter](const cv::Mat&, const cv::Mat&, const PinholeCamera& camera, const Eigen::VectorXd* identity,
-                           int64_t frame_number) -> std::optional<Initialization> {
+NumberedFrameInitializer GroundTruthInitializer(const ProceduralVideo& video, const LandmarkFitter& fitter,
+                                                std::optional<double> mirror_pixel_origin) {
+  return [&video, &fitter, mirror_pixel_origin](const cv::Mat&, const cv::Mat& grey, const PinholeCamera& camera,
+                                                const Eigen::VectorXd* identity,
+                                                int64_t frame_number) -> std::optional<Initialization> {
     const int f = static_cast<int>(frame_number - 1);
     GOMBF_CHECK(f >= 0 && f < static_cast<int>(video.frames_bgr.size()), "test initializer: frame {} of {}", f,
                 video.frames_bgr.size());
     if (!video.face_visible[f]) return std::nullopt;
     Initialization init;
-    const Landmarks2D& target = video.truth_landmarks[f];
+    Landmarks2D target = video.truth_landmarks[f];
+    if (mirror_pixel_origin) {
+      cv::Mat frame_grey, flipped_grey;
+      cv::cvtColor(video.frames_bgr[f], frame_grey, cv::COLOR_BGR2GRAY);
+      cv::flip(frame_grey, flipped_grey, 1);
+      if (cv::norm(grey, flipped_grey, cv::NORM_L1) < cv::norm(grey, frame_grey, cv::NORM_L1))
+        target = MirrorLandmarks(target, grey.cols, *mirror_pixel_origin);
+    }
     init.fit = identity ? fitter.FitWithIdentity(target, camera, *identity) : fitter.Fit(target, camera);
     init.detected_px = target;
     const Eigen::Vector2d low = target.rowwise().minCoeff(), high = target.rowwise().maxCoeff();

@@ -4,6 +4,8 @@
 // seconds goes with it.
 #pragma once
 
+#include <optional>
+
 #include <opencv2/core.hpp>
 
 #include <functional>
@@ -37,6 +39,9 @@ TrainedTracker TrainTinyProceduralTracker(const FaceModel& model, int images = 6
 
 // An initializer that "detects" the face wherever the video shows one, by fitting the model to the
 // ground-truth landmarks (what Haar + dlib would deliver on a real face); frame n is video frame n − 1.
-NumberedFrameInitializer GroundTruthInitializer(const ProceduralVideo& video, const LandmarkFitter& fitter);
+// With `mirror_pixel_origin` set, a frame that is the video's frame flipped left-right (what a mirrored
+// track, TrackerOptions::mirror_track, sees) gets the truth mirrored in that pixel convention.
+NumberedFrameInitializer GroundTruthInitializer(const ProceduralVideo& video, const LandmarkFitter& fitter,
+                                                std::optional<double> mirror_pixel_origin = std::nullopt);
 
 }  // namespace gombf::testing

@@ -35,6 +35,7 @@ nlohmann::json SummaryToJson(const TrackingSummary& s) {
           {"detection_attempts", s.detection_attempts},
           {"losses", s.losses},
           {"false_starts", s.false_starts},
+          {"mirror_averaged", s.mirror_averaged},
           {"interrupted", s.interrupted},
           {"wall_seconds", s.wall_seconds},
           {"overall_fps", s.wall_seconds > 0 ? s.frames / s.wall_seconds : 0.0},
@@ -45,6 +46,7 @@ nlohmann::json SummaryToJson(const TrackingSummary& s) {
             {"init", PartJson(s.init)},
             {"verification", PartJson(s.verification)},
             {"calibration", PartJson(s.calibration)},
+            {"mirror", PartJson(s.mirror)},
             {"writing", PartJson(s.writing)},
             {"overlay", PartJson(s.overlay)},
             {"steady", PartJson(s.steady)}}}};
@@ -68,6 +70,7 @@ std::string FormatSummary(const TrackingSummary& s) {
   line("init", s.init);
   line("verify", s.verification);
   line("calibrate", s.calibration);
+  line("mirror", s.mirror);
   line("writing", s.writing);
   line("overlay", s.overlay);
   line("steady", s.steady);

@@ -72,6 +72,10 @@ struct TrackingSummary {
   // The landmark detector's runs for the per-person calibration (TrackerOptions::calibration), a part of
   // `regression`'s time.
   PartTiming calibration;
+  // The mirrored track (TrackerOptions::mirror_track): its whole frame (flip, tracking, initialisations),
+  // on top of the parts above, and the frames whose reported landmarks are the two tracks' mean.
+  PartTiming mirror;
+  int64_t mirror_averaged = 0;
   // Wall time of the frames that needed no initializer call, end of one frame to end of the next
   // (waiting for the decoder included): the real speed of the steady loop.
   PartTiming steady;

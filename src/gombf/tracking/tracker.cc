@@ -88,6 +88,10 @@ void TrackerOptions::Validate() const {
               "tracker: --merge-starts-after must be in [0, 1000] stages (got {})", merge_starts_after);
   GOMBF_CHECK(std::isfinite(outlier_start_distance) && outlier_start_distance > 0,
               "tracker: outlier start distance must be > 0 outer-eye distances (got {})", outlier_start_distance);
+  GOMBF_CHECK(mirror_starts >= 0 && mirror_starts <= 1000,
+              "tracker: --mirror-starts must be in [0, 1000] (0: --starts; got {})", mirror_starts);
+  GOMBF_CHECK(std::isfinite(mirror_max_disagreement) && mirror_max_disagreement > 0,
+              "tracker: mirror max disagreement must be > 0 outer-eye distances (got {})", mirror_max_disagreement);
   calibration.Validate();
   failure.Validate();
   camera.Validate();
@@ -102,6 +106,7 @@ struct FaceTracker::Scratch {
   std::vector<Landmarks2D> landmarks;
   std::vector<int> nearest;
   CascadeRegressor::Workspace mean_workspace;
+  cv::Mat mirrored_frame;
 };
 
 FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, const TrainedTracker& trained,
@@ -155,9 +160,48 @@ FaceTracker::FaceTracker(const FaceModel& model, const LandmarkBasis& basis, con
   // The identity-independent part of the start index (merging 3,844 training expressions took 5 ms of
   // the first frame); SetIdentity adds the person.
   neighbours_ = std::make_unique<ExpressionNeighbourIndex>(basis_, trained_.training_expressions);
+  if (options_.mirror_track) {
+    TrackerOptions mirrored_options = options_;
+    mirrored_options.mirror_track = false;
+    if (options_.mirror_starts > 0) mirrored_options.starts = options_.mirror_starts;
+    mirror_ =
+        std::make_unique<FaceTracker>(model_, basis_, trained_, initializer_, std::move(mirrored_options), fitter_);
+  }
 }
 
 FaceTracker::~FaceTracker() = default;
+
+void FaceTracker::SetVerifier(FaceVerifier verifier) {
+  if (mirror_) mirror_->SetVerifier(verifier);
+  verifier_ = std::move(verifier);
+}
+
+void FaceTracker::SetLandmarkObserver(LandmarkObserver observer) {
+  if (mirror_) mirror_->SetLandmarkObserver(observer);
+  observer_ = std::move(observer);
+}
+
+void FaceTracker::AverageWithMirroredTrack(const cv::Mat& grey, double timestamp_ms, FrameResult& result) {
+  // A lost mirrored track would search the whole frame for a face the direct track does not report
+  // either: it waits for the direct track, and then searches where that track is.
+  if (!mirror_->tracking_ && !result.success) return;
+  const Stopwatch clock(CpuClock::kThread);
+  if (!mirror_->tracking_)
+    mirror_->last_landmarks_ = MirrorLandmarks(result.landmarks_px, grey.cols, trained_.training.pixel_origin);
+  // The grey frame, flipped: everything the tracker and its face search read (and no colour conversion).
+  cv::flip(grey, scratch_->mirrored_frame, 1);
+  const FrameResult mirrored = mirror_->Track(scratch_->mirrored_frame, timestamp_ms, result.frame_number);
+  if (result.success && mirrored.success) {
+    const Landmarks2D flipped_back = MirrorLandmarks(mirrored.landmarks_px, grey.cols, trained_.training.pixel_origin);
+    const double eye = std::max(OuterEyeCornerDistance(result.landmarks_px), 1e-6);
+    const double disagreement = (flipped_back - result.landmarks_px).colwise().norm().mean() / eye;
+    if (disagreement <= options_.mirror_max_disagreement) {
+      result.landmarks_px = 0.5 * (result.landmarks_px + flipped_back);
+      ++summary_.mirror_averaged;
+    }
+  }
+  summary_.mirror.Add(clock.WallSeconds(), clock.CpuSeconds());
+}
 
 void FaceTracker::SetIdentity(const Eigen::VectorXd& identity) {
   identity_ = identity;
@@ -274,6 +318,7 @@ FrameResult FaceTracker::Track(const cv::Mat& image, double timestamp_ms, int64_
       result.landmarks_px += calibration_.Correction(result.motion.R_cam_from_model(),
                                                      result.motion.translation_cm()[2], camera_.focal_length_px);
   }
+  if (mirror_) AverageWithMirroredTrack(grey, timestamp_ms, result);
   return result;
 }
 

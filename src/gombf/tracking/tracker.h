@@ -88,6 +88,17 @@ struct TrackerOptions {
   // landmark detector also runs on the first `frames` tracked frames, and the mean difference from the
   // tracker's landmarks corrects every later tracked frame.
   LandmarkCalibrationOptions calibration;
+  // Mirrored second track: a second tracker follows the frames flipped left-right (its own face search,
+  // α, calibration and state), and on frames where both track and their landmarks (the mirrored track's
+  // flipped back, each point in its partner's place) differ by at most `mirror_max_disagreement` outer-eye
+  // distances on average, the reported landmarks are their mean. The two see different pixels through the
+  // same cascade, so much of their error is independent; the reported pose, expression and mesh, and the
+  // state the next frame starts from, stay the direct track's. Costs a second cascade per frame.
+  // The mirrored track searches for a face only on frames the direct track reports, near it; its starts
+  // (`mirror_starts`; 0: `starts`) cost less than the direct track's for nearly the same gain.
+  bool mirror_track = false;
+  double mirror_max_disagreement = 0.06;
+  int mirror_starts = 0;
   FailureDetectionOptions failure;
   CameraSpec camera;      // intrinsics; default: PinholeCamera::Default for the frame size
   void Validate() const;  // fails naming the bad option
@@ -151,9 +162,10 @@ class FaceTracker {
   ~FaceTracker();
 
   // The check for TrackerOptions::verify_every (the tracker does not verify without one).
-  void SetVerifier(FaceVerifier verifier) { verifier_ = std::move(verifier); }
+  // (Both are also given to the mirrored track, TrackerOptions::mirror_track.)
+  void SetVerifier(FaceVerifier verifier);
   // The detector for TrackerOptions::calibration (the tracker does not calibrate without one).
-  void SetLandmarkObserver(LandmarkObserver observer) { observer_ = std::move(observer); }
+  void SetLandmarkObserver(LandmarkObserver observer);
 
   // Tracks one frame (BGR, or grey). Frames must come in order; their size must not change.
   // `frame_number` is the frame's own number (FrameNumber: from its file name in a 300VW folder), which
@@ -173,6 +185,8 @@ class FaceTracker {
   // The per-person landmark correction (ready() once its frames are observed).
   const LandmarkCalibration& calibration() const { return calibration_; }
   const PinholeCamera& camera() const { return camera_; }
+  // The tracker of the flipped frames (TrackerOptions::mirror_track), or null.
+  const FaceTracker* mirrored_track() const { return mirror_.get(); }
 
  private:
   struct Scratch;
@@ -190,6 +204,9 @@ class FaceTracker {
   // Observes a tracked frame for the calibration while it collects. Given the grey frame: dlib's predictor
   // reads grey pixels directly, while on BGR it converts every pixel it reads.
   void ObserveForCalibration(const cv::Mat& grey, const FrameResult& result);
+  // Tracks the flipped frame with the mirrored track and averages the two tracks' landmarks into `result`
+  // where both tracked and agree (TrackerOptions::mirror_track).
+  void AverageWithMirroredTrack(const cv::Mat& grey, double timestamp_ms, FrameResult& result);
 
   const FaceModel& model_;
   const LandmarkBasis& basis_;
@@ -230,6 +247,7 @@ class FaceTracker {
   int redetect_wait_ = 0;  // frames until the next detection while lost (back-off)
   AppearanceModel appearance_;
   std::unique_ptr<Scratch> scratch_;
+  std::unique_ptr<FaceTracker> mirror_;  // TrackerOptions::mirror_track
   TrackingSummary summary_;
 };
 

@@ -27,15 +27,18 @@ const Fixture& Shared() {
 struct TrackRun {
   std::vector<FrameResult> results;
   TrackingSummary summary;
+  TrackingSummary mirrored_summary;  // TrackerOptions::mirror_track's tracker
 };
 
 TrackRun TrackVideo(const testing::ProceduralVideo& video, TrackerOptions options = {}) {
   const Fixture& f = Shared();
-  FaceTracker tracker(f.model, f.basis, f.trained, testing::GroundTruthInitializer(video, f.fitter), options);
+  FaceTracker tracker(f.model, f.basis, f.trained,
+                      testing::GroundTruthInitializer(video, f.fitter, f.trained.training.pixel_origin), options);
   TrackRun run;
   for (int i = 0; i < static_cast<int>(video.frames_bgr.size()); ++i)
     run.results.push_back(tracker.Track(video.frames_bgr[i], 40.0 * i));
   run.summary = tracker.summary();
+  if (tracker.mirrored_track()) run.mirrored_summary = tracker.mirrored_track()->summary();
   return run;
 }
 
@@ -376,6 +379,64 @@ TEST(FaceTracker, MergedStartsTrackTheVideoCloseToTheFullCascade) {
   for (int i = 0; i < 20; ++i) EXPECT_EQ(late.results[i].motion.flat(), full.results[i].motion.flat());
 }
 
+TEST(FaceTracker, AMirroredTrackAveragesTheReportedLandmarksAndLeavesTheStateAlone) {
+  const Fixture& f = Shared();
+  const auto video = testing::MakeProceduralVideo(f.model, f.basis, 30, 192, 192, 7);
+  const TrackRun direct = TrackVideo(video);
+  TrackerOptions options;
+  options.mirror_track = true;
+  options.mirror_starts = 8;
+  const TrackRun mirrored = TrackVideo(video, options);
+  ASSERT_EQ(direct.summary.tracked, 30);
+  EXPECT_EQ(mirrored.summary.tracked, 30);
+  // The mirrored track found the flipped face itself and followed it.
+  EXPECT_EQ(mirrored.mirrored_summary.detection_attempts, 1);
+  EXPECT_EQ(mirrored.mirrored_summary.tracked, 30);
+  EXPECT_GE(mirrored.summary.mirror_averaged, 27);
+  EXPECT_EQ(mirrored.summary.mirror.frames, 30);
+  double direct_error = 0, averaged_error = 0;
+  for (int i = 0; i < 30; ++i) {
+    const FrameResult &a = direct.results[i], &b = mirrored.results[i];
+    ASSERT_TRUE(b.success) << "frame " << i + 1 << ": " << b.failure_reason;
+    // The state, pose and expression are the direct track's, bit for bit; only the landmarks move, by half
+    // the two tracks' difference, which the gate keeps below mirror_max_disagreement.
+    EXPECT_EQ(a.motion.flat(), b.motion.flat()) << "frame " << i + 1;
+    const double moved =
+        (b.landmarks_px - a.landmarks_px).colwise().norm().mean() / OuterEyeCornerDistance(a.landmarks_px);
+    EXPECT_LE(moved, 0.5 * options.mirror_max_disagreement + 1e-9) << "frame " << i + 1;
+    if (i > 0) {
+      direct_error += NormalizedLandmarkError(a.landmarks_px, video.truth_landmarks[i]) / 29;
+      averaged_error += NormalizedLandmarkError(b.landmarks_px, video.truth_landmarks[i]) / 29;
+    }
+  }
+  EXPECT_LT(averaged_error, 0.08);
+  EXPECT_LT(averaged_error, direct_error + 0.005);
+  bool any_moved = false;
+  for (int i = 1; i < 30; ++i)
+    any_moved = any_moved || mirrored.results[i].landmarks_px != direct.results[i].landmarks_px;
+  EXPECT_TRUE(any_moved);
+  // A gate no two tracked frames pass reports the direct track's landmarks unchanged (on the first frame
+  // both report the initializer's landmarks, the same points, so their mean is those points too).
+  options.mirror_max_disagreement = 1e-12;
+  const TrackRun gated = TrackVideo(video, options);
+  EXPECT_LE(gated.summary.mirror_averaged, 1);
+  for (int i = 0; i < 30; ++i) EXPECT_EQ(gated.results[i].landmarks_px, direct.results[i].landmarks_px);
+}
+
+TEST(FaceTracker, AMirroredTrackSearchesOnlyWhileTheDirectTrackReportsAFace) {
+  const Fixture& f = Shared();
+  const auto video = testing::MakeProceduralVideo(f.model, f.basis, 20, 160, 120, 5, [](int) { return true; });
+  TrackerOptions options;
+  options.mirror_track = true;
+  options.redetect_interval = 5;
+  options.redetect_max_interval = 5;
+  const TrackRun run = TrackVideo(video, options);
+  EXPECT_EQ(run.summary.tracked, 0);
+  EXPECT_EQ(run.summary.detection_attempts, 4);
+  EXPECT_EQ(run.mirrored_summary.detection_attempts, 0);
+  EXPECT_EQ(run.summary.mirror.frames, 0);
+}
+
 TEST(FaceTracker, OptionsAndInputsAreValidated) {
   const Fixture& f = Shared();
   TrackerOptions options;
@@ -401,6 +462,17 @@ TEST(FaceTracker, OptionsAndInputsAreValidated) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("--merge-starts-after"), std::string::npos) << e.what();
   }
+  options = {};
+  options.mirror_starts = -1;
+  try {
+    options.Validate();
+    FAIL() << "negative mirrored starts must fail";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--mirror-starts"), std::string::npos) << e.what();
+  }
+  options = {};
+  options.mirror_max_disagreement = 0;
+  EXPECT_THROW(options.Validate(), Error);
   options = {};
   options.identity_frames = 3;  // needs a fitter
   auto none = [](const cv::Mat&, const cv::Mat&, const PinholeCamera&, const Eigen::VectorXd*) {

@@ -208,6 +208,9 @@ int RunTrack(const TrackArgs& args) {
   PrepareOutputFolder(args.out, "--out", args.overwrite, TrackOutputLayout(), inputs);
   const TrackingSummary summary = RunTrackSession(*source, *tracker, resources.model, session);
   std::fputs(FormatSummary(summary).c_str(), stdout);
+  // Its parts are inside the "mirror" line above; what they are made of, for --mirror-track users.
+  if (const FaceTracker* mirrored = tracker->mirrored_track())
+    std::fputs(("mirrored track (--mirror-track): " + FormatSummary(mirrored->summary())).c_str(), stdout);
   std::fflush(stdout);
   if (summary.tracked == 0 && !summary.interrupted) {
     std::fprintf(stderr,

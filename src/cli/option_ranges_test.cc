@@ -167,6 +167,8 @@ const std::vector<Case>& BadValues() {
       {Track(), "--obj-every", "-1"},
       {Track(), "--max-frames", "0"},
       {Track(), "--identity-frames", "0"},
+      {Track(), "--mirror-starts", "-1"},
+      {Track(), "--mirror-max-disagreement", "0"},
       {Track(), "--focal", "0"},
       {Track(), "--principal-point", "1,2,3"},
       // track-vs-dlib

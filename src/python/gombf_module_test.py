@@ -278,6 +278,14 @@ def test_options_reach_the_tracker(model, tracker_path):
     assert calibrated["calibration_max_disagreement"] == 0.1
     with pytest.raises(ValueError, match=r"--calibration-weight must be in \[0, 1\] \(got 2\)"):
         gombf.FaceTracker(model, tracker_path, calibration_weight=2.0)
+    # The mirrored second track: off by default, its fields by name.
+    assert options["mirror_track"] is False and options["mirror_starts"] == 0
+    mirrored = gombf.FaceTracker(model, tracker_path, mirror_track=True, mirror_starts=3,
+                                 mirror_max_disagreement=0.05).options
+    assert mirrored["mirror_track"] is True and mirrored["mirror_starts"] == 3
+    assert mirrored["mirror_max_disagreement"] == 0.05
+    with pytest.raises(ValueError, match=r"--mirror-starts must be in \[0, 1000\]"):
+        gombf.FaceTracker(model, tracker_path, mirror_track=True, mirror_starts=-1)
 
 
 def test_bad_options_raise_with_the_librarys_message(model, tracker_path):

@@ -178,6 +178,11 @@ TEST(TrackCommand, OptionMistakesAreNamed) {
   const CliRun starts = RunCli(fmt::format("track {} {} --starts 0", video.string(), Common(f.dir / "starts_out")));
   EXPECT_EQ(starts.status, 105) << starts.output;  // refused while parsing (cli/option_ranges.h)
   EXPECT_NE(starts.output.find("--starts"), std::string::npos) << starts.output;
+  // The mirrored track's settings mean nothing without it.
+  const CliRun mirror =
+      RunCli(fmt::format("track {} {} --mirror-starts 3", video.string(), Common(f.dir / "mirror_out")));
+  EXPECT_EQ(mirror.status, 107) << mirror.output;  // CLI11's RequiresError
+  EXPECT_NE(mirror.output.find("--mirror-track"), std::string::npos) << mirror.output;
   const CliRun model =
       RunCli(fmt::format("track {} --model {} --tracker {} --out {}", video.string(), (f.dir / "short.avi").string(),
                          f.tracker.string(), (f.dir / "model_out").string()));

@@ -96,18 +96,21 @@ void AddTrackerOptions(CLI::App* command, TrackerOptions& options) {
                    "start through every stage, the paper)")
       ->capture_default_str()
       ->check(IntegerIn(0, 1000));
-  command->add_flag("--mirror-track", options.mirror_track,
-                    "A second track on the frames flipped left-right; where both agree the reported landmarks are "
-                    "their mean (a second cascade per frame)");
+  CLI::Option* mirror_flag =
+      command->add_flag("--mirror-track", options.mirror_track,
+                        "A second track on the frames flipped left-right; where both agree the reported landmarks are "
+                        "their mean (a second cascade per frame)");
   command->add_option("--mirror-starts", options.mirror_starts, "Starts of the mirrored track (0: as --starts)")
       ->capture_default_str()
-      ->check(IntegerIn(0, 1000));
+      ->check(IntegerIn(0, 1000))
+      ->needs(mirror_flag);
   command
       ->add_option("--mirror-max-disagreement", options.mirror_max_disagreement,
                    "Frames where the two tracks' landmarks differ by more than this (mean, outer-eye distances) "
                    "report the direct track's alone")
       ->capture_default_str()
-      ->check(PositiveUpTo(10));
+      ->check(PositiveUpTo(10))
+      ->needs(mirror_flag);
   command
       ->add_option("--identity-frames", options.identity_frames,
                    "Fit the identity jointly over the first N tracked frames (1: the first frame only)")

@@ -454,22 +454,21 @@ TEST(FaceTracker, OptionsAndInputsAreValidated) {
   options = {};
   options.starts_after_merge = 0;
   EXPECT_THROW(options.Validate(), Error);
+  // Refused naming the flag the CLI gives the option.
+  const auto expect_refused_naming = [](const TrackerOptions& bad, const std::string& flag) {
+    try {
+      bad.Validate();
+      ADD_FAILURE() << flag << ": a bad value passed";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(flag), std::string::npos) << e.what();
+    }
+  };
   options = {};
   options.merge_starts_after = -1;
-  try {
-    options.Validate();
-    FAIL() << "a negative merge stage must fail";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("--merge-starts-after"), std::string::npos) << e.what();
-  }
+  expect_refused_naming(options, "--merge-starts-after");
   options = {};
   options.mirror_starts = -1;
-  try {
-    options.Validate();
-    FAIL() << "negative mirrored starts must fail";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("--mirror-starts"), std::string::npos) << e.what();
-  }
+  expect_refused_naming(options, "--mirror-starts");
   options = {};
   options.mirror_max_disagreement = 0;
   EXPECT_THROW(options.Validate(), Error);

@@ -128,6 +128,10 @@ struct TrackerResources : TrackingResources {
   std::unique_ptr<FaceTracker> MakeTracker(const TrackerOptions& options, const FaceSearchOptions& search_options,
                                            const std::filesystem::path& init_annotations = {}) const {
     if (init_annotations.empty()) return TrackingResources::MakeTracker(options, search_options);
+    // The mirrored track would be started from annotations of the unflipped frames.
+    GOMBF_CHECK(!options.mirror_track,
+                "--mirror-track needs the face search's initialisation: --init-from-annotations gives the landmarks "
+                "of the unflipped frames, not of the mirrored track's");
     auto tracker = std::make_unique<FaceTracker>(
         model, basis, trained, MakeAnnotationInitializer(*fitter, init_annotations), options, fitter.get());
     // The face search serves only the track's face checks (verify_every) here.

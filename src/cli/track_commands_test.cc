@@ -229,6 +229,17 @@ std::filesystem::path WriteCalibration(const std::filesystem::path& path, int wi
   return path;
 }
 
+TEST(TrackCommand, AMirroredTrackIsNotStartedFromTheAnnotations) {
+  const Files& f = SharedFiles();
+  const auto folder = WriteProceduralVideoFolder("mirror_video", 2);
+  const auto out = f.dir / "mirror_annotations_out";
+  const CliRun run =
+      RunCli(fmt::format("track {} {} --init-from-annotations --mirror-track", folder.string(), Common(out)));
+  EXPECT_EQ(run.status, 1) << run.output;
+  EXPECT_NE(run.output.find("--mirror-track needs the face search"), std::string::npos) << run.output;
+  EXPECT_FALSE(std::filesystem::exists(out / "tracking.csv"));
+}
+
 TEST(TrackCommand, TheUsersCameraIntrinsicsAreUsedAndRecorded) {
   const Files& f = SharedFiles();
   const auto folder = WriteProceduralVideoFolder("camera_video", 4);

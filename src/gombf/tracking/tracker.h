@@ -94,6 +94,9 @@ struct TrackerOptions {
   // distances on average, the reported landmarks are their mean. The two see different pixels through the
   // same cascade, so much of their error is independent; the reported pose, expression and mesh, and the
   // state the next frame starts from, stay the direct track's. Costs a second cascade per frame.
+  // The mirrored track calls the tracker's own initializer on the flipped grey frames, so that initializer
+  // must find faces in the image it is given (the face search does; one that looks the frame up by number,
+  // like `--init-from-annotations`'s, would return the unflipped landmarks, and the CLI refuses that pair).
   // The mirrored track searches for a face only on frames the direct track reports, near it; its starts
   // (`mirror_starts`; 0: `starts`) cost less than the direct track's for nearly the same gain.
   bool mirror_track = false;

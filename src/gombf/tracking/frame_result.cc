@@ -58,8 +58,10 @@ std::string FormatSummary(const TrackingSummary& s) {
       "(false starts {}){}\n",
       s.frames, s.tracked, 100.0 * s.share_tracked(), s.initialized_frames, s.reinitializations, s.detection_attempts,
       s.losses, s.false_starts, s.interrupted ? " (interrupted)" : "");
-  text += fmt::format("wall {:.2f} s: {:.1f} fps overall, {:.1f} fps steady (initialisation frames aside)\n",
-                      s.wall_seconds, s.wall_seconds > 0 ? s.frames / s.wall_seconds : 0.0, s.steady_fps());
+  // A tracker inside another (the mirrored track) has no loop of its own: no wall time to report.
+  if (s.wall_seconds > 0)
+    text += fmt::format("wall {:.2f} s: {:.1f} fps overall, {:.1f} fps steady (initialisation frames aside)\n",
+                        s.wall_seconds, s.frames / s.wall_seconds, s.steady_fps());
   auto line = [&](const char* name, const PartTiming& p) {
     if (p.frames == 0) return;
     text += fmt::format("  {:<10} {:7.3f} ms/frame  {:8.1f} fps  (cpu {:6.3f} ms/frame; {} frames, {:.2f} s)\n", name,

@@ -193,9 +193,9 @@ void FaceTracker::AverageWithMirroredTrack(const cv::Mat& grey, double timestamp
   const FrameResult mirrored = mirror_->Track(scratch_->mirrored_frame, timestamp_ms, result.frame_number);
   if (result.success && mirrored.success) {
     const Landmarks2D flipped_back = MirrorLandmarks(mirrored.landmarks_px, grey.cols, trained_.training.pixel_origin);
-    const double eye = std::max(OuterEyeCornerDistance(result.landmarks_px), 1e-6);
-    const double disagreement = (flipped_back - result.landmarks_px).colwise().norm().mean() / eye;
-    if (disagreement <= options_.mirror_max_disagreement) {
+    // The calibration's gate: the mean over the 68 points, in the direct track's outer-eye distances.
+    if (NormalizedLandmarkError(flipped_back, result.landmarks_px, LandmarkSubset::k68) <=
+        options_.mirror_max_disagreement) {
       result.landmarks_px = 0.5 * (result.landmarks_px + flipped_back);
       ++summary_.mirror_averaged;
     }

@@ -401,8 +401,7 @@ TEST(FaceTracker, AMirroredTrackAveragesTheReportedLandmarksAndLeavesTheStateAlo
     // The state, pose and expression are the direct track's, bit for bit; only the landmarks move, by half
     // the two tracks' difference, which the gate keeps below mirror_max_disagreement.
     EXPECT_EQ(a.motion.flat(), b.motion.flat()) << "frame " << i + 1;
-    const double moved =
-        (b.landmarks_px - a.landmarks_px).colwise().norm().mean() / OuterEyeCornerDistance(a.landmarks_px);
+    const double moved = NormalizedLandmarkError(b.landmarks_px, a.landmarks_px, LandmarkSubset::k68);
     EXPECT_LE(moved, 0.5 * options.mirror_max_disagreement + 1e-9) << "frame " << i + 1;
     if (i > 0) {
       direct_error += NormalizedLandmarkError(a.landmarks_px, video.truth_landmarks[i]) / 29;

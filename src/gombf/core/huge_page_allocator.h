@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <new>
+#include <utility>
 
 namespace gombf {
 
@@ -48,6 +49,21 @@ struct HugePageAllocator {
   template <typename U>
   bool operator==(const HugePageAllocator<U>&) const noexcept {
     return true;
+  }
+};
+
+// The same, but `resize` leaves new elements default-initialised (for float or uint8_t: not written), for
+// large scratch arrays that are filled in parallel right after: their pages are then first touched by the
+// threads that fill them instead of by one zeroing pass (a fresh page costs microseconds on a VM).
+template <typename T>
+struct HugePageScratchAllocator : HugePageAllocator<T> {
+  using HugePageAllocator<T>::HugePageAllocator;
+  template <typename U, typename... Args>
+  void construct(U* element, Args&&... args) {
+    if constexpr (sizeof...(Args) == 0)
+      ::new (static_cast<void*>(element)) U;
+    else
+      ::new (static_cast<void*>(element)) U(std::forward<Args>(args)...);
   }
 };
 

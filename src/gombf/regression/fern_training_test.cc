@@ -6,10 +6,12 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include "error_message.h"
 #include "gombf/core/random.h"
+#include "gombf/regression/detail/dense_kernels.h"
 #include "gombf/regression/detail/fern_training.h"
 #include "gombf/regression/synthetic_fern_problem.h"
 
@@ -161,7 +163,9 @@ TEST(FernTraining, RidgeSystemEqualsADirectCountForAnyThreadCount) {
   for (int j = 0; j < K * L; ++j)
     for (int k = 0; k <= j; ++k) ASSERT_EQ(one.gram(j, k), gram(j, k)) << j << ", " << k;
   EXPECT_LT((one.rhs - rhs).cwiseAbs().maxCoeff(), 1e-3);
-  EXPECT_EQ(one.gram, two.gram);
+  // Only the lower triangle is the system (the rest of a large matrix is never written).
+  EXPECT_EQ(Eigen::MatrixXf(one.gram.triangularView<Eigen::Lower>()),
+            Eigen::MatrixXf(two.gram.triangularView<Eigen::Lower>()));
   EXPECT_EQ(one.rhs, two.rhs);
 }
 
@@ -192,6 +196,82 @@ TEST(FernTraining, RidgeRefitOfOneFernIsTheShrunkLeafMean) {
       EXPECT_NEAR(w[l * 2 + 1], sum1 / (count + lambda), 1e-4);
     }
   }
+}
+
+TEST(FernTraining, ModulesTrainedTogetherEqualEachTrainedAlone) {
+  // The joint pass shares the samples between modules but keeps every module's sums in its own order:
+  // each module's ferns, leaves and training leaves are bit-identical to training it on its own, with one
+  // thread or two. Modules of different widths and fern counts (the last rounds run one module only);
+  // N spans several sample chunks and steps.
+  const int N = 9000, M = 40, P = 9;
+  const FeatureMatrix pixels = RandomPixels(N, M, 21);
+  Rng rng(22);
+  Eigen::MatrixXf targets(N, P);
+  for (int n = 0; n < N; ++n)
+    for (int p = 0; p < P; ++p)
+      targets(n, p) = static_cast<float>((pixels.row(n)[p] - pixels.row(n)[p + 10]) / 50.0 + 0.3 * StandardNormal(rng));
+  const std::vector<FernModule> modules = {{0, 6, 5, 11}, {6, 1, 3, 12}, {7, 2, 4, 13}};
+  FernTrainingOptions options;
+  options.depth = 4;
+  options.shrinkage = 20;
+  PixelStatistics stats;
+  ModularBoostedFerns together, together_two_threads;
+  std::vector<ModularBoostedFerns> alone(modules.size());
+  ParallelTasks(1, [&] {
+    stats = ComputePixelStatistics(pixels);
+    together = TrainModularBoostedFerns(pixels, stats, targets, modules, options, 5);
+    for (size_t i = 0; i < modules.size(); ++i)
+      alone[i] = TrainModularBoostedFerns(pixels, stats, targets, {modules[i]}, options, 5);
+  });
+  ParallelTasks(2,
+                [&] { together_two_threads = TrainModularBoostedFerns(pixels, stats, targets, modules, options, 5); });
+  size_t fern_offset = 0;
+  for (size_t i = 0; i < modules.size(); ++i) {
+    const BoostedFerns& joint = together.modules[i];
+    const BoostedFerns& own = alone[i].modules[0];
+    ASSERT_EQ(joint.num_ferns(), modules[i].ferns);
+    for (size_t t = 0; t < own.tests.size(); ++t) {
+      EXPECT_EQ(joint.tests[t].feature_a, own.tests[t].feature_a) << "module " << i << " test " << t;
+      EXPECT_EQ(joint.tests[t].feature_b, own.tests[t].feature_b) << "module " << i << " test " << t;
+      EXPECT_EQ(joint.tests[t].threshold, own.tests[t].threshold) << "module " << i << " test " << t;
+    }
+    EXPECT_EQ(joint.leaves, own.leaves) << "module " << i;
+    EXPECT_EQ(joint.residual_sum_squares, own.residual_sum_squares) << "module " << i;
+    EXPECT_EQ(joint.leaves, together_two_threads.modules[i].leaves) << "module " << i;
+    const size_t rows = static_cast<size_t>(modules[i].ferns) * N;
+    ASSERT_EQ(alone[i].training_leaf.size(), rows);
+    EXPECT_TRUE(std::equal(alone[i].training_leaf.begin(), alone[i].training_leaf.end(),
+                           together.training_leaf.begin() + static_cast<std::ptrdiff_t>(fern_offset)))
+        << "module " << i;
+    fern_offset += rows;
+    // The ferns fit: the residual is below the target's own sum of squares.
+    for (int q = 0; q < modules[i].num_outputs; ++q)
+      EXPECT_LT(own.residual_sum_squares[q], targets.col(modules[i].first_output + q).squaredNorm()) << q;
+  }
+  EXPECT_TRUE(std::equal(together.training_leaf.begin(), together.training_leaf.end(),
+                         together_two_threads.training_leaf.begin()));
+}
+
+TEST(FernTraining, FloatKernelIsOneFusedMultiplyAddChainPerElement) {
+  // C −= A·B where every element of A·B is fma(a_p, b_p, ·) over p in order from zero: then the AVX2 and
+  // AVX-512 kernels (ctest runs this at each level) give the same bits. Odd sizes cover the padded edges.
+  if (GemmKernelNameFloat() == "baseline") GTEST_SKIP() << "Eigen's float product on baseline x86-64";
+  const int m = 37, n = 13, k = 29;
+  Rng rng(8);
+  std::vector<float> a(static_cast<size_t>(m) * k), b(static_cast<size_t>(k) * n), c(static_cast<size_t>(m) * n);
+  for (float& v : a) v = static_cast<float>(StandardNormal(rng));
+  for (float& v : b) v = static_cast<float>(StandardNormal(rng));
+  for (float& v : c) v = static_cast<float>(StandardNormal(rng));
+  std::vector<float> expected = c;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < m; ++i) {
+      float sum = 0.f;
+      for (int p = 0; p < k; ++p)
+        sum = std::fma(a[static_cast<size_t>(p) * m + i], b[static_cast<size_t>(j) * k + p], sum);
+      expected[static_cast<size_t>(j) * m + i] -= sum;
+    }
+  GemmSubtract(c.data(), m, {a.data(), 1, m}, {b.data(), 1, k}, m, n, k);
+  for (size_t e = 0; e < c.size(); ++e) ASSERT_EQ(c[e], expected[e]) << "element " << e;
 }
 
 }  // namespace

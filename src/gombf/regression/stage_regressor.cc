@@ -243,13 +243,6 @@ BatchLeafIndicesFunction ChooseBatchLeafIndices() {
 // Accumulator rows are padded to whole cache lines.
 int AccumulatorStride(int outputs) { return (outputs + 15) / 16 * 16; }
 
-struct ModuleSpec {
-  int first_output = 0;
-  int num_outputs = 0;
-  int ferns = 0;
-  uint64_t stream = 0;
-};
-
 // RMSE over the columns [first, first + count) given per-output sums of squares.
 double Rmse(const Eigen::VectorXd& sum_squares, int first, int count, int samples) {
   if (count == 0 || samples == 0) return 0.0;
@@ -584,7 +577,7 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
               options.ridge_lambda_candidates.size());
 
   const int threads = ResolveThreadCount(options.threads);
-  std::vector<ModuleSpec> modules;
+  std::vector<fern_detail::FernModule> modules;
   if (options.kind == RegressorKind::kEsr) {
     modules.push_back({0, P, options.ferns, kEsrStream});
   } else {
@@ -598,7 +591,7 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
   fern_options.shrinkage = options.shrinkage;
 
   StageTrainingReport local_report;
-  std::vector<fern_detail::BoostedFerns> trained(modules.size());
+  fern_detail::ModularBoostedFerns trained;
   {
     fern_detail::PixelStatistics stats;
     // Process CPU time for the debug log: wall time on a shared machine says little.
@@ -607,18 +600,7 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
     fern_detail::ParallelTasks(threads, [&] {
       stats = fern_detail::ComputePixelStatistics(pixels);
       statistics_time = clock.Lap();
-      for (size_t i = 0; i < modules.size(); ++i) {
-#pragma omp task default(shared) firstprivate(i)
-        {
-          fern_detail::FernTrainingOptions module_options = fern_options;
-          module_options.ferns = modules[i].ferns;
-          trained[i] = fern_detail::TrainBoostedFerns(pixels, stats, targets, modules[i].first_output,
-                                                      modules[i].num_outputs, module_options, seed, modules[i].stream);
-        }
-      }
-      // No taskwait: a thread waiting there runs only its own child tasks, never the sample-chunk tasks a
-      // module spawns, so it sat idle while the last module ran (ESR's one module went on one core).
-      // ParallelTasks' closing barrier completes the modules, and every thread there takes any task.
+      trained = fern_detail::TrainModularBoostedFerns(pixels, stats, targets, modules, fern_options, seed);
     });
     const TimeSpan ferns_time = clock.Elapsed();
     local_report.seconds_statistics = statistics_time.wall_seconds;
@@ -633,7 +615,7 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
   stage.num_features_ = M;
   stage.depth_ = options.depth;
   const int L = 1 << options.depth;
-  for (const auto& module : trained) stage.num_ferns_ += module.num_ferns();
+  for (const auto& module : trained.modules) stage.num_ferns_ += module.num_ferns();
   const int K = stage.num_ferns_;
   // The modules side by side: each fern's leaves hold its own modality and zeros elsewhere (Eq. 6).
   std::vector<float> leaves(static_cast<size_t>(K) * L * P, 0.f);
@@ -641,7 +623,7 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
   {
     int fern = 0;
     for (size_t i = 0; i < modules.size(); ++i) {
-      const auto& module = trained[i];
+      const auto& module = trained.modules[i];
       stage.tests_.insert(stage.tests_.end(), module.tests.begin(), module.tests.end());
       const int Q = module.num_outputs;
       for (int k = 0; k < module.num_ferns(); ++k, ++fern)
@@ -666,16 +648,10 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
   Eigen::VectorXd sum_squares_after = sum_squares;  // ESR and unrefined GoMBF: the ferns' own residual
   if (options.kind == RegressorKind::kGombf && options.global_refit) {
     const Stopwatch clock;
-    std::vector<uint8_t> training_leaf;
-    training_leaf.reserve(static_cast<size_t>(K) * N);
-    for (auto& module : trained) {
-      training_leaf.insert(training_leaf.end(), module.training_leaf.begin(), module.training_leaf.end());
-      module = {};
-    }
     fern_detail::RidgeSystem system;
     fern_detail::ParallelTasks(
-        threads, [&] { system = fern_detail::BuildRidgeSystem(training_leaf, K, options.depth, targets); });
-    training_leaf = {};
+        threads, [&] { system = fern_detail::BuildRidgeSystem(trained.training_leaf, K, options.depth, targets); });
+    trained = {};
     const std::vector<double>& candidates = options.ridge_lambda_candidates;
     if (candidates.empty()) {
       // D with a λ of its own: its columns from a second factorisation (first, on a copy of the system).
@@ -731,7 +707,7 @@ StageRegressor StageRegressor::Train(const FeatureMatrix& pixels, const Eigen::M
     local_report.seconds_global = clock.WallSeconds();
   }
   local_report.validation_error = validation ? validation_error(leaves) : 0.0;
-  trained.clear();
+  trained = {};
   stage.Quantize(leaves, options.leaf_precision);
 
   if (report) {

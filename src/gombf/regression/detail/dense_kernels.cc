@@ -117,6 +117,31 @@ __attribute__((target("avx2,fma"))) void GemmAvx2Float(float* c, long ldc, Strid
   PackedGemmSubtract<16, 6>(c, ldc, a, b, m, n, k, KernelAvx2Float);
 }
 
+// Float 32 × 6 block for AVX-512: the same twelve accumulators, zmm wide. Every element is the same
+// chain of FMAs over p as in the AVX2 kernel, so both give the same bits.
+__attribute__((target("avx512f"))) void KernelAvx512Float(int k, const float* a, const float* b, float* out) {
+  __m512 c0[6], c1[6];
+  for (int j = 0; j < 6; ++j) c0[j] = c1[j] = _mm512_setzero_ps();
+  for (int p = 0; p < k; ++p) {
+    const __m512 a0 = _mm512_loadu_ps(a + p * 32);
+    const __m512 a1 = _mm512_loadu_ps(a + p * 32 + 16);
+    for (int j = 0; j < 6; ++j) {
+      const __m512 bj = _mm512_set1_ps(b[p * 6 + j]);
+      c0[j] = _mm512_fmadd_ps(a0, bj, c0[j]);
+      c1[j] = _mm512_fmadd_ps(a1, bj, c1[j]);
+    }
+  }
+  for (int j = 0; j < 6; ++j) {
+    _mm512_store_ps(out + j * 32, c0[j]);
+    _mm512_store_ps(out + j * 32 + 16, c1[j]);
+  }
+}
+
+__attribute__((target("avx512f"))) void GemmAvx512Float(float* c, long ldc, StridedMatrixF a, StridedMatrixF b, int m,
+                                                        int n, int k) {
+  PackedGemmSubtract<32, 6>(c, ldc, a, b, m, n, k, KernelAvx512Float);
+}
+
 void GemmBaselineFloat(float* c, long ldc, StridedMatrixF a, StridedMatrixF b, int m, int n, int k) {
   Eigen::MatrixXf a_dense(m, k), b_dense(k, n);
   for (int p = 0; p < k; ++p)
@@ -177,9 +202,14 @@ struct DispatchFloat {
 };
 
 const DispatchFloat& ChosenFloat() {
-  static const DispatchFloat dispatch = HostSimdLevel() == SimdLevel::kBaseline
-                                            ? DispatchFloat{GemmBaselineFloat, "baseline"}
-                                            : DispatchFloat{GemmAvx2Float, "avx2"};
+  static const DispatchFloat dispatch = [] {
+    switch (HostSimdLevel()) {
+      case SimdLevel::kAvx512: return DispatchFloat{GemmAvx512Float, "avx512"};
+      case SimdLevel::kAvx2: return DispatchFloat{GemmAvx2Float, "avx2"};
+      case SimdLevel::kBaseline: break;
+    }
+    return DispatchFloat{GemmBaselineFloat, "baseline"};
+  }();
   return dispatch;
 }
 

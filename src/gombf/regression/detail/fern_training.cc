@@ -12,6 +12,7 @@
 #include <exception>
 
 #include "gombf/core/error.h"
+#include "gombf/core/huge_page_allocator.h"
 #include "gombf/core/simd_level.h"
 #include "gombf/core/random.h"
 #include "gombf/core/stopwatch.h"
@@ -29,6 +30,7 @@ constexpr int kSampleChunk = 4096;
 // Samples per float accumulation block of ΦᵀY before it is added to the double total.
 constexpr int kRhsBlock = 1024;
 constexpr int kRhsFernGroup = 8;
+constexpr int kRhsStep = 128;
 constexpr int kCholeskyBlock = 256;
 constexpr int kSolveColumnBlocks = 4;
 // Relative ridge λ from which the ridge system is factorised in single precision.
@@ -74,9 +76,10 @@ inline void SubtractRow(float* __restrict r, const float* __restrict w, int coun
   for (int q = 0; q < count; ++q) r[q] -= w[q];
 }
 
-// Samples [begin, end) of one fern pass: applies the previous fern's leaves to the residual (when there
-// is one), then sums the residual and the pixels over this fern's leaves. Pixel sums accumulate in
-// 16 bits (an L1-sized table, 8 lanes per SIMD add) and move to 32 bits every 256 samples of a leaf.
+// One fern pass over samples [begin, end) of a chunk, for one module: applies the previous fern's leaves
+// to the residual (when there is one), then sums the residual and the pixels over this fern's leaves.
+// Pixel sums accumulate in 16 bits (`narrow`, L × M: an L1-sized table, 8 lanes per SIMD add) and move
+// to the chunk's 32-bit sums every 256 samples of a leaf (`pending` counts them) and at the chunk's end.
 // Moves one leaf's 16-bit pixel sums into the 32-bit ones.
 inline __attribute__((always_inline)) void FlushNarrow(uint16_t* __restrict narrow, int32_t* __restrict wide, int leaf,
                                                        int M, int* pending) {
@@ -89,59 +92,71 @@ inline __attribute__((always_inline)) void FlushNarrow(uint16_t* __restrict narr
   pending[leaf] = 0;
 }
 
-inline __attribute__((always_inline)) void FernPassChunkBody(int begin, int end, int M, int Q, int L,
-                                                             const uint8_t* __restrict pixel_rows,
-                                                             float* __restrict residual,
-                                                             const float* __restrict previous_leaves,
-                                                             const uint8_t* __restrict previous_leaf_of,
-                                                             const uint8_t* __restrict leaf_of, ChunkSums& s) {
-  std::fill(s.count.begin(), s.count.end(), 0);
-  std::fill(s.pixel_sum.begin(), s.pixel_sum.end(), 0);
-  std::fill(s.residual_sum.begin(), s.residual_sum.end(), 0.0);
-  thread_local std::vector<uint16_t> narrow;
-  thread_local std::vector<int> pending;
-  narrow.assign(static_cast<size_t>(L) * M, 0);
-  pending.assign(L, 0);
+constexpr int kPassPrefetch = 4;  // samples ahead
+
+// sums[m] += x[m] in 16 bits, in fixed blocks of 32 and 8 so that every M of interest (600) runs as
+// whole vectors: a plain loop left a scalar tail of 24 of the 600, as costly as the vector part.
+inline __attribute__((always_inline)) void AddPixelRow(uint16_t* __restrict sums, const uint8_t* __restrict x, int M) {
+  int m = 0;
+  for (; m + 32 <= M; m += 32)
+    for (int j = 0; j < 32; ++j) sums[m + j] = static_cast<uint16_t>(sums[m + j] + x[m + j]);
+  for (; m + 8 <= M; m += 8)
+    for (int j = 0; j < 8; ++j) sums[m + j] = static_cast<uint16_t>(sums[m + j] + x[m + j]);
+  for (; m < M; ++m) sums[m] = static_cast<uint16_t>(sums[m] + x[m]);
+}
+
+inline __attribute__((always_inline)) void FernPassRangeBody(
+    int begin, int end, int M, int Q, const uint8_t* __restrict pixel_rows, float* __restrict residual,
+    const float* __restrict previous_leaves, const uint8_t* __restrict previous_leaf_of,
+    const uint8_t* __restrict leaf_of, ChunkSums& s, uint16_t* __restrict narrow, int* __restrict pending) {
   int32_t* __restrict pixel_sum = s.pixel_sum.data();
   double* __restrict residual_sum = s.residual_sum.data();
+  int32_t* __restrict count = s.count.data();
   for (int n = begin; n < end; ++n) {
+    if (n + kPassPrefetch < end) {
+      // The pass streams two rows per sample; the hardware prefetcher alone left it waiting on them.
+      const char* next_pixels = reinterpret_cast<const char*>(pixel_rows + static_cast<size_t>(n + kPassPrefetch) * M);
+      for (int byte = 0; byte < M; byte += 64) __builtin_prefetch(next_pixels + byte);
+      const char* next_residual = reinterpret_cast<const char*>(residual + static_cast<size_t>(n + kPassPrefetch) * Q);
+      for (int byte = 0; byte < Q * 4; byte += 64) __builtin_prefetch(next_residual + byte, 1);
+    }
     float* __restrict r = residual + static_cast<size_t>(n) * Q;
     if (previous_leaves) SubtractRow(r, previous_leaves + static_cast<size_t>(previous_leaf_of[n]) * Q, Q);
     const int leaf = leaf_of[n];
-    ++s.count[leaf];
+    ++count[leaf];
     double* __restrict rs = residual_sum + static_cast<size_t>(leaf) * Q;
     for (int q = 0; q < Q; ++q) rs[q] += r[q];
-    uint16_t* __restrict ps = narrow.data() + static_cast<size_t>(leaf) * M;
+    uint16_t* __restrict ps = narrow + static_cast<size_t>(leaf) * M;
     const uint8_t* __restrict x = pixel_rows + static_cast<size_t>(n) * M;
-    for (int m = 0; m < M; ++m) ps[m] = static_cast<uint16_t>(ps[m] + x[m]);
-    if (++pending[leaf] == 256) FlushNarrow(narrow.data(), pixel_sum, leaf, M, pending.data());  // 257·255 > 2^16
+    AddPixelRow(ps, x, M);
+    if (++pending[leaf] == 256) FlushNarrow(narrow, pixel_sum, leaf, M, pending);  // 257·255 > 2^16
   }
-  for (int l = 0; l < L; ++l)
-    if (pending[l]) FlushNarrow(narrow.data(), pixel_sum, l, M, pending.data());
 }
 
-#define GOMBF_FERN_PASS_ARGS                                                                                 \
-  int begin, int end, int M, int Q, int L, const uint8_t *__restrict pixel_rows, float *__restrict residual, \
-      const float *__restrict previous_leaves, const uint8_t *__restrict previous_leaf_of,                   \
-      const uint8_t *__restrict leaf_of, ChunkSums &s
-void FernPassChunkBaseline(GOMBF_FERN_PASS_ARGS) {
-  FernPassChunkBody(begin, end, M, Q, L, pixel_rows, residual, previous_leaves, previous_leaf_of, leaf_of, s);
+#define GOMBF_FERN_PASS_ARGS                                                                          \
+  int begin, int end, int M, int Q, const uint8_t *__restrict pixel_rows, float *__restrict residual, \
+      const float *__restrict previous_leaves, const uint8_t *__restrict previous_leaf_of,            \
+      const uint8_t *__restrict leaf_of, ChunkSums &s, uint16_t *__restrict narrow, int *__restrict pending
+void FernPassRangeBaseline(GOMBF_FERN_PASS_ARGS) {
+  FernPassRangeBody(begin, end, M, Q, pixel_rows, residual, previous_leaves, previous_leaf_of, leaf_of, s, narrow,
+                    pending);
 }
 // The same code for AVX2 (twice the SIMD width); every sum keeps its order and there are no
 // multiplications (nothing to contract into FMA), so results are bit-identical. (An AVX-512 build of
-// it measured no faster at the paper's N: the pass is bound by memory.)
-__attribute__((target("avx2"))) void FernPassChunkAvx2(GOMBF_FERN_PASS_ARGS) {
-  FernPassChunkBody(begin, end, M, Q, L, pixel_rows, residual, previous_leaves, previous_leaf_of, leaf_of, s);
+// it measured no faster, with one module or four.)
+__attribute__((target("avx2"))) void FernPassRangeAvx2(GOMBF_FERN_PASS_ARGS) {
+  FernPassRangeBody(begin, end, M, Q, pixel_rows, residual, previous_leaves, previous_leaf_of, leaf_of, s, narrow,
+                    pending);
 }
 #undef GOMBF_FERN_PASS_ARGS
 
-void FernPassChunk(int begin, int end, int M, int Q, int L, const uint8_t* pixel_rows, float* residual,
-                   const float* previous_leaves, const uint8_t* previous_leaf_of, const uint8_t* leaf_of,
-                   ChunkSums& s) {
+void FernPassRange(int begin, int end, int M, int Q, const uint8_t* pixel_rows, float* residual,
+                   const float* previous_leaves, const uint8_t* previous_leaf_of, const uint8_t* leaf_of, ChunkSums& s,
+                   uint16_t* narrow, int* pending) {
   static const auto function = [] {
-    return HostSimdLevel() == SimdLevel::kBaseline ? FernPassChunkBaseline : FernPassChunkAvx2;
+    return HostSimdLevel() == SimdLevel::kBaseline ? FernPassRangeBaseline : FernPassRangeAvx2;
   }();
-  function(begin, end, M, Q, L, pixel_rows, residual, previous_leaves, previous_leaf_of, leaf_of, s);
+  function(begin, end, M, Q, pixel_rows, residual, previous_leaves, previous_leaf_of, leaf_of, s, narrow, pending);
 }
 
 // The pass after the last fern: apply it and sum the squared residual per output.
@@ -249,11 +264,17 @@ inline __attribute__((always_inline)) void LeafTargetSumsBody(const uint8_t* __r
   for (int begin = 0; begin < N; begin += kRhsBlock) {
     const int end = std::min(N, begin + kRhsBlock);
     std::fill(block_sum.begin(), block_sum.end(), 0.f);
-    for (int f = 0; f < count; ++f) {
-      const uint8_t* __restrict leaves = all_leaves + static_cast<size_t>(first + f) * N;
-      float* __restrict fern_sum = block_sum.data() + static_cast<size_t>(f) * L * P;
-      for (int n = begin; n < end; ++n)
-        AddTargetRow(fern_sum + static_cast<size_t>(leaves[n]) * P, y + static_cast<size_t>(n) * P, P);
+    // Steps of kRhsStep samples for every fern of the group: the step's target rows stay in L2 while
+    // the group's ferns re-read them (each sum still takes its samples in order, so the bits are those
+    // of one fern after the other over the whole block).
+    for (int step = begin; step < end; step += kRhsStep) {
+      const int step_end = std::min(end, step + kRhsStep);
+      for (int f = 0; f < count; ++f) {
+        const uint8_t* __restrict leaves = all_leaves + static_cast<size_t>(first + f) * N;
+        float* __restrict fern_sum = block_sum.data() + static_cast<size_t>(f) * L * P;
+        for (int n = step; n < step_end; ++n)
+          AddTargetRow(fern_sum + static_cast<size_t>(leaves[n]) * P, y + static_cast<size_t>(n) * P, P);
+      }
     }
     double* __restrict t = total.data();
     const float* __restrict b = block_sum.data();
@@ -386,138 +407,229 @@ std::pair<int, int> SelectPixelPair(const Eigen::VectorXd& cov_with_target, cons
   return chosen;
 }
 
-BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistics& stats,
-                               const Eigen::MatrixXf& targets, int first_output, int num_outputs,
-                               const FernTrainingOptions& options, uint64_t seed, uint64_t stream) {
+namespace {
+
+// Samples per step of the joint fern pass: each module runs this many samples in turn, so the pixel
+// rows it reads stay in L2 for the next module (128 × M = 75 KB at M = 600, plus every module's
+// residual rows and 16-bit leaf sums).
+constexpr int kModuleStep = 128;
+
+// One module's boosted ferns while they are trained.
+struct ModuleTraining {
+  FernModule spec;
+  BoostedFerns out;
+  uint8_t* training_leaf = nullptr;                              // K × N, inside ModularBoostedFerns::training_leaf
+  std::vector<float, HugePageScratchAllocator<float>> residual;  // N × Q, row-major (starts as the targets)
+  Eigen::MatrixXd pixel_residual;  // Σ_n x_n r_nᵀ (M × Q), kept up to date analytically
+  Eigen::VectorXd residual_total;  // Σ_n r_n (Q)
+  std::vector<ChunkSums> chunk_sums;
+  const float* previous_leaves = nullptr;  // the fern whose update the next pass applies
+  const uint8_t* previous_leaf_of = nullptr;
+};
+
+// Picks fern k's F node tests by ESR's correlation-based selection and sets every sample's leaf bits.
+void SelectFernTests(ModuleTraining& module, int k, const PixelStatistics& stats, const FernTrainingOptions& options,
+                     uint64_t seed) {
+  const int N = stats.num_samples;
+  const int M = stats.num_features;
+  const int Q = module.spec.num_outputs;
+  const int F = options.depth;
+  Rng rng(SeedForItem(seed, module.spec.stream, static_cast<uint64_t>(k)));
+  uint8_t* leaf_of = module.training_leaf + static_cast<size_t>(k) * N;
+  std::fill_n(leaf_of, N, uint8_t{0});
+  Eigen::VectorXd direction(Q);
+  Eigen::VectorXd cov_with_target(M);
+  for (int f = 0; f < F; ++f) {
+    // y = R·direction; cov(x_i, y) = (Σ x_i y − Σx_i Σy / N) / N for every pixel at once.
+    for (int q = 0; q < Q; ++q) direction[q] = StandardNormal(rng);
+    const double y_total = module.residual_total.dot(direction);
+    cov_with_target.noalias() = module.pixel_residual * direction;
+    cov_with_target = (cov_with_target - stats.sum * (y_total / N)) / N;
+    const auto [a, b] = SelectPixelPair(cov_with_target, stats.covariance, N);
+    const int max_difference = MaxAbsDifference(stats.column(a), stats.column(b), N);
+    const double range = options.threshold_fraction * max_difference;
+    // Differences are integers, so d > t ⇔ d > floor(t): the stored threshold is exact.
+    const int threshold = static_cast<int>(std::floor(UniformDouble(rng, -range, range)));
+    module.out.tests[static_cast<size_t>(k) * F + f] = {static_cast<uint16_t>(a), static_cast<uint16_t>(b),
+                                                        static_cast<int16_t>(threshold)};
+    SetLeafBit(stats.column(a), stats.column(b), N, threshold, f, leaf_of);
+  }
+}
+
+// Fern k's leaves (ESR's shrinkage) from the chunk sums of its pass, then the analytic update of
+// Σ x rᵀ and Σ r for the module's next fern.
+void FinishFern(ModuleTraining& module, int k, int N, int M, const FernTrainingOptions& options) {
+  const int Q = module.spec.num_outputs;
+  const int L = 1 << options.depth;
+  std::vector<int64_t> leaf_count(L, 0);
+  std::vector<int64_t> leaf_pixel_sum(static_cast<size_t>(L) * M, 0);
+  Eigen::MatrixXd leaf_residual_sum = Eigen::MatrixXd::Zero(Q, L);  // column l: Σ residual over leaf l
+  for (const ChunkSums& s : module.chunk_sums) {
+    for (int l = 0; l < L; ++l) leaf_count[l] += s.count[l];
+    for (size_t i = 0; i < leaf_pixel_sum.size(); ++i) leaf_pixel_sum[i] += s.pixel_sum[i];
+    leaf_residual_sum += Eigen::Map<const Eigen::MatrixXd>(s.residual_sum.data(), Q, L);
+  }
+  float* w = module.out.leaves.data() + static_cast<size_t>(k) * L * Q;
+  Eigen::VectorXd count(L);
+  for (int l = 0; l < L; ++l) {
+    count[l] = static_cast<double>(leaf_count[l]);
+    const double denominator = count[l] + options.shrinkage;
+    for (int q = 0; q < Q; ++q)
+      w[static_cast<size_t>(l) * Q + q] =
+          denominator > 0 ? static_cast<float>(leaf_residual_sum(q, l) / denominator) : 0.f;
+  }
+  const Eigen::MatrixXd w_double = Eigen::Map<const RowMajorMatrixXf>(w, L, Q).cast<double>();  // L × Q as used
+  const Eigen::MatrixXd pixel_sum =
+      Eigen::Map<const Eigen::Matrix<int64_t, Eigen::Dynamic, Eigen::Dynamic>>(leaf_pixel_sum.data(), M, L)
+          .cast<double>();
+  module.pixel_residual.noalias() -= pixel_sum * w_double;
+  module.residual_total.noalias() -= w_double.transpose() * count;
+  module.previous_leaves = w;
+  module.previous_leaf_of = module.training_leaf + static_cast<size_t>(k) * N;
+}
+
+// Fern k's pass over chunk c for every module that has a fern k, in steps of kModuleStep samples.
+void JointFernPassChunk(std::vector<ModuleTraining*>& active, int k, int c, int N, int M, int L,
+                        const uint8_t* pixel_rows) {
+  const int begin = c * kSampleChunk;
+  const int end = std::min(N, begin + kSampleChunk);
+  const size_t table = static_cast<size_t>(L) * M;
+  thread_local std::vector<uint16_t> narrow;
+  thread_local std::vector<int> pending;
+  narrow.assign(table * active.size(), 0);
+  pending.assign(static_cast<size_t>(L) * active.size(), 0);
+  for (ModuleTraining* module : active) {
+    ChunkSums& s = module->chunk_sums[c];
+    std::fill(s.count.begin(), s.count.end(), 0);
+    std::fill(s.pixel_sum.begin(), s.pixel_sum.end(), 0);
+    std::fill(s.residual_sum.begin(), s.residual_sum.end(), 0.0);
+  }
+  for (int step = begin; step < end; step += kModuleStep) {
+    const int step_end = std::min(end, step + kModuleStep);
+    for (size_t i = 0; i < active.size(); ++i) {
+      ModuleTraining& module = *active[i];
+      FernPassRange(step, step_end, M, module.spec.num_outputs, pixel_rows, module.residual.data(),
+                    module.previous_leaves, module.previous_leaf_of, module.training_leaf + static_cast<size_t>(k) * N,
+                    module.chunk_sums[c], narrow.data() + i * table, pending.data() + i * L);
+    }
+  }
+  for (size_t i = 0; i < active.size(); ++i)
+    for (int l = 0; l < L; ++l)
+      if (pending[i * L + l])
+        FlushNarrow(narrow.data() + i * table, active[i]->chunk_sums[c].pixel_sum.data(), l, M, pending.data() + i * L);
+}
+
+}  // namespace
+
+ModularBoostedFerns TrainModularBoostedFerns(const FeatureMatrix& pixels, const PixelStatistics& stats,
+                                             const Eigen::MatrixXf& targets, const std::vector<FernModule>& modules,
+                                             const FernTrainingOptions& options, uint64_t seed) {
   const int N = pixels.num_samples;
   const int M = pixels.num_features;
-  const int Q = num_outputs;
-  const int K = options.ferns;
   const int F = options.depth;
   const int L = 1 << F;
-  BoostedFerns out;
-  out.depth = F;
-  out.num_outputs = Q;
-  out.tests.resize(static_cast<size_t>(K) * F);
-  out.leaves.assign(static_cast<size_t>(K) * L * Q, 0.f);
-  out.training_leaf.assign(static_cast<size_t>(K) * N, 0);
-
-  // The residual, row-major N × Q (starts as the target block).
-  std::vector<float> residual(static_cast<size_t>(N) * Q);
-  for (int q = 0; q < Q; ++q) {
-    const float* column = targets.col(first_output + q).data();
-    for (int n = 0; n < N; ++n) residual[static_cast<size_t>(n) * Q + q] = column[n];
+  const int chunks = NumChunks(N, kSampleChunk);
+  const int num_modules = static_cast<int>(modules.size());
+  ModularBoostedFerns result;
+  std::vector<ModuleTraining> training(modules.size());
+  int most_ferns = 0;
+  size_t total_ferns = 0;
+  for (int i = 0; i < num_modules; ++i) {
+    const FernModule& spec = modules[i];
+    GOMBF_CHECK(spec.num_outputs >= 1 && spec.first_output >= 0 &&
+                    spec.first_output + spec.num_outputs <= targets.cols() && spec.ferns >= 0,
+                "boosted ferns: module {} (columns {}..{}, {} ferns) does not fit {} target columns", i,
+                spec.first_output, spec.first_output + spec.num_outputs - 1, spec.ferns, targets.cols());
+    most_ferns = std::max(most_ferns, spec.ferns);
+    total_ferns += static_cast<size_t>(spec.ferns);
+  }
+  result.training_leaf.resize(total_ferns * N);  // each fern's row is cleared by its own selection
+  size_t fern_offset = 0;
+  for (int i = 0; i < num_modules; ++i) {
+    ModuleTraining& module = training[i];
+    module.spec = modules[i];
+    const int Q = module.spec.num_outputs, K = module.spec.ferns;
+    module.out.depth = F;
+    module.out.num_outputs = Q;
+    module.out.tests.resize(static_cast<size_t>(K) * F);
+    module.out.leaves.assign(static_cast<size_t>(K) * L * Q, 0.f);
+    module.training_leaf = result.training_leaf.data() + fern_offset * N;
+    fern_offset += static_cast<size_t>(K);
+    module.residual.resize(static_cast<size_t>(N) * Q);  // filled by the first pass below
+    module.chunk_sums.resize(chunks);
+    for (ChunkSums& s : module.chunk_sums) {
+      s.count.resize(L);
+      s.pixel_sum.resize(static_cast<size_t>(L) * M);
+      s.residual_sum.resize(static_cast<size_t>(L) * Q);
+      s.squares.resize(Q);
+    }
   }
 
-  // Σ_n x_n r_nᵀ (M × Q) and Σ_n r_n: after this pass they are kept up to date analytically from each
-  // fern's per-leaf pixel sums, so feature selection never touches the samples again.
-  const int chunks = NumChunks(N, kSampleChunk);
-  Eigen::MatrixXd pixel_residual = Eigen::MatrixXd::Zero(M, Q);
-  Eigen::VectorXd residual_total = Eigen::VectorXd::Zero(Q);
+  // Σ_n x_n r_nᵀ and Σ_n r_n of every module: after this pass they are kept up to date analytically from
+  // each fern's per-leaf pixel sums, so feature selection never touches the samples again.
   {
-    std::vector<Eigen::MatrixXd> partial(chunks);
-    std::vector<Eigen::VectorXd> partial_total(chunks);
-    TaskLoop(chunks, [&](int c) {
-      const int begin = c * kSampleChunk;
+    std::vector<Eigen::MatrixXd> partial(static_cast<size_t>(num_modules) * chunks);
+    std::vector<Eigen::VectorXd> partial_total(partial.size());
+    TaskLoop(num_modules * chunks, [&](int item) {
+      ModuleTraining& module = training[item / chunks];
+      const int Q = module.spec.num_outputs;
+      const int begin = (item % chunks) * kSampleChunk;
       const int rows = std::min(kSampleChunk, N - begin);
+      for (int q = 0; q < Q; ++q) {
+        const float* column = targets.col(module.spec.first_output + q).data();
+        for (int n = begin; n < begin + rows; ++n) module.residual[static_cast<size_t>(n) * Q + q] = column[n];
+      }
       RowMajorMatrixXf x(rows, M);
       for (int r = 0; r < rows; ++r) {
         const uint8_t* row = pixels.row(begin + r);
         for (int m = 0; m < M; ++m) x(r, m) = row[m];
       }
-      Eigen::Map<const RowMajorMatrixXf> r_block(residual.data() + static_cast<size_t>(begin) * Q, rows, Q);
+      Eigen::Map<const RowMajorMatrixXf> r_block(module.residual.data() + static_cast<size_t>(begin) * Q, rows, Q);
       Eigen::MatrixXf product = Eigen::MatrixXf::Zero(M, Q);  // −Xᵀ R, 256 samples per kernel call
       for (int p0 = 0; p0 < rows; p0 += kMomentChunk)
         GemmSubtract(product.data(), M, {x.data() + static_cast<size_t>(p0) * M, 1, M},
                      {r_block.data() + static_cast<size_t>(p0) * Q, Q, 1}, M, Q, std::min(kMomentChunk, rows - p0));
-      partial[c] = -product.cast<double>();
-      partial_total[c] = r_block.colwise().sum().transpose().cast<double>();
+      partial[item] = -product.cast<double>();
+      partial_total[item] = r_block.colwise().sum().transpose().cast<double>();
     });
-    for (int c = 0; c < chunks; ++c) {
-      pixel_residual += partial[c];
-      residual_total += partial_total[c];
+    for (int i = 0; i < num_modules; ++i) {
+      ModuleTraining& module = training[i];
+      module.pixel_residual = Eigen::MatrixXd::Zero(M, module.spec.num_outputs);
+      module.residual_total = Eigen::VectorXd::Zero(module.spec.num_outputs);
+      for (int c = 0; c < chunks; ++c) {
+        module.pixel_residual += partial[static_cast<size_t>(i) * chunks + c];
+        module.residual_total += partial_total[static_cast<size_t>(i) * chunks + c];
+      }
     }
   }
 
-  std::vector<ChunkSums> chunk_sums(chunks);
-  for (ChunkSums& s : chunk_sums) {
-    s.count.resize(L);
-    s.pixel_sum.resize(static_cast<size_t>(L) * M);
-    s.residual_sum.resize(static_cast<size_t>(L) * Q);
-    s.squares.resize(Q);
-  }
-  std::vector<int64_t> leaf_count(L);
-  std::vector<int64_t> leaf_pixel_sum(static_cast<size_t>(L) * M);
-  Eigen::MatrixXd leaf_residual_sum(Q, L);  // column l: Σ residual over leaf l
-  Eigen::VectorXd direction(Q);
-  Eigen::VectorXd cov_with_target(M);
-
-  float* residual_data = residual.data();
-  const float* previous_leaves = nullptr;  // the fern whose update the next pass applies
-  const uint8_t* previous_leaf_of = nullptr;
-  for (int k = 0; k < K; ++k) {
-    Rng rng(SeedForItem(seed, stream, static_cast<uint64_t>(k)));
-    uint8_t* leaf_of = out.training_leaf.data() + static_cast<size_t>(k) * N;
-    for (int f = 0; f < F; ++f) {
-      // y = R·direction; cov(x_i, y) = (Σ x_i y − Σx_i Σy / N) / N for every pixel at once.
-      for (int q = 0; q < Q; ++q) direction[q] = StandardNormal(rng);
-      const double y_total = residual_total.dot(direction);
-      cov_with_target.noalias() = pixel_residual * direction;
-      cov_with_target = (cov_with_target - stats.sum * (y_total / N)) / N;
-      const auto [a, b] = SelectPixelPair(cov_with_target, stats.covariance, N);
-      const int max_difference = MaxAbsDifference(stats.column(a), stats.column(b), N);
-      const double range = options.threshold_fraction * max_difference;
-      // Differences are integers, so d > t ⇔ d > floor(t): the stored threshold is exact.
-      const int threshold = static_cast<int>(std::floor(UniformDouble(rng, -range, range)));
-      out.tests[static_cast<size_t>(k) * F + f] = {static_cast<uint16_t>(a), static_cast<uint16_t>(b),
-                                                   static_cast<int16_t>(threshold)};
-      SetLeafBit(stats.column(a), stats.column(b), N, threshold, f, leaf_of);
-    }
-
-    // One pass over the samples: apply the previous fern to the residual, then sum this fern's leaves.
-    TaskLoop(chunks, [&](int c) {
-      FernPassChunk(c * kSampleChunk, std::min(N, (c + 1) * kSampleChunk), M, Q, L, pixels.values.data(), residual_data,
-                    previous_leaves, previous_leaf_of, leaf_of, chunk_sums[c]);
-    });
-    std::fill(leaf_count.begin(), leaf_count.end(), 0);
-    std::fill(leaf_pixel_sum.begin(), leaf_pixel_sum.end(), 0);
-    leaf_residual_sum.setZero();
-    for (int c = 0; c < chunks; ++c) {
-      const ChunkSums& s = chunk_sums[c];
-      for (int l = 0; l < L; ++l) leaf_count[l] += s.count[l];
-      for (size_t i = 0; i < leaf_pixel_sum.size(); ++i) leaf_pixel_sum[i] += s.pixel_sum[i];
-      leaf_residual_sum += Eigen::Map<const Eigen::MatrixXd>(s.residual_sum.data(), Q, L);
-    }
-
-    // Leaves with ESR's shrinkage, then the analytic update of Σ x rᵀ and Σ r for the next fern.
-    float* w = out.leaves.data() + static_cast<size_t>(k) * L * Q;
-    Eigen::VectorXd count(L);
-    for (int l = 0; l < L; ++l) {
-      count[l] = static_cast<double>(leaf_count[l]);
-      const double denominator = count[l] + options.shrinkage;
-      for (int q = 0; q < Q; ++q)
-        w[static_cast<size_t>(l) * Q + q] =
-            denominator > 0 ? static_cast<float>(leaf_residual_sum(q, l) / denominator) : 0.f;
-    }
-    const Eigen::MatrixXd w_double = Eigen::Map<const RowMajorMatrixXf>(w, L, Q).cast<double>();  // L × Q as used
-    const Eigen::MatrixXd pixel_sum =
-        Eigen::Map<const Eigen::Matrix<int64_t, Eigen::Dynamic, Eigen::Dynamic>>(leaf_pixel_sum.data(), M, L)
-            .cast<double>();
-    pixel_residual.noalias() -= pixel_sum * w_double;
-    residual_total.noalias() -= w_double.transpose() * count;
-    previous_leaves = w;
-    previous_leaf_of = leaf_of;
+  std::vector<ModuleTraining*> active;
+  for (int k = 0; k < most_ferns; ++k) {
+    active.clear();
+    for (ModuleTraining& module : training)
+      if (k < module.spec.ferns) active.push_back(&module);
+    const int count = static_cast<int>(active.size());
+    TaskLoop(count, [&](int i) { SelectFernTests(*active[i], k, stats, options, seed); });
+    TaskLoop(chunks, [&](int c) { JointFernPassChunk(active, k, c, N, M, L, pixels.values.data()); });
+    TaskLoop(count, [&](int i) { FinishFern(*active[i], k, N, M, options); });
   }
 
-  // Apply the last fern and measure what is left.
-  TaskLoop(chunks, [&](int c) {
-    FinalPassChunk(c * kSampleChunk, std::min(N, (c + 1) * kSampleChunk), Q, residual_data, previous_leaves,
-                   previous_leaf_of, chunk_sums[c]);
+  // Apply each module's last fern and measure what is left.
+  TaskLoop(num_modules * chunks, [&](int item) {
+    ModuleTraining& module = training[item / chunks];
+    const int c = item % chunks;
+    FinalPassChunk(c * kSampleChunk, std::min(N, (c + 1) * kSampleChunk), module.spec.num_outputs,
+                   module.residual.data(), module.previous_leaves, module.previous_leaf_of, module.chunk_sums[c]);
   });
-  out.residual_sum_squares = Eigen::VectorXd::Zero(Q);
-  for (int c = 0; c < chunks; ++c)
-    out.residual_sum_squares += Eigen::Map<const Eigen::VectorXd>(chunk_sums[c].squares.data(), Q);
-  return out;
+  result.modules.reserve(training.size());
+  for (ModuleTraining& module : training) {
+    module.out.residual_sum_squares = Eigen::VectorXd::Zero(module.spec.num_outputs);
+    for (int c = 0; c < chunks; ++c)
+      module.out.residual_sum_squares +=
+          Eigen::Map<const Eigen::VectorXd>(module.chunk_sums[c].squares.data(), module.spec.num_outputs);
+    result.modules.push_back(std::move(module.out));
+  }
+  return result;
 }
 
 namespace {
@@ -605,7 +717,32 @@ void CholeskySolveInPlace(const Eigen::MatrixXf& factor, Eigen::MatrixXf& rhs) {
   CholeskySolveInPlaceImpl(factor, rhs);
 }
 
-RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
+namespace {
+
+// The part of a D × D matrix that BlockedCholesky and CholeskySolveInPlace read: in column c, the rows
+// from the start of c's kCholeskyBlock tile down (the lower triangle, and the diagonal tiles whole).
+// The rest, the upper triangle outside the diagonal tiles, is never written or read: the ridge system's
+// matrix is fresh memory, and faulting in its pages (about 2 ms per MiB on a virtual machine) cost more
+// than a second when one thread zeroed all of it.
+int FirstRowRead(int column) { return column / kCholeskyBlock * kCholeskyBlock; }
+
+// to = from on that region (to sized like from; its pages are touched by both threads).
+template <typename To, typename From>
+void CopyCholeskyRegion(const From& from, To& to) {
+  const int D = static_cast<int>(from.rows());
+  to.resize(D, D);
+  AdviseHugePages(to.data(), static_cast<size_t>(to.size()) * sizeof(typename To::Scalar));
+  TaskLoop(NumChunks(D, kCholeskyBlock), [&](int t) {
+    for (int c = t * kCholeskyBlock; c < std::min(D, (t + 1) * kCholeskyBlock); ++c) {
+      const int first = FirstRowRead(c);
+      to.col(c).segment(first, D - first) = from.col(c).segment(first, D - first).template cast<typename To::Scalar>();
+    }
+  });
+}
+
+}  // namespace
+
+RidgeSystem BuildRidgeSystem(std::span<const uint8_t> training_leaf, int num_ferns, int depth,
                              const Eigen::MatrixXf& targets) {
   const int N = static_cast<int>(targets.rows());
   const int P = static_cast<int>(targets.cols());
@@ -622,14 +759,24 @@ RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_
   RidgeSystem system;
   system.num_samples = N;
   system.depth = depth;
-  system.gram = Eigen::MatrixXf::Zero(D, D);
   Eigen::MatrixXf& gram = system.gram;
+  gram.resize(D, D);
+  AdviseHugePages(gram.data(), static_cast<size_t>(gram.size()) * sizeof(float));  // before the first write
+  TaskLoop(NumChunks(D, kCholeskyBlock), [&](int t) {
+    for (int c = t * kCholeskyBlock; c < std::min(D, (t + 1) * kCholeskyBlock); ++c)
+      gram.col(c).segment(FirstRowRead(c), D - FirstRowRead(c)).setZero();
+  });
   TaskLoop(K, [&](int i) { CountFernRow(training_leaf.data(), N, depth, K - 1 - i, gram); });  // costliest rows first
 
   const TimeSpan gram_time = clock.Lap();
   // ΦᵀY: per fern, the sum of the targets over each leaf. Samples row-major so a leaf adds whole rows;
   // float sums over blocks of kRhsBlock samples, then double, in a fixed order.
-  const RowMajorMatrixXf target_rows = targets;
+  RowMajorMatrixXf target_rows(N, P);
+  AdviseHugePages(target_rows.data(), static_cast<size_t>(target_rows.size()) * sizeof(float));
+  TaskLoop(NumChunks(N, kSampleChunk), [&](int c) {
+    const int begin = c * kSampleChunk, rows = std::min(kSampleChunk, N - begin);
+    target_rows.middleRows(begin, rows) = targets.middleRows(begin, rows);
+  });
   system.rhs.resize(D, P);
   Eigen::MatrixXd& rhs = system.rhs;
   const int groups = NumChunks(K, kRhsFernGroup);
@@ -661,7 +808,7 @@ std::vector<float> SolveRidgeSystem(RidgeSystem& system, double ridge_lambda, bo
   TimeSpan cholesky_time;
   if (single) {
     Eigen::MatrixXf copy;
-    if (keep_system) copy = system.gram;
+    if (keep_system) CopyCholeskyRegion(system.gram, copy);
     Eigen::MatrixXf& factor = keep_system ? copy : system.gram;
     for (int i = 0; i < D; ++i) factor(i, i) = static_cast<float>(static_cast<double>(factor(i, i)) + lambda);
     BlockedCholesky(factor, "GoMBF global optimisation (ΦᵀΦ + λI)");
@@ -669,7 +816,8 @@ std::vector<float> SolveRidgeSystem(RidgeSystem& system, double ridge_lambda, bo
     solution_float = system.rhs.cast<float>();
     CholeskySolveInPlace(factor, solution_float);
   } else {
-    Eigen::MatrixXd factor = system.gram.cast<double>();
+    Eigen::MatrixXd factor;
+    CopyCholeskyRegion(system.gram, factor);
     if (!keep_system) system.gram = Eigen::MatrixXf();
     for (int i = 0; i < D; ++i) factor(i, i) += lambda;
     BlockedCholesky(factor, "GoMBF global optimisation (ΦᵀΦ + λI)");
@@ -704,7 +852,7 @@ std::vector<float> SolveRidgeSystem(RidgeSystem& system, double ridge_lambda, bo
   return leaves;
 }
 
-std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
+std::vector<float> GlobalLeafRefit(std::span<const uint8_t> training_leaf, int num_ferns, int depth,
                                    const Eigen::MatrixXf& targets, double ridge_lambda,
                                    Eigen::VectorXd* residual_sum_squares) {
   RidgeSystem system = BuildRidgeSystem(training_leaf, num_ferns, depth, targets);

@@ -12,8 +12,10 @@
 
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <vector>
 
+#include "gombf/core/huge_page_allocator.h"
 #include "gombf/regression/stage_regressor.h"
 
 namespace gombf::fern_detail {
@@ -37,9 +39,10 @@ void TaskLoop(int items, const std::function<void(int)>& body);
 struct PixelStatistics {
   int num_samples = 0;
   int num_features = 0;
-  Eigen::VectorXd sum;              // Σ_n x_n (exact)
-  Eigen::MatrixXd covariance;       // M × M population covariance of the pixels
-  std::vector<uint8_t> by_feature;  // M × N feature-major copy, for scans over one feature
+  Eigen::VectorXd sum;                                                 // Σ_n x_n (exact)
+  Eigen::MatrixXd covariance;                                          // M × M population covariance of the pixels
+  std::vector<uint8_t, HugePageScratchAllocator<uint8_t>> by_feature;  // M × N feature-major copy, for scans
+                                                                       // over one feature
   const uint8_t* column(int feature) const { return by_feature.data() + static_cast<size_t>(feature) * num_samples; }
 };
 PixelStatistics ComputePixelStatistics(const FeatureMatrix& pixels);
@@ -55,28 +58,43 @@ struct BoostedFerns {
   int num_outputs = 0;                   // Q: the width of the target block
   std::vector<NodeTest> tests;           // K × F
   std::vector<float> leaves;             // K × 2^F × Q
-  std::vector<uint8_t> training_leaf;    // K × N: the leaf of every training sample in every fern
   Eigen::VectorXd residual_sum_squares;  // Q: Σ_n residual² after all K ferns
   int num_ferns() const { return depth ? static_cast<int>(tests.size()) / depth : 0; }
 };
 
 struct FernTrainingOptions {
-  int ferns = 0;
   int depth = 5;
   double shrinkage = 1000.0;
   double threshold_fraction = kThresholdFraction;
 };
 
-// Boosted ferns (ESR's second level) fitted to columns [first_output, first_output + num_outputs) of
-// `targets`: each fern fits the residual left by the ones before it. Fern k draws its randomness from
-// SeedForItem(seed, stream, k).
-BoostedFerns TrainBoostedFerns(const FeatureMatrix& pixels, const PixelStatistics& stats,
-                               const Eigen::MatrixXf& targets, int first_output, int num_outputs,
-                               const FernTrainingOptions& options, uint64_t seed, uint64_t stream);
+// One module of a modular boosted ferns: columns [first_output, first_output + num_outputs) of the
+// targets, fitted by `ferns` ferns; fern k draws its randomness from SeedForItem(seed, stream, k).
+struct FernModule {
+  int first_output = 0;
+  int num_outputs = 0;
+  int ferns = 0;
+  uint64_t stream = 0;
+};
+
+// Boosted ferns (ESR's second level) for every module (ESR: one module of all P columns; GoMBF: one per
+// modality): each fern fits the residual its module's earlier ferns left. The modules are independent
+// and each result equals training that module alone, but their k-th ferns are trained together: one
+// pass over the samples applies and sums the k-th fern of every module, so the N × M pixels stream from
+// memory once per fern index instead of once per fern (the pass is bound by memory), and the modules'
+// feature selections run side by side.
+struct ModularBoostedFerns {
+  std::vector<BoostedFerns> modules;
+  // (Σ K) × N: the leaf of every training sample in every fern, the modules' ferns in module order.
+  std::vector<uint8_t, HugePageScratchAllocator<uint8_t>> training_leaf;
+};
+ModularBoostedFerns TrainModularBoostedFerns(const FeatureMatrix& pixels, const PixelStatistics& stats,
+                                             const Eigen::MatrixXf& targets, const std::vector<FernModule>& modules,
+                                             const FernTrainingOptions& options, uint64_t seed);
 
 // Eq. 8: re-fits every leaf of the concatenated ferns to all P targets by ridge regression,
 // (ΦᵀΦ + λI) W = ΦᵀY with λ = ridge_lambda · N / 2^F (the mean diagonal of ΦᵀΦ). `training_leaf` is
-// K × N (the ferns' training_leaf arrays back to back). The normal equations are built once
+// K × N (ModularBoostedFerns::training_leaf). The normal equations are built once
 // (BuildRidgeSystem) and can be solved for several λ (SolveRidgeSystem), which is how a stage chooses λ
 // on validation data.
 struct RidgeSystem {
@@ -86,7 +104,7 @@ struct RidgeSystem {
   Eigen::MatrixXd rhs;             // ΦᵀY (D × P)
   Eigen::VectorXd target_squares;  // ‖Y‖² per output
 };
-RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
+RidgeSystem BuildRidgeSystem(std::span<const uint8_t> training_leaf, int num_ferns, int depth,
                              const Eigen::MatrixXf& targets);
 // Returns W row-major: (K·2^F) × P, i.e. the fern × leaf × output leaf layout. `keep_system` false
 // factorises the Gram matrix in place (the system is spent); true works on a copy (one more D × D).
@@ -95,7 +113,7 @@ RidgeSystem BuildRidgeSystem(const std::vector<uint8_t>& training_leaf, int num_
 std::vector<float> SolveRidgeSystem(RidgeSystem& system, double ridge_lambda, bool keep_system,
                                     Eigen::VectorXd* residual_sum_squares = nullptr);
 // Build + solve for one λ.
-std::vector<float> GlobalLeafRefit(const std::vector<uint8_t>& training_leaf, int num_ferns, int depth,
+std::vector<float> GlobalLeafRefit(std::span<const uint8_t> training_leaf, int num_ferns, int depth,
                                    const Eigen::MatrixXf& targets, double ridge_lambda,
                                    Eigen::VectorXd* residual_sum_squares = nullptr);
 

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "error_message.h"
@@ -167,6 +168,43 @@ TEST(FernTraining, RidgeSystemEqualsADirectCountForAnyThreadCount) {
   EXPECT_EQ(Eigen::MatrixXf(one.gram.triangularView<Eigen::Lower>()),
             Eigen::MatrixXf(two.gram.triangularView<Eigen::Lower>()));
   EXPECT_EQ(one.rhs, two.rhs);
+}
+
+TEST(FernTraining, RidgeSolveOfSeveralTilesMatchesADenseSolve) {
+  // D = 12 · 32 = 384 spans two factorisation tiles, so the ridge matrix has an upper part that is never
+  // written. Solving (kept system: float and double factorisation of a copy; then in place) must match a
+  // dense solve of the symmetric system counted directly.
+  const int N = 4000, K = 12, depth = 5, L = 32, P = 2, D = K * L;
+  Rng rng(31);
+  std::vector<uint8_t> leaf(static_cast<size_t>(K) * N);
+  for (auto& l : leaf) l = static_cast<uint8_t>(UniformInt(rng, 0, L - 1));
+  Eigen::MatrixXf targets(N, P);
+  for (int i = 0; i < targets.size(); ++i) targets.data()[i] = static_cast<float>(StandardNormal(rng));
+  Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(D, D), rhs = Eigen::MatrixXd::Zero(D, P);
+  for (int n = 0; n < N; ++n)
+    for (int j = 0; j < K; ++j) {
+      const int row = j * L + leaf[static_cast<size_t>(j) * N + n];
+      rhs.row(row) += targets.row(n).cast<double>();
+      for (int k = 0; k < K; ++k) gram(row, k * L + leaf[static_cast<size_t>(k) * N + n]) += 1;
+    }
+  RidgeSystem system;
+  ParallelTasks(2, [&] { system = BuildRidgeSystem(leaf, K, depth, targets); });
+  // Only the lower triangle is the system: whatever lies above it must not reach the solution.
+  for (int c = 1; c < D; ++c) system.gram.col(c).head(c).setConstant(std::numeric_limits<float>::quiet_NaN());
+  for (const double ridge : {0.5, 0.005}) {  // float, then double (relative λ < 0.01)
+    const double lambda = ridge * N / L;
+    const Eigen::MatrixXd expected = (gram + lambda * Eigen::MatrixXd::Identity(D, D)).llt().solve(rhs);
+    std::vector<float> w;
+    ParallelTasks(2, [&] { w = SolveRidgeSystem(system, ridge, true); });
+    for (int i = 0; i < D; ++i)
+      for (int p = 0; p < P; ++p)
+        ASSERT_NEAR(w[static_cast<size_t>(i) * P + p], expected(i, p), 2e-4) << i << ", " << p;
+  }
+  const Eigen::MatrixXd expected = (gram + 0.5 * N / L * Eigen::MatrixXd::Identity(D, D)).llt().solve(rhs);
+  std::vector<float> w;
+  ParallelTasks(2, [&] { w = SolveRidgeSystem(system, 0.5, false); });
+  for (int i = 0; i < D; ++i)
+    for (int p = 0; p < P; ++p) ASSERT_NEAR(w[static_cast<size_t>(i) * P + p], expected(i, p), 2e-4) << i << ", " << p;
 }
 
 TEST(FernTraining, RidgeRefitOfOneFernIsTheShrunkLeafMean) {

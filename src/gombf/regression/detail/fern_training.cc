@@ -570,27 +570,29 @@ ModularBoostedFerns TrainModularBoostedFerns(const FeatureMatrix& pixels, const 
   {
     std::vector<Eigen::MatrixXd> partial(static_cast<size_t>(num_modules) * chunks);
     std::vector<Eigen::VectorXd> partial_total(partial.size());
-    TaskLoop(num_modules * chunks, [&](int item) {
-      ModuleTraining& module = training[item / chunks];
-      const int Q = module.spec.num_outputs;
-      const int begin = (item % chunks) * kSampleChunk;
+    TaskLoop(chunks, [&](int c) {
+      const int begin = c * kSampleChunk;
       const int rows = std::min(kSampleChunk, N - begin);
-      for (int q = 0; q < Q; ++q) {
-        const float* column = targets.col(module.spec.first_output + q).data();
-        for (int n = begin; n < begin + rows; ++n) module.residual[static_cast<size_t>(n) * Q + q] = column[n];
-      }
-      RowMajorMatrixXf x(rows, M);
+      RowMajorMatrixXf x(rows, M);  // the chunk's pixels, converted once for every module
       for (int r = 0; r < rows; ++r) {
         const uint8_t* row = pixels.row(begin + r);
         for (int m = 0; m < M; ++m) x(r, m) = row[m];
       }
-      Eigen::Map<const RowMajorMatrixXf> r_block(module.residual.data() + static_cast<size_t>(begin) * Q, rows, Q);
-      Eigen::MatrixXf product = Eigen::MatrixXf::Zero(M, Q);  // −Xᵀ R, 256 samples per kernel call
-      for (int p0 = 0; p0 < rows; p0 += kMomentChunk)
-        GemmSubtract(product.data(), M, {x.data() + static_cast<size_t>(p0) * M, 1, M},
-                     {r_block.data() + static_cast<size_t>(p0) * Q, Q, 1}, M, Q, std::min(kMomentChunk, rows - p0));
-      partial[item] = -product.cast<double>();
-      partial_total[item] = r_block.colwise().sum().transpose().cast<double>();
+      for (int i = 0; i < num_modules; ++i) {
+        ModuleTraining& module = training[i];
+        const int Q = module.spec.num_outputs;
+        for (int q = 0; q < Q; ++q) {
+          const float* column = targets.col(module.spec.first_output + q).data();
+          for (int n = begin; n < begin + rows; ++n) module.residual[static_cast<size_t>(n) * Q + q] = column[n];
+        }
+        Eigen::Map<const RowMajorMatrixXf> r_block(module.residual.data() + static_cast<size_t>(begin) * Q, rows, Q);
+        Eigen::MatrixXf product = Eigen::MatrixXf::Zero(M, Q);  // −Xᵀ R, 256 samples per kernel call
+        for (int p0 = 0; p0 < rows; p0 += kMomentChunk)
+          GemmSubtract(product.data(), M, {x.data() + static_cast<size_t>(p0) * M, 1, M},
+                       {r_block.data() + static_cast<size_t>(p0) * Q, Q, 1}, M, Q, std::min(kMomentChunk, rows - p0));
+        partial[static_cast<size_t>(i) * chunks + c] = -product.cast<double>();
+        partial_total[static_cast<size_t>(i) * chunks + c] = r_block.colwise().sum().transpose().cast<double>();
+      }
     });
     for (int i = 0; i < num_modules; ++i) {
       ModuleTraining& module = training[i];

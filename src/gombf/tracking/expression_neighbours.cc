@@ -43,9 +43,9 @@ ExpressionNeighbourIndex::ExpressionNeighbourIndex(const LandmarkBasis& basis,
     landmark_expression_basis_.middleRows<3>(3 * i) =
         basis.expression_basis().middleRows<3>(3 * basis.landmark_points()[i]);
   // Allocated (and their pages touched) here, with the tracker, not on a face's first frame.
-  x_.setZero(size(), kNumLandmarks);
-  y_.setZero(size(), kNumLandmarks);
-  z_.setZero(size(), kNumLandmarks);
+  x_.setZero(kNumLandmarks, size());
+  y_.setZero(kNumLandmarks, size());
+  z_.setZero(kNumLandmarks, size());
 }
 
 ExpressionNeighbourIndex::ExpressionNeighbourIndex(const PersonalizedLandmarkBasis& basis,
@@ -70,9 +70,9 @@ void ExpressionNeighbourIndex::SetPerson(const PersonalizedLandmarkBasis& person
     points.leftCols(count).colwise() += landmark_identity_points_;
     for (int n = 0; n < count; ++n)
       for (int i = 0; i < kNumLandmarks; ++i) {
-        x_(first + n, i) = static_cast<float>(points(3 * i, n));
-        y_(first + n, i) = static_cast<float>(points(3 * i + 1, n));
-        z_(first + n, i) = static_cast<float>(points(3 * i + 2, n));
+        x_(i, first + n) = static_cast<float>(points(3 * i, n));
+        y_(i, first + n) = static_cast<float>(points(3 * i + 1, n));
+        z_(i, first + n) = static_cast<float>(points(3 * i + 2, n));
       }
   }
 }
@@ -91,17 +91,17 @@ void ExpressionNeighbourIndex::Nearest(const Eigen::VectorXd& query, int count, 
   GOMBF_CHECK(size() > 0, "expression neighbours: empty index");
   GOMBF_CHECK(count > 0, "expression neighbours: asked for {} neighbours", count);
   const Eigen::VectorXd points = LandmarkPoints(query);
-  const int total = size();
-  // Sum (not mean) of the 68 distances: same order, one division less per candidate. Landmark by
-  // landmark over all candidates at once, so every operation runs on whole vectors of candidates (one
-  // candidate at a time, 68 values each, took 80 µs a query).
-  Eigen::ArrayXf sums = Eigen::ArrayXf::Zero(total);
+  Eigen::Array<float, kNumLandmarks, 1> qx, qy, qz;
   for (int i = 0; i < kNumLandmarks; ++i) {
-    const float qx = static_cast<float>(points[3 * i]);
-    const float qy = static_cast<float>(points[3 * i + 1]);
-    const float qz = static_cast<float>(points[3 * i + 2]);
-    sums += ((x_.col(i) - qx).square() + (y_.col(i) - qy).square() + (z_.col(i) - qz).square()).sqrt();
+    qx[i] = static_cast<float>(points[3 * i]);
+    qy[i] = static_cast<float>(points[3 * i + 1]);
+    qz[i] = static_cast<float>(points[3 * i + 2]);
   }
+  const int total = size();
+  // Sum (not mean) of the 68 distances: same order, one division less per candidate.
+  std::vector<float> sums(total);
+  for (int n = 0; n < total; ++n)
+    sums[n] = ((x_.col(n) - qx).square() + (y_.col(n) - qy).square() + (z_.col(n) - qz).square()).sqrt().sum();
   const int wanted = std::min(count, total);
   nearest.resize(total);
   std::iota(nearest.begin(), nearest.end(), 0);

@@ -5,8 +5,8 @@
 // not on the expression, so it is left out of an expression distance). The distinct expressions and the
 // landmark rows of the expression basis are taken once per tracker; the 3D landmarks of every training
 // expression are computed once per identity (SetPerson, on the first frame of a face: 1958 expressions
-// in 1-2 ms); a query is one pass over a structure-of-arrays table (N × 68 floats per coordinate),
-// vectorised over the N, followed by a partial sort.
+// in 1-2 ms); a query is one pass over a structure-of-arrays table (68 × N floats per coordinate),
+// vectorised, followed by a partial sort.
 //
 // Identical training expressions (many real faces are fitted to the same neutral δ) are merged when
 // the index is built: L copies of one start would cost L regressions and fake a zero spread.
@@ -55,7 +55,7 @@ class ExpressionNeighbourIndex {
   Eigen::MatrixXd expressions_;                // m_exp × N distinct
   Eigen::MatrixXd landmark_expression_basis_;  // (3·68) × m_exp: rows x0,y0,z0,x1,... of the 68 landmarks
   Eigen::VectorXd landmark_identity_points_;   // 3·68: neutral + B_id α at the landmarks (empty until SetPerson)
-  // Structure of arrays: column i holds landmark i's x (y, z) coordinate in every expression.
+  // Structure of arrays: column n holds the 68 x (y, z) coordinates of expression n.
   Eigen::ArrayXXf x_, y_, z_;
   const LandmarkBasis* basis_ = nullptr;
 };

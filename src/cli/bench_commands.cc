@@ -37,6 +37,9 @@ struct StageBenchOptions {
   std::string lambda_candidates;  // GoMBF chooses among these on a validation problem when given
   int repeats = 1;
   int threads = 0;
+  // ESR's stage on its own thread count (−1: --threads); 1 is the paper's setting, a sequential ESR
+  // against GoMBF's modules in parallel.
+  int esr_threads = -1;
   std::string kinds = "gombf,esr";
   int predict_rounds = 20;
 };
@@ -118,7 +121,7 @@ void RunStageBench(const StageBenchOptions& o) {
       StageOptions options = o.stage;
       options.kind = kinds[i];
       if (kinds[i] == RegressorKind::kGombf) options.ridge_lambda_candidates = candidates;
-      options.threads = o.threads;
+      options.threads = kinds[i] == RegressorKind::kEsr && o.esr_threads >= 0 ? o.esr_threads : o.threads;
       StageTrainingReport report;
       clock.Restart();
       const double cpu_start = ProcessCpuSeconds();
@@ -130,12 +133,14 @@ void RunStageBench(const StageBenchOptions& o) {
       seconds[i].push_back(total);
       const HeldOutError held_out = Evaluate(stages[i].PredictAll(test.pixels, o.threads), test);
       fmt::print(
-          "[{}] {} K = {}: train {:.1f} s wall, {:.1f} s CPU (statistics {:.1f}, ferns {:.1f}, global {:.1f}, report "
+          "[{}] {} K = {}, {}: train {:.1f} s wall, {:.1f} s CPU (statistics {:.1f}, ferns {:.1f}, global {:.1f}, "
+          "report "
           "{:.1f}); "
           "training RMSE {:.4f} before global, {:.4f} after; held-out RMSE {:.4f}, relative δ {:.3f} θ {:.3f} "
           "t {:.3f} D {:.3f}\n",
-          r + 1, RegressorKindName(kinds[i]), options.total_ferns(), total, cpu, report.seconds_statistics,
-          report.seconds_ferns, report.seconds_global,
+          r + 1, RegressorKindName(kinds[i]), options.total_ferns(),
+          options.threads == 0 ? std::string("all cores") : fmt::format("{} thread(s)", options.threads), total, cpu,
+          report.seconds_statistics, report.seconds_ferns, report.seconds_global,
           total - report.seconds_statistics - report.seconds_ferns - report.seconds_global,
           report.training_rmse_before_global, report.training_rmse, held_out.rmse, held_out.relative[0],
           held_out.relative[1], held_out.relative[2], held_out.relative[3]);
@@ -154,8 +159,11 @@ void RunStageBench(const StageBenchOptions& o) {
   }
   if (kinds.size() == 2) {
     for (int r = 0; r < o.repeats; ++r)
-      fmt::print("run {}: {}/{} training time ratio {:.3f} wall, {:.3f} CPU\n", r + 1, RegressorKindName(kinds[0]),
-                 RegressorKindName(kinds[1]), seconds[0][r] / seconds[1][r], cpu_seconds[0][r] / cpu_seconds[1][r]);
+      fmt::print("run {}: {}/{} training time ratio {:.3f} wall, {:.3f} CPU{}\n", r + 1, RegressorKindName(kinds[0]),
+                 RegressorKindName(kinds[1]), seconds[0][r] / seconds[1][r], cpu_seconds[0][r] / cpu_seconds[1][r],
+                 o.esr_threads >= 0 && o.esr_threads != o.threads
+                     ? fmt::format(" (ESR on {} thread(s), --esr-threads)", o.esr_threads)
+                     : std::string());
   }
 
   // Prediction: one sample, one core, each leaf precision; the accuracy quantisation costs on held-out samples.
@@ -204,6 +212,10 @@ const CommandRegistration registration(90, [](CLI::App& app) {
   stage->add_option("--predict-rounds", o->predict_rounds, "Timing passes over the held-out samples")
       ->check(IntegerIn(1, 100000));
   AddThreadsOption(stage, o->threads);
+  stage
+      ->add_option("--esr-threads", o->esr_threads,
+                   "Threads for ESR's stage only (default: --threads; 1: the paper's sequential ESR)")
+      ->check(IntegerIn(0, 256));
   stage->callback([o] { RunStageBench(*o); });
 });
 

@@ -194,6 +194,7 @@ const std::vector<Case>& BadValues() {
       {Render(), "--translation", "nan,0,50"},
       // bench stage, detect, predict
       {BenchStage(), "--samples", "0"},
+      {BenchStage(), "--esr-threads", "-1"},
       {BenchStage(), "--test-samples", "-1"},
       {BenchStage(), "--features", "1"},
       {BenchStage(), "--expressions", "-1"},

@@ -331,5 +331,21 @@ TEST(BenchStageCommand, TimesBothKindsAndChoosesLambdaOnAValidationProblem) {
   EXPECT_NE(bad.output.find("'' is not a positive number"), std::string::npos) << bad.output;
 }
 
+TEST(BenchStageCommand, EsrThreadsApplyToTheEsrStageOnly) {
+  // The paper's setting: a sequential ESR against GoMBF's modules on every thread.
+  const std::string small =
+      "bench stage --samples 3000 --test-samples 200 --features 24 --expressions 4 --ferns 8 --ferns-per-modality 2 "
+      "--predict-rounds 1 --threads 2";
+  const CliRun apart = RunCli(small + " --esr-threads 1");
+  ASSERT_EQ(apart.status, 0) << apart.output;
+  EXPECT_NE(apart.output.find("gombf K = 8, 2 thread(s): train"), std::string::npos) << apart.output;
+  EXPECT_NE(apart.output.find("esr K = 8, 1 thread(s): train"), std::string::npos) << apart.output;
+  EXPECT_NE(apart.output.find("(ESR on 1 thread(s), --esr-threads)"), std::string::npos) << apart.output;
+  const CliRun together = RunCli(small);
+  ASSERT_EQ(together.status, 0) << together.output;
+  EXPECT_NE(together.output.find("esr K = 8, 2 thread(s): train"), std::string::npos) << together.output;
+  EXPECT_EQ(together.output.find("--esr-threads)"), std::string::npos) << together.output;
+}
+
 }  // namespace
 }  // namespace gombf

@@ -16,6 +16,7 @@
 #include "gombf/core/cpu_time.h"
 #include "gombf/core/error.h"
 #include "gombf/core/stopwatch.h"
+#include "gombf/core/thread_count.h"
 #include "gombf/regression/stage_regressor.h"
 #include "gombf/regression/synthetic_fern_problem.h"
 
@@ -139,8 +140,8 @@ void RunStageBench(const StageBenchOptions& o) {
           "training RMSE {:.4f} before global, {:.4f} after; held-out RMSE {:.4f}, relative δ {:.3f} θ {:.3f} "
           "t {:.3f} D {:.3f}\n",
           r + 1, RegressorKindName(kinds[i]), options.total_ferns(),
-          options.threads == 0 ? std::string("all cores") : fmt::format("{} thread(s)", options.threads), total, cpu,
-          report.seconds_statistics, report.seconds_ferns, report.seconds_global,
+          fmt::format("{} thread(s)", ResolveThreadCount(options.threads)), total, cpu, report.seconds_statistics,
+          report.seconds_ferns, report.seconds_global,
           total - report.seconds_statistics - report.seconds_ferns - report.seconds_global,
           report.training_rmse_before_global, report.training_rmse, held_out.rmse, held_out.relative[0],
           held_out.relative[1], held_out.relative[2], held_out.relative[3]);
@@ -161,8 +162,8 @@ void RunStageBench(const StageBenchOptions& o) {
     for (int r = 0; r < o.repeats; ++r)
       fmt::print("run {}: {}/{} training time ratio {:.3f} wall, {:.3f} CPU{}\n", r + 1, RegressorKindName(kinds[0]),
                  RegressorKindName(kinds[1]), seconds[0][r] / seconds[1][r], cpu_seconds[0][r] / cpu_seconds[1][r],
-                 o.esr_threads >= 0 && o.esr_threads != o.threads
-                     ? fmt::format(" (ESR on {} thread(s), --esr-threads)", o.esr_threads)
+                 o.esr_threads >= 0 && ResolveThreadCount(o.esr_threads) != ResolveThreadCount(o.threads)
+                     ? fmt::format(" (ESR on {} thread(s), --esr-threads)", ResolveThreadCount(o.esr_threads))
                      : std::string());
   }
 

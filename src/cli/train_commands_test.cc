@@ -318,32 +318,31 @@ TEST(TrainCommand, ChoosesLambdaOnTheValidationSetAndLogsIt) {
   expect_error("--regressor esr --lambda 1,3 --validation " + validation_gds.string(), "ESR has no ridge step");
 }
 
+// A bench stage problem that trains in well under a second.
+const std::string kSmallBenchStage =
+    "bench stage --samples 3000 --test-samples 400 --features 48 --expressions 4 --depth 3 --ferns 32 "
+    "--ferns-per-modality 8 --predict-rounds 1 --threads 2";
+
 TEST(BenchStageCommand, TimesBothKindsAndChoosesLambdaOnAValidationProblem) {
-  const std::string small =
-      "bench stage --samples 3000 --test-samples 400 --features 48 --expressions 4 --depth 3 --ferns 32 "
-      "--ferns-per-modality 8 --predict-rounds 1 --threads 2";
-  const CliRun run = RunCli(small + " --lambda-candidates 0.01,1,100");
+  const CliRun run = RunCli(kSmallBenchStage + " --lambda-candidates 0.01,1,100");
   ASSERT_EQ(run.status, 0) << run.output;
   EXPECT_NE(run.output.find("gombf/esr training time ratio"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("λ chosen on 400 validation samples"), std::string::npos) << run.output;
-  const CliRun bad = RunCli(small + " --lambda-candidates 1,,2");
+  const CliRun bad = RunCli(kSmallBenchStage + " --lambda-candidates 1,,2");
   EXPECT_EQ(bad.status, 1) << bad.output;
   EXPECT_NE(bad.output.find("'' is not a positive number"), std::string::npos) << bad.output;
 }
 
 TEST(BenchStageCommand, EsrThreadsApplyToTheEsrStageOnly) {
   // The paper's setting: a sequential ESR against GoMBF's modules on every thread.
-  const std::string small =
-      "bench stage --samples 3000 --test-samples 200 --features 24 --expressions 4 --ferns 8 --ferns-per-modality 2 "
-      "--predict-rounds 1 --threads 2";
-  const CliRun apart = RunCli(small + " --esr-threads 1");
+  const CliRun apart = RunCli(kSmallBenchStage + " --esr-threads 1");
   ASSERT_EQ(apart.status, 0) << apart.output;
-  EXPECT_NE(apart.output.find("gombf K = 8, 2 thread(s): train"), std::string::npos) << apart.output;
-  EXPECT_NE(apart.output.find("esr K = 8, 1 thread(s): train"), std::string::npos) << apart.output;
+  EXPECT_NE(apart.output.find("gombf K = 32, 2 thread(s): train"), std::string::npos) << apart.output;
+  EXPECT_NE(apart.output.find("esr K = 32, 1 thread(s): train"), std::string::npos) << apart.output;
   EXPECT_NE(apart.output.find("(ESR on 1 thread(s), --esr-threads)"), std::string::npos) << apart.output;
-  const CliRun together = RunCli(small);
+  const CliRun together = RunCli(kSmallBenchStage);
   ASSERT_EQ(together.status, 0) << together.output;
-  EXPECT_NE(together.output.find("esr K = 8, 2 thread(s): train"), std::string::npos) << together.output;
+  EXPECT_NE(together.output.find("esr K = 32, 2 thread(s): train"), std::string::npos) << together.output;
   EXPECT_EQ(together.output.find("--esr-threads)"), std::string::npos) << together.output;
 }
 

@@ -76,10 +76,6 @@ inline void SubtractRow(float* __restrict r, const float* __restrict w, int coun
   for (int q = 0; q < count; ++q) r[q] -= w[q];
 }
 
-// One fern pass over samples [begin, end) of a chunk, for one module: applies the previous fern's leaves
-// to the residual (when there is one), then sums the residual and the pixels over this fern's leaves.
-// Pixel sums accumulate in 16 bits (`narrow`, L × M: an L1-sized table, 8 lanes per SIMD add) and move
-// to the chunk's 32-bit sums every 256 samples of a leaf (`pending` counts them) and at the chunk's end.
 // Moves one leaf's 16-bit pixel sums into the 32-bit ones.
 inline __attribute__((always_inline)) void FlushNarrow(uint16_t* __restrict narrow, int32_t* __restrict wide, int leaf,
                                                        int M, int* pending) {
@@ -105,6 +101,11 @@ inline __attribute__((always_inline)) void AddPixelRow(uint16_t* __restrict sums
   for (; m < M; ++m) sums[m] = static_cast<uint16_t>(sums[m] + x[m]);
 }
 
+// One fern pass over samples [begin, end) of a chunk, for one module: applies the previous fern's leaves
+// to the residual (when there is one), then sums the residual and the pixels over this fern's leaves.
+// Pixel sums accumulate in 16 bits (`narrow`, L × M: an L1-sized table, 8 lanes per SIMD add) and move
+// to the chunk's 32-bit sums every 256 samples of a leaf (`pending` counts them; the caller flushes the
+// rest at the chunk's end).
 inline __attribute__((always_inline)) void FernPassRangeBody(
     int begin, int end, int M, int Q, const uint8_t* __restrict pixel_rows, float* __restrict residual,
     const float* __restrict previous_leaves, const uint8_t* __restrict previous_leaf_of,
@@ -728,17 +729,26 @@ namespace {
 // than a second when one thread zeroed all of it.
 int FirstRowRead(int column) { return column / kCholeskyBlock * kCholeskyBlock; }
 
-// to = from on that region (to sized like from; its pages are touched by both threads).
-template <typename To, typename From>
-void CopyCholeskyRegion(const From& from, To& to) {
-  const int D = static_cast<int>(from.rows());
-  to.resize(D, D);
-  AdviseHugePages(to.data(), static_cast<size_t>(to.size()) * sizeof(typename To::Scalar));
+// Sizes `matrix` D × D on pages advised as huge and sets that region column by column,
+// set(segment, column, first_row), in a task loop, so both threads touch its fresh pages.
+template <typename Matrix, typename Set>
+void SetCholeskyRegion(Matrix& matrix, int D, const Set& set) {
+  matrix.resize(D, D);
+  AdviseHugePages(matrix.data(), static_cast<size_t>(matrix.size()) * sizeof(typename Matrix::Scalar));
   TaskLoop(NumChunks(D, kCholeskyBlock), [&](int t) {
     for (int c = t * kCholeskyBlock; c < std::min(D, (t + 1) * kCholeskyBlock); ++c) {
       const int first = FirstRowRead(c);
-      to.col(c).segment(first, D - first) = from.col(c).segment(first, D - first).template cast<typename To::Scalar>();
+      set(matrix.col(c).segment(first, D - first), c, first);
     }
+  });
+}
+
+// to = from on that region.
+template <typename To, typename From>
+void CopyCholeskyRegion(const From& from, To& to) {
+  const int D = static_cast<int>(from.rows());
+  SetCholeskyRegion(to, D, [&](auto segment, int c, int first) {
+    segment = from.col(c).segment(first, D - first).template cast<typename To::Scalar>();
   });
 }
 
@@ -762,12 +772,7 @@ RidgeSystem BuildRidgeSystem(std::span<const uint8_t> training_leaf, int num_fer
   system.num_samples = N;
   system.depth = depth;
   Eigen::MatrixXf& gram = system.gram;
-  gram.resize(D, D);
-  AdviseHugePages(gram.data(), static_cast<size_t>(gram.size()) * sizeof(float));  // before the first write
-  TaskLoop(NumChunks(D, kCholeskyBlock), [&](int t) {
-    for (int c = t * kCholeskyBlock; c < std::min(D, (t + 1) * kCholeskyBlock); ++c)
-      gram.col(c).segment(FirstRowRead(c), D - FirstRowRead(c)).setZero();
-  });
+  SetCholeskyRegion(gram, D, [](auto segment, int, int) { segment.setZero(); });
   TaskLoop(K, [&](int i) { CountFernRow(training_leaf.data(), N, depth, K - 1 - i, gram); });  // costliest rows first
 
   const TimeSpan gram_time = clock.Lap();
